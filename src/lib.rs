@@ -1,0 +1,16 @@
+//! shadelab: a shading playground with one WGSL Phong source, a wgpu renderer shared by the
+//! browser and the server's software adapter, and an f64 CPU ground truth that says what the
+//! right answer is.
+//!
+//! Data flows one way: JSON → [`scene::Scene`] (validated) → [`mesh`] → [`gpu`] or
+//! [`reference`] → an RGBA8 image → [`metrics`].
+
+pub mod color;
+pub mod gpu;
+pub mod mesh;
+pub mod scene;
+
+#[cfg(not(target_arch = "wasm32"))]
+pub mod metrics;
+#[cfg(not(target_arch = "wasm32"))]
+pub mod reference;

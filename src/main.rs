@@ -1,1 +1,152 @@
-fn main() {}
+//! The `shadelab` command line: render, reference, compare (and, later, serve and lab).
+//! Exit status: 0 success, 2 bad input (the message names the JSON path), 1 anything else.
+
+use anyhow::Context;
+use clap::{Parser, Subcommand};
+use shadelab::scene::{self, Scene};
+use std::io::Read;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::Instant;
+
+#[derive(Parser)]
+#[command(name = "shadelab", version, about = "WebGPU shading playground: renders, ground truth, metrics")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Render a scene with the WGSL shaders on the wgpu software adapter.
+    Render {
+        /// Scene JSON, or `-` for standard input.
+        scene: String,
+        #[arg(short, long)]
+        output: PathBuf,
+        /// Adapter to use: part of its name, a backend (`vulkan`, `gl`) or a device type
+        /// (`cpu`). Default: the software adapter, or $SHADELAB_ADAPTER.
+        #[arg(long)]
+        adapter: Option<String>,
+        /// Draw with the unspecialised sixteen-light shader instead of the scene's variant.
+        #[arg(long)]
+        general_shader: bool,
+    },
+    /// Render the f64 CPU ground truth: exact geometry, the same equations, per pixel.
+    Reference {
+        /// Scene JSON, or `-` for standard input.
+        scene: String,
+        #[arg(short, long)]
+        output: PathBuf,
+    },
+    /// Compare two same-size PNGs: max/mean abs, RMSE, PSNR, share over 1 and 2, FLIP.
+    Compare {
+        reference: PathBuf,
+        test: PathBuf,
+        /// Write a heatmap of the largest channel difference.
+        #[arg(long)]
+        diff: Option<PathBuf>,
+        /// Print one JSON object on stdout.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+/// A failure and the exit status it maps to.
+struct Failure {
+    code: u8,
+    error: anyhow::Error,
+}
+
+impl Failure {
+    fn bad_input(error: impl Into<anyhow::Error>) -> Self {
+        Self { code: 2, error: error.into() }
+    }
+}
+
+impl<E: Into<anyhow::Error>> From<E> for Failure {
+    fn from(error: E) -> Self {
+        Self { code: 1, error: error.into() }
+    }
+}
+
+fn main() -> ExitCode {
+    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn")).init();
+    let cli = Cli::parse();
+    match run(cli.command) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(f) => {
+            eprintln!("error: {:#}", f.error);
+            ExitCode::from(f.code)
+        }
+    }
+}
+
+fn run(command: Command) -> Result<(), Failure> {
+    match command {
+        Command::Render { scene, output, adapter, general_shader } => {
+            let start = Instant::now();
+            let scene = load_scene(&scene)?;
+            let mut renderer = shadelab::gpu::native::NativeRenderer::new(adapter.as_deref())?;
+            let opened = start.elapsed();
+            eprintln!("adapter: {}", shadelab::gpu::native::describe(renderer.adapter_info()));
+            let options = shadelab::gpu::RenderOptions { general_shader };
+            let (image, timings) = renderer.render_with(&scene, options)?;
+            save_png(&image, &output)?;
+            eprintln!(
+                "timings: device {:.1} ms, encode {:.1} ms, gpu+readback {:.1} ms, total {:.1} ms",
+                ms(opened),
+                ms(timings.encode),
+                ms(timings.gpu_and_readback),
+                ms(start.elapsed())
+            );
+            Ok(())
+        }
+        Command::Reference { scene, output } => {
+            let start = Instant::now();
+            let scene = load_scene(&scene)?;
+            let image: image::RgbaImage = todo!("{scene:?}");
+            save_png(&image, &output)?;
+            eprintln!("timings: reference {:.1} ms", ms(start.elapsed()));
+            Ok(())
+        }
+        Command::Compare { reference, test, diff, json } => {
+            let a = load_png(&reference)?;
+            let b = load_png(&test)?;
+            todo!("{a:?}{b:?}{diff:?}{json}")
+        }
+    }
+}
+
+fn ms(d: std::time::Duration) -> f64 {
+    d.as_secs_f64() * 1e3
+}
+
+/// Reads and validates a scene; every problem is bad input (exit 2), listed with its path.
+fn load_scene(source: &str) -> Result<Scene, Failure> {
+    let text = if source == "-" {
+        let mut s = String::new();
+        std::io::stdin().read_to_string(&mut s).map_err(|e| Failure::bad_input(anyhow::anyhow!("reading stdin: {e}")))?;
+        s
+    } else {
+        std::fs::read_to_string(source)
+            .map_err(|e| Failure::bad_input(anyhow::anyhow!("reading {source}: {e}")))?
+    };
+    let scene = scene::parse_scene(&text).map_err(|errors| {
+        let lines: Vec<String> =
+            errors.0.iter().map(|e| format!("  {}: {}", e.path, e.message)).collect();
+        Failure::bad_input(anyhow::anyhow!("invalid scene {source}:\n{}", lines.join("\n")))
+    })?;
+    Ok(scene)
+}
+
+fn load_png(path: &Path) -> Result<image::RgbaImage, Failure> {
+    let img = image::open(path)
+        .map_err(|e| Failure::bad_input(anyhow::anyhow!("reading {}: {e}", path.display())))?;
+    Ok(img.to_rgba8())
+}
+
+fn save_png(image: &image::RgbaImage, path: &Path) -> Result<(), Failure> {
+    image.save_with_format(path, image::ImageFormat::Png).with_context(|| format!("writing {}", path.display()))?;
+    Ok(())
+}

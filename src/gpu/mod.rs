@@ -1,1 +1,14 @@
-//! (being written)
+//! The wgpu renderer that the browser and the server share. [`shader`] specialises the one
+//! WGSL source per scene, [`uniforms`] lays out its uniform blocks, [`renderer`] records a
+//! scene's render pass into any views; [`native`] adds the headless software adapter,
+//! offscreen targets and readback.
+
+pub mod renderer;
+pub mod shader;
+pub mod uniforms;
+
+#[cfg(not(target_arch = "wasm32"))]
+pub mod native;
+
+pub use renderer::{GpuError, RenderOptions, SceneRenderer};
+pub use shader::{LightSet, ShaderKey};

@@ -1,0 +1,240 @@
+//! The native, headless side: choosing the software adapter (lavapipe through Vulkan first,
+//! llvmpipe through GL as the fallback), an offscreen target, and readback to an RGBA8 image.
+//! One [`NativeRenderer`] keeps its device, pipelines, meshes and targets across renders.
+
+use super::renderer::{GpuError, RenderOptions, SceneRenderer, DEPTH_FORMAT};
+use crate::scene::Scene;
+use image::RgbaImage;
+use std::time::{Duration, Instant};
+
+/// Environment variable naming the adapter to use, like `--adapter`.
+pub const ADAPTER_ENV: &str = "SHADELAB_ADAPTER";
+pub const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
+
+struct Targets {
+    width: u32,
+    height: u32,
+    samples: u32,
+    color: wgpu::Texture,
+    /// The single-sample resolve target when `samples` > 1.
+    resolve: Option<wgpu::Texture>,
+    depth: wgpu::Texture,
+    readback: wgpu::Buffer,
+    padded_row: u32,
+}
+
+/// Wall-clock split of one render, for `--timings` and the server's headers.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct RenderTimings {
+    pub encode: Duration,
+    pub gpu_and_readback: Duration,
+}
+
+pub struct NativeRenderer {
+    device: wgpu::Device,
+    queue: wgpu::Queue,
+    info: wgpu::AdapterInfo,
+    scene_renderer: SceneRenderer,
+    targets: Option<Targets>,
+}
+
+/// A short human description of an adapter: "llvmpipe (LLVM 15.0.6) (Vulkan, Cpu)".
+pub fn describe(info: &wgpu::AdapterInfo) -> String {
+    format!("{} ({:?}, {:?})", info.name, info.backend, info.device_type)
+}
+
+fn matches(info: &wgpu::AdapterInfo, wanted: &str) -> bool {
+    let wanted = wanted.to_ascii_lowercase();
+    info.name.to_ascii_lowercase().contains(&wanted)
+        || format!("{:?}", info.backend).to_ascii_lowercase() == wanted
+        || format!("{:?}", info.device_type).to_ascii_lowercase() == wanted
+}
+
+/// Picks the adapter: the one `wanted` names (part of its name, a backend such as `vulkan` or
+/// `gl`, or a device type such as `cpu`), else the first software (Cpu) adapter, Vulkan before GL.
+pub async fn choose_adapter(wanted: Option<&str>) -> Result<wgpu::Adapter, GpuError> {
+    // Vulkan alone first: probing GL starts EGL, which is slow and noisy, and is only the
+    // fallback (or what `wanted` asks for).
+    let mut names = Vec::new();
+    for backends in [wgpu::Backends::VULKAN, wgpu::Backends::GL] {
+        let instance = wgpu::Instance::new(wgpu::InstanceDescriptor {
+            backends,
+            ..wgpu::InstanceDescriptor::new_without_display_handle()
+        });
+        let adapters = instance.enumerate_adapters(backends).await;
+        names.extend(adapters.iter().map(|a| describe(&a.get_info())));
+        let chosen = match wanted {
+            Some(w) => adapters.into_iter().find(|a| matches(&a.get_info(), w)),
+            None => adapters.into_iter().find(|a| a.get_info().device_type == wgpu::DeviceType::Cpu),
+        };
+        if let Some(adapter) = chosen {
+            return Ok(adapter);
+        }
+    }
+    let what = match wanted {
+        Some(w) => format!("no adapter matches {w:?}"),
+        None => "no software (Cpu) adapter; install mesa-vulkan-drivers for lavapipe, \
+                 or name another adapter with --adapter"
+            .to_string(),
+    };
+    Err(GpuError::NoAdapter(format!("{what}; available: [{}]", names.join(", "))))
+}
+
+impl NativeRenderer {
+    /// Opens the adapter named by `wanted`, else by `SHADELAB_ADAPTER`, else the software one.
+    pub fn new(wanted: Option<&str>) -> Result<Self, GpuError> {
+        let env = std::env::var(ADAPTER_ENV).ok().filter(|s| !s.is_empty());
+        let wanted = wanted.map(str::to_string).or(env);
+        pollster::block_on(Self::open(wanted.as_deref()))
+    }
+
+    async fn open(wanted: Option<&str>) -> Result<Self, GpuError> {
+        let adapter = choose_adapter(wanted).await?;
+        let info = adapter.get_info();
+        log::info!("adapter: {} driver {} {}", describe(&info), info.driver, info.driver_info);
+        let (device, queue) = adapter
+            .request_device(&wgpu::DeviceDescriptor {
+                label: Some("shadelab"),
+                required_features: wgpu::Features::empty(),
+                required_limits: wgpu::Limits::downlevel_webgl2_defaults()
+                    .using_resolution(adapter.limits()),
+                ..Default::default()
+            })
+            .await
+            .map_err(|e| GpuError::Device(e.to_string()))?;
+        let scene_renderer = SceneRenderer::new(&device, COLOR_FORMAT);
+        Ok(Self { device, queue, info, scene_renderer, targets: None })
+    }
+
+    pub fn adapter_info(&self) -> &wgpu::AdapterInfo {
+        &self.info
+    }
+
+    pub fn pipeline_count(&self) -> usize {
+        self.scene_renderer.pipeline_count()
+    }
+
+    pub fn render(&mut self, scene: &Scene) -> Result<RgbaImage, GpuError> {
+        self.render_with(scene, RenderOptions::default()).map(|(img, _)| img)
+    }
+
+    pub fn render_with(
+        &mut self,
+        scene: &Scene,
+        options: RenderOptions,
+    ) -> Result<(RgbaImage, RenderTimings), GpuError> {
+        let start = Instant::now();
+        let (w, h, samples) = (scene.image.width, scene.image.height, scene.render.msaa.max(1));
+        let stale = self
+            .targets
+            .as_ref()
+            .is_none_or(|t| (t.width, t.height, t.samples) != (w, h, samples));
+        if stale {
+            self.targets = Some(self.create_targets(w, h, samples));
+        }
+        let Some(t) = self.targets.as_ref() else {
+            return Err(GpuError::Wgpu("no render target".into()));
+        };
+        let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let mut encoder = self.device.create_command_encoder(&Default::default());
+        let color_view = t.color.create_view(&Default::default());
+        let resolve_view = t.resolve.as_ref().map(|r| r.create_view(&Default::default()));
+        let depth_view = t.depth.create_view(&Default::default());
+        self.scene_renderer.encode(
+            &self.device,
+            &self.queue,
+            &mut encoder,
+            &color_view,
+            resolve_view.as_ref(),
+            &depth_view,
+            scene,
+            options,
+        )?;
+        let source = t.resolve.as_ref().unwrap_or(&t.color);
+        encoder.copy_texture_to_buffer(
+            source.as_image_copy(),
+            wgpu::TexelCopyBufferInfo {
+                buffer: &t.readback,
+                layout: wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(t.padded_row),
+                    rows_per_image: Some(h),
+                },
+            },
+            wgpu::Extent3d { width: w, height: h, depth_or_array_layers: 1 },
+        );
+        self.queue.submit([encoder.finish()]);
+        if let Some(err) = pollster::block_on(scope.pop()) {
+            return Err(GpuError::Wgpu(err.to_string()));
+        }
+        let encoded = start.elapsed();
+        let image = self.read_back(w, h)?;
+        Ok((image, RenderTimings { encode: encoded, gpu_and_readback: start.elapsed() - encoded }))
+    }
+
+    fn create_targets(&self, width: u32, height: u32, samples: u32) -> Targets {
+        let size = wgpu::Extent3d { width, height, depth_or_array_layers: 1 };
+        let texture = |label, format, samples, usage| {
+            self.device.create_texture(&wgpu::TextureDescriptor {
+                label: Some(label),
+                size,
+                mip_level_count: 1,
+                sample_count: samples,
+                dimension: wgpu::TextureDimension::D2,
+                format,
+                usage,
+                view_formats: &[],
+            })
+        };
+        let attach = wgpu::TextureUsages::RENDER_ATTACHMENT;
+        let copy = attach | wgpu::TextureUsages::COPY_SRC;
+        let (color, resolve) = if samples > 1 {
+            let c = texture("shadelab color msaa", COLOR_FORMAT, samples, attach);
+            (c, Some(texture("shadelab resolve", COLOR_FORMAT, 1, copy)))
+        } else {
+            (texture("shadelab color", COLOR_FORMAT, 1, copy), None)
+        };
+        let depth = texture("shadelab depth", DEPTH_FORMAT, samples, attach);
+        // Buffer rows must be multiples of 256 bytes; the image rows are unpadded on readback.
+        let padded_row = (width * 4).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT)
+            * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+        let readback = self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("shadelab readback"),
+            size: padded_row as u64 * height as u64,
+            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+            mapped_at_creation: false,
+        });
+        Targets { width, height, samples, color, resolve, depth, readback, padded_row }
+    }
+
+    fn read_back(&self, width: u32, height: u32) -> Result<RgbaImage, GpuError> {
+        let Some(t) = self.targets.as_ref() else {
+            return Err(GpuError::Readback("no render target".into()));
+        };
+        let slice = t.readback.slice(..);
+        let (tx, rx) = std::sync::mpsc::channel();
+        slice.map_async(wgpu::MapMode::Read, move |r| {
+            let _ = tx.send(r);
+        });
+        self.device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map_err(|e| GpuError::Readback(e.to_string()))?;
+        rx.recv()
+            .map_err(|e| GpuError::Readback(e.to_string()))?
+            .map_err(|e| GpuError::Readback(e.to_string()))?;
+        let mut pixels = Vec::with_capacity((width * height * 4) as usize);
+        {
+            let data = slice.get_mapped_range().map_err(|e| GpuError::Readback(e.to_string()))?;
+            for row in data.chunks(t.padded_row as usize).take(height as usize) {
+                pixels.extend_from_slice(&row[..(width * 4) as usize]);
+            }
+        }
+        t.readback.unmap();
+        // The target is opaque; make alpha 255 explicit whatever the driver stored.
+        for px in pixels.chunks_exact_mut(4) {
+            px[3] = 255;
+        }
+        RgbaImage::from_raw(width, height, pixels)
+            .ok_or_else(|| GpuError::Readback("short readback".into()))
+    }
+}

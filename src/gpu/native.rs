@@ -10,8 +10,10 @@ use std::time::{Duration, Instant};
 /// Environment variable naming the adapter to use, like `--adapter`.
 pub const ADAPTER_ENV: &str = "SHADELAB_ADAPTER";
 pub const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
+const FLOAT_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Float;
 
 struct Targets {
+    format: wgpu::TextureFormat,
     width: u32,
     height: u32,
     samples: u32,
@@ -35,6 +37,8 @@ pub struct NativeRenderer {
     queue: wgpu::Queue,
     info: wgpu::AdapterInfo,
     scene_renderer: SceneRenderer,
+    /// The same renderer into an `Rgba32Float` target, for checking outputs for NaN/Inf.
+    float_renderer: Option<SceneRenderer>,
     targets: Option<Targets>,
 }
 
@@ -103,7 +107,7 @@ impl NativeRenderer {
             .await
             .map_err(|e| GpuError::Device(e.to_string()))?;
         let scene_renderer = SceneRenderer::new(&device, COLOR_FORMAT);
-        Ok(Self { device, queue, info, scene_renderer, targets: None })
+        Ok(Self { device, queue, info, scene_renderer, float_renderer: None, targets: None })
     }
 
     pub fn adapter_info(&self) -> &wgpu::AdapterInfo {
@@ -123,24 +127,62 @@ impl NativeRenderer {
         scene: &Scene,
         options: RenderOptions,
     ) -> Result<(RgbaImage, RenderTimings), GpuError> {
+        let (bytes, timings) = self.render_raw(scene, options, COLOR_FORMAT)?;
+        let (w, h) = (scene.image.width, scene.image.height);
+        let mut image = RgbaImage::from_raw(w, h, bytes)
+            .ok_or_else(|| GpuError::Readback("short readback".into()))?;
+        // The target is opaque; make alpha 255 explicit whatever the driver stored.
+        for px in image.pixels_mut() {
+            px.0[3] = 255;
+        }
+        Ok((image, timings))
+    }
+
+    /// Renders into an `Rgba32Float` target and returns its raw values (RGBA per pixel, row 0
+    /// at the top): the shader's output before 8-bit quantisation, so NaN or Inf would show.
+    /// Float targets cannot be multisampled everywhere, so this always renders one sample.
+    pub fn render_float(&mut self, scene: &Scene) -> Result<Vec<[f32; 4]>, GpuError> {
+        let mut single = scene.clone();
+        single.render.msaa = 1;
+        let (bytes, _) = self.render_raw(&single, RenderOptions::default(), FLOAT_FORMAT)?;
+        Ok(bytes
+            .chunks_exact(16)
+            .map(|p| {
+                let f = |i: usize| f32::from_le_bytes([p[i], p[i + 1], p[i + 2], p[i + 3]]);
+                [f(0), f(4), f(8), f(12)]
+            })
+            .collect())
+    }
+
+    fn render_raw(
+        &mut self,
+        scene: &Scene,
+        options: RenderOptions,
+        format: wgpu::TextureFormat,
+    ) -> Result<(Vec<u8>, RenderTimings), GpuError> {
         let start = Instant::now();
         let (w, h, samples) = (scene.image.width, scene.image.height, scene.render.msaa.max(1));
         let stale = self
             .targets
             .as_ref()
-            .is_none_or(|t| (t.width, t.height, t.samples) != (w, h, samples));
+            .is_none_or(|t| (t.width, t.height, t.samples, t.format) != (w, h, samples, format));
         if stale {
-            self.targets = Some(self.create_targets(w, h, samples));
+            self.targets = Some(self.create_targets(w, h, samples, format));
         }
         let Some(t) = self.targets.as_ref() else {
             return Err(GpuError::Wgpu("no render target".into()));
+        };
+        let renderer = if format == COLOR_FORMAT {
+            &mut self.scene_renderer
+        } else {
+            self.float_renderer.get_or_insert_with(|| SceneRenderer::new(&self.device, format))
         };
         let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
         let mut encoder = self.device.create_command_encoder(&Default::default());
         let color_view = t.color.create_view(&Default::default());
         let resolve_view = t.resolve.as_ref().map(|r| r.create_view(&Default::default()));
         let depth_view = t.depth.create_view(&Default::default());
-        self.scene_renderer.encode(
+        renderer.encode(
             &self.device,
             &self.queue,
             &mut encoder,
@@ -168,11 +210,17 @@ impl NativeRenderer {
             return Err(GpuError::Wgpu(err.to_string()));
         }
         let encoded = start.elapsed();
-        let image = self.read_back(w, h)?;
-        Ok((image, RenderTimings { encode: encoded, gpu_and_readback: start.elapsed() - encoded }))
+        let bytes = self.read_back()?;
+        Ok((bytes, RenderTimings { encode: encoded, gpu_and_readback: start.elapsed() - encoded }))
     }
 
-    fn create_targets(&self, width: u32, height: u32, samples: u32) -> Targets {
+    fn create_targets(
+        &self,
+        width: u32,
+        height: u32,
+        samples: u32,
+        format: wgpu::TextureFormat,
+    ) -> Targets {
         let size = wgpu::Extent3d { width, height, depth_or_array_layers: 1 };
         let texture = |label, format, samples, usage| {
             self.device.create_texture(&wgpu::TextureDescriptor {
@@ -189,14 +237,15 @@ impl NativeRenderer {
         let attach = wgpu::TextureUsages::RENDER_ATTACHMENT;
         let copy = attach | wgpu::TextureUsages::COPY_SRC;
         let (color, resolve) = if samples > 1 {
-            let c = texture("shadelab color msaa", COLOR_FORMAT, samples, attach);
-            (c, Some(texture("shadelab resolve", COLOR_FORMAT, 1, copy)))
+            let c = texture("shadelab color msaa", format, samples, attach);
+            (c, Some(texture("shadelab resolve", format, 1, copy)))
         } else {
-            (texture("shadelab color", COLOR_FORMAT, 1, copy), None)
+            (texture("shadelab color", format, 1, copy), None)
         };
         let depth = texture("shadelab depth", DEPTH_FORMAT, samples, attach);
         // Buffer rows must be multiples of 256 bytes; the image rows are unpadded on readback.
-        let padded_row = (width * 4).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT)
+        let bytes_per_pixel = format.block_copy_size(None).unwrap_or(4);
+        let padded_row = (width * bytes_per_pixel).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT)
             * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
         let readback = self.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("shadelab readback"),
@@ -204,10 +253,11 @@ impl NativeRenderer {
             usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
             mapped_at_creation: false,
         });
-        Targets { width, height, samples, color, resolve, depth, readback, padded_row }
+        Targets { format, width, height, samples, color, resolve, depth, readback, padded_row }
     }
 
-    fn read_back(&self, width: u32, height: u32) -> Result<RgbaImage, GpuError> {
+    /// The last render's rows, unpadded.
+    fn read_back(&self) -> Result<Vec<u8>, GpuError> {
         let Some(t) = self.targets.as_ref() else {
             return Err(GpuError::Readback("no render target".into()));
         };
@@ -222,19 +272,15 @@ impl NativeRenderer {
         rx.recv()
             .map_err(|e| GpuError::Readback(e.to_string()))?
             .map_err(|e| GpuError::Readback(e.to_string()))?;
-        let mut pixels = Vec::with_capacity((width * height * 4) as usize);
+        let row_bytes = (t.width * t.format.block_copy_size(None).unwrap_or(4)) as usize;
+        let mut pixels = Vec::with_capacity(row_bytes * t.height as usize);
         {
             let data = slice.get_mapped_range().map_err(|e| GpuError::Readback(e.to_string()))?;
-            for row in data.chunks(t.padded_row as usize).take(height as usize) {
-                pixels.extend_from_slice(&row[..(width * 4) as usize]);
+            for row in data.chunks(t.padded_row as usize).take(t.height as usize) {
+                pixels.extend_from_slice(&row[..row_bytes]);
             }
         }
         t.readback.unmap();
-        // The target is opaque; make alpha 255 explicit whatever the driver stored.
-        for px in pixels.chunks_exact_mut(4) {
-            px[3] = 255;
-        }
-        RgbaImage::from_raw(width, height, pixels)
-            .ok_or_else(|| GpuError::Readback("short readback".into()))
+        Ok(pixels)
     }
 }

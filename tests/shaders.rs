@@ -1,0 +1,102 @@
+//! Every WGSL file in `shaders/` parses and validates with naga, for every variant the
+//! specialiser can produce, and translates to GLSL ES 300 (the WebGL2 path) for both entry
+//! points. The uniform structs' naga layouts match the Rust structs the renderer uploads.
+
+use naga::back::glsl;
+use naga::valid::{Capabilities, ValidationFlags, Validator};
+use shadelab::gpu::shader::ShaderKey;
+use shadelab::gpu::uniforms::{FrameHeader, LightUniform, ObjectUniform};
+
+/// The shader files the specialiser knows how to instantiate. A file in `shaders/` that is not
+/// here has no variants and so is not validated: that fails below.
+const KNOWN_SHADERS: &[&str] = &["phong.wgsl"];
+
+fn validate(source: &str, what: &str) -> (naga::Module, naga::valid::ModuleInfo) {
+    let module = naga::front::wgsl::parse_str(source)
+        .unwrap_or_else(|e| panic!("{what}: {}", e.emit_to_string(source)));
+    let info = Validator::new(ValidationFlags::all(), Capabilities::empty())
+        .validate(&module)
+        .unwrap_or_else(|e| panic!("{what}: {}", e.emit_to_string(source)));
+    (module, info)
+}
+
+fn to_gles300(module: &naga::Module, info: &naga::valid::ModuleInfo, what: &str) {
+    for (stage, entry) in [(naga::ShaderStage::Vertex, "vs_main"), (naga::ShaderStage::Fragment, "fs_main")] {
+        let options = glsl::Options {
+            version: glsl::Version::Embedded { version: 300, is_webgl: true },
+            ..Default::default()
+        };
+        let pipeline = glsl::PipelineOptions {
+            shader_stage: stage,
+            entry_point: entry.to_string(),
+            multiview: None,
+        };
+        let mut out = String::new();
+        let mut writer = glsl::Writer::new(
+            &mut out,
+            module,
+            info,
+            &options,
+            &pipeline,
+            naga::proc::BoundsCheckPolicies::default(),
+        )
+        .unwrap_or_else(|e| panic!("{what} {entry}: GLSL ES 300 writer: {e}"));
+        writer.write().unwrap_or_else(|e| panic!("{what} {entry}: GLSL ES 300: {e}"));
+        assert!(out.starts_with("#version 300 es"), "{what} {entry}: {}", &out[..40.min(out.len())]);
+    }
+}
+
+#[test]
+fn shaders_folder_holds_exactly_the_known_shaders() {
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/shaders");
+    let mut found: Vec<String> = std::fs::read_dir(dir)
+        .expect("shaders/ exists")
+        .filter_map(|e| e.ok())
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with(".wgsl"))
+        .collect();
+    found.sort();
+    assert!(!found.is_empty(), "shaders/ holds no WGSL");
+    assert_eq!(found, KNOWN_SHADERS, "every shader file must have its variants validated here");
+}
+
+#[test]
+fn every_variant_validates_and_translates_to_gles300() {
+    let keys = ShaderKey::all();
+    assert!(keys.len() > 2000, "the specialiser's variants: {}", keys.len());
+    for key in keys {
+        let source = key.wgsl();
+        let what = format!("{key:?}");
+        let (module, info) = validate(&source, &what);
+        to_gles300(&module, &info, &what);
+    }
+}
+
+#[test]
+fn uniform_layouts_match_naga() {
+    let key = ShaderKey::all().into_iter().find(|k| k.light_count == 16).unwrap();
+    let (module, _) = validate(&key.wgsl(), "layout");
+    let mut layouter = naga::proc::Layouter::default();
+    layouter.update(module.to_ctx()).unwrap();
+    let size_of = |name: &str| {
+        let (handle, _) = module
+            .types
+            .iter()
+            .find(|(_, t)| t.name.as_deref() == Some(name))
+            .unwrap_or_else(|| panic!("no struct {name}"));
+        layouter[handle].size as usize
+    };
+    assert_eq!(size_of("Light"), std::mem::size_of::<LightUniform>());
+    assert_eq!(size_of("Object"), std::mem::size_of::<ObjectUniform>());
+    assert_eq!(size_of("Frame"), std::mem::size_of::<FrameHeader>() + 16 * std::mem::size_of::<LightUniform>());
+}
+
+/// A negative control for the validator itself: a broken variant must be refused.
+#[test]
+fn a_broken_shader_is_refused() {
+    let key = ShaderKey::all()[0];
+    let broken = key.wgsl().replace("fn power(", "fn power_(");
+    assert!(naga::front::wgsl::parse_str(&broken).is_err(), "an undefined function must not parse");
+    let no_header = shadelab::gpu::shader::PHONG_WGSL;
+    assert!(naga::front::wgsl::parse_str(no_header).is_err(), "the source needs its header");
+}

@@ -1,0 +1,105 @@
+//! `shadelab bench`: what a render costs. GPU renders on the software adapter, cold (a new
+//! process from start to PNG) and warm (device and pipelines reused), beside the f64
+//! reference, at 256², 512² and 1024² with 1, 4 and 16 lights; and the scene's specialised
+//! pipeline against the general sixteen-slot shader on the same scene.
+
+use crate::gpu::native::NativeRenderer;
+use crate::gpu::RenderOptions;
+use crate::scene::*;
+use std::path::Path;
+use std::time::{Duration, Instant};
+
+/// The benchmark scene: a fine sphere over a floor lit by `lights` point lights (unit total).
+pub fn scene(size: u32, lights: usize) -> Scene {
+    let lights = (0..lights)
+        .map(|i| {
+            let a = i as f64 / lights as f64 * std::f64::consts::TAU;
+            let c = 1.0 / lights as f64;
+            Light {
+                diffuse: [c; 3],
+                specular: [c; 3],
+                kind: LightKind::Point {
+                    position: [3.0 * a.cos(), 3.0, 3.0 * a.sin() + 1.0],
+                    attenuation: Attenuation::default(),
+                },
+            }
+        })
+        .collect();
+    Scene {
+        image: Image { width: size, height: size, background: [0.0; 3] },
+        camera: Camera { eye: [0.0, 2.0, 5.0], ..Camera::default() },
+        lights,
+        objects: vec![
+            Object {
+                mesh: Mesh::Sphere { radius: 1.0, segments: 256, rings: 128 },
+                material: MaterialRef::default(),
+                transform: Transform::default(),
+                shading: None,
+            },
+            Object {
+                mesh: Mesh::Plane { size: [8.0, 8.0], subdivisions: 1 },
+                material: MaterialRef::default(),
+                transform: Transform { translate: [0.0, -1.0, 0.0], ..Transform::default() },
+                shading: None,
+            },
+        ],
+        ..Scene::default()
+    }
+}
+
+fn median(mut v: Vec<Duration>) -> Duration {
+    v.sort();
+    v[v.len() / 2]
+}
+
+fn ms(d: Duration) -> String {
+    format!("{:.1}", d.as_secs_f64() * 1e3)
+}
+
+fn time<T>(runs: usize, mut f: impl FnMut() -> T) -> Duration {
+    median((0..runs).map(|_| { let s = Instant::now(); std::hint::black_box(f()); s.elapsed() }).collect())
+}
+
+/// Runs every measurement and returns a Markdown report. `exe` is the shadelab binary used
+/// for the cold (new process) timings.
+pub fn run(exe: &Path, runs: usize, adapter: Option<&str>) -> anyhow::Result<String> {
+    let tmp = std::env::temp_dir().join(format!("shadelab-bench-{}", std::process::id()));
+    std::fs::create_dir_all(&tmp)?;
+    let mut gpu = NativeRenderer::new(adapter)?;
+    let mut out = format!(
+        "adapter: {}; median of {runs} runs; scene: 256×128 sphere over a floor, N point lights\n\n\
+         | size | lights | GPU warm (ms) | GPU cold, process start to PNG (ms) | f64 reference (ms) |\n\
+         |---|---|---|---|---|\n",
+        crate::gpu::native::describe(gpu.adapter_info())
+    );
+    for size in [256u32, 512, 1024] {
+        for lights in [1usize, 4, 16] {
+            let s = scene(size, lights);
+            gpu.render(&s)?; // compile the variant, upload the meshes
+            let warm = time(runs, || gpu.render(&s));
+            let path = tmp.join(format!("{size}-{lights}.json"));
+            std::fs::write(&path, s.canonical_json())?;
+            let png = tmp.join("out.png");
+            let cold = time(runs.min(5), || {
+                std::process::Command::new(exe)
+                    .args(["render".as_ref(), path.as_os_str(), "-o".as_ref(), png.as_os_str()])
+                    .stderr(std::process::Stdio::null())
+                    .status()
+            });
+            let reference = time(runs.min(5), || crate::reference::render(&s));
+            out += &format!("| {size}² | {lights} | {} | {} | {} |\n", ms(warm), ms(cold), ms(reference));
+        }
+    }
+    out += "\n| scene | specialised pipeline (ms) | general 16-slot shader (ms) |\n|---|---|---|\n";
+    for lights in [1usize, 4] {
+        let s = scene(1024, lights);
+        let general = RenderOptions { general_shader: true };
+        gpu.render_with(&s, general)?;
+        gpu.render(&s)?;
+        let spec = time(runs, || gpu.render(&s));
+        let gen = time(runs, || gpu.render_with(&s, general));
+        out += &format!("| 1024², {lights} point light(s) | {} | {} |\n", ms(spec), ms(gen));
+    }
+    let _ = std::fs::remove_dir_all(&tmp);
+    Ok(out)
+}

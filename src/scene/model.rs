@@ -21,6 +21,29 @@ pub const MAX_SUBDIVISIONS: u32 = 2048;
 pub const MAX_TRIANGLES: u64 = 4_000_000;
 pub const MAX_SHININESS: f64 = 10_000.0;
 pub const MAX_NAME_CHARS: usize = 200;
+/// Named materials per scene.
+pub const MAX_MATERIALS: usize = 256;
+/// The user's WGSL source, in bytes (256 KiB).
+pub const MAX_SHADER_BYTES: usize = 256 * 1024;
+/// The base64 payload of a `data:` URI (texture or glTF), in encoded bytes (16 MiB).
+pub const MAX_DATA_URI_BYTES: usize = 16 * 1024 * 1024;
+/// An embedded PNG's width and height, read from its header during validation.
+pub const MAX_TEXTURE_SIDE: u32 = 8192;
+/// Length bounds of an uploaded asset id (`asset:` then base64url characters).
+pub const MIN_ASSET_ID_CHARS: usize = 8;
+pub const MAX_ASSET_ID_CHARS: usize = 64;
+
+/// The textures every renderer generates itself, named `builtin:NAME` in a scene.
+pub const BUILTIN_TEXTURES: &[&str] = &[
+    "checker",
+    "bricks",
+    "bricks-height",
+    "bricks-normal",
+    "environment",
+    "environment-sphere",
+];
+/// The glTF meshes that ship built in, named `builtin:NAME` (none yet).
+pub const BUILTIN_MESHES: &[&str] = &[];
 
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Scene {
@@ -80,7 +103,11 @@ pub struct Image {
 
 impl Default for Image {
     fn default() -> Self {
-        Self { width: 512, height: 512, background: [0.0, 0.0, 0.0] }
+        Self {
+            width: 512,
+            height: 512,
+            background: [0.0, 0.0, 0.0],
+        }
     }
 }
 
@@ -122,7 +149,10 @@ pub struct Light {
 pub enum LightKind {
     /// `direction` is the direction the light travels.
     Directional { direction: Vec3 },
-    Point { position: Vec3, attenuation: Attenuation },
+    Point {
+        position: Vec3,
+        attenuation: Attenuation,
+    },
     Spot {
         position: Vec3,
         direction: Vec3,
@@ -152,7 +182,11 @@ pub struct Attenuation {
 
 impl Default for Attenuation {
     fn default() -> Self {
-        Self { constant: 1.0, linear: 0.0, quadratic: 0.0 }
+        Self {
+            constant: 1.0,
+            linear: 0.0,
+            quadratic: 0.0,
+        }
     }
 }
 
@@ -197,6 +231,17 @@ pub struct Texture {
     pub mipmaps: bool,
 }
 
+impl Texture {
+    /// A texture with the default sampling (linear, with mipmaps).
+    pub fn new(src: impl Into<String>) -> Self {
+        Self {
+            src: src.into(),
+            filter: Filter::Linear,
+            mipmaps: true,
+        }
+    }
+}
+
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Filter {
@@ -230,13 +275,22 @@ impl Default for MaterialRef {
 #[serde(rename_all = "lowercase")]
 pub enum Mesh {
     /// UV sphere centred at the origin (defaults 1, 64, 32).
-    Sphere { radius: f64, segments: u32, rings: u32 },
+    Sphere {
+        radius: f64,
+        segments: u32,
+        rings: u32,
+    },
     /// XZ plane at y = 0 facing +Y, centred; `size` = [sx, sz].
     Plane { size: [f64; 2], subdivisions: u32 },
     /// Axis-aligned cube centred at the origin; `size` is the edge length.
     Cube { size: f64 },
     /// Torus around the Y axis: `major` radius of the ring, `minor` radius of the tube.
-    Torus { major: f64, minor: f64, segments: u32, rings: u32 },
+    Torus {
+        major: f64,
+        minor: f64,
+        segments: u32,
+        rings: u32,
+    },
     /// A glTF 2.0 asset, named like a texture.
     Gltf(String),
     /// An inline triangle mesh (a shadelab extension, for small test meshes).
@@ -262,18 +316,33 @@ impl TriangleMesh {
     }
 }
 
-pub const DEFAULT_SPHERE: Mesh = Mesh::Sphere { radius: 1.0, segments: 64, rings: 32 };
-pub const DEFAULT_PLANE: Mesh = Mesh::Plane { size: [2.0, 2.0], subdivisions: 1 };
+pub const DEFAULT_SPHERE: Mesh = Mesh::Sphere {
+    radius: 1.0,
+    segments: 64,
+    rings: 32,
+};
+pub const DEFAULT_PLANE: Mesh = Mesh::Plane {
+    size: [2.0, 2.0],
+    subdivisions: 1,
+};
 pub const DEFAULT_CUBE: Mesh = Mesh::Cube { size: 2.0 };
-pub const DEFAULT_TORUS: Mesh = Mesh::Torus { major: 1.0, minor: 0.25, segments: 64, rings: 32 };
+pub const DEFAULT_TORUS: Mesh = Mesh::Torus {
+    major: 1.0,
+    minor: 0.25,
+    segments: 64,
+    rings: 32,
+};
 
 impl Mesh {
     /// Triangles this mesh tessellates into on the GPU (glTF counted after import).
     pub fn triangle_count(&self) -> u64 {
         match self {
-            Mesh::Sphere { segments, rings, .. } | Mesh::Torus { segments, rings, .. } => {
-                2 * *segments as u64 * *rings as u64
+            Mesh::Sphere {
+                segments, rings, ..
             }
+            | Mesh::Torus {
+                segments, rings, ..
+            } => 2 * *segments as u64 * *rings as u64,
             Mesh::Plane { subdivisions, .. } => 2 * (*subdivisions as u64).pow(2),
             Mesh::Cube { .. } => 12,
             Mesh::Gltf(_) => 0,
@@ -292,7 +361,11 @@ pub struct Transform {
 
 impl Default for Transform {
     fn default() -> Self {
-        Self { translate: [0.0; 3], rotate_deg: [0.0; 3], scale: [1.0; 3] }
+        Self {
+            translate: [0.0; 3],
+            rotate_deg: [0.0; 3],
+            scale: [1.0; 3],
+        }
     }
 }
 

@@ -906,7 +906,7 @@ fn read_triangles(r: &mut Reader, v: &Value, path: &Path) -> Option<TriangleMesh
         ok.then_some(out)
     });
     if let (None, Some(n)) = (m.get("indices").filter(|v| !v.is_null()), count) {
-        if n % 3 != 0 {
+        if n >= 3 && n % 3 != 0 {
             r.error(
                 &path.key("positions"),
                 format!(

@@ -155,7 +155,7 @@ pub(crate) fn format_f64(x: f64) -> String {
             out.push_str(rest);
         }
         out.push('e');
-        out.push(if n - 1 >= 0 { '+' } else { '-' });
+        out.push(if n > 0 { '+' } else { '-' });
         out.push_str(&(n - 1).abs().to_string());
     }
     out
@@ -185,7 +185,7 @@ pub(crate) fn describe(v: &Value) -> String {
         Value::Number(n) => format_number(n),
         Value::String(s) => format!("the string {}", json_string(&truncate(s, SHORT))),
         Value::Array(items) => {
-            let compact = compact(v);
+            let compact = compact(v, 0);
             if compact.chars().count() <= SHORT {
                 compact
             } else {
@@ -196,11 +196,12 @@ pub(crate) fn describe(v: &Value) -> String {
     }
 }
 
-/// Compact JSON with `, ` between array items, for messages only.
-fn compact(v: &Value) -> String {
+/// Compact JSON with `, ` between array items, for messages only; nesting is cut short.
+fn compact(v: &Value, depth: usize) -> String {
     match v {
+        Value::Array(items) if depth >= 2 || items.len() > 16 => "[…]".into(),
         Value::Array(items) => {
-            let parts: Vec<String> = items.iter().map(compact).collect();
+            let parts: Vec<String> = items.iter().map(|item| compact(item, depth + 1)).collect();
             format!("[{}]", parts.join(", "))
         }
         Value::Object(_) => "{…}".into(),
@@ -221,10 +222,16 @@ pub(crate) fn truncate(s: &str, max_chars: usize) -> String {
 
 /// The known name nearest to a misspelt one, if it is near enough to be a plausible typo.
 pub(crate) fn nearest<'a>(word: &str, candidates: &[&'a str]) -> Option<&'a str> {
+    // Edit distance is quadratic: a megabyte-long key must not cost minutes. No typo is that long.
+    const LONGEST: usize = 64;
+    if word.len() > LONGEST {
+        return None;
+    }
     let word = word.to_lowercase();
     let limit = (word.chars().count() / 3).max(1);
     let by_edits = candidates
         .iter()
+        .filter(|c| c.len() <= LONGEST)
         .map(|c| (strsim::damerau_levenshtein(&word, c), *c))
         .min_by_key(|(d, _)| *d);
     if let Some((d, c)) = by_edits {
@@ -240,6 +247,7 @@ pub(crate) fn nearest<'a>(word: &str, candidates: &[&'a str]) -> Option<&'a str>
     }
     candidates
         .iter()
+        .filter(|c| c.len() <= LONGEST)
         .map(|c| (strsim::jaro_winkler(&word, c), *c))
         .filter(|(score, _)| *score >= 0.88)
         .max_by(|a, b| a.0.total_cmp(&b.0))

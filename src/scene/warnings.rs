@@ -20,6 +20,15 @@ pub fn warnings(scene: &Scene) -> Vec<SceneError> {
             "the scene has no lights: surfaces show only ambient light and reflections",
         );
     }
+    // f32 depth buffers resolve far/near ratios like this poorly: distant surfaces z-fight.
+    const DEPTH_RATIO: f64 = 1e6;
+    if scene.camera.far / scene.camera.near > DEPTH_RATIO {
+        warn(
+            "camera.near".into(),
+            "far / near exceeds 1e6: the GPU depth buffer cannot separate distant surfaces \
+             (raise near)",
+        );
+    }
     for (i, light) in scene.lights.iter().enumerate() {
         if let LightKind::Spot { cutoff_deg, .. } = light.kind {
             if cutoff_deg == 0.0 {
@@ -84,6 +93,14 @@ mod tests {
             r#"{"lights":[{"type":"point","position":[2,2,3]}],"objects":[{"mesh":{"sphere":{}}}]}"#,
         )?;
         assert_eq!(warnings(&s), vec![]);
+        Ok(())
+    }
+
+    #[test]
+    fn a_huge_depth_range_warns() -> Result<(), crate::scene::SceneErrors> {
+        let s = parse_scene(r#"{"camera":{"near":0.001,"far":10000}}"#)?;
+        let paths: Vec<String> = warnings(&s).into_iter().map(|w| w.path).collect();
+        assert_eq!(paths, ["camera.near"]);
         Ok(())
     }
 

@@ -1000,3 +1000,50 @@ fn error_count_is_capped_for_huge_broken_meshes() {
         errors[100]
     );
 }
+
+// ---- The reference's examples --------------------------------------------------------------
+
+/// Every ```json block in docs/scene-format.md is a valid scene (fragments use ```jsonc), and a
+/// block that is already canonical is exactly the canonical text of the block before it.
+#[test]
+fn every_example_in_the_docs_is_a_valid_scene() {
+    let doc = include_str!("../docs/scene-format.md");
+    let mut blocks = Vec::new();
+    let mut lines = doc.lines();
+    while let Some(line) = lines.next() {
+        if line.trim() == "```json" {
+            let body: Vec<&str> = lines.by_ref().take_while(|l| l.trim() != "```").collect();
+            blocks.push(body.join("\n"));
+        }
+    }
+    assert!(
+        blocks.len() >= 4,
+        "expected the docs' example scenes, found {}",
+        blocks.len()
+    );
+    let mut previous: Option<Scene> = None;
+    for block in &blocks {
+        let scene = parse(block);
+        assert!(
+            warnings(&scene).is_empty(),
+            "example warns: {:?}\n{block}",
+            warnings(&scene)
+        );
+        if block.starts_with(r#"{"ambient""#) {
+            let before = previous
+                .as_ref()
+                .expect("a canonical example follows its source");
+            assert_eq!(
+                block,
+                &before.canonical_json(),
+                "the documented canonical form is stale"
+            );
+            assert_eq!(before.content_id(), "Ysuyz0sOZ8hLVjB1");
+            assert!(
+                doc.contains("`Ysuyz0sOZ8hLVjB1`"),
+                "the documented id is stale"
+            );
+        }
+        previous = Some(scene);
+    }
+}

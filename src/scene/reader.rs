@@ -114,7 +114,7 @@ pub(crate) fn json_string(s: &str) -> String {
 /// A number the way canonical JSON and messages print it: ECMAScript's `Number.prototype
 /// .toString`, which is also what `JSON.stringify` writes, so a browser can reproduce canonical
 /// text. That is: the shortest digits that read back exactly; `-0` as `0`; integral values
-/// without a fraction (`1`, never `1.0`); positional notation for 1e-7 < |x| < 1e21, else
+/// without a fraction (`1`, never `1.0`); positional notation for 1e-6 <= |x| < 1e21, else
 /// `1.5e+300` / `1e-7`. Written out here rather than borrowed from a crate so that content ids
 /// cannot change with a dependency's formatting.
 pub(crate) fn format_f64(x: f64) -> String {
@@ -235,7 +235,8 @@ pub(crate) fn nearest<'a>(word: &str, candidates: &[&'a str]) -> Option<&'a str>
         .map(|c| (strsim::damerau_levenshtein(&word, c), *c))
         .min_by_key(|(d, _)| *d);
     if let Some((d, c)) = by_edits {
-        if d <= limit {
+        // `d < len`: a one-letter name is not a typo of every other one-letter name.
+        if d <= limit && d < word.chars().count() {
             return Some(c);
         }
     }
@@ -700,6 +701,8 @@ mod tests {
         assert_eq!(nearest("difuse", &keys), Some("diffuse"));
         assert_eq!(nearest("Colour", &keys), Some("color"));
         assert_eq!(nearest("zzz", &keys), None);
+        assert_eq!(nearest("b", &["a", "c"]), None);
+        assert_eq!(nearest("kx", &["ka", "kd"]), Some("ka"));
         assert_eq!(
             nearest("fov", &["eye", "fov_y_deg", "near"]),
             Some("fov_y_deg")

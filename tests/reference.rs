@@ -739,8 +739,9 @@ fn shading_method_does_not_change_the_ground_truth() {
 
 #[test]
 fn msaa_averages_encoded_samples() {
-    // A white (encoded 1.0) tilted quad on black: an edge pixel holds k of 4 samples, so it is
-    // k/4 of 255 — averaged after encoding. (A linear-space resolve would give 188 for k = 2.)
+    // A grey (linear 0.5, encoded 0.7354 → 188) tilted quad on black: an edge pixel holding k of
+    // its 4 samples is k/4 of the *encoded* grey: 47, 94, 141. Averaging linear values and then
+    // encoding would give 0.25 → 137 for k = 2; not encoding at all, 64.
     let mut quad = object(
         Mesh::Plane {
             size: [2.0, 2.0],
@@ -751,31 +752,44 @@ fn msaa_averages_encoded_samples() {
     // 7° off the axes: the rotated-grid samples project onto the edge normals almost evenly.
     quad.transform.rotate_deg = [90.0, 0.0, 7.0];
     let mut s = scene(64, vec![quad], vec![]);
-    s.ambient = [1.0; 3];
+    s.ambient = [0.5; 3];
     let single = reference::render(&s).unwrap();
     s.render.msaa = 4;
     let multi = reference::render(&s).unwrap();
-    let mut levels = [0usize; 5];
+    let grey = srgb_encode(0.5);
+    let level: [u8; 5] = std::array::from_fn(|k| to_unorm8(grey * k as f64 / 4.0));
+    assert_eq!(level, [0, 47, 94, 141, 188]);
+    let mut counts = [0usize; 5];
     for (a, b) in single.pixels().zip(multi.pixels()) {
-        // k/4 of 255 up to the rounding of an exact tie (2/4 → 127.5: srgb_encode(1.0) is
-        // 1 − 1 ulp in f64, so this reads 127; a GPU resolve may round a tie either way).
-        let v = f64::from(b.0[0]);
-        let k = (v / 63.75).round() as usize;
-        assert!(
-            (v - k as f64 * 63.75).abs() <= 0.5,
-            "msaa value {v} is not k/4"
-        );
-        levels[k] += 1;
+        let k = level.iter().position(|&v| v == b.0[0]);
+        let k = k.unwrap_or_else(|| panic!("msaa value {} is not k/4 of {grey}", b.0[0]));
+        counts[k] += 1;
         assert_eq!(b.0[3], 255);
-        if a.0[0] == 0 && b.0[0] == 255 || a.0[0] == 255 && b.0[0] == 0 {
-            panic!("a fully covered or empty pixel changed");
-        }
+        // The quad is convex: 4 covered samples enclose a covered centre, and vice versa.
+        assert!(
+            !(k == 4 && a.0[0] == 0) && !(k == 0 && a.0[0] == 188),
+            "{a:?} → {b:?}"
+        );
     }
     assert!(
-        levels[1] > 0 && levels[2] > 0 && levels[3] > 0,
-        "{levels:?}"
+        counts[1] > 0 && counts[2] > 0 && counts[3] > 0,
+        "{counts:?}"
     );
-    assert!(levels[0] > 1000 && levels[4] > 500, "{levels:?}");
+    assert!(counts[0] > 1000 && counts[4] > 500, "{counts:?}");
+}
+
+#[test]
+fn row_zero_is_the_top_and_x_grows_right() {
+    let mut up = object(sphere(0.4), Material::default());
+    up.transform.translate = [0.0, 1.2, 0.0];
+    let mut right = object(Mesh::Cube { size: 0.6 }, Material::default());
+    right.transform.translate = [1.2, 0.0, 0.0];
+    let img = linear(&scene(33, vec![up, right], vec![]));
+    // y = 1.2 at depth 5 is ndc 0.58 up, row (1 − 0.58)·16.5 ≈ 7; x = 1.2 is column 26.
+    assert_eq!(img.id_at(16, 7), Some(0));
+    assert_eq!(img.id_at(16, 33 - 1 - 7), None);
+    assert_eq!(img.id_at(26, 16), Some(1));
+    assert_eq!(img.id_at(33 - 1 - 26, 16), None);
 }
 
 #[test]

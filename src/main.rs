@@ -10,7 +10,11 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 #[derive(Parser)]
-#[command(name = "shadelab", version, about = "WebGPU shading playground: renders, ground truth, metrics")]
+#[command(
+    name = "shadelab",
+    version,
+    about = "WebGPU shading playground: renders, ground truth, metrics"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -60,13 +64,19 @@ struct Failure {
 
 impl Failure {
     fn bad_input(error: impl Into<anyhow::Error>) -> Self {
-        Self { code: 2, error: error.into() }
+        Self {
+            code: 2,
+            error: error.into(),
+        }
     }
 }
 
 impl<E: Into<anyhow::Error>> From<E> for Failure {
     fn from(error: E) -> Self {
-        Self { code: 1, error: error.into() }
+        Self {
+            code: 1,
+            error: error.into(),
+        }
     }
 }
 
@@ -84,12 +94,20 @@ fn main() -> ExitCode {
 
 fn run(command: Command) -> Result<(), Failure> {
     match command {
-        Command::Render { scene, output, adapter, general_shader } => {
+        Command::Render {
+            scene,
+            output,
+            adapter,
+            general_shader,
+        } => {
             let start = Instant::now();
             let scene = load_scene(&scene)?;
             let mut renderer = shadelab::gpu::native::NativeRenderer::new(adapter.as_deref())?;
             let opened = start.elapsed();
-            eprintln!("adapter: {}", shadelab::gpu::native::describe(renderer.adapter_info()));
+            eprintln!(
+                "adapter: {}",
+                shadelab::gpu::native::describe(renderer.adapter_info())
+            );
             let options = shadelab::gpu::RenderOptions { general_shader };
             let (image, timings) = renderer.render_with(&scene, options)?;
             save_png(&image, &output)?;
@@ -105,15 +123,30 @@ fn run(command: Command) -> Result<(), Failure> {
         Command::Reference { scene, output } => {
             let start = Instant::now();
             let scene = load_scene(&scene)?;
-            let image: image::RgbaImage = todo!("{scene:?}");
+            let image = shadelab::reference::render(&scene).map_err(Failure::bad_input)?;
             save_png(&image, &output)?;
             eprintln!("timings: reference {:.1} ms", ms(start.elapsed()));
             Ok(())
         }
-        Command::Compare { reference, test, diff, json } => {
+        Command::Compare {
+            reference,
+            test,
+            diff,
+            json,
+        } => {
             let a = load_png(&reference)?;
             let b = load_png(&test)?;
-            todo!("{a:?}{b:?}{diff:?}{json}")
+            let metrics = shadelab::metrics::compare(&a, &b).map_err(Failure::bad_input)?;
+            if let Some(path) = diff {
+                let heat = shadelab::metrics::diff_heatmap(&a, &b).map_err(Failure::bad_input)?;
+                save_png(&heat, &path)?;
+            }
+            if json {
+                println!("{}", serde_json::to_string(&metrics)?);
+            } else {
+                println!("{metrics}");
+            }
+            Ok(())
         }
     }
 }
@@ -126,17 +159,28 @@ fn ms(d: std::time::Duration) -> f64 {
 fn load_scene(source: &str) -> Result<Scene, Failure> {
     let text = if source == "-" {
         let mut s = String::new();
-        std::io::stdin().read_to_string(&mut s).map_err(|e| Failure::bad_input(anyhow::anyhow!("reading stdin: {e}")))?;
+        std::io::stdin()
+            .read_to_string(&mut s)
+            .map_err(|e| Failure::bad_input(anyhow::anyhow!("reading stdin: {e}")))?;
         s
     } else {
         std::fs::read_to_string(source)
             .map_err(|e| Failure::bad_input(anyhow::anyhow!("reading {source}: {e}")))?
     };
     let scene = scene::parse_scene(&text).map_err(|errors| {
-        let lines: Vec<String> =
-            errors.0.iter().map(|e| format!("  {}: {}", e.path, e.message)).collect();
-        Failure::bad_input(anyhow::anyhow!("invalid scene {source}:\n{}", lines.join("\n")))
+        let lines: Vec<String> = errors
+            .0
+            .iter()
+            .map(|e| format!("  {}: {}", e.path, e.message))
+            .collect();
+        Failure::bad_input(anyhow::anyhow!(
+            "invalid scene {source}:\n{}",
+            lines.join("\n")
+        ))
     })?;
+    for w in scene::warnings(&scene) {
+        eprintln!("warning: {}: {}", w.path, w.message);
+    }
     Ok(scene)
 }
 
@@ -147,6 +191,8 @@ fn load_png(path: &Path) -> Result<image::RgbaImage, Failure> {
 }
 
 fn save_png(image: &image::RgbaImage, path: &Path) -> Result<(), Failure> {
-    image.save_with_format(path, image::ImageFormat::Png).with_context(|| format!("writing {}", path.display()))?;
+    image
+        .save_with_format(path, image::ImageFormat::Png)
+        .with_context(|| format!("writing {}", path.display()))?;
     Ok(())
 }

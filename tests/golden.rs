@@ -34,7 +34,12 @@ fn output_dir() -> PathBuf {
     dir
 }
 
-fn save_failure(name: &str, what: &str, expected: &image::RgbaImage, actual: &image::RgbaImage) -> String {
+fn save_failure(
+    name: &str,
+    what: &str,
+    expected: &image::RgbaImage,
+    actual: &image::RgbaImage,
+) -> String {
     let dir = output_dir();
     let safe = name.replace('/', "-");
     let actual_path = dir.join(format!("{safe}-{what}-actual.png"));
@@ -81,14 +86,26 @@ fn check_golden(name: &str, actual: &image::RgbaImage) {
 
 /// GPU vs the f64 ground truth, over the pixels at least `mask_radius` away from any
 /// silhouette (the GPU draws tessellated meshes; the reference exact surfaces).
-fn check_reference(name: &str, scene: &Scene, actual: &image::RgbaImage, tol: &Tolerance, mask_radius: u32) -> Metrics {
-    let reference = shadelab::reference::render_linear(scene).unwrap_or_else(|e| panic!("{name}: {e}"));
+fn check_reference(
+    name: &str,
+    scene: &Scene,
+    actual: &image::RgbaImage,
+    tol: &Tolerance,
+    mask_radius: u32,
+) -> Metrics {
+    let reference =
+        shadelab::reference::render_linear(scene).unwrap_or_else(|e| panic!("{name}: {e}"));
     let expected = shadelab::reference::render(scene).unwrap_or_else(|e| panic!("{name}: {e}"));
     let (w, h) = (scene.image.width, scene.image.height);
     let mask = shadelab::reference::silhouette_mask(&reference.ids, w, h, mask_radius);
     let kept = mask.iter().filter(|&&m| m).count();
-    assert!(kept * 2 > mask.len(), "{name}: the mask keeps only {kept} of {} pixels", mask.len());
-    let m = metrics::compare_masked(&expected, actual, &mask).unwrap_or_else(|e| panic!("{name}: {e}"));
+    assert!(
+        kept * 2 > mask.len(),
+        "{name}: the mask keeps only {kept} of {} pixels",
+        mask.len()
+    );
+    let m =
+        metrics::compare_masked(&expected, actual, &mask).unwrap_or_else(|e| panic!("{name}: {e}"));
     if let Err(why) = metrics::within(&m, tol) {
         let saved = save_failure(name, "reference", &expected, actual);
         panic!("{name}: GPU vs f64 reference: {why}\n{m}\n{saved}");
@@ -110,7 +127,9 @@ fn tol(pct_over_1: f64, pct_over_2: f64, flip_mean: f64, mean_abs: f64) -> Toler
 
 fn run(name: &str, vs_reference: Tolerance, mask_radius: u32) -> Metrics {
     let scene = load(name);
-    let actual = gpu().render(&scene).unwrap_or_else(|e| panic!("{name}: {e}"));
+    let actual = gpu()
+        .render(&scene)
+        .unwrap_or_else(|e| panic!("{name}: {e}"));
     check_golden(name, &actual);
     check_reference(name, &scene, &actual, &vs_reference, mask_radius)
 }
@@ -126,42 +145,51 @@ fn point_phong_sphere() {
 }
 
 // Gouraud interpolates vertex colours over the default 64×32 sphere: the highlight is
-// smeared, so the error against the exact answer is real and large; bounded to say how large.
+// smeared across facets, so the error against the exact answer is real (measured: 1.4 % of
+// pixels over 1 unit, 0.9 % over 2, max 11, FLIP 0.0034); bounded at about twice that.
 #[test]
 fn directional_gouraud() {
-    run("directional-gouraud", tol(60.0, 40.0, 0.05, 2.0), 2);
+    run("directional-gouraud", tol(3.0, 2.0, 0.008, 0.15), 2);
 }
 
 // The plane is exact geometry on both sides; the cone's hard edge is a discontinuity where
 // f32 and f64 may decide a pixel differently: a one-pixel line of the edge.
 #[test]
 fn spot_cone_edge() {
-    run("spot-cone-edge", tol(1.5, 1.5, 0.01, 0.3), 1);
+    run("spot-cone-edge", tol(0.5, 0.5, 0.005, 0.1), 1);
 }
 
+// cos^20 falloff and quadratic attenuation over a plane and a fine sphere: smooth, so
+// rounding only.
 #[test]
 fn spot_exponent_attenuation() {
     run("spot-exponent-attenuation", tol(0.5, 0.2, 0.005, 0.2), 2);
 }
 
 // Flat shading against exact normals: the cube is exact (its faces are flat), the 24×12
-// torus is visibly faceted: a large, stated error.
+// torus is visibly faceted: a large, stated error (measured: 5.9 % of pixels over 1 unit,
+// 5.4 % over 2, FLIP 0.015, all on the torus); bounded at under twice that.
 #[test]
 fn flat_cube_torus() {
-    run("flat-cube-torus", tol(50.0, 40.0, 0.1, 4.0), 2);
+    run("flat-cube-torus", tol(10.0, 9.0, 0.03, 1.0), 2);
 }
 
+// Smooth shading on a fine sphere: rounding only.
 #[test]
 fn blinn_attenuation() {
     run("blinn-attenuation", tol(0.1, 0.05, 0.002, 0.2), 2);
 }
 
-// Ambient only: a constant colour per object, so only the torus's silhouette differs.
+// Ambient only: a constant colour per object, so only the torus's silhouette differs, and
+// FLIP's spatial filter carries that difference a few pixels into the kept area
+// (measured 0.0016).
 #[test]
 fn ambient_only() {
-    run("ambient-only", tol(0.0, 0.0, 0.001, 0.01), 2);
+    run("ambient-only", tol(0.0, 0.0, 0.004, 0.01), 2);
 }
 
+// α = 0: the specular is a step at n·l = 0 (full where lit, none past the terminator),
+// so a pixel on the terminator may land on either side in f32.
 #[test]
 fn shininess_0() {
     run("shininess-0", tol(0.1, 0.05, 0.002, 0.2), 2);
@@ -174,39 +202,48 @@ fn shininess_10000() {
     run("shininess-10000", tol(0.5, 0.3, 0.005, 0.2), 2);
 }
 
+// Rounding only; linear output quantises more coarsely in the darks than sRGB does.
 #[test]
 fn linear_encoding() {
     run("linear-encoding", tol(0.1, 0.05, 0.002, 0.2), 2);
 }
 
-// Sixteen lights with three hard spot edges: several one-pixel edge lines.
+// Sixteen lights with hard spot edges: rounding, and a spot edge pixel may flip
+// (measured 0.02 % over 1 unit, none over 2).
 #[test]
 fn sixteen_lights() {
-    run("sixteen-lights", tol(3.0, 2.0, 0.01, 0.3), 2);
+    run("sixteen-lights", tol(0.2, 0.1, 0.002, 0.05), 2);
 }
 
+// Planes are exact geometry: the culled one must be absent in both, the flipped one equal.
 #[test]
 fn double_sided_plane() {
     run("double-sided-plane", tol(0.1, 0.05, 0.002, 0.2), 2);
 }
 
 // 4× MSAA: the reference averages the same four sample positions, so even the cube's
-// anti-aliased edges agree up to rounding.
+// anti-aliased edges agree up to rounding (measured: one pixel of 24900 over 2 units).
 #[test]
 fn msaa4_cube() {
-    run("msaa4-cube", tol(2.0, 1.0, 0.01, 0.3), 1);
+    run("msaa4-cube", tol(0.2, 0.2, 0.002, 0.05), 1);
 }
 
 /// Singular scenes: the float target must hold no NaN or Inf, and the 8-bit image must look
 /// like what the scene says (checked per scene below).
 fn singular(name: &str) -> (Scene, Vec<[f32; 4]>, image::RgbaImage) {
     let scene = load(&format!("singular/{name}"));
-    let float = gpu().render_float(&scene).unwrap_or_else(|e| panic!("{name}: {e}"));
-    let bad = float.iter().filter(|p| p.iter().any(|c| !c.is_finite())).count();
+    let float = gpu()
+        .render_float(&scene)
+        .unwrap_or_else(|e| panic!("{name}: {e}"));
+    let bad = float
+        .iter()
+        .filter(|p| p.iter().any(|c| !c.is_finite()))
+        .count();
     assert_eq!(bad, 0, "{name}: {bad} NaN/Inf pixels on the GPU");
     let image = gpu().render(&scene).unwrap();
     check_golden(&format!("singular/{name}"), &image);
-    let linear = shadelab::reference::render_linear(&scene).unwrap_or_else(|e| panic!("{name}: {e}"));
+    let linear =
+        shadelab::reference::render_linear(&scene).unwrap_or_else(|e| panic!("{name}: {e}"));
     assert!(
         linear.rgb.iter().all(|p| p.iter().all(|c| c.is_finite())),
         "{name}: NaN/Inf in the reference"
@@ -223,16 +260,29 @@ fn pixel(img: &image::RgbaImage, x: u32, y: u32) -> [u8; 3] {
 fn singular_light_on_surface() {
     // The light touches the sphere at the image centre: f_att → 1/(1e-6 guard), saturated.
     let (_, _, img) = singular("light-on-surface");
-    assert_eq!(pixel(&img, 64, 64), [255, 255, 255], "the touching point saturates");
-    assert!(pixel(&img, 64, 20).iter().all(|&c| c < 255), "far from the light it is not white");
+    assert_eq!(
+        pixel(&img, 64, 64),
+        [255, 255, 255],
+        "the touching point saturates"
+    );
+    assert!(
+        pixel(&img, 64, 20).iter().all(|&c| c < 255),
+        "far from the light it is not white"
+    );
 }
 
 #[test]
 fn singular_zero_scale() {
     // A flattened sphere is a disc seen edge-on and a zero cube is nothing: the background.
     let (_, float, _) = singular("zero-scale");
-    let lit = float.iter().filter(|p| p[0] > 0.0 || p[1] > 0.0 || p[2] > 0.0).count();
-    assert!(lit < float.len() / 50, "{lit} pixels drawn from a zero-volume scene");
+    let lit = float
+        .iter()
+        .filter(|p| p[0] > 0.0 || p[1] > 0.0 || p[2] > 0.0)
+        .count();
+    assert!(
+        lit < float.len() / 50,
+        "{lit} pixels drawn from a zero-volume scene"
+    );
 }
 
 #[test]
@@ -240,7 +290,11 @@ fn singular_degenerate_triangles() {
     let (_, _, img) = singular("degenerate-triangles");
     // The good triangle is lit; the zero-normal triangles fall back to the face normal
     // (phong) or the view vector (gouraud), so they are lit too, not black.
-    for (x, y, what) in [(40, 100, "the good triangle"), (30, 40, "zero normals, phong"), (80, 45, "zero normals, gouraud")] {
+    for (x, y, what) in [
+        (85, 90, "the good triangle"),
+        (40, 88, "zero normals, phong"),
+        (79, 49, "zero normals, gouraud"),
+    ] {
         let p = pixel(&img, x, y);
         assert!(p.iter().any(|&c| c > 40), "{what} at ({x},{y}) is {p:?}");
     }
@@ -249,7 +303,10 @@ fn singular_degenerate_triangles() {
 #[test]
 fn singular_shininess_10000_grazing() {
     let (_, _, img) = singular("shininess-10000-grazing");
-    assert!(pixel(&img, 64, 64).iter().all(|&c| c > 200), "the highlight at the centre");
+    assert!(
+        pixel(&img, 64, 64).iter().all(|&c| c > 200),
+        "the highlight at the centre"
+    );
 }
 
 /// Negative control for the whole harness: a render of a *different* scene must fail the
@@ -264,6 +321,12 @@ fn negative_control_wrong_image_fails() {
     let actual = gpu().render(&wrong).unwrap();
     let expected = shadelab::reference::render(&scene).unwrap();
     let m = metrics::compare(&expected, &actual).unwrap();
-    assert!(metrics::within(&m, &tol(0.1, 0.0, 0.002, 0.2)).is_err(), "a 10 % dimmer light passed: {m:?}");
-    assert!(metrics::within(&m, &GOLDEN).is_err(), "a 10 % dimmer light passed the golden bound: {m:?}");
+    assert!(
+        metrics::within(&m, &tol(0.1, 0.0, 0.002, 0.2)).is_err(),
+        "a 10 % dimmer light passed: {m:?}"
+    );
+    assert!(
+        metrics::within(&m, &GOLDEN).is_err(),
+        "a 10 % dimmer light passed the golden bound: {m:?}"
+    );
 }

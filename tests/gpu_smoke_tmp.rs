@@ -2,8 +2,20 @@ use shadelab::scene::*;
 #[test]
 fn smoke() {
     let scene = Scene {
-        lights: vec![Light { diffuse: [1.0;3], specular: [1.0;3], kind: LightKind::Point { position: [2.0,2.0,3.0], attenuation: Attenuation::default() } }],
-        objects: vec![Object { mesh: DEFAULT_SPHERE, material: MaterialRef::default(), transform: Transform::default(), shading: None }],
+        lights: vec![Light {
+            diffuse: [1.0; 3],
+            specular: [1.0; 3],
+            kind: LightKind::Point {
+                position: [2.0, 2.0, 3.0],
+                attenuation: Attenuation::default(),
+            },
+        }],
+        objects: vec![Object {
+            mesh: DEFAULT_SPHERE,
+            material: MaterialRef::default(),
+            transform: Transform::default(),
+            shading: None,
+        }],
         ..Default::default()
     };
     let mut r = shadelab::gpu::native::NativeRenderer::new(None).unwrap();

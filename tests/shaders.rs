@@ -21,9 +21,15 @@ fn validate(source: &str, what: &str) -> (naga::Module, naga::valid::ModuleInfo)
 }
 
 fn to_gles300(module: &naga::Module, info: &naga::valid::ModuleInfo, what: &str) {
-    for (stage, entry) in [(naga::ShaderStage::Vertex, "vs_main"), (naga::ShaderStage::Fragment, "fs_main")] {
+    for (stage, entry) in [
+        (naga::ShaderStage::Vertex, "vs_main"),
+        (naga::ShaderStage::Fragment, "fs_main"),
+    ] {
         let options = glsl::Options {
-            version: glsl::Version::Embedded { version: 300, is_webgl: true },
+            version: glsl::Version::Embedded {
+                version: 300,
+                is_webgl: true,
+            },
             ..Default::default()
         };
         let pipeline = glsl::PipelineOptions {
@@ -41,8 +47,14 @@ fn to_gles300(module: &naga::Module, info: &naga::valid::ModuleInfo, what: &str)
             naga::proc::BoundsCheckPolicies::default(),
         )
         .unwrap_or_else(|e| panic!("{what} {entry}: GLSL ES 300 writer: {e}"));
-        writer.write().unwrap_or_else(|e| panic!("{what} {entry}: GLSL ES 300: {e}"));
-        assert!(out.starts_with("#version 300 es"), "{what} {entry}: {}", &out[..40.min(out.len())]);
+        writer
+            .write()
+            .unwrap_or_else(|e| panic!("{what} {entry}: GLSL ES 300: {e}"));
+        assert!(
+            out.starts_with("#version 300 es"),
+            "{what} {entry}: {}",
+            &out[..40.min(out.len())]
+        );
     }
 }
 
@@ -57,13 +69,20 @@ fn shaders_folder_holds_exactly_the_known_shaders() {
         .collect();
     found.sort();
     assert!(!found.is_empty(), "shaders/ holds no WGSL");
-    assert_eq!(found, KNOWN_SHADERS, "every shader file must have its variants validated here");
+    assert_eq!(
+        found, KNOWN_SHADERS,
+        "every shader file must have its variants validated here"
+    );
 }
 
 #[test]
 fn every_variant_validates_and_translates_to_gles300() {
     let keys = ShaderKey::all();
-    assert!(keys.len() > 2000, "the specialiser's variants: {}", keys.len());
+    assert!(
+        keys.len() > 2000,
+        "the specialiser's variants: {}",
+        keys.len()
+    );
     for key in keys {
         let source = key.wgsl();
         let what = format!("{key:?}");
@@ -74,7 +93,10 @@ fn every_variant_validates_and_translates_to_gles300() {
 
 #[test]
 fn uniform_layouts_match_naga() {
-    let key = ShaderKey::all().into_iter().find(|k| k.light_count == 16).unwrap();
+    let key = ShaderKey::all()
+        .into_iter()
+        .find(|k| k.light_count == 16)
+        .unwrap();
     let (module, _) = validate(&key.wgsl(), "layout");
     let mut layouter = naga::proc::Layouter::default();
     layouter.update(module.to_ctx()).unwrap();
@@ -88,7 +110,10 @@ fn uniform_layouts_match_naga() {
     };
     assert_eq!(size_of("Light"), std::mem::size_of::<LightUniform>());
     assert_eq!(size_of("Object"), std::mem::size_of::<ObjectUniform>());
-    assert_eq!(size_of("Frame"), std::mem::size_of::<FrameHeader>() + 16 * std::mem::size_of::<LightUniform>());
+    assert_eq!(
+        size_of("Frame"),
+        std::mem::size_of::<FrameHeader>() + 16 * std::mem::size_of::<LightUniform>()
+    );
 }
 
 /// A negative control for the validator itself: a broken variant must be refused.
@@ -96,7 +121,13 @@ fn uniform_layouts_match_naga() {
 fn a_broken_shader_is_refused() {
     let key = ShaderKey::all()[0];
     let broken = key.wgsl().replace("fn power(", "fn power_(");
-    assert!(naga::front::wgsl::parse_str(&broken).is_err(), "an undefined function must not parse");
+    assert!(
+        naga::front::wgsl::parse_str(&broken).is_err(),
+        "an undefined function must not parse"
+    );
     let no_header = shadelab::gpu::shader::PHONG_WGSL;
-    assert!(naga::front::wgsl::parse_str(no_header).is_err(), "the source needs its header");
+    assert!(
+        naga::front::wgsl::parse_str(no_header).is_err(),
+        "the source needs its header"
+    );
 }

@@ -69,7 +69,9 @@ pub async fn choose_adapter(wanted: Option<&str>) -> Result<wgpu::Adapter, GpuEr
         names.extend(adapters.iter().map(|a| describe(&a.get_info())));
         let chosen = match wanted {
             Some(w) => adapters.into_iter().find(|a| matches(&a.get_info(), w)),
-            None => adapters.into_iter().find(|a| a.get_info().device_type == wgpu::DeviceType::Cpu),
+            None => adapters
+                .into_iter()
+                .find(|a| a.get_info().device_type == wgpu::DeviceType::Cpu),
         };
         if let Some(adapter) = chosen {
             return Ok(adapter);
@@ -81,7 +83,10 @@ pub async fn choose_adapter(wanted: Option<&str>) -> Result<wgpu::Adapter, GpuEr
                  or name another adapter with --adapter"
             .to_string(),
     };
-    Err(GpuError::NoAdapter(format!("{what}; available: [{}]", names.join(", "))))
+    Err(GpuError::NoAdapter(format!(
+        "{what}; available: [{}]",
+        names.join(", ")
+    )))
 }
 
 impl NativeRenderer {
@@ -95,7 +100,12 @@ impl NativeRenderer {
     async fn open(wanted: Option<&str>) -> Result<Self, GpuError> {
         let adapter = choose_adapter(wanted).await?;
         let info = adapter.get_info();
-        log::info!("adapter: {} driver {} {}", describe(&info), info.driver, info.driver_info);
+        log::info!(
+            "adapter: {} driver {} {}",
+            describe(&info),
+            info.driver,
+            info.driver_info
+        );
         let (device, queue) = adapter
             .request_device(&wgpu::DeviceDescriptor {
                 label: Some("shadelab"),
@@ -107,7 +117,14 @@ impl NativeRenderer {
             .await
             .map_err(|e| GpuError::Device(e.to_string()))?;
         let scene_renderer = SceneRenderer::new(&device, COLOR_FORMAT);
-        Ok(Self { device, queue, info, scene_renderer, float_renderer: None, targets: None })
+        Ok(Self {
+            device,
+            queue,
+            info,
+            scene_renderer,
+            float_renderer: None,
+            targets: None,
+        })
     }
 
     pub fn adapter_info(&self) -> &wgpu::AdapterInfo {
@@ -119,7 +136,8 @@ impl NativeRenderer {
     }
 
     pub fn render(&mut self, scene: &Scene) -> Result<RgbaImage, GpuError> {
-        self.render_with(scene, RenderOptions::default()).map(|(img, _)| img)
+        self.render_with(scene, RenderOptions::default())
+            .map(|(img, _)| img)
     }
 
     pub fn render_with(
@@ -161,7 +179,11 @@ impl NativeRenderer {
         format: wgpu::TextureFormat,
     ) -> Result<(Vec<u8>, RenderTimings), GpuError> {
         let start = Instant::now();
-        let (w, h, samples) = (scene.image.width, scene.image.height, scene.render.msaa.max(1));
+        let (w, h, samples) = (
+            scene.image.width,
+            scene.image.height,
+            scene.render.msaa.max(1),
+        );
         let stale = self
             .targets
             .as_ref()
@@ -175,12 +197,16 @@ impl NativeRenderer {
         let renderer = if format == COLOR_FORMAT {
             &mut self.scene_renderer
         } else {
-            self.float_renderer.get_or_insert_with(|| SceneRenderer::new(&self.device, format))
+            self.float_renderer
+                .get_or_insert_with(|| SceneRenderer::new(&self.device, format))
         };
         let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
         let mut encoder = self.device.create_command_encoder(&Default::default());
         let color_view = t.color.create_view(&Default::default());
-        let resolve_view = t.resolve.as_ref().map(|r| r.create_view(&Default::default()));
+        let resolve_view = t
+            .resolve
+            .as_ref()
+            .map(|r| r.create_view(&Default::default()));
         let depth_view = t.depth.create_view(&Default::default());
         renderer.encode(
             &self.device,
@@ -203,7 +229,11 @@ impl NativeRenderer {
                     rows_per_image: Some(h),
                 },
             },
-            wgpu::Extent3d { width: w, height: h, depth_or_array_layers: 1 },
+            wgpu::Extent3d {
+                width: w,
+                height: h,
+                depth_or_array_layers: 1,
+            },
         );
         self.queue.submit([encoder.finish()]);
         if let Some(err) = pollster::block_on(scope.pop()) {
@@ -211,7 +241,13 @@ impl NativeRenderer {
         }
         let encoded = start.elapsed();
         let bytes = self.read_back()?;
-        Ok((bytes, RenderTimings { encode: encoded, gpu_and_readback: start.elapsed() - encoded }))
+        Ok((
+            bytes,
+            RenderTimings {
+                encode: encoded,
+                gpu_and_readback: start.elapsed() - encoded,
+            },
+        ))
     }
 
     fn create_targets(
@@ -221,7 +257,11 @@ impl NativeRenderer {
         samples: u32,
         format: wgpu::TextureFormat,
     ) -> Targets {
-        let size = wgpu::Extent3d { width, height, depth_or_array_layers: 1 };
+        let size = wgpu::Extent3d {
+            width,
+            height,
+            depth_or_array_layers: 1,
+        };
         let texture = |label, format, samples, usage| {
             self.device.create_texture(&wgpu::TextureDescriptor {
                 label: Some(label),
@@ -253,7 +293,17 @@ impl NativeRenderer {
             usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
             mapped_at_creation: false,
         });
-        Targets { format, width, height, samples, color, resolve, depth, readback, padded_row }
+        Targets {
+            format,
+            width,
+            height,
+            samples,
+            color,
+            resolve,
+            depth,
+            readback,
+            padded_row,
+        }
     }
 
     /// The last render's rows, unpadded.
@@ -275,7 +325,9 @@ impl NativeRenderer {
         let row_bytes = (t.width * t.format.block_copy_size(None).unwrap_or(4)) as usize;
         let mut pixels = Vec::with_capacity(row_bytes * t.height as usize);
         {
-            let data = slice.get_mapped_range().map_err(|e| GpuError::Readback(e.to_string()))?;
+            let data = slice
+                .get_mapped_range()
+                .map_err(|e| GpuError::Readback(e.to_string()))?;
             for row in data.chunks(t.padded_row as usize).take(t.height as usize) {
                 pixels.extend_from_slice(&row[..row_bytes]);
             }

@@ -104,7 +104,10 @@ impl SceneRenderer {
         let frame_bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("shadelab frame"),
             layout: &frame_layout,
-            entries: &[wgpu::BindGroupEntry { binding: 0, resource: frame_buffer.as_entire_binding() }],
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: frame_buffer.as_entire_binding(),
+            }],
         });
         let align = device.limits().min_uniform_buffer_offset_alignment as u64;
         let object_stride = object_size.div_ceil(align) * align;
@@ -187,7 +190,11 @@ impl SceneRenderer {
             primitive: wgpu::PrimitiveState {
                 topology: wgpu::PrimitiveTopology::TriangleList,
                 front_face: wgpu::FrontFace::Ccw,
-                cull_mode: if key.double_sided { None } else { Some(wgpu::Face::Back) },
+                cull_mode: if key.double_sided {
+                    None
+                } else {
+                    Some(wgpu::Face::Back)
+                },
                 ..Default::default()
             },
             depth_stencil: Some(wgpu::DepthStencilState {
@@ -197,7 +204,10 @@ impl SceneRenderer {
                 stencil: Default::default(),
                 bias: Default::default(),
             }),
-            multisample: wgpu::MultisampleState { count: samples, ..Default::default() },
+            multisample: wgpu::MultisampleState {
+                count: samples,
+                ..Default::default()
+            },
             fragment: Some(wgpu::FragmentState {
                 module: &module,
                 entry_point: Some("fs_main"),
@@ -214,7 +224,11 @@ impl SceneRenderer {
         self.pipelines.insert((key, samples), pipeline);
     }
 
-    fn mesh(&mut self, device: &wgpu::Device, mesh: &crate::scene::Mesh) -> Result<String, GpuError> {
+    fn mesh(
+        &mut self,
+        device: &wgpu::Device,
+        mesh: &crate::scene::Mesh,
+    ) -> Result<String, GpuError> {
         let cache_key = serde_json::to_string(mesh).unwrap_or_default();
         if self.meshes.contains_key(&cache_key) {
             return Ok(cache_key);
@@ -276,13 +290,18 @@ impl SceneRenderer {
         options: RenderOptions,
     ) -> Result<(), GpuError> {
         let samples = scene.render.msaa.max(1);
-        let lights = if options.general_shader { LightSet::general() } else { LightSet::of(scene) };
+        let lights = if options.general_shader {
+            LightSet::general()
+        } else {
+            LightSet::of(scene)
+        };
         queue.write_buffer(&self.frame_buffer, 0, &uniforms::frame_bytes(scene, lights));
 
         let needed = scene.objects.len().max(1) as u64;
         if needed > self.object_capacity {
             let capacity = needed.next_power_of_two();
-            let (b, g) = Self::object_storage(device, &self.object_layout, self.object_stride, capacity);
+            let (b, g) =
+                Self::object_storage(device, &self.object_layout, self.object_stride, capacity);
             self.object_buffer = b;
             self.object_bind_group = g;
             self.object_capacity = capacity;
@@ -295,7 +314,12 @@ impl SceneRenderer {
             let offset = i as u64 * self.object_stride;
             object_bytes[offset as usize..offset as usize + std::mem::size_of::<ObjectUniform>()]
                 .copy_from_slice(bytemuck::bytes_of(&u));
-            let key = ShaderKey::new(lights, scene, scene.shading_of(object), material.double_sided);
+            let key = ShaderKey::new(
+                lights,
+                scene,
+                scene.shading_of(object),
+                material.double_sided,
+            );
             self.pipeline(device, key, samples);
             let mesh = self.mesh(device, &object.mesh)?;
             draws.push((key, mesh, offset as u32));
@@ -327,7 +351,8 @@ impl SceneRenderer {
         });
         pass.set_bind_group(0, &self.frame_bind_group, &[]);
         for (key, mesh, offset) in &draws {
-            let (Some(pipeline), Some(mesh)) = (self.pipelines.get(&(*key, samples)), self.meshes.get(mesh))
+            let (Some(pipeline), Some(mesh)) =
+                (self.pipelines.get(&(*key, samples)), self.meshes.get(mesh))
             else {
                 continue;
             };

@@ -46,7 +46,12 @@ impl LightSet {
     /// The unspecialised shader: sixteen slots, every light type compiled in. Used only to
     /// measure what specialisation buys.
     pub fn general() -> Self {
-        Self { count: MAX_LIGHTS as u8, has_directional: true, has_point: true, has_spot: true }
+        Self {
+            count: MAX_LIGHTS as u8,
+            has_directional: true,
+            has_point: true,
+            has_spot: true,
+        }
     }
 
     /// Whether this set can draw the lights of `kind` (for the general shader's padding).

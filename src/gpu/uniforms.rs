@@ -92,15 +92,38 @@ fn light_uniform(light: &crate::scene::Light) -> LightUniform {
             u.position = [0.0, 0.0, 0.0, LIGHT_DIRECTIONAL];
             u.direction = v3(unit(*direction), 0.0);
         }
-        LightKind::Point { position, attenuation } => {
+        LightKind::Point {
+            position,
+            attenuation,
+        } => {
             u.position = v3(*position, LIGHT_POINT);
-            u.attenuation = v3([attenuation.constant, attenuation.linear, attenuation.quadratic], 0.0);
+            u.attenuation = v3(
+                [
+                    attenuation.constant,
+                    attenuation.linear,
+                    attenuation.quadratic,
+                ],
+                0.0,
+            );
         }
-        LightKind::Spot { position, direction, cutoff_deg, exponent, attenuation } => {
+        LightKind::Spot {
+            position,
+            direction,
+            cutoff_deg,
+            exponent,
+            attenuation,
+        } => {
             u.position = v3(*position, LIGHT_SPOT);
             u.direction = v3(unit(*direction), cutoff_deg.to_radians().cos() as f32);
             u.diffuse[3] = *exponent as f32;
-            u.attenuation = v3([attenuation.constant, attenuation.linear, attenuation.quadratic], 0.0);
+            u.attenuation = v3(
+                [
+                    attenuation.constant,
+                    attenuation.linear,
+                    attenuation.quadratic,
+                ],
+                0.0,
+            );
         }
     }
     u

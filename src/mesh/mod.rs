@@ -59,10 +59,19 @@ impl MeshData {
 /// Tessellates a scene mesh. The scene has already checked segment counts and triangle budgets.
 pub fn build(mesh: &Mesh) -> Result<MeshData, MeshError> {
     Ok(match mesh {
-        Mesh::Sphere { radius, segments, rings } => sphere(*radius, *segments, *rings),
+        Mesh::Sphere {
+            radius,
+            segments,
+            rings,
+        } => sphere(*radius, *segments, *rings),
         Mesh::Plane { size, subdivisions } => plane(*size, *subdivisions),
         Mesh::Cube { size } => cube(*size),
-        Mesh::Torus { major, minor, segments, rings } => torus(*major, *minor, *segments, *rings),
+        Mesh::Torus {
+            major,
+            minor,
+            segments,
+            rings,
+        } => torus(*major, *minor, *segments, *rings),
         Mesh::Triangles(t) => triangles(t),
         Mesh::Gltf(src) => return Err(MeshError::GltfUnsupported(src.clone())),
     })
@@ -145,7 +154,11 @@ pub fn torus(major: f64, minor: f64, segments: u32, rings: u32) -> MeshData {
             let t = [-sp, 0.0, -cp];
             // Image up is −v, i.e. −dP/dθ; the handedness makes B = w (N × T) point there.
             let dp_dv = [-st * cp, ct, st * sp];
-            let w = if dot(cross(n, t), dp_dv) > 0.0 { -1.0 } else { 1.0 };
+            let w = if dot(cross(n, t), dp_dv) > 0.0 {
+                -1.0
+            } else {
+                1.0
+            };
             m.push(p, n, [u, v], [t[0], t[1], t[2], w]);
         }
     }
@@ -172,7 +185,13 @@ pub fn triangles(t: &TriangleMesh) -> MeshData {
         None => vec![[0.0, 0.0]; positions.len()],
     };
     let tangents = uv_tangents(&positions, &normals, &uvs, &indices);
-    MeshData { positions, normals, uvs, tangents, indices }
+    MeshData {
+        positions,
+        normals,
+        uvs,
+        tangents,
+        indices,
+    }
 }
 
 /// Area-weighted vertex normals (the unnormalised face cross products summed). A vertex of
@@ -189,7 +208,9 @@ pub fn vertex_normals(positions: &[[f32; 3]], indices: &[u32]) -> Vec<[f32; 3]> 
             }
         }
     }
-    acc.into_iter().map(|n| normalize_or_zero(n).map(|x| x as f32)).collect()
+    acc.into_iter()
+        .map(|n| normalize_or_zero(n).map(|x| x as f32))
+        .collect()
 }
 
 /// Per-vertex tangents from UV gradients (Lengyel's method), Gram–Schmidt against the normal,
@@ -226,15 +247,27 @@ pub fn uv_tangents(
         .map(|i| {
             let n = normals[i].map(f64::from);
             let t = sub(tan[i], scale(n, dot(n, tan[i])));
-            let t = if dot(t, t) > 1e-24 { normalize_or_zero(t) } else { any_perpendicular(n) };
-            let w = if dot(cross(n, t), up[i]) < 0.0 { -1.0 } else { 1.0 };
+            let t = if dot(t, t) > 1e-24 {
+                normalize_or_zero(t)
+            } else {
+                any_perpendicular(n)
+            };
+            let w = if dot(cross(n, t), up[i]) < 0.0 {
+                -1.0
+            } else {
+                1.0
+            };
             [t[0] as f32, t[1] as f32, t[2] as f32, w]
         })
         .collect()
 }
 
 fn any_perpendicular(n: [f64; 3]) -> [f64; 3] {
-    let axis = if n[0].abs() < 0.9 { [1.0, 0.0, 0.0] } else { [0.0, 1.0, 0.0] };
+    let axis = if n[0].abs() < 0.9 {
+        [1.0, 0.0, 0.0]
+    } else {
+        [0.0, 1.0, 0.0]
+    };
     let t = normalize_or_zero(cross(axis, n));
     if dot(t, t) > 0.0 {
         t
@@ -253,7 +286,11 @@ fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
 }
 fn normalize_or_zero(a: [f64; 3]) -> [f64; 3] {
     let l = dot(a, a).sqrt();
@@ -291,12 +328,23 @@ mod tests {
                 agree += 1;
             }
         }
-        assert_eq!(agree, total, "{name}: {} of {total} triangles wind inward", total - agree);
+        assert_eq!(
+            agree,
+            total,
+            "{name}: {} of {total} triangles wind inward",
+            total - agree
+        );
         for (i, t) in m.tangents.iter().enumerate() {
             let n = f(m.normals[i]);
             let tv = [t[0], t[1], t[2]].map(f64::from);
-            assert!((dot(tv, tv) - 1.0).abs() < 1e-5, "{name}: tangent {i} not unit");
-            assert!(dot(tv, n).abs() < 1e-5, "{name}: tangent {i} not perpendicular");
+            assert!(
+                (dot(tv, tv) - 1.0).abs() < 1e-5,
+                "{name}: tangent {i} not unit"
+            );
+            assert!(
+                dot(tv, n).abs() < 1e-5,
+                "{name}: tangent {i} not perpendicular"
+            );
             assert!(t[3] == 1.0 || t[3] == -1.0, "{name}: handedness {}", t[3]);
         }
     }
@@ -333,7 +381,10 @@ mod tests {
                 }
                 let dpdv = [0, 1, 2].map(|k| (e2[k] * du1 - e1[k] * du2) / det);
                 let t = m.tangents[i0];
-                let b = scale(cross(f(m.normals[i0]), [t[0], t[1], t[2]].map(f64::from)), t[3] as f64);
+                let b = scale(
+                    cross(f(m.normals[i0]), [t[0], t[1], t[2]].map(f64::from)),
+                    t[3] as f64,
+                );
                 assert!(dot(b, dpdv) < 0.0, "{mesh:?}: B along +v at vertex {i0}");
             }
         }
@@ -359,7 +410,11 @@ mod tests {
             indices: None,
         };
         let m = triangles(&t);
-        assert_eq!(m.normals, vec![[0.0; 3]; 3], "a degenerate triangle gives zero normals");
+        assert_eq!(
+            m.normals,
+            vec![[0.0; 3]; 3],
+            "a degenerate triangle gives zero normals"
+        );
         assert!(m.tangents.iter().all(|t| t.iter().all(|x| x.is_finite())));
     }
 }

@@ -3,6 +3,7 @@
 //! scene's render pass into any views; [`native`] adds the headless software adapter,
 //! offscreen targets and readback.
 
+pub mod custom;
 pub mod renderer;
 pub mod shader;
 pub mod uniforms;

@@ -41,6 +41,38 @@ struct GpuMesh {
     index_count: u32,
 }
 
+fn source_hash(source: &str) -> u64 {
+    use std::hash::{Hash, Hasher};
+    let mut h = std::collections::hash_map::DefaultHasher::new();
+    source.hash(&mut h);
+    h.finish() | 1
+}
+
+fn lights_for(scene: &Scene, general: bool) -> LightSet {
+    if general {
+        LightSet::general()
+    } else {
+        LightSet::of(scene)
+    }
+}
+
+/// The shader variants a scene draws with, one per object (duplicates included).
+pub fn keys_of(scene: &Scene, general: bool) -> Vec<ShaderKey> {
+    let lights = lights_for(scene, general);
+    scene
+        .objects
+        .iter()
+        .map(|o| {
+            ShaderKey::new(
+                lights,
+                scene,
+                scene.shading_of(o),
+                scene.material_of(o).double_sided,
+            )
+        })
+        .collect()
+}
+
 /// One vertex: position, normal, uv, tangent (48 bytes, matching `VertexIn`).
 #[repr(C)]
 #[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
@@ -59,7 +91,8 @@ pub struct SceneRenderer {
     frame_layout: wgpu::BindGroupLayout,
     object_layout: wgpu::BindGroupLayout,
     pipeline_layout: wgpu::PipelineLayout,
-    pipelines: HashMap<(ShaderKey, u32), wgpu::RenderPipeline>,
+    /// Keyed by variant, sample count and a hash of the custom source (0 for the built-in).
+    pipelines: HashMap<(ShaderKey, u32, u64), wgpu::RenderPipeline>,
     meshes: HashMap<String, GpuMesh>,
     frame_buffer: wgpu::Buffer,
     frame_bind_group: wgpu::BindGroup,
@@ -166,13 +199,23 @@ impl SceneRenderer {
         &self.frame_layout
     }
 
-    fn pipeline(&mut self, device: &wgpu::Device, key: ShaderKey, samples: u32) {
-        if self.pipelines.contains_key(&(key, samples)) {
-            return;
+    fn pipeline(
+        &mut self,
+        device: &wgpu::Device,
+        key: ShaderKey,
+        samples: u32,
+        custom: Option<&str>,
+    ) -> u64 {
+        let source_hash = custom.map_or(0, source_hash);
+        if self.pipelines.contains_key(&(key, samples, source_hash)) {
+            return source_hash;
         }
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("shadelab phong"),
-            source: wgpu::ShaderSource::Wgsl(key.wgsl().into()),
+            source: wgpu::ShaderSource::Wgsl(
+                key.wgsl_with(custom.unwrap_or(super::shader::PHONG_WGSL))
+                    .into(),
+            ),
         });
         let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
             label: Some("shadelab phong"),
@@ -221,7 +264,8 @@ impl SceneRenderer {
             multiview_mask: None,
             cache: None,
         });
-        self.pipelines.insert((key, samples), pipeline);
+        self.pipelines.insert((key, samples, source_hash), pipeline);
+        source_hash
     }
 
     fn mesh(
@@ -320,9 +364,10 @@ impl SceneRenderer {
                 scene.shading_of(object),
                 material.double_sided,
             );
-            self.pipeline(device, key, samples);
+            let custom = scene.shader.as_ref().map(|s| s.wgsl.as_str());
+            let source = self.pipeline(device, key, samples, custom);
             let mesh = self.mesh(device, &object.mesh)?;
-            draws.push((key, mesh, offset as u32));
+            draws.push((key, source, mesh, offset as u32));
         }
         queue.write_buffer(&self.object_buffer, 0, &object_bytes);
 
@@ -350,10 +395,11 @@ impl SceneRenderer {
             multiview_mask: None,
         });
         pass.set_bind_group(0, &self.frame_bind_group, &[]);
-        for (key, mesh, offset) in &draws {
-            let (Some(pipeline), Some(mesh)) =
-                (self.pipelines.get(&(*key, samples)), self.meshes.get(mesh))
-            else {
+        for (key, source, mesh, offset) in &draws {
+            let (Some(pipeline), Some(mesh)) = (
+                self.pipelines.get(&(*key, samples, *source)),
+                self.meshes.get(mesh),
+            ) else {
                 continue;
             };
             if mesh.index_count == 0 {

@@ -84,6 +84,16 @@ impl ShaderKey {
 
     /// The specialised WGSL: the constant header, then the shared source.
     pub fn wgsl(&self) -> String {
+        self.wgsl_with(PHONG_WGSL)
+    }
+
+    /// The constant header, then `source` (the built-in shader or the user's own).
+    pub fn wgsl_with(&self, source: &str) -> String {
+        format!("{}{source}", self.header())
+    }
+
+    /// The `const` declarations this variant is specialised on.
+    pub fn header(&self) -> String {
         let shading = match self.shading {
             Shading::Flat => "SHADING_FLAT",
             Shading::Gouraud => "SHADING_GOURAUD",
@@ -99,7 +109,7 @@ impl ShaderKey {
              const SPECULAR_BLINN: bool = {blinn};\n\
              const SHADING: u32 = {shading};\n\
              const DOUBLE_SIDED: bool = {double_sided};\n\
-             const ENCODE_SRGB: bool = {srgb};\n\n{PHONG_WGSL}",
+             const ENCODE_SRGB: bool = {srgb};\n\n",
             count = self.light_count,
             slots = self.light_slots(),
             dir = self.has_directional,

@@ -706,10 +706,8 @@ fn a_triangle_quad_renders_like_the_plane_it_matches() {
     let zero = linear(&build(quad(Some(vec![[0.0; 3]; 4])))); // zero normals → face normal
     let away = reference::silhouette_mask(&plane.ids, 64, 64, 1);
     let mut compared = 0;
-    for i in 0..plane.rgb.len() {
-        if !away[i] {
-            continue; // the silhouette itself: the two meshes' edges need not agree to the pixel
-        }
+    // Skip the silhouette itself: the two meshes' edges need not agree to the pixel.
+    for i in (0..plane.rgb.len()).filter(|&i| away[i]) {
         assert_eq!(plane.ids[i], computed.ids[i]);
         assert_eq!(plane.ids[i], zero.ids[i]);
         if plane.ids[i].is_some() {
@@ -767,7 +765,7 @@ fn msaa_averages_encoded_samples() {
         assert_eq!(b.0[3], 255);
         // The quad is convex: 4 covered samples enclose a covered centre, and vice versa.
         assert!(
-            !(k == 4 && a.0[0] == 0) && !(k == 0 && a.0[0] == 188),
+            !(k == 4 && a.0[0] == 0 || k == 0 && a.0[0] == 188),
             "{a:?} → {b:?}"
         );
     }
@@ -820,7 +818,7 @@ fn silhouette_mask_marks_pixels_near_id_changes() {
     // Two objects meeting: the boundary is a silhouette even with no background.
     let halves: Vec<_> = (0..30).map(|i| Some(u32::from(i % 6 >= 3))).collect();
     let mask = reference::silhouette_mask(&halves, w, h, 1);
-    assert!((0..30).all(|i| mask[i] == !(2..=3).contains(&(i % 6))));
+    assert!((0..30).all(|i| mask[i] != (2..=3).contains(&(i % 6))));
 }
 
 #[test]

@@ -71,7 +71,8 @@ impl TriangleBvh {
             };
             let (e1, e2) = (b - a, c - a);
             let area2 = e1.cross(e2).length();
-            if !(area2 > DEGENERATE_SINE * e1.length() * e2.length()) || !area2.is_finite() {
+            let has_area = area2 > DEGENERATE_SINE * e1.length() * e2.length();
+            if !has_area || !area2.is_finite() {
                 continue;
             }
             kept.push(Triangle {
@@ -274,7 +275,8 @@ fn choose_split(
         });
         Some(mid)
     };
-    if !(extent[axis] > 0.0) {
+    let spread = extent[axis] > 0.0; // false for NaN too
+    if !spread {
         // Every centroid in one place: no split separates them; keep leaves bounded anyway.
         return if count <= MAX_LEAF_SIZE {
             None

@@ -62,7 +62,8 @@ impl Polynomial {
     /// The real roots in `[lo, hi]`, ascending, written to `out`; returns how many.
     /// Roots of even multiplicity (no sign change) are found only where p is exactly 0.
     pub fn roots_in(&self, lo: f64, hi: f64, out: &mut [f64; MAX_DEGREE]) -> usize {
-        if !(lo <= hi) || !lo.is_finite() || !hi.is_finite() {
+        let ordered = lo <= hi; // false for NaN too
+        if !ordered || !lo.is_finite() || !hi.is_finite() {
             return 0;
         }
         if self.degree == 0 {

@@ -16,6 +16,11 @@ pub struct ShapeHit {
     pub normal: DVec3,
 }
 
+/// `x > 0` and finite (false for NaN).
+fn is_positive(x: f64) -> bool {
+    x > 0.0 && x.is_finite()
+}
+
 /// Sphere of `radius` at the origin; the normal is exactly radial.
 pub fn sphere(
     origin: DVec3,
@@ -23,11 +28,11 @@ pub fn sphere(
     radius: f64,
     mut accept: impl FnMut(f64, DVec3) -> bool,
 ) -> Option<ShapeHit> {
-    if !(radius > 0.0) {
+    if !is_positive(radius) {
         return None;
     }
     let a = dir.length_squared();
-    if !(a > 0.0) || !a.is_finite() {
+    if !is_positive(a) {
         return None;
     }
     let half_b = origin.dot(dir);
@@ -76,7 +81,7 @@ pub fn cube(
     size: f64,
     mut accept: impl FnMut(f64, DVec3) -> bool,
 ) -> Option<ShapeHit> {
-    if !(size > 0.0) {
+    if !is_positive(size) {
         return None;
     }
     let half = 0.5 * size;
@@ -112,7 +117,8 @@ pub fn cube(
             exit_normal = unit * far_face.signum();
         }
     }
-    if !(t_enter <= t_exit) || !t_enter.is_finite() || !t_exit.is_finite() {
+    let overlap = t_enter <= t_exit; // false for NaN too
+    if !overlap || !t_enter.is_finite() || !t_exit.is_finite() {
         return None;
     }
     [(t_enter, enter_normal), (t_exit, exit_normal)]
@@ -134,11 +140,11 @@ pub fn torus(
     minor: f64,
     mut accept: impl FnMut(f64, DVec3) -> bool,
 ) -> Option<ShapeHit> {
-    if !(major >= 0.0) || !(minor > 0.0) {
+    if !(is_positive(major) || major == 0.0) || !is_positive(minor) {
         return None;
     }
     let length = dir.length();
-    if !(length > 0.0) || !length.is_finite() {
+    if !is_positive(length) {
         return None;
     }
     let d = dir / length;

@@ -4,7 +4,6 @@
 //! Built once per render; traversal is allocation-free (a fixed stack) so that it can run per
 //! pixel on every rayon worker.
 
-use super::lighting::normalize_or;
 use glam::DVec3;
 
 /// Triangles per leaf below which a node is never split.
@@ -390,29 +389,6 @@ fn moller_trumbore(tri: &Triangle, origin: DVec3, dir: DVec3) -> Option<(f64, f6
     t.is_finite().then_some((t, u, v))
 }
 
-/// Area-weighted vertex normals: each vertex gets the sum of its triangles' e₁ × e₂ (whose
-/// length is twice the area), normalised; a vertex with no non-degenerate triangle gets zero,
-/// which the shading-normal guard turns into the face normal.
-pub fn area_weighted_normals(positions: &[DVec3], triangles: &[[u32; 3]]) -> Vec<DVec3> {
-    let mut sums = vec![DVec3::ZERO; positions.len()];
-    for tri in triangles {
-        let [a, b, c] = tri.map(|i| i as usize);
-        if a >= positions.len() || b >= positions.len() || c >= positions.len() {
-            continue;
-        }
-        let weighted = (positions[b] - positions[a]).cross(positions[c] - positions[a]);
-        if !weighted.is_finite() {
-            continue;
-        }
-        for i in [a, b, c] {
-            sums[i] += weighted;
-        }
-    }
-    sums.into_iter()
-        .map(|n| normalize_or(n, DVec3::ZERO))
-        .collect()
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -443,8 +419,7 @@ mod tests {
         for p in &mut positions {
             p.z = (p.x * 7.0).sin() * 0.2 + (p.y * 5.0).cos() * 0.1;
         }
-        let normals = area_weighted_normals(&positions, &tris);
-        let bvh = TriangleBvh::build(&positions, &tris, normals);
+        let bvh = TriangleBvh::build(&positions, &tris, vec![]);
         assert!(bvh.nodes.len() > 100);
         let mut hits = 0;
         for k in 0..2000 {
@@ -478,9 +453,6 @@ mod tests {
         assert!((hit.t - 1.0).abs() < 1e-15);
         assert_eq!(hit.vertex_normal, DVec3::ZERO); // no normals given: the guard's job
         assert!(hit.face_normal.z > 0.0);
-        let n = area_weighted_normals(&positions, &tris);
-        assert_eq!(n[2], DVec3::Z);
-        assert_eq!(n[3], DVec3::ZERO); // only in a degenerate triangle
     }
 
     #[test]

@@ -421,7 +421,24 @@ fn triangle_bvh(mesh: &TriangleMesh) -> Option<bvh::TriangleBvh> {
         Some(normals) if normals.len() == positions.len() => {
             normals.iter().map(|&n| DVec3::from(n)).collect()
         }
-        _ => bvh::area_weighted_normals(&positions, &triangles),
+        // Area-weighted, by the one function the GPU's meshes use too (in f32: the normals are
+        // a property of the mesh the user gave, and 1e-7 of them is far below 8 bits). Only
+        // triangles with every index in range take part, so that it cannot index out of bounds.
+        _ => {
+            let in_range = |i: u32| (i as usize) < positions.len();
+            let indices: Vec<u32> = triangles
+                .iter()
+                .filter(|t| t.iter().all(|&i| in_range(i)))
+                .flatten()
+                .copied()
+                .collect();
+            let positions_f32: Vec<[f32; 3]> =
+                mesh.positions.iter().map(|p| p.map(|x| x as f32)).collect();
+            crate::mesh::vertex_normals(&positions_f32, &indices)
+                .into_iter()
+                .map(|n| DVec3::from(n.map(f64::from)))
+                .collect()
+        }
     };
     let bvh = bvh::TriangleBvh::build(&positions, &triangles, normals);
     (bvh.triangle_count() > 0).then_some(bvh)

@@ -862,64 +862,151 @@ fn unsupported_features_are_named() {
 #[test]
 #[ignore]
 fn timing_512_sphere_plane_four_lights() {
+    let mut floor = object(
+        Mesh::Plane {
+            size: [10.0, 10.0],
+            subdivisions: 1,
+        },
+        Material::default(),
+    );
+    floor.transform.translate = [0.0, -1.0, 0.0];
+    let lights = vec![
+        directional([-1.0, -1.0, -1.0], [0.5; 3], [0.5; 3]),
+        Light {
+            diffuse: [0.5; 3],
+            specular: [0.5; 3],
+            kind: LightKind::Point {
+                position: [2.0, 2.0, 3.0],
+                attenuation: Attenuation::default(),
+            },
+        },
+        Light {
+            diffuse: [0.3; 3],
+            specular: [0.3; 3],
+            kind: LightKind::Point {
+                position: [-2.0, 1.0, 2.0],
+                attenuation: Attenuation {
+                    constant: 1.0,
+                    linear: 0.1,
+                    quadratic: 0.01,
+                },
+            },
+        },
+        Light {
+            diffuse: [1.0; 3],
+            specular: [1.0; 3],
+            kind: LightKind::Spot {
+                position: [0.0, 4.0, 0.0],
+                direction: [0.0, -1.0, 0.0],
+                cutoff_deg: 25.0,
+                exponent: 2.0,
+                attenuation: Attenuation::default(),
+            },
+        },
+    ];
     let mut s = scene(
         512,
-        vec![object(sphere(1.0), Material::default()), {
-            let mut floor = object(
-                Mesh::Plane {
-                    size: [10.0, 10.0],
-                    subdivisions: 1,
-                },
-                Material::default(),
-            );
-            floor.transform.translate = [0.0, -1.0, 0.0];
-            floor
-        }],
-        vec![
-            directional([-1.0, -1.0, -1.0], [0.5; 3], [0.5; 3]),
-            Light {
-                diffuse: [0.5; 3],
-                specular: [0.5; 3],
-                kind: LightKind::Point {
-                    position: [2.0, 2.0, 3.0],
-                    attenuation: Attenuation::default(),
-                },
-            },
-            Light {
-                diffuse: [0.3; 3],
-                specular: [0.3; 3],
-                kind: LightKind::Point {
-                    position: [-2.0, 1.0, 2.0],
-                    attenuation: Attenuation {
-                        constant: 1.0,
-                        linear: 0.1,
-                        quadratic: 0.01,
-                    },
-                },
-            },
-            Light {
-                diffuse: [1.0; 3],
-                specular: [1.0; 3],
-                kind: LightKind::Spot {
-                    position: [0.0, 4.0, 0.0],
-                    direction: [0.0, -1.0, 0.0],
-                    cutoff_deg: 25.0,
-                    exponent: 2.0,
-                    attenuation: Attenuation::default(),
-                },
-            },
-        ],
+        vec![object(sphere(1.0), Material::default()), floor],
+        lights,
     );
     s.camera.eye = [0.0, 1.5, 5.0];
     let _ = reference::render(&s).unwrap(); // warm the thread pool
-    for msaa in [1, 4] {
-        s.render.msaa = msaa;
+    let time = |s: &Scene, what: &str| {
         let start = std::time::Instant::now();
-        let img = reference::render(&s).unwrap();
-        eprintln!(
-            "512² sphere + plane + 4 lights, msaa {msaa}: {:?}",
-            start.elapsed()
-        );
+        let img = reference::render(s).unwrap();
+        eprintln!("{what}: {:.1} ms", start.elapsed().as_secs_f64() * 1e3);
         assert_eq!(img.dimensions(), (512, 512));
+    };
+    time(&s, "512² sphere + plane + 4 lights, msaa 1");
+    s.render.msaa = 4;
+    time(&s, "512² sphere + plane + 4 lights, msaa 4");
+    s.render.msaa = 1;
+
+    // The analytic sphere replaced by a 100 352-triangle tessellation (BVH build included).
+    let data = shadelab::mesh::sphere(1.0, 224, 224);
+    let to_f64 = |p: &[f32; 3]| p.map(f64::from);
+    s.objects[0].mesh = Mesh::Triangles(TriangleMesh {
+        positions: data.positions.iter().map(to_f64).collect(),
+        normals: Some(data.normals.iter().map(to_f64).collect()),
+        uvs: None,
+        indices: Some(data.indices.clone()),
+    });
+    time(
+        &s,
+        &format!(
+            "512² {}-triangle mesh + plane + 4 lights",
+            data.triangle_count()
+        ),
+    );
+    s.objects[0].mesh = Mesh::Torus {
+        major: 1.0,
+        minor: 0.4,
+        segments: 64,
+        rings: 32,
+    };
+    time(&s, "512² torus + plane + 4 lights");
+}
+#[test]
+fn exact_shapes_agree_with_fine_tessellations_through_the_bvh() {
+    // Two independent paths to one picture: the analytic intersection (quadratic, slabs, the
+    // quartic's root isolation) and Möller–Trumbore over a BVH of crate::mesh's tessellation
+    // with its analytic vertex normals. They differ by the tessellation only: positions within
+    // R(1 − cos(π/segments)) ≈ 1e-4, normals within ~1e-4 rad; lit with α = 32 that is well
+    // under 3e-3 (one 8-bit unit is 3.9e-3). Silhouettes (radius 2) are excluded.
+    let shapes = [
+        Mesh::Sphere {
+            radius: 1.0,
+            segments: 256,
+            rings: 128,
+        },
+        Mesh::Torus {
+            major: 1.0,
+            minor: 0.4,
+            segments: 256,
+            rings: 128,
+        },
+        Mesh::Cube { size: 1.5 },
+    ];
+    for shape in shapes {
+        let light = Light {
+            diffuse: [0.8; 3],
+            specular: [1.0; 3],
+            kind: LightKind::Point {
+                position: [2.0, 3.0, 4.0],
+                attenuation: Attenuation::default(),
+            },
+        };
+        let m = material(1.0, [0.7; 3], [0.5; 3], 32.0);
+        let mut exact = scene(96, vec![object(shape.clone(), m)], vec![light]);
+        exact.objects[0].transform.rotate_deg = [35.0, 20.0, 0.0];
+        exact.camera.eye = [0.0, 0.5, 4.0];
+        let data = shadelab::mesh::build(&shape).unwrap();
+        let to_f64 = |p: &[f32; 3]| p.map(f64::from);
+        let mut tessellated = exact.clone();
+        tessellated.objects[0].mesh = Mesh::Triangles(TriangleMesh {
+            positions: data.positions.iter().map(to_f64).collect(),
+            normals: Some(data.normals.iter().map(to_f64).collect()),
+            uvs: None,
+            indices: Some(data.indices.clone()),
+        });
+        let (a, b) = (linear(&exact), linear(&tessellated));
+        let away = reference::silhouette_mask(&a.ids, 96, 96, 2);
+        let mut worst = 0.0f64;
+        let mut compared = 0;
+        for i in (0..a.rgb.len()).filter(|&i| away[i]) {
+            assert_eq!(
+                a.ids[i], b.ids[i],
+                "{shape:?}: pixel {i} away from the silhouette"
+            );
+            if a.ids[i].is_some() {
+                compared += 1;
+                for c in 0..3 {
+                    worst = worst.max((a.rgb[i][c] - b.rgb[i][c]).abs());
+                }
+            }
+        }
+        eprintln!("{shape:?}: {compared} pixels, worst {worst:.2e}");
+        assert!(compared > 1500, "{shape:?}: {compared}");
+        assert!(worst < 3e-3, "{shape:?}: worst {worst}");
     }
 }

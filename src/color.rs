@@ -5,6 +5,9 @@
 pub fn srgb_encode(linear: f64) -> f64 {
     if linear <= 0.003_130_8 {
         12.92 * linear
+    } else if linear >= 1.0 {
+        // 1.055 · 1 − 0.055 rounds to 0.9999999999999999 in f64: say 1 exactly.
+        1.0
     } else {
         1.055 * linear.powf(1.0 / 2.4) - 0.055
     }

@@ -228,6 +228,13 @@ fn msaa4_cube() {
     run("msaa4-cube", tol(0.2, 0.2, 0.002, 0.05), 1);
 }
 
+// Negative scales: the winding seen on screen reverses, so the pipeline's front face must
+// too; smooth shading on fine meshes, so rounding only where it is right.
+#[test]
+fn mirrored_transform() {
+    run("mirrored-transform", tol(0.1, 0.05, 0.002, 0.2), 2);
+}
+
 /// Singular scenes: the float target must hold no NaN or Inf, and the 8-bit image must look
 /// like what the scene says (checked per scene below).
 fn singular(name: &str) -> (Scene, Vec<[f32; 4]>, image::RgbaImage) {

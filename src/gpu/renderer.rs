@@ -41,6 +41,17 @@ struct GpuMesh {
     index_count: u32,
 }
 
+/// Everything a pipeline differs by: the shader variant, the sample count, the source (0 for
+/// the built-in shader, else a hash of the custom WGSL) and the winding a mirroring transform
+/// reverses.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+struct PipelineKey {
+    shader: ShaderKey,
+    samples: u32,
+    source: u64,
+    mirrored: bool,
+}
+
 fn source_hash(source: &str) -> u64 {
     use std::hash::{Hash, Hasher};
     let mut h = std::collections::hash_map::DefaultHasher::new();
@@ -91,8 +102,7 @@ pub struct SceneRenderer {
     frame_layout: wgpu::BindGroupLayout,
     object_layout: wgpu::BindGroupLayout,
     pipeline_layout: wgpu::PipelineLayout,
-    /// Keyed by variant, sample count and a hash of the custom source (0 for the built-in).
-    pipelines: HashMap<(ShaderKey, u32, u64), wgpu::RenderPipeline>,
+    pipelines: HashMap<PipelineKey, wgpu::RenderPipeline>,
     meshes: HashMap<String, GpuMesh>,
     frame_buffer: wgpu::Buffer,
     frame_bind_group: wgpu::BindGroup,
@@ -199,17 +209,11 @@ impl SceneRenderer {
         &self.frame_layout
     }
 
-    fn pipeline(
-        &mut self,
-        device: &wgpu::Device,
-        key: ShaderKey,
-        samples: u32,
-        custom: Option<&str>,
-    ) -> u64 {
-        let source_hash = custom.map_or(0, source_hash);
-        if self.pipelines.contains_key(&(key, samples, source_hash)) {
-            return source_hash;
+    fn pipeline(&mut self, device: &wgpu::Device, pk: PipelineKey, custom: Option<&str>) {
+        if self.pipelines.contains_key(&pk) {
+            return;
         }
+        let key = pk.shader;
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("shadelab phong"),
             source: wgpu::ShaderSource::Wgsl(
@@ -232,7 +236,12 @@ impl SceneRenderer {
             },
             primitive: wgpu::PrimitiveState {
                 topology: wgpu::PrimitiveTopology::TriangleList,
-                front_face: wgpu::FrontFace::Ccw,
+                // A mirroring transform (det < 0) reverses the winding seen on screen.
+                front_face: if pk.mirrored {
+                    wgpu::FrontFace::Cw
+                } else {
+                    wgpu::FrontFace::Ccw
+                },
                 cull_mode: if key.double_sided {
                     None
                 } else {
@@ -248,7 +257,7 @@ impl SceneRenderer {
                 bias: Default::default(),
             }),
             multisample: wgpu::MultisampleState {
-                count: samples,
+                count: pk.samples,
                 ..Default::default()
             },
             fragment: Some(wgpu::FragmentState {
@@ -264,8 +273,7 @@ impl SceneRenderer {
             multiview_mask: None,
             cache: None,
         });
-        self.pipelines.insert((key, samples, source_hash), pipeline);
-        source_hash
+        self.pipelines.insert(pk, pipeline);
     }
 
     fn mesh(
@@ -365,9 +373,15 @@ impl SceneRenderer {
                 material.double_sided,
             );
             let custom = scene.shader.as_ref().map(|s| s.wgsl.as_str());
-            let source = self.pipeline(device, key, samples, custom);
+            let pk = PipelineKey {
+                shader: key,
+                samples,
+                source: custom.map_or(0, source_hash),
+                mirrored: object.transform.matrix().determinant() < 0.0,
+            };
+            self.pipeline(device, pk, custom);
             let mesh = self.mesh(device, &object.mesh)?;
-            draws.push((key, source, mesh, offset as u32));
+            draws.push((pk, mesh, offset as u32));
         }
         queue.write_buffer(&self.object_buffer, 0, &object_bytes);
 
@@ -395,11 +409,9 @@ impl SceneRenderer {
             multiview_mask: None,
         });
         pass.set_bind_group(0, &self.frame_bind_group, &[]);
-        for (key, source, mesh, offset) in &draws {
-            let (Some(pipeline), Some(mesh)) = (
-                self.pipelines.get(&(*key, samples, *source)),
-                self.meshes.get(mesh),
-            ) else {
+        for (pk, mesh, offset) in &draws {
+            let (Some(pipeline), Some(mesh)) = (self.pipelines.get(pk), self.meshes.get(mesh))
+            else {
                 continue;
             };
             if mesh.index_count == 0 {

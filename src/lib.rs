@@ -9,6 +9,7 @@ pub mod color;
 pub mod gpu;
 pub mod mesh;
 pub mod scene;
+pub mod texture;
 
 #[cfg(not(target_arch = "wasm32"))]
 pub mod metrics;

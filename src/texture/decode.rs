@@ -1,19 +1,158 @@
 //! PNG decoding under limits, and loading a texture source.
+//!
+//! The header is read and checked before the decoder is even made, so a file that claims
+//! 30000×30000 is refused after reading 24 bytes; the decoder itself runs with the same limits
+//! (`image::Limits`) as a second fence. Colour-management chunks (gAMA, iCCP, sRGB) are
+//! ignored: the bytes are taken as sRGB colour or as linear data, as the map's use says.
 
-use super::{AssetLookup, Level, TextureError, TextureLimits};
+use super::{builtin, AssetLookup, Level, TextureError, TextureLimits};
+use crate::scene::source::PNG_MIME;
+use crate::scene::AssetSource;
+use std::io::Cursor;
 
-/// Decodes a PNG to 8-bit RGBA. The header is checked against `limits` before decoding.
-pub fn decode_png(bytes: &[u8], limits: &TextureLimits) -> Result<Level, TextureError> {
-    let _ = (bytes, limits);
-    todo!()
+const PNG_SIGNATURE: &[u8; 8] = b"\x89PNG\r\n\x1a\n";
+
+/// The width and height in a PNG's IHDR chunk (which the format requires to come first).
+fn png_header_size(bytes: &[u8]) -> Result<(u32, u32), TextureError> {
+    if bytes.len() < 8 || &bytes[..8] != PNG_SIGNATURE {
+        return Err(TextureError::NotPng);
+    }
+    if bytes.len() < 24 {
+        return Err(TextureError::Corrupt(
+            "the file ends inside its header (IHDR)".into(),
+        ));
+    }
+    if &bytes[12..16] != b"IHDR" {
+        return Err(TextureError::Corrupt(
+            "the first chunk is not the header (IHDR)".into(),
+        ));
+    }
+    let be =
+        |at: usize| u32::from_be_bytes([bytes[at], bytes[at + 1], bytes[at + 2], bytes[at + 3]]);
+    Ok((be(16), be(20)))
 }
 
-/// The level-0 image of a texture source: `builtin:NAME`, `asset:ID` or a PNG data URI.
+fn check_size(width: u32, height: u32, limits: &TextureLimits) -> Result<(), TextureError> {
+    let too_large = |why: String| TextureError::TooLarge { width, height, why };
+    if width == 0 || height == 0 {
+        return Err(too_large("an image needs at least one pixel".into()));
+    }
+    if width > limits.max_side || height > limits.max_side {
+        return Err(too_large(format!(
+            "each side may be at most {} pixels",
+            limits.max_side
+        )));
+    }
+    let pixels = u64::from(width) * u64::from(height);
+    if pixels > limits.max_pixels {
+        return Err(too_large(format!(
+            "{pixels} pixels; at most {} are allowed",
+            limits.max_pixels
+        )));
+    }
+    Ok(())
+}
+
+/// Decodes a PNG (any bit depth and colour type) to 8-bit RGBA, row 0 at the top. The file size
+/// and the header's width and height are checked against `limits` before anything is decoded;
+/// bytes that are not a PNG, and truncated or corrupt files, are errors that say so.
+pub fn decode_png(bytes: &[u8], limits: &TextureLimits) -> Result<Level, TextureError> {
+    if bytes.len() > limits.max_bytes {
+        return Err(TextureError::FileTooLarge {
+            bytes: bytes.len(),
+            max: limits.max_bytes,
+        });
+    }
+    let (width, height) = png_header_size(bytes)?;
+    check_size(width, height, limits)?;
+
+    let mut decoder_limits = image::Limits::default();
+    decoder_limits.max_image_width = Some(limits.max_side);
+    decoder_limits.max_image_height = Some(limits.max_side);
+    // 16-bit RGBA is 8 bytes a pixel; the decoder also needs a row or two of scratch.
+    let pixels = u64::from(width) * u64::from(height);
+    decoder_limits.max_alloc = Some(pixels.saturating_mul(16).saturating_add(1 << 20));
+    let decoder = image::codecs::png::PngDecoder::with_limits(Cursor::new(bytes), decoder_limits)
+        .map_err(image_error)?;
+    let image = image::DynamicImage::from_decoder(decoder).map_err(image_error)?;
+    let rgba = image.into_rgba8();
+    if rgba.width() != width || rgba.height() != height {
+        return Err(TextureError::Corrupt(
+            "the decoded size differs from the header's".into(),
+        ));
+    }
+    let texels = rgba
+        .as_raw()
+        .chunks_exact(4)
+        .map(|p| [p[0], p[1], p[2], p[3]])
+        .collect();
+    Ok(Level {
+        width,
+        height,
+        texels,
+    })
+}
+
+fn image_error(e: image::ImageError) -> TextureError {
+    match e {
+        image::ImageError::IoError(io) if io.kind() == std::io::ErrorKind::UnexpectedEof => {
+            TextureError::Corrupt("the file ends before its image data does".into())
+        }
+        image::ImageError::Limits(l) => TextureError::Corrupt(format!("over the limits: {l}")),
+        other => TextureError::Corrupt(other.to_string()),
+    }
+}
+
+/// The level-0 image of a texture source: `builtin:NAME` (generated), `asset:ID` (from
+/// `assets`, decoded under `limits`) or `data:image/png;base64,…` (decoded under `limits`).
+/// Anything else — a path, a URL — is refused: nothing is read from disk or fetched.
 pub fn load(
     src: &str,
     assets: &dyn AssetLookup,
     limits: &TextureLimits,
 ) -> Result<Level, TextureError> {
-    let _ = (src, assets, limits);
-    todo!()
+    match AssetSource::parse(src) {
+        Some(AssetSource::Builtin(name)) => {
+            builtin(name).ok_or_else(|| TextureError::UnknownBuiltin(shorten(name)))
+        }
+        Some(AssetSource::Asset(id)) => {
+            let bytes = assets
+                .asset(id)
+                .ok_or_else(|| TextureError::UnknownAsset(shorten(id)))?;
+            decode_png(&bytes, limits)
+        }
+        Some(source @ AssetSource::Data { mime, base64 }) => {
+            if !mime.eq_ignore_ascii_case(PNG_MIME) {
+                return Err(TextureError::BadDataUri(format!(
+                    "type `{}` is not {PNG_MIME}",
+                    shorten(mime)
+                )));
+            }
+            // Refuse an oversized payload before decoding its base64.
+            let decoded_at_least = base64.len() / 4 * 3;
+            if decoded_at_least > limits.max_bytes.saturating_add(3) {
+                return Err(TextureError::FileTooLarge {
+                    bytes: decoded_at_least,
+                    max: limits.max_bytes,
+                });
+            }
+            let bytes = source.decode().ok_or_else(|| {
+                TextureError::BadDataUri("the payload is not valid base64".into())
+            })?;
+            decode_png(&bytes, limits)
+        }
+        None => Err(TextureError::NotASource(shorten(src))),
+    }
+}
+
+/// At most 64 characters of user text in a message.
+fn shorten(s: &str) -> String {
+    const MAX: usize = 64;
+    if s.chars().count() <= MAX {
+        s.to_owned()
+    } else {
+        let mut t: String = s.chars().take(MAX).collect();
+        t.push('…');
+        t
+    }
 }

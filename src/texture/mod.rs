@@ -7,17 +7,17 @@
 //! uploads them; [`sample`] decodes sRGB texels to linear light *before* filtering, as the GPU's
 //! `*Srgb` formats do.
 
-mod builtin;
+pub mod builtin;
 mod decode;
 mod mip;
 mod sample;
 mod set;
 
-pub use builtin::{builtin, sky_radiance, SUN_DIRECTION};
+pub use builtin::{builtin, builtin_ref, normal_map_from_height, sky_radiance, SUN_DIRECTION};
 pub use decode::{decode_png, load};
 pub use mip::mip_chain;
 pub use sample::{env_direction_to_uv, lod, sample, sample_level, texel_linear};
-pub use set::{resolve_scene, TextureSet};
+pub use set::{material_maps, resolve_scene, TextureSet};
 
 use std::sync::Arc;
 

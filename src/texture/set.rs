@@ -1,29 +1,141 @@
-//! Every texture a scene uses, loaded and mip-mapped once.
+//! Every texture a scene uses, loaded, decoded and mip-mapped once per render.
 
-use super::{AssetLookup, ColorSpace, MipChain, TextureLimits};
-use crate::scene::{Scene, SceneError, Texture};
+use super::{
+    load, mip_chain, AssetLookup, ColorSpace, Level, MipChain, TextureError, TextureLimits,
+};
+use crate::scene::{Material, MaterialRef, Scene, SceneError, Texture};
 use std::collections::HashMap;
 use std::sync::Arc;
 
-/// The mip chains of a scene's textures, keyed by source, mipmaps and colour space.
+/// (source, mipmaps, colour space): what a chain depends on. The filter does not change the
+/// chain, only how it is sampled.
+type ChainKey = (String, bool, ColorSpace);
+
+/// The mip chains of a scene's textures. A texture used in two colour spaces (say, as a diffuse
+/// map and as a bump map) has two chains; a source used twice is decoded once.
 #[derive(Clone, Debug, Default)]
 pub struct TextureSet {
-    chains: HashMap<(String, bool, ColorSpace), Arc<MipChain>>,
+    chains: HashMap<ChainKey, Arc<MipChain>>,
 }
 
 impl TextureSet {
-    /// The chain for `tex` read in `space`, if the scene uses it so.
+    /// The chain for `tex` read in `space`, if the scene uses it so ([`resolve_scene`] loads
+    /// diffuse maps and environments as sRGB, bump and normal maps as linear).
     pub fn get(&self, tex: &Texture, space: ColorSpace) -> Option<&Arc<MipChain>> {
         self.chains.get(&(tex.src.clone(), tex.mipmaps, space))
     }
+
+    /// Adds (or replaces) the chain for `tex` in the chain's colour space; for textures that
+    /// come from elsewhere than a scene's `Tex` fields (such as a glTF file's images).
+    pub fn insert(&mut self, tex: &Texture, chain: MipChain) {
+        self.chains
+            .insert((tex.src.clone(), tex.mipmaps, chain.space), Arc::new(chain));
+    }
+
+    /// How many chains the set holds.
+    pub fn len(&self) -> usize {
+        self.chains.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.chains.is_empty()
+    }
+
+    /// Every chain with its source, mipmaps flag and colour space (in no particular order).
+    pub fn iter(&self) -> impl Iterator<Item = (&str, bool, ColorSpace, &Arc<MipChain>)> {
+        self.chains
+            .iter()
+            .map(|((src, mipmaps, space), chain)| (src.as_str(), *mipmaps, *space, chain))
+    }
 }
 
-/// Loads every texture of `scene`; errors name the JSON path of each failing texture.
+/// The colour space each material map is read in.
+pub fn material_maps(material: &Material) -> [(&'static str, Option<&Texture>, ColorSpace); 3] {
+    [
+        (
+            "diffuse_map",
+            material.diffuse_map.as_ref(),
+            ColorSpace::Srgb,
+        ),
+        ("bump_map", material.bump_map.as_ref(), ColorSpace::Linear),
+        (
+            "normal_map",
+            material.normal_map.as_ref(),
+            ColorSpace::Linear,
+        ),
+    ]
+}
+
+/// Loads every texture `scene` names — the maps of every named material and of every inline
+/// one, and the environment — under `limits`. All failures are reported together, each at the
+/// JSON path of the texture (`materials.brick.diffuse_map`, `objects[2].material.normal_map`,
+/// `environment.map`).
 pub fn resolve_scene(
     scene: &Scene,
     assets: &dyn AssetLookup,
     limits: &TextureLimits,
 ) -> Result<TextureSet, Vec<SceneError>> {
-    let _ = (scene, assets, limits);
-    todo!()
+    let mut uses: Vec<(String, &Texture, ColorSpace)> = Vec::new();
+    for (name, material) in &scene.materials {
+        let base = format!("materials{}", key_path(name));
+        for (field, tex, space) in material_maps(material) {
+            if let Some(tex) = tex {
+                uses.push((format!("{base}.{field}"), tex, space));
+            }
+        }
+    }
+    for (i, object) in scene.objects.iter().enumerate() {
+        if let MaterialRef::Inline(material) = &object.material {
+            for (field, tex, space) in material_maps(material) {
+                if let Some(tex) = tex {
+                    uses.push((format!("objects[{i}].material.{field}"), tex, space));
+                }
+            }
+        }
+    }
+    if let Some(env) = &scene.environment {
+        uses.push(("environment.map".into(), &env.map, ColorSpace::Srgb));
+    }
+
+    let mut decoded: HashMap<&str, Result<Arc<Level>, TextureError>> = HashMap::new();
+    let mut set = TextureSet::default();
+    let mut errors = Vec::new();
+    for (path, tex, space) in uses {
+        let level = decoded
+            .entry(tex.src.as_str())
+            .or_insert_with(|| load(&tex.src, assets, limits).map(Arc::new));
+        match level {
+            Ok(level) => {
+                let key = (tex.src.clone(), tex.mipmaps, space);
+                if !set.chains.contains_key(&key) {
+                    let chain = mip_chain(Level::clone(level), space, tex.mipmaps);
+                    set.chains.insert(key, Arc::new(chain));
+                }
+            }
+            Err(e) => errors.push(SceneError {
+                path,
+                message: e.to_string(),
+            }),
+        }
+    }
+    if errors.is_empty() {
+        Ok(set)
+    } else {
+        Err(errors)
+    }
+}
+
+/// A material name as a path segment: `.name` for plain keys, `["my shiny"]` otherwise (the
+/// scene parser's convention).
+fn key_path(name: &str) -> String {
+    let plain = !name.is_empty()
+        && name
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-');
+    if plain {
+        format!(".{name}")
+    } else {
+        let quoted = serde_json::to_string(name).unwrap_or_else(|_| "\"?\"".into());
+        format!("[{quoted}]")
+    }
 }

@@ -9,6 +9,13 @@
 //   SHADING: u32              SHADING_FLAT, SHADING_GOURAUD or SHADING_PHONG
 //   DOUBLE_SIDED: bool        back faces drawn, normals flipped to face the viewer
 //   ENCODE_SRGB: bool         sRGB transfer function on output, else linear
+//   HAS_DIFFUSE_MAP: bool     k_a and k_d multiplied by an sRGB texture per fragment
+//   SURFACE_MAP: u32          SURFACE_NONE, SURFACE_BUMP or SURFACE_NORMAL (never in gouraud)
+//   REFLECTION: u32           REFLECT_NONE, REFLECT_EQUIRECT or REFLECT_SPHERE: k_r ⊙ E(R)
+//
+// Sampling rules (docs/textures.md; src/texture/ is the f64 statement): diffuse and normal
+// maps at λ = log2(max(|∂uv/∂x ⊙ size|, |∂uv/∂y ⊙ size|)), trilinear, repeat; bump maps at
+// level 0 with central differences one texel apart; environments at level 0, bilinear.
 //
 // The equation is the normative one of docs/scene-format.md; src/reference/lighting.rs is its
 // f64 statement, and the guards below are the same constants.
@@ -16,6 +23,16 @@
 const SHADING_FLAT: u32 = 0u;
 const SHADING_GOURAUD: u32 = 1u;
 const SHADING_PHONG: u32 = 2u;
+
+const SURFACE_NONE: u32 = 0u;
+const SURFACE_BUMP: u32 = 1u;
+const SURFACE_NORMAL: u32 = 2u;
+
+const REFLECT_NONE: u32 = 0u;
+const REFLECT_EQUIRECT: u32 = 1u;
+const REFLECT_SPHERE: u32 = 2u;
+
+const PI: f32 = 3.14159265358979;
 
 const LIGHT_DIRECTIONAL: u32 = 0u;
 const LIGHT_POINT: u32 = 1u;
@@ -41,10 +58,16 @@ struct Light {
 
 struct Frame {
     view_proj: mat4x4<f32>,
+    // Clip space back to world space, for the environment background's view rays.
+    inverse_view_proj: mat4x4<f32>,
+    // The rotation from world to view space (sphere maps are indexed in view space).
+    world_to_view: mat3x3<f32>,
     // xyz: the eye in world space.
     eye: vec4<f32>,
     // rgb: L_a.
     ambient: vec4<f32>,
+    // x: the environment's intensity.
+    environment: vec4<f32>,
     lights: array<Light, LIGHT_SLOTS>,
 }
 
@@ -56,10 +79,23 @@ struct Object {
     kd: vec4<f32>,
     // rgb: k_s; w: the shininess α.
     ks: vec4<f32>,
+    // rgb: k_r.
+    reflectivity: vec4<f32>,
+    // x: bump_scale; y: the normal map's xy scale; z: the sign of det(model) (a mirroring
+    // transform reverses the tangent frame's handedness).
+    maps: vec4<f32>,
 }
 
 @group(0) @binding(0) var<uniform> frame: Frame;
+@group(0) @binding(1) var environment_map: texture_2d<f32>;
+@group(0) @binding(2) var environment_sampler: sampler;
 @group(1) @binding(0) var<uniform> object: Object;
+@group(2) @binding(0) var diffuse_map: texture_2d<f32>;
+@group(2) @binding(1) var diffuse_sampler: sampler;
+@group(2) @binding(2) var bump_map: texture_2d<f32>;
+@group(2) @binding(3) var bump_sampler: sampler;
+@group(2) @binding(4) var normal_map: texture_2d<f32>;
+@group(2) @binding(5) var normal_sampler: sampler;
 
 struct VertexIn {
     @location(0) position: vec3<f32>,
@@ -73,6 +109,8 @@ struct VertexOut {
     @location(0) world: vec3<f32>,
     @location(1) normal: vec3<f32>,
     @location(2) uv: vec2<f32>,
+    // xyz: the world-space tangent; w: the handedness (B = w·(N × T)).
+    @location(7) tangent: vec4<f32>,
     // Gouraud only: the light that multiplies k_d, and the specular, per vertex (front side;
     // the back side for double-sided objects).
     @location(3) diffuse_light: vec3<f32>,
@@ -170,6 +208,70 @@ fn light_sum(p: vec3<f32>, n: vec3<f32>, v: vec3<f32>) -> Lighting {
     return out;
 }
 
+// The mip level the GL specification's ρ gives for uv derivatives in texels.
+fn mip_level(uv_dx: vec2<f32>, uv_dy: vec2<f32>, size: vec2<f32>) -> f32 {
+    let rho = max(length(uv_dx * size), length(uv_dy * size));
+    return log2(max(rho, 1e-30));
+}
+
+// The environment's texture coordinates for a world-space direction (docs/scene-format.md).
+fn environment_uv(r_world: vec3<f32>) -> vec2<f32> {
+    let r = safe_normalize(r_world, vec3<f32>(0.0, 0.0, -1.0));
+    if REFLECTION == REFLECT_SPHERE {
+        let rv = safe_normalize(frame.world_to_view * r, vec3<f32>(0.0, 0.0, -1.0));
+        let m = 2.0 * sqrt(rv.x * rv.x + rv.y * rv.y + (rv.z + 1.0) * (rv.z + 1.0));
+        if m <= 1e-9 {
+            return vec2<f32>(1.0, 0.5);
+        }
+        return vec2<f32>(rv.x / m + 0.5, 0.5 - rv.y / m);
+    }
+    return vec2<f32>(0.5 + atan2(r.x, -r.z) / (2.0 * PI), acos(clamp(r.y, -1.0, 1.0)) / PI);
+}
+
+// E(R) · intensity, sampled at level 0.
+fn environment_radiance(r_world: vec3<f32>) -> vec3<f32> {
+    let uv = environment_uv(r_world);
+    return textureSampleLevel(environment_map, environment_sampler, uv, 0.0).rgb * frame.environment.x;
+}
+
+// k_r ⊙ E(R) with R = 2(n·v)n − v.
+fn reflection_term(n: vec3<f32>, v: vec3<f32>) -> vec3<f32> {
+    if REFLECTION == REFLECT_NONE {
+        return vec3<f32>(0.0);
+    }
+    let r = 2.0 * dot(n, v) * n - v;
+    return object.reflectivity.rgb * environment_radiance(r);
+}
+
+// The bump- or normal-mapped normal for unit n, from the tangent frame T, B = w·(N × T).
+fn mapped_normal(n: vec3<f32>, tangent: vec4<f32>, uv: vec2<f32>, lod: f32) -> vec3<f32> {
+    if SURFACE_MAP == SURFACE_NONE {
+        return n;
+    }
+    let t_raw = tangent.xyz - n * dot(n, tangent.xyz);
+    if dot(t_raw, t_raw) < MIN_VECTOR_LENGTH_SQ {
+        return n;
+    }
+    let t = normalize(t_raw);
+    let b = select(-1.0, 1.0, tangent.w >= 0.0) * cross(n, t);
+    var local = vec3<f32>(0.0, 0.0, 1.0);
+    if SURFACE_MAP == SURFACE_BUMP {
+        let texel = 1.0 / vec2<f32>(textureDimensions(bump_map, 0));
+        let s = object.maps.x;
+        let right = textureSampleLevel(bump_map, bump_sampler, uv + vec2<f32>(texel.x, 0.0), 0.0).r;
+        let left = textureSampleLevel(bump_map, bump_sampler, uv - vec2<f32>(texel.x, 0.0), 0.0).r;
+        // Image up is −v: h(x, y−1) is at v − 1/H.
+        let up = textureSampleLevel(bump_map, bump_sampler, uv - vec2<f32>(0.0, texel.y), 0.0).r;
+        let down = textureSampleLevel(bump_map, bump_sampler, uv + vec2<f32>(0.0, texel.y), 0.0).r;
+        local = vec3<f32>(-s * (right - left) * 0.5, -s * (up - down) * 0.5, 1.0);
+    } else {
+        let rgb = textureSampleLevel(normal_map, normal_sampler, uv, lod).rgb;
+        local = 2.0 * rgb - 1.0;
+        local = vec3<f32>(local.xy * object.maps.y, local.z);
+    }
+    return safe_normalize(t * local.x + b * local.y + n * local.z, n);
+}
+
 fn encode(linear: vec3<f32>) -> vec4<f32> {
     let c = clamp(linear, vec3<f32>(0.0), vec3<f32>(1.0));
     if ENCODE_SRGB {
@@ -188,6 +290,8 @@ fn vs_main(in: VertexIn) -> VertexOut {
     out.world = world.xyz;
     out.normal = object.normal_matrix * in.normal;
     out.uv = in.uv;
+    let model3 = mat3x3<f32>(object.model[0].xyz, object.model[1].xyz, object.model[2].xyz);
+    out.tangent = vec4<f32>(model3 * in.tangent.xyz, in.tangent.w * object.maps.z);
     out.diffuse_light = vec3<f32>(0.0);
     out.specular_light = vec3<f32>(0.0);
     out.back_diffuse_light = vec3<f32>(0.0);
@@ -196,13 +300,15 @@ fn vs_main(in: VertexIn) -> VertexOut {
         let v = safe_normalize(frame.eye.xyz - out.world, vec3<f32>(0.0, 0.0, 1.0));
         // No face normal exists per vertex: a zero normal falls back to the view vector.
         let n = safe_normalize(out.normal, v);
+        // The reflection is part of the equation, so it too is evaluated per vertex; it is
+        // not multiplied by k_d or the diffuse map, so it travels with the specular.
         let front = light_sum(out.world, n, v);
         out.diffuse_light = front.diffuse;
-        out.specular_light = front.specular;
+        out.specular_light = front.specular + reflection_term(n, v);
         if DOUBLE_SIDED {
             let back = light_sum(out.world, -n, v);
             out.back_diffuse_light = back.diffuse;
-            out.back_specular_light = back.specular;
+            out.back_specular_light = back.specular + reflection_term(-n, v);
         }
     }
     return out;
@@ -210,8 +316,20 @@ fn vs_main(in: VertexIn) -> VertexOut {
 
 @fragment
 fn fs_main(in: VertexOut, @builtin(front_facing) front_facing: bool) -> @location(0) vec4<f32> {
+    // Derivatives first, in uniform control flow.
+    let uv_dx = dpdxFine(in.uv);
+    let uv_dy = dpdyFine(in.uv);
+    let world_dx = dpdxFine(in.world);
+    let world_dy = dpdyFine(in.world);
     let v = safe_normalize(frame.eye.xyz - in.world, vec3<f32>(0.0, 0.0, 1.0));
+    var texture = vec3<f32>(1.0);
+    if HAS_DIFFUSE_MAP {
+        let size = vec2<f32>(textureDimensions(diffuse_map, 0));
+        let lod = mip_level(uv_dx, uv_dy, size);
+        texture = textureSampleLevel(diffuse_map, diffuse_sampler, in.uv, lod).rgb;
+    }
     var lit: Lighting;
+    var reflected = vec3<f32>(0.0);
     if SHADING == SHADING_GOURAUD {
         if DOUBLE_SIDED && !front_facing {
             lit = Lighting(in.back_diffuse_light, in.back_specular_light);
@@ -221,7 +339,7 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front_facing: bool) -> @locatio
     } else {
         // The triangle's own plane, oriented toward the viewer: every visible face is either
         // front-facing or a double-sided back face whose normal is flipped to face the viewer.
-        let face = safe_normalize(cross(dpdx(in.world), dpdy(in.world)), v);
+        let face = safe_normalize(cross(world_dx, world_dy), v);
         let face_n = select(-face, face, dot(face, v) >= 0.0);
         var n = face_n;
         if SHADING == SHADING_PHONG {
@@ -230,8 +348,35 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front_facing: bool) -> @locatio
                 n = -n;
             }
         }
+        var normal_lod = 0.0;
+        if SURFACE_MAP == SURFACE_NORMAL {
+            normal_lod = mip_level(uv_dx, uv_dy, vec2<f32>(textureDimensions(normal_map, 0)));
+        }
+        n = mapped_normal(n, in.tangent, in.uv, normal_lod);
         lit = light_sum(in.world, n, v);
+        reflected = reflection_term(n, v);
     }
-    let color = object.ka.rgb * frame.ambient.rgb + object.kd.rgb * lit.diffuse + lit.specular;
+    let color = texture * (object.ka.rgb * frame.ambient.rgb + object.kd.rgb * lit.diffuse)
+        + lit.specular + reflected;
     return encode(color);
+}
+
+struct BackgroundOut {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) ndc: vec2<f32>,
+}
+
+// The environment behind the scene (`environment.background`): one triangle covering the
+// screen, drawn before the objects.
+@vertex
+fn vs_background(@builtin(vertex_index) index: u32) -> BackgroundOut {
+    let xy = vec2<f32>(f32((index << 1u) & 2u), f32(index & 2u)) * 2.0 - 1.0;
+    return BackgroundOut(vec4<f32>(xy, 1.0, 1.0), xy);
+}
+
+@fragment
+fn fs_background(in: BackgroundOut) -> @location(0) vec4<f32> {
+    let far = frame.inverse_view_proj * vec4<f32>(in.ndc, 1.0, 1.0);
+    let direction = far.xyz / far.w - frame.eye.xyz;
+    return encode(environment_radiance(direction));
 }

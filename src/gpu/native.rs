@@ -4,6 +4,7 @@
 
 use super::renderer::{GpuError, RenderOptions, SceneRenderer, DEPTH_FORMAT};
 use crate::scene::Scene;
+use crate::texture::{resolve_scene, AssetLookup, NoAssets, TextureLimits};
 use image::RgbaImage;
 use std::time::{Duration, Instant};
 
@@ -145,7 +146,17 @@ impl NativeRenderer {
         scene: &Scene,
         options: RenderOptions,
     ) -> Result<(RgbaImage, RenderTimings), GpuError> {
-        let (bytes, timings) = self.render_raw(scene, options, COLOR_FORMAT)?;
+        self.render_with_assets(scene, options, &NoAssets)
+    }
+
+    /// Renders with uploaded assets (`asset:` textures) looked up in `assets`.
+    pub fn render_with_assets(
+        &mut self,
+        scene: &Scene,
+        options: RenderOptions,
+        assets: &dyn AssetLookup,
+    ) -> Result<(RgbaImage, RenderTimings), GpuError> {
+        let (bytes, timings) = self.render_raw(scene, options, COLOR_FORMAT, assets)?;
         let (w, h) = (scene.image.width, scene.image.height);
         let mut image = RgbaImage::from_raw(w, h, bytes)
             .ok_or_else(|| GpuError::Readback("short readback".into()))?;
@@ -162,7 +173,8 @@ impl NativeRenderer {
     pub fn render_float(&mut self, scene: &Scene) -> Result<Vec<[f32; 4]>, GpuError> {
         let mut single = scene.clone();
         single.render.msaa = 1;
-        let (bytes, _) = self.render_raw(&single, RenderOptions::default(), FLOAT_FORMAT)?;
+        let (bytes, _) =
+            self.render_raw(&single, RenderOptions::default(), FLOAT_FORMAT, &NoAssets)?;
         Ok(bytes
             .chunks_exact(16)
             .map(|p| {
@@ -177,8 +189,11 @@ impl NativeRenderer {
         scene: &Scene,
         options: RenderOptions,
         format: wgpu::TextureFormat,
+        assets: &dyn AssetLookup,
     ) -> Result<(Vec<u8>, RenderTimings), GpuError> {
         let start = Instant::now();
+        let textures =
+            resolve_scene(scene, assets, &TextureLimits::default()).map_err(GpuError::Texture)?;
         let (w, h, samples) = (
             scene.image.width,
             scene.image.height,
@@ -216,6 +231,7 @@ impl NativeRenderer {
             resolve_view.as_ref(),
             &depth_view,
             scene,
+            &textures,
             options,
         )?;
         let source = t.resolve.as_ref().unwrap_or(&t.color);

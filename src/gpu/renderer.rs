@@ -1,23 +1,28 @@
 //! The scene renderer that the browser and the server share: pipelines specialised per
-//! [`ShaderKey`] and cached, mesh buffers cached, uniforms uploaded, one render pass recorded.
-//! It draws into views it is given; where those come from (an offscreen texture read back to
-//! a PNG, or a browser canvas) is the caller's business.
+//! [`ShaderKey`] and cached, mesh buffers and textures cached, uniforms uploaded, one render
+//! pass recorded. It draws into views it is given; where those come from (an offscreen texture
+//! read back to a PNG, or a browser canvas) is the caller's business.
 
-use super::shader::{LightSet, ShaderKey};
+use super::shader::{LightSet, ShaderKey, SurfaceMap};
 use super::uniforms::{self, ObjectUniform, FRAME_BUFFER_SIZE};
 use crate::mesh::{self, MeshData, MeshError};
-use crate::scene::{Encoding, Scene};
+use crate::scene::{Encoding, Filter, Material, Projection, Scene, SceneError, Texture};
+use crate::texture::{ColorSpace, MipChain, TextureSet};
 use std::collections::HashMap;
+use std::sync::Arc;
 use wgpu::util::DeviceExt;
 
 pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
-/// Mesh buffers kept between renders; beyond this the cache starts again.
-const MESH_CACHE_ENTRIES: usize = 64;
+/// Mesh buffers and textures kept between renders; beyond this a cache starts again.
+const CACHE_ENTRIES: usize = 64;
 
 #[derive(Debug, thiserror::Error)]
 pub enum GpuError {
     #[error(transparent)]
     Mesh(#[from] MeshError),
+    /// A texture the scene names could not be loaded (bad input: each error has its path).
+    #[error("{}", .0.iter().map(|e| format!("{}: {}", e.path, e.message)).collect::<Vec<_>>().join("; "))]
+    Texture(Vec<SceneError>),
     #[error("no suitable GPU adapter: {0}")]
     NoAdapter(String),
     #[error("could not open the GPU device: {0}")]
@@ -26,6 +31,13 @@ pub enum GpuError {
     Wgpu(String),
     #[error("the GPU readback failed: {0}")]
     Readback(String),
+}
+
+impl GpuError {
+    /// Whether the scene, not the machine, is at fault.
+    pub fn is_bad_input(&self) -> bool {
+        matches!(self, GpuError::Mesh(_) | GpuError::Texture(_))
+    }
 }
 
 /// Choices that are not part of the scene.
@@ -73,14 +85,7 @@ pub fn keys_of(scene: &Scene, general: bool) -> Vec<ShaderKey> {
     scene
         .objects
         .iter()
-        .map(|o| {
-            ShaderKey::new(
-                lights,
-                scene,
-                scene.shading_of(o),
-                scene.material_of(o).double_sided,
-            )
-        })
+        .map(|o| ShaderKey::new(lights, scene, scene.shading_of(o), scene.material_of(o)))
         .collect()
 }
 
@@ -97,45 +102,105 @@ struct Vertex {
 const VERTEX_ATTRIBUTES: [wgpu::VertexAttribute; 4] =
     wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x2, 3 => Float32x4];
 
+/// How a texture is sampled, which picks a sampler.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+enum SamplerKind {
+    /// Diffuse, bump and normal maps: repeat, the texture's filter for texels and levels.
+    Map(Filter),
+    /// Environments: bilinear, repeat in u; clamp in v (equirect) or both (sphere).
+    Environment(Projection),
+}
+
+type TextureKey = (String, bool, ColorSpace);
+
 pub struct SceneRenderer {
     color_format: wgpu::TextureFormat,
     frame_layout: wgpu::BindGroupLayout,
     object_layout: wgpu::BindGroupLayout,
+    maps_layout: wgpu::BindGroupLayout,
     pipeline_layout: wgpu::PipelineLayout,
     pipelines: HashMap<PipelineKey, wgpu::RenderPipeline>,
+    backgrounds: HashMap<(ShaderKey, u32), wgpu::RenderPipeline>,
     meshes: HashMap<String, GpuMesh>,
+    textures: HashMap<TextureKey, wgpu::TextureView>,
+    samplers: HashMap<SamplerKind, wgpu::Sampler>,
+    /// 1×1, bound where a material has no map.
+    blank: wgpu::TextureView,
     frame_buffer: wgpu::Buffer,
-    frame_bind_group: wgpu::BindGroup,
     object_buffer: wgpu::Buffer,
     object_bind_group: wgpu::BindGroup,
     object_stride: u64,
     object_capacity: u64,
 }
 
+fn texture_entry(binding: u32) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+        ty: wgpu::BindingType::Texture {
+            sample_type: wgpu::TextureSampleType::Float { filterable: true },
+            view_dimension: wgpu::TextureViewDimension::D2,
+            multisampled: false,
+        },
+        count: None,
+    }
+}
+
+fn sampler_entry(binding: u32) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+        ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+        count: None,
+    }
+}
+
+fn uniform_entry(dynamic: bool, size: u64) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding: 0,
+        visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+        ty: wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Uniform,
+            has_dynamic_offset: dynamic,
+            min_binding_size: wgpu::BufferSize::new(size),
+        },
+        count: None,
+    }
+}
+
 impl SceneRenderer {
     pub fn new(device: &wgpu::Device, color_format: wgpu::TextureFormat) -> Self {
-        let uniform_entry = |dynamic: bool, size: u64| wgpu::BindGroupLayoutEntry {
-            binding: 0,
-            visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
-            ty: wgpu::BindingType::Buffer {
-                ty: wgpu::BufferBindingType::Uniform,
-                has_dynamic_offset: dynamic,
-                min_binding_size: wgpu::BufferSize::new(size),
-            },
-            count: None,
-        };
         let frame_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("shadelab frame"),
-            entries: &[uniform_entry(false, FRAME_BUFFER_SIZE)],
+            entries: &[
+                uniform_entry(false, FRAME_BUFFER_SIZE),
+                texture_entry(1),
+                sampler_entry(2),
+            ],
         });
         let object_size = std::mem::size_of::<ObjectUniform>() as u64;
         let object_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("shadelab object"),
             entries: &[uniform_entry(true, object_size)],
         });
+        let maps_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("shadelab maps"),
+            entries: &[
+                texture_entry(0),
+                sampler_entry(1),
+                texture_entry(2),
+                sampler_entry(3),
+                texture_entry(4),
+                sampler_entry(5),
+            ],
+        });
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("shadelab"),
-            bind_group_layouts: &[Some(&frame_layout), Some(&object_layout)],
+            bind_group_layouts: &[
+                Some(&frame_layout),
+                Some(&object_layout),
+                Some(&maps_layout),
+            ],
             immediate_size: 0,
         });
         let frame_buffer = device.create_buffer(&wgpu::BufferDescriptor {
@@ -144,27 +209,40 @@ impl SceneRenderer {
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        let frame_bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("shadelab frame"),
-            layout: &frame_layout,
-            entries: &[wgpu::BindGroupEntry {
-                binding: 0,
-                resource: frame_buffer.as_entire_binding(),
-            }],
-        });
         let align = device.limits().min_uniform_buffer_offset_alignment as u64;
         let object_stride = object_size.div_ceil(align) * align;
         let (object_buffer, object_bind_group) =
             Self::object_storage(device, &object_layout, object_stride, 16);
+        // Never sampled: variants without a map do not read their binding.
+        let blank = device
+            .create_texture(&wgpu::TextureDescriptor {
+                label: Some("shadelab blank"),
+                size: wgpu::Extent3d {
+                    width: 1,
+                    height: 1,
+                    depth_or_array_layers: 1,
+                },
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format: wgpu::TextureFormat::Rgba8Unorm,
+                usage: wgpu::TextureUsages::TEXTURE_BINDING,
+                view_formats: &[],
+            })
+            .create_view(&Default::default());
         Self {
             color_format,
             frame_layout,
             object_layout,
+            maps_layout,
             pipeline_layout,
             pipelines: HashMap::new(),
+            backgrounds: HashMap::new(),
             meshes: HashMap::new(),
+            textures: HashMap::new(),
+            samplers: HashMap::new(),
+            blank,
             frame_buffer,
-            frame_bind_group,
             object_buffer,
             object_bind_group,
             object_stride,
@@ -204,9 +282,18 @@ impl SceneRenderer {
         self.pipelines.len()
     }
 
-    /// The layout the frame uniform uses (bind group 0), for custom pipelines.
-    pub fn frame_layout(&self) -> &wgpu::BindGroupLayout {
-        &self.frame_layout
+    fn shader_module(
+        device: &wgpu::Device,
+        key: ShaderKey,
+        custom: Option<&str>,
+    ) -> wgpu::ShaderModule {
+        device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("shadelab phong"),
+            source: wgpu::ShaderSource::Wgsl(
+                key.wgsl_with(custom.unwrap_or(super::shader::PHONG_WGSL))
+                    .into(),
+            ),
+        })
     }
 
     fn pipeline(&mut self, device: &wgpu::Device, pk: PipelineKey, custom: Option<&str>) {
@@ -214,13 +301,7 @@ impl SceneRenderer {
             return;
         }
         let key = pk.shader;
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("shadelab phong"),
-            source: wgpu::ShaderSource::Wgsl(
-                key.wgsl_with(custom.unwrap_or(super::shader::PHONG_WGSL))
-                    .into(),
-            ),
-        });
+        let module = Self::shader_module(device, key, custom);
         let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
             label: Some("shadelab phong"),
             layout: Some(&self.pipeline_layout),
@@ -276,6 +357,49 @@ impl SceneRenderer {
         self.pipelines.insert(pk, pipeline);
     }
 
+    /// The environment background's pipeline: a screen-covering triangle, no depth test.
+    fn background(&mut self, device: &wgpu::Device, key: ShaderKey, samples: u32) {
+        if self.backgrounds.contains_key(&(key, samples)) {
+            return;
+        }
+        let module = Self::shader_module(device, key, None);
+        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("shadelab background"),
+            layout: Some(&self.pipeline_layout),
+            vertex: wgpu::VertexState {
+                module: &module,
+                entry_point: Some("vs_background"),
+                compilation_options: Default::default(),
+                buffers: &[],
+            },
+            primitive: wgpu::PrimitiveState::default(),
+            depth_stencil: Some(wgpu::DepthStencilState {
+                format: DEPTH_FORMAT,
+                depth_write_enabled: Some(false),
+                depth_compare: Some(wgpu::CompareFunction::Always),
+                stencil: Default::default(),
+                bias: Default::default(),
+            }),
+            multisample: wgpu::MultisampleState {
+                count: samples,
+                ..Default::default()
+            },
+            fragment: Some(wgpu::FragmentState {
+                module: &module,
+                entry_point: Some("fs_background"),
+                compilation_options: Default::default(),
+                targets: &[Some(wgpu::ColorTargetState {
+                    format: self.color_format,
+                    blend: None,
+                    write_mask: wgpu::ColorWrites::ALL,
+                })],
+            }),
+            multiview_mask: None,
+            cache: None,
+        });
+        self.backgrounds.insert((key, samples), pipeline);
+    }
+
     fn mesh(
         &mut self,
         device: &wgpu::Device,
@@ -285,7 +409,7 @@ impl SceneRenderer {
         if self.meshes.contains_key(&cache_key) {
             return Ok(cache_key);
         }
-        if self.meshes.len() >= MESH_CACHE_ENTRIES {
+        if self.meshes.len() >= CACHE_ENTRIES {
             self.meshes.clear();
         }
         let data: MeshData = mesh::build(mesh)?;
@@ -314,6 +438,199 @@ impl SceneRenderer {
         Ok(cache_key)
     }
 
+    /// Uploads a mip chain once (sRGB chains into an `*Srgb` format, so the GPU decodes before
+    /// filtering, as [`crate::texture::sample`] does) and returns its view.
+    fn texture(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        key: TextureKey,
+        chain: &MipChain,
+    ) -> wgpu::TextureView {
+        if let Some(view) = self.textures.get(&key) {
+            return view.clone();
+        }
+        if self.textures.len() >= CACHE_ENTRIES {
+            self.textures.clear();
+        }
+        let Some(base) = chain.levels.first() else {
+            return self.blank.clone();
+        };
+        let format = match chain.space {
+            ColorSpace::Srgb => wgpu::TextureFormat::Rgba8UnormSrgb,
+            ColorSpace::Linear => wgpu::TextureFormat::Rgba8Unorm,
+        };
+        let texture = device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("shadelab map"),
+            size: wgpu::Extent3d {
+                width: base.width,
+                height: base.height,
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: chain.levels.len() as u32,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format,
+            usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+            view_formats: &[],
+        });
+        for (mip, level) in chain.levels.iter().enumerate() {
+            queue.write_texture(
+                wgpu::TexelCopyTextureInfo {
+                    texture: &texture,
+                    mip_level: mip as u32,
+                    origin: wgpu::Origin3d::ZERO,
+                    aspect: wgpu::TextureAspect::All,
+                },
+                bytemuck::cast_slice(&level.texels),
+                wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(4 * level.width),
+                    rows_per_image: Some(level.height),
+                },
+                wgpu::Extent3d {
+                    width: level.width,
+                    height: level.height,
+                    depth_or_array_layers: 1,
+                },
+            );
+        }
+        let view = texture.create_view(&Default::default());
+        self.textures.insert(key, view.clone());
+        view
+    }
+
+    fn sampler(&mut self, device: &wgpu::Device, kind: SamplerKind) -> wgpu::Sampler {
+        self.samplers
+            .entry(kind)
+            .or_insert_with(|| {
+                let (filter, mip, v_address, u_address) = match kind {
+                    SamplerKind::Map(Filter::Linear) => (
+                        wgpu::FilterMode::Linear,
+                        wgpu::MipmapFilterMode::Linear,
+                        wgpu::AddressMode::Repeat,
+                        wgpu::AddressMode::Repeat,
+                    ),
+                    SamplerKind::Map(Filter::Nearest) => (
+                        wgpu::FilterMode::Nearest,
+                        wgpu::MipmapFilterMode::Nearest,
+                        wgpu::AddressMode::Repeat,
+                        wgpu::AddressMode::Repeat,
+                    ),
+                    SamplerKind::Environment(Projection::Equirect) => (
+                        wgpu::FilterMode::Linear,
+                        wgpu::MipmapFilterMode::Nearest,
+                        wgpu::AddressMode::ClampToEdge,
+                        wgpu::AddressMode::Repeat,
+                    ),
+                    SamplerKind::Environment(Projection::Sphere) => (
+                        wgpu::FilterMode::Linear,
+                        wgpu::MipmapFilterMode::Nearest,
+                        wgpu::AddressMode::ClampToEdge,
+                        wgpu::AddressMode::ClampToEdge,
+                    ),
+                };
+                device.create_sampler(&wgpu::SamplerDescriptor {
+                    label: Some("shadelab sampler"),
+                    address_mode_u: u_address,
+                    address_mode_v: v_address,
+                    address_mode_w: wgpu::AddressMode::Repeat,
+                    mag_filter: filter,
+                    min_filter: filter,
+                    mipmap_filter: mip,
+                    ..Default::default()
+                })
+            })
+            .clone()
+    }
+
+    /// A texture of the scene and its sampler, or the blank one.
+    fn bound_texture(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        textures: &TextureSet,
+        tex: Option<&Texture>,
+        space: ColorSpace,
+        kind: impl Fn(&Texture) -> SamplerKind,
+    ) -> Result<(wgpu::TextureView, wgpu::Sampler), GpuError> {
+        let Some(tex) = tex else {
+            return Ok((
+                self.blank.clone(),
+                self.sampler(device, SamplerKind::Map(Filter::Linear)),
+            ));
+        };
+        let chain: &Arc<MipChain> = textures.get(tex, space).ok_or_else(|| {
+            GpuError::Texture(vec![SceneError {
+                path: "$".into(),
+                message: format!("texture `{}` was not resolved", tex.src),
+            }])
+        })?;
+        let view = self.texture(device, queue, (tex.src.clone(), tex.mipmaps, space), chain);
+        Ok((view, self.sampler(device, kind(tex))))
+    }
+
+    fn maps_bind_group(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        textures: &TextureSet,
+        material: &Material,
+        surface: SurfaceMap,
+    ) -> Result<wgpu::BindGroup, GpuError> {
+        let map = |t: &Texture| SamplerKind::Map(t.filter);
+        let (diffuse, diffuse_s) = self.bound_texture(
+            device,
+            queue,
+            textures,
+            material.diffuse_map.as_ref(),
+            ColorSpace::Srgb,
+            map,
+        )?;
+        let bump_tex = material
+            .bump_map
+            .as_ref()
+            .filter(|_| surface == SurfaceMap::Bump);
+        let (bump, bump_s) =
+            self.bound_texture(device, queue, textures, bump_tex, ColorSpace::Linear, map)?;
+        let normal_tex = material
+            .normal_map
+            .as_ref()
+            .filter(|_| surface == SurfaceMap::Normal);
+        let (normal, normal_s) =
+            self.bound_texture(device, queue, textures, normal_tex, ColorSpace::Linear, map)?;
+        Ok(device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("shadelab maps"),
+            layout: &self.maps_layout,
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: wgpu::BindingResource::TextureView(&diffuse),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: wgpu::BindingResource::Sampler(&diffuse_s),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 2,
+                    resource: wgpu::BindingResource::TextureView(&bump),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 3,
+                    resource: wgpu::BindingResource::Sampler(&bump_s),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 4,
+                    resource: wgpu::BindingResource::TextureView(&normal),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 5,
+                    resource: wgpu::BindingResource::Sampler(&normal_s),
+                },
+            ],
+        }))
+    }
+
     /// The background as the clear colour, encoded like the shader's output.
     pub fn clear_color(scene: &Scene) -> wgpu::Color {
         let enc = |c: f64| {
@@ -328,7 +645,9 @@ impl SceneRenderer {
     }
 
     /// Uploads the scene and records its render pass into `encoder`: clears `color` (with
-    /// `resolve` as the resolve target when multisampled) and `depth`, then draws every object.
+    /// `resolve` as the resolve target when multisampled) and `depth`, draws the environment
+    /// background if asked, then every object. `textures` holds the scene's resolved maps
+    /// ([`crate::texture::resolve_scene`]).
     #[allow(clippy::too_many_arguments)]
     pub fn encode(
         &mut self,
@@ -339,15 +658,53 @@ impl SceneRenderer {
         resolve: Option<&wgpu::TextureView>,
         depth: &wgpu::TextureView,
         scene: &Scene,
+        textures: &TextureSet,
         options: RenderOptions,
     ) -> Result<(), GpuError> {
         let samples = scene.render.msaa.max(1);
-        let lights = if options.general_shader {
-            LightSet::general()
-        } else {
-            LightSet::of(scene)
-        };
+        let lights = lights_for(scene, options.general_shader);
         queue.write_buffer(&self.frame_buffer, 0, &uniforms::frame_bytes(scene, lights));
+
+        let (env_view, env_sampler) = match &scene.environment {
+            Some(env) => self.bound_texture(
+                device,
+                queue,
+                textures,
+                Some(&env.map),
+                ColorSpace::Srgb,
+                |_| SamplerKind::Environment(env.projection),
+            )?,
+            None => (
+                self.blank.clone(),
+                self.sampler(device, SamplerKind::Map(Filter::Linear)),
+            ),
+        };
+        let frame_bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("shadelab frame"),
+            layout: &self.frame_layout,
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: self.frame_buffer.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: wgpu::BindingResource::TextureView(&env_view),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 2,
+                    resource: wgpu::BindingResource::Sampler(&env_sampler),
+                },
+            ],
+        });
+        let background = scene
+            .environment
+            .as_ref()
+            .filter(|e| e.background)
+            .map(|e| ShaderKey::background(scene, e.projection));
+        if let Some(key) = background {
+            self.background(device, key, samples);
+        }
 
         let needed = scene.objects.len().max(1) as u64;
         if needed > self.object_capacity {
@@ -362,16 +719,11 @@ impl SceneRenderer {
         let mut draws = Vec::with_capacity(scene.objects.len());
         for (i, object) in scene.objects.iter().enumerate() {
             let material = scene.material_of(object);
-            let u = uniforms::object_uniform(object, material);
+            let u = uniforms::object_uniform(object, material, 1.0);
             let offset = i as u64 * self.object_stride;
             object_bytes[offset as usize..offset as usize + std::mem::size_of::<ObjectUniform>()]
                 .copy_from_slice(bytemuck::bytes_of(&u));
-            let key = ShaderKey::new(
-                lights,
-                scene,
-                scene.shading_of(object),
-                material.double_sided,
-            );
+            let key = ShaderKey::new(lights, scene, scene.shading_of(object), material);
             let custom = scene.shader.as_ref().map(|s| s.wgsl.as_str());
             let pk = PipelineKey {
                 shader: key,
@@ -381,9 +733,17 @@ impl SceneRenderer {
             };
             self.pipeline(device, pk, custom);
             let mesh = self.mesh(device, &object.mesh)?;
-            draws.push((pk, mesh, offset as u32));
+            let maps = self.maps_bind_group(device, queue, textures, material, key.surface)?;
+            draws.push((pk, mesh, offset as u32, maps));
         }
         queue.write_buffer(&self.object_buffer, 0, &object_bytes);
+        let fallback_maps = match (&background, draws.is_empty()) {
+            (Some(_), true) => {
+                let default = Material::default();
+                Some(self.maps_bind_group(device, queue, textures, &default, SurfaceMap::None)?)
+            }
+            _ => None,
+        };
 
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("shadelab scene"),
@@ -408,8 +768,17 @@ impl SceneRenderer {
             occlusion_query_set: None,
             multiview_mask: None,
         });
-        pass.set_bind_group(0, &self.frame_bind_group, &[]);
-        for (pk, mesh, offset) in &draws {
+        pass.set_bind_group(0, &frame_bind_group, &[]);
+        if let Some(pipeline) = background.and_then(|key| self.backgrounds.get(&(key, samples))) {
+            // The object and map groups are part of the layout; bind any valid ones.
+            pass.set_pipeline(pipeline);
+            pass.set_bind_group(1, &self.object_bind_group, &[0]);
+            if let Some(maps) = draws.first().map(|d| &d.3).or(fallback_maps.as_ref()) {
+                pass.set_bind_group(2, maps, &[]);
+            }
+            pass.draw(0..3, 0..1);
+        }
+        for (pk, mesh, offset, maps) in &draws {
             let (Some(pipeline), Some(mesh)) = (self.pipelines.get(pk), self.meshes.get(mesh))
             else {
                 continue;
@@ -419,6 +788,7 @@ impl SceneRenderer {
             }
             pass.set_pipeline(pipeline);
             pass.set_bind_group(1, &self.object_bind_group, &[*offset]);
+            pass.set_bind_group(2, maps, &[]);
             pass.set_vertex_buffer(0, mesh.vertices.slice(..));
             pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
             pass.draw_indexed(0..mesh.index_count, 0, 0..1);

@@ -2,10 +2,12 @@
 //!
 //! `shaders/phong.wgsl` is the only WGSL source; [`ShaderKey::wgsl`] prepends a header of
 //! `const` declarations (light count and types, specular model, shading method, sidedness,
-//! output encoding). Constants fold in every backend, so a one-light scene's fragment shader
+//! output encoding, and which maps the object's material uses). Constants fold in every backend, so a one-light scene's fragment shader
 //! runs one iteration with one light type's code, not sixteen slots of branches.
 
-use crate::scene::{Encoding, LightKind, Scene, Shading, SpecularModel, MAX_LIGHTS};
+use crate::scene::{
+    Encoding, LightKind, Material, Projection, Scene, Shading, SpecularModel, MAX_LIGHTS,
+};
 
 /// The one WGSL source, embedded for both targets.
 pub const PHONG_WGSL: &str = include_str!("../../shaders/phong.wgsl");
@@ -21,6 +23,36 @@ pub struct ShaderKey {
     pub shading: Shading,
     pub double_sided: bool,
     pub encoding: Encoding,
+    pub diffuse_map: bool,
+    pub surface: SurfaceMap,
+    /// The environment's projection when the material reflects it (k_r ≠ 0 and an
+    /// environment exists).
+    pub reflection: Option<Projection>,
+}
+
+/// What perturbs the shading normal. A material with both maps uses the normal map (the scene
+/// warns); gouraud shading uses neither (it has no per-fragment normal; the scene warns).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum SurfaceMap {
+    None,
+    Bump,
+    Normal,
+}
+
+impl SurfaceMap {
+    pub const ALL: [SurfaceMap; 3] = [SurfaceMap::None, SurfaceMap::Bump, SurfaceMap::Normal];
+
+    pub fn of(material: &Material, shading: Shading) -> Self {
+        if shading == Shading::Gouraud {
+            SurfaceMap::None
+        } else if material.normal_map.is_some() {
+            SurfaceMap::Normal
+        } else if material.bump_map.is_some() {
+            SurfaceMap::Bump
+        } else {
+            SurfaceMap::None
+        }
+    }
 }
 
 /// The scene-wide part of the key (lights, specular model, encoding).
@@ -65,7 +97,8 @@ impl LightSet {
 }
 
 impl ShaderKey {
-    pub fn new(lights: LightSet, scene: &Scene, shading: Shading, double_sided: bool) -> Self {
+    pub fn new(lights: LightSet, scene: &Scene, shading: Shading, material: &Material) -> Self {
+        let reflects = material.reflectivity.iter().any(|&k| k != 0.0);
         Self {
             light_count: lights.count,
             has_directional: lights.has_directional,
@@ -73,8 +106,33 @@ impl ShaderKey {
             has_spot: lights.has_spot,
             specular: scene.render.specular,
             shading,
-            double_sided,
+            double_sided: material.double_sided,
             encoding: scene.render.encoding,
+            diffuse_map: material.diffuse_map.is_some(),
+            surface: SurfaceMap::of(material, shading),
+            reflection: scene
+                .environment
+                .as_ref()
+                .filter(|_| reflects)
+                .map(|e| e.projection),
+        }
+    }
+
+    /// The variant that draws the environment behind the scene (only its background entry
+    /// points are used; lights and maps play no part).
+    pub fn background(scene: &Scene, projection: Projection) -> Self {
+        Self {
+            light_count: 0,
+            has_directional: false,
+            has_point: false,
+            has_spot: false,
+            specular: SpecularModel::Phong,
+            shading: Shading::Phong,
+            double_sided: false,
+            encoding: scene.render.encoding,
+            diffuse_map: false,
+            surface: SurfaceMap::None,
+            reflection: Some(projection),
         }
     }
 
@@ -109,7 +167,10 @@ impl ShaderKey {
              const SPECULAR_BLINN: bool = {blinn};\n\
              const SHADING: u32 = {shading};\n\
              const DOUBLE_SIDED: bool = {double_sided};\n\
-             const ENCODE_SRGB: bool = {srgb};\n\n",
+             const ENCODE_SRGB: bool = {srgb};\n\
+             const HAS_DIFFUSE_MAP: bool = {diffuse};\n\
+             const SURFACE_MAP: u32 = {surface};\n\
+             const REFLECTION: u32 = {reflection};\n\n",
             count = self.light_count,
             slots = self.light_slots(),
             dir = self.has_directional,
@@ -118,12 +179,24 @@ impl ShaderKey {
             blinn = self.specular == SpecularModel::Blinn,
             double_sided = self.double_sided,
             srgb = self.encoding == Encoding::Srgb,
+            diffuse = self.diffuse_map,
+            surface = match self.surface {
+                SurfaceMap::None => "SURFACE_NONE",
+                SurfaceMap::Bump => "SURFACE_BUMP",
+                SurfaceMap::Normal => "SURFACE_NORMAL",
+            },
+            reflection = match self.reflection {
+                None => "REFLECT_NONE",
+                Some(Projection::Equirect) => "REFLECT_EQUIRECT",
+                Some(Projection::Sphere) => "REFLECT_SPHERE",
+            },
         )
     }
 
     /// Every key the specialiser can produce: light counts 0..=16, each non-empty subset of
     /// light types that the count can hold, both specular models, the three shading methods,
-    /// both sidednesses and both encodings.
+    /// both sidednesses, both encodings, with and without a diffuse map, each surface map
+    /// (none under gouraud) and each reflection.
     pub fn all() -> Vec<ShaderKey> {
         let mut keys = Vec::new();
         for count in 0..=MAX_LIGHTS as u8 {
@@ -132,26 +205,38 @@ impl ShaderKey {
                 if (count == 0) != (types == 0) || n_types > count {
                     continue;
                 }
-                let lights = LightSet {
-                    count,
-                    has_directional: types & 1 != 0,
-                    has_point: types & 2 != 0,
-                    has_spot: types & 4 != 0,
-                };
                 for specular in [SpecularModel::Phong, SpecularModel::Blinn] {
                     for shading in Shading::ALL {
                         for double_sided in [false, true] {
                             for encoding in [Encoding::Srgb, Encoding::Linear] {
-                                keys.push(ShaderKey {
-                                    light_count: lights.count,
-                                    has_directional: lights.has_directional,
-                                    has_point: lights.has_point,
-                                    has_spot: lights.has_spot,
-                                    specular,
-                                    shading,
-                                    double_sided,
-                                    encoding,
-                                });
+                                for diffuse_map in [false, true] {
+                                    for surface in SurfaceMap::ALL {
+                                        if shading == Shading::Gouraud
+                                            && surface != SurfaceMap::None
+                                        {
+                                            continue;
+                                        }
+                                        for reflection in [
+                                            None,
+                                            Some(Projection::Equirect),
+                                            Some(Projection::Sphere),
+                                        ] {
+                                            keys.push(ShaderKey {
+                                                light_count: count,
+                                                has_directional: types & 1 != 0,
+                                                has_point: types & 2 != 0,
+                                                has_spot: types & 4 != 0,
+                                                specular,
+                                                shading,
+                                                double_sided,
+                                                encoding,
+                                                diffuse_map,
+                                                surface,
+                                                reflection,
+                                            });
+                                        }
+                                    }
+                                }
                             }
                         }
                     }

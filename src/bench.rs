@@ -26,20 +26,37 @@ pub fn scene(size: u32, lights: usize) -> Scene {
         })
         .collect();
     Scene {
-        image: Image { width: size, height: size, background: [0.0; 3] },
-        camera: Camera { eye: [0.0, 2.0, 5.0], ..Camera::default() },
+        image: Image {
+            width: size,
+            height: size,
+            background: [0.0; 3],
+        },
+        camera: Camera {
+            eye: [0.0, 2.0, 5.0],
+            ..Camera::default()
+        },
         lights,
         objects: vec![
             Object {
-                mesh: Mesh::Sphere { radius: 1.0, segments: 256, rings: 128 },
+                mesh: Mesh::Sphere {
+                    radius: 1.0,
+                    segments: 256,
+                    rings: 128,
+                },
                 material: MaterialRef::default(),
                 transform: Transform::default(),
                 shading: None,
             },
             Object {
-                mesh: Mesh::Plane { size: [8.0, 8.0], subdivisions: 1 },
+                mesh: Mesh::Plane {
+                    size: [8.0, 8.0],
+                    subdivisions: 1,
+                },
                 material: MaterialRef::default(),
-                transform: Transform { translate: [0.0, -1.0, 0.0], ..Transform::default() },
+                transform: Transform {
+                    translate: [0.0, -1.0, 0.0],
+                    ..Transform::default()
+                },
                 shading: None,
             },
         ],
@@ -57,7 +74,15 @@ fn ms(d: Duration) -> String {
 }
 
 fn time<T>(runs: usize, mut f: impl FnMut() -> T) -> Duration {
-    median((0..runs).map(|_| { let s = Instant::now(); std::hint::black_box(f()); s.elapsed() }).collect())
+    median(
+        (0..runs)
+            .map(|_| {
+                let s = Instant::now();
+                std::hint::black_box(f());
+                s.elapsed()
+            })
+            .collect(),
+    )
 }
 
 /// Runs every measurement and returns a Markdown report. `exe` is the shadelab binary used
@@ -82,23 +107,39 @@ pub fn run(exe: &Path, runs: usize, adapter: Option<&str>) -> anyhow::Result<Str
             let png = tmp.join("out.png");
             let cold = time(runs.min(5), || {
                 std::process::Command::new(exe)
-                    .args(["render".as_ref(), path.as_os_str(), "-o".as_ref(), png.as_os_str()])
+                    .args([
+                        "render".as_ref(),
+                        path.as_os_str(),
+                        "-o".as_ref(),
+                        png.as_os_str(),
+                    ])
                     .stderr(std::process::Stdio::null())
                     .status()
             });
             let reference = time(runs.min(5), || crate::reference::render(&s));
-            out += &format!("| {size}² | {lights} | {} | {} | {} |\n", ms(warm), ms(cold), ms(reference));
+            out += &format!(
+                "| {size}² | {lights} | {} | {} | {} |\n",
+                ms(warm),
+                ms(cold),
+                ms(reference)
+            );
         }
     }
     out += "\n| scene | specialised pipeline (ms) | general 16-slot shader (ms) |\n|---|---|---|\n";
     for lights in [1usize, 4] {
         let s = scene(1024, lights);
-        let general = RenderOptions { general_shader: true };
+        let general = RenderOptions {
+            general_shader: true,
+        };
         gpu.render_with(&s, general)?;
         gpu.render(&s)?;
         let spec = time(runs, || gpu.render(&s));
         let gen = time(runs, || gpu.render_with(&s, general));
-        out += &format!("| 1024², {lights} point light(s) | {} | {} |\n", ms(spec), ms(gen));
+        out += &format!(
+            "| 1024², {lights} point light(s) | {} | {} |\n",
+            ms(spec),
+            ms(gen)
+        );
     }
     let _ = std::fs::remove_dir_all(&tmp);
     Ok(out)

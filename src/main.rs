@@ -43,6 +43,14 @@ enum Command {
         #[arg(short, long)]
         output: PathBuf,
     },
+    /// Measure render costs: GPU cold and warm, the f64 reference, specialised vs general.
+    Bench {
+        /// Repetitions per measurement (the median is reported).
+        #[arg(long, default_value_t = 5)]
+        runs: usize,
+        #[arg(long)]
+        adapter: Option<String>,
+    },
     /// Compare two same-size PNGs: max/mean abs, RMSE, PSNR, share over 1 and 2, FLIP.
     Compare {
         reference: PathBuf,
@@ -109,7 +117,13 @@ fn run(command: Command) -> Result<(), Failure> {
                 shadelab::gpu::native::describe(renderer.adapter_info())
             );
             let options = shadelab::gpu::RenderOptions { general_shader };
-            let (image, timings) = renderer.render_with(&scene, options)?;
+            let (image, timings) = renderer.render_with(&scene, options).map_err(|e| {
+                if e.is_bad_input() {
+                    Failure::bad_input(e)
+                } else {
+                    Failure::from(e)
+                }
+            })?;
             save_png(&image, &output)?;
             eprintln!(
                 "timings: device {:.1} ms, encode {:.1} ms, gpu+readback {:.1} ms, total {:.1} ms",
@@ -126,6 +140,14 @@ fn run(command: Command) -> Result<(), Failure> {
             let image = shadelab::reference::render(&scene).map_err(Failure::bad_input)?;
             save_png(&image, &output)?;
             eprintln!("timings: reference {:.1} ms", ms(start.elapsed()));
+            Ok(())
+        }
+        Command::Bench { runs, adapter } => {
+            let exe = std::env::current_exe()?;
+            print!(
+                "{}",
+                shadelab::bench::run(&exe, runs.max(1), adapter.as_deref())?
+            );
             Ok(())
         }
         Command::Compare {

@@ -5,6 +5,9 @@
 //! wind counter-clockwise seen from outside (the front face). Tangents point along +u; the
 //! bitangent B = w·(N × T) points along image up (−v), as glTF defines it.
 
+pub mod gltf;
+pub mod tangents;
+
 use crate::scene::{Mesh, TriangleMesh};
 use std::f64::consts::{PI, TAU};
 
@@ -169,7 +172,9 @@ pub fn torus(major: f64, minor: f64, segments: u32, rings: u32) -> MeshData {
 }
 
 /// Inline triangles: unindexed positions become one triangle every three; missing normals are
-/// area-weighted vertex normals; missing UVs are zero; tangents from the UV gradients.
+/// area-weighted vertex normals. With UVs, tangents are MikkTSpace's (which may split a vertex
+/// on a mirrored-UV seam, see [`tangents::assign_mikktspace`]); without, UVs are zero and
+/// tangents are any unit vector perpendicular to the normal.
 pub fn triangles(t: &TriangleMesh) -> MeshData {
     let positions: Vec<[f32; 3]> = t.positions.iter().map(|p| p.map(|x| x as f32)).collect();
     let indices: Vec<u32> = match &t.indices {
@@ -184,14 +189,19 @@ pub fn triangles(t: &TriangleMesh) -> MeshData {
         Some(uv) => uv.iter().map(|p| p.map(|x| x as f32)).collect(),
         None => vec![[0.0, 0.0]; positions.len()],
     };
-    let tangents = uv_tangents(&positions, &normals, &uvs, &indices);
-    MeshData {
+    let mut mesh = MeshData {
         positions,
         normals,
         uvs,
-        tangents,
+        tangents: Vec::new(),
         indices,
+    };
+    if t.uvs.is_some() {
+        tangents::assign_mikktspace(&mut mesh);
+    } else {
+        mesh.tangents = uv_tangents(&mesh.positions, &mesh.normals, &mesh.uvs, &mesh.indices);
     }
+    mesh
 }
 
 /// Area-weighted vertex normals (the unnormalised face cross products summed). A vertex of

@@ -3,8 +3,9 @@
 //! One [`NativeRenderer`] keeps its device, pipelines, meshes and targets across renders.
 
 use super::renderer::{GpuError, RenderOptions, SceneRenderer, DEPTH_FORMAT};
+use crate::mesh::parts::Resolved;
 use crate::scene::Scene;
-use crate::texture::{resolve_scene, AssetLookup, NoAssets, TextureLimits};
+use crate::texture::{AssetLookup, NoAssets, TextureLimits};
 use image::RgbaImage;
 use std::time::{Duration, Instant};
 
@@ -192,8 +193,8 @@ impl NativeRenderer {
         assets: &dyn AssetLookup,
     ) -> Result<(Vec<u8>, RenderTimings), GpuError> {
         let start = Instant::now();
-        let textures =
-            resolve_scene(scene, assets, &TextureLimits::default()).map_err(GpuError::Texture)?;
+        let resolved =
+            Resolved::new(scene, assets, &TextureLimits::default()).map_err(GpuError::Texture)?;
         let (w, h, samples) = (
             scene.image.width,
             scene.image.height,
@@ -231,7 +232,7 @@ impl NativeRenderer {
             resolve_view.as_ref(),
             &depth_view,
             scene,
-            &textures,
+            &resolved,
             options,
         )?;
         let source = t.resolve.as_ref().unwrap_or(&t.color);

@@ -5,6 +5,7 @@
 
 use super::shader::{LightSet, ShaderKey, SurfaceMap};
 use super::uniforms::{self, ObjectUniform, FRAME_BUFFER_SIZE};
+use crate::mesh::parts::{Geometry, Resolved};
 use crate::mesh::{self, MeshData, MeshError};
 use crate::scene::{Encoding, Filter, Material, Projection, Scene, SceneError, Texture};
 use crate::texture::{ColorSpace, MipChain, TextureSet};
@@ -400,19 +401,22 @@ impl SceneRenderer {
         self.backgrounds.insert((key, samples), pipeline);
     }
 
-    fn mesh(
-        &mut self,
-        device: &wgpu::Device,
-        mesh: &crate::scene::Mesh,
-    ) -> Result<String, GpuError> {
-        let cache_key = serde_json::to_string(mesh).unwrap_or_default();
+    fn mesh(&mut self, device: &wgpu::Device, geometry: &Geometry) -> Result<String, GpuError> {
+        let cache_key = match geometry {
+            Geometry::Primitive(mesh) => serde_json::to_string(mesh).unwrap_or_default(),
+            Geometry::Imported { key, .. } => key.clone(),
+        };
         if self.meshes.contains_key(&cache_key) {
             return Ok(cache_key);
         }
-        if self.meshes.len() >= CACHE_ENTRIES {
-            self.meshes.clear();
-        }
-        let data: MeshData = mesh::build(mesh)?;
+        let built;
+        let data: &MeshData = match geometry {
+            Geometry::Primitive(mesh) => {
+                built = mesh::build(mesh)?;
+                &built
+            }
+            Geometry::Imported { data, .. } => data,
+        };
         let vertices: Vec<Vertex> = (0..data.positions.len())
             .map(|i| Vertex {
                 position: data.positions[i],
@@ -449,9 +453,6 @@ impl SceneRenderer {
     ) -> wgpu::TextureView {
         if let Some(view) = self.textures.get(&key) {
             return view.clone();
-        }
-        if self.textures.len() >= CACHE_ENTRIES {
-            self.textures.clear();
         }
         let Some(base) = chain.levels.first() else {
             return self.blank.clone();
@@ -646,8 +647,8 @@ impl SceneRenderer {
 
     /// Uploads the scene and records its render pass into `encoder`: clears `color` (with
     /// `resolve` as the resolve target when multisampled) and `depth`, draws the environment
-    /// background if asked, then every object. `textures` holds the scene's resolved maps
-    /// ([`crate::texture::resolve_scene`]).
+    /// background if asked, then every object's parts. `resolved` holds the scene's textures
+    /// and parts ([`Resolved::new`]).
     #[allow(clippy::too_many_arguments)]
     pub fn encode(
         &mut self,
@@ -658,9 +659,17 @@ impl SceneRenderer {
         resolve: Option<&wgpu::TextureView>,
         depth: &wgpu::TextureView,
         scene: &Scene,
-        textures: &TextureSet,
+        resolved: &Resolved,
         options: RenderOptions,
     ) -> Result<(), GpuError> {
+        let textures = &resolved.textures;
+        // Caches start again between frames, never during one (a draw holds its mesh's key).
+        if self.meshes.len() > CACHE_ENTRIES {
+            self.meshes.clear();
+        }
+        if self.textures.len() > CACHE_ENTRIES {
+            self.textures.clear();
+        }
         let samples = scene.render.msaa.max(1);
         let lights = lights_for(scene, options.general_shader);
         queue.write_buffer(&self.frame_buffer, 0, &uniforms::frame_bytes(scene, lights));
@@ -706,7 +715,7 @@ impl SceneRenderer {
             self.background(device, key, samples);
         }
 
-        let needed = scene.objects.len().max(1) as u64;
+        let needed = resolved.parts.iter().map(Vec::len).sum::<usize>().max(1) as u64;
         if needed > self.object_capacity {
             let capacity = needed.next_power_of_two();
             let (b, g) =
@@ -716,25 +725,28 @@ impl SceneRenderer {
             self.object_capacity = capacity;
         }
         let mut object_bytes = vec![0u8; (self.object_stride * needed) as usize];
-        let mut draws = Vec::with_capacity(scene.objects.len());
-        for (i, object) in scene.objects.iter().enumerate() {
-            let material = scene.material_of(object);
-            let u = uniforms::object_uniform(object, material, 1.0);
-            let offset = i as u64 * self.object_stride;
-            object_bytes[offset as usize..offset as usize + std::mem::size_of::<ObjectUniform>()]
-                .copy_from_slice(bytemuck::bytes_of(&u));
-            let key = ShaderKey::new(lights, scene, scene.shading_of(object), material);
-            let custom = scene.shader.as_ref().map(|s| s.wgsl.as_str());
-            let pk = PipelineKey {
-                shader: key,
-                samples,
-                source: custom.map_or(0, source_hash),
-                mirrored: object.transform.matrix().determinant() < 0.0,
-            };
-            self.pipeline(device, pk, custom);
-            let mesh = self.mesh(device, &object.mesh)?;
-            let maps = self.maps_bind_group(device, queue, textures, material, key.surface)?;
-            draws.push((pk, mesh, offset as u32, maps));
+        let mut draws = Vec::with_capacity(needed as usize);
+        let custom = scene.shader.as_ref().map(|s| s.wgsl.as_str());
+        for (object, parts) in scene.objects.iter().zip(&resolved.parts) {
+            for part in parts {
+                let material = &part.material;
+                let u = uniforms::object_uniform(object, material, part.normal_scale);
+                let offset = draws.len() as u64 * self.object_stride;
+                object_bytes
+                    [offset as usize..offset as usize + std::mem::size_of::<ObjectUniform>()]
+                    .copy_from_slice(bytemuck::bytes_of(&u));
+                let key = ShaderKey::new(lights, scene, scene.shading_of(object), material);
+                let pk = PipelineKey {
+                    shader: key,
+                    samples,
+                    source: custom.map_or(0, source_hash),
+                    mirrored: object.transform.matrix().determinant() < 0.0,
+                };
+                self.pipeline(device, pk, custom);
+                let mesh = self.mesh(device, &part.geometry)?;
+                let maps = self.maps_bind_group(device, queue, textures, material, key.surface)?;
+                draws.push((pk, mesh, offset as u32, maps));
+            }
         }
         queue.write_buffer(&self.object_buffer, 0, &object_bytes);
         let fallback_maps = match (&background, draws.is_empty()) {

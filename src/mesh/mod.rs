@@ -6,6 +6,7 @@
 //! bitangent B = w·(N × T) points along image up (−v), as glTF defines it.
 
 pub mod gltf;
+pub mod parts;
 pub mod tangents;
 
 use crate::scene::{Mesh, TriangleMesh};

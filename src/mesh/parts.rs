@@ -1,0 +1,182 @@
+//! What each object of a scene draws: its parts. A primitive mesh is one part with the
+//! object's material; a glTF asset is one part per primitive, each with the material the
+//! asset gives it (baseColorFactor → k_d, baseColorTexture → the diffuse map, normalTexture
+//! and its scale → the normal map; every other term from the object's material). The GPU
+//! renderer and the f64 reference both draw from this one resolution.
+
+use super::gltf::{self, EmbeddedImage, GltfLimits};
+use super::MeshData;
+use crate::scene::{AssetSource, Material, Mesh, Scene, SceneError, Texture, MAX_TRIANGLES};
+use crate::texture::{decode_png, mip_chain, AssetLookup, ColorSpace, TextureLimits, TextureSet};
+use std::sync::Arc;
+
+/// A part's geometry: a primitive the renderer tessellates (or the reference intersects
+/// exactly), or imported triangles.
+#[derive(Clone, Debug)]
+pub enum Geometry {
+    Primitive(Mesh),
+    /// `key` names the data uniquely (the asset's hash and the primitive's index), for caches.
+    Imported {
+        key: String,
+        data: Arc<MeshData>,
+    },
+}
+
+#[derive(Clone, Debug)]
+pub struct Part {
+    pub geometry: Geometry,
+    pub material: Material,
+    /// Scales the normal map's x and y (glTF's normalTexture.scale; 1 otherwise).
+    pub normal_scale: f64,
+}
+
+fn hash_hex(bytes: &[u8]) -> String {
+    use sha2::{Digest, Sha256};
+    let digest = Sha256::digest(bytes);
+    digest[..12].iter().map(|b| format!("{b:02x}")).collect()
+}
+
+/// The bytes of a glTF source: a `data:` URI or an uploaded asset. (No built-in meshes exist
+/// yet; the scene parser refuses `builtin:` names it does not know.)
+fn gltf_bytes(src: &str, assets: &dyn AssetLookup) -> Result<Arc<[u8]>, String> {
+    match AssetSource::parse(src) {
+        Some(AssetSource::Data { .. }) => AssetSource::parse(src)
+            .and_then(|s| s.decode())
+            .map(Arc::from)
+            .ok_or_else(|| "the data URI does not decode".to_string()),
+        Some(AssetSource::Asset(id)) => assets
+            .asset(id)
+            .ok_or_else(|| format!("no uploaded asset has the id `{id}`")),
+        Some(AssetSource::Builtin(name)) => Err(format!("unknown builtin mesh `{name}`")),
+        None => Err(format!("`{src}` is not a glTF source")),
+    }
+}
+
+/// An embedded image as a texture of the set, decoded and mip-mapped once.
+fn embedded_texture(
+    image: &EmbeddedImage,
+    space: ColorSpace,
+    textures: &mut TextureSet,
+    limits: &TextureLimits,
+) -> Result<Texture, String> {
+    let tex = Texture::new(format!("gltf-image:{}", hash_hex(&image.bytes)));
+    if textures.get(&tex, space).is_none() {
+        let level = decode_png(&image.bytes, limits).map_err(|e| e.to_string())?;
+        textures.insert(&tex, mip_chain(level, space, tex.mipmaps));
+    }
+    Ok(tex)
+}
+
+/// Every object's parts, in scene order. glTF assets are imported (their images added to
+/// `textures`) under the scene's triangle budget; failures name the object's path.
+pub fn resolve(
+    scene: &Scene,
+    assets: &dyn AssetLookup,
+    textures: &mut TextureSet,
+    limits: &TextureLimits,
+) -> Result<Vec<Vec<Part>>, Vec<SceneError>> {
+    let primitive_triangles: u64 = scene
+        .objects
+        .iter()
+        .filter(|o| !matches!(o.mesh, Mesh::Gltf(_)))
+        .map(|o| o.mesh.triangle_count())
+        .sum();
+    let mut budget = MAX_TRIANGLES.saturating_sub(primitive_triangles);
+    let mut errors = Vec::new();
+    let mut out = Vec::with_capacity(scene.objects.len());
+    for (i, object) in scene.objects.iter().enumerate() {
+        let material = scene.material_of(object);
+        let Mesh::Gltf(src) = &object.mesh else {
+            out.push(vec![Part {
+                geometry: Geometry::Primitive(object.mesh.clone()),
+                material: material.clone(),
+                normal_scale: 1.0,
+            }]);
+            continue;
+        };
+        let path = format!("objects[{i}].mesh.gltf");
+        let imported = gltf_bytes(src, assets).and_then(|bytes| {
+            let limits = GltfLimits {
+                max_triangles: budget,
+                ..GltfLimits::default()
+            };
+            let model = gltf::import(&bytes, &limits).map_err(|e| e.to_string())?;
+            Ok((hash_hex(&bytes), model))
+        });
+        let (hash, model) = match imported {
+            Ok(m) => m,
+            Err(message) => {
+                errors.push(SceneError { path, message });
+                out.push(Vec::new());
+                continue;
+            }
+        };
+        budget = budget.saturating_sub(model.triangle_count());
+        let mut parts = Vec::with_capacity(model.primitives.len());
+        for (p, primitive) in model.primitives.into_iter().enumerate() {
+            let g = &primitive.material;
+            let mut m = material.clone();
+            m.kd = [g.base_color[0], g.base_color[1], g.base_color[2]];
+            m.double_sided |= g.double_sided;
+            let mut texture = |image: &Option<EmbeddedImage>, space| match image {
+                Some(image) => embedded_texture(image, space, textures, limits).map(Some),
+                None => Ok(None),
+            };
+            match (
+                texture(&g.base_color_texture, ColorSpace::Srgb),
+                texture(&g.normal_texture, ColorSpace::Linear),
+            ) {
+                (Ok(diffuse), Ok(normal)) => {
+                    if diffuse.is_some() {
+                        m.diffuse_map = diffuse;
+                    }
+                    if normal.is_some() {
+                        m.normal_map = normal;
+                    }
+                }
+                (Err(message), _) | (_, Err(message)) => {
+                    errors.push(SceneError {
+                        path: path.clone(),
+                        message,
+                    });
+                    continue;
+                }
+            }
+            parts.push(Part {
+                geometry: Geometry::Imported {
+                    key: format!("gltf:{hash}#{p}"),
+                    data: Arc::new(primitive.mesh),
+                },
+                material: m,
+                normal_scale: g.normal_scale,
+            });
+        }
+        out.push(parts);
+    }
+    if errors.is_empty() {
+        Ok(out)
+    } else {
+        Err(errors)
+    }
+}
+
+/// Everything a renderer needs beyond the scene itself: its textures and its objects' parts.
+#[derive(Clone, Debug, Default)]
+pub struct Resolved {
+    pub textures: TextureSet,
+    pub parts: Vec<Vec<Part>>,
+}
+
+impl Resolved {
+    /// Loads the scene's textures and imports its glTF assets; all failures together, each
+    /// with its JSON path.
+    pub fn new(
+        scene: &Scene,
+        assets: &dyn AssetLookup,
+        limits: &TextureLimits,
+    ) -> Result<Self, Vec<SceneError>> {
+        let mut textures = crate::texture::resolve_scene(scene, assets, limits)?;
+        let parts = resolve(scene, assets, &mut textures, limits)?;
+        Ok(Self { textures, parts })
+    }
+}

@@ -27,6 +27,8 @@ struct Triangle {
     e2: DVec3,
     /// Vertex indices into [`TriangleBvh::normals`].
     vertices: [u32; 3],
+    /// The triangle's position in the list given to [`TriangleBvh::build`].
+    index: u32,
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -47,6 +49,13 @@ pub struct MeshHit {
     pub face_normal: DVec3,
     /// Barycentric interpolation of the vertex normals (may be zero: the caller guards it).
     pub vertex_normal: DVec3,
+    /// The triangle's position in the list given to [`TriangleBvh::build`], its vertex
+    /// indices, and the barycentric weights of those vertices at the crossing (summing to 1).
+    pub triangle: u32,
+    pub vertices: [u32; 3],
+    pub weights: [f64; 3],
+    /// The edges v1 − v0 and v2 − v0 (spanning the triangle's plane).
+    pub edges: [DVec3; 2],
 }
 
 #[derive(Clone, Debug, Default)]
@@ -63,7 +72,7 @@ impl TriangleBvh {
     pub fn build(positions: &[DVec3], triangles: &[[u32; 3]], normals: Vec<DVec3>) -> Self {
         let vertex = |i: u32| positions.get(i as usize).copied().filter(|p| p.is_finite());
         let mut kept = Vec::with_capacity(triangles.len());
-        for &tri in triangles {
+        for (index, &tri) in triangles.iter().enumerate() {
             let (Some(a), Some(b), Some(c)) = (vertex(tri[0]), vertex(tri[1]), vertex(tri[2]))
             else {
                 continue;
@@ -79,6 +88,7 @@ impl TriangleBvh {
                 e1,
                 e2,
                 vertices: tri,
+                index: index as u32,
             });
         }
         let normals = if normals.len() == positions.len() {
@@ -225,10 +235,15 @@ impl TriangleBvh {
         best.map(|(t, index, u, v)| {
             let tri = &self.triangles[index];
             let [a, b, c] = tri.vertices.map(|i| self.normals[i as usize]);
+            let weights = [1.0 - u - v, u, v];
             MeshHit {
                 t,
                 face_normal: tri.e1.cross(tri.e2),
-                vertex_normal: (1.0 - u - v) * a + u * b + v * c,
+                vertex_normal: weights[0] * a + weights[1] * b + weights[2] * c,
+                triangle: tri.index,
+                vertices: tri.vertices,
+                weights,
+                edges: [tri.e1, tri.e2],
             }
         })
     }

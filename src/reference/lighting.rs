@@ -6,11 +6,12 @@
 //! clamping and encoding belong to the output stage.
 //!
 //! ```text
-//! I = k_a ⊙ L_a + Σ_i f_att,i · f_spot,i · (k_d ⊙ L_d,i · max(0, n·l_i) + S_i)
+//! I = k_a ⊙ L_a + Σ_i f_att,i · f_spot,i · (k_d ⊙ L_d,i · max(0, n·l_i) + S_i)  +  k_r ⊙ E(R)
 //! ```
 //!
-//! The reflection term k_r ⊙ E(R) and the texture maps are not evaluated here (the reference
-//! rejects scenes that need them, see [`super::check_supported`]).
+//! [`shade_with`] is the local part, with k_a and k_d already multiplied by a diffuse map's
+//! colour; the reflection term adds k_r ⊙ E(R) with R = [`reflection_vector`] and E sampled by
+//! `crate::texture` (see [`super::maps`] for the perturbed normals of bump and normal maps).
 
 use crate::scene::{Light, LightKind, Material, Scene, SpecularModel};
 use glam::DVec3;
@@ -150,18 +151,47 @@ fn towards(position: DVec3, p: DVec3, n: DVec3) -> (DVec3, f64) {
     }
 }
 
+/// R = 2(n·v)n − v: the view vector mirrored about the (unit) shading normal.
+pub fn reflection_vector(n: DVec3, v: DVec3) -> DVec3 {
+    2.0 * n.dot(v) * n - v
+}
+
+/// The coefficients of the local equation at one surface point: the material's, with k_a and
+/// k_d multiplied by the diffuse map's colour there when it has one.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Coefficients {
+    pub ka: DVec3,
+    pub kd: DVec3,
+    pub ks: DVec3,
+    pub shininess: f64,
+}
+
+impl Coefficients {
+    pub fn of(material: &Material) -> Self {
+        Self {
+            ka: DVec3::from(material.ka),
+            kd: DVec3::from(material.kd),
+            ks: DVec3::from(material.ks),
+            shininess: material.shininess,
+        }
+    }
+}
+
 /// The local illumination at surface point `p` with shading normal `n` and view vector
 /// `v` (= normalize(eye − p)): ambient plus every light of the scene, linear RGB, unclamped.
 ///
 /// `n` and `v` should be unit vectors; degenerate ones are guarded rather than trusted
 /// (v → n, n → v, both → +Z) so that the result is finite for any finite input.
 pub fn shade(scene: &Scene, material: &Material, p: DVec3, n: DVec3, v: DVec3) -> DVec3 {
+    shade_with(scene, &Coefficients::of(material), p, n, v)
+}
+
+/// [`shade`] with the coefficients given directly (a diffuse map's colour already applied).
+pub fn shade_with(scene: &Scene, c: &Coefficients, p: DVec3, n: DVec3, v: DVec3) -> DVec3 {
     let v_unit = normalize_or(v, normalize_or(n, DVec3::Z));
     let n = normalize_or(n, v_unit);
     let v = v_unit;
-    let ka = DVec3::from(material.ka);
-    let kd = DVec3::from(material.kd);
-    let ks = DVec3::from(material.ks);
+    let (ka, kd, ks) = (c.ka, c.kd, c.ks);
 
     let mut colour = ka * DVec3::from(scene.ambient);
     for light in &scene.lights {
@@ -172,7 +202,7 @@ pub fn shade(scene: &Scene, material: &Material, p: DVec3, n: DVec3, v: DVec3) -
         let diffuse = kd * DVec3::from(light.diffuse) * n.dot(l).max(0.0);
         let specular = ks
             * DVec3::from(light.specular)
-            * specular_factor(scene.render.specular, n, l, v, material.shininess);
+            * specular_factor(scene.render.specular, n, l, v, c.shininess);
         colour += factor * (diffuse + specular);
     }
     colour

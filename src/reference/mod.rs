@@ -9,20 +9,31 @@
 
 mod bvh;
 pub mod lighting;
+pub mod maps;
 mod roots;
 mod shapes;
 
 use crate::color::{srgb_encode, to_unorm8};
-use crate::scene::{Encoding, Material, Mesh, Object, Scene, TriangleMesh};
+use crate::scene::{
+    Encoding, Filter, Material, Mesh, Object, Projection, Scene, SceneError, TriangleMesh,
+};
+use crate::texture::{
+    env_direction_to_uv, lod, resolve_scene, sample, sample_level, Address, AssetLookup,
+    ColorSpace, MipChain, NoAssets, TextureLimits, TextureSet,
+};
 use glam::{DMat3, DMat4, DVec3};
-use lighting::{normalize_or, shade, shading_normal};
+use lighting::{normalize_or, reflection_vector, shade_with, shading_normal, Coefficients};
 use rayon::prelude::*;
+use std::sync::Arc;
 
-/// What the reference cannot render (yet); everything else in a validated scene renders.
-#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+/// Why the reference cannot render a (validated) scene.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum ReferenceError {
     #[error("the reference renderer does not support {0} yet")]
     Unsupported(String),
+    /// A texture could not be loaded; each error names the texture's JSON path.
+    #[error("{}", .0.iter().map(|e| format!("{}: {}", e.path, e.message)).collect::<Vec<_>>().join("; "))]
+    Textures(Vec<SceneError>),
 }
 
 /// The 4× MSAA sample positions (the standard D3D/Vulkan/WebGPU pattern), as offsets from the
@@ -75,12 +86,22 @@ pub fn encode_channel(linear: f64, encoding: Encoding) -> f64 {
     }
 }
 
-/// Renders the ground truth as an RGBA8 image (alpha 255), resolving 4× MSAA when asked.
+/// Renders the ground truth as an RGBA8 image (alpha 255), resolving 4× MSAA when asked. Only
+/// built-in and `data:` textures can be had (no uploaded assets); see [`render_with`].
 pub fn render(scene: &Scene) -> Result<image::RgbaImage, ReferenceError> {
+    render_with(scene, &NoAssets, &TextureLimits::default())
+}
+
+/// [`render`] with uploaded assets (`asset:ID` textures) and decode limits.
+pub fn render_with(
+    scene: &Scene,
+    assets: &dyn AssetLookup,
+    limits: &TextureLimits,
+) -> Result<image::RgbaImage, ReferenceError> {
     if scene.render.msaa != 4 {
-        return Ok(render_linear(scene)?.encode(scene.render.encoding));
+        return Ok(render_linear_with(scene, assets, limits)?.encode(scene.render.encoding));
     }
-    let tracer = Tracer::new(scene)?;
+    let tracer = Tracer::new(scene, assets, limits)?;
     let (width, height) = (scene.image.width, scene.image.height);
     let mut out = image::RgbaImage::new(width, height);
     if width == 0 || height == 0 {
@@ -111,7 +132,16 @@ pub fn render(scene: &Scene) -> Result<image::RgbaImage, ReferenceError> {
 
 /// Renders the per-pixel linear values and object ids, sampled at pixel centres.
 pub fn render_linear(scene: &Scene) -> Result<LinearImage, ReferenceError> {
-    let tracer = Tracer::new(scene)?;
+    render_linear_with(scene, &NoAssets, &TextureLimits::default())
+}
+
+/// [`render_linear`] with uploaded assets and decode limits.
+pub fn render_linear_with(
+    scene: &Scene,
+    assets: &dyn AssetLookup,
+    limits: &TextureLimits,
+) -> Result<LinearImage, ReferenceError> {
+    let tracer = Tracer::new(scene, assets, limits)?;
     let (width, height) = (scene.image.width, scene.image.height);
     let n = width as usize * height as usize;
     let mut rgb = vec![[0.0; 3]; n];
@@ -169,34 +199,9 @@ pub fn silhouette_mask(ids: &[Option<u32>], width: u32, height: u32, radius: u32
     away
 }
 
-/// Whether the reference can render this scene: it has no reflection term or texture maps yet.
+/// Whether the reference can render this scene: everything but glTF meshes (not yet).
 pub fn check_supported(scene: &Scene) -> Result<(), ReferenceError> {
-    if let Some(env) = &scene.environment {
-        if env.background {
-            return Err(ReferenceError::Unsupported(
-                "environment maps (`environment.background`: true)".into(),
-            ));
-        }
-    }
     for (i, object) in scene.objects.iter().enumerate() {
-        let m = scene.material_of(object);
-        if scene.environment.is_some() && m.reflectivity.iter().any(|&k| k != 0.0) {
-            return Err(ReferenceError::Unsupported(format!(
-                "reflections (objects[{i}]'s material has a non-zero `reflectivity` and the scene \
-                 has an `environment`)"
-            )));
-        }
-        for (field, map) in [
-            ("diffuse_map", &m.diffuse_map),
-            ("bump_map", &m.bump_map),
-            ("normal_map", &m.normal_map),
-        ] {
-            if map.is_some() {
-                return Err(ReferenceError::Unsupported(format!(
-                    "texture maps (objects[{i}]'s material has a `{field}`)"
-                )));
-            }
-        }
         if let Mesh::Gltf(_) = object.mesh {
             return Err(ReferenceError::Unsupported(format!(
                 "glTF meshes (objects[{i}].mesh.gltf)"
@@ -256,24 +261,141 @@ impl PinholeCamera {
         let ndc_y = 1.0 - 2.0 * py / self.height;
         self.forward + ndc_x * self.right + ndc_y * self.up
     }
+
+    /// World to view space (x right, y up, z toward the viewer, who looks down −Z): the rotation
+    /// whose rows are right, up and −forward. Sphere maps are looked up in this space.
+    pub fn world_to_view(&self) -> DMat3 {
+        let right = normalize_or(self.right, DVec3::X);
+        let up = normalize_or(self.up, DVec3::Y);
+        DMat3::from_cols(right, up, -self.forward).transpose()
+    }
 }
+
+/// The scene's environment, ready to look up: E(R) = intensity · the map's level 0, bilinear,
+/// repeat in u and clamped in v (equirect) or clamped in both (sphere).
+struct EnvironmentLookup {
+    chain: Arc<MipChain>,
+    projection: Projection,
+    intensity: f64,
+    background: bool,
+    world_to_view: DMat3,
+}
+
+impl EnvironmentLookup {
+    /// intensity · E in world direction `r` (any length), linear RGB.
+    fn radiance(&self, r: DVec3) -> DVec3 {
+        let Some(level) = self.chain.levels.first() else {
+            return DVec3::ZERO;
+        };
+        let uv = env_direction_to_uv(r.to_array(), self.projection, self.world_to_view);
+        let address = match self.projection {
+            Projection::Equirect => [Address::Repeat, Address::ClampToEdge],
+            Projection::Sphere => [Address::ClampToEdge, Address::ClampToEdge],
+        };
+        let [red, green, blue, _] =
+            sample_level(level, self.chain.space, Filter::Linear, address, uv);
+        self.intensity * DVec3::new(red, green, blue)
+    }
+}
+
+/// A material's maps, resolved: the chains to sample and how.
+#[derive(Default)]
+struct ObjectMaps {
+    diffuse: Option<(Arc<MipChain>, Filter)>,
+    surface: SurfaceMap,
+}
+
+/// What perturbs the shading normal. A material with both maps uses the normal map, as the
+/// GPU does (the scene warns).
+#[derive(Default)]
+enum SurfaceMap {
+    #[default]
+    None,
+    Bump {
+        chain: Arc<MipChain>,
+        scale: f64,
+    },
+    Normal {
+        chain: Arc<MipChain>,
+        filter: Filter,
+        xy_scale: f64,
+    },
+}
+
+impl ObjectMaps {
+    fn of(material: &Material, textures: &TextureSet) -> Self {
+        let chain = |tex: &crate::scene::Texture, space| textures.get(tex, space).cloned();
+        let diffuse = material
+            .diffuse_map
+            .as_ref()
+            .and_then(|tex| chain(tex, ColorSpace::Srgb).map(|c| (c, tex.filter)));
+        let normal = material.normal_map.as_ref().and_then(|tex| {
+            chain(tex, ColorSpace::Linear).map(|c| SurfaceMap::Normal {
+                chain: c,
+                filter: tex.filter,
+                xy_scale: 1.0,
+            })
+        });
+        let bump = || {
+            material.bump_map.as_ref().and_then(|tex| {
+                chain(tex, ColorSpace::Linear).map(|c| SurfaceMap::Bump {
+                    chain: c,
+                    scale: material.bump_scale,
+                })
+            })
+        };
+        Self {
+            diffuse,
+            surface: normal.or_else(bump).unwrap_or_default(),
+        }
+    }
+
+    fn any(&self) -> bool {
+        self.diffuse.is_some() || !matches!(self.surface, SurfaceMap::None)
+    }
+
+    /// Whether λ is needed (bump maps are sampled at level 0 and do not need it).
+    fn needs_lod(&self) -> bool {
+        self.diffuse.is_some() || matches!(self.surface, SurfaceMap::Normal { .. })
+    }
+}
+
+/// λ of a chain for the uv steps to the neighbouring pixels.
+fn chain_lod(chain: &MipChain, steps: [[f64; 2]; 2]) -> f64 {
+    match chain.levels.first() {
+        Some(level) => lod(steps[0], steps[1], level.width, level.height),
+        None => 0.0,
+    }
+}
+
+const REPEAT: [Address; 2] = [Address::Repeat, Address::Repeat];
 
 enum Geometry {
     Sphere { radius: f64 },
     Plane { size: [f64; 2] },
     Cube { size: f64 },
     Torus { major: f64, minor: f64 },
-    Triangles(bvh::TriangleBvh),
+    Triangles(TriangleGeometry),
+}
+
+/// A triangle mesh: the BVH, and per vertex the uv, per corner (3 per triangle, in the order
+/// the mesh lists them) the tangent (xyz, w) — what the GPU's vertex buffers hold.
+struct TriangleGeometry {
+    bvh: bvh::TriangleBvh,
+    uvs: Vec<[f64; 2]>,
+    corner_tangents: Vec<[f64; 4]>,
 }
 
 struct PreparedObject<'a> {
     id: u32,
     geometry: Geometry,
+    object_to_world: DMat4,
     world_to_object: DMat4,
     normal_matrix: DMat3,
     /// The camera's eye in object space (the same for every ray).
     eye: DVec3,
     material: &'a Material,
+    maps: ObjectMaps,
 }
 
 /// The nearest accepted crossing so far, in the object's own space.
@@ -283,41 +405,64 @@ struct Candidate {
     dir: DVec3,
     shading: DVec3,
     geometric: DVec3,
+    mesh: Option<bvh::MeshHit>,
 }
 
 struct Tracer<'a> {
     scene: &'a Scene,
     camera: PinholeCamera,
     objects: Vec<PreparedObject<'a>>,
+    environment: Option<EnvironmentLookup>,
 }
 
 impl<'a> Tracer<'a> {
-    fn new(scene: &'a Scene) -> Result<Self, ReferenceError> {
+    fn new(
+        scene: &'a Scene,
+        assets: &dyn AssetLookup,
+        limits: &TextureLimits,
+    ) -> Result<Self, ReferenceError> {
         check_supported(scene)?;
+        let textures = resolve_scene(scene, assets, limits).map_err(ReferenceError::Textures)?;
         let camera = PinholeCamera::new(&scene.camera, scene.image.width, scene.image.height);
         let mut objects = Vec::with_capacity(scene.objects.len());
         for (i, object) in scene.objects.iter().enumerate() {
-            if let Some(prepared) = prepare(scene, object, i as u32, camera.eye) {
+            if let Some(prepared) = prepare(scene, object, i as u32, camera.eye, &textures) {
                 objects.push(prepared);
             }
         }
+        let environment = scene.environment.as_ref().and_then(|env| {
+            Some(EnvironmentLookup {
+                chain: textures.get(&env.map, ColorSpace::Srgb)?.clone(),
+                projection: env.projection,
+                intensity: env.intensity,
+                background: env.background,
+                world_to_view: camera.world_to_view(),
+            })
+        });
         Ok(Self {
             scene,
             camera,
             objects,
+            environment,
         })
     }
 
     /// The clamped linear colour and object id seen through image point (px, py).
     fn sample(&self, px: f64, py: f64) -> ([f64; 3], Option<u32>) {
-        let dir = self.camera.ray_through(px, py);
-        match self.trace(dir) {
-            Some((id, colour)) => (colour.to_array().map(|c| c.clamp(0.0, 1.0)), Some(id)),
-            None => (self.scene.image.background.map(|c| c.clamp(0.0, 1.0)), None),
+        let clamp = |c: DVec3| c.to_array().map(|c| c.clamp(0.0, 1.0));
+        match self.trace(px, py) {
+            Some((id, colour)) => (clamp(colour), Some(id)),
+            None => match &self.environment {
+                Some(env) if env.background => {
+                    (clamp(env.radiance(self.camera.ray_through(px, py))), None)
+                }
+                _ => (self.scene.image.background.map(|c| c.clamp(0.0, 1.0)), None),
+            },
         }
     }
 
-    fn trace(&self, dir: DVec3) -> Option<(u32, DVec3)> {
+    fn trace(&self, px: f64, py: f64) -> Option<(u32, DVec3)> {
+        let dir = self.camera.ray_through(px, py);
         let near = self.scene.camera.near;
         let mut best: Option<Candidate> = None;
         let mut t_max = self.scene.camera.far;
@@ -329,7 +474,8 @@ impl<'a> Tracer<'a> {
             // is the same in object and world space, since n transforms by M⁻ᵀ and d by M).
             let accept =
                 |t: f64, n: DVec3| t >= near && t <= t_max && (double_sided || n.dot(d) <= 0.0);
-            let shape = |hit: Option<shapes::ShapeHit>| hit.map(|h| (h.t, h.normal, h.normal));
+            let shape =
+                |hit: Option<shapes::ShapeHit>| hit.map(|h| (h.t, h.normal, h.normal, None));
             let hit = match &object.geometry {
                 Geometry::Sphere { radius } => shape(shapes::sphere(origin, d, *radius, accept)),
                 Geometry::Plane { size } => shape(shapes::plane(origin, d, *size, accept)),
@@ -338,10 +484,11 @@ impl<'a> Tracer<'a> {
                     shape(shapes::torus(origin, d, *major, *minor, accept))
                 }
                 Geometry::Triangles(mesh) => mesh
+                    .bvh
                     .intersect(origin, d, near, t_max, accept)
-                    .map(|h| (h.t, h.vertex_normal, h.face_normal)),
+                    .map(|h| (h.t, h.vertex_normal, h.face_normal, Some(h))),
             };
-            if let Some((t, shading, geometric)) = hit {
+            if let Some((t, shading, geometric, mesh)) = hit {
                 t_max = t;
                 best = Some(Candidate {
                     t,
@@ -349,6 +496,7 @@ impl<'a> Tracer<'a> {
                     dir: d,
                     shading,
                     geometric,
+                    mesh,
                 });
             }
         }
@@ -358,14 +506,126 @@ impl<'a> Tracer<'a> {
         let v = normalize_or(self.camera.eye - p, -dir.normalize());
         let mut geometric = object.normal_matrix * hit.geometric;
         let mut shading = object.normal_matrix * hit.shading;
-        if hit.geometric.dot(hit.dir) > 0.0 {
+        let back_face = hit.geometric.dot(hit.dir) > 0.0;
+        if back_face {
             // A back face that was let through (double-sided): turn it to the viewer.
             geometric = -geometric;
             shading = -shading;
         }
-        let n = shading_normal(shading, geometric, v);
-        Some((object.id, shade(self.scene, object.material, p, n, v)))
+        let mut n = shading_normal(shading, geometric, v);
+        let material = object.material;
+        let mut coefficients = Coefficients::of(material);
+        if object.maps.any() {
+            if let Some(surface) = surface_point(object, &hit) {
+                let (colour, mapped) =
+                    self.apply_maps(object, &hit, &surface, px, py, n, back_face);
+                coefficients.ka *= colour;
+                coefficients.kd *= colour;
+                n = mapped;
+            }
+        }
+        let mut colour = shade_with(self.scene, &coefficients, p, n, v);
+        let kr = DVec3::from(material.reflectivity);
+        if let Some(env) = &self.environment {
+            if kr != DVec3::ZERO {
+                colour += kr * env.radiance(reflection_vector(n, v));
+            }
+        }
+        Some((object.id, colour))
     }
+
+    /// The diffuse map's colour (1 without one) and the mapped shading normal (`n` without a
+    /// bump or normal map, or where the tangent frame degenerates) at a hit through image point
+    /// (px, py). `n` faces the viewer; a double-sided back face (`back_face`) is mapped with
+    /// the outward frame and the result turned round (the glTF sample viewer's rule: T, B and N
+    /// all flip), so both sides show the same relief.
+    #[allow(clippy::too_many_arguments)]
+    fn apply_maps(
+        &self,
+        object: &PreparedObject,
+        hit: &Candidate,
+        surface: &maps::SurfacePoint,
+        px: f64,
+        py: f64,
+        n: DVec3,
+        back_face: bool,
+    ) -> (DVec3, DVec3) {
+        let maps = &object.maps;
+        let uv = surface.uv;
+        let steps = if maps.needs_lod() {
+            let p = object.eye + hit.t * hit.dir;
+            let step = |qx: f64, qy: f64| {
+                let neighbour = object
+                    .world_to_object
+                    .transform_vector3(self.camera.ray_through(qx, qy));
+                maps::uv_step(object.eye, neighbour, p, hit.geometric, surface)
+            };
+            [step(px + 1.0, py), step(px, py + 1.0)]
+        } else {
+            [[0.0; 2]; 2]
+        };
+        let colour = match &maps.diffuse {
+            Some((chain, filter)) => {
+                let [r, g, b, _] = sample(chain, *filter, REPEAT, uv, chain_lod(chain, steps));
+                DVec3::new(r, g, b)
+            }
+            None => DVec3::ONE,
+        };
+        if matches!(maps.surface, SurfaceMap::None) {
+            return (colour, n);
+        }
+        let side = if back_face { -1.0 } else { 1.0 };
+        let outward = side * n;
+        let tangent = object.object_to_world.transform_vector3(surface.tangent);
+        let up = object.object_to_world.transform_vector3(surface.up);
+        let Some(frame) = maps::tangent_frame(outward, tangent, up) else {
+            return (colour, n);
+        };
+        let mapped = match &maps.surface {
+            SurfaceMap::None => outward,
+            SurfaceMap::Bump { chain, scale } => {
+                maps::bump_normal(&frame, maps::bump_gradient(chain, uv), *scale)
+            }
+            SurfaceMap::Normal {
+                chain,
+                filter,
+                xy_scale,
+            } => {
+                let [r, g, b, _] = sample(chain, *filter, REPEAT, uv, chain_lod(chain, steps));
+                maps::normal_map_normal(&frame, [r, g, b], *xy_scale)
+            }
+        };
+        (colour, side * mapped)
+    }
+}
+
+/// The hit's uv parametrisation (object space); `None` for a triangle whose attributes are
+/// missing (which the preparation never leaves).
+fn surface_point(object: &PreparedObject, hit: &Candidate) -> Option<maps::SurfacePoint> {
+    let p = object.eye + hit.t * hit.dir;
+    Some(match &object.geometry {
+        Geometry::Sphere { radius } => maps::sphere(p, *radius),
+        Geometry::Plane { size } => maps::plane(p, *size),
+        Geometry::Cube { size } => maps::cube(p, hit.geometric, *size),
+        Geometry::Torus { major, minor } => maps::torus(p, *major, *minor),
+        Geometry::Triangles(mesh) => {
+            let h = hit.mesh.as_ref()?;
+            let uv = |i: u32| mesh.uvs.get(i as usize).copied().unwrap_or([0.0; 2]);
+            let corner = |k: usize| {
+                mesh.corner_tangents
+                    .get(3 * h.triangle as usize + k)
+                    .copied()
+                    .unwrap_or([1.0, 0.0, 0.0, 1.0])
+            };
+            maps::triangle(
+                h.vertices.map(uv),
+                [corner(0), corner(1), corner(2)],
+                h.weights,
+                h.edges,
+                h.vertex_normal,
+            )
+        }
+    })
 }
 
 /// The object ready to trace, or `None` if it can never be seen (a singular transform: a zero
@@ -375,6 +635,7 @@ fn prepare<'a>(
     object: &'a Object,
     id: u32,
     eye: DVec3,
+    textures: &TextureSet,
 ) -> Option<PreparedObject<'a>> {
     let object_to_world = object.transform.matrix();
     let det = DMat3::from_mat4(object_to_world).determinant();
@@ -393,20 +654,23 @@ fn prepare<'a>(
             major: *major,
             minor: *minor,
         },
-        Mesh::Triangles(mesh) => Geometry::Triangles(triangle_bvh(mesh)?),
+        Mesh::Triangles(mesh) => Geometry::Triangles(triangle_geometry(mesh)?),
         Mesh::Gltf(_) => return None, // rejected by check_supported
     };
+    let material = scene.material_of(object);
     Some(PreparedObject {
         id,
         geometry,
+        object_to_world,
         world_to_object,
         normal_matrix: object.transform.normal_matrix(),
         eye: world_to_object.transform_point3(eye),
-        material: scene.material_of(object),
+        material,
+        maps: ObjectMaps::of(material, textures),
     })
 }
 
-fn triangle_bvh(mesh: &TriangleMesh) -> Option<bvh::TriangleBvh> {
+fn triangle_geometry(mesh: &TriangleMesh) -> Option<TriangleGeometry> {
     let positions: Vec<DVec3> = mesh.positions.iter().map(|&p| DVec3::from(p)).collect();
     let triangles: Vec<[u32; 3]> = match &mesh.indices {
         Some(indices) => indices
@@ -417,7 +681,7 @@ fn triangle_bvh(mesh: &TriangleMesh) -> Option<bvh::TriangleBvh> {
             .map(|i| [3 * i, 3 * i + 1, 3 * i + 2])
             .collect(),
     };
-    let normals = match &mesh.normals {
+    let normals: Vec<DVec3> = match &mesh.normals {
         Some(normals) if normals.len() == positions.len() => {
             normals.iter().map(|&n| DVec3::from(n)).collect()
         }
@@ -440,6 +704,51 @@ fn triangle_bvh(mesh: &TriangleMesh) -> Option<bvh::TriangleBvh> {
                 .collect()
         }
     };
+    let uvs: Vec<[f64; 2]> = match &mesh.uvs {
+        Some(uvs) if uvs.len() == positions.len() => uvs.clone(),
+        _ => vec![[0.0; 2]; positions.len()],
+    };
+    let corner_tangents = corner_tangents(mesh, &normals, &triangles);
     let bvh = bvh::TriangleBvh::build(&positions, &triangles, normals);
-    (bvh.triangle_count() > 0).then_some(bvh)
+    (bvh.triangle_count() > 0).then_some(TriangleGeometry {
+        bvh,
+        uvs,
+        corner_tangents,
+    })
+}
+
+/// The tangent (xyz, w) of each triangle corner, from the one definition the GPU's meshes use
+/// (`crate::mesh::uv_tangents`, in f32 as they are), with only in-range triangles taking part.
+fn corner_tangents(
+    mesh: &TriangleMesh,
+    normals: &[DVec3],
+    triangles: &[[u32; 3]],
+) -> Vec<[f64; 4]> {
+    let n = mesh.positions.len();
+    let in_range = |t: &[u32; 3]| t.iter().all(|&i| (i as usize) < n);
+    let indices: Vec<u32> = triangles
+        .iter()
+        .filter(|t| in_range(t))
+        .flatten()
+        .copied()
+        .collect();
+    let f32s = |v: &[f64; 3]| v.map(|x| x as f32);
+    let positions: Vec<[f32; 3]> = mesh.positions.iter().map(f32s).collect();
+    let normals: Vec<[f32; 3]> = normals.iter().map(|v| f32s(&v.to_array())).collect();
+    let uvs: Vec<[f32; 2]> = match &mesh.uvs {
+        Some(uvs) if uvs.len() == n => uvs.iter().map(|p| p.map(|x| x as f32)).collect(),
+        _ => vec![[0.0; 2]; n],
+    };
+    let per_vertex = crate::mesh::uv_tangents(&positions, &normals, &uvs, &indices);
+    let fallback = [1.0, 0.0, 0.0, 1.0];
+    triangles
+        .iter()
+        .flat_map(|t| {
+            let ok = in_range(t);
+            t.map(|i| match per_vertex.get(i as usize) {
+                Some(tan) if ok => tan.map(f64::from),
+                _ => fallback,
+            })
+        })
+        .collect()
 }

@@ -14,8 +14,10 @@
 //   REFLECTION: u32           REFLECT_NONE, REFLECT_EQUIRECT or REFLECT_SPHERE: k_r ⊙ E(R)
 //
 // Sampling rules (docs/textures.md; src/texture/ is the f64 statement): diffuse and normal
-// maps at λ = log2(max(|∂uv/∂x ⊙ size|, |∂uv/∂y ⊙ size|)), trilinear, repeat; bump maps at
-// level 0 with central differences one texel apart; environments at level 0, bilinear.
+// maps at λ = log2(max(|∂uv/∂x ⊙ size|, |∂uv/∂y ⊙ size|)), trilinear, repeat; normal maps
+// at level 0, bilinear (so that a normal map derived from a height field lights exactly like
+// the bump map); bump maps at level 0 with central differences one texel apart;
+// environments at level 0, bilinear.
 //
 // The equation is the normative one of docs/scene-format.md; src/reference/lighting.rs is its
 // f64 statement, and the guards below are the same constants.
@@ -244,7 +246,7 @@ fn reflection_term(n: vec3<f32>, v: vec3<f32>) -> vec3<f32> {
 }
 
 // The bump- or normal-mapped normal for unit n, from the tangent frame T, B = w·(N × T).
-fn mapped_normal(n: vec3<f32>, tangent: vec4<f32>, uv: vec2<f32>, lod: f32) -> vec3<f32> {
+fn mapped_normal(n: vec3<f32>, tangent: vec4<f32>, uv: vec2<f32>) -> vec3<f32> {
     if SURFACE_MAP == SURFACE_NONE {
         return n;
     }
@@ -265,7 +267,7 @@ fn mapped_normal(n: vec3<f32>, tangent: vec4<f32>, uv: vec2<f32>, lod: f32) -> v
         let down = textureSampleLevel(bump_map, bump_sampler, uv + vec2<f32>(0.0, texel.y), 0.0).r;
         local = vec3<f32>(-s * (right - left) * 0.5, -s * (up - down) * 0.5, 1.0);
     } else {
-        let rgb = textureSampleLevel(normal_map, normal_sampler, uv, lod).rgb;
+        let rgb = textureSampleLevel(normal_map, normal_sampler, uv, 0.0).rgb;
         local = 2.0 * rgb - 1.0;
         local = vec3<f32>(local.xy * object.maps.y, local.z);
     }
@@ -348,11 +350,7 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front_facing: bool) -> @locatio
                 n = -n;
             }
         }
-        var normal_lod = 0.0;
-        if SURFACE_MAP == SURFACE_NORMAL {
-            normal_lod = mip_level(uv_dx, uv_dy, vec2<f32>(textureDimensions(normal_map, 0)));
-        }
-        n = mapped_normal(n, in.tangent, in.uv, normal_lod);
+        n = mapped_normal(n, in.tangent, in.uv);
         lit = light_sum(in.world, n, v);
         reflected = reflection_term(n, v);
     }

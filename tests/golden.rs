@@ -235,6 +235,111 @@ fn mirrored_transform() {
     run("mirrored-transform", tol(0.1, 0.05, 0.002, 0.2), 2);
 }
 
+// ---- Maps (issue 3): the GPU's hardware filtering against the f64 statement of the same
+// rules (src/texture/). lavapipe filters 8-bit texels with fixed-point weights and computes
+// derivatives per 2×2 quad; the reference filters in f64 with exact ray differentials.
+
+// A slanted checker: mip selection and trilinear filtering; the black/white edges turn the
+// filters' small weight differences into a few units (measured 0.9 % over 1, 0.5 % over 2).
+#[test]
+fn map_diffuse_checker_plane() {
+    run("maps/diffuse-checker-plane", tol(2.0, 1.0, 0.006, 0.1), 1);
+}
+
+// Gouraud with a diffuse map: the light is interpolated (an approximation, as in
+// directional-gouraud) but the bricks are applied per fragment; were the texture per vertex,
+// the mortar lines would vanish and the error would be tens of percent (measured 3.8 % over
+// 1 unit, 2.2 % over 2, before masking).
+#[test]
+fn map_diffuse_bricks_gouraud() {
+    run("maps/diffuse-bricks-gouraud", tol(6.0, 4.0, 0.01, 0.3), 2);
+}
+
+// Bump mapping: four bilinear height samples a texel apart, in f32 vs f64.
+#[test]
+fn map_bump_bricks_plane() {
+    run("maps/bump-bricks-plane", tol(0.5, 0.2, 0.008, 0.1), 1);
+}
+
+// The derived normal map, quantised to 8 bits per channel, through the tangent frame.
+#[test]
+fn map_normal_bricks_plane() {
+    run("maps/normal-bricks-plane", tol(0.5, 0.2, 0.015, 0.25), 1);
+}
+
+// The tangent frame follows u around a sphere (T = ∂P/∂φ, B toward image up).
+#[test]
+fn map_normal_map_sphere() {
+    run("maps/normal-map-sphere", tol(0.5, 0.1, 0.003, 0.1), 2);
+}
+
+// A mirror sphere and the equirect background: bilinear environment lookups at level 0; the
+// sun's bright disc and the horizon line are where single units differ.
+#[test]
+fn map_reflection_equirect() {
+    run("maps/reflection-equirect", tol(0.2, 0.1, 0.02, 0.3), 2);
+}
+
+// A sphere map in view space reflected by a torus.
+#[test]
+fn map_reflection_sphere_map() {
+    run("maps/reflection-sphere-map", tol(0.3, 0.15, 0.004, 0.05), 2);
+}
+
+/// A bump map and the normal map derived from the same height field light the same, on the
+/// GPU and in the reference (the spec's promise). Tolerance: the normal map holds 8-bit
+/// normals, the bump map exact height differences.
+#[test]
+fn bump_map_and_derived_normal_map_agree() {
+    let bump = load("maps/bump-bricks-plane");
+    let normal = load("maps/normal-bricks-plane");
+    let gpu_bump = gpu().render(&bump).unwrap();
+    let gpu_normal = gpu().render(&normal).unwrap();
+    let agree = tol(1.0, 0.3, 0.02, 0.3);
+    let m = metrics::compare(&gpu_bump, &gpu_normal).unwrap();
+    metrics::within(&m, &agree).unwrap_or_else(|e| panic!("GPU bump vs normal: {e}\n{m}"));
+    let ref_bump = shadelab::reference::render(&bump).unwrap();
+    let ref_normal = shadelab::reference::render(&normal).unwrap();
+    let m = metrics::compare(&ref_bump, &ref_normal).unwrap();
+    metrics::within(&m, &agree).unwrap_or_else(|e| panic!("reference bump vs normal: {e}\n{m}"));
+    // Negative control: the same plane with no map at all must not pass as equal.
+    let mut flat = bump.clone();
+    if let shadelab::scene::MaterialRef::Inline(mat) = &mut flat.objects[0].material {
+        mat.bump_map = None;
+    }
+    let m = metrics::compare(&gpu_bump, &gpu().render(&flat).unwrap()).unwrap();
+    assert!(
+        metrics::within(&m, &agree).is_err(),
+        "an unmapped plane passed as the bump map: {m:?}"
+    );
+}
+
+/// Gouraud cannot use a normal map: the frame equals the same scene without the map, and the
+/// scene's warnings say so.
+#[test]
+fn gouraud_ignores_normal_maps_and_says_so() {
+    let scene = load("maps/gouraud-normal-map");
+    let warnings = scene::warnings(&scene);
+    assert!(
+        warnings
+            .iter()
+            .any(|w| w.path == "objects[0]" && w.message.contains("ignored under gouraud")),
+        "{warnings:?}"
+    );
+    let mut without = scene.clone();
+    if let shadelab::scene::MaterialRef::Inline(mat) = &mut without.objects[0].material {
+        mat.normal_map = None;
+    }
+    let a = gpu().render(&scene).unwrap();
+    let b = gpu().render(&without).unwrap();
+    assert_eq!(
+        metrics::compare(&a, &b).unwrap().max_abs,
+        0,
+        "the map changed a gouraud frame"
+    );
+    check_golden("maps/gouraud-normal-map", &a);
+}
+
 /// Singular scenes: the float target must hold no NaN or Inf, and the 8-bit image must look
 /// like what the scene says (checked per scene below).
 fn singular(name: &str) -> (Scene, Vec<[f32; 4]>, image::RgbaImage) {

@@ -591,7 +591,10 @@ impl<'a> Tracer<'a> {
                 filter,
                 xy_scale,
             } => {
-                let [r, g, b, _] = sample(chain, *filter, REPEAT, uv, chain_lod(chain, steps));
+                // Level 0, like the bump map, so that a normal map derived from a height field
+                // lights exactly like the height field (a mip of normals is not the
+                // derivative of a mip of heights).
+                let [r, g, b, _] = sample(chain, *filter, REPEAT, uv, 0.0);
                 maps::normal_map_normal(&frame, [r, g, b], *xy_scale)
             }
         };

@@ -64,6 +64,50 @@ pub fn scene(size: u32, lights: usize) -> Scene {
     }
 }
 
+/// The benchmark scene with each kind of map on every object, one at a time.
+fn map_scenes(plain: &Scene) -> Vec<(&'static str, Scene)> {
+    let with = |f: &dyn Fn(&mut Material, &mut Scene)| {
+        let mut s = plain.clone();
+        let mut m = Material::default();
+        f(&mut m, &mut s);
+        for o in &mut s.objects {
+            o.material = MaterialRef::Inline(m.clone());
+        }
+        s
+    };
+    let tex = |name: &str| Some(Texture::new(format!("builtin:{name}")));
+    let env = |projection| Environment {
+        map: Texture::new(if projection == Projection::Equirect {
+            "builtin:environment".to_string()
+        } else {
+            "builtin:environment-sphere".to_string()
+        }),
+        projection,
+        intensity: 1.0,
+        background: false,
+    };
+    vec![
+        ("plain Phong", plain.clone()),
+        ("diffuse map", with(&|m, _| m.diffuse_map = tex("bricks"))),
+        ("bump map", with(&|m, _| m.bump_map = tex("bricks-height"))),
+        ("normal map", with(&|m, _| m.normal_map = tex("bricks-normal"))),
+        (
+            "reflection (equirect)",
+            with(&|m, s| {
+                m.reflectivity = [0.5; 3];
+                s.environment = Some(env(Projection::Equirect));
+            }),
+        ),
+        (
+            "reflection (sphere map)",
+            with(&|m, s| {
+                m.reflectivity = [0.5; 3];
+                s.environment = Some(env(Projection::Sphere));
+            }),
+        ),
+    ]
+}
+
 fn median(mut v: Vec<Duration>) -> Duration {
     v.sort();
     v[v.len() / 2]
@@ -139,6 +183,19 @@ pub fn run(exe: &Path, runs: usize, adapter: Option<&str>) -> anyhow::Result<Str
             "| 1024², {lights} point light(s) | {} | {} |\n",
             ms(spec),
             ms(gen)
+        );
+    }
+    out += "\n| map (1024², 1 point light, every object mapped) | GPU warm (ms) | vs plain Phong |\n|---|---|---|\n";
+    let plain = scene(1024, 1);
+    gpu.render(&plain)?;
+    let base = time(runs, || gpu.render(&plain));
+    for (name, s) in map_scenes(&plain) {
+        gpu.render(&s)?;
+        let t = time(runs, || gpu.render(&s));
+        out += &format!(
+            "| {name} | {} | {:+.0} % |\n",
+            ms(t),
+            (t.as_secs_f64() / base.as_secs_f64() - 1.0) * 100.0
         );
     }
     let _ = std::fs::remove_dir_all(&tmp);

@@ -1074,8 +1074,7 @@ impl<'a> Importer<'a> {
             }
             Some(out)
         };
-        let values =
-            self.read_elements(index, accessor, size * N, max_count, path, [0.0; N], read)?;
+        let values = self.read_elements(index, size * N, max_count, path, [0.0; N], read)?;
         if let Some(i) = values.iter().position(|v| v.iter().any(|x| !x.is_finite())) {
             return Err(invalid(
                 path,
@@ -1093,7 +1092,7 @@ impl<'a> Importer<'a> {
                     ComponentType::U8 | ComponentType::U16 | ComponentType::U32
                 )
         };
-        let (accessor, component) = self.typed_accessor::<1>(
+        let (_, component) = self.typed_accessor::<1>(
             index,
             path,
             "SCALAR UNSIGNED_BYTE, UNSIGNED_SHORT or UNSIGNED_INT",
@@ -1105,7 +1104,7 @@ impl<'a> Importer<'a> {
             index_value(bytes.get(at..at + size)?, component)
         };
         // Indices are bounded by the triangle budget, already checked against their count.
-        self.read_elements(index, accessor, size, u64::MAX, path, 0, read)
+        self.read_elements(index, size, u64::MAX, path, 0, read)
     }
 
     /// Element `i` of an accessor as read by `read(bytes, stride, i)`: from its buffer view
@@ -1113,13 +1112,13 @@ impl<'a> Importer<'a> {
     fn read_elements<T: Copy>(
         &self,
         index: usize,
-        accessor: &json::Accessor,
         element: usize,
         max_count: u64,
         path: &str,
         zero: T,
         read: impl Fn(&[u8], usize, usize) -> Option<T>,
     ) -> Result<Vec<T>, GltfError> {
+        let accessor = self.accessor(index, path)?;
         let here = format!("accessors[{index}]");
         let count = accessor.count.0;
         if count > max_count {

@@ -1225,3 +1225,47 @@ fn errors_are_typed() {
         })
     ));
 }
+
+#[test]
+fn sparse_accessors_substitute_values() {
+    let m = cube(1.0);
+    let (mut w, rest) = cube_asset();
+    let indices = w.view(&[5u8, 7], None);
+    let values: Vec<u8> = [[9.0f32, 8.0, 7.0], [1.0, 2.0, 3.0]]
+        .iter()
+        .flatten()
+        .flat_map(|x| x.to_le_bytes())
+        .collect();
+    let values = w.view(&values, None);
+    let sparse = json!({"count": 2, "indices": {"bufferView": indices, "componentType": UNSIGNED_BYTE}, "values": {"bufferView": values}});
+    w.accessors[0]["sparse"] = sparse.clone();
+    let got = ok(&w.glb(rest.clone())).primitives.remove(0).mesh;
+    assert_eq!(got.positions[5], [9.0, 8.0, 7.0]);
+    assert_eq!(got.positions[7], [1.0, 2.0, 3.0]);
+    assert_eq!(got.positions[6], m.positions[6]);
+
+    // Without a bufferView, the base is zeros.
+    w.accessors[0].as_object_mut().unwrap().remove("bufferView");
+    let got = ok(&w.glb(rest.clone())).primitives.remove(0).mesh;
+    assert_eq!(got.positions[5], [9.0, 8.0, 7.0]);
+    assert_eq!(got.positions[6], [0.0; 3]);
+
+    let mut bad = sparse.clone();
+    bad["count"] = json!(3);
+    w.accessors[0]["sparse"] = bad;
+    assert_contains(
+        &err(&w.glb(rest.clone())),
+        &["accessors[0].sparse.indices", "run past the end"],
+    );
+    let out_of_range = w.view(&[5u8, 24], None);
+    let mut bad = sparse;
+    bad["indices"]["bufferView"] = json!(out_of_range);
+    w.accessors[0]["sparse"] = bad;
+    assert_contains(
+        &err(&w.glb(rest.clone())),
+        &[
+            "accessors[0].sparse.indices",
+            "index 24 (element 1) is out of range",
+        ],
+    );
+}

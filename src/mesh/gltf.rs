@@ -120,8 +120,8 @@ pub struct GltfLimits {
     /// instances a mesh of many primitives many times.
     pub max_primitives: usize,
     /// JSON values (objects, arrays, strings, numbers, …) in the glTF JSON. The parsed form of a
-    /// value can be some hundred times the size of its text (`{}` as a node), so the count is
-    /// checked in a pass that allocates nothing, before the real parse.
+    /// value can be some hundred times the size of its text (`{}` as a node is 224 bytes), so the
+    /// count is checked in a pass that allocates nothing, before the real parse.
     pub max_json_values: usize,
     /// An embedded image's width and height, from its PNG header.
     pub max_image_side: u32,
@@ -135,7 +135,7 @@ impl Default for GltfLimits {
             max_vertices: 3 * MAX_TRIANGLES,
             max_bytes: 64 * 1024 * 1024,
             max_primitives: 65_536,
-            max_json_values: 1_000_000,
+            max_json_values: 250_000,
             max_image_side: MAX_TEXTURE_SIDE,
         }
     }

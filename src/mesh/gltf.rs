@@ -120,8 +120,8 @@ pub struct GltfLimits {
     /// instances a mesh of many primitives many times.
     pub max_primitives: usize,
     /// JSON values (objects, arrays, strings, numbers, …) in the glTF JSON. The parsed form of a
-    /// value can be some hundred times the size of its text (`{}` as a node), so the count is
-    /// checked in a pass that allocates nothing, before the real parse.
+    /// value can be some hundred times the size of its text (`{}` as a node is 224 bytes), so the
+    /// count is checked in a pass that allocates nothing, before the real parse.
     pub max_json_values: usize,
     /// An embedded image's width and height, from its PNG header.
     pub max_image_side: u32,
@@ -135,7 +135,7 @@ impl Default for GltfLimits {
             max_vertices: 3 * MAX_TRIANGLES,
             max_bytes: 64 * 1024 * 1024,
             max_primitives: 65_536,
-            max_json_values: 1_000_000,
+            max_json_values: 250_000,
             max_image_side: MAX_TEXTURE_SIDE,
         }
     }
@@ -1074,8 +1074,7 @@ impl<'a> Importer<'a> {
             }
             Some(out)
         };
-        let values =
-            self.read_elements(index, accessor, size * N, max_count, path, [0.0; N], read)?;
+        let values = self.read_elements(index, size * N, max_count, path, [0.0; N], read)?;
         if let Some(i) = values.iter().position(|v| v.iter().any(|x| !x.is_finite())) {
             return Err(invalid(
                 path,
@@ -1093,7 +1092,7 @@ impl<'a> Importer<'a> {
                     ComponentType::U8 | ComponentType::U16 | ComponentType::U32
                 )
         };
-        let (accessor, component) = self.typed_accessor::<1>(
+        let (_, component) = self.typed_accessor::<1>(
             index,
             path,
             "SCALAR UNSIGNED_BYTE, UNSIGNED_SHORT or UNSIGNED_INT",
@@ -1105,7 +1104,7 @@ impl<'a> Importer<'a> {
             index_value(bytes.get(at..at + size)?, component)
         };
         // Indices are bounded by the triangle budget, already checked against their count.
-        self.read_elements(index, accessor, size, u64::MAX, path, 0, read)
+        self.read_elements(index, size, u64::MAX, path, 0, read)
     }
 
     /// Element `i` of an accessor as read by `read(bytes, stride, i)`: from its buffer view
@@ -1113,13 +1112,13 @@ impl<'a> Importer<'a> {
     fn read_elements<T: Copy>(
         &self,
         index: usize,
-        accessor: &json::Accessor,
         element: usize,
         max_count: u64,
         path: &str,
         zero: T,
         read: impl Fn(&[u8], usize, usize) -> Option<T>,
     ) -> Result<Vec<T>, GltfError> {
+        let accessor = self.accessor(index, path)?;
         let here = format!("accessors[{index}]");
         let count = accessor.count.0;
         if count > max_count {

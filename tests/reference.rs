@@ -839,23 +839,28 @@ fn unsupported_features_are_named() {
         reference::render(&s).is_ok(),
         "an environment nothing reflects is fine"
     );
+    // Reflections and maps are rendered (tests/reference_maps.rs checks how).
     s.objects[0].material = MaterialRef::Inline(Material {
         reflectivity: [0.5; 3],
+        bump_map: Some(tex.clone()),
         ..Default::default()
     });
-    let Err(ReferenceError::Unsupported(why)) = reference::render(&s) else {
-        panic!()
-    };
-    assert!(why.contains("reflectivity"), "{why}");
-    s.environment = None;
+    assert!(reference::render(&s).is_ok());
+    // A texture that cannot be loaded is an error at its path.
     s.objects[0].material = MaterialRef::Inline(Material {
-        bump_map: Some(tex),
+        diffuse_map: Some(Texture::new("asset:notuploaded")),
         ..Default::default()
     });
+    let Err(ReferenceError::Textures(errors)) = reference::render(&s) else {
+        panic!()
+    };
+    assert_eq!(errors[0].path, "objects[0].material.diffuse_map");
+    // glTF meshes are not traced yet, and say so.
+    s.objects[0] = object(Mesh::Gltf("builtin:none".into()), Material::default());
     let Err(ReferenceError::Unsupported(why)) = reference::render(&s) else {
         panic!()
     };
-    assert!(why.contains("bump_map"), "{why}");
+    assert!(why.contains("gltf"), "{why}");
 }
 
 /// Timing, not a check: `cargo test --release --test reference -- --ignored --nocapture timing`.

@@ -514,8 +514,10 @@ fn scene_textures_resolve_once_and_errors_name_their_paths() {
 
     // Failures, all at once, each at its path.
     scene.materials.get_mut("brick").unwrap().diffuse_map = Some(Texture::new("asset:missing01"));
-    let mut shiny = Material::default();
-    shiny.bump_map = Some(Texture::new("data:image/png;base64,R0lGODlh"));
+    let shiny = Material {
+        bump_map: Some(Texture::new("data:image/png;base64,R0lGODlh")),
+        ..Default::default()
+    };
     scene.materials.insert("my shiny".into(), shiny);
     if let MaterialRef::Inline(m) = &mut scene.objects[0].material {
         m.normal_map = Some(Texture::new("builtin:nope"));

@@ -258,7 +258,8 @@ mod tests {
     /// tangent, and `up` on the side of B = w·(N × T) that the mesh's handedness gives.
     #[test]
     fn parametrisations_match_the_meshes() {
-        let cases: Vec<(mesh::MeshData, Box<dyn Fn(DVec3, DVec3) -> SurfacePoint>)> = vec![
+        type Parametrisation = Box<dyn Fn(DVec3, DVec3) -> SurfacePoint>;
+        let cases: Vec<(mesh::MeshData, Parametrisation)> = vec![
             (mesh::sphere(1.5, 16, 8), Box::new(|p, _| sphere(p, 1.5))),
             (
                 mesh::plane([3.0, 2.0], 4),

@@ -7,45 +7,51 @@ use crate::scene::{Material, MaterialRef, Scene, SceneError, Texture};
 use std::collections::HashMap;
 use std::sync::Arc;
 
-/// (source, mipmaps, colour space): what a chain depends on. The filter does not change the
-/// chain, only how it is sampled.
-type ChainKey = (String, bool, ColorSpace);
-
-/// The mip chains of a scene's textures. A texture used in two colour spaces (say, as a diffuse
-/// map and as a bump map) has two chains; a source used twice is decoded once.
+/// The mip chains of a scene's textures, by source, then by (mipmaps, colour space): what a
+/// chain depends on (the filter only changes how it is sampled). A texture used in two colour
+/// spaces (say, as a diffuse map and as a bump map) has two chains; a source used twice is
+/// decoded once.
 #[derive(Clone, Debug, Default)]
 pub struct TextureSet {
-    chains: HashMap<ChainKey, Arc<MipChain>>,
+    chains: HashMap<String, Vec<(bool, ColorSpace, Arc<MipChain>)>>,
 }
 
 impl TextureSet {
     /// The chain for `tex` read in `space`, if the scene uses it so ([`resolve_scene`] loads
-    /// diffuse maps and environments as sRGB, bump and normal maps as linear).
+    /// diffuse maps and environments as sRGB, bump and normal maps as linear). Allocation-free.
     pub fn get(&self, tex: &Texture, space: ColorSpace) -> Option<&Arc<MipChain>> {
-        self.chains.get(&(tex.src.clone(), tex.mipmaps, space))
+        self.chains
+            .get(tex.src.as_str())?
+            .iter()
+            .find(|(mipmaps, s, _)| *mipmaps == tex.mipmaps && *s == space)
+            .map(|(_, _, chain)| chain)
     }
 
     /// Adds (or replaces) the chain for `tex` in the chain's colour space; for textures that
     /// come from elsewhere than a scene's `Tex` fields (such as a glTF file's images).
     pub fn insert(&mut self, tex: &Texture, chain: MipChain) {
-        self.chains
-            .insert((tex.src.clone(), tex.mipmaps, chain.space), Arc::new(chain));
+        let space = chain.space;
+        let entries = self.chains.entry(tex.src.clone()).or_default();
+        entries.retain(|(mipmaps, s, _)| !(*mipmaps == tex.mipmaps && *s == space));
+        entries.push((tex.mipmaps, space, Arc::new(chain)));
     }
 
     /// How many chains the set holds.
     pub fn len(&self) -> usize {
-        self.chains.len()
+        self.chains.values().map(Vec::len).sum()
     }
 
     pub fn is_empty(&self) -> bool {
-        self.chains.is_empty()
+        self.len() == 0
     }
 
     /// Every chain with its source, mipmaps flag and colour space (in no particular order).
     pub fn iter(&self) -> impl Iterator<Item = (&str, bool, ColorSpace, &Arc<MipChain>)> {
-        self.chains
-            .iter()
-            .map(|((src, mipmaps, space), chain)| (src.as_str(), *mipmaps, *space, chain))
+        self.chains.iter().flat_map(|(src, entries)| {
+            entries
+                .iter()
+                .map(move |(mipmaps, space, chain)| (src.as_str(), *mipmaps, *space, chain))
+        })
     }
 }
 
@@ -106,10 +112,8 @@ pub fn resolve_scene(
             .or_insert_with(|| load(&tex.src, assets, limits).map(Arc::new));
         match level {
             Ok(level) => {
-                let key = (tex.src.clone(), tex.mipmaps, space);
-                if !set.chains.contains_key(&key) {
-                    let chain = mip_chain(Level::clone(level), space, tex.mipmaps);
-                    set.chains.insert(key, Arc::new(chain));
+                if set.get(tex, space).is_none() {
+                    set.insert(tex, mip_chain(Level::clone(level), space, tex.mipmaps));
                 }
             }
             Err(e) => errors.push(SceneError {

@@ -851,16 +851,16 @@ fn unsupported_features_are_named() {
         diffuse_map: Some(Texture::new("asset:notuploaded")),
         ..Default::default()
     });
-    let Err(ReferenceError::Textures(errors)) = reference::render(&s) else {
+    let Err(ReferenceError::Assets(errors)) = reference::render(&s) else {
         panic!()
     };
     assert_eq!(errors[0].path, "objects[0].material.diffuse_map");
-    // glTF meshes are not traced yet, and say so.
-    s.objects[0] = object(Mesh::Gltf("builtin:none".into()), Material::default());
-    let Err(ReferenceError::Unsupported(why)) = reference::render(&s) else {
+    // A glTF asset that cannot be had is an error at its mesh's path.
+    s.objects[0] = object(Mesh::Gltf("asset:notuploaded".into()), Material::default());
+    let Err(ReferenceError::Assets(errors)) = reference::render(&s) else {
         panic!()
     };
-    assert!(why.contains("gltf"), "{why}");
+    assert_eq!(errors[0].path, "objects[0].mesh.gltf");
 }
 
 /// Timing, not a check: `cargo test --release --test reference -- --ignored --nocapture timing`.

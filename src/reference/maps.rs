@@ -207,10 +207,11 @@ pub fn tangent_frame(n: DVec3, tangent: DVec3, up: DVec3) -> Option<TangentFrame
     Some(TangentFrame { t, b: w * b, n })
 }
 
-/// A bump map's height gradient at `uv`: central differences one texel apart on level 0,
-/// bilinear, repeat, red channel — h_u = (h(uv + (1/W, 0)) − h(uv − (1/W, 0)))/2 and
-/// h_v = (h(uv − (0, 1/H)) − h(uv + (0, 1/H)))/2 (image up is −v).
-pub fn bump_gradient(chain: &MipChain, uv: [f64; 2]) -> [f64; 2] {
+/// A bump map's height gradient at `uv`: central differences one texel apart on level 0 with
+/// the texture's filter (bilinear by default), repeat, red channel —
+/// h_u = (h(uv + (1/W, 0)) − h(uv − (1/W, 0)))/2 and h_v = (h(uv − (0, 1/H)) − h(uv + (0, 1/H)))/2
+/// (image up is −v).
+pub fn bump_gradient(chain: &MipChain, filter: Filter, uv: [f64; 2]) -> [f64; 2] {
     let Some(level) = chain.levels.first() else {
         return [0.0; 2];
     };
@@ -218,15 +219,8 @@ pub fn bump_gradient(chain: &MipChain, uv: [f64; 2]) -> [f64; 2] {
         1.0 / f64::from(level.width.max(1)),
         1.0 / f64::from(level.height.max(1)),
     );
-    let h = |u: f64, v: f64| {
-        sample_level(
-            level,
-            chain.space,
-            Filter::Linear,
-            [Address::Repeat; 2],
-            [u, v],
-        )[0]
-    };
+    let h =
+        |u: f64, v: f64| sample_level(level, chain.space, filter, [Address::Repeat; 2], [u, v])[0];
     let [u, v] = uv;
     [
         (h(u + du, v) - h(u - du, v)) / 2.0,

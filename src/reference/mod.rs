@@ -14,12 +14,14 @@ mod roots;
 mod shapes;
 
 use crate::color::{srgb_encode, to_unorm8};
+use crate::mesh::parts::{Geometry as PartGeometry, Part, Resolved};
+use crate::mesh::MeshData;
 use crate::scene::{
     Encoding, Filter, Material, Mesh, Object, Projection, Scene, SceneError, TriangleMesh,
 };
 use crate::texture::{
-    env_direction_to_uv, lod, resolve_scene, sample, sample_level, Address, AssetLookup,
-    ColorSpace, MipChain, NoAssets, TextureLimits, TextureSet,
+    env_direction_to_uv, lod, sample, sample_level, Address, AssetLookup, ColorSpace, MipChain,
+    NoAssets, TextureLimits, TextureSet,
 };
 use glam::{DMat3, DMat4, DVec3};
 use lighting::{normalize_or, reflection_vector, shade_with, shading_normal, Coefficients};
@@ -31,9 +33,9 @@ use std::sync::Arc;
 pub enum ReferenceError {
     #[error("the reference renderer does not support {0} yet")]
     Unsupported(String),
-    /// A texture could not be loaded; each error names the texture's JSON path.
+    /// A texture or a glTF asset could not be loaded; each error names its JSON path.
     #[error("{}", .0.iter().map(|e| format!("{}: {}", e.path, e.message)).collect::<Vec<_>>().join("; "))]
-    Textures(Vec<SceneError>),
+    Assets(Vec<SceneError>),
 }
 
 /// The 4× MSAA sample positions (the standard D3D/Vulkan/WebGPU pattern), as offsets from the
@@ -199,15 +201,9 @@ pub fn silhouette_mask(ids: &[Option<u32>], width: u32, height: u32, radius: u32
     away
 }
 
-/// Whether the reference can render this scene: everything but glTF meshes (not yet).
-pub fn check_supported(scene: &Scene) -> Result<(), ReferenceError> {
-    for (i, object) in scene.objects.iter().enumerate() {
-        if let Mesh::Gltf(_) = object.mesh {
-            return Err(ReferenceError::Unsupported(format!(
-                "glTF meshes (objects[{i}].mesh.gltf)"
-            )));
-        }
-    }
+/// Whether the reference can render this scene: every validated scene renders (glTF meshes
+/// too, through `crate::mesh::parts`); kept so that callers can ask before they trace.
+pub fn check_supported(_scene: &Scene) -> Result<(), ReferenceError> {
     Ok(())
 }
 
@@ -313,6 +309,7 @@ enum SurfaceMap {
     None,
     Bump {
         chain: Arc<MipChain>,
+        filter: Filter,
         scale: f64,
     },
     Normal {
@@ -323,7 +320,7 @@ enum SurfaceMap {
 }
 
 impl ObjectMaps {
-    fn of(material: &Material, textures: &TextureSet) -> Self {
+    fn of(material: &Material, normal_scale: f64, textures: &TextureSet) -> Self {
         let chain = |tex: &crate::scene::Texture, space| textures.get(tex, space).cloned();
         let diffuse = material
             .diffuse_map
@@ -333,13 +330,14 @@ impl ObjectMaps {
             chain(tex, ColorSpace::Linear).map(|c| SurfaceMap::Normal {
                 chain: c,
                 filter: tex.filter,
-                xy_scale: 1.0,
+                xy_scale: normal_scale,
             })
         });
         let bump = || {
             material.bump_map.as_ref().and_then(|tex| {
                 chain(tex, ColorSpace::Linear).map(|c| SurfaceMap::Bump {
                     chain: c,
+                    filter: tex.filter,
                     scale: material.bump_scale,
                 })
             })
@@ -354,9 +352,10 @@ impl ObjectMaps {
         self.diffuse.is_some() || !matches!(self.surface, SurfaceMap::None)
     }
 
-    /// Whether λ is needed (bump maps are sampled at level 0 and do not need it).
+    /// Whether λ is needed: only the diffuse map has mip levels to choose from (bump and
+    /// normal maps are sampled at level 0).
     fn needs_lod(&self) -> bool {
-        self.diffuse.is_some() || matches!(self.surface, SurfaceMap::Normal { .. })
+        self.diffuse.is_some()
     }
 }
 
@@ -386,7 +385,9 @@ struct TriangleGeometry {
     corner_tangents: Vec<[f64; 4]>,
 }
 
-struct PreparedObject<'a> {
+/// One part of an object (a primitive is one part; a glTF asset one per primitive), ready.
+struct PreparedObject {
+    /// The index of the object in `scene.objects`.
     id: u32,
     geometry: Geometry,
     object_to_world: DMat4,
@@ -394,7 +395,7 @@ struct PreparedObject<'a> {
     normal_matrix: DMat3,
     /// The camera's eye in object space (the same for every ray).
     eye: DVec3,
-    material: &'a Material,
+    material: Material,
     maps: ObjectMaps,
 }
 
@@ -411,7 +412,7 @@ struct Candidate {
 struct Tracer<'a> {
     scene: &'a Scene,
     camera: PinholeCamera,
-    objects: Vec<PreparedObject<'a>>,
+    objects: Vec<PreparedObject>,
     environment: Option<EnvironmentLookup>,
 }
 
@@ -422,12 +423,15 @@ impl<'a> Tracer<'a> {
         limits: &TextureLimits,
     ) -> Result<Self, ReferenceError> {
         check_supported(scene)?;
-        let textures = resolve_scene(scene, assets, limits).map_err(ReferenceError::Textures)?;
+        let Resolved { textures, parts } =
+            Resolved::new(scene, assets, limits).map_err(ReferenceError::Assets)?;
         let camera = PinholeCamera::new(&scene.camera, scene.image.width, scene.image.height);
         let mut objects = Vec::with_capacity(scene.objects.len());
-        for (i, object) in scene.objects.iter().enumerate() {
-            if let Some(prepared) = prepare(scene, object, i as u32, camera.eye, &textures) {
-                objects.push(prepared);
+        for (i, (object, parts)) in scene.objects.iter().zip(parts).enumerate() {
+            for part in parts {
+                if let Some(prepared) = prepare(object, part, i as u32, camera.eye, &textures) {
+                    objects.push(prepared);
+                }
             }
         }
         let environment = scene.environment.as_ref().and_then(|env| {
@@ -513,7 +517,7 @@ impl<'a> Tracer<'a> {
             shading = -shading;
         }
         let mut n = shading_normal(shading, geometric, v);
-        let material = object.material;
+        let material = &object.material;
         let mut coefficients = Coefficients::of(material);
         if object.maps.any() {
             if let Some(surface) = surface_point(object, &hit) {
@@ -583,9 +587,11 @@ impl<'a> Tracer<'a> {
         };
         let mapped = match &maps.surface {
             SurfaceMap::None => outward,
-            SurfaceMap::Bump { chain, scale } => {
-                maps::bump_normal(&frame, maps::bump_gradient(chain, uv), *scale)
-            }
+            SurfaceMap::Bump {
+                chain,
+                filter,
+                scale,
+            } => maps::bump_normal(&frame, maps::bump_gradient(chain, *filter, uv), *scale),
             SurfaceMap::Normal {
                 chain,
                 filter,
@@ -631,15 +637,15 @@ fn surface_point(object: &PreparedObject, hit: &Candidate) -> Option<maps::Surfa
     })
 }
 
-/// The object ready to trace, or `None` if it can never be seen (a singular transform: a zero
-/// scale flattens it to nothing; or a mesh with no valid triangle).
-fn prepare<'a>(
-    scene: &'a Scene,
-    object: &'a Object,
+/// An object's part ready to trace, or `None` if it can never be seen (a singular transform:
+/// a zero scale flattens it to nothing; or a mesh with no valid triangle).
+fn prepare(
+    object: &Object,
+    part: Part,
     id: u32,
     eye: DVec3,
     textures: &TextureSet,
-) -> Option<PreparedObject<'a>> {
+) -> Option<PreparedObject> {
     let object_to_world = object.transform.matrix();
     let det = DMat3::from_mat4(object_to_world).determinant();
     if !det.is_finite() || det.abs() < 1e-300 {
@@ -649,18 +655,21 @@ fn prepare<'a>(
     if !world_to_object.is_finite() {
         return None;
     }
-    let geometry = match &object.mesh {
-        Mesh::Sphere { radius, .. } => Geometry::Sphere { radius: *radius },
-        Mesh::Plane { size, .. } => Geometry::Plane { size: *size },
-        Mesh::Cube { size } => Geometry::Cube { size: *size },
-        Mesh::Torus { major, minor, .. } => Geometry::Torus {
-            major: *major,
-            minor: *minor,
+    let geometry = match &part.geometry {
+        PartGeometry::Primitive(mesh) => match mesh {
+            Mesh::Sphere { radius, .. } => Geometry::Sphere { radius: *radius },
+            Mesh::Plane { size, .. } => Geometry::Plane { size: *size },
+            Mesh::Cube { size } => Geometry::Cube { size: *size },
+            Mesh::Torus { major, minor, .. } => Geometry::Torus {
+                major: *major,
+                minor: *minor,
+            },
+            Mesh::Triangles(mesh) => Geometry::Triangles(triangle_geometry(mesh)?),
+            Mesh::Gltf(_) => return None, // resolved into imported parts
         },
-        Mesh::Triangles(mesh) => Geometry::Triangles(triangle_geometry(mesh)?),
-        Mesh::Gltf(_) => return None, // rejected by check_supported
+        PartGeometry::Imported { data, .. } => Geometry::Triangles(imported_geometry(data)?),
     };
-    let material = scene.material_of(object);
+    let maps = ObjectMaps::of(&part.material, part.normal_scale, textures);
     Some(PreparedObject {
         id,
         geometry,
@@ -668,8 +677,43 @@ fn prepare<'a>(
         world_to_object,
         normal_matrix: object.transform.normal_matrix(),
         eye: world_to_object.transform_point3(eye),
-        material,
-        maps: ObjectMaps::of(material, textures),
+        material: part.material,
+        maps,
+    })
+}
+
+/// An imported (glTF) primitive: its vertex buffers as the GPU draws them (f32 positions,
+/// normals, uvs and MikkTSpace tangents, already split at mirrored seams).
+fn imported_geometry(data: &MeshData) -> Option<TriangleGeometry> {
+    let f64s = |p: &[f32; 3]| DVec3::from(p.map(f64::from));
+    let positions: Vec<DVec3> = data.positions.iter().map(f64s).collect();
+    let triangles: Vec<[u32; 3]> = data
+        .indices
+        .chunks_exact(3)
+        .map(|t| [t[0], t[1], t[2]])
+        .collect();
+    let normals: Vec<DVec3> = data.normals.iter().map(f64s).collect();
+    let uvs: Vec<[f64; 2]> = if data.uvs.len() == positions.len() {
+        data.uvs.iter().map(|uv| uv.map(f64::from)).collect()
+    } else {
+        vec![[0.0; 2]; positions.len()]
+    };
+    let fallback = [1.0, 0.0, 0.0, 1.0];
+    let corner_tangents = triangles
+        .iter()
+        .flat_map(|t| {
+            t.map(|i| {
+                data.tangents
+                    .get(i as usize)
+                    .map_or(fallback, |tan| tan.map(f64::from))
+            })
+        })
+        .collect();
+    let bvh = bvh::TriangleBvh::build(&positions, &triangles, normals);
+    (bvh.triangle_count() > 0).then_some(TriangleGeometry {
+        bvh,
+        uvs,
+        corner_tangents,
     })
 }
 
@@ -721,7 +765,8 @@ fn triangle_geometry(mesh: &TriangleMesh) -> Option<TriangleGeometry> {
 }
 
 /// The tangent (xyz, w) of each triangle corner, from the one definition the GPU's meshes use
-/// (`crate::mesh::uv_tangents`, in f32 as they are), with only in-range triangles taking part.
+/// (`crate::mesh::triangles`: MikkTSpace when the mesh has uvs, else UV gradients; in f32 as
+/// they are), with only in-range triangles taking part.
 fn corner_tangents(
     mesh: &TriangleMesh,
     normals: &[DVec3],
@@ -742,8 +787,17 @@ fn corner_tangents(
         Some(uvs) if uvs.len() == n => uvs.iter().map(|p| p.map(|x| x as f32)).collect(),
         _ => vec![[0.0; 2]; n],
     };
-    let per_vertex = crate::mesh::uv_tangents(&positions, &normals, &uvs, &indices);
     let fallback = [1.0, 0.0, 0.0, 1.0];
+    if mesh.uvs.is_some() {
+        // Per corner already, in the mesh's own triangle order (out-of-range ones get a
+        // fallback frame), exactly what `crate::mesh::triangles` assigns.
+        let flat: Vec<u32> = triangles.iter().flatten().copied().collect();
+        let corners = crate::mesh::tangents::mikktspace(&positions, &normals, &uvs, &flat);
+        return (0..flat.len())
+            .map(|k| corners.get(k).map_or(fallback, |t| t.map(f64::from)))
+            .collect();
+    }
+    let per_vertex = crate::mesh::uv_tangents(&positions, &normals, &uvs, &indices);
     triangles
         .iter()
         .flat_map(|t| {

@@ -654,3 +654,153 @@ fn builtins_used_as_maps_are_consistent_levels() {
         assert_eq!(l.texels.len(), (l.width * l.height) as usize);
     }
 }
+
+fn png_of(level: &Level) -> Vec<u8> {
+    use image::ImageEncoder;
+    let bytes: Vec<u8> = level.texels.iter().flatten().copied().collect();
+    let mut png = Vec::new();
+    image::codecs::png::PngEncoder::new(&mut png)
+        .write_image(
+            &bytes,
+            level.width,
+            level.height,
+            image::ExtendedColorType::Rgba8,
+        )
+        .unwrap();
+    png
+}
+
+fn base64(bytes: &[u8]) -> String {
+    use base64::Engine as _;
+    base64::engine::general_purpose::STANDARD.encode(bytes)
+}
+
+const QUAD_POSITIONS: [[f32; 3]; 4] = [
+    [-1.0, 0.0, -1.0],
+    [1.0, 0.0, -1.0],
+    [-1.0, 0.0, 1.0],
+    [1.0, 0.0, 1.0],
+];
+const QUAD_UVS: [[f32; 2]; 4] = [[0.0, 0.0], [1.0, 0.0], [0.0, 1.0], [1.0, 1.0]];
+const QUAD_INDICES: [u16; 6] = [0, 2, 1, 1, 2, 3];
+
+/// A `.gltf` (JSON, everything in data URIs) of the 2×2 quad at y = 0 facing +Y, with a base
+/// colour factor and texture and, if `normal_scale` is given, the bricks normal map at that
+/// scale.
+fn quad_gltf(base_color: [f64; 3], normal_scale: Option<f64>) -> String {
+    let mut buffer = Vec::new();
+    for p in QUAD_POSITIONS {
+        p.iter()
+            .for_each(|x| buffer.extend_from_slice(&x.to_le_bytes()));
+    }
+    for _ in 0..4 {
+        [0f32, 1.0, 0.0]
+            .iter()
+            .for_each(|x| buffer.extend_from_slice(&x.to_le_bytes()));
+    }
+    for uv in QUAD_UVS {
+        uv.iter()
+            .for_each(|x| buffer.extend_from_slice(&x.to_le_bytes()));
+    }
+    QUAD_INDICES
+        .iter()
+        .for_each(|i| buffer.extend_from_slice(&i.to_le_bytes()));
+    let checker = base64(&png_of(builtin_ref("checker").unwrap()));
+    let normal = base64(&png_of(builtin_ref("bricks-normal").unwrap()));
+    let normal_texture = match normal_scale {
+        Some(s) => format!(r#","normalTexture":{{"index":1,"scale":{s}}}"#),
+        None => String::new(),
+    };
+    let [r, g, b] = base_color;
+    format!(
+        r#"{{"asset":{{"version":"2.0"}},"scene":0,"scenes":[{{"nodes":[0]}}],"nodes":[{{"mesh":0}}],
+"meshes":[{{"primitives":[{{"attributes":{{"POSITION":0,"NORMAL":1,"TEXCOORD_0":2}},"indices":3,"material":0}}]}}],
+"materials":[{{"pbrMetallicRoughness":{{"baseColorFactor":[{r},{g},{b},1],"baseColorTexture":{{"index":0}}}}{normal_texture}}}],
+"textures":[{{"source":0}},{{"source":1}}],
+"images":[{{"uri":"data:image/png;base64,{checker}"}},{{"uri":"data:image/png;base64,{normal}"}}],
+"buffers":[{{"byteLength":{len},"uri":"data:application/octet-stream;base64,{data}"}}],
+"bufferViews":[{{"buffer":0,"byteOffset":0,"byteLength":48}},{{"buffer":0,"byteOffset":48,"byteLength":48}},
+{{"buffer":0,"byteOffset":96,"byteLength":32}},{{"buffer":0,"byteOffset":128,"byteLength":12}}],
+"accessors":[{{"bufferView":0,"componentType":5126,"count":4,"type":"VEC3","min":[-1,0,-1],"max":[1,0,1]}},
+{{"bufferView":1,"componentType":5126,"count":4,"type":"VEC3"}},
+{{"bufferView":2,"componentType":5126,"count":4,"type":"VEC2"}},
+{{"bufferView":3,"componentType":5123,"count":6,"type":"SCALAR"}}]}}"#,
+        len = buffer.len(),
+        data = base64(&buffer),
+    )
+}
+
+fn gltf_object(gltf: &str, material: Material) -> Object {
+    object(
+        Mesh::Gltf(format!(
+            "data:model/gltf+json;base64,{}",
+            base64(gltf.as_bytes())
+        )),
+        material,
+    )
+}
+
+/// glTF primitives are traced with their own materials: baseColorFactor is k_d, the base colour
+/// texture the diffuse map and normalTexture the normal map, every other term the object's. The
+/// same quad as inline triangles with those maps as data URIs renders the same.
+#[test]
+fn a_gltf_quad_renders_like_the_same_inline_triangles() {
+    let lights = vec![directional([1.0, -0.6, 0.8])];
+    let object_material = Material {
+        ka: [0.3; 3],
+        kd: [0.1, 0.1, 0.1], // replaced by the base colour
+        ks: [0.4; 3],
+        shininess: 12.0,
+        ..Default::default()
+    };
+    let base_color = [0.9, 0.6, 0.3];
+    let gltf = quad_gltf(base_color, Some(1.0));
+    let mut scene = looking_down(
+        96,
+        2.0,
+        vec![gltf_object(&gltf, object_material.clone())],
+        lights,
+    );
+    let imported = linear(&scene);
+    assert!(
+        imported.ids.iter().all(|id| *id == Some(0)),
+        "the quad fills the view"
+    );
+
+    let data_uri = |name: &str| {
+        format!(
+            "data:image/png;base64,{}",
+            base64(&png_of(builtin_ref(name).unwrap()))
+        )
+    };
+    let inline = Material {
+        kd: base_color,
+        diffuse_map: Some(Texture::new(data_uri("checker"))),
+        normal_map: Some(Texture::new(data_uri("bricks-normal"))),
+        ..object_material.clone()
+    };
+    let f64s = |p: [f32; 3]| p.map(f64::from);
+    scene.objects[0] = object(
+        Mesh::Triangles(TriangleMesh {
+            positions: QUAD_POSITIONS.map(f64s).to_vec(),
+            normals: Some(vec![[0.0, 1.0, 0.0]; 4]),
+            uvs: Some(QUAD_UVS.map(|uv| uv.map(f64::from)).to_vec()),
+            indices: Some(QUAD_INDICES.map(u32::from).to_vec()),
+        }),
+        inline,
+    );
+    let triangles = linear(&scene);
+    // Same vertex data, the same MikkTSpace tangents and the same textures: the same image up
+    // to the f32 rounding of the imported attributes (measured 1.2e-8).
+    let d = max_difference(&imported, &triangles);
+    assert!(d < 1e-6, "glTF vs inline triangles: {d}");
+
+    // normalTexture.scale multiplies N_ts.xy: at 0 the map is flat.
+    scene.objects[0] = gltf_object(&quad_gltf(base_color, Some(0.0)), object_material.clone());
+    let flat = linear(&scene);
+    scene.objects[0] = gltf_object(&quad_gltf(base_color, None), object_material);
+    let none = linear(&scene);
+    assert!(max_difference(&flat, &none) < 1e-12);
+    // The negative control: at scale 1 the relief shows.
+    assert!(max_difference(&imported, &none) > 0.05);
+}

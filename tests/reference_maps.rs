@@ -804,3 +804,100 @@ fn a_gltf_quad_renders_like_the_same_inline_triangles() {
     // The negative control: at scale 1 the relief shows.
     assert!(max_difference(&imported, &none) > 0.05);
 }
+
+/// Timing, not a check: `cargo test --test reference_maps -- --ignored --nocapture timing`.
+#[test]
+#[ignore]
+fn timing_512_maps() {
+    let sphere = Mesh::Sphere {
+        radius: 1.0,
+        segments: 64,
+        rings: 32,
+    };
+    let mut floor = object(
+        plane(8.0),
+        Material {
+            diffuse_map: Some(Texture::new("builtin:bricks")),
+            bump_map: Some(Texture::new("builtin:bricks-height")),
+            ..Default::default()
+        },
+    );
+    floor.transform.translate = [0.0, -1.0, 0.0];
+    let lights = vec![
+        directional([1.0, -1.0, -0.5]),
+        directional([-1.0, -0.5, -1.0]),
+    ];
+    let base = Scene {
+        image: Image {
+            width: 512,
+            height: 512,
+            background: [0.0; 3],
+        },
+        camera: Camera {
+            eye: [0.0, 1.5, 5.0],
+            ..Default::default()
+        },
+        lights,
+        ..Default::default()
+    };
+    let env = Environment {
+        map: Texture::new("builtin:environment"),
+        projection: Projection::Equirect,
+        intensity: 1.0,
+        background: true,
+    };
+    let cases: Vec<(&str, Scene)> = vec![
+        ("plain sphere + plane", {
+            let mut s = base.clone();
+            s.objects = vec![
+                object(sphere.clone(), Material::default()),
+                object(plane(8.0), Material::default()),
+            ];
+            s.objects[1].transform.translate = [0.0, -1.0, 0.0];
+            s
+        }),
+        ("diffuse + normal sphere, diffuse + bump plane", {
+            let mut s = base.clone();
+            s.objects = vec![
+                object(
+                    sphere.clone(),
+                    Material {
+                        diffuse_map: Some(Texture::new("builtin:checker")),
+                        normal_map: Some(Texture::new("builtin:bricks-normal")),
+                        ..Default::default()
+                    },
+                ),
+                floor.clone(),
+            ];
+            s
+        }),
+        ("mirror sphere + mapped plane + environment background", {
+            let mut s = base.clone();
+            s.objects = vec![
+                object(
+                    sphere.clone(),
+                    Material {
+                        reflectivity: [0.9; 3],
+                        kd: [0.05; 3],
+                        ..Default::default()
+                    },
+                ),
+                floor.clone(),
+            ];
+            s.environment = Some(env.clone());
+            s
+        }),
+    ];
+    let _ = linear(&cases[0].1); // warm the thread pool and the built-ins
+    for (name, scene) in &cases {
+        let start = std::time::Instant::now();
+        let runs = 3;
+        for _ in 0..runs {
+            let _ = linear(scene);
+        }
+        println!(
+            "{name}: {:.0} ms",
+            start.elapsed().as_secs_f64() * 1000.0 / runs as f64
+        );
+    }
+}

@@ -3,6 +3,10 @@
 //! equation of [`lighting`], at every pixel, for every object, whatever its `shading` method —
 //! flat and Gouraud are the approximations that get measured against this.
 //!
+//! Texture maps, reflections and the environment background are sampled through
+//! `crate::texture` (the one statement of the sampling rules) with uv, tangent frames and λ from
+//! [`maps`]; glTF assets are traced as the parts `crate::mesh::parts` resolves them into.
+//!
 //! The camera, clipping, culling and multisampling follow what the GPU renderer does, so that
 //! the two images differ only by what the GPU approximates (tessellation, f32, interpolation).
 //! See `docs/reference.md`.

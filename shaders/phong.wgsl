@@ -343,14 +343,18 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front_facing: bool) -> @locatio
         // front-facing or a double-sided back face whose normal is flipped to face the viewer.
         let face = safe_normalize(cross(world_dx, world_dy), v);
         let face_n = select(-face, face, dot(face, v) >= 0.0);
-        var n = face_n;
+        // Maps perturb the outward normal in the outward tangent frame; a double-sided back
+        // face then negates the result (T, B and N all flip, as glTF's viewers do).
+        let back = DOUBLE_SIDED && !front_facing;
+        let outward_face = select(face_n, -face_n, back);
+        var n = outward_face;
         if SHADING == SHADING_PHONG {
-            n = safe_normalize(in.normal, face_n);
-            if DOUBLE_SIDED && !front_facing {
-                n = -n;
-            }
+            n = safe_normalize(in.normal, outward_face);
         }
         n = mapped_normal(n, in.tangent, in.uv);
+        if back {
+            n = -n;
+        }
         lit = light_sum(in.world, n, v);
         reflected = reflection_term(n, v);
     }

@@ -90,7 +90,10 @@ fn map_scenes(plain: &Scene) -> Vec<(&'static str, Scene)> {
         ("plain Phong", plain.clone()),
         ("diffuse map", with(&|m, _| m.diffuse_map = tex("bricks"))),
         ("bump map", with(&|m, _| m.bump_map = tex("bricks-height"))),
-        ("normal map", with(&|m, _| m.normal_map = tex("bricks-normal"))),
+        (
+            "normal map",
+            with(&|m, _| m.normal_map = tex("bricks-normal")),
+        ),
         (
             "reflection (equirect)",
             with(&|m, s| {

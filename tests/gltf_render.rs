@@ -26,10 +26,22 @@ fn gltf_parts(m: &MeshData, uri: Option<String>) -> (serde_json::Value, Vec<u8>)
     push(&f32s(m.normals.as_flattened()), 34962);
     push(&f32s(m.uvs.as_flattened()), 34962);
     push(&f32s(m.tangents.as_flattened()), 34962);
-    push(&m.indices.iter().flat_map(|i| i.to_le_bytes()).collect::<Vec<u8>>(), 34963);
-    let (lo, hi) = m.positions.iter().fold(([f32::MAX; 3], [f32::MIN; 3]), |(lo, hi), p| {
-        ([0, 1, 2].map(|k| lo[k].min(p[k])), [0, 1, 2].map(|k| hi[k].max(p[k])))
-    });
+    push(
+        &m.indices
+            .iter()
+            .flat_map(|i| i.to_le_bytes())
+            .collect::<Vec<u8>>(),
+        34963,
+    );
+    let (lo, hi) = m
+        .positions
+        .iter()
+        .fold(([f32::MAX; 3], [f32::MIN; 3]), |(lo, hi), p| {
+            (
+                [0, 1, 2].map(|k| lo[k].min(p[k])),
+                [0, 1, 2].map(|k| hi[k].max(p[k])),
+            )
+        });
     let n = m.positions.len();
     let mut buffer = serde_json::json!({"byteLength": bin.len()});
     if let Some(uri) = uri {
@@ -108,24 +120,38 @@ fn gltf_and_glb_render_like_the_procedural_mesh() {
     let expected = gpu.render(&scene_with(procedural)).unwrap();
     // The same vertices through an importer: f32 data round-trips exactly, so the frames are
     // equal but for rounding in the normal map's tangent frame (none measured).
-    let same = Tolerance { max_abs: Some(1), pct_over_1: Some(0.0), ..Default::default() };
+    let same = Tolerance {
+        max_abs: Some(1),
+        pct_over_1: Some(0.0),
+        ..Default::default()
+    };
     for (name, src) in [("gltf", &gltf), ("glb", &glb)] {
         let scene = scene_with(serde_json::json!({ "gltf": src }));
         let actual = gpu.render(&scene).unwrap_or_else(|e| panic!("{name}: {e}"));
         let m = metrics::compare(&expected, &actual).unwrap();
-        metrics::within(&m, &same).unwrap_or_else(|e| panic!("{name} vs procedural (GPU): {e}\n{m}"));
+        metrics::within(&m, &same)
+            .unwrap_or_else(|e| panic!("{name} vs procedural (GPU): {e}\n{m}"));
     }
 
     // The reference traces the imported triangles (BVH) where it intersects the procedural
     // sphere exactly, so compare the two glTF routes with each other there.
     let a = shadelab::reference::render(&scene_with(serde_json::json!({ "gltf": &gltf }))).unwrap();
     let b = shadelab::reference::render(&scene_with(serde_json::json!({ "gltf": &glb }))).unwrap();
-    assert_eq!(metrics::compare(&a, &b).unwrap().max_abs, 0, ".gltf and .glb differ in the reference");
+    assert_eq!(
+        metrics::compare(&a, &b).unwrap().max_abs,
+        0,
+        ".gltf and .glb differ in the reference"
+    );
 
     // Negative control: a different mesh written the same way must not pass.
     let other = shadelab::mesh::sphere(0.9, 48, 24);
     let src = format!("data:model/gltf-binary;base64,{}", b64(&as_glb(&other)));
-    let actual = gpu.render(&scene_with(serde_json::json!({ "gltf": src }))).unwrap();
+    let actual = gpu
+        .render(&scene_with(serde_json::json!({ "gltf": src })))
+        .unwrap();
     let m = metrics::compare(&expected, &actual).unwrap();
-    assert!(metrics::within(&m, &same).is_err(), "a smaller sphere passed: {m:?}");
+    assert!(
+        metrics::within(&m, &same).is_err(),
+        "a smaller sphere passed: {m:?}"
+    );
 }

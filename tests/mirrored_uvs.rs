@@ -19,8 +19,12 @@ fn normal_map_uri(n: DVec3) -> String {
     let rgb = [n.x, n.y, n.z].map(|c| ((c + 1.0) / 2.0 * 255.0).round() as u8);
     let img = image::RgbaImage::from_pixel(4, 4, image::Rgba([rgb[0], rgb[1], rgb[2], 255]));
     let mut png = Vec::new();
-    img.write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png).unwrap();
-    format!("data:image/png;base64,{}", base64::engine::general_purpose::STANDARD.encode(png))
+    img.write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
+        .unwrap();
+    format!(
+        "data:image/png;base64,{}",
+        base64::engine::general_purpose::STANDARD.encode(png)
+    )
 }
 
 /// The decoded tangent-space normal the GPU will see (8-bit quantised, 2·rgb − 1).
@@ -91,14 +95,22 @@ fn check(tilt: DVec3) -> (bool, f64, f64) {
 #[test]
 fn mirrored_half_lights_like_the_unmirrored_half() {
     let (symmetric, left, right) = check(DVec3::new(0.4, 0.4, 1.0));
-    assert!(symmetric, "the mirrored half lights differently from its mirror image");
+    assert!(
+        symmetric,
+        "the mirrored half lights differently from its mirror image"
+    );
     // f32 vs f64 and one sRGB rounding: within 1 unit.
-    assert!(left <= 1.0 && right <= 1.0, "off the expected brightness by {left} and {right} units");
+    assert!(
+        left <= 1.0 && right <= 1.0,
+        "off the expected brightness by {left} and {right} units"
+    );
 }
 
 #[test]
 fn flipped_green_normal_map_fails() {
     let (_, left, right) = check(DVec3::new(0.4, -0.4, 1.0));
-    assert!(left > 2.0 && right > 2.0, "a flipped-green map passed: {left}, {right} units off");
+    assert!(
+        left > 2.0 && right > 2.0,
+        "a flipped-green map passed: {left}, {right} units off"
+    );
 }
-

@@ -1,10 +1,11 @@
 //! What each object of a scene draws: its parts. A primitive mesh is one part with the
 //! object's material; a glTF asset is one part per primitive, each with the material the
 //! asset gives it (baseColorFactor → k_d, baseColorTexture → the diffuse map, normalTexture
-//! and its scale → the normal map; every other term from the object's material). The GPU
+//! and its scale → the normal map; every other term from the object's material). A primitive
+//! without a material keeps the object's k_d. The GPU
 //! renderer and the f64 reference both draw from this one resolution.
 
-use super::gltf::{self, EmbeddedImage, GltfLimits};
+use super::gltf::{self, EmbeddedImage, GltfLimits, GltfMaterial};
 use super::MeshData;
 use crate::scene::{AssetSource, Material, Mesh, Scene, SceneError, Texture, MAX_TRIANGLES};
 use crate::texture::{decode_png, mip_chain, AssetLookup, ColorSpace, TextureLimits, TextureSet};
@@ -116,7 +117,11 @@ pub fn resolve(
         for (p, primitive) in model.primitives.into_iter().enumerate() {
             let g = &primitive.material;
             let mut m = material.clone();
-            m.kd = [g.base_color[0], g.base_color[1], g.base_color[2]];
+            // A primitive with no material of its own (glTF's default: white, untextured)
+            // keeps the object's k_d; one with a material brings its base colour.
+            if *g != GltfMaterial::default() {
+                m.kd = [g.base_color[0], g.base_color[1], g.base_color[2]];
+            }
             m.double_sided |= g.double_sided;
             let mut texture = |image: &Option<EmbeddedImage>, space| match image {
                 Some(image) => embedded_texture(image, space, textures, limits).map(Some),

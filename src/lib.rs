@@ -14,3 +14,5 @@ pub mod scene;
 pub mod metrics;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod reference;
+#[cfg(not(target_arch = "wasm32"))]
+pub mod server;

@@ -54,6 +54,11 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Serve the playground and the HTTP API (docs/server.md).
+    Serve(shadelab::server::ServeArgs),
+    /// A render worker of `serve`, speaking its pipe protocol on stdin/stdout (internal).
+    #[command(hide = true)]
+    Worker(shadelab::server::WorkerArgs),
 }
 
 /// A failure and the exit status it maps to.
@@ -148,6 +153,8 @@ fn run(command: Command) -> Result<(), Failure> {
             }
             Ok(())
         }
+        Command::Serve(args) => Ok(shadelab::server::serve(args)?),
+        Command::Worker(args) => Ok(shadelab::server::run_worker(args)?),
     }
 }
 

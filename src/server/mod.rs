@@ -1,0 +1,320 @@
+//! `shadelab serve`: the playground's home, the reference renderer for anyone who POSTs a
+//! scene, and the store behind shareable URLs (see `docs/server.md`).
+//!
+//! - [`api`]: the routes, a thin layer over the scene parser, the store and the pool;
+//! - [`input`]: request bodies to validated scenes, one status per kind of fault;
+//! - [`pool`] and [`worker`]: renders in separate `shadelab worker` processes over pipes
+//!   ([`protocol`]), each with a deadline, so a hung or crashing render costs one worker;
+//! - [`store`]: SQLite in the data directory (scenes, assets, the render cache);
+//! - [`rate`], [`telemetry`]: per-client token buckets; Prometheus metrics;
+//! - this module: start-up, the router, and the middleware every request passes (request id,
+//!   tracing span, metrics, security headers, same-origin and rate checks).
+
+pub mod api;
+pub mod config;
+pub mod error;
+pub mod input;
+pub mod pool;
+pub mod protocol;
+pub mod rate;
+pub mod store;
+pub mod telemetry;
+pub mod worker;
+
+pub use config::{Limits, ServeArgs};
+pub use worker::WorkerArgs;
+
+use anyhow::Context as _;
+use api::AppState;
+use axum::extract::{ConnectInfo, DefaultBodyLimit, MatchedPath, Request, State};
+use axum::http::{header, HeaderValue, Method, StatusCode};
+use axum::middleware::{self, Next};
+use axum::response::{IntoResponse, Response};
+use axum::routing::{get, post};
+use axum::Router;
+use base64::Engine as _;
+use error::ApiError;
+use sha2::Digest as _;
+use std::net::SocketAddr;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Arc;
+use std::time::Instant;
+use tracing::Instrument as _;
+
+/// The page served at `/` and `/s/{id}` when the static directory has no `index.html`.
+pub const FALLBACK_INDEX: &str = include_str!("../../static/index.html");
+
+/// The Content-Security-Policy of every response: only this origin's scripts (and WASM), no
+/// inline script or style, no plugins, requests only to this origin.
+pub const CONTENT_SECURITY_POLICY: &str = "default-src 'self'; script-src 'self' 'wasm-unsafe-eval'; \
+     style-src 'self'; img-src 'self' data: blob:; connect-src 'self'; worker-src 'self' blob:; \
+     object-src 'none'; base-uri 'none'; form-action 'self'";
+
+/// The WGSL the renderer compiles; part of the renderer version (add new shader files here).
+const WGSL_SOURCES: &[&str] = &[crate::gpu::shader::PHONG_WGSL];
+
+/// What produced a render: the crate version and a hash of the shader sources and adapter.
+/// A change to any of them changes every render cache key and ETag.
+pub fn renderer_version(adapter: &str) -> String {
+    let mut hash = sha2::Sha256::new();
+    for source in WGSL_SOURCES {
+        hash.update(source.as_bytes());
+        hash.update([0]);
+    }
+    hash.update(adapter.as_bytes());
+    let digest = hash.finalize();
+    let short = base64::engine::general_purpose::URL_SAFE_NO_PAD.encode(&digest[..9]);
+    format!("{}-{short}", env!("CARGO_PKG_VERSION"))
+}
+
+/// Runs the server until SIGINT or SIGTERM.
+pub fn serve(args: ServeArgs) -> anyhow::Result<()> {
+    init_tracing();
+    let runtime = tokio::runtime::Builder::new_multi_thread()
+        .enable_all()
+        // naga's validation recurses with the shader's nesting (bounded by its parser); give
+        // the blocking threads that run it room.
+        .thread_stack_size(8 << 20)
+        .build()
+        .context("starting the async runtime")?;
+    runtime.block_on(run(args))
+}
+
+/// The hidden `shadelab worker` subcommand.
+pub fn run_worker(args: WorkerArgs) -> anyhow::Result<()> {
+    worker::run(args)
+}
+
+fn init_tracing() {
+    use tracing_subscriber::EnvFilter;
+    let filter = EnvFilter::try_from_env("SHADELAB_LOG")
+        .unwrap_or_else(|_| EnvFilter::new("shadelab=info,tower_http=warn"));
+    let subscriber = tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_writer(std::io::stderr)
+        .with_ansi(std::io::IsTerminal::is_terminal(&std::io::stderr()))
+        .finish();
+    // `log` records (wgpu's) go to env_logger, which main installed; a second call is a no-op.
+    let _ = tracing::subscriber::set_global_default(subscriber);
+}
+
+async fn run(args: ServeArgs) -> anyhow::Result<()> {
+    let store = Arc::new(
+        store::Store::open(&args.data, args.cache_bytes)
+            .with_context(|| format!("opening the store in {}", args.data.display()))?,
+    );
+    let listener = tokio::net::TcpListener::bind(args.addr)
+        .await
+        .with_context(|| format!("binding {}", args.addr))?;
+    let addr = listener.local_addr()?;
+    let telemetry = Arc::new(telemetry::Telemetry::default());
+    let limits = args.limits();
+    let pool = pool::Pool::start(
+        pool::PoolConfig {
+            exe: worker_executable()?,
+            adapter: args.adapter.clone(),
+            workers: limits.workers,
+            queue: limits.queue_length,
+            deadline: args.render_timeout,
+            max_jobs_per_worker: args.worker_max_jobs.max(1),
+        },
+        telemetry.clone(),
+    )
+    .await?;
+    let state = Arc::new(AppState {
+        store,
+        renderer_version: renderer_version(pool.adapter()),
+        pool,
+        rate: rate::RateLimiter::new(args.rate, args.burst),
+        limits,
+        telemetry,
+        static_dir: args.static_dir(),
+    });
+    tracing::info!(
+        %addr,
+        adapter = state.pool.adapter(),
+        workers = state.limits.workers,
+        data = %args.data.display(),
+        static_dir = %state.static_dir.display(),
+        "shadelab serving"
+    );
+    // The readiness signal scripts and tests wait for: workers are up and the port is open.
+    println!("shadelab: listening on http://{addr}");
+    use std::io::Write as _;
+    let _ = std::io::stdout().flush();
+    axum::serve(
+        listener,
+        router(state).into_make_service_with_connect_info::<SocketAddr>(),
+    )
+    .with_graceful_shutdown(shutdown_signal())
+    .await
+    .context("serving")?;
+    tracing::info!("shut down");
+    Ok(())
+}
+
+/// The binary workers run: this very executable. `/proc/self/exe` names the running file even
+/// if its path has since been replaced (a rebuild while serving), so server and workers always
+/// speak the same protocol.
+fn worker_executable() -> anyhow::Result<std::path::PathBuf> {
+    let proc_exe = std::path::PathBuf::from("/proc/self/exe");
+    if proc_exe.exists() {
+        return Ok(proc_exe);
+    }
+    std::env::current_exe().context("finding the shadelab binary for workers")
+}
+
+async fn shutdown_signal() {
+    let ctrl_c = async {
+        let _ = tokio::signal::ctrl_c().await;
+    };
+    let term = async {
+        match tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate()) {
+            Ok(mut s) => {
+                s.recv().await;
+            }
+            Err(_) => std::future::pending::<()>().await,
+        }
+    };
+    tokio::select! { _ = ctrl_c => {}, _ = term => {} }
+}
+
+pub fn router(state: Arc<AppState>) -> Router {
+    let body_limit = DefaultBodyLimit::max(state.limits.max_body_bytes as usize);
+    let asset_limit = DefaultBodyLimit::max(state.limits.max_asset_bytes as usize);
+    let static_files = tower_http::services::ServeDir::new(&state.static_dir)
+        .append_index_html_on_directories(false)
+        .not_found_service(get(api::not_found).post(api::not_found));
+    Router::new()
+        .route("/", get(api::index))
+        .route("/s/{id}", get(api::shared_scene))
+        .route("/api/health", get(api::health))
+        .route("/api/info", get(api::info))
+        .route("/api/metrics", get(api::metrics))
+        .route("/api/render", post(api::render).layer(body_limit))
+        .route("/api/reference", post(api::reference).layer(body_limit))
+        .route("/api/compare", post(api::compare).layer(body_limit))
+        .route("/api/scenes", post(api::post_scene).layer(body_limit))
+        .route("/api/scenes/{id}", get(api::get_scene))
+        .route("/api/scenes/{id}/render.png", get(api::scene_render))
+        .route("/api/scenes/{id}/reference.png", get(api::scene_reference))
+        .route("/api/assets", post(api::post_asset).layer(asset_limit))
+        .route("/api/assets/{id}", get(api::get_asset))
+        .route("/api/{*rest}", axum::routing::any(api::not_found))
+        .fallback_service(static_files)
+        .method_not_allowed_fallback(api::method_not_allowed)
+        .layer(middleware::from_fn_with_state(state.clone(), guard))
+        .layer(middleware::from_fn_with_state(state.clone(), observe))
+        .with_state(state)
+}
+
+static REQUEST_COUNTER: AtomicU64 = AtomicU64::new(0);
+
+fn request_id() -> String {
+    static SEED: std::sync::OnceLock<u64> = std::sync::OnceLock::new();
+    let seed = *SEED.get_or_init(|| {
+        let nanos = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map_or(0, |d| d.as_nanos() as u64);
+        (nanos ^ ((std::process::id() as u64) << 40)) & 0xffff_ffff_0000_0000
+    });
+    format!("{:016x}", seed | REQUEST_COUNTER.fetch_add(1, Ordering::Relaxed))
+}
+
+/// Request id, tracing span and log line, metrics, and the security headers of every answer.
+async fn observe(State(state): State<Arc<AppState>>, request: Request, next: Next) -> Response {
+    let start = Instant::now();
+    let id = request_id();
+    let method = request.method().clone();
+    let route = request
+        .extensions()
+        .get::<MatchedPath>()
+        .map_or_else(|| "static".to_string(), |p| p.as_str().to_string());
+    let span = tracing::info_span!("request", id = %id, method = %method, path = %request.uri().path());
+    let mut response = next.run(request).instrument(span.clone()).await;
+    let status = response.status();
+    let seconds = start.elapsed().as_secs_f64();
+    state
+        .telemetry
+        .request(&route, method.as_str(), status.as_u16(), seconds);
+    span.in_scope(|| {
+        tracing::info!(
+            status = status.as_u16(),
+            ms = format_args!("{:.1}", seconds * 1e3),
+            route = %route,
+            "answered"
+        )
+    });
+    let h = response.headers_mut();
+    if let Ok(v) = HeaderValue::from_str(&id) {
+        h.insert("x-request-id", v);
+    }
+    h.insert(
+        header::CONTENT_SECURITY_POLICY,
+        HeaderValue::from_static(CONTENT_SECURITY_POLICY),
+    );
+    h.insert(
+        header::X_CONTENT_TYPE_OPTIONS,
+        HeaderValue::from_static("nosniff"),
+    );
+    h.insert(header::REFERRER_POLICY, HeaderValue::from_static("no-referrer"));
+    h.insert(
+        "cross-origin-opener-policy",
+        HeaderValue::from_static("same-origin"),
+    );
+    response
+}
+
+/// Same-origin only: a request that carries an `Origin` other than this server's is refused
+/// (403), so other sites' pages can neither read nor drive the API; no CORS headers are ever
+/// sent. Then the per-client token bucket for requests that change or compute something.
+async fn guard(State(state): State<Arc<AppState>>, request: Request, next: Next) -> Response {
+    if let Some(origin) = request.headers().get(header::ORIGIN) {
+        let host = request
+            .headers()
+            .get(header::HOST)
+            .and_then(|h| h.to_str().ok())
+            .map(str::to_string)
+            .or_else(|| request.uri().authority().map(|a| a.to_string()));
+        let same = match (origin.to_str(), host) {
+            (Ok(origin), Some(host)) => {
+                origin == format!("http://{host}") || origin == format!("https://{host}")
+            }
+            _ => false,
+        };
+        if !same {
+            return ApiError::at(
+                StatusCode::FORBIDDEN,
+                "cross-origin request refused",
+                "$",
+                "this API answers its own origin's pages only",
+            )
+            .into_response();
+        }
+    }
+    let limited = !matches!(*request.method(), Method::GET | Method::HEAD | Method::OPTIONS);
+    if limited {
+        let client = request
+            .extensions()
+            .get::<ConnectInfo<SocketAddr>>()
+            .map(|c| c.0.ip());
+        if let Some(client) = client {
+            if let Err(retry) = state.rate.check(client, Instant::now()) {
+                state.telemetry.rate_limited.fetch_add(1, Ordering::Relaxed);
+                return ApiError::at(
+                    StatusCode::TOO_MANY_REQUESTS,
+                    "rate limited",
+                    "$",
+                    format!(
+                        "this client is over {} requests a second (burst {}); retry after the \
+                         seconds in Retry-After",
+                        state.limits.rate_per_second, state.limits.rate_burst
+                    ),
+                )
+                .retry_after(retry)
+                .into_response();
+            }
+        }
+    }
+    next.run(request).await
+}

@@ -1,0 +1,475 @@
+//! `shadelab serve` over real HTTP: every route's happy path, a restart keeping the store,
+//! each kind of bad input with its status and JSON body, the security headers, same-origin
+//! policy and rate limit.
+
+mod server_support;
+
+use base64::Engine as _;
+use serde_json::{json, Value};
+use server_support::*;
+
+const B64: base64::engine::GeneralPurpose = base64::engine::general_purpose::STANDARD;
+
+fn png_of(image: &image::RgbaImage) -> Vec<u8> {
+    let mut out = std::io::Cursor::new(Vec::new());
+    image
+        .write_to(&mut out, image::ImageFormat::Png)
+        .expect("encode a PNG");
+    out.into_inner()
+}
+
+#[test]
+fn every_route_answers_its_happy_path() {
+    let server = Server::start("happy", &["--workers", "1"]);
+    let http = client();
+
+    // Liveness and info.
+    let health: Value = http.get(server.url("/api/health")).send().unwrap().json().unwrap();
+    assert_eq!(health["status"], "ok");
+    let info: Value = http.get(server.url("/api/info")).send().unwrap().json().unwrap();
+    assert!(info["adapter"].as_str().unwrap().contains("Cpu"), "{info}");
+    assert_eq!(info["version"], env!("CARGO_PKG_VERSION"));
+    for limit in [
+        "max_body_bytes",
+        "max_asset_bytes",
+        "max_image_pixels",
+        "max_triangles",
+        "workers",
+        "queue_length",
+        "render_timeout_ms",
+        "rate_per_second",
+        "rate_burst",
+    ] {
+        assert!(info["limits"][limit].is_number(), "limits.{limit}: {info}");
+    }
+
+    // The playground page.
+    let page = http.get(server.url("/")).send().unwrap();
+    assert_eq!(page.status(), 200);
+    assert!(page.headers()["content-type"].to_str().unwrap().starts_with("text/html"));
+    assert!(page.text().unwrap().contains("<html"));
+
+    // Render: a PNG of the scene's size from the software adapter.
+    let scene = scene(64, 48, 0.3).to_string();
+    let r = post_json(&server, "/api/render", &scene);
+    assert_eq!(r.status(), 200, "{}", server.log_tail());
+    assert_eq!(r.headers()["content-type"], "image/png");
+    let ms: f64 = r.headers()["x-render-ms"].to_str().unwrap().parse().unwrap();
+    assert!(ms > 0.0);
+    assert!(r.headers()["x-adapter"].to_str().unwrap().contains("Cpu"));
+    assert_eq!(r.headers()["x-cache"], "miss");
+    let gpu_png = r.bytes().unwrap().to_vec();
+    let gpu = decode_png(&gpu_png);
+    assert_eq!(gpu.dimensions(), (64, 48));
+    let centre = gpu.get_pixel(32, 24).0;
+    assert!(centre[0] > 40, "the sphere is lit at the centre: {centre:?}");
+    // The same scene again comes from the render cache, the same bytes.
+    let again = post_json(&server, "/api/render", &scene);
+    assert_eq!(again.headers()["x-cache"], "hit");
+    assert_eq!(again.bytes().unwrap().to_vec(), gpu_png);
+
+    // Reference: the f64 ground truth, same size.
+    let r = post_json(&server, "/api/reference", &scene);
+    assert_eq!(r.status(), 200, "{}", server.log_tail());
+    assert_eq!(r.headers()["content-type"], "image/png");
+    let reference = decode_png(&r.bytes().unwrap());
+    assert_eq!(reference.dimensions(), (64, 48));
+
+    // Compare: the server's own render matches exactly; a black image does not.
+    let body = json!({"scene": serde_json::from_str::<Value>(&scene).unwrap(), "png": B64.encode(&gpu_png)});
+    let r = post_json(&server, "/api/compare", &body.to_string());
+    assert_eq!(r.status(), 200, "{}", server.log_tail());
+    let compared: Value = r.json().unwrap();
+    assert_eq!(compared["metrics"]["max_abs"], 0, "{compared}");
+    assert!(compared["metrics"]["psnr_db"].is_null(), "identical: infinite PSNR");
+    let heat = decode_png(&B64.decode(compared["diff_png"].as_str().unwrap()).unwrap());
+    assert_eq!(heat.dimensions(), (64, 48));
+    let black = png_of(&image::RgbaImage::from_pixel(64, 48, image::Rgba([0, 0, 0, 255])));
+    let body = json!({"scene": serde_json::from_str::<Value>(&scene).unwrap(),
+                      "png": format!("data:image/png;base64,{}", B64.encode(&black))});
+    let compared: Value = post_json(&server, "/api/compare", &body.to_string()).json().unwrap();
+    assert!(compared["metrics"]["max_abs"].as_u64().unwrap() > 40, "{compared}");
+    assert!(compared["metrics"]["flip_mean"].as_f64().unwrap() > 0.0);
+
+    // Store: 201 with the content id; the same scene again is 200 with the same id.
+    let stored_text = format!("  {scene}\n");
+    let r = post_json(&server, "/api/scenes", &stored_text);
+    assert_eq!(r.status(), 201);
+    let stored: Value = r.json().unwrap();
+    let id = stored["id"].as_str().unwrap().to_string();
+    assert_eq!(id.len(), 16);
+    assert_eq!(stored["url"], format!("/s/{id}"));
+    let r = post_json(&server, "/api/scenes", &scene);
+    assert_eq!(r.status(), 200, "a repeat is not a new scene");
+    assert_eq!(r.json::<Value>().unwrap()["id"], id.as_str());
+    // GET returns the first posted body byte for byte, immutable.
+    let r = http.get(server.url(&format!("/api/scenes/{id}"))).send().unwrap();
+    assert_eq!(r.status(), 200);
+    assert_eq!(r.headers()["cache-control"], "public, max-age=31536000, immutable");
+    let etag = r.headers()["etag"].to_str().unwrap().to_string();
+    assert_eq!(r.text().unwrap(), stored_text);
+    let r = http
+        .get(server.url(&format!("/api/scenes/{id}")))
+        .header("if-none-match", &etag)
+        .send()
+        .unwrap();
+    assert_eq!(r.status(), 304);
+    // Its render, cached and immutable, with a 304 on revalidation.
+    let r = http.get(server.url(&format!("/api/scenes/{id}/render.png"))).send().unwrap();
+    assert_eq!(r.status(), 200);
+    assert_eq!(r.headers()["cache-control"], "public, max-age=31536000, immutable");
+    let etag = r.headers()["etag"].to_str().unwrap().to_string();
+    assert_eq!(r.bytes().unwrap().to_vec(), gpu_png, "the same scene, the same render");
+    let r = http
+        .get(server.url(&format!("/api/scenes/{id}/render.png")))
+        .header("if-none-match", &etag)
+        .send()
+        .unwrap();
+    assert_eq!(r.status(), 304);
+    let r = http.get(server.url(&format!("/api/scenes/{id}/reference.png"))).send().unwrap();
+    assert_eq!(r.status(), 200);
+    // The playground opened on it.
+    let r = http.get(server.url(&format!("/s/{id}"))).send().unwrap();
+    assert_eq!(r.status(), 200);
+    assert!(r.text().unwrap().contains("<html"));
+
+    // Assets: a PNG stored by the hash of its bytes, usable from a scene.
+    let texture = png_of(&image::RgbaImage::from_fn(8, 8, |x, y| {
+        image::Rgba([(x * 32) as u8, (y * 32) as u8, 128, 255])
+    }));
+    let upload = || {
+        http.post(server.url("/api/assets"))
+            .header("content-type", "image/png")
+            .body(texture.clone())
+            .send()
+            .unwrap()
+    };
+    let r = upload();
+    assert_eq!(r.status(), 201, "{}", server.log_tail());
+    let asset: Value = r.json().unwrap();
+    let asset_id = asset["id"].as_str().unwrap().to_string();
+    assert!(asset_id.starts_with("asset:"), "{asset}");
+    assert_eq!(upload().status(), 200, "the same bytes, the same asset");
+    let r = http.get(server.url(asset["url"].as_str().unwrap())).send().unwrap();
+    assert_eq!(r.status(), 200);
+    assert_eq!(r.headers()["content-type"], "image/png");
+    assert_eq!(r.bytes().unwrap().to_vec(), texture);
+    let textured = json!({
+        "image": {"width": 32, "height": 32},
+        "lights": [{"type": "directional", "direction": [0, 0, -1]}],
+        "materials": {"wall": {"diffuse_map": asset_id}},
+        "objects": [{"mesh": {"cube": {}}, "material": "wall"}]
+    });
+    let r = post_json(&server, "/api/scenes", &textured.to_string());
+    assert_eq!(r.status(), 201);
+    let r = post_json(&server, "/api/render", &textured.to_string());
+    assert_eq!(r.status(), 200, "{}", server.log_tail());
+
+    // Metrics: Prometheus text with what just happened.
+    let text = http.get(server.url("/api/metrics")).send().unwrap().text().unwrap();
+    assert!(
+        text.contains(r#"shadelab_http_requests_total{route="/api/render",method="POST",status="200"}"#),
+        "{text}"
+    );
+    assert!(server.metric(r#"shadelab_render_duration_seconds_count{kind="render"}"#) >= 2.0);
+    assert_eq!(server.metric(r#"shadelab_render_cache_lookups_total{result="hit"}"#) >= 1.0, true);
+    assert_eq!(server.metric("shadelab_render_queue_depth"), 0.0);
+    assert_eq!(server.metric("shadelab_workers_alive"), 1.0);
+}
+
+#[test]
+fn a_stored_scene_survives_a_restart() {
+    let dir = temp_dir("restart");
+    let body = format!("{}\n", scene(32, 32, 0.7));
+    let id = {
+        let mut server = Server::start_in(&dir, &["--workers", "1"]);
+        let r = post_json(&server, "/api/scenes", &body);
+        assert_eq!(r.status(), 201);
+        let id = r.json::<Value>().unwrap()["id"].as_str().unwrap().to_string();
+        server.stop();
+        id
+    };
+    let server = Server::start_in(&dir, &["--workers", "1"]);
+    let r = client().get(server.url(&format!("/api/scenes/{id}"))).send().unwrap();
+    assert_eq!(r.status(), 200);
+    assert_eq!(r.text().unwrap(), body);
+    let r = client()
+        .get(server.url(&format!("/api/scenes/{id}/render.png")))
+        .send()
+        .unwrap();
+    assert_eq!(r.status(), 200);
+    assert_eq!(decode_png(&r.bytes().unwrap()).dimensions(), (32, 32));
+}
+
+/// The first detail whose path is `path`, or a failure naming the whole body.
+fn detail<'a>(body: &'a Value, path: &str) -> &'a Value {
+    body["details"]
+        .as_array()
+        .and_then(|d| d.iter().find(|d| d["path"] == path))
+        .unwrap_or_else(|| panic!("no detail at `{path}`: {body}"))
+}
+
+#[test]
+fn bad_input_is_refused_with_its_status_and_a_json_body() {
+    let server = Server::start("bad-input", &["--workers", "1", "--max-body", "64KiB"]);
+    let http = client();
+    let valid = scene(32, 32, 0.2);
+
+    let cases: Vec<(&str, reqwest::blocking::RequestBuilder, u16, Option<&str>)> = vec![
+        (
+            "malformed JSON",
+            http.post(server.url("/api/render")).header("content-type", "application/json").body("{\"lights\": [}"),
+            400,
+            Some("$"),
+        ),
+        (
+            "not UTF-8",
+            http.post(server.url("/api/render")).header("content-type", "application/json").body(vec![0xff, 0xfe, b'{']),
+            400,
+            Some("$"),
+        ),
+        (
+            "wrong content type",
+            http.post(server.url("/api/render")).header("content-type", "text/plain").body(valid.to_string()),
+            415,
+            Some("$"),
+        ),
+        (
+            "no content type",
+            http.post(server.url("/api/scenes")).body(valid.to_string()),
+            415,
+            Some("$"),
+        ),
+        (
+            "unknown field",
+            http.post(server.url("/api/render")).header("content-type", "application/json").body(r#"{"lihgts": []}"#),
+            422,
+            Some("lihgts"),
+        ),
+        (
+            "out of range",
+            http.post(server.url("/api/render")).header("content-type", "application/json")
+                .body(r#"{"image": {"width": 99999, "height": 0}}"#),
+            422,
+            Some("image.width"),
+        ),
+        (
+            "over the server's pixel limit",
+            http.post(server.url("/api/render")).header("content-type", "application/json")
+                .body(r#"{"image": {"width": 4096, "height": 4096}}"#),
+            422,
+            Some("image"),
+        ),
+        (
+            "body over the limit",
+            http.post(server.url("/api/render")).header("content-type", "application/json")
+                .body(format!("{{\"name\": \"{}\"}}", "x".repeat(100 * 1024))),
+            413,
+            Some("$"),
+        ),
+        (
+            "a texture that is a file path",
+            http.post(server.url("/api/render")).header("content-type", "application/json").body(
+                json!({"materials": {"m": {"diffuse_map": "../../etc/passwd"}},
+                       "objects": [{"mesh": {"sphere": {}}, "material": "m"}]}).to_string()),
+            422,
+            Some("materials.m.diffuse_map"),
+        ),
+        (
+            "a texture that is a URL",
+            http.post(server.url("/api/scenes")).header("content-type", "application/json").body(
+                json!({"objects": [{"mesh": {"sphere": {}},
+                                    "material": {"normal_map": {"src": "http://example.com/n.png"}}}]}).to_string()),
+            422,
+            Some("objects[0].material.normal_map.src"),
+        ),
+        (
+            "a glTF that is a file path",
+            http.post(server.url("/api/render")).header("content-type", "application/json").body(
+                json!({"objects": [{"mesh": {"gltf": "/etc/passwd"}}]}).to_string()),
+            422,
+            Some("objects[0].mesh.gltf"),
+        ),
+        (
+            "an asset that was never uploaded",
+            http.post(server.url("/api/render")).header("content-type", "application/json").body(
+                json!({"objects": [{"mesh": {"sphere": {}}, "material": {"diffuse_map": "asset:AAAAAAAAAAAAAAAA"}}]}).to_string()),
+            422,
+            Some("objects[0].material.diffuse_map"),
+        ),
+        (
+            "compare without a PNG",
+            http.post(server.url("/api/compare")).header("content-type", "application/json")
+                .body(json!({"scene": valid, "extra": 1}).to_string()),
+            422,
+            Some("png"),
+        ),
+        (
+            "compare with an invalid scene",
+            http.post(server.url("/api/compare")).header("content-type", "application/json")
+                .body(json!({"scene": {"lights": [{"type": "laser"}]}, "png": ""}).to_string()),
+            422,
+            Some("scene.lights[0].type"),
+        ),
+        (
+            "compare with the wrong size",
+            http.post(server.url("/api/compare")).header("content-type", "application/json").body(
+                json!({"scene": valid, "png": B64.encode(png_of(&image::RgbaImage::new(8, 8)))}).to_string()),
+            422,
+            Some("png"),
+        ),
+        (
+            "compare with bytes that are not a PNG",
+            http.post(server.url("/api/compare")).header("content-type", "application/json")
+                .body(json!({"scene": valid, "png": B64.encode(b"GIF89a not a png")}).to_string()),
+            422,
+            Some("png"),
+        ),
+        (
+            "an asset of an unsupported type",
+            http.post(server.url("/api/assets")).header("content-type", "image/svg+xml").body("<svg/>"),
+            415,
+            Some("$"),
+        ),
+        (
+            "a PNG upload that is not a PNG",
+            http.post(server.url("/api/assets")).header("content-type", "image/png").body(b"\x89PNG\r\n\x1a\ngarbage".to_vec()),
+            422,
+            Some("$"),
+        ),
+        (
+            "a glTF upload naming an external file",
+            http.post(server.url("/api/assets")).header("content-type", "model/gltf+json")
+                .body(r#"{"asset": {"version": "2.0"}, "buffers": [{"uri": "../../etc/passwd", "byteLength": 4}]}"#),
+            422,
+            Some("$"),
+        ),
+        ("an unknown scene", http.get(server.url("/api/scenes/AAAAAAAAAAAAAAAA")), 404, Some("$")),
+        ("a malformed scene id", http.get(server.url("/api/scenes/..%2F..%2Fetc%2Fpasswd")), 404, None),
+        ("an unknown route", http.get(server.url("/api/nothing-here")), 404, Some("$")),
+        ("a wrong method", http.delete(server.url("/api/render")), 405, Some("$")),
+    ];
+    for (what, request, status, path) in cases {
+        let response = request.send().unwrap_or_else(|e| panic!("{what}: {e}"));
+        let (got, body) = error_body(response);
+        assert_eq!(got, status, "{what}: {body}");
+        if let Some(path) = path {
+            let d = detail(&body, path);
+            assert!(!d["message"].as_str().unwrap().is_empty(), "{what}: {body}");
+        }
+        server.assert_healthy();
+    }
+    // The refused sources name what they refused, and nothing was read.
+    let r = post_json(&server, "/api/render", &json!({"materials": {"m": {"diffuse_map": "../../etc/passwd"}}}).to_string());
+    let (_, body) = error_body(r);
+    let message = detail(&body, "materials.m.diffuse_map")["message"].as_str().unwrap().to_string();
+    assert!(message.contains("never read"), "{message}");
+    assert!(!body.to_string().contains("root:"), "no file content: {body}");
+
+    // Invalid WGSL: a diagnostic at the user's line.
+    let source = shadelab::gpu::shader::PHONG_WGSL;
+    let line = source.lines().position(|l| l.starts_with("fn power(")).unwrap() as u64 + 1;
+    let broken = source.replacen("fn power(x: f32,", "fn power(x: f32 oops", 1);
+    let mut s = scene(32, 32, 0.2);
+    s["shader"] = json!({"wgsl": broken});
+    let (status, body) = error_body(post_json(&server, "/api/render", &s.to_string()));
+    assert_eq!(status, 422, "{body}");
+    assert_eq!(body["error"], "invalid shader");
+    let d = detail(&body, "shader.wgsl");
+    assert_eq!(d["line"].as_u64(), Some(line), "{body}");
+    assert!(d["column"].as_u64().unwrap() > 1, "{body}");
+    // A shader missing an entry point is refused before any worker sees it.
+    s["shader"] = json!({"wgsl": source.replacen("fn fs_main(", "fn fs_other(", 1)});
+    let (status, body) = error_body(post_json(&server, "/api/scenes", &s.to_string()));
+    assert_eq!(status, 422);
+    assert!(detail(&body, "shader.wgsl")["message"].as_str().unwrap().contains("fs_main"));
+
+    // Nothing above was a server error, and the server is still fine.
+    let text = http.get(server.url("/api/metrics")).send().unwrap().text().unwrap();
+    assert!(!text.contains("status=\"5"), "no 5xx: {text}");
+    let r = post_json(&server, "/api/render", &valid.to_string());
+    assert_eq!(r.status(), 200);
+}
+
+#[test]
+fn responses_carry_the_security_headers_and_refuse_other_origins() {
+    let server = Server::start("security", &["--workers", "1"]);
+    let http = client();
+    for path in ["/", "/api/info", "/api/health", "/api/nothing"] {
+        let r = http.get(server.url(path)).send().unwrap();
+        let h = r.headers();
+        let csp = h["content-security-policy"].to_str().unwrap();
+        assert!(csp.contains("default-src 'self'"), "{path}: {csp}");
+        assert!(csp.contains("script-src 'self' 'wasm-unsafe-eval'"), "{path}: {csp}");
+        assert!(!csp.contains("unsafe-inline"), "{path}: {csp}");
+        assert_eq!(h["x-content-type-options"], "nosniff", "{path}");
+        assert!(h.get("x-request-id").is_some(), "{path}");
+        assert!(h.get("access-control-allow-origin").is_none(), "{path}: no CORS grants");
+    }
+    // No inline script in the page, so the CSP holds without exceptions.
+    let page = http.get(server.url("/")).send().unwrap().text().unwrap();
+    assert!(!page.contains("<script>") && !page.contains("onload="), "{page}");
+
+    // Another origin's page can neither read nor drive the API; a preflight gets no grant.
+    let scene = scene(16, 16, 0.5).to_string();
+    let r = http
+        .post(server.url("/api/scenes"))
+        .header("content-type", "application/json")
+        .header("origin", "http://evil.example")
+        .body(scene.clone())
+        .send()
+        .unwrap();
+    let (status, _) = error_body(r);
+    assert_eq!(status, 403);
+    let r = http
+        .request(reqwest::Method::OPTIONS, server.url("/api/render"))
+        .header("origin", "http://evil.example")
+        .header("access-control-request-method", "POST")
+        .send()
+        .unwrap();
+    assert!(r.headers().get("access-control-allow-origin").is_none());
+    assert_eq!(r.status(), 403);
+    // The page's own origin is fine.
+    let own = server.base.clone();
+    let r = http
+        .post(server.url("/api/scenes"))
+        .header("content-type", "application/json")
+        .header("origin", own)
+        .body(scene)
+        .send()
+        .unwrap();
+    assert_eq!(r.status(), 201);
+
+    // Nothing from the URL is echoed into HTML.
+    let r = http
+        .get(server.url("/s/%3Cscript%3Ealert(1)%3C%2Fscript%3E"))
+        .send()
+        .unwrap();
+    assert_eq!(r.status(), 404);
+    let text = r.text().unwrap();
+    assert!(!text.contains("<script>") && !text.contains("alert(1)"), "{text}");
+    // Static files stay inside static/.
+    for path in ["/../Cargo.toml", "/..%2FCargo.toml", "/%2e%2e/Cargo.toml", "/static/../../Cargo.toml"] {
+        let r = http.get(server.url(path)).send().unwrap();
+        let status = r.status();
+        let text = r.text().unwrap();
+        assert!(!text.contains("[package]"), "{path} escaped static/ ({status})");
+    }
+}
+
+#[test]
+fn the_rate_limit_answers_429_with_retry_after() {
+    let server = Server::start("rate", &["--workers", "1", "--rate", "0.5", "--burst", "2"]);
+    let body = scene(16, 16, 0.1).to_string();
+    for _ in 0..2 {
+        assert_eq!(post_json(&server, "/api/scenes", &body).status().as_u16() / 100, 2);
+    }
+    let r = post_json(&server, "/api/scenes", &body);
+    let retry: u64 = r.headers()["retry-after"].to_str().unwrap().parse().unwrap();
+    assert!(retry >= 1);
+    let (status, body) = error_body(r);
+    assert_eq!(status, 429, "{body}");
+    // Reads are not limited.
+    server.assert_healthy();
+    assert_eq!(server.metric("shadelab_rate_limited_total"), 1.0);
+}

@@ -24,9 +24,19 @@ fn every_route_answers_its_happy_path() {
     let http = client();
 
     // Liveness and info.
-    let health: Value = http.get(server.url("/api/health")).send().unwrap().json().unwrap();
+    let health: Value = http
+        .get(server.url("/api/health"))
+        .send()
+        .unwrap()
+        .json()
+        .unwrap();
     assert_eq!(health["status"], "ok");
-    let info: Value = http.get(server.url("/api/info")).send().unwrap().json().unwrap();
+    let info: Value = http
+        .get(server.url("/api/info"))
+        .send()
+        .unwrap()
+        .json()
+        .unwrap();
     assert!(info["adapter"].as_str().unwrap().contains("Cpu"), "{info}");
     assert_eq!(info["version"], env!("CARGO_PKG_VERSION"));
     for limit in [
@@ -46,7 +56,10 @@ fn every_route_answers_its_happy_path() {
     // The playground page.
     let page = http.get(server.url("/")).send().unwrap();
     assert_eq!(page.status(), 200);
-    assert!(page.headers()["content-type"].to_str().unwrap().starts_with("text/html"));
+    assert!(page.headers()["content-type"]
+        .to_str()
+        .unwrap()
+        .starts_with("text/html"));
     assert!(page.text().unwrap().contains("<html"));
 
     // Render: a PNG of the scene's size from the software adapter.
@@ -54,7 +67,11 @@ fn every_route_answers_its_happy_path() {
     let r = post_json(&server, "/api/render", &scene);
     assert_eq!(r.status(), 200, "{}", server.log_tail());
     assert_eq!(r.headers()["content-type"], "image/png");
-    let ms: f64 = r.headers()["x-render-ms"].to_str().unwrap().parse().unwrap();
+    let ms: f64 = r.headers()["x-render-ms"]
+        .to_str()
+        .unwrap()
+        .parse()
+        .unwrap();
     assert!(ms > 0.0);
     assert!(r.headers()["x-adapter"].to_str().unwrap().contains("Cpu"));
     assert_eq!(r.headers()["x-cache"], "miss");
@@ -62,7 +79,10 @@ fn every_route_answers_its_happy_path() {
     let gpu = decode_png(&gpu_png);
     assert_eq!(gpu.dimensions(), (64, 48));
     let centre = gpu.get_pixel(32, 24).0;
-    assert!(centre[0] > 40, "the sphere is lit at the centre: {centre:?}");
+    assert!(
+        centre[0] > 40,
+        "the sphere is lit at the centre: {centre:?}"
+    );
     // The same scene again comes from the render cache, the same bytes.
     let again = post_json(&server, "/api/render", &scene);
     assert_eq!(again.headers()["x-cache"], "hit");
@@ -81,14 +101,26 @@ fn every_route_answers_its_happy_path() {
     assert_eq!(r.status(), 200, "{}", server.log_tail());
     let compared: Value = r.json().unwrap();
     assert_eq!(compared["metrics"]["max_abs"], 0, "{compared}");
-    assert!(compared["metrics"]["psnr_db"].is_null(), "identical: infinite PSNR");
+    assert!(
+        compared["metrics"]["psnr_db"].is_null(),
+        "identical: infinite PSNR"
+    );
     let heat = decode_png(&B64.decode(compared["diff_png"].as_str().unwrap()).unwrap());
     assert_eq!(heat.dimensions(), (64, 48));
-    let black = png_of(&image::RgbaImage::from_pixel(64, 48, image::Rgba([0, 0, 0, 255])));
+    let black = png_of(&image::RgbaImage::from_pixel(
+        64,
+        48,
+        image::Rgba([0, 0, 0, 255]),
+    ));
     let body = json!({"scene": serde_json::from_str::<Value>(&scene).unwrap(),
                       "png": format!("data:image/png;base64,{}", B64.encode(&black))});
-    let compared: Value = post_json(&server, "/api/compare", &body.to_string()).json().unwrap();
-    assert!(compared["metrics"]["max_abs"].as_u64().unwrap() > 40, "{compared}");
+    let compared: Value = post_json(&server, "/api/compare", &body.to_string())
+        .json()
+        .unwrap();
+    assert!(
+        compared["metrics"]["max_abs"].as_u64().unwrap() > 40,
+        "{compared}"
+    );
     assert!(compared["metrics"]["flip_mean"].as_f64().unwrap() > 0.0);
 
     // Store: 201 with the content id; the same scene again is 200 with the same id.
@@ -103,9 +135,15 @@ fn every_route_answers_its_happy_path() {
     assert_eq!(r.status(), 200, "a repeat is not a new scene");
     assert_eq!(r.json::<Value>().unwrap()["id"], id.as_str());
     // GET returns the first posted body byte for byte, immutable.
-    let r = http.get(server.url(&format!("/api/scenes/{id}"))).send().unwrap();
+    let r = http
+        .get(server.url(&format!("/api/scenes/{id}")))
+        .send()
+        .unwrap();
     assert_eq!(r.status(), 200);
-    assert_eq!(r.headers()["cache-control"], "public, max-age=31536000, immutable");
+    assert_eq!(
+        r.headers()["cache-control"],
+        "public, max-age=31536000, immutable"
+    );
     let etag = r.headers()["etag"].to_str().unwrap().to_string();
     assert_eq!(r.text().unwrap(), stored_text);
     let r = http
@@ -115,18 +153,31 @@ fn every_route_answers_its_happy_path() {
         .unwrap();
     assert_eq!(r.status(), 304);
     // Its render, cached and immutable, with a 304 on revalidation.
-    let r = http.get(server.url(&format!("/api/scenes/{id}/render.png"))).send().unwrap();
+    let r = http
+        .get(server.url(&format!("/api/scenes/{id}/render.png")))
+        .send()
+        .unwrap();
     assert_eq!(r.status(), 200);
-    assert_eq!(r.headers()["cache-control"], "public, max-age=31536000, immutable");
+    assert_eq!(
+        r.headers()["cache-control"],
+        "public, max-age=31536000, immutable"
+    );
     let etag = r.headers()["etag"].to_str().unwrap().to_string();
-    assert_eq!(r.bytes().unwrap().to_vec(), gpu_png, "the same scene, the same render");
+    assert_eq!(
+        r.bytes().unwrap().to_vec(),
+        gpu_png,
+        "the same scene, the same render"
+    );
     let r = http
         .get(server.url(&format!("/api/scenes/{id}/render.png")))
         .header("if-none-match", &etag)
         .send()
         .unwrap();
     assert_eq!(r.status(), 304);
-    let r = http.get(server.url(&format!("/api/scenes/{id}/reference.png"))).send().unwrap();
+    let r = http
+        .get(server.url(&format!("/api/scenes/{id}/reference.png")))
+        .send()
+        .unwrap();
     assert_eq!(r.status(), 200);
     // The playground opened on it.
     let r = http.get(server.url(&format!("/s/{id}"))).send().unwrap();
@@ -150,7 +201,10 @@ fn every_route_answers_its_happy_path() {
     let asset_id = asset["id"].as_str().unwrap().to_string();
     assert!(asset_id.starts_with("asset:"), "{asset}");
     assert_eq!(upload().status(), 200, "the same bytes, the same asset");
-    let r = http.get(server.url(asset["url"].as_str().unwrap())).send().unwrap();
+    let r = http
+        .get(server.url(asset["url"].as_str().unwrap()))
+        .send()
+        .unwrap();
     assert_eq!(r.status(), 200);
     assert_eq!(r.headers()["content-type"], "image/png");
     assert_eq!(r.bytes().unwrap().to_vec(), texture);
@@ -166,13 +220,20 @@ fn every_route_answers_its_happy_path() {
     assert_eq!(r.status(), 200, "{}", server.log_tail());
 
     // Metrics: Prometheus text with what just happened.
-    let text = http.get(server.url("/api/metrics")).send().unwrap().text().unwrap();
+    let text = http
+        .get(server.url("/api/metrics"))
+        .send()
+        .unwrap()
+        .text()
+        .unwrap();
     assert!(
-        text.contains(r#"shadelab_http_requests_total{route="/api/render",method="POST",status="200"}"#),
+        text.contains(
+            r#"shadelab_http_requests_total{route="/api/render",method="POST",status="200"}"#
+        ),
         "{text}"
     );
     assert!(server.metric(r#"shadelab_render_duration_seconds_count{kind="render"}"#) >= 2.0);
-    assert_eq!(server.metric(r#"shadelab_render_cache_lookups_total{result="hit"}"#) >= 1.0, true);
+    assert!(server.metric(r#"shadelab_render_cache_lookups_total{result="hit"}"#) >= 1.0);
     assert_eq!(server.metric("shadelab_render_queue_depth"), 0.0);
     assert_eq!(server.metric("shadelab_workers_alive"), 1.0);
 }
@@ -185,12 +246,18 @@ fn a_stored_scene_survives_a_restart() {
         let mut server = Server::start_in(&dir, &["--workers", "1"]);
         let r = post_json(&server, "/api/scenes", &body);
         assert_eq!(r.status(), 201);
-        let id = r.json::<Value>().unwrap()["id"].as_str().unwrap().to_string();
+        let id = r.json::<Value>().unwrap()["id"]
+            .as_str()
+            .unwrap()
+            .to_string();
         server.stop();
         id
     };
     let server = Server::start_in(&dir, &["--workers", "1"]);
-    let r = client().get(server.url(&format!("/api/scenes/{id}"))).send().unwrap();
+    let r = client()
+        .get(server.url(&format!("/api/scenes/{id}")))
+        .send()
+        .unwrap();
     assert_eq!(r.status(), 200);
     assert_eq!(r.text().unwrap(), body);
     let r = client()
@@ -360,15 +427,29 @@ fn bad_input_is_refused_with_its_status_and_a_json_body() {
         server.assert_healthy();
     }
     // The refused sources name what they refused, and nothing was read.
-    let r = post_json(&server, "/api/render", &json!({"materials": {"m": {"diffuse_map": "../../etc/passwd"}}}).to_string());
+    let r = post_json(
+        &server,
+        "/api/render",
+        &json!({"materials": {"m": {"diffuse_map": "../../etc/passwd"}}}).to_string(),
+    );
     let (_, body) = error_body(r);
-    let message = detail(&body, "materials.m.diffuse_map")["message"].as_str().unwrap().to_string();
+    let message = detail(&body, "materials.m.diffuse_map")["message"]
+        .as_str()
+        .unwrap()
+        .to_string();
     assert!(message.contains("never read"), "{message}");
-    assert!(!body.to_string().contains("root:"), "no file content: {body}");
+    assert!(
+        !body.to_string().contains("root:"),
+        "no file content: {body}"
+    );
 
     // Invalid WGSL: a diagnostic at the user's line.
     let source = shadelab::gpu::shader::PHONG_WGSL;
-    let line = source.lines().position(|l| l.starts_with("fn power(")).unwrap() as u64 + 1;
+    let line = source
+        .lines()
+        .position(|l| l.starts_with("fn power("))
+        .unwrap() as u64
+        + 1;
     let broken = source.replacen("fn power(x: f32,", "fn power(x: f32 oops", 1);
     let mut s = scene(32, 32, 0.2);
     s["shader"] = json!({"wgsl": broken});
@@ -382,10 +463,18 @@ fn bad_input_is_refused_with_its_status_and_a_json_body() {
     s["shader"] = json!({"wgsl": source.replacen("fn fs_main(", "fn fs_other(", 1)});
     let (status, body) = error_body(post_json(&server, "/api/scenes", &s.to_string()));
     assert_eq!(status, 422);
-    assert!(detail(&body, "shader.wgsl")["message"].as_str().unwrap().contains("fs_main"));
+    assert!(detail(&body, "shader.wgsl")["message"]
+        .as_str()
+        .unwrap()
+        .contains("fs_main"));
 
     // Nothing above was a server error, and the server is still fine.
-    let text = http.get(server.url("/api/metrics")).send().unwrap().text().unwrap();
+    let text = http
+        .get(server.url("/api/metrics"))
+        .send()
+        .unwrap()
+        .text()
+        .unwrap();
     assert!(!text.contains("status=\"5"), "no 5xx: {text}");
     let r = post_json(&server, "/api/render", &valid.to_string());
     assert_eq!(r.status(), 200);
@@ -400,15 +489,24 @@ fn responses_carry_the_security_headers_and_refuse_other_origins() {
         let h = r.headers();
         let csp = h["content-security-policy"].to_str().unwrap();
         assert!(csp.contains("default-src 'self'"), "{path}: {csp}");
-        assert!(csp.contains("script-src 'self' 'wasm-unsafe-eval'"), "{path}: {csp}");
+        assert!(
+            csp.contains("script-src 'self' 'wasm-unsafe-eval'"),
+            "{path}: {csp}"
+        );
         assert!(!csp.contains("unsafe-inline"), "{path}: {csp}");
         assert_eq!(h["x-content-type-options"], "nosniff", "{path}");
         assert!(h.get("x-request-id").is_some(), "{path}");
-        assert!(h.get("access-control-allow-origin").is_none(), "{path}: no CORS grants");
+        assert!(
+            h.get("access-control-allow-origin").is_none(),
+            "{path}: no CORS grants"
+        );
     }
     // No inline script in the page, so the CSP holds without exceptions.
     let page = http.get(server.url("/")).send().unwrap().text().unwrap();
-    assert!(!page.contains("<script>") && !page.contains("onload="), "{page}");
+    assert!(
+        !page.contains("<script>") && !page.contains("onload="),
+        "{page}"
+    );
 
     // Another origin's page can neither read nor drive the API; a preflight gets no grant.
     let scene = scene(16, 16, 0.5).to_string();
@@ -447,13 +545,24 @@ fn responses_carry_the_security_headers_and_refuse_other_origins() {
         .unwrap();
     assert_eq!(r.status(), 404);
     let text = r.text().unwrap();
-    assert!(!text.contains("<script>") && !text.contains("alert(1)"), "{text}");
+    assert!(
+        !text.contains("<script>") && !text.contains("alert(1)"),
+        "{text}"
+    );
     // Static files stay inside static/.
-    for path in ["/../Cargo.toml", "/..%2FCargo.toml", "/%2e%2e/Cargo.toml", "/static/../../Cargo.toml"] {
+    for path in [
+        "/../Cargo.toml",
+        "/..%2FCargo.toml",
+        "/%2e%2e/Cargo.toml",
+        "/static/../../Cargo.toml",
+    ] {
         let r = http.get(server.url(path)).send().unwrap();
         let status = r.status();
         let text = r.text().unwrap();
-        assert!(!text.contains("[package]"), "{path} escaped static/ ({status})");
+        assert!(
+            !text.contains("[package]"),
+            "{path} escaped static/ ({status})"
+        );
     }
 }
 
@@ -462,10 +571,17 @@ fn the_rate_limit_answers_429_with_retry_after() {
     let server = Server::start("rate", &["--workers", "1", "--rate", "0.5", "--burst", "2"]);
     let body = scene(16, 16, 0.1).to_string();
     for _ in 0..2 {
-        assert_eq!(post_json(&server, "/api/scenes", &body).status().as_u16() / 100, 2);
+        assert_eq!(
+            post_json(&server, "/api/scenes", &body).status().as_u16() / 100,
+            2
+        );
     }
     let r = post_json(&server, "/api/scenes", &body);
-    let retry: u64 = r.headers()["retry-after"].to_str().unwrap().parse().unwrap();
+    let retry: u64 = r.headers()["retry-after"]
+        .to_str()
+        .unwrap()
+        .parse()
+        .unwrap();
     assert!(retry >= 1);
     let (status, body) = error_body(r);
     assert_eq!(status, 429, "{body}");

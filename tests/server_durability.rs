@@ -57,9 +57,11 @@ fn kill_9_mid_stream_loses_nothing_acknowledged() {
                 }
             });
         }
-        wait_until("enough acknowledged writes", Duration::from_secs(60), || {
-            count.load(Ordering::SeqCst) >= KILL_AFTER
-        });
+        wait_until(
+            "enough acknowledged writes",
+            Duration::from_secs(60),
+            || count.load(Ordering::SeqCst) >= KILL_AFTER,
+        );
         // Writes are still in flight: kill -9 now.
         server.kill9();
         stop.store(true, Ordering::SeqCst);
@@ -83,7 +85,11 @@ fn kill_9_mid_stream_loses_nothing_acknowledged() {
             .get(server.url(&format!("/api/scenes/{id}")))
             .send()
             .unwrap();
-        assert_eq!(r.status(), 200, "acknowledged scene {id} is missing after kill -9");
+        assert_eq!(
+            r.status(),
+            200,
+            "acknowledged scene {id} is missing after kill -9"
+        );
         assert_eq!(&r.text().unwrap(), body, "scene {id} changed");
     }
     eprintln!(

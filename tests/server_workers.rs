@@ -16,21 +16,43 @@ fn a_shader_that_never_finishes_is_stopped_at_the_deadline() {
     let hung = std::thread::scope(|s| {
         let hung = s.spawn(|| post_json(&server, "/api/render", &endless));
         // Meanwhile the other worker keeps serving.
-        wait_until("the endless render to reach a worker", Duration::from_secs(30), || {
-            server.metric("shadelab_workers_busy") >= 1.0
-        });
+        wait_until(
+            "the endless render to reach a worker",
+            Duration::from_secs(30),
+            || server.metric("shadelab_workers_busy") >= 1.0,
+        );
         let r = post_json(&server, "/api/render", &scene(32, 32, 0.4).to_string());
-        assert_eq!(r.status(), 200, "a render beside the hung one: {}", server.log_tail());
+        assert_eq!(
+            r.status(),
+            200,
+            "a render beside the hung one: {}",
+            server.log_tail()
+        );
         hung.join().expect("the hung request's thread")
     });
     let elapsed = start.elapsed();
     let (status, body) = error_body(hung);
     assert_eq!(status, 422, "{body}");
     assert_eq!(body["error"], "render deadline exceeded", "{body}");
-    assert!(body["details"][0]["message"].as_str().unwrap().contains("3 s deadline"), "{body}");
-    assert!(elapsed >= Duration::from_secs(3), "stopped early: {elapsed:?}");
-    assert!(elapsed < Duration::from_secs(20), "not stopped at the deadline: {elapsed:?}");
-    assert_eq!(server.metric(r#"shadelab_worker_restarts_total{cause="deadline"}"#), 1.0);
+    assert!(
+        body["details"][0]["message"]
+            .as_str()
+            .unwrap()
+            .contains("3 s deadline"),
+        "{body}"
+    );
+    assert!(
+        elapsed >= Duration::from_secs(3),
+        "stopped early: {elapsed:?}"
+    );
+    assert!(
+        elapsed < Duration::from_secs(20),
+        "not stopped at the deadline: {elapsed:?}"
+    );
+    assert_eq!(
+        server.metric(r#"shadelab_worker_restarts_total{cause="deadline"}"#),
+        1.0
+    );
 
     // The pool is whole again and the next request succeeds.
     server.assert_healthy();
@@ -51,17 +73,25 @@ fn a_crashed_worker_is_replaced_and_a_full_queue_answers_503() {
     let queued_scene = scene(32, 32, 0.6).to_string();
     std::thread::scope(|s| {
         let hung = s.spawn(|| post_json(&server, "/api/render", &endless));
-        wait_until("the endless render to occupy the worker", Duration::from_secs(30), || {
-            server.metric("shadelab_workers_busy") == 1.0
-        });
+        wait_until(
+            "the endless render to occupy the worker",
+            Duration::from_secs(30),
+            || server.metric("shadelab_workers_busy") == 1.0,
+        );
         let queued = s.spawn(|| post_json(&server, "/api/render", &queued_scene));
-        wait_until("the second render to wait in the queue", Duration::from_secs(30), || {
-            server.metric("shadelab_render_queue_depth") == 1.0
-        });
+        wait_until(
+            "the second render to wait in the queue",
+            Duration::from_secs(30),
+            || server.metric("shadelab_render_queue_depth") == 1.0,
+        );
 
         // The queue is full: refused at once, with a time to come back.
         let r = post_json(&server, "/api/render", &scene(32, 32, 0.7).to_string());
-        let retry: u64 = r.headers()["retry-after"].to_str().unwrap().parse().unwrap();
+        let retry: u64 = r.headers()["retry-after"]
+            .to_str()
+            .unwrap()
+            .parse()
+            .unwrap();
         assert!(retry >= 1);
         let (status, body) = error_body(r);
         assert_eq!(status, 503, "{body}");
@@ -79,11 +109,20 @@ fn a_crashed_worker_is_replaced_and_a_full_queue_answers_503() {
         let (status, body) = error_body(hung.join().unwrap());
         assert_eq!(status, 500, "{body}");
         assert_eq!(body["error"], "render worker crashed", "{body}");
-        assert!(body["details"][0]["message"].as_str().unwrap().contains("signal"), "{body}");
+        assert!(
+            body["details"][0]["message"]
+                .as_str()
+                .unwrap()
+                .contains("signal"),
+            "{body}"
+        );
         let r = queued.join().unwrap();
         assert_eq!(r.status(), 200, "{}", server.log_tail());
     });
-    assert_eq!(server.metric(r#"shadelab_worker_restarts_total{cause="crash"}"#), 1.0);
+    assert_eq!(
+        server.metric(r#"shadelab_worker_restarts_total{cause="crash"}"#),
+        1.0
+    );
     assert_eq!(server.metric("shadelab_queue_rejections_total"), 1.0);
     server.assert_healthy();
     let workers = server.worker_pids();
@@ -149,8 +188,16 @@ fn thirty_two_clients_rendering_at_once_all_succeed() {
     let busy: usize = results.iter().map(|r| r.1).sum();
     eprintln!("load: {ok} renders, {busy} answers of 503 (retried after Retry-After)");
     assert_eq!(ok, CLIENTS * RENDERS);
-    assert_eq!(server.metric("shadelab_queue_rejections_total"), busy as f64);
+    assert_eq!(
+        server.metric("shadelab_queue_rejections_total"),
+        busy as f64
+    );
     server.assert_healthy();
-    let info: Value = client().get(server.url("/api/info")).send().unwrap().json().unwrap();
+    let info: Value = client()
+        .get(server.url("/api/info"))
+        .send()
+        .unwrap()
+        .json()
+        .unwrap();
     assert_eq!(info["queue"]["depth"], 0);
 }

@@ -55,9 +55,10 @@ fn not_modified(headers: &HeaderMap, etag: &str) -> bool {
     else {
         return false;
     };
-    value.split(',').map(str::trim).any(|tag| {
-        tag == "*" || tag.strip_prefix("W/").unwrap_or(tag) == etag
-    })
+    value
+        .split(',')
+        .map(str::trim)
+        .any(|tag| tag == "*" || tag.strip_prefix("W/").unwrap_or(tag) == etag)
 }
 
 fn header_value(text: &str) -> HeaderValue {
@@ -66,7 +67,9 @@ fn header_value(text: &str) -> HeaderValue {
 
 fn not_modified_response(etag: &str) -> Response {
     let mut response = StatusCode::NOT_MODIFIED.into_response();
-    response.headers_mut().insert(header::ETAG, header_value(etag));
+    response
+        .headers_mut()
+        .insert(header::ETAG, header_value(etag));
     response
         .headers_mut()
         .insert(header::CACHE_CONTROL, HeaderValue::from_static(IMMUTABLE));
@@ -125,7 +128,9 @@ impl AppState {
                             "unknown asset",
                             vec![Detail::new(
                                 path,
-                                format!("no uploaded asset `{src}`; upload it with POST /api/assets"),
+                                format!(
+                                    "no uploaded asset `{src}`; upload it with POST /api/assets"
+                                ),
                             )],
                         ))
                     }
@@ -172,7 +177,9 @@ impl AppState {
             let cached = blocking(move || store.cached_render(&k)).await?;
             match cached {
                 Ok(Some(image)) => {
-                    self.telemetry.cache_hits.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                    self.telemetry
+                        .cache_hits
+                        .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
                     tracing::info!(kind = kind.name(), id = %v.id, "render cache hit");
                     return Ok(Rendered {
                         image,
@@ -182,7 +189,9 @@ impl AppState {
                 Ok(None) => {}
                 Err(e) => tracing::warn!("render cache lookup failed: {e}"),
             }
-            self.telemetry.cache_misses.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            self.telemetry
+                .cache_misses
+                .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         }
         let (assets, blobs) = self.load_assets(v).await?;
         let request = match kind {
@@ -252,7 +261,10 @@ fn png_response(rendered: Rendered, id: &str, etag: &str, immutable: bool) -> Re
     let mut response = (StatusCode::OK, image.png).into_response();
     let h = response.headers_mut();
     h.insert(header::CONTENT_TYPE, HeaderValue::from_static("image/png"));
-    h.insert("x-render-ms", header_value(&format!("{:.1}", image.render_ms)));
+    h.insert(
+        "x-render-ms",
+        header_value(&format!("{:.1}", image.render_ms)),
+    );
     h.insert("x-adapter", header_value(&image.adapter));
     h.insert(
         "x-cache",
@@ -285,34 +297,77 @@ async fn scene_for_render(
 
 // ---- Routes --------------------------------------------------------------------------------
 
-pub async fn render(State(state): AppRef, headers: HeaderMap, body: Result<Bytes, BytesRejection>) -> Result<Response, ApiError> {
+pub async fn render(
+    State(state): AppRef,
+    headers: HeaderMap,
+    body: Result<Bytes, BytesRejection>,
+) -> Result<Response, ApiError> {
     let v = scene_for_render(&state, &headers, body).await?;
-    let rendered = state.image(ImageKind::Render, &v, !bypass_cache(&headers)).await?;
-    Ok(png_response(rendered, &v.id, &state.etag(ImageKind::Render, &v.id), false))
+    let rendered = state
+        .image(ImageKind::Render, &v, !bypass_cache(&headers))
+        .await?;
+    Ok(png_response(
+        rendered,
+        &v.id,
+        &state.etag(ImageKind::Render, &v.id),
+        false,
+    ))
 }
 
-pub async fn reference(State(state): AppRef, headers: HeaderMap, body: Result<Bytes, BytesRejection>) -> Result<Response, ApiError> {
+pub async fn reference(
+    State(state): AppRef,
+    headers: HeaderMap,
+    body: Result<Bytes, BytesRejection>,
+) -> Result<Response, ApiError> {
     let v = scene_for_render(&state, &headers, body).await?;
-    let rendered = state.image(ImageKind::Reference, &v, !bypass_cache(&headers)).await?;
-    Ok(png_response(rendered, &v.id, &state.etag(ImageKind::Reference, &v.id), false))
+    let rendered = state
+        .image(ImageKind::Reference, &v, !bypass_cache(&headers))
+        .await?;
+    Ok(png_response(
+        rendered,
+        &v.id,
+        &state.etag(ImageKind::Reference, &v.id),
+        false,
+    ))
 }
 
 /// `{"scene": {...}, "png": "<base64 PNG, or a data:image/png;base64, URL>"}`.
-pub async fn compare(State(state): AppRef, headers: HeaderMap, body: Result<Bytes, BytesRejection>) -> Result<Response, ApiError> {
+pub async fn compare(
+    State(state): AppRef,
+    headers: HeaderMap,
+    body: Result<Bytes, BytesRejection>,
+) -> Result<Response, ApiError> {
     input::require_json(&headers)?;
     let bytes = input::body(body, state.limits.max_body_bytes)?;
     let limits = state.limits.clone();
     let (v, png) = blocking(move || {
         let text = input::json_text(&bytes)?;
-        let value: serde_json::Value = serde_json::from_str(text)
-            .map_err(|e| ApiError::at(StatusCode::BAD_REQUEST, "malformed JSON", "$", e.to_string()))?;
+        let value: serde_json::Value = serde_json::from_str(text).map_err(|e| {
+            ApiError::at(
+                StatusCode::BAD_REQUEST,
+                "malformed JSON",
+                "$",
+                e.to_string(),
+            )
+        })?;
         let Some(object) = value.as_object() else {
-            return Err(ApiError::invalid("invalid compare request", vec![Detail::new("$", "expected an object {\"scene\": {...}, \"png\": \"<base64 PNG>\"}")]));
+            return Err(ApiError::invalid(
+                "invalid compare request",
+                vec![Detail::new(
+                    "$",
+                    "expected an object {\"scene\": {...}, \"png\": \"<base64 PNG>\"}",
+                )],
+            ));
         };
         let mut details: Vec<Detail> = object
             .keys()
             .filter(|k| !matches!(k.as_str(), "scene" | "png"))
-            .map(|k| Detail::new(input::prefixed("", k), "unknown field; expected `scene` and `png`"))
+            .map(|k| {
+                Detail::new(
+                    input::prefixed("", k),
+                    "unknown field; expected `scene` and `png`",
+                )
+            })
             .collect();
         let png = match object.get("png") {
             Some(serde_json::Value::String(s)) => {
@@ -357,9 +412,26 @@ pub async fn compare(State(state): AppRef, headers: HeaderMap, body: Result<Byte
         };
         let (w, h) = (scene.image.width, scene.image.height);
         match input::png_size(&png) {
-            None => return Err(ApiError::invalid("invalid compare request", vec![Detail::new("png", "not a PNG (no PNG signature and header)")])),
+            None => {
+                return Err(ApiError::invalid(
+                    "invalid compare request",
+                    vec![Detail::new(
+                        "png",
+                        "not a PNG (no PNG signature and header)",
+                    )],
+                ))
+            }
             Some(size) if size != (w, h) => {
-                return Err(ApiError::invalid("invalid compare request", vec![Detail::new("png", format!("the PNG is {}×{}; the scene renders at {w}×{h}", size.0, size.1))]))
+                return Err(ApiError::invalid(
+                    "invalid compare request",
+                    vec![Detail::new(
+                        "png",
+                        format!(
+                            "the PNG is {}×{}; the scene renders at {w}×{h}",
+                            size.0, size.1
+                        ),
+                    )],
+                ))
             }
             Some(_) => {}
         }
@@ -370,7 +442,13 @@ pub async fn compare(State(state): AppRef, headers: HeaderMap, body: Result<Byte
     blobs.push(png);
     let outcome = state
         .pool
-        .submit(&Request::Compare { scene: v.canonical.clone(), assets }, blobs)
+        .submit(
+            &Request::Compare {
+                scene: v.canonical.clone(),
+                assets,
+            },
+            blobs,
+        )
         .await?;
     let mut images = outcome.blobs.into_iter();
     let (Reply::Compared { render_ms, metrics }, Some(server_png), Some(diff_png)) =
@@ -393,7 +471,11 @@ pub async fn compare(State(state): AppRef, headers: HeaderMap, body: Result<Byte
 }
 
 /// Stores a scene: 201 when this request stored it, 200 when it was stored already.
-pub async fn post_scene(State(state): AppRef, headers: HeaderMap, body: Result<Bytes, BytesRejection>) -> Result<Response, ApiError> {
+pub async fn post_scene(
+    State(state): AppRef,
+    headers: HeaderMap,
+    body: Result<Bytes, BytesRejection>,
+) -> Result<Response, ApiError> {
     input::require_json(&headers)?;
     let bytes = input::body(body, state.limits.max_body_bytes)?;
     let checked = bytes.clone();
@@ -409,20 +491,29 @@ pub async fn post_scene(State(state): AppRef, headers: HeaderMap, body: Result<B
     let id = v.id.clone();
     let created = blocking(move || store.put_scene(&id, &bytes)).await??;
     tracing::info!(id = %v.id, created, "scene stored");
-    let status = if created { StatusCode::CREATED } else { StatusCode::OK };
+    let status = if created {
+        StatusCode::CREATED
+    } else {
+        StatusCode::OK
+    };
     let body = json!({
         "id": v.id,
         "url": format!("/s/{}", v.id),
         "warnings": warnings,
     });
     let mut response = (status, Json(body)).into_response();
-    response.headers_mut().insert(header::LOCATION, header_value(&format!("/api/scenes/{}", v.id)));
+    response.headers_mut().insert(
+        header::LOCATION,
+        header_value(&format!("/api/scenes/{}", v.id)),
+    );
     Ok(response)
 }
 
 async fn stored_scene(state: &AppState, id: &str) -> Result<Vec<u8>, ApiError> {
     if !input::is_scene_id(id) {
-        return Err(ApiError::not_found("no such scene (a scene id is 16 base64url characters)"));
+        return Err(ApiError::not_found(
+            "no such scene (a scene id is 16 base64url characters)",
+        ));
     }
     let store = state.store.clone();
     let key = id.to_string();
@@ -431,7 +522,11 @@ async fn stored_scene(state: &AppState, id: &str) -> Result<Vec<u8>, ApiError> {
         .ok_or_else(|| ApiError::not_found("no scene is stored under this id"))
 }
 
-pub async fn get_scene(State(state): AppRef, Path(id): Path<String>, headers: HeaderMap) -> Result<Response, ApiError> {
+pub async fn get_scene(
+    State(state): AppRef,
+    Path(id): Path<String>,
+    headers: HeaderMap,
+) -> Result<Response, ApiError> {
     let body = stored_scene(&state, &id).await?;
     // Rows are never changed: the id names these bytes for good.
     let etag = format!("\"{id}\"");
@@ -440,13 +535,21 @@ pub async fn get_scene(State(state): AppRef, Path(id): Path<String>, headers: He
     }
     let mut response = (StatusCode::OK, body).into_response();
     let h = response.headers_mut();
-    h.insert(header::CONTENT_TYPE, HeaderValue::from_static("application/json"));
+    h.insert(
+        header::CONTENT_TYPE,
+        HeaderValue::from_static("application/json"),
+    );
     h.insert(header::ETAG, header_value(&etag));
     h.insert(header::CACHE_CONTROL, HeaderValue::from_static(IMMUTABLE));
     Ok(response)
 }
 
-async fn stored_image(state: Arc<AppState>, kind: ImageKind, id: String, headers: HeaderMap) -> Result<Response, ApiError> {
+async fn stored_image(
+    state: Arc<AppState>,
+    kind: ImageKind,
+    id: String,
+    headers: HeaderMap,
+) -> Result<Response, ApiError> {
     let body = stored_scene(&state, &id).await?;
     let etag = state.etag(kind, &id);
     if not_modified(&headers, &etag) {
@@ -463,17 +566,29 @@ async fn stored_image(state: Arc<AppState>, kind: ImageKind, id: String, headers
     Ok(png_response(rendered, &id, &etag, true))
 }
 
-pub async fn scene_render(State(state): AppRef, Path(id): Path<String>, headers: HeaderMap) -> Result<Response, ApiError> {
+pub async fn scene_render(
+    State(state): AppRef,
+    Path(id): Path<String>,
+    headers: HeaderMap,
+) -> Result<Response, ApiError> {
     stored_image(state, ImageKind::Render, id, headers).await
 }
 
-pub async fn scene_reference(State(state): AppRef, Path(id): Path<String>, headers: HeaderMap) -> Result<Response, ApiError> {
+pub async fn scene_reference(
+    State(state): AppRef,
+    Path(id): Path<String>,
+    headers: HeaderMap,
+) -> Result<Response, ApiError> {
     stored_image(state, ImageKind::Reference, id, headers).await
 }
 
 /// Uploads a PNG or glTF asset (raw bytes, `Content-Type` naming which), stored by the hash
 /// of its bytes: 201 when stored now, 200 when it was there already.
-pub async fn post_asset(State(state): AppRef, headers: HeaderMap, body: Result<Bytes, BytesRejection>) -> Result<Response, ApiError> {
+pub async fn post_asset(
+    State(state): AppRef,
+    headers: HeaderMap,
+    body: Result<Bytes, BytesRejection>,
+) -> Result<Response, ApiError> {
     let media = input::media_type(&headers);
     let Some(kind) = media.as_deref().and_then(AssetKind::from_mime) else {
         return Err(ApiError::at(
@@ -485,7 +600,10 @@ pub async fn post_asset(State(state): AppRef, headers: HeaderMap, body: Result<B
     };
     let bytes = input::body(body, state.limits.max_asset_bytes)?;
     if bytes.is_empty() {
-        return Err(ApiError::invalid("empty asset", vec![Detail::new("$", "the body is empty")]));
+        return Err(ApiError::invalid(
+            "empty asset",
+            vec![Detail::new("$", "the body is empty")],
+        ));
     }
     let hashed = bytes.clone();
     let id = blocking(move || {
@@ -499,7 +617,10 @@ pub async fn post_asset(State(state): AppRef, headers: HeaderMap, body: Result<B
     let summary = if exists {
         None
     } else {
-        let outcome = state.pool.submit(&Request::CheckAsset { kind }, vec![bytes.to_vec()]).await?;
+        let outcome = state
+            .pool
+            .submit(&Request::CheckAsset { kind }, vec![bytes.to_vec()])
+            .await?;
         match outcome.reply {
             Reply::AssetChecked { summary } => Some(summary),
             other => return Err(failure(other)),
@@ -513,7 +634,11 @@ pub async fn post_asset(State(state): AppRef, headers: HeaderMap, body: Result<B
         blocking(move || store.put_asset(&key, kind.mime(), &bytes)).await??
     };
     tracing::info!(id = %id, created, "asset stored");
-    let status = if created { StatusCode::CREATED } else { StatusCode::OK };
+    let status = if created {
+        StatusCode::CREATED
+    } else {
+        StatusCode::OK
+    };
     Ok((
         status,
         Json(json!({
@@ -526,7 +651,11 @@ pub async fn post_asset(State(state): AppRef, headers: HeaderMap, body: Result<B
         .into_response())
 }
 
-pub async fn get_asset(State(state): AppRef, Path(id): Path<String>, headers: HeaderMap) -> Result<Response, ApiError> {
+pub async fn get_asset(
+    State(state): AppRef,
+    Path(id): Path<String>,
+    headers: HeaderMap,
+) -> Result<Response, ApiError> {
     let id = id.strip_prefix("asset:").unwrap_or(&id).to_string();
     if !input::is_asset_id(&id) {
         return Err(ApiError::not_found("no such asset"));
@@ -548,7 +677,10 @@ pub async fn get_asset(State(state): AppRef, Path(id): Path<String>, headers: He
 }
 
 pub async fn health(State(state): AppRef) -> Response {
-    let alive = state.telemetry.workers_alive.load(std::sync::atomic::Ordering::SeqCst);
+    let alive = state
+        .telemetry
+        .workers_alive
+        .load(std::sync::atomic::Ordering::SeqCst);
     Json(json!({
         "status": if alive > 0 { "ok" } else { "degraded" },
         "workers_alive": alive,
@@ -599,7 +731,10 @@ pub async fn metrics(State(state): AppRef) -> Response {
     let s = snapshot(&state).await;
     let text = state.telemetry.render_prometheus(&s);
     (
-        [(header::CONTENT_TYPE, "text/plain; version=0.0.4; charset=utf-8")],
+        [(
+            header::CONTENT_TYPE,
+            "text/plain; version=0.0.4; charset=utf-8",
+        )],
         text,
     )
         .into_response()
@@ -612,7 +747,10 @@ async fn index_html(state: &AppState) -> Response {
     };
     let mut response = (StatusCode::OK, page).into_response();
     let h = response.headers_mut();
-    h.insert(header::CONTENT_TYPE, HeaderValue::from_static("text/html; charset=utf-8"));
+    h.insert(
+        header::CONTENT_TYPE,
+        HeaderValue::from_static("text/html; charset=utf-8"),
+    );
     h.insert(header::CACHE_CONTROL, HeaderValue::from_static("no-cache"));
     response
 }
@@ -623,7 +761,10 @@ pub async fn index(State(state): AppRef) -> Response {
 
 /// The playground opened on a stored scene: the same static page (it reads the id from its
 /// own URL); nothing from the request is written into it.
-pub async fn shared_scene(State(state): AppRef, Path(id): Path<String>) -> Result<Response, ApiError> {
+pub async fn shared_scene(
+    State(state): AppRef,
+    Path(id): Path<String>,
+) -> Result<Response, ApiError> {
     stored_scene(&state, &id).await?;
     Ok(index_html(&state).await)
 }
@@ -633,5 +774,10 @@ pub async fn not_found() -> ApiError {
 }
 
 pub async fn method_not_allowed() -> ApiError {
-    ApiError::at(StatusCode::METHOD_NOT_ALLOWED, "method not allowed", "$", "this route does not take that method; see docs/server.md")
+    ApiError::at(
+        StatusCode::METHOD_NOT_ALLOWED,
+        "method not allowed",
+        "$",
+        "this route does not take that method; see docs/server.md",
+    )
 }

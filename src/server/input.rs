@@ -10,9 +10,9 @@ use super::error::ApiError;
 use super::protocol::Detail;
 use crate::gpu::custom::check_scene;
 use crate::scene::{AssetSource, Material, MaterialRef, Mesh, Scene, SceneErrors};
+use axum::body::Bytes;
 use axum::extract::rejection::BytesRejection;
 use axum::http::{header, HeaderMap, StatusCode};
-use axum::body::Bytes;
 
 /// A scene ready for a worker: parsed, within every limit, its shader validated.
 #[derive(Clone, Debug)]
@@ -154,7 +154,10 @@ pub fn check_render_limits(scene: &Scene, limits: &Limits, prefix: &str) -> Resu
     if details.is_empty() {
         Ok(())
     } else {
-        Err(ApiError::invalid("scene exceeds the server's limits", details))
+        Err(ApiError::invalid(
+            "scene exceeds the server's limits",
+            details,
+        ))
     }
 }
 
@@ -232,7 +235,11 @@ pub fn asset_sources(scene: &Scene) -> Vec<(String, String)> {
 }
 
 /// Everything but the asset lookup (which needs the store), for a scene at `prefix`.
-pub fn validate(scene: Scene, limits: Option<&Limits>, prefix: &str) -> Result<Validated, ApiError> {
+pub fn validate(
+    scene: Scene,
+    limits: Option<&Limits>,
+    prefix: &str,
+) -> Result<Validated, ApiError> {
     if let Some(limits) = limits {
         check_render_limits(&scene, limits, prefix)?;
     }
@@ -305,7 +312,10 @@ mod tests {
                     "asset:abcdefgh".to_string(),
                     r#"materials["brick wall"].diffuse_map"#.to_string()
                 ),
-                ("asset:ijklmnop".to_string(), "objects[0].mesh.gltf".to_string()),
+                (
+                    "asset:ijklmnop".to_string(),
+                    "objects[0].mesh.gltf".to_string()
+                ),
             ]
         );
     }

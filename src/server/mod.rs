@@ -46,7 +46,8 @@ pub const FALLBACK_INDEX: &str = include_str!("../../static/index.html");
 
 /// The Content-Security-Policy of every response: only this origin's scripts (and WASM), no
 /// inline script or style, no plugins, requests only to this origin.
-pub const CONTENT_SECURITY_POLICY: &str = "default-src 'self'; script-src 'self' 'wasm-unsafe-eval'; \
+pub const CONTENT_SECURITY_POLICY: &str =
+    "default-src 'self'; script-src 'self' 'wasm-unsafe-eval'; \
      style-src 'self'; img-src 'self' data: blob:; connect-src 'self'; worker-src 'self' blob:; \
      object-src 'none'; base-uri 'none'; form-action 'self'";
 
@@ -218,7 +219,10 @@ fn request_id() -> String {
             .map_or(0, |d| d.as_nanos() as u64);
         (nanos ^ ((std::process::id() as u64) << 40)) & 0xffff_ffff_0000_0000
     });
-    format!("{:016x}", seed | REQUEST_COUNTER.fetch_add(1, Ordering::Relaxed))
+    format!(
+        "{:016x}",
+        seed | REQUEST_COUNTER.fetch_add(1, Ordering::Relaxed)
+    )
 }
 
 /// Request id, tracing span and log line, metrics, and the security headers of every answer.
@@ -230,7 +234,8 @@ async fn observe(State(state): State<Arc<AppState>>, request: Request, next: Nex
         .extensions()
         .get::<MatchedPath>()
         .map_or_else(|| "static".to_string(), |p| p.as_str().to_string());
-    let span = tracing::info_span!("request", id = %id, method = %method, path = %request.uri().path());
+    let span =
+        tracing::info_span!("request", id = %id, method = %method, path = %request.uri().path());
     let mut response = next.run(request).instrument(span.clone()).await;
     let status = response.status();
     let seconds = start.elapsed().as_secs_f64();
@@ -257,7 +262,10 @@ async fn observe(State(state): State<Arc<AppState>>, request: Request, next: Nex
         header::X_CONTENT_TYPE_OPTIONS,
         HeaderValue::from_static("nosniff"),
     );
-    h.insert(header::REFERRER_POLICY, HeaderValue::from_static("no-referrer"));
+    h.insert(
+        header::REFERRER_POLICY,
+        HeaderValue::from_static("no-referrer"),
+    );
     h.insert(
         "cross-origin-opener-policy",
         HeaderValue::from_static("same-origin"),
@@ -292,7 +300,10 @@ async fn guard(State(state): State<Arc<AppState>>, request: Request, next: Next)
             .into_response();
         }
     }
-    let limited = !matches!(*request.method(), Method::GET | Method::HEAD | Method::OPTIONS);
+    let limited = !matches!(
+        *request.method(),
+        Method::GET | Method::HEAD | Method::OPTIONS
+    );
     if limited {
         let client = request
             .extensions()

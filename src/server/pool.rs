@@ -88,11 +88,9 @@ struct Worker {
 
 async fn spawn_worker(config: &PoolConfig) -> Result<(Worker, String), String> {
     let mut cmd = tokio::process::Command::new(&config.exe);
-    cmd.arg("worker").arg("--hard-deadline-ms").arg(
-        (config.deadline + WATCHDOG_GRACE)
-            .as_millis()
-            .to_string(),
-    );
+    cmd.arg("worker")
+        .arg("--hard-deadline-ms")
+        .arg((config.deadline + WATCHDOG_GRACE).as_millis().to_string());
     if let Some(adapter) = &config.adapter {
         cmd.arg("--adapter").arg(adapter);
     }
@@ -115,8 +113,14 @@ async fn spawn_worker(config: &PoolConfig) -> Result<(Worker, String), String> {
     let message = match ready {
         Ok(Ok(m)) => m,
         Ok(Err(e)) => {
-            let status = child.wait().await.map(|s| s.to_string()).unwrap_or_default();
-            return Err(format!("the worker exited before it was ready ({status}): {e}"));
+            let status = child
+                .wait()
+                .await
+                .map(|s| s.to_string())
+                .unwrap_or_default();
+            return Err(format!(
+                "the worker exited before it was ready ({status}): {e}"
+            ));
         }
         Err(_) => {
             let _ = child.kill().await;
@@ -216,7 +220,10 @@ impl Pool {
         }
         for (slot, worker) in initial.into_iter().enumerate() {
             if worker.is_some() {
-                shared.telemetry.workers_alive.fetch_add(1, Ordering::SeqCst);
+                shared
+                    .telemetry
+                    .workers_alive
+                    .fetch_add(1, Ordering::SeqCst);
             }
             tokio::spawn(run_slot(slot, worker, rx.clone(), shared.clone()));
         }
@@ -251,7 +258,11 @@ impl Pool {
     }
 
     /// Queues a job and waits for its outcome. Refused at once when the queue is full.
-    pub async fn submit(&self, request: &Request, blobs: Vec<Vec<u8>>) -> Result<Outcome, JobError> {
+    pub async fn submit(
+        &self,
+        request: &Request,
+        blobs: Vec<Vec<u8>>,
+    ) -> Result<Outcome, JobError> {
         let kind = request.kind();
         let (reply, answer) = oneshot::channel();
         let job = Job {
@@ -263,7 +274,10 @@ impl Pool {
         match self.tx.try_send(job) {
             Ok(()) => {}
             Err(mpsc::error::TrySendError::Full(_)) => {
-                self.shared.telemetry.queue_rejections.fetch_add(1, Ordering::SeqCst);
+                self.shared
+                    .telemetry
+                    .queue_rejections
+                    .fetch_add(1, Ordering::SeqCst);
                 self.shared.telemetry.render_failure(kind, "busy");
                 return Err(JobError::Busy {
                     retry_after_secs: self.retry_after_secs(),
@@ -362,7 +376,12 @@ async fn finish(
                     let pid = current.pid;
                     telemetry.workers_alive.fetch_sub(1, Ordering::SeqCst);
                     telemetry.worker_restart("recycle");
-                    tracing::info!(slot, pid, "render worker recycled after {} jobs", current.jobs);
+                    tracing::info!(
+                        slot,
+                        pid,
+                        "render worker recycled after {} jobs",
+                        current.jobs
+                    );
                     tokio::spawn(current.end(false));
                 } else {
                     worker = Some(current);
@@ -393,7 +412,9 @@ async fn finish(
             telemetry.render_failure(kind, cause);
             tracing::error!(slot, pid, %status, "render worker {cause}: {e}; replacing it");
             if broken_pipe {
-                Err(JobError::Crashed(format!("worker process {pid} ended ({status})")))
+                Err(JobError::Crashed(format!(
+                    "worker process {pid} ended ({status})"
+                )))
             } else {
                 Err(JobError::Protocol(e.to_string()))
             }

@@ -289,7 +289,9 @@ mod tests {
         };
         let m = Message::new(&request, vec![vec![1, 2, 3], vec![]]);
         let bytes = m.encode();
-        let back = read_message(&mut bytes.as_slice(), 1 << 20).unwrap().unwrap();
+        let back = read_message(&mut bytes.as_slice(), 1 << 20)
+            .unwrap()
+            .unwrap();
         assert_eq!(back, m);
         assert_eq!(back.header::<Request>().unwrap(), request);
         let mut rest: &[u8] = &[];
@@ -315,7 +317,9 @@ mod tests {
     fn the_async_reader_agrees() {
         let m = Message::new(&Reply::Image { render_ms: 2.5 }, vec![vec![9; 5000]]);
         let bytes = m.encode();
-        let rt = tokio::runtime::Builder::new_current_thread().build().unwrap();
+        let rt = tokio::runtime::Builder::new_current_thread()
+            .build()
+            .unwrap();
         let back = rt
             .block_on(read_message_async(&mut bytes.as_slice(), 1 << 20))
             .unwrap();

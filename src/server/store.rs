@@ -224,7 +224,8 @@ mod tests {
     use super::*;
 
     fn temp_dir(name: &str) -> std::path::PathBuf {
-        let dir = std::env::temp_dir().join(format!("shadelab-store-{name}-{}", std::process::id()));
+        let dir =
+            std::env::temp_dir().join(format!("shadelab-store-{name}-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
         dir
     }

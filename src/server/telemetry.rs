@@ -112,7 +112,12 @@ impl Telemetry {
             let _ = writeln!(out, "# TYPE {name} {kind}");
         };
 
-        family(&mut out, "shadelab_http_requests_total", "counter", "HTTP requests answered, by route template, method and status.");
+        family(
+            &mut out,
+            "shadelab_http_requests_total",
+            "counter",
+            "HTTP requests answered, by route template, method and status.",
+        );
         if let Ok(m) = self.requests.lock() {
             for ((route, method, status), n) in m.iter() {
                 let _ = writeln!(
@@ -123,50 +128,147 @@ impl Telemetry {
                 );
             }
         }
-        family(&mut out, "shadelab_http_request_duration_seconds", "histogram", "Time to answer an HTTP request, by route template.");
+        family(
+            &mut out,
+            "shadelab_http_request_duration_seconds",
+            "histogram",
+            "Time to answer an HTTP request, by route template.",
+        );
         if let Ok(m) = self.request_latency.lock() {
             for (route, h) in m.iter() {
-                h.write(&mut out, "shadelab_http_request_duration_seconds", &format!("route=\"{}\"", label(route)));
+                h.write(
+                    &mut out,
+                    "shadelab_http_request_duration_seconds",
+                    &format!("route=\"{}\"", label(route)),
+                );
             }
         }
-        family(&mut out, "shadelab_render_duration_seconds", "histogram", "Time a job spent in a render worker, by kind.");
+        family(
+            &mut out,
+            "shadelab_render_duration_seconds",
+            "histogram",
+            "Time a job spent in a render worker, by kind.",
+        );
         if let Ok(m) = self.render_latency.lock() {
             for (kind, h) in m.iter() {
-                h.write(&mut out, "shadelab_render_duration_seconds", &format!("kind=\"{kind}\""));
+                h.write(
+                    &mut out,
+                    "shadelab_render_duration_seconds",
+                    &format!("kind=\"{kind}\""),
+                );
             }
         }
-        family(&mut out, "shadelab_render_failures_total", "counter", "Jobs that ended without a worker's answer, by kind and cause.");
+        family(
+            &mut out,
+            "shadelab_render_failures_total",
+            "counter",
+            "Jobs that ended without a worker's answer, by kind and cause.",
+        );
         if let Ok(m) = self.render_failures.lock() {
             for ((kind, cause), n) in m.iter() {
-                let _ = writeln!(out, "shadelab_render_failures_total{{kind=\"{kind}\",cause=\"{cause}\"}} {n}");
+                let _ = writeln!(
+                    out,
+                    "shadelab_render_failures_total{{kind=\"{kind}\",cause=\"{cause}\"}} {n}"
+                );
             }
         }
-        family(&mut out, "shadelab_worker_restarts_total", "counter", "Render workers replaced, by cause.");
+        family(
+            &mut out,
+            "shadelab_worker_restarts_total",
+            "counter",
+            "Render workers replaced, by cause.",
+        );
         if let Ok(m) = self.worker_restarts.lock() {
             for cause in ["deadline", "crash", "panic", "protocol", "recycle"] {
                 let n = m.get(cause).copied().unwrap_or(0);
-                let _ = writeln!(out, "shadelab_worker_restarts_total{{cause=\"{cause}\"}} {n}");
+                let _ = writeln!(
+                    out,
+                    "shadelab_worker_restarts_total{{cause=\"{cause}\"}} {n}"
+                );
             }
         }
         let gauges: [(&str, &str, &str, String); 10] = [
-            ("shadelab_render_queue_depth", "gauge", "Jobs waiting for a worker.", snapshot.queue_depth.to_string()),
-            ("shadelab_render_queue_capacity", "gauge", "Jobs that may wait before requests are refused with 503.", snapshot.queue_capacity.to_string()),
-            ("shadelab_workers", "gauge", "Render worker slots.", snapshot.workers.to_string()),
-            ("shadelab_workers_alive", "gauge", "Render worker processes running and ready.", self.workers_alive.load(Ordering::SeqCst).to_string()),
-            ("shadelab_workers_busy", "gauge", "Render workers working on a job.", self.workers_busy.load(Ordering::SeqCst).to_string()),
-            ("shadelab_queue_rejections_total", "counter", "Requests refused with 503 because the queue was full.", self.queue_rejections.load(Ordering::SeqCst).to_string()),
-            ("shadelab_rate_limited_total", "counter", "Requests refused with 429 by the per-client token bucket.", self.rate_limited.load(Ordering::SeqCst).to_string()),
-            ("shadelab_scenes_stored", "gauge", "Scenes in the store.", snapshot.scenes.to_string()),
-            ("shadelab_assets_stored", "gauge", "Assets in the store.", snapshot.assets.to_string()),
-            ("shadelab_render_cache_bytes", "gauge", "Bytes of PNG in the render cache.", snapshot.cache_bytes.to_string()),
+            (
+                "shadelab_render_queue_depth",
+                "gauge",
+                "Jobs waiting for a worker.",
+                snapshot.queue_depth.to_string(),
+            ),
+            (
+                "shadelab_render_queue_capacity",
+                "gauge",
+                "Jobs that may wait before requests are refused with 503.",
+                snapshot.queue_capacity.to_string(),
+            ),
+            (
+                "shadelab_workers",
+                "gauge",
+                "Render worker slots.",
+                snapshot.workers.to_string(),
+            ),
+            (
+                "shadelab_workers_alive",
+                "gauge",
+                "Render worker processes running and ready.",
+                self.workers_alive.load(Ordering::SeqCst).to_string(),
+            ),
+            (
+                "shadelab_workers_busy",
+                "gauge",
+                "Render workers working on a job.",
+                self.workers_busy.load(Ordering::SeqCst).to_string(),
+            ),
+            (
+                "shadelab_queue_rejections_total",
+                "counter",
+                "Requests refused with 503 because the queue was full.",
+                self.queue_rejections.load(Ordering::SeqCst).to_string(),
+            ),
+            (
+                "shadelab_rate_limited_total",
+                "counter",
+                "Requests refused with 429 by the per-client token bucket.",
+                self.rate_limited.load(Ordering::SeqCst).to_string(),
+            ),
+            (
+                "shadelab_scenes_stored",
+                "gauge",
+                "Scenes in the store.",
+                snapshot.scenes.to_string(),
+            ),
+            (
+                "shadelab_assets_stored",
+                "gauge",
+                "Assets in the store.",
+                snapshot.assets.to_string(),
+            ),
+            (
+                "shadelab_render_cache_bytes",
+                "gauge",
+                "Bytes of PNG in the render cache.",
+                snapshot.cache_bytes.to_string(),
+            ),
         ];
         for (name, kind, help, value) in gauges {
             family(&mut out, name, kind, help);
             let _ = writeln!(out, "{name} {value}");
         }
-        family(&mut out, "shadelab_render_cache_lookups_total", "counter", "Render cache lookups, by result.");
-        let _ = writeln!(out, "shadelab_render_cache_lookups_total{{result=\"hit\"}} {}", self.cache_hits.load(Ordering::SeqCst));
-        let _ = writeln!(out, "shadelab_render_cache_lookups_total{{result=\"miss\"}} {}", self.cache_misses.load(Ordering::SeqCst));
+        family(
+            &mut out,
+            "shadelab_render_cache_lookups_total",
+            "counter",
+            "Render cache lookups, by result.",
+        );
+        let _ = writeln!(
+            out,
+            "shadelab_render_cache_lookups_total{{result=\"hit\"}} {}",
+            self.cache_hits.load(Ordering::SeqCst)
+        );
+        let _ = writeln!(
+            out,
+            "shadelab_render_cache_lookups_total{{result=\"miss\"}} {}",
+            self.cache_misses.load(Ordering::SeqCst)
+        );
         out
     }
 }
@@ -188,9 +290,20 @@ mod tests {
             assets: 0,
             cache_bytes: 0,
         });
-        assert!(text.contains("shadelab_render_duration_seconds_bucket{kind=\"render\",le=\"0.005\"} 1"), "{text}");
-        assert!(text.contains("shadelab_render_duration_seconds_bucket{kind=\"render\",le=\"0.25\"} 2"), "{text}");
-        assert!(text.contains("shadelab_render_duration_seconds_count{kind=\"render\"} 2"), "{text}");
+        assert!(
+            text.contains(
+                "shadelab_render_duration_seconds_bucket{kind=\"render\",le=\"0.005\"} 1"
+            ),
+            "{text}"
+        );
+        assert!(
+            text.contains("shadelab_render_duration_seconds_bucket{kind=\"render\",le=\"0.25\"} 2"),
+            "{text}"
+        );
+        assert!(
+            text.contains("shadelab_render_duration_seconds_count{kind=\"render\"} 2"),
+            "{text}"
+        );
         assert!(text.contains("shadelab_render_queue_capacity 4"), "{text}");
     }
 }

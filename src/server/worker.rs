@@ -137,7 +137,9 @@ fn handle(renderer: &mut NativeRenderer, request: Request, mut blobs: Vec<Vec<u8
                 let start = Instant::now();
                 match crate::reference::render(&scene) {
                     Ok(image) => image_reply(&image, ms_since(start)),
-                    Err(e) => bad_input("the reference cannot render this scene", "$", e.to_string()),
+                    Err(e) => {
+                        bad_input("the reference cannot render this scene", "$", e.to_string())
+                    }
                 }
             }
             Err(e) => e,
@@ -187,13 +189,20 @@ fn render(renderer: &mut NativeRenderer, scene: &Scene) -> Result<(RgbaImage, f6
     let start = Instant::now();
     match renderer.render_with(scene, Default::default()) {
         Ok((image, _)) => Ok((image, ms_since(start))),
-        Err(GpuError::Mesh(e)) => Err(bad_input("the scene's meshes cannot be built", "objects", e.to_string())),
+        Err(GpuError::Mesh(e)) => Err(bad_input(
+            "the scene's meshes cannot be built",
+            "objects",
+            e.to_string(),
+        )),
         Err(GpuError::Wgpu(e)) if scene.shader.is_some() => Err(bad_input(
             "the custom shader failed on the GPU",
             "shader.wgsl",
             e,
         )),
-        Err(e) => Err(Message::new(&failed(false, "the GPU render failed", &e, false), vec![])),
+        Err(e) => Err(Message::new(
+            &failed(false, "the GPU render failed", &e, false),
+            vec![],
+        )),
     }
 }
 
@@ -202,7 +211,8 @@ pub fn encode_png(image: &RgbaImage) -> Vec<u8> {
     use image::codecs::png::{CompressionType, FilterType, PngEncoder};
     use image::ImageEncoder as _;
     let mut out = Vec::new();
-    let encoder = PngEncoder::new_with_quality(&mut out, CompressionType::Fast, FilterType::Adaptive);
+    let encoder =
+        PngEncoder::new_with_quality(&mut out, CompressionType::Fast, FilterType::Adaptive);
     // Encoding an in-memory RGBA8 image into a Vec cannot fail but for a size mismatch, which
     // `RgbaImage` rules out.
     if let Err(e) = encoder.write_image(
@@ -222,13 +232,16 @@ fn image_reply(image: &RgbaImage, render_ms: f64) -> Message {
 
 /// Decodes an untrusted PNG with every side at most `max_side` and a bounded allocation.
 pub fn decode_png(bytes: &[u8], max_width: u32, max_height: u32) -> Result<RgbaImage, String> {
-    let mut reader = image::ImageReader::with_format(std::io::Cursor::new(bytes), image::ImageFormat::Png);
+    let mut reader =
+        image::ImageReader::with_format(std::io::Cursor::new(bytes), image::ImageFormat::Png);
     let mut limits = image::Limits::default();
     limits.max_image_width = Some(max_width);
     limits.max_image_height = Some(max_height);
     limits.max_alloc = Some(DECODE_ALLOC_BYTES);
     reader.limits(limits);
-    let image = reader.decode().map_err(|e| format!("not a usable PNG: {e}"))?;
+    let image = reader
+        .decode()
+        .map_err(|e| format!("not a usable PNG: {e}"))?;
     Ok(image.to_rgba8())
 }
 
@@ -339,7 +352,8 @@ mod tests {
     fn gltf_with_external_uris_is_refused() {
         let ok = br#"{"asset":{"version":"2.0"},"buffers":[{"uri":"data:application/octet-stream;base64,AAAA","byteLength":3}]}"#;
         assert!(check_asset(AssetKind::GltfJson, ok).is_ok());
-        let bad = br#"{"asset":{"version":"2.0"},"buffers":[{"uri":"../../etc/passwd","byteLength":3}]}"#;
+        let bad =
+            br#"{"asset":{"version":"2.0"},"buffers":[{"uri":"../../etc/passwd","byteLength":3}]}"#;
         let err = check_asset(AssetKind::GltfJson, bad).unwrap_err();
         assert!(err.contains("buffers[0].uri"), "{err}");
         let url = br#"{"asset":{"version":"2.0"},"images":[{"uri":"http://example.com/a.png"}]}"#;
@@ -366,7 +380,10 @@ mod tests {
         let png = encode_png(&image);
         assert_eq!(decode_png(&png, 4, 3).unwrap(), image);
         assert!(decode_png(&png, 3, 3).is_err(), "wider than allowed");
-        assert!(decode_png(&png[..png.len() / 2], 4, 3).is_err(), "truncated");
+        assert!(
+            decode_png(&png[..png.len() / 2], 4, 3).is_err(),
+            "truncated"
+        );
         assert!(decode_png(b"GIF89a", 4, 3).is_err());
     }
 }

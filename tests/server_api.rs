@@ -218,6 +218,40 @@ fn every_route_answers_its_happy_path() {
     assert_eq!(r.status(), 201);
     let r = post_json(&server, "/api/render", &textured.to_string());
     assert_eq!(r.status(), 200, "{}", server.log_tail());
+    let with_map = decode_png(&r.bytes().unwrap());
+    let mut plain = textured.clone();
+    plain["materials"]["wall"] = json!({});
+    let r = post_json(&server, "/api/render", &plain.to_string());
+    assert_ne!(
+        decode_png(&r.bytes().unwrap()),
+        with_map,
+        "the worker received the asset's bytes and drew with them"
+    );
+
+    // A glTF asset (one triangle, its buffer a data: URI) imports and is stored.
+    let positions: Vec<u8> = [0f32, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0]
+        .iter()
+        .flat_map(|f| f.to_le_bytes())
+        .collect();
+    let gltf = json!({
+        "asset": {"version": "2.0"},
+        "buffers": [{"byteLength": 36, "uri": format!("data:application/octet-stream;base64,{}", B64.encode(&positions))}],
+        "bufferViews": [{"buffer": 0, "byteLength": 36}],
+        "accessors": [{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3",
+                       "min": [0, 0, 0], "max": [1, 1, 0]}],
+        "meshes": [{"primitives": [{"attributes": {"POSITION": 0}}]}],
+        "nodes": [{"mesh": 0}],
+        "scenes": [{"nodes": [0]}]
+    });
+    let r = http
+        .post(server.url("/api/assets"))
+        .header("content-type", "model/gltf+json")
+        .body(gltf.to_string())
+        .send()
+        .unwrap();
+    assert_eq!(r.status(), 201, "{}", server.log_tail());
+    let model: Value = r.json().unwrap();
+    assert!(model["summary"].as_str().unwrap().contains("1 triangles"), "{model}");
 
     // Metrics: Prometheus text with what just happened.
     let text = http

@@ -11,8 +11,11 @@
 use super::protocol::{self, AssetKind, Detail, Message, Reply, Request};
 use crate::gpu::native::{describe, NativeRenderer};
 use crate::gpu::GpuError;
-use crate::scene::{parse_scene, Scene, MAX_TEXTURE_SIDE};
+use crate::mesh::gltf::GltfLimits;
+use crate::scene::{parse_scene, Scene};
+use crate::texture::{AssetLookup, TextureLimits};
 use image::RgbaImage;
+use std::collections::HashMap;
 use std::io::{BufReader, BufWriter};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
@@ -20,8 +23,6 @@ use std::time::{Duration, Instant};
 
 /// The largest request a worker reads (header and blobs together).
 pub const MAX_REQUEST_BYTES: u64 = 1 << 30;
-/// The memory a single image decode may allocate (an 8192² RGBA16 PNG is 512 MiB).
-const DECODE_ALLOC_BYTES: u64 = 512 << 20;
 
 #[derive(Clone, Debug, clap::Args)]
 pub struct WorkerArgs {
@@ -123,15 +124,41 @@ fn bad_input(error: &str, path: &str, message: impl Into<String>) -> Message {
     Message::new(&reply, vec![])
 }
 
+/// The bytes of the uploaded assets a request carries, by id (without `asset:`).
+struct RequestAssets(HashMap<String, Arc<[u8]>>);
+
+impl RequestAssets {
+    fn new(names: Vec<String>, blobs: Vec<Vec<u8>>) -> Self {
+        let map = names
+            .into_iter()
+            .zip(blobs)
+            .map(|(name, bytes)| {
+                let id = name.strip_prefix("asset:").unwrap_or(&name).to_string();
+                (id, Arc::from(bytes))
+            })
+            .collect();
+        Self(map)
+    }
+}
+
+impl AssetLookup for RequestAssets {
+    fn asset(&self, id: &str) -> Option<Arc<[u8]>> {
+        self.0.get(id).cloned()
+    }
+}
+
 fn handle(renderer: &mut NativeRenderer, request: Request, mut blobs: Vec<Vec<u8>>) -> Message {
     match request {
-        Request::Render { scene, .. } => match parse(&scene) {
-            Ok(scene) => match render(renderer, &scene) {
-                Ok((image, ms)) => image_reply(&image, ms),
+        Request::Render { scene, assets } => {
+            let assets = RequestAssets::new(assets, blobs);
+            match parse(&scene) {
+                Ok(scene) => match render(renderer, &scene, &assets) {
+                    Ok((image, ms)) => image_reply(&image, ms),
+                    Err(e) => e,
+                },
                 Err(e) => e,
-            },
-            Err(e) => e,
-        },
+            }
+        }
         Request::Reference { scene, .. } => match parse(&scene) {
             Ok(scene) => {
                 let start = Instant::now();
@@ -144,12 +171,13 @@ fn handle(renderer: &mut NativeRenderer, request: Request, mut blobs: Vec<Vec<u8
             }
             Err(e) => e,
         },
-        Request::Compare { scene, .. } => {
+        Request::Compare { scene, assets } => {
             let Some(png) = blobs.pop() else {
                 return bad_input("no image to compare", "png", "the request carried no PNG");
             };
+            let assets = RequestAssets::new(assets, blobs);
             match parse(&scene) {
-                Ok(scene) => compare(renderer, &scene, &png),
+                Ok(scene) => compare(renderer, &scene, &assets, &png),
                 Err(e) => e,
             }
         }
@@ -170,26 +198,32 @@ fn ms_since(start: Instant) -> f64 {
 /// The server sends canonical JSON of a scene it validated; a failure here is a server bug,
 /// reported as bad input rather than trusted blindly.
 fn parse(scene: &str) -> Result<Scene, Message> {
-    parse_scene(scene).map_err(|errors| {
-        let reply = Reply::Failed {
-            bad_input: true,
-            error: "invalid scene".into(),
-            details: errors
-                .0
-                .into_iter()
-                .map(|e| Detail::new(e.path, e.message))
-                .collect(),
-            fatal: false,
-        };
-        Message::new(&reply, vec![])
-    })
+    parse_scene(scene).map_err(|errors| scene_errors("invalid scene", errors.0))
 }
 
-fn render(renderer: &mut NativeRenderer, scene: &Scene) -> Result<(RgbaImage, f64), Message> {
+fn scene_errors(error: &str, errors: Vec<crate::scene::SceneError>) -> Message {
+    let reply = Reply::Failed {
+        bad_input: true,
+        error: error.into(),
+        details: errors
+            .into_iter()
+            .map(|e| Detail::new(e.path, e.message))
+            .collect(),
+        fatal: false,
+    };
+    Message::new(&reply, vec![])
+}
+
+fn render(
+    renderer: &mut NativeRenderer,
+    scene: &Scene,
+    assets: &RequestAssets,
+) -> Result<(RgbaImage, f64), Message> {
     let start = Instant::now();
-    match renderer.render_with(scene, Default::default()) {
+    match renderer.render_with_assets(scene, Default::default(), assets) {
         Ok((image, _)) => Ok((image, ms_since(start))),
-        Err(GpuError::Mesh(e)) => Err(bad_input(
+        Err(GpuError::Texture(errors)) => Err(scene_errors("a texture cannot be used", errors)),
+        Err(e @ GpuError::Mesh(_)) => Err(bad_input(
             "the scene's meshes cannot be built",
             "objects",
             e.to_string(),
@@ -230,117 +264,81 @@ fn image_reply(image: &RgbaImage, render_ms: f64) -> Message {
     Message::new(&Reply::Image { render_ms }, vec![encode_png(image)])
 }
 
-/// Decodes an untrusted PNG with every side at most `max_side` and a bounded allocation.
-pub fn decode_png(bytes: &[u8], max_width: u32, max_height: u32) -> Result<RgbaImage, String> {
-    let mut reader =
-        image::ImageReader::with_format(std::io::Cursor::new(bytes), image::ImageFormat::Png);
-    let mut limits = image::Limits::default();
-    limits.max_image_width = Some(max_width);
-    limits.max_image_height = Some(max_height);
-    limits.max_alloc = Some(DECODE_ALLOC_BYTES);
-    reader.limits(limits);
-    let image = reader
-        .decode()
-        .map_err(|e| format!("not a usable PNG: {e}"))?;
-    Ok(image.to_rgba8())
+/// Decodes an untrusted PNG of exactly `width`×`height` with the textures' decoder: the header
+/// is checked before anything is allocated.
+pub fn decode_frame(bytes: &[u8], width: u32, height: u32) -> Result<RgbaImage, String> {
+    let limits = TextureLimits {
+        max_side: width.max(height),
+        max_pixels: width as u64 * height as u64,
+        max_bytes: usize::MAX,
+    };
+    let level = crate::texture::decode_png(bytes, &limits).map_err(|e| e.to_string())?;
+    if (level.width, level.height) != (width, height) {
+        return Err(format!(
+            "the PNG is {}×{}; the scene renders at {width}×{height}",
+            level.width, level.height
+        ));
+    }
+    let raw = level.texels.into_iter().flatten().collect();
+    RgbaImage::from_raw(width, height, raw).ok_or_else(|| "the decoded PNG is short".into())
 }
 
-fn compare(renderer: &mut NativeRenderer, scene: &Scene, png: &[u8]) -> Message {
+fn compare(
+    renderer: &mut NativeRenderer,
+    scene: &Scene,
+    assets: &RequestAssets,
+    png: &[u8],
+) -> Message {
     let (w, h) = (scene.image.width, scene.image.height);
-    let test = match decode_png(png, w, h) {
+    let test = match decode_frame(png, w, h) {
         Ok(t) => t,
         Err(e) => return bad_input("the image to compare is not usable", "png", e),
     };
-    let (server, render_ms) = match render(renderer, scene) {
+    let (server, render_ms) = match render(renderer, scene, assets) {
         Ok(r) => r,
         Err(e) => return e,
     };
-    let metrics = match crate::metrics::compare(&server, &test) {
-        Ok(m) => m,
-        Err(e) => return bad_input("the images cannot be compared", "png", e.to_string()),
-    };
-    let heatmap = match crate::metrics::diff_heatmap(&server, &test) {
-        Ok(h) => h,
-        Err(e) => return bad_input("the images cannot be compared", "png", e.to_string()),
-    };
-    Message::new(
-        &Reply::Compared { render_ms, metrics },
-        vec![encode_png(&server), encode_png(&heatmap)],
-    )
+    let compared = crate::metrics::compare(&server, &test)
+        .and_then(|m| Ok((m, crate::metrics::diff_heatmap(&server, &test)?)));
+    match compared {
+        Ok((metrics, heatmap)) => Message::new(
+            &Reply::Compared { render_ms, metrics },
+            vec![encode_png(&server), encode_png(&heatmap)],
+        ),
+        Err(e) => bad_input("the images cannot be compared", "png", e.to_string()),
+    }
 }
 
-/// Fully checks an upload: a PNG decodes within the texture limits; glTF is well-formed and
-/// names no external URI (the importer would refuse it; the store should not keep it).
+/// Fully checks an upload with the decoders rendering will use: a PNG decodes within the
+/// texture limits; a glTF imports (which refuses external URIs: nothing is read or fetched).
 pub fn check_asset(kind: AssetKind, bytes: &[u8]) -> Result<String, String> {
     match kind {
         AssetKind::Png => {
-            let image = decode_png(bytes, MAX_TEXTURE_SIDE, MAX_TEXTURE_SIDE)?;
-            Ok(format!("PNG {}×{}", image.width(), image.height()))
+            let level = crate::texture::decode_png(bytes, &TextureLimits::default())
+                .map_err(|e| e.to_string())?;
+            Ok(format!("PNG {}×{}", level.width, level.height))
         }
-        AssetKind::GltfJson => {
-            check_gltf_json(bytes)?;
-            Ok(format!("glTF JSON, {} bytes", bytes.len()))
-        }
-        AssetKind::GltfBinary => {
-            let json = glb_json_chunk(bytes)?;
-            check_gltf_json(json)?;
-            Ok(format!("binary glTF, {} bytes", bytes.len()))
-        }
-    }
-}
-
-fn check_gltf_json(bytes: &[u8]) -> Result<(), String> {
-    let value: serde_json::Value =
-        serde_json::from_slice(bytes).map_err(|e| format!("not glTF JSON: {e}"))?;
-    let Some(root) = value.as_object() else {
-        return Err("glTF JSON must be an object".into());
-    };
-    if !root.get("asset").is_some_and(|a| a.is_object()) {
-        return Err("glTF JSON has no `asset` object".into());
-    }
-    for list in ["buffers", "images"] {
-        let Some(items) = root.get(list).and_then(|v| v.as_array()) else {
-            continue;
-        };
-        for (i, item) in items.iter().enumerate() {
-            if let Some(uri) = item.get("uri").and_then(|u| u.as_str()) {
-                if !uri.starts_with("data:") {
-                    return Err(format!(
-                        "{list}[{i}].uri names an external file or URL; only data: URIs and \
-                         the GLB binary chunk are allowed (nothing is ever fetched or read)"
-                    ));
-                }
-            }
-        }
-    }
-    Ok(())
-}
-
-/// The JSON chunk of a GLB container, after checking its header.
-fn glb_json_chunk(bytes: &[u8]) -> Result<&[u8], String> {
-    let u32_at = |at: usize| {
-        bytes
-            .get(at..at + 4)
-            .map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]))
-    };
-    if bytes.get(..4) != Some(b"glTF".as_slice()) {
-        return Err("not a binary glTF (no `glTF` magic)".into());
-    }
-    match (u32_at(4), u32_at(8), u32_at(12), u32_at(16)) {
-        (Some(2), Some(length), Some(chunk_len), Some(0x4E4F_534A)) => {
-            if length as usize != bytes.len() {
+        AssetKind::GltfJson | AssetKind::GltfBinary => {
+            let binary = bytes.starts_with(b"glTF");
+            if binary != (kind == AssetKind::GltfBinary) {
                 return Err(format!(
-                    "the GLB header says {length} bytes, the upload has {}",
-                    bytes.len()
+                    "the bytes are {}, but the Content-Type says {}",
+                    if binary {
+                        "binary glTF"
+                    } else {
+                        "not binary glTF"
+                    },
+                    kind.mime()
                 ));
             }
-            bytes
-                .get(20..20usize.saturating_add(chunk_len as usize))
-                .ok_or_else(|| "the GLB JSON chunk runs past the end".to_string())
+            let model = crate::mesh::gltf::import(bytes, &GltfLimits::default())
+                .map_err(|e| e.to_string())?;
+            Ok(format!(
+                "glTF: {} primitives, {} triangles",
+                model.primitives.len(),
+                model.triangle_count()
+            ))
         }
-        (Some(v), ..) if v != 2 => Err(format!("expected binary glTF version 2, got {v}")),
-        (Some(_), Some(_), Some(_), Some(_)) => Err("the GLB's first chunk is not JSON".into()),
-        _ => Err("the binary glTF is truncated".into()),
     }
 }
 
@@ -350,40 +348,31 @@ mod tests {
 
     #[test]
     fn gltf_with_external_uris_is_refused() {
-        let ok = br#"{"asset":{"version":"2.0"},"buffers":[{"uri":"data:application/octet-stream;base64,AAAA","byteLength":3}]}"#;
-        assert!(check_asset(AssetKind::GltfJson, ok).is_ok());
         let bad =
             br#"{"asset":{"version":"2.0"},"buffers":[{"uri":"../../etc/passwd","byteLength":3}]}"#;
         let err = check_asset(AssetKind::GltfJson, bad).unwrap_err();
-        assert!(err.contains("buffers[0].uri"), "{err}");
+        assert!(err.contains("external URIs are refused"), "{err}");
         let url = br#"{"asset":{"version":"2.0"},"images":[{"uri":"http://example.com/a.png"}]}"#;
         assert!(check_asset(AssetKind::GltfJson, url).is_err());
+        assert!(
+            check_asset(AssetKind::GltfBinary, b"{}").is_err(),
+            "mislabelled"
+        );
     }
 
     #[test]
-    fn glb_headers_are_checked() {
-        let json = br#"{"asset":{"version":"2.0"}}  "#;
-        let mut glb = b"glTF".to_vec();
-        glb.extend_from_slice(&2u32.to_le_bytes());
-        glb.extend_from_slice(&((20 + json.len()) as u32).to_le_bytes());
-        glb.extend_from_slice(&(json.len() as u32).to_le_bytes());
-        glb.extend_from_slice(&0x4E4F_534Au32.to_le_bytes());
-        glb.extend_from_slice(json);
-        assert!(check_asset(AssetKind::GltfBinary, &glb).is_ok());
-        assert!(check_asset(AssetKind::GltfBinary, &glb[..glb.len() - 1]).is_err());
-        assert!(check_asset(AssetKind::GltfBinary, b"glTF").is_err());
-    }
-
-    #[test]
-    fn png_decoding_is_bounded() {
+    fn frames_decode_at_exactly_the_scene_size() {
         let image = RgbaImage::from_pixel(4, 3, image::Rgba([1, 2, 3, 255]));
         let png = encode_png(&image);
-        assert_eq!(decode_png(&png, 4, 3).unwrap(), image);
-        assert!(decode_png(&png, 3, 3).is_err(), "wider than allowed");
+        assert_eq!(decode_frame(&png, 4, 3).unwrap(), image);
+        assert!(decode_frame(&png, 3, 3).is_err(), "wider than the scene");
+        assert!(decode_frame(&png, 8, 8).is_err(), "smaller than the scene");
         assert!(
-            decode_png(&png[..png.len() / 2], 4, 3).is_err(),
+            decode_frame(&png[..png.len() / 2], 4, 3).is_err(),
             "truncated"
         );
-        assert!(decode_png(b"GIF89a", 4, 3).is_err());
+        assert!(decode_frame(b"GIF89a", 4, 3).is_err());
+        assert!(check_asset(AssetKind::Png, &png).is_ok());
+        assert!(check_asset(AssetKind::Png, b"GIF89a").is_err());
     }
 }

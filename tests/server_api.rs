@@ -10,6 +10,10 @@ use server_support::*;
 
 const B64: base64::engine::GeneralPurpose = base64::engine::general_purpose::STANDARD;
 
+fn scene_json_value(text: &str) -> Value {
+    serde_json::from_str(text).expect("scene JSON")
+}
+
 fn png_of(image: &image::RgbaImage) -> Vec<u8> {
     let mut out = std::io::Cursor::new(Vec::new());
     image
@@ -228,6 +232,28 @@ fn every_route_answers_its_happy_path() {
         "the worker received the asset's bytes and drew with them"
     );
 
+    // The minimal custom shader of docs/custom-shaders.md renders: normals as colours.
+    let doc = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/docs/custom-shaders.md"
+    ))
+    .unwrap();
+    let wgsl = doc
+        .split("```")
+        .filter_map(|block| block.strip_prefix("wgsl\n"))
+        .find(|block| block.contains("@fragment"))
+        .expect("the documented minimal shader");
+    let mut custom = scene_json_value(&scene);
+    custom["shader"] = json!({"wgsl": wgsl});
+    let r = post_json(&server, "/api/render", &custom.to_string());
+    assert_eq!(r.status(), 200, "{}", r.text().unwrap_or_default());
+    let normals = decode_png(&r.bytes().unwrap());
+    let facing = normals.get_pixel(32, 24).0;
+    assert!(
+        facing[2] > 220 && facing[0] < 160,
+        "the sphere's centre faces +z: {facing:?}"
+    );
+
     // A glTF asset (one triangle, its buffer a data: URI) imports and is stored.
     let positions: Vec<u8> = [0f32, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0]
         .iter()
@@ -251,7 +277,10 @@ fn every_route_answers_its_happy_path() {
         .unwrap();
     assert_eq!(r.status(), 201, "{}", server.log_tail());
     let model: Value = r.json().unwrap();
-    assert!(model["summary"].as_str().unwrap().contains("1 triangles"), "{model}");
+    assert!(
+        model["summary"].as_str().unwrap().contains("1 triangles"),
+        "{model}"
+    );
 
     // Metrics: Prometheus text with what just happened.
     let text = http
@@ -501,6 +530,28 @@ fn bad_input_is_refused_with_its_status_and_a_json_body() {
         .as_str()
         .unwrap()
         .contains("fs_main"));
+
+    // A shader that naga accepts but that breaks the pipeline's interface (a binding the
+    // layout lacks) is refused by wgpu inside the worker: still the user's error, a 422.
+    let extra = source
+        .replacen(
+            "@group(1) @binding(0) var<uniform> object: Object;",
+            "@group(1) @binding(0) var<uniform> object: Object;\n@group(3) @binding(0) var<uniform> extra: vec4<f32>;",
+            1,
+        )
+        .replacen("    return encode(color);\n}", "    return encode(color + extra.rgb);\n}", 1);
+    assert_ne!(extra, source, "the shader's text changed: update this test");
+    s["shader"] = json!({"wgsl": extra});
+    let (status, body) = error_body(post_json(&server, "/api/render", &s.to_string()));
+    assert_eq!(status, 422, "{body}");
+    assert!(
+        detail(&body, "shader.wgsl")["message"]
+            .as_str()
+            .unwrap()
+            .contains("group: 3"),
+        "{body}"
+    );
+    server.assert_healthy();
 
     // Nothing above was a server error, and the server is still fine.
     let text = http

@@ -19,7 +19,7 @@ fn inputs(dirs: &[&str]) -> Vec<PathBuf> {
             let path = entry.path();
             if path.is_dir() {
                 stack.push(path);
-            } else if !path.file_name().is_some_and(|n| n == ".gitkeep") {
+            } else if path.file_name().is_none_or(|n| n != ".gitkeep") {
                 files.push(path);
             }
         }

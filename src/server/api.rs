@@ -149,13 +149,7 @@ impl AppState {
             for (src, path) in wanted {
                 let id = src.strip_prefix("asset:").unwrap_or(&src);
                 if !store.has_asset(id)? {
-                    return Err(ApiError::invalid(
-                        "unknown asset",
-                        vec![Detail::new(
-                            path,
-                            format!("no uploaded asset `{src}`; upload it with POST /api/assets"),
-                        )],
-                    ));
+                    return Err(unknown_asset(&src, path));
                 }
             }
             Ok(())
@@ -237,6 +231,16 @@ impl AppState {
     }
 }
 
+fn unknown_asset(src: &str, path: String) -> ApiError {
+    ApiError::invalid(
+        "unknown asset",
+        vec![Detail::new(
+            path,
+            format!("no uploaded asset `{src}`; upload it with POST /api/assets"),
+        )],
+    )
+}
+
 /// A worker's refusal or failure as the API's error.
 fn failure(reply: Reply) -> ApiError {
     match reply {
@@ -287,12 +291,7 @@ async fn scene_for_render(
     input::require_json(headers)?;
     let bytes = input::body(body, state.limits.max_body_bytes)?;
     let limits = state.limits.clone();
-    blocking(move || {
-        let text = input::json_text(&bytes)?;
-        let scene = input::parse_text(text)?;
-        input::validate(scene, Some(&limits), "")
-    })
-    .await?
+    blocking(move || input::scene_request(&bytes, Some(&limits))).await?
 }
 
 // ---- Routes --------------------------------------------------------------------------------
@@ -340,104 +339,7 @@ pub async fn compare(
     input::require_json(&headers)?;
     let bytes = input::body(body, state.limits.max_body_bytes)?;
     let limits = state.limits.clone();
-    let (v, png) = blocking(move || {
-        let text = input::json_text(&bytes)?;
-        let value: serde_json::Value = serde_json::from_str(text).map_err(|e| {
-            ApiError::at(
-                StatusCode::BAD_REQUEST,
-                "malformed JSON",
-                "$",
-                e.to_string(),
-            )
-        })?;
-        let Some(object) = value.as_object() else {
-            return Err(ApiError::invalid(
-                "invalid compare request",
-                vec![Detail::new(
-                    "$",
-                    "expected an object {\"scene\": {...}, \"png\": \"<base64 PNG>\"}",
-                )],
-            ));
-        };
-        let mut details: Vec<Detail> = object
-            .keys()
-            .filter(|k| !matches!(k.as_str(), "scene" | "png"))
-            .map(|k| {
-                Detail::new(
-                    input::prefixed("", k),
-                    "unknown field; expected `scene` and `png`",
-                )
-            })
-            .collect();
-        let png = match object.get("png") {
-            Some(serde_json::Value::String(s)) => {
-                let payload = s.strip_prefix("data:image/png;base64,").unwrap_or(s);
-                let engine = base64::engine::GeneralPurpose::new(
-                    &base64::alphabet::STANDARD,
-                    base64::engine::GeneralPurposeConfig::new()
-                        .with_decode_padding_mode(base64::engine::DecodePaddingMode::Indifferent),
-                );
-                match engine.decode(payload.trim()) {
-                    Ok(bytes) => Some(bytes),
-                    Err(e) => {
-                        details.push(Detail::new("png", format!("not valid base64: {e}")));
-                        None
-                    }
-                }
-            }
-            Some(_) => {
-                details.push(Detail::new("png", "expected a string: the PNG in base64"));
-                None
-            }
-            None => {
-                details.push(Detail::new("png", "missing: the PNG to compare, in base64"));
-                None
-            }
-        };
-        let scene = match object.get("scene") {
-            Some(scene) => match input::parse_value(scene, "scene") {
-                Ok(s) => Some(s),
-                Err(e) => {
-                    details.extend(e.details);
-                    None
-                }
-            },
-            None => {
-                details.push(Detail::new("scene", "missing: the scene the image shows"));
-                None
-            }
-        };
-        let (Some(scene), Some(png), true) = (scene, png, details.is_empty()) else {
-            return Err(ApiError::invalid("invalid compare request", details));
-        };
-        let (w, h) = (scene.image.width, scene.image.height);
-        match input::png_size(&png) {
-            None => {
-                return Err(ApiError::invalid(
-                    "invalid compare request",
-                    vec![Detail::new(
-                        "png",
-                        "not a PNG (no PNG signature and header)",
-                    )],
-                ))
-            }
-            Some(size) if size != (w, h) => {
-                return Err(ApiError::invalid(
-                    "invalid compare request",
-                    vec![Detail::new(
-                        "png",
-                        format!(
-                            "the PNG is {}×{}; the scene renders at {w}×{h}",
-                            size.0, size.1
-                        ),
-                    )],
-                ))
-            }
-            Some(_) => {}
-        }
-        Ok((input::validate(scene, Some(&limits), "scene")?, png))
-    })
-    .await??;
+    let (v, png) = blocking(move || input::compare_request(&bytes, &limits)).await??;
     let (assets, mut blobs) = state.load_assets(&v).await?;
     blobs.push(png);
     let outcome = state
@@ -479,12 +381,7 @@ pub async fn post_scene(
     input::require_json(&headers)?;
     let bytes = input::body(body, state.limits.max_body_bytes)?;
     let checked = bytes.clone();
-    let v = blocking(move || {
-        let text = input::json_text(&checked)?;
-        let scene = input::parse_text(text)?;
-        input::validate(scene, None, "")
-    })
-    .await??;
+    let v = blocking(move || input::scene_request(&checked, None)).await??;
     state.require_assets(&v).await?;
     let warnings = crate::scene::warnings(&v.scene);
     let store = state.store.clone();
@@ -556,12 +453,7 @@ async fn stored_image(
         return Ok(not_modified_response(&etag));
     }
     let limits = state.limits.clone();
-    let v = blocking(move || {
-        let text = String::from_utf8_lossy(&body);
-        let scene = input::parse_text(&text)?;
-        input::validate(scene, Some(&limits), "")
-    })
-    .await??;
+    let v = blocking(move || input::scene_request(&body, Some(&limits))).await??;
     let rendered = state.image(kind, &v, !bypass_cache(&headers)).await?;
     Ok(png_response(rendered, &id, &etag, true))
 }

@@ -89,23 +89,35 @@ fn truncate(s: &str, max_chars: usize) -> String {
 
 /// The body as JSON text: UTF-8 and well-formed, else 400 with serde's line and column.
 pub fn json_text(bytes: &[u8]) -> Result<&str, ApiError> {
-    let text = std::str::from_utf8(bytes).map_err(|e| {
+    let text = utf8(bytes)?;
+    serde_json::from_str::<serde::de::IgnoredAny>(text).map_err(malformed)?;
+    Ok(text)
+}
+
+/// The body as a JSON value: UTF-8 and well-formed, else 400.
+pub fn json_value(bytes: &[u8]) -> Result<serde_json::Value, ApiError> {
+    let text = utf8(bytes)?;
+    serde_json::from_str(text).map_err(malformed)
+}
+
+fn utf8(bytes: &[u8]) -> Result<&str, ApiError> {
+    std::str::from_utf8(bytes).map_err(|e| {
         ApiError::at(
             StatusCode::BAD_REQUEST,
             "malformed JSON",
             "$",
             format!("the body is not UTF-8: {e}"),
         )
-    })?;
-    serde_json::from_str::<serde::de::IgnoredAny>(text).map_err(|e| {
-        ApiError::at(
-            StatusCode::BAD_REQUEST,
-            "malformed JSON",
-            "$",
-            format!("malformed JSON: {e}"),
-        )
-    })?;
-    Ok(text)
+    })
+}
+
+fn malformed(e: serde_json::Error) -> ApiError {
+    ApiError::at(
+        StatusCode::BAD_REQUEST,
+        "malformed JSON",
+        "$",
+        format!("malformed JSON: {e}"),
+    )
 }
 
 fn scene_errors(errors: SceneErrors, prefix: &str) -> ApiError {
@@ -234,6 +246,12 @@ pub fn asset_sources(scene: &Scene) -> Vec<(String, String)> {
     found
 }
 
+/// A scene request's body (UTF-8 JSON of a scene) validated, within `limits` when rendering.
+pub fn scene_request(bytes: &[u8], limits: Option<&Limits>) -> Result<Validated, ApiError> {
+    let scene = parse_text(json_text(bytes)?)?;
+    validate(scene, limits, "")
+}
+
 /// Everything but the asset lookup (which needs the store), for a scene at `prefix`.
 pub fn validate(
     scene: Scene,
@@ -256,6 +274,72 @@ pub fn validate(
         canonical,
         assets,
     })
+}
+
+/// `POST /api/compare`'s body, `{"scene": {...}, "png": "<base64 PNG>"}` (the PNG may also be
+/// a whole `data:image/png;base64,` URL): the validated scene and the PNG's bytes, which must
+/// have the scene's image size. Every problem is listed at once, the scene's under `scene.`.
+pub fn compare_request(bytes: &[u8], limits: &Limits) -> Result<(Validated, Vec<u8>), ApiError> {
+    use base64::Engine as _;
+    const PNG_BASE64: base64::engine::GeneralPurpose = base64::engine::GeneralPurpose::new(
+        &base64::alphabet::STANDARD,
+        base64::engine::GeneralPurposeConfig::new()
+            .with_decode_padding_mode(base64::engine::DecodePaddingMode::Indifferent),
+    );
+    let invalid = |details| ApiError::invalid("invalid compare request", details);
+    let value = json_value(bytes)?;
+    let Some(object) = value.as_object() else {
+        return Err(invalid(vec![Detail::new(
+            "$",
+            "expected an object {\"scene\": {...}, \"png\": \"<base64 PNG>\"}",
+        )]));
+    };
+    let mut details: Vec<Detail> = object
+        .keys()
+        .filter(|k| !matches!(k.as_str(), "scene" | "png"))
+        .map(|k| Detail::new(prefixed("", k), "unknown field; expected `scene` and `png`"))
+        .collect();
+    let png = match object.get("png") {
+        Some(serde_json::Value::String(s)) => {
+            let payload = s.strip_prefix("data:image/png;base64,").unwrap_or(s);
+            PNG_BASE64
+                .decode(payload.trim())
+                .map_err(|e| details.push(Detail::new("png", format!("not valid base64: {e}"))))
+                .ok()
+        }
+        Some(_) => {
+            details.push(Detail::new("png", "expected a string: the PNG in base64"));
+            None
+        }
+        None => {
+            details.push(Detail::new("png", "missing: the PNG to compare, in base64"));
+            None
+        }
+    };
+    let scene = match object.get("scene") {
+        Some(scene) => parse_value(scene, "scene")
+            .map_err(|e| details.extend(e.details))
+            .ok(),
+        None => {
+            details.push(Detail::new("scene", "missing: the scene the image shows"));
+            None
+        }
+    };
+    let (Some(scene), Some(png), true) = (scene, png, details.is_empty()) else {
+        return Err(invalid(details));
+    };
+    let (w, h) = (scene.image.width, scene.image.height);
+    match png_size(&png) {
+        None => Err(invalid(vec![Detail::new(
+            "png",
+            "not a PNG (no PNG signature and header)",
+        )])),
+        Some((pw, ph)) if (pw, ph) != (w, h) => Err(invalid(vec![Detail::new(
+            "png",
+            format!("the PNG is {pw}×{ph}; the scene renders at {w}×{h}"),
+        )])),
+        Some(_) => Ok((validate(scene, Some(limits), "scene")?, png)),
+    }
 }
 
 /// A 16-character base64url content id.

@@ -17,3 +17,5 @@ pub mod bench;
 pub mod metrics;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod reference;
+#[cfg(not(target_arch = "wasm32"))]
+pub mod server;

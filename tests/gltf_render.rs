@@ -8,95 +8,24 @@ use shadelab::mesh::MeshData;
 use shadelab::metrics::{self, Tolerance};
 use shadelab::scene::{self, Scene};
 
-/// The mesh's attributes as one little-endian buffer: positions, normals, uvs, tangents,
-/// indices; and the glTF JSON describing it (`uri` set for `.gltf`, absent for `.glb`).
-fn gltf_parts(m: &MeshData, uri: Option<String>) -> (serde_json::Value, Vec<u8>) {
-    let mut bin = Vec::new();
-    let mut views = Vec::new();
-    let mut push = |bytes: &[u8], target: u32| {
-        let offset = bin.len();
-        bin.extend_from_slice(bytes);
-        while bin.len() % 4 != 0 {
-            bin.push(0);
-        }
-        views.push(serde_json::json!({"buffer": 0, "byteOffset": offset, "byteLength": bytes.len(), "target": target}));
-    };
-    let f32s = |v: &[f32]| v.iter().flat_map(|x| x.to_le_bytes()).collect::<Vec<u8>>();
-    push(&f32s(m.positions.as_flattened()), 34962);
-    push(&f32s(m.normals.as_flattened()), 34962);
-    push(&f32s(m.uvs.as_flattened()), 34962);
-    push(&f32s(m.tangents.as_flattened()), 34962);
-    push(
-        &m.indices
-            .iter()
-            .flat_map(|i| i.to_le_bytes())
-            .collect::<Vec<u8>>(),
-        34963,
-    );
-    let (lo, hi) = m
-        .positions
-        .iter()
-        .fold(([f32::MAX; 3], [f32::MIN; 3]), |(lo, hi), p| {
-            (
-                [0, 1, 2].map(|k| lo[k].min(p[k])),
-                [0, 1, 2].map(|k| hi[k].max(p[k])),
-            )
-        });
-    let n = m.positions.len();
-    let mut buffer = serde_json::json!({"byteLength": bin.len()});
-    if let Some(uri) = uri {
-        buffer["uri"] = uri.into();
-    }
-    let json = serde_json::json!({
-        "asset": {"version": "2.0"},
-        "scene": 0,
-        "scenes": [{"nodes": [0]}],
-        "nodes": [{"mesh": 0}],
-        "meshes": [{"primitives": [{
-            "attributes": {"POSITION": 0, "NORMAL": 1, "TEXCOORD_0": 2, "TANGENT": 3},
-            "indices": 4
-        }]}],
-        "buffers": [buffer],
-        "bufferViews": views,
-        "accessors": [
-            {"bufferView": 0, "componentType": 5126, "count": n, "type": "VEC3", "min": lo, "max": hi},
-            {"bufferView": 1, "componentType": 5126, "count": n, "type": "VEC3"},
-            {"bufferView": 2, "componentType": 5126, "count": n, "type": "VEC2"},
-            {"bufferView": 3, "componentType": 5126, "count": n, "type": "VEC4"},
-            {"bufferView": 4, "componentType": 5125, "count": m.indices.len(), "type": "SCALAR"}
-        ]
-    });
-    (json, bin)
-}
-
 fn b64(bytes: &[u8]) -> String {
     base64::engine::general_purpose::STANDARD.encode(bytes)
 }
 
-fn as_gltf(m: &MeshData) -> Vec<u8> {
-    let (_, bin) = gltf_parts(m, None);
-    let uri = format!("data:application/octet-stream;base64,{}", b64(&bin));
-    serde_json::to_vec(&gltf_parts(m, Some(uri)).0).unwrap()
+fn as_glb(m: &MeshData) -> Vec<u8> {
+    shadelab::mesh::builtin::to_glb(m, true)
 }
 
-fn as_glb(m: &MeshData) -> Vec<u8> {
-    let (json, bin) = gltf_parts(m, None);
-    let mut json = serde_json::to_vec(&json).unwrap();
-    while json.len() % 4 != 0 {
-        json.push(b' ');
-    }
-    let total = 12 + 8 + json.len() + 8 + bin.len();
-    let mut out = Vec::with_capacity(total);
-    out.extend_from_slice(b"glTF");
-    out.extend_from_slice(&2u32.to_le_bytes());
-    out.extend_from_slice(&(total as u32).to_le_bytes());
-    out.extend_from_slice(&(json.len() as u32).to_le_bytes());
-    out.extend_from_slice(b"JSON");
-    out.extend_from_slice(&json);
-    out.extend_from_slice(&(bin.len() as u32).to_le_bytes());
-    out.extend_from_slice(b"BIN\0");
-    out.extend_from_slice(&bin);
-    out
+/// The same asset as `.gltf`: the GLB's JSON chunk with its BIN chunk as a data-URI buffer.
+fn as_gltf(m: &MeshData) -> Vec<u8> {
+    let glb = as_glb(m);
+    let u32_at =
+        |i: usize| u32::from_le_bytes([glb[i], glb[i + 1], glb[i + 2], glb[i + 3]]) as usize;
+    let json_len = u32_at(12);
+    let mut json: serde_json::Value = serde_json::from_slice(&glb[20..20 + json_len]).unwrap();
+    let bin = &glb[20 + json_len + 8..];
+    json["buffers"][0]["uri"] = format!("data:application/octet-stream;base64,{}", b64(bin)).into();
+    serde_json::to_vec(&json).unwrap()
 }
 
 fn scene_with(mesh: serde_json::Value) -> Scene {

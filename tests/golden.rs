@@ -286,6 +286,13 @@ fn map_reflection_sphere_map() {
     run("maps/reflection-sphere-map", tol(0.3, 0.15, 0.004, 0.05), 2);
 }
 
+// The built-in mirror quad through the glTF importer and MikkTSpace; the reference traces the
+// same imported triangles with the same corner tangents, so rounding only.
+#[test]
+fn map_mirror_quad_normal_map() {
+    run("maps/mirror-quad-normal-map", tol(0.5, 0.1, 0.01, 0.2), 1);
+}
+
 /// A bump map and the normal map derived from the same height field light the same, on the
 /// GPU and in the reference (the spec's promise). Tolerance: the normal map holds 8-bit
 /// normals, the bump map exact height differences.

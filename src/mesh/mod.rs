@@ -5,6 +5,7 @@
 //! wind counter-clockwise seen from outside (the front face). Tangents point along +u; the
 //! bitangent B = w·(N × T) points along image up (−v), as glTF defines it.
 
+pub mod builtin;
 pub mod gltf;
 pub mod parts;
 pub mod tangents;

@@ -37,8 +37,7 @@ fn hash_hex(bytes: &[u8]) -> String {
     digest[..12].iter().map(|b| format!("{b:02x}")).collect()
 }
 
-/// The bytes of a glTF source: a `data:` URI or an uploaded asset. (No built-in meshes exist
-/// yet; the scene parser refuses `builtin:` names it does not know.)
+/// The bytes of a glTF source: a built-in mesh, a `data:` URI or an uploaded asset.
 fn gltf_bytes(src: &str, assets: &dyn AssetLookup) -> Result<Arc<[u8]>, String> {
     match AssetSource::parse(src) {
         Some(AssetSource::Data { .. }) => AssetSource::parse(src)
@@ -48,7 +47,9 @@ fn gltf_bytes(src: &str, assets: &dyn AssetLookup) -> Result<Arc<[u8]>, String> 
         Some(AssetSource::Asset(id)) => assets
             .asset(id)
             .ok_or_else(|| format!("no uploaded asset has the id `{id}`")),
-        Some(AssetSource::Builtin(name)) => Err(format!("unknown builtin mesh `{name}`")),
+        Some(AssetSource::Builtin(name)) => super::builtin::glb(name)
+            .map(Arc::from)
+            .ok_or_else(|| format!("unknown builtin mesh `{name}`")),
         None => Err(format!("`{src}` is not a glTF source")),
     }
 }

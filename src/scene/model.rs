@@ -43,7 +43,7 @@ pub const BUILTIN_TEXTURES: &[&str] = &[
     "environment-sphere",
 ];
 /// The glTF meshes that ship built in, named `builtin:NAME` (none yet).
-pub const BUILTIN_MESHES: &[&str] = &[];
+pub const BUILTIN_MESHES: &[&str] = crate::mesh::builtin::NAMES;
 
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Scene {

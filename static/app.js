@@ -1,0 +1,536 @@
+// The shadelab playground page: loads the wasm renderer (the same SceneRenderer and WGSL as the
+// server), keeps the scene document, and wires the canvas, panels, JSON and WGSL editors,
+// gallery, share links and validation around it.
+//
+// State flows one way: an edit changes `state.doc` → the wasm module parses it (errors come back
+// with JSON paths) → on success the canonical form replaces the document and the frame is drawn.
+
+import init, * as wasm from '/pkg/shadelab_web.js';
+import { EXAMPLES, DEFAULT_EXAMPLE } from '/examples.js';
+import { fragmentLink, decodeScene, payloadOf, bytesToBase64 } from '/share.js';
+
+const $ = (id) => document.getElementById(id);
+const params = new URLSearchParams(location.search);
+const frameMode = params.get('frame') === '1';
+const storedId = (/^\/s\/([^/]+)\/?$/.exec(location.pathname) || [])[1] || null;
+
+const state = {
+  pg: null,
+  doc: null, // the scene being edited (canonical form after every successful load)
+  canonical: '', // canonical JSON text of the scene drawn
+  sent: null, // the JSON text last handed to the renderer
+  needsLoad: false,
+  needsRender: false,
+  live: !frameMode && params.get('live') !== '0',
+  crashed: false,
+  frames: 0,
+  stats: { count: 0, since: performance.now(), cpu: NaN },
+  example: null,
+  panels: null,
+  json: null,
+  wgsl: null,
+  shaderText: null,
+  tolerance: null,
+};
+
+// ---------------------------------------------------------------- failure is visible
+function showBanner(text, kind = 'error') {
+  if (frameMode) {
+    const m = $('frame-message');
+    m.textContent = text;
+    m.hidden = false;
+    return;
+  }
+  const b = $('banner');
+  b.textContent = text;
+  b.className = kind === 'warn' ? 'warn' : '';
+  b.hidden = false;
+}
+function crash(text) {
+  state.crashed = true;
+  document.body.dataset.state = 'error';
+  showBanner(`${text}\nThe renderer has stopped; reload the page to start again.`);
+}
+let gpuErrors = 0;
+function onWasmEvent(kind, message) {
+  console.info('wasm event', kind, message, new Error().stack);
+  if (kind === 'panic') crash(`The renderer crashed: ${message}`);
+  else if (kind === 'device-lost') crash(`The GPU device was lost: ${message}`);
+  else if (kind === 'gpu-error' && gpuErrors++ < 20) showBanner(`GPU error: ${message}`);
+}
+window.addEventListener('error', (e) => showBanner(`Error: ${e.message}`));
+window.addEventListener('unhandledrejection', (e) => showBanner(`Error: ${e.reason?.message ?? e.reason}`));
+
+// ---------------------------------------------------------------- loading scenes
+function listErrors(ul, errors) {
+  ul.replaceChildren(...errors.map((e) => {
+    const li = document.createElement('li');
+    const code = document.createElement('code');
+    code.textContent = e.path;
+    li.append(code, `: ${e.message}`);
+    li.dataset.path = e.path;
+    return li;
+  }));
+}
+
+/**
+ * Hands `doc` to the renderer. On success the document becomes the canonical form; on failure
+ * the last good scene stays drawn and the errors are shown with their paths.
+ */
+function load(doc, { from = 'code' } = {}) {
+  const text = typeof doc === 'string' ? doc : JSON.stringify(doc);
+  const result = JSON.parse(state.pg ? state.pg.set_scene(text) : wasm.load_scene(text));
+  state.sent = text;
+  const errors = result.ok ? [] : result.errors;
+  if (!frameMode) {
+    listErrors($('scene-errors'), errors);
+    listErrors($('json-errors'), from === 'json' ? errors : []);
+    state.panels?.markErrors(errors);
+  } else if (!result.ok) {
+    showBanner(errors.map((e) => `${e.path}: ${e.message}`).join('\n'));
+  }
+  if (!result.ok) return false;
+  const structuralChange = !state.doc || (from !== 'panel' && from !== 'shader');
+  state.doc = JSON.parse(result.canonical);
+  state.canonical = result.canonical;
+  state.needsRender = true;
+  document.body.dataset.scene = state.canonical.length;
+  if (frameMode) return true;
+  listErrors($('scene-warnings'), result.warnings);
+  showShaderErrors(result.shader_errors || []);
+  $('scene-title').textContent = state.doc.name ? `“${state.doc.name}” · ${state.doc.image.width}×${state.doc.image.height}` : `${state.doc.image.width}×${state.doc.image.height}`;
+  if (from !== 'json' && state.json && !state.json.hasFocus()) state.json.setText(JSON.stringify(state.doc, null, 2));
+  if (from !== 'shader' && state.wgsl) syncShaderEditor();
+  if (structuralChange) rebuildPanels();
+  else state.panels?.refresh();
+  updateShareLinks();
+  return true;
+}
+
+function scheduleLoad() {
+  state.needsLoad = true;
+}
+
+// ---------------------------------------------------------------- the render loop
+function frame() {
+  requestAnimationFrame(frame);
+  if (state.crashed || !state.pg) return;
+  if (state.needsLoad) {
+    state.needsLoad = false;
+    load(state.doc, { from: 'panel' });
+  }
+  if (!state.needsRender && !state.live) return;
+  drawNow();
+}
+
+function drawNow() {
+  try {
+    const cpu = state.pg.render();
+    if (Number.isFinite(cpu)) {
+      state.needsRender = false;
+      state.frames++;
+      state.stats.count++;
+      state.stats.cpu = cpu;
+      document.body.dataset.frames = state.frames;
+    }
+  } catch (e) {
+    if (wasm.has_panicked()) crash(`The renderer crashed: ${e.message ?? e}`);
+    else showBanner(`Render failed: ${e.message ?? e}`);
+    state.needsRender = false;
+  }
+}
+
+function updateStats() {
+  if (!state.pg || frameMode) return;
+  const now = performance.now();
+  const dt = (now - state.stats.since) / 1000;
+  const fps = state.stats.count / dt;
+  state.stats.count = 0;
+  state.stats.since = now;
+  const gpu = state.pg.gpu_ms();
+  const done = state.pg.work_done_ms();
+  let frameTime;
+  if (Number.isFinite(gpu)) frameTime = `${gpu.toFixed(2)} ms GPU (timestamps)`;
+  else if (Number.isFinite(done)) frameTime = `${done.toFixed(1)} ms submit→done (CPU clock)`;
+  else if (Number.isFinite(state.stats.cpu)) frameTime = `${state.stats.cpu.toFixed(1)} ms encode+submit (CPU)`;
+  else frameTime = '—';
+  $('stats').textContent = `${frameTime} · ${state.live ? `${fps.toFixed(0)} fps` : 'on change'} · ${state.pg.pipelines()} pipelines`;
+  $('stats').dataset.fps = fps.toFixed(1);
+  $('stats').dataset.gpuMs = Number.isFinite(gpu) ? gpu : '';
+}
+
+// ---------------------------------------------------------------- orbit, pan, zoom
+const sub = (a, b) => a.map((v, i) => v - b[i]);
+const add = (a, b) => a.map((v, i) => v + b[i]);
+const scale = (a, s) => a.map((v) => v * s);
+const dot = (a, b) => a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+const cross = (a, b) => [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]];
+const len = (a) => Math.hypot(...a);
+const norm = (a) => { const l = len(a); return l > 0 ? scale(a, 1 / l) : a; };
+const tidy = (a) => a.map((v) => Math.round(v * 1e4) / 1e4);
+// Rodrigues' rotation of v about unit axis k by angle t.
+const rotate = (v, k, t) => add(add(scale(v, Math.cos(t)), scale(cross(k, v), Math.sin(t))), scale(k, dot(k, v) * (1 - Math.cos(t))));
+
+function setupOrbit(canvas) {
+  let drag = null;
+  canvas.addEventListener('contextmenu', (e) => e.preventDefault());
+  canvas.addEventListener('pointerdown', (e) => {
+    if (!state.doc) return;
+    canvas.setPointerCapture(e.pointerId);
+    drag = { x: e.clientX, y: e.clientY, pan: e.button === 2 || e.button === 1 || e.shiftKey };
+  });
+  canvas.addEventListener('pointerup', () => { drag = null; });
+  canvas.addEventListener('pointercancel', () => { drag = null; });
+  canvas.addEventListener('pointermove', (e) => {
+    if (!drag || !state.doc) return;
+    const dx = e.clientX - drag.x;
+    const dy = e.clientY - drag.y;
+    drag.x = e.clientX;
+    drag.y = e.clientY;
+    const cam = state.doc.camera;
+    const up = norm(cam.up);
+    let offset = sub(cam.eye, cam.target);
+    const r = len(offset);
+    if (drag.pan) {
+      const forward = norm(scale(offset, -1));
+      const right = norm(cross(forward, up));
+      const camUp = cross(right, forward);
+      const perPixel = (2 * r * Math.tan((cam.fov_y_deg * Math.PI) / 360)) / canvas.clientHeight;
+      const move = add(scale(right, -dx * perPixel), scale(camUp, dy * perPixel));
+      cam.eye = tidy(add(cam.eye, move));
+      cam.target = tidy(add(cam.target, move));
+    } else {
+      offset = rotate(offset, up, -dx * 0.01);
+      const right = norm(cross(up, offset));
+      const turned = rotate(offset, right, -dy * 0.01);
+      // Stop short of the poles: looking straight along `up` has no defined orientation.
+      const angle = Math.acos(Math.max(-1, Math.min(1, dot(norm(turned), up))));
+      if (angle > 0.02 && angle < Math.PI - 0.02) offset = turned;
+      cam.eye = tidy(add(cam.target, offset));
+    }
+    scheduleLoad();
+  });
+  canvas.addEventListener('wheel', (e) => {
+    if (!state.doc) return;
+    e.preventDefault();
+    const cam = state.doc.camera;
+    const offset = sub(cam.eye, cam.target);
+    const r = len(offset);
+    const next = Math.min(cam.far * 0.9, Math.max(cam.near * 2, r * Math.exp(e.deltaY * 0.001)));
+    cam.eye = tidy(add(cam.target, scale(offset, next / r)));
+    scheduleLoad();
+  }, { passive: false });
+}
+
+// ---------------------------------------------------------------- panels and editors
+async function rebuildPanels() {
+  const { buildPanels } = await import('/panels.js');
+  const root = $('panels');
+  const open = new Map([...root.querySelectorAll('details.panel')].map((d) => [d.dataset.section?.replace(/ \(.*/, ''), d.open]));
+  state.panels = buildPanels(root, {
+    get scene() { return state.doc; },
+    edit(path, value, { structural = false } = {}) {
+      if (path.length === 0) state.doc = value;
+      else {
+        let o = state.doc;
+        for (let i = 0; i < path.length - 1; i++) o = o[path[i]];
+        o[path[path.length - 1]] = value;
+      }
+      if (structural) load(state.doc, { from: 'structure' });
+      else scheduleLoad();
+    },
+    rebuild: () => rebuildPanels(),
+  });
+  for (const d of root.querySelectorAll('details.panel')) {
+    const key = d.dataset.section?.replace(/ \(.*/, '');
+    if (open.has(key)) d.open = open.get(key);
+  }
+}
+
+function showShaderErrors(errors) {
+  if (!state.wgsl) return;
+  const usingCustom = state.doc?.shader != null;
+  const list = usingCustom ? errors : [];
+  state.wgsl.setDiagnostics(list.map((d) => ({ from: d.from, to: d.to, message: d.message })));
+  const ul = $('shader-errors');
+  ul.replaceChildren(...list.map((d) => {
+    const li = document.createElement('li');
+    li.dataset.line = d.line;
+    li.dataset.column = d.column;
+    li.textContent = d.line ? `line ${d.line}, column ${d.column}: ${d.message}` : d.message;
+    return li;
+  }));
+  const status = $('shader-status');
+  status.textContent = !usingCustom ? 'built-in shader (shaders/phong.wgsl)' : list.length ? `custom shader: ${list.length} error${list.length > 1 ? 's' : ''} — drawing the last good shader` : 'custom shader: valid, drawn';
+  status.className = list.length ? 'bad' : '';
+}
+
+function syncShaderEditor() {
+  const text = state.doc.shader?.wgsl ?? state.shaderText ?? wasm.phong_wgsl();
+  if (state.wgsl.text() !== text && !state.wgsl.hasFocus()) state.wgsl.setText(text);
+}
+
+async function setupEditors() {
+  const { createWgslEditor, createJsonEditor } = await import('/editor.bundle.js');
+  let jsonTimer = 0;
+  state.json = createJsonEditor($('json-editor'), JSON.stringify(state.doc, null, 2), (text) => {
+    clearTimeout(jsonTimer);
+    jsonTimer = setTimeout(() => {
+      // JSON syntax errors come from the Rust parser too (path `$`, with line and column).
+      const ok = load(text, { from: 'json' });
+      if (ok) rebuildPanels();
+    }, 250);
+  });
+  state.json.view.contentDOM.addEventListener('blur', () => {
+    if (state.doc) state.json.setText(JSON.stringify(state.doc, null, 2));
+  });
+  let shaderTimer = 0;
+  state.shaderText = wasm.phong_wgsl();
+  state.wgsl = createWgslEditor($('wgsl-editor'), state.doc.shader?.wgsl ?? state.shaderText, (text) => {
+    state.shaderText = text;
+    clearTimeout(shaderTimer);
+    shaderTimer = setTimeout(() => {
+      state.doc.shader = { wgsl: text };
+      load(state.doc, { from: 'shader' });
+    }, 250);
+  });
+  $('shader-use').addEventListener('click', () => {
+    state.doc.shader = { wgsl: state.wgsl.text() };
+    load(state.doc, { from: 'shader' });
+  });
+  $('shader-reset').addEventListener('click', () => {
+    state.doc.shader = null;
+    state.shaderText = wasm.phong_wgsl();
+    state.wgsl.setText(state.shaderText);
+    load(state.doc, { from: 'shader' });
+  });
+  showShaderErrors([]);
+}
+
+// ---------------------------------------------------------------- examples
+function buildGallery() {
+  const root = $('examples');
+  let topic = null;
+  const nodes = [];
+  EXAMPLES.forEach((ex, i) => {
+    if (ex.topic !== topic) {
+      topic = ex.topic;
+      const t = document.createElement('div');
+      t.className = 'topic';
+      t.textContent = topic;
+      nodes.push(t);
+    }
+    const b = document.createElement('button');
+    b.type = 'button';
+    b.className = 'example';
+    b.dataset.example = ex.id;
+    b.append(`${i + 1}. ${ex.title}`);
+    const small = document.createElement('small');
+    small.textContent = ex.text;
+    b.append(small);
+    b.addEventListener('click', () => openExample(ex.id));
+    nodes.push(b);
+  });
+  root.replaceChildren(...nodes);
+  const step = (d) => {
+    const i = EXAMPLES.findIndex((e) => e.id === state.example);
+    openExample(EXAMPLES[(i + d + EXAMPLES.length) % EXAMPLES.length].id);
+  };
+  $('example-prev').addEventListener('click', () => step(-1));
+  $('example-next').addEventListener('click', () => step(1));
+}
+
+function openExample(id) {
+  const ex = EXAMPLES.find((e) => e.id === id) || EXAMPLES[0];
+  state.example = ex.id;
+  if (load(ex.scene, { from: 'example' }) && location.hash) history.replaceState(null, '', location.pathname + location.search);
+  for (const b of document.querySelectorAll('.example')) b.classList.toggle('current', b.dataset.example === ex.id);
+  const i = EXAMPLES.indexOf(ex);
+  const where = $('example-where');
+  if (where) where.textContent = `${i + 1} / ${EXAMPLES.length}: ${ex.topic}`;
+}
+
+// ---------------------------------------------------------------- share
+async function updateShareLinks() {
+  if (frameMode || !state.canonical) return;
+  const canonical = state.canonical;
+  const link = await fragmentLink(canonical);
+  if (canonical === state.canonical) $('share-fragment').value = link;
+}
+
+async function share() {
+  selectTab('share');
+  const status = $('share-status');
+  status.textContent = 'storing…';
+  try {
+    const r = await fetch('/api/scenes', { method: 'POST', headers: { 'content-type': 'application/json' }, body: state.canonical });
+    const body = await r.json().catch(() => ({}));
+    if (!r.ok) throw new Error(body.error ? `${body.error}${(body.details || []).map((d) => `; ${d.path}: ${d.message}`).join('')}` : `HTTP ${r.status}`);
+    const url = new URL(body.url || `/s/${body.id}`, location.origin).href;
+    $('share-url').value = url;
+    $('share-frame-url').value = `${url}?frame=1`;
+    const open = $('share-open');
+    open.href = url;
+    open.hidden = false;
+    document.body.dataset.shared = body.id;
+    status.textContent = `stored as ${body.id}`;
+  } catch (e) {
+    status.textContent = `Could not store the scene (${e.message}); the self-contained link below still works.`;
+  }
+  await updateShareLinks();
+}
+
+// ---------------------------------------------------------------- validate
+/** Draws a frame and reads the canvas as PNG in the same task (before it is composited). */
+function captureFrame() {
+  drawNow();
+  return new Promise((resolve, reject) => $('view').toBlob((b) => (b ? resolve(b) : reject(new Error('the canvas could not be read'))), 'image/png'));
+}
+
+const METRICS = [
+  ['max_abs', 'largest channel difference (8-bit units)'],
+  ['mean_abs', 'mean absolute difference'],
+  ['rmse', 'RMSE'],
+  ['psnr_db', 'PSNR (dB)'],
+  ['pct_over_1', 'pixels off by more than 1 (%)'],
+  ['pct_over_2', 'pixels off by more than 2 (%)'],
+  ['flip_mean', 'FLIP mean'],
+];
+
+const asImageSrc = (v) => (v == null ? null : v.startsWith('data:') ? v : `data:image/png;base64,${v}`);
+
+async function validate() {
+  selectTab('validate');
+  const verdict = $('verdict');
+  verdict.className = '';
+  verdict.textContent = 'rendering and comparing…';
+  try {
+    const blob = await captureFrame();
+    const bytes = new Uint8Array(await blob.arrayBuffer());
+    $('img-browser').src = URL.createObjectURL(blob);
+    const scene = JSON.parse(state.canonical);
+    const r = await fetch('/api/compare', { method: 'POST', headers: { 'content-type': 'application/json' }, body: JSON.stringify({ scene, png: bytesToBase64(bytes) }) });
+    const body = await r.json().catch(() => ({}));
+    if (!r.ok) throw new Error(body.error ? `${body.error}${(body.details || []).map((d) => `; ${d.path}: ${d.message}`).join('')}` : `HTTP ${r.status}`);
+    const m = body.metrics || body;
+    const diff = asImageSrc(body.diff_png ?? body.diff ?? body.heatmap_png ?? body.heatmap);
+    const reference = asImageSrc(body.reference_png ?? body.server_png ?? body.render_png ?? body.reference);
+    $('img-diff').src = diff || '';
+    if (reference) $('img-server').src = reference;
+    else {
+      const ref = await fetch('/api/render', { method: 'POST', headers: { 'content-type': 'application/json' }, body: state.canonical });
+      if (ref.ok) $('img-server').src = URL.createObjectURL(await ref.blob());
+    }
+    const tol = state.tolerance?.tolerance || {};
+    const failures = [];
+    const rows = METRICS.map(([k, label]) => {
+      const v = m[k];
+      const bound = tol[k];
+      const bad = bound != null && !(v <= bound);
+      if (bad) failures.push(`${k} ${fmt(v)} > ${bound}`);
+      return `<tr><td>${label}</td><td class="${bad ? 'bad' : ''}" data-metric="${k}">${fmt(v)}</td><td>${bound != null ? `≤ ${bound}` : ''}</td></tr>`;
+    });
+    $('metrics').innerHTML = rows.join('');
+    verdict.className = failures.length ? 'fail' : 'pass';
+    verdict.dataset.verdict = failures.length ? 'fail' : 'pass';
+    verdict.textContent = failures.length
+      ? `FAIL: ${failures.join('; ')} — the browser's frame differs from the server's beyond the tolerance.`
+      : `PASS: within tolerance (FLIP mean ≤ ${tol.flip_mean}, ≤ ${tol.pct_over_2}% of pixels off by more than 2/255).`;
+  } catch (e) {
+    verdict.className = 'fail';
+    verdict.dataset.verdict = 'error';
+    verdict.textContent = `Could not validate: ${e.message}`;
+  }
+}
+const fmt = (v) => (typeof v === 'number' ? (Number.isInteger(v) ? String(v) : v === Infinity ? '∞' : v.toPrecision(4)) : v == null ? '—' : String(v));
+
+// ---------------------------------------------------------------- tabs
+function selectTab(name) {
+  for (const b of document.querySelectorAll('#tabs button')) b.setAttribute('aria-selected', String(b.dataset.tab === name));
+  for (const t of document.querySelectorAll('.tab')) t.hidden = t.id !== `tab-${name}`;
+  if (name === 'json' && state.json && state.doc) state.json.setText(JSON.stringify(state.doc, null, 2));
+}
+
+// ---------------------------------------------------------------- start
+async function initialScene() {
+  if (storedId) {
+    const r = await fetch(`/api/scenes/${encodeURIComponent(storedId)}`);
+    if (!r.ok) throw new Error(`scene ${storedId} was not found (HTTP ${r.status})`);
+    return { text: await r.text() };
+  }
+  const payload = payloadOf(location.hash);
+  if (payload) return { text: await decodeScene(payload) };
+  return { example: params.get('example') || DEFAULT_EXAMPLE };
+}
+
+async function main() {
+  const canvas = $('view');
+  if (frameMode) document.body.classList.add('frame');
+  else $('canvas-slot').append(canvas);
+  await init();
+  wasm.set_event_handler(onWasmEvent);
+  const allowWebGpu = params.get('backend') !== 'webgl';
+  state.pg = await wasm.Playground.create(canvas, allowWebGpu);
+  const backend = state.pg.backend();
+  document.body.dataset.backend = backend;
+  window.shadelab = api;
+  if (!frameMode) {
+    const badge = $('backend');
+    badge.textContent = `${backend} · ${state.pg.adapter()}`;
+    badge.title = `${backend}; adapter: ${state.pg.adapter()}; canvas format ${state.pg.format()}; ${state.pg.timestamps() ? 'GPU timestamps' : 'no GPU timestamps (CPU-side timing)'}`;
+    badge.classList.toggle('webgl', backend !== 'WebGPU');
+    $('version').textContent = `shadelab ${wasm.version()}`;
+    $('live').checked = state.live;
+    $('live').addEventListener('change', () => { state.live = $('live').checked; state.needsRender = true; });
+    for (const b of document.querySelectorAll('#tabs button')) b.addEventListener('click', () => selectTab(b.dataset.tab));
+    $('share-button').addEventListener('click', share);
+    $('share-store').addEventListener('click', share);
+    $('validate-button').addEventListener('click', validate);
+    $('validate-run').addEventListener('click', validate);
+    setupOrbit(canvas);
+    buildGallery();
+    fetch('/tolerance.json').then((r) => r.json()).then((t) => {
+      state.tolerance = t;
+      $('tolerance').textContent = `Tolerance: FLIP mean ≤ ${t.tolerance.flip_mean} and at most ${t.tolerance.pct_over_2}% of pixels off by more than 2/255 — ${t.why}`;
+    }).catch(() => {});
+    window.addEventListener('hashchange', async () => {
+      const payload = payloadOf(location.hash);
+      if (payload) load(await decodeScene(payload), { from: 'link' });
+    });
+    setInterval(updateStats, 500);
+  }
+  const first = await initialScene();
+  const ok = first.example ? (openExample(first.example), state.doc != null) : load(first.text, { from: 'link' });
+  if (!ok) throw new Error('the scene in the link is not valid (see the errors)');
+  if (frameMode) {
+    canvas.style.width = `${state.doc.image.width}px`;
+    canvas.style.height = `${state.doc.image.height}px`;
+  } else {
+    await setupEditors();
+  }
+  drawNow();
+  requestAnimationFrame(frame);
+  // Ready once the first frame has been presented: two animation frames after drawing it.
+  requestAnimationFrame(() => requestAnimationFrame(() => {
+    if (!state.crashed) document.body.dataset.state = 'ready';
+  }));
+}
+
+// What the browser tests (and a curious person at the console) can use.
+const api = {
+  get backend() { return state.pg?.backend(); },
+  get adapter() { return state.pg?.adapter(); },
+  canonical: () => state.canonical,
+  frames: () => state.frames,
+  load: (json) => load(json, { from: 'code' }),
+  example: (id) => openExample(id),
+  setLive(on) { state.live = on; if (!frameMode) $('live').checked = on; },
+  debugPanic: () => wasm.debug_panic(),
+  debugLoseDevice: () => state.pg.debug_lose_device(),
+};
+
+main().catch((e) => {
+  console.warn('shadelab failed to start:', e);
+  document.body.dataset.state = 'error';
+  showBanner(`The playground could not start: ${e.message ?? e}`);
+});

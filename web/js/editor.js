@@ -1,0 +1,96 @@
+// The playground's code editors: CodeMirror 6 for WGSL (a small stream-mode highlighter) and
+// JSON, with diagnostics pushed in from the page (naga's, placed by the wasm module).
+import { EditorView, basicSetup } from 'codemirror';
+import { EditorState } from '@codemirror/state';
+import { StreamLanguage, HighlightStyle, syntaxHighlighting } from '@codemirror/language';
+import { json } from '@codemirror/lang-json';
+import { setDiagnostics, lintGutter } from '@codemirror/lint';
+import { tags } from '@lezer/highlight';
+
+const keywords = new Set(('alias break case const const_assert continue continuing default diagnostic discard else enable ' +
+  'fn for if let loop override requires return struct switch var while true false').split(' '));
+const types = new Set(('bool f16 f32 i32 u32 vec2 vec3 vec4 vec2f vec3f vec4f vec2i vec3i vec4i vec2u vec3u vec4u ' +
+  'mat2x2 mat2x3 mat2x4 mat3x2 mat3x3 mat3x4 mat4x2 mat4x3 mat4x4 mat3x3f mat4x4f array atomic ptr sampler ' +
+  'sampler_comparison texture_2d texture_cube texture_depth_2d texture_storage_2d uniform storage function private workgroup').split(' '));
+
+const wgsl = StreamLanguage.define({
+  name: 'wgsl',
+  startState: () => ({ blockDepth: 0 }),
+  token(stream, state) {
+    if (state.blockDepth > 0) {
+      while (!stream.eol()) {
+        if (stream.match('/*')) state.blockDepth++;
+        else if (stream.match('*/')) { state.blockDepth--; if (state.blockDepth === 0) break; }
+        else stream.next();
+      }
+      return 'comment';
+    }
+    if (stream.eatSpace()) return null;
+    if (stream.match('//')) { stream.skipToEnd(); return 'comment'; }
+    if (stream.match('/*')) { state.blockDepth = 1; return 'comment'; }
+    if (stream.match(/^@[A-Za-z_]\w*/)) return 'meta';
+    if (stream.match(/^(0[xX][0-9a-fA-F]+|\d+\.?\d*([eE][+-]?\d+)?|\.\d+([eE][+-]?\d+)?)[iuhf]?/)) return 'number';
+    if (stream.match(/^[A-Za-z_]\w*/)) {
+      const w = stream.current();
+      if (keywords.has(w)) return 'keyword';
+      if (types.has(w)) return 'typeName';
+      if (/^[A-Z][A-Z0-9_]+$/.test(w)) return 'atom';
+      return stream.peek() === '(' ? 'function' : 'variableName';
+    }
+    stream.next();
+    return 'operator';
+  },
+  languageData: { commentTokens: { line: '//', block: { open: '/*', close: '*/' } } },
+});
+
+const style = HighlightStyle.define([
+  { tag: tags.comment, color: '#6a737d', fontStyle: 'italic' },
+  { tag: tags.keyword, color: '#b3467c' },
+  { tag: tags.typeName, color: '#2f6f9f' },
+  { tag: tags.meta, color: '#8a6d00' },
+  { tag: tags.number, color: '#1a7f37' },
+  { tag: tags.constant(tags.name), color: '#8250df' },
+  { tag: tags.function(tags.variableName), color: '#6f42c1' },
+]);
+
+const theme = EditorView.theme({
+  '&': { height: '100%', fontSize: '12.5px' },
+  '.cm-scroller': { fontFamily: 'ui-monospace, SFMono-Regular, Menlo, Consolas, monospace' },
+});
+
+function makeEditor(parent, doc, language, onChange) {
+  const view = new EditorView({
+    parent,
+    state: EditorState.create({
+      doc,
+      extensions: [
+        basicSetup, language, lintGutter(), theme,
+        EditorView.updateListener.of((u) => { if (u.docChanged && !u.transactions.some((t) => t.isUserEvent('shadelab.set'))) onChange(u.state.doc.toString()); }),
+      ],
+    }),
+  });
+  return {
+    view,
+    text: () => view.state.doc.toString(),
+    // Replaces the text without calling onChange (the page already knows it).
+    setText(text) {
+      if (text === view.state.doc.toString()) return;
+      view.dispatch({ changes: { from: 0, to: view.state.doc.length, insert: text }, userEvent: 'shadelab.set' });
+    },
+    // diagnostics: [{from, to, message, severity?}] in UTF-16 offsets.
+    setDiagnostics(list) {
+      const len = view.state.doc.length;
+      const ds = list.map((d) => {
+        const from = Math.max(0, Math.min(d.from, len));
+        return { from, to: Math.max(from, Math.min(d.to ?? from, len)), message: d.message, severity: d.severity || 'error' };
+      });
+      view.dispatch(setDiagnostics(view.state, ds));
+    },
+    // The 1-based line of a UTF-16 offset, as the editor counts lines.
+    lineAt: (offset) => view.state.doc.lineAt(Math.min(offset, view.state.doc.length)).number,
+    hasFocus: () => view.hasFocus,
+  };
+}
+
+export const createWgslEditor = (parent, doc, onChange) => makeEditor(parent, doc, [wgsl, syntaxHighlighting(style)], onChange);
+export const createJsonEditor = (parent, doc, onChange) => makeEditor(parent, doc, json(), onChange);

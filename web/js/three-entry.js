@@ -1,0 +1,5 @@
+// The parts of three.js the bench page uses (tree-shaken by esbuild).
+export {
+  WebGLRenderer, Scene, PerspectiveCamera, Mesh, SphereGeometry, MeshPhongMaterial,
+  PointLight, AmbientLight, Color, NoToneMapping, SRGBColorSpace, REVISION,
+} from 'three';

@@ -1,0 +1,563 @@
+//! The page's side of the renderer: a canvas surface driven by the shared
+//! [`SceneRenderer`], with one wgpu instance that tries WebGPU and falls back to WebGL2.
+//!
+//! Failure is reported, never swallowed: a panic, a lost device and an uncaptured GPU error
+//! each call the page's event handler (see [`set_event_handler`]) with a kind and a message.
+
+use crate::document;
+use shadelab::gpu::renderer::DEPTH_FORMAT;
+use shadelab::gpu::shader::PHONG_WGSL;
+use shadelab::gpu::{RenderOptions, SceneRenderer};
+use shadelab::scene::{CustomShader, Scene};
+use std::cell::{Cell, RefCell};
+use std::rc::Rc;
+use wasm_bindgen::prelude::*;
+
+thread_local! {
+    static EVENT_HANDLER: RefCell<Option<js_sys::Function>> = const { RefCell::new(None) };
+    static PANICKED: Cell<bool> = const { Cell::new(false) };
+    /// Wall-clock milliseconds from a submit to its work-done callback, the CPU-side timing.
+    static WORK_DONE_MS: Cell<f64> = const { Cell::new(f64::NAN) };
+    static DEVICE_LOST: Cell<bool> = const { Cell::new(false) };
+}
+
+/// Tells the page: `kind` is "panic", "device-lost" or "gpu-error".
+fn report(kind: &str, message: &str) {
+    EVENT_HANDLER.with(|h| {
+        if let Some(f) = h.borrow().as_ref() {
+            let _ = f.call2(&JsValue::NULL, &kind.into(), &message.into());
+        }
+    });
+}
+
+fn now_ms() -> f64 {
+    web_sys::window()
+        .and_then(|w| w.performance())
+        .map_or(0.0, |p| p.now())
+}
+
+#[wasm_bindgen(start)]
+pub fn start() {
+    std::panic::set_hook(Box::new(|info| {
+        console_error_panic_hook::hook(info);
+        PANICKED.with(|p| p.set(true));
+        report("panic", &info.to_string());
+    }));
+}
+
+/// Registers `handler(kind, message)`, called on a panic, a lost device or a GPU error.
+#[wasm_bindgen]
+pub fn set_event_handler(handler: js_sys::Function) {
+    EVENT_HANDLER.with(|h| *h.borrow_mut() = Some(handler));
+}
+
+/// Whether the module has panicked (its state is then not to be trusted: reload).
+#[wasm_bindgen]
+pub fn has_panicked() -> bool {
+    PANICKED.with(Cell::get)
+}
+
+/// Panics on purpose, so that the page's crash message can be seen and tested.
+#[wasm_bindgen]
+pub fn debug_panic() {
+    panic!("debug_panic() was called: this is what a crash in the renderer looks like");
+}
+
+/// The built-in shader, `shaders/phong.wgsl`, as the editor starts from.
+#[wasm_bindgen]
+pub fn phong_wgsl() -> String {
+    PHONG_WGSL.to_string()
+}
+
+/// The version of the shadelab library compiled in.
+#[wasm_bindgen]
+pub fn version() -> String {
+    env!("CARGO_PKG_VERSION").to_string()
+}
+
+/// Parses a scene: `{"ok": true, "canonical", "warnings"}` or `{"ok": false, "errors"}`.
+#[wasm_bindgen]
+pub fn load_scene(json: &str) -> String {
+    match document::load(json) {
+        Ok(l) => serde_json::json!({
+            "ok": true,
+            "canonical": l.canonical,
+            "warnings": l.warnings,
+        })
+        .to_string(),
+        Err(e) => document::errors_json(&e),
+    }
+}
+
+/// The diagnostics of `wgsl` as the custom shader of `scene_json` (a JSON array, empty when
+/// it validates), placed at editor offsets.
+#[wasm_bindgen]
+pub fn check_shader(wgsl: &str, scene_json: &str) -> String {
+    let diagnostics = match document::load(scene_json) {
+        Ok(l) => document::check_shader(wgsl, &l.scene)
+            .err()
+            .unwrap_or_default(),
+        Err(_) => Vec::new(),
+    };
+    serde_json::to_string(&document::editor_diagnostics(wgsl, &diagnostics))
+        .unwrap_or_else(|_| "[]".into())
+}
+
+struct Targets {
+    width: u32,
+    height: u32,
+    samples: u32,
+    depth: wgpu::TextureView,
+    /// The multisampled colour target (resolved into the canvas) when `samples` > 1.
+    msaa: Option<wgpu::TextureView>,
+}
+
+/// GPU timestamps around the scene pass: two empty compute passes, one writing a timestamp at
+/// its beginning before the scene, one at its end after it (WebGPU has timestamps only in
+/// pass descriptors, and the shared renderer records its own pass).
+struct GpuTimer {
+    queries: wgpu::QuerySet,
+    resolve: wgpu::Buffer,
+    readback: wgpu::Buffer,
+    /// The readback buffer is being mapped: skip timing until it is free again.
+    busy: Rc<Cell<bool>>,
+    last_ms: Rc<Cell<f64>>,
+    period_ns: f64,
+}
+
+impl GpuTimer {
+    fn new(device: &wgpu::Device, queue: &wgpu::Queue) -> Self {
+        let queries = device.create_query_set(&wgpu::QuerySetDescriptor {
+            label: Some("shadelab frame time"),
+            ty: wgpu::QueryType::Timestamp,
+            count: 2,
+        });
+        let buffer = |usage, label| {
+            device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: 16,
+                usage,
+                mapped_at_creation: false,
+            })
+        };
+        Self {
+            queries,
+            resolve: buffer(
+                wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
+                "shadelab timestamps",
+            ),
+            readback: buffer(
+                wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+                "shadelab timestamps readback",
+            ),
+            busy: Rc::new(Cell::new(false)),
+            last_ms: Rc::new(Cell::new(f64::NAN)),
+            period_ns: queue.get_timestamp_period() as f64,
+        }
+    }
+
+    fn mark(&self, encoder: &mut wgpu::CommandEncoder, index: u32) {
+        let (beginning, end) = if index == 0 {
+            (Some(0), None)
+        } else {
+            (None, Some(1))
+        };
+        encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+            label: Some("shadelab timestamp"),
+            timestamp_writes: Some(wgpu::ComputePassTimestampWrites {
+                query_set: &self.queries,
+                beginning_of_pass_write_index: beginning,
+                end_of_pass_write_index: end,
+            }),
+        });
+    }
+
+    fn resolve(&self, encoder: &mut wgpu::CommandEncoder) {
+        encoder.resolve_query_set(&self.queries, 0..2, &self.resolve, 0);
+        encoder.copy_buffer_to_buffer(&self.resolve, 0, &self.readback, 0, 16);
+    }
+
+    fn read_after_submit(&self) {
+        self.busy.set(true);
+        let (busy, last, buffer, period) = (
+            self.busy.clone(),
+            self.last_ms.clone(),
+            self.readback.clone(),
+            self.period_ns,
+        );
+        self.readback
+            .map_async(wgpu::MapMode::Read, .., move |result| {
+                if result.is_ok() {
+                    let ticks = buffer.get_mapped_range(..).ok().map(|data| {
+                        let t = |i: usize| {
+                            let mut b = [0u8; 8];
+                            b.copy_from_slice(&data[i * 8..i * 8 + 8]);
+                            u64::from_le_bytes(b)
+                        };
+                        t(1).saturating_sub(t(0))
+                    });
+                    buffer.unmap();
+                    // A zero or absurd value means the timestamps were not written (or were
+                    // quantised to nothing): report nothing rather than a wrong number.
+                    let ms = ticks.map_or(f64::NAN, |t| t as f64 * period / 1e6);
+                    last.set(if ms > 0.0 && ms < 60_000.0 {
+                        ms
+                    } else {
+                        f64::NAN
+                    });
+                }
+                busy.set(false);
+            });
+    }
+}
+
+/// The playground's renderer on one canvas.
+#[wasm_bindgen]
+pub struct Playground {
+    // Kept alive with the device: Chrome loses a device whose instance is collected
+    // ("A valid external Instance reference no longer exists").
+    _instance: wgpu::Instance,
+    _adapter: wgpu::Adapter,
+    canvas: web_sys::HtmlCanvasElement,
+    device: wgpu::Device,
+    queue: wgpu::Queue,
+    surface: wgpu::Surface<'static>,
+    config: wgpu::SurfaceConfiguration,
+    info: wgpu::AdapterInfo,
+    renderer: SceneRenderer,
+    targets: Option<Targets>,
+    timer: Option<GpuTimer>,
+    /// The scene as drawn: the last one that loaded, with a shader that validated.
+    scene: Option<Scene>,
+    last_good_shader: Option<CustomShader>,
+}
+
+fn js_error(message: impl std::fmt::Display) -> JsValue {
+    js_sys::Error::new(&message.to_string()).into()
+}
+
+/// The canvas format: a non-sRGB one, because the shader writes sRGB-encoded values itself
+/// (an sRGB format would encode them a second time).
+fn pick_format(formats: &[wgpu::TextureFormat]) -> Option<wgpu::TextureFormat> {
+    formats
+        .iter()
+        .copied()
+        .find(|f| !f.is_srgb() && f.block_copy_size(None) == Some(4))
+        .or_else(|| {
+            formats
+                .iter()
+                .map(|f| f.remove_srgb_suffix())
+                .find(|f| !f.is_srgb())
+        })
+}
+
+#[wasm_bindgen]
+impl Playground {
+    /// Opens a device for `canvas`: WebGPU when the browser has it and `allow_webgpu` is set,
+    /// else WebGL2, through one instance with WebGPU detection.
+    pub async fn create(
+        canvas: web_sys::HtmlCanvasElement,
+        allow_webgpu: bool,
+    ) -> Result<Playground, JsValue> {
+        let backends = if allow_webgpu {
+            wgpu::Backends::BROWSER_WEBGPU | wgpu::Backends::GL
+        } else {
+            wgpu::Backends::GL
+        };
+        let instance = wgpu::util::new_instance_with_webgpu_detection(wgpu::InstanceDescriptor {
+            backends,
+            ..wgpu::InstanceDescriptor::new_without_display_handle()
+        })
+        .await;
+        let surface = instance
+            .create_surface(wgpu::SurfaceTarget::Canvas(canvas.clone()))
+            .map_err(|e| js_error(format!("could not use the canvas: {e}")))?;
+        let adapter = instance
+            .request_adapter(&wgpu::RequestAdapterOptions {
+                power_preference: wgpu::PowerPreference::default(),
+                force_fallback_adapter: false,
+                compatible_surface: Some(&surface),
+                apply_limit_buckets: false,
+            })
+            .await
+            .map_err(|e| js_error(format!("no WebGPU or WebGL2 adapter: {e}")))?;
+        let info = adapter.get_info();
+        let timestamps = adapter.features().contains(wgpu::Features::TIMESTAMP_QUERY);
+        let (device, queue) = adapter
+            .request_device(&wgpu::DeviceDescriptor {
+                label: Some("shadelab playground"),
+                required_features: if timestamps {
+                    wgpu::Features::TIMESTAMP_QUERY
+                } else {
+                    wgpu::Features::empty()
+                },
+                // The same limits as the server's software adapter, so a scene that draws here
+                // draws there.
+                required_limits: wgpu::Limits::downlevel_webgl2_defaults()
+                    .using_resolution(adapter.limits()),
+                ..Default::default()
+            })
+            .await
+            .map_err(|e| js_error(format!("could not open the GPU device: {e}")))?;
+        device.set_device_lost_callback(|reason, message| {
+            DEVICE_LOST.with(|l| l.set(true));
+            report("device-lost", &format!("{reason:?}: {message}"));
+        });
+        device.on_uncaptured_error(std::sync::Arc::new(|error| {
+            report("gpu-error", &error.to_string());
+        }));
+        let caps = surface.get_capabilities(&adapter);
+        let format = pick_format(&caps.formats)
+            .ok_or_else(|| js_error(format!("no non-sRGB canvas format in {:?}", caps.formats)))?;
+        let alpha_mode = if caps.alpha_modes.contains(&wgpu::CompositeAlphaMode::Opaque) {
+            wgpu::CompositeAlphaMode::Opaque
+        } else {
+            caps.alpha_modes
+                .first()
+                .copied()
+                .unwrap_or(wgpu::CompositeAlphaMode::Auto)
+        };
+        let config = wgpu::SurfaceConfiguration {
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+            format,
+            width: canvas.width().max(1),
+            height: canvas.height().max(1),
+            present_mode: wgpu::PresentMode::Fifo,
+            desired_maximum_frame_latency: 2,
+            alpha_mode,
+            view_formats: vec![],
+            color_space: wgpu::SurfaceColorSpace::Auto,
+        };
+        surface.configure(&device, &config);
+        let renderer = SceneRenderer::new(&device, format);
+        let timer = timestamps.then(|| GpuTimer::new(&device, &queue));
+        Ok(Playground {
+            _instance: instance,
+            _adapter: adapter,
+            canvas,
+            device,
+            queue,
+            surface,
+            config,
+            info,
+            renderer,
+            targets: None,
+            timer,
+            scene: None,
+            last_good_shader: None,
+        })
+    }
+
+    /// "WebGPU" or "WebGL2".
+    pub fn backend(&self) -> String {
+        match self.info.backend {
+            wgpu::Backend::BrowserWebGpu => "WebGPU".into(),
+            wgpu::Backend::Gl => "WebGL2".into(),
+            other => format!("{other:?}"),
+        }
+    }
+
+    /// The adapter as the browser describes it.
+    pub fn adapter(&self) -> String {
+        let i = &self.info;
+        let parts: Vec<&str> = [i.name.as_str(), i.driver.as_str(), i.driver_info.as_str()]
+            .into_iter()
+            .filter(|s| !s.is_empty())
+            .collect();
+        let name = if parts.is_empty() {
+            "unnamed adapter".to_string()
+        } else {
+            parts.join(" · ")
+        };
+        format!("{name} ({:?})", i.device_type)
+    }
+
+    /// The canvas texture format in use (never an sRGB one).
+    pub fn format(&self) -> String {
+        format!("{:?}", self.config.format)
+    }
+
+    /// Whether frame times come from GPU timestamps.
+    pub fn timestamps(&self) -> bool {
+        self.timer.is_some()
+    }
+
+    /// Loads a scene: `{"ok": true, "canonical", "warnings", "shader_errors"}`, or
+    /// `{"ok": false, "errors": [{"path", "message"}]}` leaving the current scene drawn.
+    /// A custom shader that does not validate is reported in `shader_errors` (at editor
+    /// offsets) and the last good shader is drawn in its place.
+    pub fn set_scene(&mut self, json: &str) -> String {
+        let loaded = match document::load(json) {
+            Ok(l) => l,
+            Err(e) => return document::errors_json(&e),
+        };
+        let user_wgsl = loaded.scene.shader.as_ref().map(|s| s.wgsl.clone());
+        let (scene, diagnostics) =
+            document::with_good_shader(loaded.scene, self.last_good_shader.as_ref());
+        if diagnostics.is_empty() {
+            if let Some(s) = &scene.shader {
+                self.last_good_shader = Some(s.clone());
+            }
+        }
+        let shader_errors =
+            document::editor_diagnostics(user_wgsl.as_deref().unwrap_or(""), &diagnostics);
+        self.scene = Some(scene);
+        serde_json::json!({
+            "ok": true,
+            "canonical": loaded.canonical,
+            "warnings": loaded.warnings,
+            "shader_errors": shader_errors,
+        })
+        .to_string()
+    }
+
+    fn ensure_size(&mut self, width: u32, height: u32, samples: u32) {
+        if self.canvas.width() != width {
+            self.canvas.set_width(width);
+        }
+        if self.canvas.height() != height {
+            self.canvas.set_height(height);
+        }
+        if self.config.width != width || self.config.height != height {
+            self.config.width = width;
+            self.config.height = height;
+            self.surface.configure(&self.device, &self.config);
+        }
+        let fits = self
+            .targets
+            .as_ref()
+            .is_some_and(|t| t.width == width && t.height == height && t.samples == samples);
+        if fits {
+            return;
+        }
+        let size = wgpu::Extent3d {
+            width,
+            height,
+            depth_or_array_layers: 1,
+        };
+        let texture = |format, label| {
+            self.device
+                .create_texture(&wgpu::TextureDescriptor {
+                    label: Some(label),
+                    size,
+                    mip_level_count: 1,
+                    sample_count: samples,
+                    dimension: wgpu::TextureDimension::D2,
+                    format,
+                    usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+                    view_formats: &[],
+                })
+                .create_view(&Default::default())
+        };
+        self.targets = Some(Targets {
+            width,
+            height,
+            samples,
+            depth: texture(DEPTH_FORMAT, "shadelab depth"),
+            msaa: (samples > 1).then(|| texture(self.config.format, "shadelab msaa")),
+        });
+    }
+
+    /// Draws the current scene into the canvas. Returns the CPU milliseconds spent encoding
+    /// and submitting (NaN when the frame was skipped: no scene, or the surface is busy).
+    pub fn render(&mut self) -> Result<f64, JsValue> {
+        if has_panicked() {
+            return Err(js_error("the renderer has crashed; reload the page"));
+        }
+        if DEVICE_LOST.with(Cell::get) {
+            return Err(js_error("the GPU device was lost; reload the page"));
+        }
+        let Some(scene) = self.scene.take() else {
+            return Ok(f64::NAN);
+        };
+        let result = self.draw(&scene);
+        self.scene = Some(scene);
+        result
+    }
+
+    fn draw(&mut self, scene: &Scene) -> Result<f64, JsValue> {
+        let start = now_ms();
+        let samples = scene.render.msaa.max(1);
+        self.ensure_size(scene.image.width, scene.image.height, samples);
+        let frame = match self.surface.get_current_texture() {
+            wgpu::CurrentSurfaceTexture::Success(t)
+            | wgpu::CurrentSurfaceTexture::Suboptimal(t) => t,
+            wgpu::CurrentSurfaceTexture::Outdated | wgpu::CurrentSurfaceTexture::Lost => {
+                self.surface.configure(&self.device, &self.config);
+                return Ok(f64::NAN);
+            }
+            wgpu::CurrentSurfaceTexture::Timeout | wgpu::CurrentSurfaceTexture::Occluded => {
+                return Ok(f64::NAN)
+            }
+            wgpu::CurrentSurfaceTexture::Validation => {
+                return Err(js_error("the canvas texture could not be acquired"))
+            }
+        };
+        let view = frame.texture.create_view(&Default::default());
+        let Some(targets) = self.targets.as_ref() else {
+            return Ok(f64::NAN);
+        };
+        let (color, resolve) = match &targets.msaa {
+            Some(msaa) => (msaa, Some(&view)),
+            None => (&view, None),
+        };
+        let mut encoder = self
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("shadelab frame"),
+            });
+        let timer = self.timer.as_ref().filter(|t| !t.busy.get());
+        if let Some(t) = timer {
+            t.mark(&mut encoder, 0);
+        }
+        self.renderer
+            .encode(
+                &self.device,
+                &self.queue,
+                &mut encoder,
+                color,
+                resolve,
+                &targets.depth,
+                scene,
+                RenderOptions::default(),
+            )
+            .map_err(js_error)?;
+        if let Some(t) = timer {
+            t.mark(&mut encoder, 1);
+            t.resolve(&mut encoder);
+        }
+        self.queue.submit([encoder.finish()]);
+        if let Some(t) = timer {
+            t.read_after_submit();
+        }
+        if self.info.backend == wgpu::Backend::BrowserWebGpu {
+            let submitted = now_ms();
+            self.queue.on_submitted_work_done(move || {
+                WORK_DONE_MS.with(|w| w.set(now_ms() - submitted));
+            });
+        }
+        self.queue.present(frame);
+        Ok(now_ms() - start)
+    }
+
+    /// The last frame's GPU time from timestamps, in milliseconds (NaN when not available).
+    pub fn gpu_ms(&self) -> f64 {
+        self.timer.as_ref().map_or(f64::NAN, |t| t.last_ms.get())
+    }
+
+    /// Milliseconds from the last submit to the browser reporting its work done (WebGPU
+    /// only; NaN before the first report).
+    pub fn work_done_ms(&self) -> f64 {
+        WORK_DONE_MS.with(Cell::get)
+    }
+
+    /// Number of pipelines compiled so far.
+    pub fn pipelines(&self) -> usize {
+        self.renderer.pipeline_count()
+    }
+
+    /// Destroys the device on purpose, so that the lost-device message can be seen and tested.
+    pub fn debug_lose_device(&self) {
+        self.device.destroy();
+    }
+}

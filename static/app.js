@@ -251,6 +251,7 @@ function showShaderErrors(errors) {
   if (!state.wgsl) return;
   const usingCustom = state.doc?.shader != null;
   const list = usingCustom ? errors : [];
+  state.shaderErrors = list;
   state.wgsl.setDiagnostics(list.map((d) => ({ from: d.from, to: d.to, message: d.message })));
   const ul = $('shader-errors');
   ul.replaceChildren(...list.map((d) => {
@@ -258,6 +259,8 @@ function showShaderErrors(errors) {
     li.dataset.line = d.line;
     li.dataset.column = d.column;
     li.textContent = d.line ? `line ${d.line}, column ${d.column}: ${d.message}` : d.message;
+    li.title = 'show in the editor';
+    li.addEventListener('click', () => state.wgsl.goto(d.from));
     return li;
   }));
   const status = $('shader-status');
@@ -452,6 +455,18 @@ function selectTab(name) {
 }
 
 // ---------------------------------------------------------------- start
+/** wgpu reports WebGPU adapters by their (often empty) description: ask the browser too. */
+async function describeWebGpuAdapter(fallback) {
+  try {
+    const info = (await navigator.gpu.requestAdapter())?.info;
+    const parts = [info?.vendor, info?.architecture, info?.device, info?.description].filter(Boolean);
+    const kind = /\((\w+)\)$/.exec(fallback)?.[1];
+    return parts.length ? `${parts.join(' ')}${kind ? ` (${kind})` : ''}` : fallback;
+  } catch {
+    return fallback;
+  }
+}
+
 async function initialScene() {
   if (storedId) {
     const r = await fetch(`/api/scenes/${encodeURIComponent(storedId)}`);
@@ -476,8 +491,9 @@ async function main() {
   window.shadelab = api;
   if (!frameMode) {
     const badge = $('backend');
-    badge.textContent = `${backend} · ${state.pg.adapter()}`;
-    badge.title = `${backend}; adapter: ${state.pg.adapter()}; canvas format ${state.pg.format()}; ${state.pg.timestamps() ? 'GPU timestamps' : 'no GPU timestamps (CPU-side timing)'}`;
+    const adapter = backend === 'WebGPU' ? await describeWebGpuAdapter(state.pg.adapter()) : state.pg.adapter();
+    badge.textContent = `${backend} · ${adapter}`;
+    badge.title = `${backend}; adapter: ${adapter}; canvas format ${state.pg.format()}; ${state.pg.timestamps() ? 'GPU timestamps' : 'no GPU timestamps (CPU-side timing)'}`;
     badge.classList.toggle('webgl', backend !== 'WebGPU');
     $('version').textContent = `shadelab ${wasm.version()}`;
     $('live').checked = state.live;
@@ -525,6 +541,16 @@ const api = {
   load: (json) => load(json, { from: 'code' }),
   example: (id) => openExample(id),
   setLive(on) { state.live = on; if (!frameMode) $('live').checked = on; },
+  renderNow: () => drawNow(),
+  shaderText: () => state.wgsl?.text() ?? wasm.phong_wgsl(),
+  setShaderText: (text) => state.wgsl.replaceAsUser(text),
+  shaderLintCount: () => state.wgsl.diagnosticCount(),
+  /** The shader diagnostics, with where the editor puts them (line, UTF-16 column). */
+  shaderDiagnostics: () => (state.shaderErrors || []).map((d) => ({
+    ...d,
+    editorLine: state.wgsl.lineAt(d.from),
+    editorColumn: d.from - state.wgsl.lineStart(d.from) + 1,
+  })),
   debugPanic: () => wasm.debug_panic(),
   debugLoseDevice: () => state.pg.debug_lose_device(),
 };

@@ -4,7 +4,7 @@ import { EditorView, basicSetup } from 'codemirror';
 import { EditorState } from '@codemirror/state';
 import { StreamLanguage, HighlightStyle, syntaxHighlighting } from '@codemirror/language';
 import { json } from '@codemirror/lang-json';
-import { setDiagnostics, lintGutter } from '@codemirror/lint';
+import { setDiagnostics, lintGutter, diagnosticCount } from '@codemirror/lint';
 import { tags } from '@lezer/highlight';
 
 const keywords = new Set(('alias break case const const_assert continue continuing default diagnostic discard else enable ' +
@@ -77,6 +77,10 @@ function makeEditor(parent, doc, language, onChange) {
       if (text === view.state.doc.toString()) return;
       view.dispatch({ changes: { from: 0, to: view.state.doc.length, insert: text }, userEvent: 'shadelab.set' });
     },
+    // Replaces the text as if the user had typed it (onChange runs).
+    replaceAsUser(text) {
+      view.dispatch({ changes: { from: 0, to: view.state.doc.length, insert: text }, userEvent: 'input.paste' });
+    },
     // diagnostics: [{from, to, message, severity?}] in UTF-16 offsets.
     setDiagnostics(list) {
       const len = view.state.doc.length;
@@ -88,7 +92,16 @@ function makeEditor(parent, doc, language, onChange) {
     },
     // The 1-based line of a UTF-16 offset, as the editor counts lines.
     lineAt: (offset) => view.state.doc.lineAt(Math.min(offset, view.state.doc.length)).number,
+    // The UTF-16 offset where that line starts.
+    lineStart: (offset) => view.state.doc.lineAt(Math.min(offset, view.state.doc.length)).from,
     hasFocus: () => view.hasFocus,
+    diagnosticCount: () => diagnosticCount(view.state),
+    // Puts the cursor at a UTF-16 offset and scrolls it into view.
+    goto(offset) {
+      const at = Math.min(offset, view.state.doc.length);
+      view.dispatch({ selection: { anchor: at }, effects: EditorView.scrollIntoView(at, { y: 'center' }) });
+      view.focus();
+    },
   };
 }
 

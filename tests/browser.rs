@@ -1,0 +1,589 @@
+//! The playground in a real browser: Debian's Chromium, driven by `tests/browser/driver.mjs`
+//! (playwright-core, never a downloaded browser), against `shadelab serve` on 127.0.0.1 — once
+//! with WebGPU (SwiftShader) and once without it, where the page falls back to WebGL2.
+//!
+//! The suite runs once (the first test to ask builds the wasm with `scripts/build-web`, starts
+//! the server, renders every scene in `tests/browser/scenes/` through `POST /api/render`, and
+//! runs the driver on both paths); each test then judges one part of the report. Captures and
+//! diff heatmaps are written to `tests/output/browser/` (git-ignored).
+//!
+//! Needs what `scripts/setup` installs: chromium, wasm-bindgen-cli, and `npm ci` in `web/`.
+
+use image::RgbaImage;
+use serde_json::Value;
+use shadelab::metrics::{self, Metrics, Tolerance};
+use std::collections::BTreeMap;
+use std::io::{BufRead, BufReader};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::sync::{mpsc, OnceLock};
+use std::time::{Duration, Instant};
+
+const PATHS: [&str; 2] = ["webgpu", "webgl"];
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+struct Suite {
+    out: PathBuf,
+    reports: BTreeMap<&'static str, Value>,
+    /// The server's `/api/render` of each scene, by scene name.
+    server: BTreeMap<String, PathBuf>,
+    scenes: BTreeMap<String, Value>,
+}
+
+impl Suite {
+    fn check(&self, path: &str, name: &str) -> &Value {
+        let c = &self.reports[path]["checks"][name];
+        assert!(
+            c["ok"].as_bool() == Some(true),
+            "{path}: the driver's `{name}` check did not run through:\n{}",
+            c["error"].as_str().unwrap_or("(no report)")
+        );
+        c
+    }
+}
+
+/// The server, killed when dropped (unless it was started by someone else).
+struct Server {
+    child: Option<Child>,
+    base: String,
+}
+
+impl Server {
+    fn external(base: String) -> Self {
+        Self { child: None, base }
+    }
+}
+
+impl Drop for Server {
+    fn drop(&mut self) {
+        if let Some(child) = &mut self.child {
+            let _ = child.kill();
+            let _ = child.wait();
+        }
+    }
+}
+
+fn start_server(data: &Path) -> Result<Server, String> {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_shadelab"))
+        .args(["serve", "--addr", "127.0.0.1:0", "--data"])
+        .arg(data)
+        .current_dir(root())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .map_err(|e| format!("could not start `shadelab serve`: {e}"))?;
+    let (tx, rx) = mpsc::channel::<String>();
+    for stream in [
+        child
+            .stdout
+            .take()
+            .map(|s| Box::new(s) as Box<dyn std::io::Read + Send>),
+        child
+            .stderr
+            .take()
+            .map(|s| Box::new(s) as Box<dyn std::io::Read + Send>),
+    ]
+    .into_iter()
+    .flatten()
+    {
+        let tx = tx.clone();
+        std::thread::spawn(move || {
+            for line in BufReader::new(stream).lines().map_while(Result::ok) {
+                let _ = tx.send(line);
+            }
+        });
+    }
+    let deadline = Instant::now() + Duration::from_secs(60);
+    let mut seen = Vec::new();
+    while let Some(left) = deadline.checked_duration_since(Instant::now()) {
+        let Ok(line) = rx.recv_timeout(left) else {
+            break;
+        };
+        if let Some(port) = bound_port(&line) {
+            let base = format!("http://127.0.0.1:{port}");
+            // Drain the rest in the background so the server never blocks on a full pipe.
+            std::thread::spawn(move || while rx.recv().is_ok() {});
+            return Ok(Server {
+                child: Some(child),
+                base,
+            });
+        }
+        seen.push(line);
+    }
+    let _ = child.kill();
+    Err(format!(
+        "`shadelab serve --addr 127.0.0.1:0` printed no bound address within 60 s; it said:\n{}",
+        seen.join("\n")
+    ))
+}
+
+/// The port in a line such as `listening on http://127.0.0.1:41234` (never port 0).
+fn bound_port(line: &str) -> Option<u16> {
+    let at = line.find("127.0.0.1:")? + "127.0.0.1:".len();
+    let digits: String = line[at..]
+        .chars()
+        .take_while(char::is_ascii_digit)
+        .collect();
+    digits.parse().ok().filter(|&p| p != 0)
+}
+
+fn run(cmd: &mut Command, what: &str) -> Result<(), String> {
+    let out = cmd
+        .output()
+        .map_err(|e| format!("{what}: could not run: {e}"))?;
+    if out.status.success() {
+        Ok(())
+    } else {
+        Err(format!(
+            "{what} failed ({}):\n{}\n{}",
+            out.status,
+            String::from_utf8_lossy(&out.stdout),
+            String::from_utf8_lossy(&out.stderr)
+        ))
+    }
+}
+
+fn prerequisites() -> Result<(), String> {
+    let chromium =
+        std::env::var("SHADELAB_CHROMIUM").unwrap_or_else(|_| "/usr/bin/chromium".into());
+    if !Path::new(&chromium).exists() {
+        return Err(format!(
+            "{chromium} is missing: the browser tests need Debian's chromium (run scripts/setup)"
+        ));
+    }
+    if !root().join("web/node_modules/playwright-core").exists() {
+        return Err(
+            "web/node_modules is missing: run scripts/setup (or `cd web && npm ci`)".into(),
+        );
+    }
+    Ok(())
+}
+
+fn build_suite() -> Result<Suite, String> {
+    let t0 = Instant::now();
+    prerequisites()?;
+    if std::env::var_os("SHADELAB_SKIP_BUILD_WEB").is_none() {
+        run(
+            Command::new(root().join("scripts/build-web")).current_dir(root()),
+            "scripts/build-web",
+        )?;
+    }
+    if !root().join("static/pkg/shadelab_web_bg.wasm").exists() {
+        return Err("static/pkg is missing: run scripts/build-web".into());
+    }
+    let built = t0.elapsed();
+    let out = root().join("tests/output/browser");
+    let _ = std::fs::remove_dir_all(&out);
+    std::fs::create_dir_all(&out).map_err(|e| e.to_string())?;
+    let data = out.join("data");
+    // SHADELAB_BROWSER_BASE points the suite at a server that is already running.
+    let server = match std::env::var("SHADELAB_BROWSER_BASE") {
+        Ok(base) => Server::external(base),
+        Err(_) => start_server(&data)?,
+    };
+
+    let http = reqwest::blocking::Client::builder()
+        .timeout(Duration::from_secs(120))
+        .build()
+        .map_err(|e| e.to_string())?;
+    let mut scenes = BTreeMap::new();
+    let mut server_frames = BTreeMap::new();
+    let dir = root().join("tests/browser/scenes");
+    let mut names: Vec<String> = std::fs::read_dir(&dir)
+        .map_err(|e| format!("{}: {e}", dir.display()))?
+        .filter_map(|e| {
+            let name = e.ok()?.file_name().into_string().ok()?;
+            name.strip_suffix(".json").map(str::to_string)
+        })
+        .collect();
+    names.sort();
+    for name in &names {
+        let text = std::fs::read_to_string(dir.join(format!("{name}.json"))).unwrap();
+        let r = http
+            .post(format!("{}/api/render", server.base))
+            .header("content-type", "application/json")
+            .body(text.clone())
+            .send()
+            .map_err(|e| format!("POST /api/render ({name}): {e}"))?;
+        let status = r.status();
+        let bytes = r.bytes().map_err(|e| e.to_string())?;
+        if !status.is_success() {
+            return Err(format!(
+                "POST /api/render ({name}): HTTP {status}: {}",
+                String::from_utf8_lossy(&bytes)
+            ));
+        }
+        let file = out.join(format!("{name}-server.png"));
+        std::fs::write(&file, &bytes).map_err(|e| e.to_string())?;
+        server_frames.insert(name.clone(), file);
+        scenes.insert(name.clone(), serde_json::from_str(&text).unwrap());
+    }
+    let rendered = t0.elapsed();
+
+    let mut reports = BTreeMap::new();
+    for path in PATHS {
+        run(
+            Command::new("node")
+                .arg(root().join("tests/browser/driver.mjs"))
+                .args(["--base", &server.base, "--path", path, "--out"])
+                .arg(&out)
+                .current_dir(root()),
+            &format!("the browser driver ({path})"),
+        )?;
+        let text = std::fs::read_to_string(out.join(format!("report-{path}.json")))
+            .map_err(|e| format!("the driver wrote no report for {path}: {e}"))?;
+        reports.insert(
+            path,
+            serde_json::from_str(&text).map_err(|e| e.to_string())?,
+        );
+    }
+    drop(server);
+    eprintln!(
+        "browser suite: wasm build {:.1} s, server renders {:.1} s, browsers {:.1} s",
+        built.as_secs_f64(),
+        (rendered - built).as_secs_f64(),
+        (t0.elapsed() - rendered).as_secs_f64()
+    );
+    Ok(Suite {
+        out,
+        reports,
+        server: server_frames,
+        scenes,
+    })
+}
+
+fn suite() -> &'static Suite {
+    static SUITE: OnceLock<Result<Suite, String>> = OnceLock::new();
+    match SUITE.get_or_init(build_suite) {
+        Ok(s) => s,
+        Err(e) => panic!("the browser suite could not run: {e}"),
+    }
+}
+
+fn load_png(path: &Path) -> RgbaImage {
+    image::open(path)
+        .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+        .to_rgba8()
+}
+
+/// The tolerance the page's Validate button states, read from the file the page reads.
+fn tolerance() -> (Tolerance, String) {
+    let text = std::fs::read_to_string(root().join("static/tolerance.json")).unwrap();
+    let v: Value = serde_json::from_str(&text).unwrap();
+    let tol: Tolerance = serde_json::from_value(v["tolerance"].clone()).unwrap();
+    (tol, v["why"].as_str().unwrap_or_default().to_string())
+}
+
+fn pixel(img: &RgbaImage, x: u32, y: u32) -> [u8; 3] {
+    let p = img.get_pixel(x, y).0;
+    [p[0], p[1], p[2]]
+}
+
+/// A capture is trusted only if its probe pixel, the top-left corner (the scene's distinctive
+/// background in every test scene), matches the server's: a failed capture is a silent black
+/// (or blank white) image.
+fn probe(name: &str, browser: &RgbaImage, server: &RgbaImage) -> Result<(), String> {
+    let (b, s) = (pixel(browser, 0, 0), pixel(server, 0, 0));
+    let close = b.iter().zip(s).all(|(a, b)| a.abs_diff(b) <= 2);
+    if s == [0, 0, 0] {
+        return Err(format!(
+            "{name}: the server's probe pixel is black: give the scene a background"
+        ));
+    }
+    if !close {
+        return Err(format!(
+            "{name}: probe pixel (0, 0) is {b:?} in the browser's capture, {s:?} in the server's: \
+             the capture failed (not drawn, not presented, or the wrong size)"
+        ));
+    }
+    Ok(())
+}
+
+fn frames_match(path: &str) {
+    let s = suite();
+    let (tol, why) = tolerance();
+    let frames = &s.check(path, "frames")["scenes"];
+    let mut failures = Vec::new();
+    let mut table = Vec::new();
+    for (name, server_file) in &s.server {
+        let f = &frames[name.as_str()];
+        let server = load_png(server_file);
+        let file = PathBuf::from(f["file"].as_str().expect("a capture file"));
+        let browser = load_png(&file);
+        let errors = f["errors"].as_array().map_or(0, Vec::len);
+        if errors > 0 || f["state"] != "ready" {
+            failures.push(format!(
+                "{name}: the frame page was {} with console errors {}",
+                f["state"], f["errors"]
+            ));
+            continue;
+        }
+        if browser.dimensions() != server.dimensions() {
+            failures.push(format!(
+                "{name}: browser frame is {:?}, server's {:?}",
+                browser.dimensions(),
+                server.dimensions()
+            ));
+            continue;
+        }
+        if let Err(e) = probe(name, &browser, &server) {
+            failures.push(e);
+            continue;
+        }
+        let m = metrics::compare(&server, &browser).unwrap();
+        table.push(format!(
+            "{name:22} flip_mean {:.4}  pct_over_2 {:6.3}%  pct_over_1 {:6.3}%  max_abs {:3}",
+            m.flip_mean, m.pct_over_2, m.pct_over_1, m.max_abs
+        ));
+        if let Err(e) = metrics::within(&m, &tol) {
+            let diff = s.out.join(format!("{name}-{path}-diff.png"));
+            metrics::diff_heatmap(&server, &browser)
+                .unwrap()
+                .save(&diff)
+                .unwrap();
+            failures.push(format!(
+                "{name}: {e} (capture {}, diff {})",
+                file.display(),
+                diff.display()
+            ));
+        }
+    }
+    eprintln!(
+        "{path} vs /api/render (tolerance {tol:?}: {why}):\n{}",
+        table.join("\n")
+    );
+    assert!(s.server.len() >= 6, "at least six scenes are compared");
+    assert!(
+        failures.is_empty(),
+        "{path}: browser frames differ from the server's:\n{}",
+        failures.join("\n")
+    );
+}
+
+fn page_loads(path: &str, backend: &str) {
+    let s = suite();
+    let load = s.check(path, "load");
+    assert_eq!(load["state"], "ready", "{path}: {load:#}");
+    assert_eq!(
+        load["errors"].as_array().map(Vec::len),
+        Some(0),
+        "{path}: console errors on load: {:#}",
+        load["errors"]
+    );
+    assert_eq!(load["backend"], backend, "{path}: {load:#}");
+    let badge = load["badge"].as_str().unwrap_or_default();
+    assert!(
+        badge.starts_with(backend),
+        "the page says which backend: {badge:?}"
+    );
+    assert!(
+        load["frames"].as_u64() >= Some(1),
+        "{path}: no frame drawn: {load:#}"
+    );
+    assert_eq!(load["banner"], "", "{path}: an error banner on load");
+}
+
+#[test]
+fn the_page_loads_without_console_errors_on_webgpu() {
+    page_loads("webgpu", "WebGPU");
+}
+
+#[test]
+fn the_page_falls_back_to_webgl2_without_webgpu() {
+    page_loads("webgl", "WebGL2");
+}
+
+#[test]
+fn browser_frames_match_the_server_on_webgpu() {
+    frames_match("webgpu");
+}
+
+#[test]
+fn browser_frames_match_the_server_on_webgl2() {
+    frames_match("webgl");
+}
+
+#[test]
+fn the_frame_page_is_only_the_canvas_at_the_image_size() {
+    let s = suite();
+    for path in PATHS {
+        for (name, f) in s.check(path, "frames")["scenes"].as_object().unwrap() {
+            let image = &s.scenes[name]["image"];
+            assert_eq!(f["width"], image["width"], "{path} {name}");
+            assert_eq!(f["height"], image["height"], "{path} {name}");
+            assert_eq!(f["cssWidth"], image["width"], "{path} {name}: CSS pixels");
+            assert_eq!(f["cssHeight"], image["height"], "{path} {name}: CSS pixels");
+            assert_eq!(
+                (f["left"].as_f64(), f["top"].as_f64()),
+                (Some(0.0), Some(0.0))
+            );
+            assert_eq!(
+                f["visible"],
+                Value::Array(vec![]),
+                "{path} {name}: nothing but the canvas"
+            );
+        }
+    }
+}
+
+/// The comparator's negative control: a frame of another scene, and a black frame, must fail.
+#[test]
+fn a_wrong_frame_fails_the_comparison() {
+    let s = suite();
+    let (tol, _) = tolerance();
+    let frames = &s.check("webgpu", "frames")["scenes"];
+    let server = load_png(&s.server["point-phong"]);
+    let other = load_png(Path::new(
+        frames["spot-flat"]["file"].as_str().unwrap_or_default(),
+    ));
+    let resized = image::imageops::resize(
+        &other,
+        server.width(),
+        server.height(),
+        image::imageops::FilterType::Nearest,
+    );
+    let m: Metrics = metrics::compare(&server, &resized).unwrap();
+    assert!(
+        metrics::within(&m, &tol).is_err(),
+        "another scene passed: {m}"
+    );
+    let black = RgbaImage::from_pixel(server.width(), server.height(), image::Rgba([0, 0, 0, 255]));
+    assert!(
+        probe("black", &black, &server).is_err(),
+        "a black capture passed the probe"
+    );
+}
+
+#[test]
+fn changing_a_light_in_the_panels_changes_the_frame() {
+    let s = suite();
+    for path in PATHS {
+        let c = s.check(path, "ui-light");
+        assert_eq!(c["light"]["position"][0], -2.5, "{path}: {c:#}");
+        assert_eq!(c["light"]["diffuse"][1], 0.2, "{path}: {c:#}");
+        let before = load_png(Path::new(c["before"].as_str().unwrap()));
+        let after = load_png(Path::new(c["after"].as_str().unwrap()));
+        assert_eq!(before.dimensions(), after.dimensions());
+        let m = metrics::compare(&before, &after).unwrap();
+        // The light moved across and lost most of its green: a large part of the frame changes.
+        assert!(
+            m.pct_over_2 > 10.0 && m.mean_abs > 2.0,
+            "{path}: the frame barely changed: {m}"
+        );
+        assert_eq!(c["errors"], Value::Array(vec![]), "{path}: console errors");
+    }
+}
+
+#[test]
+fn share_links_restore_the_identical_scene() {
+    let s = suite();
+    for path in PATHS {
+        let c = s.check(path, "share");
+        let original = c["original"].as_str().unwrap();
+        assert!(original.contains("all three light types"), "{path}: {c:#}");
+        for how in ["stored", "fragment"] {
+            let r = &c[how];
+            assert_eq!(r["state"], "ready", "{path} {how}: {r:#}");
+            assert_eq!(
+                r["canonical"].as_str(),
+                Some(original),
+                "{path}: the {how} link ({}) did not restore the scene",
+                r["url"]
+            );
+            assert_eq!(r["errors"], Value::Array(vec![]), "{path} {how}");
+        }
+        assert!(c["stored"]["url"].as_str().unwrap().contains("/s/"));
+        assert!(c["fragment"]["url"].as_str().unwrap().contains("/#scene="));
+    }
+}
+
+#[test]
+fn invalid_wgsl_shows_a_diagnostic_at_its_line_and_keeps_the_last_good_frame() {
+    let s = suite();
+    for path in PATHS {
+        let c = s.check(path, "wgsl");
+        let line = c["expectedLine"].as_u64().unwrap();
+        let d = &c["diagnostics"][0];
+        assert_eq!(d["line"].as_u64(), Some(line), "{path}: naga's line: {c:#}");
+        assert_eq!(
+            d["editorLine"].as_u64(),
+            Some(line),
+            "{path}: the editor's line: {c:#}"
+        );
+        // The `;` after a comment holding two non-ASCII characters: byte and UTF-16 columns differ.
+        assert_eq!(d["column"], c["expectedByteColumn"], "{path}: {c:#}");
+        assert_eq!(d["editorColumn"], c["expectedUtf16Column"], "{path}: {c:#}");
+        assert_ne!(c["expectedByteColumn"], c["expectedUtf16Column"]);
+        assert_eq!(c["listed"][0]["line"].as_u64(), Some(line), "{path}");
+        assert!(
+            c["lintMarks"].as_u64() >= Some(1),
+            "{path}: no mark in the editor"
+        );
+        assert!(
+            c["status"]
+                .as_str()
+                .unwrap_or_default()
+                .contains("last good"),
+            "{path}: {c:#}"
+        );
+        let before = load_png(Path::new(c["before"].as_str().unwrap()));
+        let after = load_png(Path::new(c["after"].as_str().unwrap()));
+        let m = metrics::compare(&before, &after).unwrap();
+        assert!(m.max_abs <= 1, "{path}: the frame changed: {m}");
+        assert!(
+            pixel(&after, 0, 0) != [0, 0, 0],
+            "{path}: the kept frame is black"
+        );
+    }
+}
+
+#[test]
+fn the_validate_button_shows_a_passing_verdict() {
+    let s = suite();
+    for path in PATHS {
+        let c = s.check(path, "validate");
+        assert_eq!(c["verdict"], "pass", "{path}: {c:#}");
+        for img in c["images"].as_array().unwrap() {
+            assert_eq!(img["loaded"], true, "{path}: {img} did not load");
+        }
+        assert_eq!(c["errors"], Value::Array(vec![]), "{path}: console errors");
+    }
+}
+
+#[test]
+fn failures_are_visible_on_the_page() {
+    let s = suite();
+    for path in PATHS {
+        let c = s.check(path, "failures");
+        assert_eq!(c["bad"]["ok"], false);
+        assert!(
+            c["bad"]["errors"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .any(|p| p == "lights[0].attenuation.linear"),
+            "{path}: invalid JSON names its path: {c:#}"
+        );
+        assert!(
+            c["malformed"]["errors"][0]
+                .as_str()
+                .unwrap_or_default()
+                .starts_with('$'),
+            "{path}: {c:#}"
+        );
+        let panic = c["panic"].as_str().unwrap_or_default();
+        assert!(
+            panic.contains("crashed") && panic.contains("debug_panic"),
+            "{path}: {panic:?}"
+        );
+        assert_eq!(c["stateAfterPanic"], "error");
+    }
+    let lost = s.check("webgpu", "failures")["lost"]
+        .as_str()
+        .unwrap_or_default()
+        .to_string();
+    assert!(lost.contains("device was lost"), "{lost:?}");
+}

@@ -1,0 +1,261 @@
+// Drives Debian's Chromium (through playwright-core; no browser is downloaded) against a
+// running shadelab server and records what it sees; tests/browser.rs runs this and judges.
+//
+//   node tests/browser/driver.mjs --base http://127.0.0.1:PORT --out DIR --path webgpu|webgl
+//
+// Writes DIR/report-PATH.json and the captured frames DIR/NAME-PATH.png. It asserts nothing
+// itself: every observation goes into the report, so the Rust side can state each tolerance
+// and compare images with the project's one metrics implementation.
+
+import { createRequire } from 'node:module';
+import { fileURLToPath } from 'node:url';
+import { deflateRawSync } from 'node:zlib';
+import fs from 'node:fs';
+import os from 'node:os';
+import path from 'node:path';
+
+const here = path.dirname(fileURLToPath(import.meta.url));
+const root = path.resolve(here, '../..');
+const require = createRequire(path.join(root, 'web/package.json'));
+const { chromium } = require('playwright-core');
+
+const arg = (name, fallback) => {
+  const i = process.argv.indexOf(`--${name}`);
+  return i > 0 ? process.argv[i + 1] : fallback;
+};
+const base = arg('base');
+const out = arg('out');
+const which = arg('path', 'webgpu');
+const only = arg('only', '');
+if (!base || !out) {
+  console.error('usage: driver.mjs --base URL --out DIR --path webgpu|webgl');
+  process.exit(2);
+}
+fs.mkdirSync(out, { recursive: true });
+
+// The WebGPU path: SwiftShader's Vulkan device for Dawn, and ANGLE on the same SwiftShader
+// Vulkan for the compositor. Without the last three flags Chromium cannot share the WebGPU
+// canvas with the compositor (no SharedImage backing for it) and loses the device at the first
+// present ("Device was destroyed").
+const common = ['--headless', '--no-sandbox', '--disable-background-networking', '--disable-component-update', '--no-first-run', '--hide-scrollbars', '--mute-audio'];
+const flags = which === 'webgpu'
+  ? [...common, '--enable-unsafe-webgpu', '--use-angle=swiftshader', '--use-vulkan=swiftshader', '--enable-features=Vulkan']
+  : common; // no WebGPU: requestAdapter() returns null and the page falls back to WebGL2
+const executablePath = process.env.SHADELAB_CHROMIUM || '/usr/bin/chromium';
+
+const report = { path: which, flags, checks: {} };
+const started = Date.now();
+const userDataDir = fs.mkdtempSync(path.join(os.tmpdir(), 'shadelab-chromium-'));
+const context = await chromium.launchPersistentContext(userDataDir, {
+  executablePath,
+  args: flags,
+  headless: true,
+  viewport: { width: 1280, height: 900 },
+  deviceScaleFactor: 1,
+});
+
+/** A page that records its console errors and uncaught exceptions. */
+async function open(url, { waitReady = true } = {}) {
+  const page = await context.newPage();
+  const errors = [];
+  const warnings = [];
+  page.on('console', (m) => {
+    if (m.type() === 'error') errors.push(m.text());
+    if (m.type() === 'warning') warnings.push(m.text());
+  });
+  page.on('pageerror', (e) => errors.push(`uncaught: ${e.message}`));
+  await page.goto(url);
+  if (waitReady) {
+    await page.waitForFunction(() => document.body.dataset.state !== 'loading', null, { timeout: 60_000 });
+  }
+  const state = await page.evaluate(() => document.body.dataset.state);
+  return { page, errors, warnings, state };
+}
+
+const afterFrames = (page, n) => page.waitForFunction((k) => Number(document.body.dataset.frames || 0) >= k, n, { timeout: 30_000 });
+// Two animation frames: the last drawn frame has been presented and composited.
+const settle = (page) => page.evaluate(() => new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(r))));
+const frames = (page) => page.evaluate(() => Number(document.body.dataset.frames || 0));
+const fragment = (json) => deflateRawSync(Buffer.from(json)).toString('base64url');
+const banner = (page) => page.evaluate(() => { const b = document.getElementById('banner'); return b && !b.hidden ? b.textContent : ''; });
+
+async function check(name, fn) {
+  if (only && !only.split(',').includes(name)) return;
+  const t0 = Date.now();
+  try {
+    report.checks[name] = { ok: true, ...(await fn()) };
+  } catch (e) {
+    report.checks[name] = { ok: false, error: String(e.stack || e) };
+  }
+  report.checks[name].ms = Date.now() - t0;
+}
+
+async function post(route, body) {
+  const r = await fetch(new URL(route, base), { method: 'POST', headers: { 'content-type': 'application/json' }, body });
+  const text = await r.text();
+  if (!r.ok) throw new Error(`POST ${route}: HTTP ${r.status}: ${text.slice(0, 400)}`);
+  return JSON.parse(text);
+}
+
+const scenesDir = path.join(here, 'scenes');
+const sceneNames = fs.readdirSync(scenesDir).filter((f) => f.endsWith('.json')).map((f) => f.slice(0, -5)).sort();
+const sceneText = (n) => fs.readFileSync(path.join(scenesDir, `${n}.json`), 'utf8');
+
+// 1. The playground loads without console errors, on the expected backend.
+await check('load', async () => {
+  const { page, errors, warnings, state } = await open(`${base}/?live=0`);
+  const info = await page.evaluate(() => ({
+    backend: document.body.dataset.backend,
+    badge: document.getElementById('backend').textContent,
+    stats: document.getElementById('stats').textContent,
+    frames: Number(document.body.dataset.frames || 0),
+    banner: document.getElementById('banner').hidden ? '' : document.getElementById('banner').textContent,
+  }));
+  await page.screenshot({ path: path.join(out, `page-${which}.png`) });
+  await page.close();
+  return { state, errors, warnings, ...info };
+});
+
+// 2. Each test scene's frame (/s/{id}?frame=1), captured for comparison with /api/render.
+await check('frames', async () => {
+  const result = {};
+  for (const name of sceneNames) {
+    const json = sceneText(name);
+    const stored = await post('/api/scenes', json);
+    const { page, errors, state } = await open(`${base}/s/${stored.id}?frame=1`);
+    const info = await page.evaluate(() => {
+      const c = document.getElementById('view');
+      const r = c.getBoundingClientRect();
+      const visible = [...document.body.querySelectorAll('*')].filter((e) => e !== c && e.offsetParent !== null && e.getClientRects().length > 0).map((e) => e.id || e.tagName);
+      return { width: c.width, height: c.height, cssWidth: r.width, cssHeight: r.height, left: r.left, top: r.top, visible, message: document.getElementById('frame-message').hidden ? '' : document.getElementById('frame-message').textContent };
+    });
+    await settle(page);
+    const file = path.join(out, `${name}-${which}.png`);
+    await page.screenshot({ path: file, clip: { x: 0, y: 0, width: info.width, height: info.height } });
+    result[name] = { id: stored.id, file, state, errors, ...info };
+    await page.close();
+  }
+  return { scenes: result };
+});
+
+// 3. Changing a light in the panels changes the frame.
+await check('ui-light', async () => {
+  const json = sceneText('point-phong');
+  const { page, errors } = await open(`${base}/?live=0#scene=${fragment(json)}`);
+  await settle(page);
+  const canvas = page.locator('#view');
+  const before = path.join(out, `ui-before-${which}.png`);
+  const after = path.join(out, `ui-after-${which}.png`);
+  await canvas.screenshot({ path: before });
+  const n = await frames(page);
+  const input = page.locator('[data-path="lights[0].position[0]"]');
+  await input.fill('-2.5');
+  const colour = page.locator('[data-path="lights[0].diffuse[1]"]');
+  await colour.fill('0.2');
+  await afterFrames(page, n + 1);
+  await page.waitForFunction(() => JSON.parse(window.shadelab.canonical()).lights[0].diffuse[1] === 0.2, null, { timeout: 10_000 });
+  await afterFrames(page, (await frames(page)));
+  await settle(page);
+  await canvas.screenshot({ path: after });
+  const scene = JSON.parse(await page.evaluate(() => window.shadelab.canonical()));
+  await page.close();
+  return { before, after, errors, light: scene.lights[0] };
+});
+
+// 4. Share: the stored link and the #scene= link both restore the identical scene.
+await check('share', async () => {
+  const json = sceneText('three-types-blinn');
+  const { page, errors } = await open(`${base}/?live=0#scene=${fragment(json)}`);
+  const original = await page.evaluate(() => window.shadelab.canonical());
+  await page.click('#share-button');
+  await page.waitForFunction(() => document.body.dataset.shared, null, { timeout: 20_000 });
+  await page.waitForFunction(() => document.getElementById('share-fragment').value.includes('#scene='), null, { timeout: 10_000 });
+  const storedUrl = await page.inputValue('#share-url');
+  const fragmentUrl = await page.inputValue('#share-fragment');
+  await page.close();
+  const restore = async (url) => {
+    const p = await open(url.replace(/^https?:\/\/[^/]+/, base) + (url.includes('#') ? '' : '?live=0'));
+    const canonical = await p.page.evaluate(() => window.shadelab.canonical());
+    await p.page.close();
+    return { url, canonical, errors: p.errors, state: p.state };
+  };
+  return { original, stored: await restore(storedUrl), fragment: await restore(fragmentUrl), errors };
+});
+
+// 5. Invalid WGSL: a diagnostic at the right line (and column, through a non-ASCII character),
+// and the last good frame stays.
+await check('wgsl', async () => {
+  const { page, errors } = await open(`${base}/?live=0#scene=${fragment(sceneText('point-phong'))}`);
+  await settle(page);
+  await page.click('#tabs [data-tab="shader"]');
+  const original = await page.evaluate(() => document.querySelector('#wgsl-editor .cm-content') && window.shadelab.shaderText());
+  const lines = original.split('\n');
+  // A constant with no value, before `fn fs_main(`, after a comment holding non-ASCII
+  // characters: naga points at the `;`, where UTF-8 byte and UTF-16 columns differ.
+  const at = lines.findIndex((l) => l.includes('fn fs_main('));
+  const brokenLine = '/* é→ */ const broken: f32 = ;';
+  lines.splice(at, 0, brokenLine);
+  const broken = lines.join('\n');
+  const expectedLine = at + 1;
+  // The column of `;` after `= `, in UTF-8 bytes and in UTF-16 code units.
+  const cut = brokenLine.indexOf('= ;') + 2;
+  const expectedByteColumn = Buffer.byteLength(brokenLine.slice(0, cut)) + 1;
+  const expectedUtf16Column = cut + 1;
+  const canvas = page.locator('#view');
+  const before = path.join(out, `wgsl-before-${which}.png`);
+  const after = path.join(out, `wgsl-after-${which}.png`);
+  await canvas.screenshot({ path: before });
+  await page.evaluate((text) => window.shadelab.setShaderText(text), broken);
+  await page.waitForSelector('#shader-errors li', { timeout: 20_000 });
+  const diagnostics = await page.evaluate(() => window.shadelab.shaderDiagnostics());
+  const listed = await page.$$eval('#shader-errors li', (lis) => lis.map((li) => ({ line: Number(li.dataset.line), column: Number(li.dataset.column), text: li.textContent })));
+  const lintMarks = await page.evaluate(() => window.shadelab.shaderLintCount());
+  await page.evaluate(() => window.shadelab.renderNow());
+  await settle(page);
+  await canvas.screenshot({ path: after });
+  const status = await page.textContent('#shader-status');
+  await page.close();
+  return { expectedLine, expectedByteColumn, expectedUtf16Column, diagnostics, listed, lintMarks, status, before, after, errors };
+});
+
+// 6. Validate: the page's own comparison against the server.
+await check('validate', async () => {
+  const { page, errors } = await open(`${base}/?live=0#scene=${fragment(sceneText('point-phong'))}`);
+  await settle(page);
+  await page.click('#validate-button');
+  await page.waitForFunction(() => document.getElementById('verdict').dataset.verdict, null, { timeout: 60_000 });
+  const verdict = await page.evaluate(() => ({ verdict: document.getElementById('verdict').dataset.verdict, text: document.getElementById('verdict').textContent, metrics: Object.fromEntries([...document.querySelectorAll('#metrics [data-metric]')].map((td) => [td.dataset.metric, td.textContent])), images: ['img-browser', 'img-server', 'img-diff'].map((id) => { const i = document.getElementById(id); return { id, loaded: i.complete && i.naturalWidth > 0, width: i.naturalWidth }; }) }));
+  await page.screenshot({ path: path.join(out, `validate-${which}.png`) });
+  await page.close();
+  return { ...verdict, errors };
+});
+
+// 7. Failure is visible: invalid JSON names its path; a panic and a lost device show a message.
+await check('failures', async () => {
+  const { page } = await open(`${base}/?live=0`);
+  const bad = await page.evaluate(() => {
+    const ok = window.shadelab.load('{"lights": [{"type": "point", "position": [0, 0, 0], "attenuation": {"linear": -1}}]}');
+    return { ok, errors: [...document.querySelectorAll('#scene-errors li')].map((li) => li.dataset.path) };
+  });
+  const malformed = await page.evaluate(() => {
+    const ok = window.shadelab.load('{"lights": [');
+    return { ok, errors: [...document.querySelectorAll('#scene-errors li')].map((li) => li.textContent) };
+  });
+  await page.evaluate(() => { try { window.shadelab.debugPanic(); } catch { /* the panic surfaces as a RuntimeError */ } });
+  await page.waitForFunction(() => !document.getElementById('banner').hidden, null, { timeout: 10_000 });
+  const panic = await banner(page);
+  const stateAfterPanic = await page.evaluate(() => document.body.dataset.state);
+  await page.close();
+  const second = await open(`${base}/?live=0`);
+  await second.page.evaluate(() => window.shadelab.debugLoseDevice());
+  await second.page.waitForFunction(() => !document.getElementById('banner').hidden, null, { timeout: 10_000 }).catch(() => {});
+  const lost = await banner(second.page);
+  await second.page.close();
+  return { bad, malformed, panic, stateAfterPanic, lost };
+});
+
+report.ms = Date.now() - started;
+await context.close();
+fs.rmSync(userDataDir, { recursive: true, force: true });
+fs.writeFileSync(path.join(out, `report-${which}.json`), JSON.stringify(report, null, 2));
+console.log(`driver ${which}: ${Object.entries(report.checks).map(([k, v]) => `${k} ${v.ok ? 'ran' : 'FAILED TO RUN'} (${v.ms} ms)`).join(', ')}; ${report.ms} ms`);

@@ -9,7 +9,10 @@ pub mod color;
 pub mod gpu;
 pub mod mesh;
 pub mod scene;
+pub mod texture;
 
+#[cfg(not(target_arch = "wasm32"))]
+pub mod bench;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod metrics;
 #[cfg(not(target_arch = "wasm32"))]

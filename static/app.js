@@ -79,6 +79,7 @@ function listErrors(ul, errors) {
  */
 function load(doc, { from = 'code' } = {}) {
   const text = typeof doc === 'string' ? doc : JSON.stringify(doc);
+  if (fetchAssets(text, () => load(doc, { from }))) return false;
   const result = JSON.parse(state.pg ? state.pg.set_scene(text) : wasm.load_scene(text));
   state.sent = text;
   const errors = result.ok ? [] : result.errors;
@@ -104,6 +105,31 @@ function load(doc, { from = 'code' } = {}) {
   if (structuralChange) rebuildPanels();
   else state.panels?.refresh();
   updateShareLinks();
+  return true;
+}
+
+// Uploaded assets (`asset:ID`) are fetched from the server before the scene is handed over.
+const assetsFetching = new Set();
+const assetsMissing = new Set();
+function fetchAssets(text, then) {
+  if (!state.pg) return false;
+  const ids = [...new Set([...text.matchAll(/"asset:([A-Za-z0-9_-]{8,64})"/g)].map((m) => m[1]))];
+  const missing = ids.filter((id) => !state.pg.has_asset(id) && !assetsMissing.has(id));
+  if (!missing.length) return false;
+  const fresh = missing.filter((id) => !assetsFetching.has(id));
+  fresh.forEach((id) => assetsFetching.add(id));
+  Promise.all(fresh.map(async (id) => {
+    try {
+      const r = await fetch(`/api/assets/${id}`);
+      if (r.ok) state.pg.add_asset(id, new Uint8Array(await r.arrayBuffer()));
+    } finally {
+      assetsFetching.delete(id);
+    }
+  })).then(() => {
+    // An asset the server does not have is reported by the parser's path on the next load.
+    for (const id of missing) if (!state.pg.has_asset(id)) assetsMissing.add(id);
+    then();
+  });
   return true;
 }
 
@@ -240,6 +266,20 @@ async function rebuildPanels() {
       else scheduleLoad();
     },
     rebuild: () => rebuildPanels(),
+    /** Stores a PNG on the server (`asset:ID`), or, with no server, inlines it as a data URI. */
+    async upload(file) {
+      const bytes = new Uint8Array(await file.arrayBuffer());
+      try {
+        const r = await fetch('/api/assets', { method: 'POST', headers: { 'content-type': 'image/png' }, body: bytes });
+        const body = await r.json();
+        if (!r.ok) throw new Error(body.error ? `${body.error}${(body.details || []).map((d) => `; ${d.message}`).join('')}` : `HTTP ${r.status}`);
+        state.pg.add_asset(body.id.replace(/^asset:/, ''), bytes);
+        return body.id;
+      } catch (e) {
+        if (bytes.length > 1024 * 1024) throw e;
+        return `data:image/png;base64,${bytesToBase64(bytes)}`;
+      }
+    },
   });
   for (const d of root.querySelectorAll('details.panel')) {
     const key = d.dataset.section?.replace(/ \(.*/, '');
@@ -424,7 +464,11 @@ async function validate() {
       const ref = await fetch('/api/render', { method: 'POST', headers: { 'content-type': 'application/json' }, body: state.canonical });
       if (ref.ok) $('img-server').src = URL.createObjectURL(await ref.blob());
     }
-    const tol = state.tolerance?.tolerance || {};
+    const textured = scene.environment != null || scene.objects.some((o) => {
+      const mat = typeof o.material === 'string' ? scene.materials[o.material] : o.material;
+      return mat && (mat.diffuse_map || mat.bump_map || mat.normal_map);
+    });
+    const tol = (textured ? state.tolerance?.textured : state.tolerance?.tolerance) || {};
     const failures = [];
     const rows = METRICS.map(([k, label]) => {
       const v = m[k];
@@ -438,7 +482,7 @@ async function validate() {
     verdict.dataset.verdict = failures.length ? 'fail' : 'pass';
     verdict.textContent = failures.length
       ? `FAIL: ${failures.join('; ')} — the browser's frame differs from the server's beyond the tolerance.`
-      : `PASS: within tolerance (FLIP mean ≤ ${tol.flip_mean}, ≤ ${tol.pct_over_2}% of pixels off by more than 2/255).`;
+      : `PASS: within the ${textured ? 'textured-scene ' : ''}tolerance (FLIP mean ≤ ${tol.flip_mean}, ≤ ${tol.pct_over_2}% of pixels off by more than 2/255).`;
   } catch (e) {
     verdict.className = 'fail';
     verdict.dataset.verdict = 'error';
@@ -507,7 +551,7 @@ async function main() {
     buildGallery();
     fetch('/tolerance.json').then((r) => r.json()).then((t) => {
       state.tolerance = t;
-      $('tolerance').textContent = `Tolerance: FLIP mean ≤ ${t.tolerance.flip_mean} and at most ${t.tolerance.pct_over_2}% of pixels off by more than 2/255 — ${t.why}`;
+      $('tolerance').textContent = `Tolerance: FLIP mean ≤ ${t.tolerance.flip_mean} and at most ${t.tolerance.pct_over_2}% of pixels off by more than 2/255 — ${t.why}. With maps or an environment: FLIP mean ≤ ${t.textured.flip_mean}, at most ${t.textured.pct_over_2}% — ${t.textured_why}.`;
     }).catch(() => {});
     window.addEventListener('hashchange', async () => {
       const payload = payloadOf(location.hash);

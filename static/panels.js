@@ -137,11 +137,23 @@ export function buildPanels(root, ctx) {
       const v = custom.value.trim();
       if (v) ctx.edit(path, { ...(getAt(S(), path) || texture(v)), src: v }, { structural: true });
     });
+    const upload = h('input', { type: 'file', accept: 'image/png', class: 'upload', title: 'upload a PNG' });
+    upload.addEventListener('change', async () => {
+      const file = upload.files?.[0];
+      if (!file) return;
+      try {
+        const src = await ctx.upload(file);
+        ctx.edit(path, { ...(getAt(S(), path) || texture(src)), src }, { structural: true });
+      } catch (e) {
+        upload.title = `upload failed: ${e.message}`;
+        upload.classList.add('invalid');
+      }
+    });
     const extra = current ? [
       select([...path, 'filter'], [['linear', 'linear'], ['nearest', 'nearest']]),
       h('label', { class: 'inline' }, check([...path, 'mipmaps']), 'mipmaps'),
     ] : [];
-    return h('span', { class: 'texture' }, el, extra, h('details', { class: 'more' }, h('summary', { text: 'other…' }), custom));
+    return h('span', { class: 'texture' }, el, extra, h('details', { class: 'more' }, h('summary', { text: 'other…' }), custom, h('label', { class: 'inline' }, 'PNG:', upload)));
   };
 
   const materialEditor = (path) => h('div', { class: 'material' },

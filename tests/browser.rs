@@ -269,12 +269,28 @@ fn load_png(path: &Path) -> RgbaImage {
         .to_rgba8()
 }
 
-/// The tolerance the page's Validate button states, read from the file the page reads.
-fn tolerance() -> (Tolerance, String) {
+/// The tolerance the page's Validate button states, read from the file the page reads: one
+/// for scenes without textures, a wider one for scenes that sample maps or an environment.
+fn tolerance(textured: bool) -> (Tolerance, String) {
     let text = std::fs::read_to_string(root().join("static/tolerance.json")).unwrap();
     let v: Value = serde_json::from_str(&text).unwrap();
-    let tol: Tolerance = serde_json::from_value(v["tolerance"].clone()).unwrap();
-    (tol, v["why"].as_str().unwrap_or_default().to_string())
+    let (key, why) = if textured {
+        ("textured", "textured_why")
+    } else {
+        ("tolerance", "why")
+    };
+    let tol: Tolerance = serde_json::from_value(v[key].clone()).unwrap();
+    (tol, v[why].as_str().unwrap_or_default().to_string())
+}
+
+/// Whether a scene samples any texture: a map on some object's material, or an environment.
+fn textured(scene: &Value) -> bool {
+    let scene = shadelab::scene::parse_value(scene).expect("a valid test scene");
+    scene.environment.is_some()
+        || scene.objects.iter().any(|o| {
+            let m = scene.material_of(o);
+            m.diffuse_map.is_some() || m.bump_map.is_some() || m.normal_map.is_some()
+        })
 }
 
 fn pixel(img: &RgbaImage, x: u32, y: u32) -> [u8; 3] {
@@ -304,7 +320,6 @@ fn probe(name: &str, browser: &RgbaImage, server: &RgbaImage) -> Result<(), Stri
 
 fn frames_match(path: &str) {
     let s = suite();
-    let (tol, why) = tolerance();
     let frames = &s.check(path, "frames")["scenes"];
     let mut failures = Vec::new();
     let mut table = Vec::new();
@@ -333,10 +348,18 @@ fn frames_match(path: &str) {
             failures.push(e);
             continue;
         }
+        let is_textured = textured(&s.scenes[name]);
+        let (tol, _) = tolerance(is_textured);
         let m = metrics::compare(&server, &browser).unwrap();
         table.push(format!(
-            "{name:22} flip_mean {:.4}  pct_over_2 {:6.3}%  pct_over_1 {:6.3}%  max_abs {:3}",
-            m.flip_mean, m.pct_over_2, m.pct_over_1, m.max_abs
+            "{name:24} flip_mean {:.4} (≤ {})  pct_over_2 {:6.3}% (≤ {}%)  pct_over_1 {:6.3}%  max_abs {:3}{}",
+            m.flip_mean,
+            tol.flip_mean.unwrap_or(f64::NAN),
+            m.pct_over_2,
+            tol.pct_over_2.unwrap_or(f64::NAN),
+            m.pct_over_1,
+            m.max_abs,
+            if is_textured { "  (textured)" } else { "" }
         ));
         if let Err(e) = metrics::within(&m, &tol) {
             let diff = s.out.join(format!("{name}-{path}-diff.png"));
@@ -352,10 +375,16 @@ fn frames_match(path: &str) {
         }
     }
     eprintln!(
-        "{path} vs /api/render (tolerance {tol:?}: {why}):\n{}",
+        "{path} vs /api/render, tolerances as static/tolerance.json states them:\n  {}\n  textured: {}\n{}",
+        tolerance(false).1,
+        tolerance(true).1,
         table.join("\n")
     );
     assert!(s.server.len() >= 6, "at least six scenes are compared");
+    assert!(
+        s.scenes.values().any(textured),
+        "at least one scene samples a map"
+    );
     assert!(
         failures.is_empty(),
         "{path}: browser frames differ from the server's:\n{}",
@@ -433,7 +462,7 @@ fn the_frame_page_is_only_the_canvas_at_the_image_size() {
 #[test]
 fn a_wrong_frame_fails_the_comparison() {
     let s = suite();
-    let (tol, _) = tolerance();
+    let (tol, _) = tolerance(true);
     let frames = &s.check("webgpu", "frames")["scenes"];
     let server = load_png(&s.server["point-phong"]);
     let other = load_png(Path::new(

@@ -8,7 +8,7 @@ use serde::Serialize;
 use shadelab::gpu::custom::{self, ShaderDiagnostic};
 use shadelab::gpu::renderer::keys_of;
 use shadelab::gpu::shader::{LightSet, ShaderKey};
-use shadelab::scene::{self, CustomShader, Scene, SceneError};
+use shadelab::scene::{self, CustomShader, Scene, SceneError, DEFAULT_MATERIAL};
 
 /// A scene the page can use: the validated model, its canonical JSON text and warnings.
 #[derive(Debug)]
@@ -112,7 +112,7 @@ pub fn check_shader(wgsl: &str, scene: &Scene) -> Result<(), Vec<ShaderDiagnosti
             LightSet::of(scene),
             scene,
             scene.render.shading,
-            false,
+            &DEFAULT_MATERIAL,
         ));
     }
     keys.sort();

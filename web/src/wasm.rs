@@ -8,9 +8,13 @@ use crate::document;
 use shadelab::gpu::renderer::DEPTH_FORMAT;
 use shadelab::gpu::shader::PHONG_WGSL;
 use shadelab::gpu::{RenderOptions, SceneRenderer};
+use shadelab::mesh::parts::Resolved;
 use shadelab::scene::{CustomShader, Scene};
+use shadelab::texture::{AssetLookup, TextureLimits};
 use std::cell::{Cell, RefCell};
+use std::collections::HashMap;
 use std::rc::Rc;
+use std::sync::Arc;
 use wasm_bindgen::prelude::*;
 
 thread_local! {
@@ -101,6 +105,16 @@ pub fn check_shader(wgsl: &str, scene_json: &str) -> String {
     };
     serde_json::to_string(&document::editor_diagnostics(wgsl, &diagnostics))
         .unwrap_or_else(|_| "[]".into())
+}
+
+/// Uploaded assets the page fetched from the server (`/api/assets/{id}`), by id.
+#[derive(Default)]
+struct BrowserAssets(HashMap<String, Arc<[u8]>>);
+
+impl AssetLookup for BrowserAssets {
+    fn asset(&self, id: &str) -> Option<Arc<[u8]>> {
+        self.0.get(id).cloned()
+    }
 }
 
 struct Targets {
@@ -227,8 +241,10 @@ pub struct Playground {
     renderer: SceneRenderer,
     targets: Option<Targets>,
     timer: Option<GpuTimer>,
-    /// The scene as drawn: the last one that loaded, with a shader that validated.
-    scene: Option<Scene>,
+    /// The scene as drawn: the last one that loaded, with a shader that validated, and its
+    /// textures and parts (resolved once per scene, not per frame).
+    scene: Option<(Scene, Resolved)>,
+    assets: BrowserAssets,
     last_good_shader: Option<CustomShader>,
 }
 
@@ -344,6 +360,7 @@ impl Playground {
             targets: None,
             timer,
             scene: None,
+            assets: BrowserAssets::default(),
             last_good_shader: None,
         })
     }
@@ -394,6 +411,11 @@ impl Playground {
         let user_wgsl = loaded.scene.shader.as_ref().map(|s| s.wgsl.clone());
         let (scene, diagnostics) =
             document::with_good_shader(loaded.scene, self.last_good_shader.as_ref());
+        // Textures and glTF assets: decoded (or generated, for `builtin:`) here, once.
+        let resolved = match Resolved::new(&scene, &self.assets, &TextureLimits::default()) {
+            Ok(r) => r,
+            Err(e) => return document::errors_json(&e),
+        };
         if diagnostics.is_empty() {
             if let Some(s) = &scene.shader {
                 self.last_good_shader = Some(s.clone());
@@ -401,7 +423,7 @@ impl Playground {
         }
         let shader_errors =
             document::editor_diagnostics(user_wgsl.as_deref().unwrap_or(""), &diagnostics);
-        self.scene = Some(scene);
+        self.scene = Some((scene, resolved));
         serde_json::json!({
             "ok": true,
             "canonical": loaded.canonical,
@@ -467,15 +489,25 @@ impl Playground {
         if DEVICE_LOST.with(Cell::get) {
             return Err(js_error("the GPU device was lost; reload the page"));
         }
-        let Some(scene) = self.scene.take() else {
+        let Some((scene, resolved)) = self.scene.take() else {
             return Ok(f64::NAN);
         };
-        let result = self.draw(&scene);
-        self.scene = Some(scene);
+        let result = self.draw(&scene, &resolved);
+        self.scene = Some((scene, resolved));
         result
     }
 
-    fn draw(&mut self, scene: &Scene) -> Result<f64, JsValue> {
+    /// Makes an uploaded asset (`asset:ID` in a scene) available to the next `set_scene`.
+    pub fn add_asset(&mut self, id: &str, bytes: Vec<u8>) {
+        self.assets.0.insert(id.to_string(), bytes.into());
+    }
+
+    /// Whether the asset `id` has been added.
+    pub fn has_asset(&self, id: &str) -> bool {
+        self.assets.0.contains_key(id)
+    }
+
+    fn draw(&mut self, scene: &Scene, resolved: &Resolved) -> Result<f64, JsValue> {
         let start = now_ms();
         let samples = scene.render.msaa.max(1);
         self.ensure_size(scene.image.width, scene.image.height, samples);
@@ -519,6 +551,7 @@ impl Playground {
                 resolve,
                 &targets.depth,
                 scene,
+                resolved,
                 RenderOptions::default(),
             )
             .map_err(js_error)?;

@@ -14,14 +14,14 @@ const floor = (material = { kd: [0.6, 0.6, 0.6], ks: [0.2, 0.2, 0.2], shininess:
   transform: { translate: [0, y, 0] },
 });
 
-const camera = (eye = [0, 1.2, 5], target = [0, 0, 0]) => ({ eye, target, up: [0, 1, 0], fov_y_deg: 45, near: 0.1, far: 100 });
+const camera = (eye = [0, 1.2, 5], target = [0, 0, 0], fov = 45) => ({ eye, target, up: [0, 1, 0], fov_y_deg: fov, near: 0.1, far: 100 });
 const key = { type: 'point', position: [3, 3, 4] };
 
 // A row of five spheres differing in one material field.
 const row = (name, field, values, base = {}) => ({
   name,
   image: { width: 640, height: 256, background: [0.02, 0.02, 0.03] },
-  camera: camera([0, 0, 9], [0, 0, 0]),
+  camera: camera([0, 0, 9], [0, 0, 0], 31),
   ambient: [0.05, 0.05, 0.05],
   lights: [{ type: 'point', position: [2, 4, 6] }],
   objects: values.map((v, i) => ({
@@ -102,7 +102,7 @@ export const EXAMPLES = [
     text: 'The same coarse sphere three ways: face normals, per-vertex lighting, per-fragment lighting.',
     scene: {
       name: 'flat gouraud phong', image: { width: 640, height: 256, background: [0.02, 0.02, 0.03] },
-      camera: camera([0, 0, 8]), lights: [{ type: 'point', position: [2, 3, 5] }],
+      camera: camera([0, 0, 8], [0, 0, 0], 26), lights: [{ type: 'point', position: [2, 3, 5] }],
       objects: ['flat', 'gouraud', 'phong'].map((shading, i) => ({
         mesh: { sphere: { radius: 1, segments: 12, rings: 8 } },
         material: { kd: [0.3, 0.6, 0.3], ks: [0.7, 0.7, 0.7], shininess: 50 },
@@ -152,18 +152,18 @@ export const EXAMPLES = [
   },
   {
     id: 'bump-map', topic: 'Maps', title: 'Bump map',
-    text: 'A height field perturbs the normal: builtin:bricks with builtin:bricks-height.',
+    text: 'A height field (builtin:bricks-height) perturbs the normal; a low light shows the relief.',
     scene: {
-      name: 'bump map', camera: camera([0, 2, 3.5], [0, 0, 0]), lights: [{ type: 'point', position: [2, 2, 1] }],
-      objects: [{ mesh: { plane: { size: [3, 3] } }, material: { kd: [1, 1, 1], ks: [0.3, 0.3, 0.3], diffuse_map: 'builtin:bricks', bump_map: 'builtin:bricks-height', bump_scale: 2 }, transform: { rotate_deg: [40, 0, 0] } }],
+      name: 'bump map', camera: camera([0, 2.5, 3], [0, 0, 0]), ambient: [0.05, 0.05, 0.05], lights: [{ type: 'point', position: [2.5, 0.8, -0.5] }],
+      objects: [{ mesh: { plane: { size: [3, 3] } }, material: { kd: [0.85, 0.8, 0.75], ks: [0.3, 0.3, 0.3], shininess: 20, bump_map: 'builtin:bricks-height', bump_scale: 3 } }],
     },
   },
   {
     id: 'normal-map', topic: 'Maps', title: 'Normal map',
-    text: 'A tangent-space normal map derived from the same height field lights like the bump map.',
+    text: 'A tangent-space normal map derived from the same height field (builtin:bricks-normal), with the colour map on top.',
     scene: {
-      name: 'normal map', camera: camera([0, 2, 3.5], [0, 0, 0]), lights: [{ type: 'point', position: [2, 2, 1] }],
-      objects: [{ mesh: { plane: { size: [3, 3] } }, material: { kd: [1, 1, 1], ks: [0.3, 0.3, 0.3], diffuse_map: 'builtin:bricks', normal_map: 'builtin:bricks-normal' }, transform: { rotate_deg: [40, 0, 0] } }],
+      name: 'normal map', camera: camera([0, 2.5, 3], [0, 0, 0]), ambient: [0.05, 0.05, 0.05], lights: [{ type: 'point', position: [2.5, 0.8, -0.5] }],
+      objects: [{ mesh: { plane: { size: [3, 3] } }, material: { kd: [1, 1, 1], ks: [0.3, 0.3, 0.3], shininess: 20, diffuse_map: 'builtin:bricks', normal_map: 'builtin:bricks-normal' } }],
     },
   },
   {

@@ -1,0 +1,99 @@
+// The bench page: time to first frame and steady frame time of one engine on one scene.
+//   /bench/?engine=shadelab|three&lights=N[&backend=webgl][&frames=30]
+// Both engines draw the same scene at 512²: a UV sphere (64 × 32 segments) lit by N point
+// lights in a ring, Phong shading per fragment, no attenuation. A frame counts as done when
+// one of its pixels has been read back to script (drawImage of the canvas into a 1×1 2D
+// canvas, then getImageData): the same synchronisation for every engine and backend.
+// Results land in window.benchResult (and the page's text).
+
+const params = new URLSearchParams(location.search);
+const engine = params.get('engine') || 'shadelab';
+const lights = Number(params.get('lights') || 1);
+const frames = Number(params.get('frames') || 30);
+const warmup = 5;
+const canvas = document.getElementById('view');
+const probe = Object.assign(document.createElement('canvas'), { width: 1, height: 1 }).getContext('2d', { willReadFrequently: true });
+
+function sync() {
+  probe.drawImage(canvas, 256, 256, 1, 1, 0, 0, 1, 1);
+  return probe.getImageData(0, 0, 1, 1).data;
+}
+
+const ring = (i) => {
+  const a = (i / lights) * 2 * Math.PI;
+  return { position: [3 * Math.cos(a), 2, 3 * Math.sin(a) + 1], color: [1 / Math.sqrt(lights), 0.9 / Math.sqrt(lights), 0.8 / Math.sqrt(lights)] };
+};
+
+async function shadelab() {
+  const wasm = await import('/pkg/shadelab_web.js');
+  await wasm.default();
+  const pg = await wasm.Playground.create(canvas, params.get('backend') !== 'webgl');
+  const scene = {
+    image: { width: 512, height: 512, background: [0, 0, 0] },
+    camera: { eye: [0, 0, 4], target: [0, 0, 0], fov_y_deg: 45 },
+    ambient: [0.05, 0.05, 0.05],
+    lights: Array.from({ length: lights }, (_, i) => ({ type: 'point', ...ring(i) })),
+    objects: [{ mesh: { sphere: { radius: 1, segments: 64, rings: 32 } }, material: { ka: [1, 1, 1], kd: [0.8, 0.3, 0.2], ks: [0.5, 0.5, 0.5], shininess: 32 } }],
+  };
+  const r = JSON.parse(pg.set_scene(JSON.stringify(scene)));
+  if (!r.ok) throw new Error(JSON.stringify(r.errors));
+  return { backend: pg.backend(), render: () => pg.render(), gpuMs: () => pg.gpu_ms() };
+}
+
+async function three() {
+  const T = await import('/bench/three.bundle.js');
+  const renderer = new T.WebGLRenderer({ canvas, antialias: false, powerPreference: 'high-performance' });
+  renderer.setPixelRatio(1);
+  renderer.setSize(512, 512, false);
+  renderer.outputColorSpace = T.SRGBColorSpace;
+  renderer.toneMapping = T.NoToneMapping;
+  const scene = new T.Scene();
+  scene.background = new T.Color(0, 0, 0);
+  const camera = new T.PerspectiveCamera(45, 1, 0.1, 100);
+  camera.position.set(0, 0, 4);
+  camera.lookAt(0, 0, 0);
+  const material = new T.MeshPhongMaterial({ color: new T.Color(0.8, 0.3, 0.2), specular: new T.Color(0.5, 0.5, 0.5), shininess: 32 });
+  scene.add(new T.Mesh(new T.SphereGeometry(1, 64, 32), material));
+  scene.add(new T.AmbientLight(0xffffff, 0.05 * Math.PI));
+  for (let i = 0; i < lights; i++) {
+    const { position, color } = ring(i);
+    // decay 0: no attenuation, like the shadelab scene; π compensates three's 1/π Lambert.
+    const light = new T.PointLight(new T.Color(...color), Math.PI, 0, 0);
+    light.position.set(...position);
+    scene.add(light);
+  }
+  return { backend: `WebGL2 (three r${T.REVISION})`, render: () => renderer.render(scene, camera), gpuMs: () => NaN };
+}
+
+const median = (xs) => { const s = [...xs].sort((a, b) => a - b); return s[Math.floor(s.length / 2)]; };
+
+async function main() {
+  const e = engine === 'three' ? await three() : await shadelab();
+  e.render();
+  const pixel = sync();
+  const firstFrameMs = performance.now(); // from navigation start (the time origin)
+  const times = [];
+  const gpu = [];
+  for (let i = 0; i < warmup + frames; i++) {
+    const t0 = performance.now();
+    e.render();
+    sync();
+    const dt = performance.now() - t0;
+    if (i >= warmup) {
+      times.push(dt);
+      if (Number.isFinite(e.gpuMs())) gpu.push(e.gpuMs());
+    }
+    // Let the browser present and resolve promises (timestamps) between frames.
+    await new Promise((r) => setTimeout(r, 0));
+  }
+  window.benchResult = {
+    engine, lights, backend: e.backend, firstFrameMs, frameMs: median(times), frameMsMin: Math.min(...times),
+    gpuMs: gpu.length ? median(gpu) : null, centrePixel: [...pixel], frames,
+  };
+  document.getElementById('out').textContent = JSON.stringify(window.benchResult, null, 2);
+}
+
+main().catch((err) => {
+  window.benchResult = { error: String(err.stack || err) };
+  document.getElementById('out').textContent = window.benchResult.error;
+});

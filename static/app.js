@@ -94,6 +94,7 @@ function load(doc, { from = 'code' } = {}) {
   const structuralChange = !state.doc || (from !== 'panel' && from !== 'shader');
   state.doc = JSON.parse(result.canonical);
   state.canonical = result.canonical;
+  state.drawn = result.drawn || result.canonical;
   state.needsRender = true;
   document.body.dataset.scene = state.canonical.length;
   if (frameMode) return true;
@@ -320,8 +321,7 @@ async function setupEditors() {
     clearTimeout(jsonTimer);
     jsonTimer = setTimeout(() => {
       // JSON syntax errors come from the Rust parser too (path `$`, with line and column).
-      const ok = load(text, { from: 'json' });
-      if (ok) rebuildPanels();
+      load(text, { from: 'json' });
     }, 250);
   });
   state.json.view.contentDOM.addEventListener('blur', () => {
@@ -448,20 +448,23 @@ async function validate() {
   verdict.className = '';
   verdict.textContent = 'rendering and comparing…';
   try {
+    for (const id of ['img-browser', 'img-server', 'img-diff']) $(id).removeAttribute('src');
+    $('metrics').replaceChildren();
     const blob = await captureFrame();
     const bytes = new Uint8Array(await blob.arrayBuffer());
     $('img-browser').src = URL.createObjectURL(blob);
-    const scene = JSON.parse(state.canonical);
+    // The scene as drawn (a custom shader that did not validate is not what is on screen).
+    const scene = JSON.parse(state.drawn);
     const r = await fetch('/api/compare', { method: 'POST', headers: { 'content-type': 'application/json' }, body: JSON.stringify({ scene, png: bytesToBase64(bytes) }) });
     const body = await r.json().catch(() => ({}));
     if (!r.ok) throw new Error(body.error ? `${body.error}${(body.details || []).map((d) => `; ${d.path}: ${d.message}`).join('')}` : `HTTP ${r.status}`);
     const m = body.metrics || body;
     const diff = asImageSrc(body.diff_png ?? body.diff ?? body.heatmap_png ?? body.heatmap);
     const reference = asImageSrc(body.reference_png ?? body.server_png ?? body.render_png ?? body.reference);
-    $('img-diff').src = diff || '';
+    if (diff) $('img-diff').src = diff;
     if (reference) $('img-server').src = reference;
     else {
-      const ref = await fetch('/api/render', { method: 'POST', headers: { 'content-type': 'application/json' }, body: state.canonical });
+      const ref = await fetch('/api/render', { method: 'POST', headers: { 'content-type': 'application/json' }, body: state.drawn });
       if (ref.ok) $('img-server').src = URL.createObjectURL(await ref.blob());
     }
     const textured = scene.environment != null || scene.objects.some((o) => {

@@ -188,7 +188,8 @@ await check('wgsl', async () => {
   const { page, errors } = await open(`${base}/?live=0#scene=${fragment(sceneText('point-phong'))}`);
   await settle(page);
   await page.click('#tabs [data-tab="shader"]');
-  const original = await page.evaluate(() => document.querySelector('#wgsl-editor .cm-content') && window.shadelab.shaderText());
+  await page.waitForFunction(() => window.shadelab.shaderText(), null, { timeout: 10_000 });
+  const original = await page.evaluate(() => window.shadelab.shaderText());
   const lines = original.split('\n');
   // A constant with no value, before `fn fs_main(`, after a comment holding non-ASCII
   // characters: naga points at the `;`, where UTF-8 byte and UTF-16 columns differ.

@@ -58,8 +58,20 @@ const theme = EditorView.theme({
   '.cm-scroller': { fontFamily: 'ui-monospace, SFMono-Regular, Menlo, Consolas, monospace' },
 });
 
-function makeEditor(parent, doc, language, onChange) {
+// Each editor lives in a shadow root: there CodeMirror's style-mod uses a constructed style
+// sheet instead of a <style> element, which the server's Content-Security-Policy
+// (style-src 'self', no 'unsafe-inline') would block.
+const hostSheet = new CSSStyleSheet();
+hostSheet.replaceSync(':host { display: block; } .mount { height: 100%; }');
+
+function makeEditor(host, doc, language, onChange) {
+  const shadow = host.shadowRoot || host.attachShadow({ mode: 'open' });
+  shadow.adoptedStyleSheets = [hostSheet];
+  const parent = document.createElement('div');
+  parent.className = 'mount';
+  shadow.replaceChildren(parent);
   const view = new EditorView({
+    root: shadow,
     parent,
     state: EditorState.create({
       doc,

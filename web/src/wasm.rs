@@ -399,7 +399,7 @@ impl Playground {
         self.timer.is_some()
     }
 
-    /// Loads a scene: `{"ok": true, "canonical", "warnings", "shader_errors"}`, or
+    /// Loads a scene: `{"ok": true, "canonical", "drawn", "warnings", "shader_errors"}`, or
     /// `{"ok": false, "errors": [{"path", "message"}]}` leaving the current scene drawn.
     /// A custom shader that does not validate is reported in `shader_errors` (at editor
     /// offsets) and the last good shader is drawn in its place.
@@ -423,10 +423,17 @@ impl Playground {
         }
         let shader_errors =
             document::editor_diagnostics(user_wgsl.as_deref().unwrap_or(""), &diagnostics);
+        // What is drawn differs from what was asked only by a shader that did not validate.
+        let drawn = if diagnostics.is_empty() {
+            loaded.canonical.clone()
+        } else {
+            scene.canonical_json()
+        };
         self.scene = Some((scene, resolved));
         serde_json::json!({
             "ok": true,
             "canonical": loaded.canonical,
+            "drawn": drawn,
             "warnings": loaded.warnings,
             "shader_errors": shader_errors,
         })

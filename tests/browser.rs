@@ -487,7 +487,7 @@ fn a_wrong_frame_fails_the_comparison() {
 }
 
 #[test]
-fn changing_a_light_in_the_panels_changes_the_frame() {
+fn changing_a_light_in_the_panels_changes_the_frame_and_the_canvas_orbits() {
     let s = suite();
     for path in PATHS {
         let c = s.check(path, "ui-light");
@@ -503,6 +503,31 @@ fn changing_a_light_in_the_panels_changes_the_frame() {
             "{path}: the frame barely changed: {m}"
         );
         assert_eq!(c["errors"], Value::Array(vec![]), "{path}: console errors");
+
+        // Orbit keeps the distance to the target and the height; the wheel (down) moves away.
+        let cam = &c["camera"];
+        let v = |x: &Value| -> [f64; 3] { [0, 1, 2].map(|i| x[i].as_f64().unwrap()) };
+        let dist =
+            |e: [f64; 3], t: [f64; 3]| (0..3).map(|i| (e[i] - t[i]).powi(2)).sum::<f64>().sqrt();
+        let (e0, e1, e2) = (
+            v(&cam["before"]["eye"]),
+            v(&cam["orbited"]["eye"]),
+            v(&cam["zoomed"]["eye"]),
+        );
+        let t = v(&cam["before"]["target"]);
+        assert!(e0 != e1, "{path}: the drag did not orbit: {cam:#}");
+        assert!(
+            (dist(e0, t) - dist(e1, t)).abs() < 1e-3,
+            "{path}: orbit changed the distance: {cam:#}"
+        );
+        assert!(
+            (e0[1] - e1[1]).abs() < 1e-3,
+            "{path}: a horizontal drag changed the height: {cam:#}"
+        );
+        assert!(
+            dist(e2, t) > dist(e1, t) + 0.1,
+            "{path}: the wheel did not zoom out: {cam:#}"
+        );
     }
 }
 

@@ -158,8 +158,20 @@ await check('ui-light', async () => {
   await settle(page);
   await canvas.screenshot({ path: after });
   const scene = JSON.parse(await page.evaluate(() => window.shadelab.canonical()));
+  // Orbit: a horizontal drag on the canvas turns the eye around the target; the wheel zooms.
+  const box = await canvas.boundingBox();
+  const eyeBefore = scene.camera.eye;
+  await page.mouse.move(box.x + box.width / 2, box.y + box.height / 2);
+  await page.mouse.down();
+  await page.mouse.move(box.x + box.width / 2 + 80, box.y + box.height / 2, { steps: 4 });
+  await page.mouse.up();
+  await page.waitForFunction((e) => JSON.stringify(JSON.parse(window.shadelab.canonical()).camera.eye) !== JSON.stringify(e), eyeBefore, { timeout: 10_000 });
+  const orbited = JSON.parse(await page.evaluate(() => window.shadelab.canonical())).camera;
+  await page.mouse.wheel(0, 300);
+  await page.waitForFunction((e) => JSON.stringify(JSON.parse(window.shadelab.canonical()).camera.eye) !== JSON.stringify(e), orbited.eye, { timeout: 10_000 });
+  const zoomed = JSON.parse(await page.evaluate(() => window.shadelab.canonical())).camera;
   await page.close();
-  return { before, after, errors, light: scene.lights[0] };
+  return { before, after, errors, light: scene.lights[0], camera: { before: scene.camera, orbited, zoomed } };
 });
 
 // 4. Share: the stored link and the #scene= link both restore the identical scene.

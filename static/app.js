@@ -531,6 +531,8 @@ async function main() {
   else $('canvas-slot').append(canvas);
   await init();
   wasm.set_event_handler(onWasmEvent);
+  // WebGL reports a lost context on the canvas, not through wgpu's device-lost callback.
+  canvas.addEventListener('webglcontextlost', (e) => { e.preventDefault(); crash('The WebGL context was lost (the GPU was reset or the tab used too much GPU memory).'); });
   const allowWebGpu = params.get('backend') !== 'webgl';
   state.pg = await wasm.Playground.create(canvas, allowWebGpu);
   const backend = state.pg.backend();

@@ -8,9 +8,9 @@ use crate::document;
 use shadelab::gpu::renderer::DEPTH_FORMAT;
 use shadelab::gpu::shader::PHONG_WGSL;
 use shadelab::gpu::{RenderOptions, SceneRenderer};
-use shadelab::mesh::parts::Resolved;
-use shadelab::scene::{CustomShader, Scene};
-use shadelab::texture::{AssetLookup, TextureLimits};
+use shadelab::mesh::parts::{self, Resolved};
+use shadelab::scene::{CustomShader, Mesh, Scene};
+use shadelab::texture::{self as textures, AssetLookup, TextureLimits, TextureSet};
 use std::cell::{Cell, RefCell};
 use std::collections::HashMap;
 use std::rc::Rc;
@@ -105,6 +105,23 @@ pub fn check_shader(wgsl: &str, scene_json: &str) -> String {
     };
     serde_json::to_string(&document::editor_diagnostics(wgsl, &diagnostics))
         .unwrap_or_else(|_| "[]".into())
+}
+
+/// What a scene's decoded textures depend on: every map and the environment, in order. Two
+/// scenes with the same key share their [`TextureSet`] (so dragging the camera of a textured
+/// scene does not decode or generate its textures again). `None` for scenes with glTF objects,
+/// whose embedded images are loaded with the parts.
+fn texture_key(scene: &Scene) -> Option<String> {
+    let mut key = serde_json::to_string(&scene.environment).ok()?;
+    for object in &scene.objects {
+        if matches!(object.mesh, Mesh::Gltf(_)) {
+            return None;
+        }
+        let m = scene.material_of(object);
+        key.push('|');
+        key.push_str(&serde_json::to_string(&(&m.diffuse_map, &m.bump_map, &m.normal_map)).ok()?);
+    }
+    Some(key)
 }
 
 /// Uploaded assets the page fetched from the server (`/api/assets/{id}`), by id.
@@ -245,6 +262,8 @@ pub struct Playground {
     /// textures and parts (resolved once per scene, not per frame).
     scene: Option<(Scene, Resolved)>,
     assets: BrowserAssets,
+    /// The last scene's textures, by [`texture_key`].
+    texture_cache: Option<(String, TextureSet)>,
     last_good_shader: Option<CustomShader>,
 }
 
@@ -361,6 +380,7 @@ impl Playground {
             timer,
             scene: None,
             assets: BrowserAssets::default(),
+            texture_cache: None,
             last_good_shader: None,
         })
     }
@@ -411,8 +431,9 @@ impl Playground {
         let user_wgsl = loaded.scene.shader.as_ref().map(|s| s.wgsl.clone());
         let (scene, diagnostics) =
             document::with_good_shader(loaded.scene, self.last_good_shader.as_ref());
-        // Textures and glTF assets: decoded (or generated, for `builtin:`) here, once.
-        let resolved = match Resolved::new(&scene, &self.assets, &TextureLimits::default()) {
+        // Textures and glTF assets: decoded (or generated, for `builtin:`) here, once per
+        // change of the scene's maps, never per frame.
+        let resolved = match self.resolve(&scene) {
             Ok(r) => r,
             Err(e) => return document::errors_json(&e),
         };
@@ -438,6 +459,24 @@ impl Playground {
             "shader_errors": shader_errors,
         })
         .to_string()
+    }
+
+    fn resolve(&mut self, scene: &Scene) -> Result<Resolved, Vec<shadelab::scene::SceneError>> {
+        let limits = TextureLimits::default();
+        let Some(key) = texture_key(scene) else {
+            self.texture_cache = None;
+            return Resolved::new(scene, &self.assets, &limits);
+        };
+        let mut set = match &self.texture_cache {
+            Some((k, set)) if *k == key => set.clone(),
+            _ => textures::resolve_scene(scene, &self.assets, &limits)?,
+        };
+        let parts = parts::resolve(scene, &self.assets, &mut set, &limits)?;
+        self.texture_cache = Some((key, set.clone()));
+        Ok(Resolved {
+            textures: set,
+            parts,
+        })
     }
 
     fn ensure_size(&mut self, width: u32, height: u32, samples: u32) {

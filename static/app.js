@@ -593,6 +593,7 @@ const api = {
   renderNow: () => drawNow(),
   shaderText: () => state.wgsl?.text() ?? wasm.phong_wgsl(),
   setShaderText: (text) => state.wgsl.replaceAsUser(text),
+  setJsonText: (text) => state.json.replaceAsUser(text),
   shaderLintCount: () => state.wgsl.diagnosticCount(),
   /** The shader diagnostics, with where the editor puts them (line, UTF-16 column). */
   shaderDiagnostics: () => (state.shaderErrors || []).map((d) => ({

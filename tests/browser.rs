@@ -200,8 +200,27 @@ fn build_suite() -> Result<Suite, String> {
         })
         .collect();
     names.sort();
+    // The scenes the driver reads: the files, and one drawn with a custom shader (the
+    // built-in one with its output's channels swapped), which must match the server's too.
+    let scenes_dir = out.join("scenes");
+    std::fs::create_dir_all(&scenes_dir).map_err(|e| e.to_string())?;
+    let mut texts = BTreeMap::new();
     for name in &names {
-        let text = std::fs::read_to_string(dir.join(format!("{name}.json"))).unwrap();
+        texts.insert(
+            name.clone(),
+            std::fs::read_to_string(dir.join(format!("{name}.json"))).unwrap(),
+        );
+    }
+    texts.insert(
+        "custom-wgsl".into(),
+        custom_shader_scene(&texts["point-phong"])?,
+    );
+    let names: Vec<String> = texts.keys().cloned().collect();
+    for (name, text) in &texts {
+        std::fs::write(scenes_dir.join(format!("{name}.json")), text).map_err(|e| e.to_string())?;
+    }
+    for name in &names {
+        let text = texts[name].clone();
         let r = http
             .post(format!("{}/api/render", server.base))
             .header("content-type", "application/json")
@@ -230,6 +249,8 @@ fn build_suite() -> Result<Suite, String> {
                 .arg(root().join("tests/browser/driver.mjs"))
                 .args(["--base", &server.base, "--path", path, "--out"])
                 .arg(&out)
+                .arg("--scenes")
+                .arg(&scenes_dir)
                 .current_dir(root()),
             &format!("the browser driver ({path})"),
         )?;
@@ -253,6 +274,22 @@ fn build_suite() -> Result<Suite, String> {
         server: server_frames,
         scenes,
     })
+}
+
+/// `base` with `shader.wgsl` set to the built-in source, its output's channels swapped.
+fn custom_shader_scene(base: &str) -> Result<String, String> {
+    const FROM: &str = "    return encode(color);";
+    let wgsl = shadelab::gpu::shader::PHONG_WGSL;
+    if !wgsl.contains(FROM) {
+        return Err(format!(
+            "shaders/phong.wgsl has no `{FROM}` line to modify: update custom_shader_scene"
+        ));
+    }
+    let mut scene: Value = serde_json::from_str(base).map_err(|e| e.to_string())?;
+    scene["name"] = "browser: a custom shader (the built-in one, channels swapped)".into();
+    scene["shader"] =
+        serde_json::json!({ "wgsl": wgsl.replace(FROM, "    return encode(color.bgr);") });
+    Ok(scene.to_string())
 }
 
 fn suite() -> &'static Suite {
@@ -590,6 +627,52 @@ fn invalid_wgsl_shows_a_diagnostic_at_its_line_and_keeps_the_last_good_frame() {
         assert!(
             pixel(&after, 0, 0) != [0, 0, 0],
             "{path}: the kept frame is black"
+        );
+    }
+}
+
+#[test]
+fn the_json_view_round_trips_and_shows_the_parsers_paths() {
+    let s = suite();
+    for path in PATHS {
+        let c = s.check(path, "json");
+        assert_eq!(c["name"], "edited in the JSON view", "{path}: {c:#}");
+        assert_eq!(c["position"], serde_json::json!([-1, 3, 2]), "{path}");
+        assert_eq!(
+            c["panelName"], "edited in the JSON view",
+            "{path}: the panels follow"
+        );
+        assert_eq!(c["malformed"]["list"][0], "$", "{path}: {c:#}");
+        assert!(
+            c["invalid"]["list"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .any(|p| p == "lights[0].attenuation.linear"),
+            "{path}: {c:#}"
+        );
+        for bad in ["malformed", "invalid"] {
+            assert_eq!(
+                c[bad]["still"], "edited in the JSON view",
+                "{path}: the last good scene stays after {bad} JSON"
+            );
+        }
+        assert_eq!(c["errors"], Value::Array(vec![]), "{path}: console errors");
+    }
+}
+
+#[test]
+fn a_custom_shader_from_the_scene_draws_in_the_browser_as_on_the_server() {
+    let s = suite();
+    for path in PATHS {
+        let f = &s.check(path, "frames")["scenes"]["custom-wgsl"];
+        let custom = load_png(Path::new(f["file"].as_str().unwrap()));
+        let builtin = load_png(&s.server["point-phong"]);
+        // frames_match compares it with the server's render; here: it is not the built-in look.
+        let m = metrics::compare(&builtin, &custom).unwrap();
+        assert!(
+            m.pct_over_2 > 10.0,
+            "{path}: the custom shader made no difference: {m}"
         );
     }
 }

@@ -97,7 +97,7 @@ async function post(route, body) {
   return JSON.parse(text);
 }
 
-const scenesDir = path.join(here, 'scenes');
+const scenesDir = arg('scenes', path.join(here, 'scenes'));
 const sceneNames = fs.readdirSync(scenesDir).filter((f) => f.endsWith('.json')).map((f) => f.slice(0, -5)).sort();
 const sceneText = (n) => fs.readFileSync(path.join(scenesDir, `${n}.json`), 'utf8');
 
@@ -231,7 +231,34 @@ await check('wgsl', async () => {
   return { expectedLine, expectedByteColumn, expectedUtf16Column, diagnostics, listed, lintMarks, status, before, after, errors };
 });
 
-// 6. Validate: the page's own comparison against the server.
+// 6. The JSON view round-trips: an edit there changes the scene and the panels; malformed JSON
+// and invalid values show the parser's path.
+await check('json', async () => {
+  const { page, errors } = await open(`${base}/?live=0#scene=${fragment(sceneText('point-phong'))}`);
+  await page.click('#tabs [data-tab="json"]');
+  const doc = JSON.parse(await page.evaluate(() => window.shadelab.canonical()));
+  doc.name = 'edited in the JSON view';
+  doc.lights[0].position = [-1, 3, 2];
+  const n = await frames(page);
+  await page.evaluate((t) => window.shadelab.setJsonText(t), JSON.stringify(doc, null, 2));
+  await page.waitForFunction(() => JSON.parse(window.shadelab.canonical()).name === 'edited in the JSON view', null, { timeout: 10_000 });
+  await afterFrames(page, n + 1);
+  const scene = JSON.parse(await page.evaluate(() => window.shadelab.canonical()));
+  const panelName = await page.inputValue('[data-path="name"]');
+  const errorsOf = async (text, expected) => {
+    await page.evaluate((t) => window.shadelab.setJsonText(t), text);
+    await page.waitForSelector(`#json-errors li[data-path=${JSON.stringify(expected)}]`, { timeout: 10_000 }).catch(() => {});
+    const list = await page.$$eval('#json-errors li', (lis) => lis.map((li) => li.dataset.path));
+    const still = JSON.parse(await page.evaluate(() => window.shadelab.canonical())).name;
+    return { list, still };
+  };
+  const malformed = await errorsOf('{"lights": [', '$');
+  const invalid = await errorsOf(JSON.stringify({ ...doc, lights: [{ type: 'point', position: [0, 0, 0], attenuation: { linear: -1 } }] }), 'lights[0].attenuation.linear');
+  await page.close();
+  return { name: scene.name, position: scene.lights[0].position, panelName, malformed, invalid, errors };
+});
+
+// 7. Validate: the page's own comparison against the server.
 await check('validate', async () => {
   const { page, errors } = await open(`${base}/?live=0#scene=${fragment(sceneText('point-phong'))}`);
   await settle(page);
@@ -243,7 +270,7 @@ await check('validate', async () => {
   return { ...verdict, errors };
 });
 
-// 7. Failure is visible: invalid JSON names its path; a panic and a lost device show a message.
+// 8. Failure is visible: invalid JSON names its path; a panic and a lost device show a message.
 await check('failures', async () => {
   const { page } = await open(`${base}/?live=0`);
   const bad = await page.evaluate(() => {

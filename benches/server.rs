@@ -76,7 +76,8 @@ fn scene_json(size: u32) -> String {
     shadelab::bench::scene(size, 4).canonical_json()
 }
 
-fn render(http: &reqwest::blocking::Client, base: &str, body: &str) -> Duration {
+/// One request: its latency and the worker's own render time (`x-render-ms`).
+fn render(http: &reqwest::blocking::Client, base: &str, body: &str) -> (Duration, f64) {
     let start = Instant::now();
     let r = http
         .post(format!("{base}/api/render"))
@@ -86,9 +87,14 @@ fn render(http: &reqwest::blocking::Client, base: &str, body: &str) -> Duration 
         .send()
         .expect("render request");
     assert_eq!(r.status(), 200, "render failed");
+    let render_ms = r.headers()["x-render-ms"]
+        .to_str()
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(f64::NAN);
     let png = r.bytes().expect("the PNG");
     assert!(png.starts_with(b"\x89PNG"));
-    start.elapsed()
+    (start.elapsed(), render_ms)
 }
 
 fn percentile(sorted: &[Duration], p: f64) -> Duration {
@@ -132,8 +138,8 @@ fn main() {
         ms(listening),
         ms(first_png)
     );
-    println!("| size | clients | requests | p50 ms | p99 ms | throughput /s |");
-    println!("|---|---|---|---|---|---|");
+    println!("| size | clients | requests | p50 ms | p99 ms | throughput /s | render in worker, p50 ms |");
+    println!("|---|---|---|---|---|---|---|");
     for size in [256u32, 512] {
         let body = scene_json(size);
         let total = requests_env.unwrap_or(if size == 256 { 96 } else { 48 });
@@ -163,18 +169,22 @@ fn main() {
                     })
                 })
                 .collect();
-            let mut latencies: Vec<Duration> = handles
+            let results: Vec<(Duration, f64)> = handles
                 .into_iter()
                 .flat_map(|h| h.join().expect("client"))
                 .collect();
             let wall = start.elapsed();
+            let mut latencies: Vec<Duration> = results.iter().map(|r| r.0).collect();
             latencies.sort();
+            let mut worker: Vec<f64> = results.iter().map(|r| r.1).collect();
+            worker.sort_by(f64::total_cmp);
             println!(
-                "| {size}² | {clients} | {} | {:.1} | {:.1} | {:.1} |",
+                "| {size}² | {clients} | {} | {:.1} | {:.1} | {:.1} | {:.1} |",
                 latencies.len(),
                 ms(percentile(&latencies, 50.0)),
                 ms(percentile(&latencies, 99.0)),
-                latencies.len() as f64 / wall.as_secs_f64()
+                latencies.len() as f64 / wall.as_secs_f64(),
+                worker[worker.len() / 2]
             );
         }
     }

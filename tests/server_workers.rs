@@ -54,6 +54,19 @@ fn a_shader_that_never_finishes_is_stopped_at_the_deadline() {
         1.0
     );
 
+    // A bare `loop {}` in fs_main: lavapipe's loop limiter ends it (docs/custom-shaders.md);
+    // a driver that did not would cost the worker at the deadline. Never the server.
+    let mut bare = scene(32, 32, 0.45);
+    bare["shader"] = serde_json::json!({"wgsl": shader_with_fs_prelude("    loop {}")});
+    let (status, text) = {
+        let r = post_json(&server, "/api/render", &bare.to_string());
+        (r.status().as_u16(), r.text().unwrap_or_default())
+    };
+    assert!(
+        status == 200 || (status == 422 && text.contains("render deadline exceeded")),
+        "{status}: {text}"
+    );
+
     // The pool is whole again and the next request succeeds.
     server.assert_healthy();
     let r = post_json(&server, "/api/render", &scene(32, 32, 0.5).to_string());

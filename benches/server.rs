@@ -7,10 +7,23 @@
 //!   sphere over a floor, 4 point lights) with `Cache-Control: no-cache`, so every request is
 //!   a real render on a warm worker.
 //!
-//! Prints a Markdown table (the one in docs/server.md). `SHADELAB_BENCH_REQUESTS` sets the
-//! requests per configuration (default 96 at 256², 48 at 512²).
+//! Then, side by side, the same scene's PNG made the way server-side renders are usually made
+//! today: headless Chromium opening its frame page (`/s/{id}?frame=1`) and taking a screenshot
+//! (`web/bench/screenshot.mjs`: the `--screenshot` command line, playwright cold and warm, and a
+//! page kept open), each capture compared with the server's PNG by the playground's tolerance.
+//! The captures and a side-by-side picture (server | Chromium | FLIP error) go to
+//! `target/tmp/bench-chromium/`. This part needs what the browser tests need (chromium,
+//! `web/node_modules`, the wasm build: `scripts/build-web` runs first unless
+//! `SHADELAB_SKIP_BUILD_WEB` is set); `SHADELAB_BENCH_NO_CHROMIUM=1` leaves it out.
+//!
+//! Prints Markdown tables (the ones in docs/server.md). `SHADELAB_BENCH_REQUESTS` sets the
+//! requests per configuration (default 96 at 256², 48 at 512²); `SHADELAB_BENCH_CHROMIUM_RUNS`
+//! the Chromium renders per configuration (default 5 cold, 3× that warm).
 
+use image::RgbaImage;
+use shadelab::metrics;
 use std::io::{BufRead, BufReader};
+use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
@@ -27,16 +40,21 @@ impl Drop for Server {
     }
 }
 
-fn data_dir(name: &str) -> std::path::PathBuf {
-    let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
+fn data_dir(name: &str) -> PathBuf {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
         .join(format!("bench-server-{name}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     dir
 }
 
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
 fn start(name: &str) -> Server {
     let start = Instant::now();
     let mut child = Command::new(env!("CARGO_BIN_EXE_shadelab"))
+        .current_dir(root())
         .args([
             "serve",
             "--addr",
@@ -76,8 +94,8 @@ fn scene_json(size: u32) -> String {
     shadelab::bench::scene(size, 4).canonical_json()
 }
 
-/// One request: its latency and the worker's own render time (`x-render-ms`).
-fn render(http: &reqwest::blocking::Client, base: &str, body: &str) -> (Duration, f64) {
+/// One request: its latency, the worker's own render time (`x-render-ms`) and the PNG.
+fn render(http: &reqwest::blocking::Client, base: &str, body: &str) -> (Duration, f64, Vec<u8>) {
     let start = Instant::now();
     let r = http
         .post(format!("{base}/api/render"))
@@ -94,7 +112,7 @@ fn render(http: &reqwest::blocking::Client, base: &str, body: &str) -> (Duration
         .unwrap_or(f64::NAN);
     let png = r.bytes().expect("the PNG");
     assert!(png.starts_with(b"\x89PNG"));
-    (start.elapsed(), render_ms)
+    (start.elapsed(), render_ms, png.to_vec())
 }
 
 fn percentile(sorted: &[Duration], p: f64) -> Duration {
@@ -169,7 +187,7 @@ fn main() {
                     })
                 })
                 .collect();
-            let results: Vec<(Duration, f64)> = handles
+            let results: Vec<(Duration, f64, Vec<u8>)> = handles
                 .into_iter()
                 .flat_map(|h| h.join().expect("client"))
                 .collect();
@@ -186,6 +204,292 @@ fn main() {
                 latencies.len() as f64 / wall.as_secs_f64(),
                 worker[worker.len() / 2]
             );
+        }
+    }
+
+    if std::env::var_os("SHADELAB_BENCH_NO_CHROMIUM").is_some() {
+        println!("\n(SHADELAB_BENCH_NO_CHROMIUM is set: the Chromium comparison is left out)");
+        return;
+    }
+    let runs: usize = std::env::var("SHADELAB_BENCH_CHROMIUM_RUNS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(5);
+    chromium::side_by_side(&server.base, first_png, runs);
+}
+
+/// The same PNG from headless Chromium, beside `/api/render`.
+mod chromium {
+    use super::*;
+
+    /// One way of getting the PNG: its timings and the picture shown for it.
+    struct Way {
+        label: String,
+        times: Vec<Duration>,
+        verdict: String,
+        picture: Option<RgbaImage>,
+    }
+
+    fn prerequisites() {
+        let chromium =
+            std::env::var("SHADELAB_CHROMIUM").unwrap_or_else(|_| "/usr/bin/chromium".into());
+        let missing = [
+            (chromium.as_str(), "Debian's chromium"),
+            ("web/node_modules/playwright-core", "`npm ci` in web/"),
+        ]
+        .into_iter()
+        .filter(|(path, _)| !root().join(path).exists())
+        .map(|(path, what)| format!("{path} ({what})"))
+        .collect::<Vec<_>>();
+        assert!(
+            missing.is_empty(),
+            "the Chromium comparison needs {}: run scripts/setup, or set \
+             SHADELAB_BENCH_NO_CHROMIUM=1 to leave it out",
+            missing.join(", ")
+        );
+        if std::env::var_os("SHADELAB_SKIP_BUILD_WEB").is_none() {
+            let status = Command::new(root().join("scripts/build-web"))
+                .current_dir(root())
+                .stdout(Stdio::null())
+                .status()
+                .expect("run scripts/build-web");
+            assert!(status.success(), "scripts/build-web failed");
+        }
+        assert!(
+            root().join("static/pkg/shadelab_web_bg.wasm").exists(),
+            "static/pkg is missing: run scripts/build-web"
+        );
+    }
+
+    /// The bench scene with a distinctive background: a capture that never drew is then told
+    /// apart at once (its corner is black or white, not sky blue).
+    fn scene(size: u32) -> String {
+        let mut scene = shadelab::bench::scene(size, 4);
+        scene.image.background = [0.25, 0.5, 0.75];
+        scene.canonical_json()
+    }
+
+    /// A capture judged against the server's PNG by the playground's tolerance.
+    struct Verdict {
+        same: bool,
+        text: String,
+    }
+
+    fn judge(server: &RgbaImage, capture: &RgbaImage) -> Verdict {
+        let bad = |text: String| Verdict { same: false, text };
+        if capture.dimensions() != server.dimensions() {
+            let (w, h) = capture.dimensions();
+            return bad(format!("**wrong size** {w}×{h}"));
+        }
+        let corner = |img: &RgbaImage| {
+            let p = img.get_pixel(0, 0).0;
+            [p[0], p[1], p[2]]
+        };
+        let (c, s) = (corner(capture), corner(server));
+        if c.iter().zip(s).any(|(a, b)| a.abs_diff(b) > 2) {
+            return bad(format!(
+                "**blank** (corner pixel {c:?}, the server's {s:?}: no frame drawn)"
+            ));
+        }
+        let m = metrics::compare(server, capture).expect("same size");
+        let (tol, _) = metrics::browser_vs_server(false);
+        let summary = format!(
+            "FLIP {:.4}, {:.2} % of pixels over 2/255",
+            m.flip_mean, m.pct_over_2
+        );
+        match metrics::within(&m, &tol) {
+            Ok(()) => Verdict {
+                same: true,
+                text: format!("same picture ({summary})"),
+            },
+            Err(why) => bad(format!("**differs** ({why})")),
+        }
+    }
+
+    /// `images` left to right with an 8-pixel white gutter.
+    fn strip(images: &[&RgbaImage]) -> RgbaImage {
+        let gap = 8;
+        let height = images.iter().map(|i| i.height()).max().unwrap_or(0);
+        let width = images.iter().map(|i| i.width()).sum::<u32>()
+            + gap * images.len().saturating_sub(1) as u32;
+        let mut out = RgbaImage::from_pixel(width, height, image::Rgba([255; 4]));
+        let mut x = 0;
+        for img in images {
+            image::imageops::replace(&mut out, *img, i64::from(x), 0);
+            x += img.width() + gap;
+        }
+        out
+    }
+
+    fn load(path: &Path) -> RgbaImage {
+        image::open(path)
+            .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+            .to_rgba8()
+    }
+
+    pub fn side_by_side(base: &str, cold_start: Duration, runs: usize) {
+        prerequisites();
+        let out = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("bench-chromium");
+        let _ = std::fs::remove_dir_all(&out);
+        std::fs::create_dir_all(&out).expect("create the output folder");
+        let http = reqwest::blocking::Client::new();
+        let mut table = Vec::new();
+        let mut chromium_version = String::new();
+        for size in [256u32, 512] {
+            let body = scene(size);
+            let stored: serde_json::Value = http
+                .post(format!("{base}/api/scenes"))
+                .header("content-type", "application/json")
+                .body(body.clone())
+                .send()
+                .and_then(|r| r.error_for_status())
+                .and_then(|r| r.json())
+                .expect("POST /api/scenes");
+            let id = stored["id"].as_str().expect("the scene id").to_string();
+
+            // The server: warm, one client, every request a real render.
+            render(&http, base, &body);
+            let served: Vec<_> = (0..runs * 3).map(|_| render(&http, base, &body)).collect();
+            let png = &served.last().expect("a render").2;
+            let server_png = out.join(format!("server-{size}.png"));
+            std::fs::write(&server_png, png).expect("write the server's PNG");
+            let server = load(&server_png);
+            let mut ways = vec![Way {
+                label: "`POST /api/render`, warm worker".into(),
+                times: served.iter().map(|r| r.0).collect(),
+                verdict: "the reference; every capture below is judged against it".into(),
+                picture: None,
+            }];
+            if size == 256 {
+                ways.push(Way {
+                    label: "`shadelab serve` cold start → first PNG".into(),
+                    times: vec![cold_start],
+                    verdict: "median of 3 processes (above)".into(),
+                    picture: None,
+                });
+            }
+
+            let status = Command::new("node")
+                .arg(root().join("web/bench/screenshot.mjs"))
+                .args(["--base", base, "--id", &id])
+                .args(["--width", &size.to_string(), "--height", &size.to_string()])
+                .arg("--out")
+                .arg(&out)
+                .args(["--cold-runs", &runs.to_string()])
+                .args(["--warm-runs", &(runs * 3).to_string()])
+                .current_dir(root())
+                .status()
+                .expect("run node web/bench/screenshot.mjs");
+            assert!(status.success(), "web/bench/screenshot.mjs failed");
+            let report: serde_json::Value = serde_json::from_slice(
+                &std::fs::read(out.join(format!("screenshot-{size}.json")))
+                    .expect("the screenshot report"),
+            )
+            .expect("a JSON report");
+            chromium_version = report["chromium"].as_str().unwrap_or("?").to_string();
+            for r in report["results"].as_array().expect("results") {
+                let (mode, path) = (r["mode"].as_str().unwrap(), r["path"].as_str().unwrap());
+                let how = match mode {
+                    "cli" => "`chromium --headless --screenshot`, fresh process",
+                    "cold" => "playwright: launch, open, screenshot, quit",
+                    "warm" => "playwright: browser kept, a new page a render",
+                    "page" => "playwright: page kept, scene handed to it",
+                    other => panic!("unknown mode {other}"),
+                };
+                let on = if path == "webgpu" { "WebGPU" } else { "WebGL2" };
+                let times: Vec<Duration> = r["ms"]
+                    .as_array()
+                    .into_iter()
+                    .flatten()
+                    .filter_map(|v| v.as_f64())
+                    .map(|ms| Duration::from_secs_f64(ms / 1e3))
+                    .collect();
+                // Every capture judged: a race shows as some blank ones among good ones.
+                let captures: Vec<RgbaImage> = r["files"]
+                    .as_array()
+                    .into_iter()
+                    .flatten()
+                    .map(|f| load(Path::new(f.as_str().unwrap())))
+                    .collect();
+                let verdicts: Vec<Verdict> = captures.iter().map(|c| judge(&server, c)).collect();
+                let bad = verdicts.iter().filter(|v| !v.same).count();
+                let mut verdict = match verdicts.iter().find(|v| !v.same) {
+                    None if !verdicts.is_empty() => verdicts[verdicts.len() - 1].text.clone(),
+                    None => String::new(),
+                    Some(v) => format!("{bad} of {} captures: {}", verdicts.len(), v.text),
+                };
+                if let Some(e) = r["error"].as_str() {
+                    verdict = format!("**failed** after {} renders: {e}. {verdict}", times.len());
+                }
+                // The picture shown: a failed capture if there was one, else the last.
+                let shown = verdicts
+                    .iter()
+                    .position(|v| !v.same)
+                    .or(captures.len().checked_sub(1));
+                let picture = shown.map(|i| captures[i].clone());
+                ways.push(Way {
+                    label: format!("{how} ({on})"),
+                    times,
+                    verdict,
+                    picture,
+                });
+            }
+
+            // server | the kept page's WebGPU capture | its FLIP error, and the CLI's capture.
+            let pick = |label: &str| {
+                ways.iter()
+                    .find(|w| w.label.contains(label))
+                    .and_then(|w| w.picture.clone())
+            };
+            if let Some(page) = pick("page kept, scene handed to it (WebGPU)") {
+                let flip = metrics::flip_heatmap(&server, &page).expect("same size");
+                let mut row = vec![&server, &page, &flip];
+                let cli = pick("fresh process (WebGPU)");
+                row.extend(cli.as_ref());
+                let file = out.join(format!("side-by-side-{size}.png"));
+                strip(&row)
+                    .save(&file)
+                    .expect("write the side-by-side picture");
+                println!(
+                    "\n{size}²: {} (server | Chromium WebGPU, page kept | FLIP error | `--screenshot` on WebGPU)",
+                    file.display()
+                );
+            }
+            table.push((size, ways));
+        }
+
+        for (_, ways) in &mut table {
+            ways.iter_mut().for_each(|w| w.times.sort());
+        }
+        let reference: Vec<f64> = table
+            .iter()
+            .map(|(_, w)| ms(percentile(&w[0].times, 50.0)))
+            .collect();
+        println!(
+            "\nHeadless Chromium {chromium_version} (SwiftShader) beside the server (lavapipe):\n"
+        );
+        println!("| size | how the PNG is made | renders | p50 ms | p99 ms | × `/api/render` p50 | the picture |");
+        println!("|---|---|---:|---:|---:|---:|---|");
+        for ((size, ways), reference) in table.iter().zip(reference) {
+            for w in ways {
+                let sorted = &w.times;
+                let (p50, p99, ratio) = if sorted.is_empty() {
+                    ("—".into(), "—".into(), "—".into())
+                } else {
+                    let p50 = ms(percentile(sorted, 50.0));
+                    (
+                        format!("{p50:.0}"),
+                        format!("{:.0}", ms(percentile(sorted, 99.0))),
+                        format!("{:.1}", p50 / reference),
+                    )
+                };
+                println!(
+                    "| {size}² | {} | {} | {p50} | {p99} | {ratio} | {} |",
+                    w.label,
+                    sorted.len(),
+                    w.verdict
+                );
+            }
         }
     }
 }

@@ -306,18 +306,11 @@ fn load_png(path: &Path) -> RgbaImage {
         .to_rgba8()
 }
 
-/// The tolerance the page's Validate button states, read from the file the page reads: one
-/// for scenes without textures, a wider one for scenes that sample maps or an environment.
+/// The tolerance the page's Validate button states (`static/tolerance.json`, the file the page
+/// reads): one for scenes without textures, a wider one for scenes that sample maps.
 fn tolerance(textured: bool) -> (Tolerance, String) {
-    let text = std::fs::read_to_string(root().join("static/tolerance.json")).unwrap();
-    let v: Value = serde_json::from_str(&text).unwrap();
-    let (key, why) = if textured {
-        ("textured", "textured_why")
-    } else {
-        ("tolerance", "why")
-    };
-    let tol: Tolerance = serde_json::from_value(v[key].clone()).unwrap();
-    (tol, v[why].as_str().unwrap_or_default().to_string())
+    let (tol, why) = metrics::browser_vs_server(textured);
+    (tol, why.to_string())
 }
 
 /// Whether a scene samples any texture: a map on some object's material, or an environment.

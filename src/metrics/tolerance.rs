@@ -64,6 +64,30 @@ pub fn within(m: &Metrics, tol: &Tolerance) -> Result<(), String> {
     }
 }
 
+/// The tolerance between a browser's frame and the server's `/api/render` of the same scene:
+/// the bound the playground's Validate button states, read from the file the page itself
+/// fetches (`static/tolerance.json`), with its stated reason. `textured` picks the wider bound
+/// for scenes that sample a map or an environment.
+pub fn browser_vs_server(textured: bool) -> (Tolerance, &'static str) {
+    #[derive(Deserialize)]
+    struct File {
+        why: String,
+        tolerance: Tolerance,
+        textured_why: String,
+        textured: Tolerance,
+    }
+    static FILE: std::sync::OnceLock<File> = std::sync::OnceLock::new();
+    let file = FILE.get_or_init(|| {
+        serde_json::from_str(include_str!("../../static/tolerance.json"))
+            .expect("static/tolerance.json is a valid tolerance file")
+    });
+    if textured {
+        (file.textured.clone(), &file.textured_why)
+    } else {
+        (file.tolerance.clone(), &file.why)
+    }
+}
+
 /// `value <= bound`, false when either is NaN: the test is phrased as "passes" so that NaN fails.
 fn at_most(value: f64, bound: f64) -> bool {
     value <= bound
@@ -164,5 +188,24 @@ mod tests {
         assert_eq!(tol.psnr_db_min, Some(40.0));
         assert_eq!(tol.flip_mean, None);
         assert!(serde_json::from_str::<Tolerance>(r#"{"max_abs_typo": 2}"#).is_err());
+    }
+
+    #[test]
+    fn the_browser_tolerance_bounds_something_and_textures_widen_it() {
+        let (plain, why) = browser_vs_server(false);
+        let (textured, textured_why) = browser_vs_server(true);
+        assert!(!why.is_empty() && !textured_why.is_empty());
+        let (p, t) = (plain.flip_mean.unwrap(), textured.flip_mean.unwrap());
+        assert!(0.0 < p && p <= t, "flip_mean {p} vs textured {t}");
+        let (p, t) = (plain.pct_over_2.unwrap(), textured.pct_over_2.unwrap());
+        assert!(0.0 < p && p <= t, "pct_over_2 {p} vs textured {t}");
+        // A frame off by 4/255 everywhere is refused by both.
+        let off = Metrics {
+            max_abs: 4,
+            pct_over_2: 100.0,
+            flip_mean: 0.05,
+            ..metrics()
+        };
+        assert!(within(&off, &plain).is_err() && within(&off, &textured).is_err());
     }
 }

@@ -217,6 +217,13 @@ fn assert_contains(message: &str, parts: &[&str]) {
 // ---------------------------------------------------------------------------------------------
 // Geometry helpers
 
+/// The unit normal of triangle `tri` of `m`, by its winding; zero for a degenerate triangle
+/// (as the UV sphere has at its poles).
+fn face_normal(m: &MeshData, tri: &[u32]) -> DVec3 {
+    let [a, b, c] = [tri[0], tri[1], tri[2]].map(|i| v3(m.positions[i as usize]));
+    (b - a).cross(c - a).normalize_or_zero()
+}
+
 fn v3(a: [f32; 3]) -> DVec3 {
     DVec3::from(a.map(f64::from))
 }
@@ -279,8 +286,8 @@ fn assert_frames_follow_uvs(m: &MeshData, cos: f64, name: &str) {
 // Round trips
 
 /// What import must give back from `m` written with options `o`: the same triangles (corner by
-/// corner: positions, UVs), the same normals when written (area-weighted ones close to them
-/// otherwise), and the same tangents when written (MikkTSpace ones in the same direction and
+/// corner: positions, UVs), the same normals when written (flat ones otherwise: each corner its
+/// triangle's face normal), and the same tangents when written (MikkTSpace ones in the same direction and
 /// handedness otherwise, except at the sphere's poles, where the analytic frame is a limit).
 fn check_round_trip(m: &MeshData, got: &MeshData, o: Options, name: &str) {
     assert_eq!(got.indices.len(), m.indices.len(), "{name}: corner count");
@@ -298,15 +305,27 @@ fn check_round_trip(m: &MeshData, got: &MeshData, o: Options, name: &str) {
         // The UV sphere's pole vertices, where the analytic frame is only a limit.
         let pole = m.positions[w][0].abs() < 1e-6 && m.positions[w][2].abs() < 1e-6;
         let (gn, wn) = (v3(got.normals[g]), v3(m.normals[w]));
+        // The sphere's pole triangles are slivers (area ~1e-17: its pole vertices differ by
+        // rounding), which cover no pixel and whose face normal is rounding noise.
+        let tri = &got.indices[k / 3 * 3..k / 3 * 3 + 3];
+        let [a, b, c] = [tri[0], tri[1], tri[2]].map(|i| v3(got.positions[i as usize]));
+        let sliver = (b - a).cross(c - a).length() < 1e-9;
         if o.normals {
             assert!(
                 (gn - wn).length() < EPS,
                 "{name}: corner {k} normal {gn} vs {wn}"
             );
-        } else if !pole {
-            // Area-weighted over a 32×16 sphere's faces: within ~6° of the analytic normal
-            // (one-sided at the UV seam); a cube's faces are flat: exact.
-            assert!(gn.dot(wn) > 0.994, "{name}: corner {k} normal {gn} vs {wn}");
+        } else {
+            let face = face_normal(got, tri);
+            assert!(
+                (gn - face).length() < EPS,
+                "{name}: corner {k} normal {gn}, its triangle's face normal {face}"
+            );
+            // Facets of a 32×16 sphere: within half a facet (≈8°) of the analytic normal; a
+            // cube's faces are flat: exact.
+            if !sliver {
+                assert!(gn.dot(wn) > 0.985, "{name}: corner {k} normal {gn} vs {wn}");
+            }
         }
         let (gt, wt) = (got.tangents[g], m.tangents[w]);
         if o.tangents && o.normals {
@@ -314,11 +333,14 @@ fn check_round_trip(m: &MeshData, got: &MeshData, o: Options, name: &str) {
                 (tangent(gt) - tangent(wt)).length() < EPS && gt[3] == wt[3],
                 "{name}: corner {k} tangent {gt:?} vs {wt:?}"
             );
-        } else if o.uvs && !pole {
+        } else if o.uvs && !pole && (o.normals || !sliver) {
             // MikkTSpace averages the faces' dP/du: within a few degrees of the analytic
-            // direction on a 32-segment sphere, exact on the cube.
+            // direction on a 32-segment sphere, exact on the cube. With flat normals each facet
+            // keeps its own dP/du, up to one segment (11.25°) from the corner's analytic
+            // tangent; a sliver's corners, split off, have no meaningful frame at all.
+            let cos = if o.normals { 0.99 } else { 0.975 };
             assert!(
-                tangent(gt).dot(tangent(wt)) > 0.99 && gt[3] == wt[3],
+                tangent(gt).dot(tangent(wt)) > cos && gt[3] == wt[3],
                 "{name}: corner {k} tangent {gt:?} vs analytic {wt:?}"
             );
         }
@@ -606,6 +628,68 @@ fn strips_and_fans_become_counter_clockwise_triangles() {
             assert_eq!(*n, [0.0, 0.0, 1.0], "mode {mode}: computed normals");
         }
     }
+}
+
+/// Whether every corner of `m` carries its own triangle's face normal.
+fn flat(m: &MeshData) -> Result<(), String> {
+    for (k, tri) in m.indices.chunks_exact(3).enumerate() {
+        let face = face_normal(m, tri);
+        for &i in tri {
+            let n = v3(m.normals[i as usize]);
+            if (n - face).length() > 1e-6 {
+                return Err(format!(
+                    "triangle {k}, vertex {i}: normal {n}, face normal {face}"
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+#[test]
+fn a_primitive_without_normal_gets_flat_normals() {
+    // Two triangles folded 90° along their shared edge A–B: one faces +Z, the other −Y.
+    let p = [
+        [0.0f32, 0.0, 0.0],
+        [1.0, 0.0, 0.0],
+        [0.0, 1.0, 0.0],
+        [0.0, 0.0, -1.0],
+    ];
+    let indices = [0u32, 1, 2, 0, 3, 1];
+    for indexed in [true, false] {
+        let mut w = Writer::default();
+        let rest = if indexed {
+            let pos = w.floats(&p, "VEC3");
+            let idx = w.indices(&indices, UNSIGNED_SHORT);
+            json!({"meshes": [{"primitives": [{"attributes": {"POSITION": pos}, "indices": idx}]}], "nodes": [{"mesh": 0}]})
+        } else {
+            let corners: Vec<[f32; 3]> = indices.iter().map(|&i| p[i as usize]).collect();
+            let pos = w.floats(&corners, "VEC3");
+            json!({"meshes": [{"primitives": [{"attributes": {"POSITION": pos}}]}], "nodes": [{"mesh": 0}]})
+        };
+        let got = ok(&w.glb(rest)).primitives.remove(0).mesh;
+        assert_eq!(got.triangle_count(), 2);
+        // The shared corners are split: six vertices, each with its own face's normal.
+        assert_eq!(got.positions.len(), 6, "indexed {indexed}");
+        flat(&got).unwrap_or_else(|e| panic!("indexed {indexed}: {e}"));
+        let faces: Vec<[f32; 3]> = got
+            .indices
+            .iter()
+            .map(|&i| got.normals[i as usize])
+            .collect();
+        assert_eq!(faces[0], [0.0, 0.0, 1.0]);
+        assert_eq!(faces[3], [0.0, -1.0, 0.0]);
+        assert_eq!(got.tangents.len(), 6, "tangents for every corner");
+    }
+    // The check can fail: smooth (area-weighted) normals on the welded mesh are not flat.
+    let smooth = MeshData {
+        normals: shadelab::mesh::vertex_normals(&p, &indices),
+        positions: p.to_vec(),
+        uvs: vec![[0.0; 2]; 4],
+        tangents: Vec::new(),
+        indices: indices.to_vec(),
+    };
+    assert!(flat(&smooth).is_err());
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -14,7 +14,7 @@
 //! B = w·(N × T) along image up. See `docs/gltf.md`.
 
 use super::tangents::{assign_mikktspace, fallback_tangent};
-use super::{vertex_normals, MeshData};
+use super::{flat_faces, MeshData};
 use crate::scene::model::{MAX_TEXTURE_SIDE, MAX_TRIANGLES};
 use crate::scene::source::{AssetSource, GLTF_BINARY_MIME, GLTF_JSON_MIME};
 use glam::{DMat3, DMat4, DQuat, DVec3};
@@ -865,14 +865,18 @@ impl<'a> Importer<'a> {
         let indices = triangle_list(&corners, mode);
 
         let normals_given = normals.is_some();
-        let normals = normals.unwrap_or_else(|| vertex_normals(&positions, &indices));
         let mut m = MeshData {
             uvs: uvs.clone().unwrap_or_else(|| vec![[0.0, 0.0]; vertices]),
             positions,
-            normals,
+            normals: normals.unwrap_or_default(),
             tangents: Vec::new(),
             indices,
         };
+        if !normals_given {
+            // glTF: "When normals are not specified, client implementations MUST calculate
+            // flat normals" — every triangle its own corners, with its face normal.
+            m = flat_faces(&m);
+        }
         match (tangents, uvs) {
             // glTF: without normals, supplied tangents are ignored (they belong to the normals
             // the file did not give).

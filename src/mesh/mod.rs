@@ -206,6 +206,30 @@ pub fn triangles(t: &TriangleMesh) -> MeshData {
     mesh
 }
 
+/// The same triangles with every corner its own vertex and the normal of its triangle: flat
+/// normals, which glTF asks for when a primitive has no NORMAL. Positions and UVs are copied
+/// corner by corner; tangents are left empty (generate them afterwards). A degenerate
+/// triangle's corners get a zero normal, which the renderers guard.
+pub fn flat_faces(m: &MeshData) -> MeshData {
+    let mut out = MeshData {
+        positions: Vec::with_capacity(m.indices.len()),
+        normals: Vec::with_capacity(m.indices.len()),
+        uvs: Vec::with_capacity(m.indices.len()),
+        tangents: Vec::new(),
+        indices: (0..m.indices.len() as u32).collect(),
+    };
+    for tri in m.indices.chunks_exact(3) {
+        let [a, b, c] = [tri[0], tri[1], tri[2]].map(|i| m.positions[i as usize].map(f64::from));
+        let n = normalize_or_zero(cross(sub(b, a), sub(c, a))).map(|x| x as f32);
+        for &i in tri {
+            out.positions.push(m.positions[i as usize]);
+            out.uvs.push(m.uvs[i as usize]);
+            out.normals.push(n);
+        }
+    }
+    out
+}
+
 /// Area-weighted vertex normals (the unnormalised face cross products summed). A vertex of
 /// only degenerate triangles keeps a zero normal, which the renderers guard.
 pub fn vertex_normals(positions: &[[f32; 3]], indices: &[u32]) -> Vec<[f32; 3]> {

@@ -7,22 +7,15 @@
 // itself: every observation goes into the report, so the Rust side can state each tolerance
 // and compare images with the project's one metrics implementation.
 
-import { createRequire } from 'node:module';
 import { fileURLToPath } from 'node:url';
 import { deflateRawSync } from 'node:zlib';
 import fs from 'node:fs';
 import os from 'node:os';
 import path from 'node:path';
 
-const here = path.dirname(fileURLToPath(import.meta.url));
-const root = path.resolve(here, '../..');
-const require = createRequire(path.join(root, 'web/package.json'));
-const { chromium } = require('playwright-core');
+import { arg, chromium, executablePath, flags as pathFlags } from '../../web/chromium.mjs';
 
-const arg = (name, fallback) => {
-  const i = process.argv.indexOf(`--${name}`);
-  return i > 0 ? process.argv[i + 1] : fallback;
-};
+const here = path.dirname(fileURLToPath(import.meta.url));
 const base = arg('base');
 const out = arg('out');
 const which = arg('path', 'webgpu');
@@ -33,15 +26,13 @@ if (!base || !out) {
 }
 fs.mkdirSync(out, { recursive: true });
 
-// The WebGPU path: SwiftShader's Vulkan device for Dawn, and ANGLE on the same SwiftShader
-// Vulkan for the compositor. Without the last three flags Chromium cannot share the WebGPU
-// canvas with the compositor (no SharedImage backing for it) and loses the device at the first
-// present ("Device was destroyed").
-const common = ['--headless', '--no-sandbox', '--disable-background-networking', '--disable-component-update', '--no-first-run', '--hide-scrollbars', '--mute-audio'];
-const flags = which === 'webgpu'
-  ? [...common, '--enable-unsafe-webgpu', '--use-angle=swiftshader', '--use-vulkan=swiftshader', '--enable-features=Vulkan']
-  : common; // no WebGPU: requestAdapter() returns null and the page falls back to WebGL2
-const executablePath = process.env.SHADELAB_CHROMIUM || '/usr/bin/chromium';
+// The path's flags (web/chromium.mjs): WebGPU on SwiftShader, or none, where the page falls
+// back to WebGL2.
+const flags = pathFlags[which];
+if (!flags) {
+  console.error(`--path must be webgpu or webgl, not ${which}`);
+  process.exit(2);
+}
 
 const report = { path: which, flags, checks: {} };
 const started = Date.now();

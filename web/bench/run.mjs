@@ -3,19 +3,17 @@
 // (WebGL2), all in the same headless Chromium, and the bundle sizes.
 //   scripts/build-web --bench && node web/bench/run.mjs [--runs 3]
 // Serves static/ itself on 127.0.0.1 (no shadelab server needed) and prints a Markdown table.
-import { createRequire } from 'node:module';
 import { fileURLToPath } from 'node:url';
 import http from 'node:http';
 import fs from 'node:fs';
 import os from 'node:os';
 import path from 'node:path';
 import zlib from 'node:zlib';
+import { chromium, common, executablePath, flags } from '../chromium.mjs';
 
 const here = path.dirname(fileURLToPath(import.meta.url));
 const root = path.resolve(here, '../..');
 const statics = path.join(root, 'static');
-const require = createRequire(path.join(root, 'web/package.json'));
-const { chromium } = require('playwright-core');
 const runs = Number(process.argv[process.argv.indexOf('--runs') + 1] || 3) || 3;
 
 for (const f of ['pkg/shadelab_web_bg.wasm', 'bench/three.bundle.js']) {
@@ -37,10 +35,8 @@ const server = http.createServer((req, res) => {
 await new Promise((r) => server.listen(0, '127.0.0.1', r));
 const base = `http://127.0.0.1:${server.address().port}`;
 
-const common = ['--headless', '--no-sandbox', '--disable-background-networking', '--disable-component-update', '--no-first-run'];
-const webgpuFlags = [...common, '--enable-unsafe-webgpu', '--use-angle=swiftshader', '--use-vulkan=swiftshader', '--enable-features=Vulkan'];
 const configs = [
-  { label: 'shadelab · WebGPU', engine: 'shadelab', flags: webgpuFlags, query: '' },
+  { label: 'shadelab · WebGPU', engine: 'shadelab', flags: flags.webgpu, query: '' },
   { label: 'shadelab · WebGL2', engine: 'shadelab', flags: common, query: '&backend=webgl' },
   { label: 'three.js MeshPhongMaterial · WebGL2', engine: 'three', flags: common, query: '' },
 ];
@@ -48,7 +44,7 @@ const median = (xs) => { const s = [...xs].sort((a, b) => a - b); return s[Math.
 const rows = [];
 for (const c of configs) {
   const userDataDir = fs.mkdtempSync(path.join(os.tmpdir(), 'shadelab-bench-'));
-  const context = await chromium.launchPersistentContext(userDataDir, { executablePath: process.env.SHADELAB_CHROMIUM || '/usr/bin/chromium', args: c.flags, viewport: { width: 900, height: 600 } });
+  const context = await chromium.launchPersistentContext(userDataDir, { executablePath, args: c.flags, viewport: { width: 900, height: 600 } });
   for (const lights of [1, 4, 16]) {
     const results = [];
     for (let run = 0; run < runs; run++) {
@@ -86,7 +82,7 @@ const threeBundle = size('static/bench/three.bundle.js');
 const threeFull = size('web/node_modules/three/build/three.module.js');
 const threeCore = size('web/node_modules/three/build/three.core.js');
 
-console.log(`Headless Chromium ${await (async () => { const b = await chromium.launch({ executablePath: process.env.SHADELAB_CHROMIUM || '/usr/bin/chromium', args: common }); const v = b.version(); await b.close(); return v; })()}, SwiftShader (CPU), 512×512, median of ${runs} loads × 30 frames.\n`);
+console.log(`Headless Chromium ${await (async () => { const b = await chromium.launch({ executablePath, args: common }); const v = b.version(); await b.close(); return v; })()}, SwiftShader (CPU), 512×512, median of ${runs} loads × 30 frames.\n`);
 console.log('| renderer | lights | time to first frame | steady frame time | GPU time (timestamps) |');
 console.log('|---|---:|---:|---:|---:|');
 for (const r of rows) console.log(`| ${r.config} | ${r.lights} | ${r.firstFrameMs.toFixed(0)} ms | ${r.frameMs.toFixed(1)} ms | ${r.gpuMs == null ? '—' : `${r.gpuMs.toFixed(1)} ms`} |`);

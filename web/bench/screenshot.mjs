@@ -21,22 +21,13 @@
 //   browser-based render service can be, paying neither page load nor wasm compile.
 // Each on the WebGPU path (SwiftShader) and the WebGL2 path (no WebGPU flags).
 
-import { createRequire } from 'node:module';
-import { fileURLToPath } from 'node:url';
 import { spawnSync } from 'node:child_process';
 import fs from 'node:fs';
 import os from 'node:os';
 import path from 'node:path';
 
-const here = path.dirname(fileURLToPath(import.meta.url));
-const root = path.resolve(here, '../..');
-const require = createRequire(path.join(root, 'web/package.json'));
-const { chromium } = require('playwright-core');
+import { arg, chromium, common, executablePath, flags as paths } from '../chromium.mjs';
 
-const arg = (name, fallback) => {
-  const i = process.argv.indexOf(`--${name}`);
-  return i > 0 ? process.argv[i + 1] : fallback;
-};
 const base = arg('base');
 const id = arg('id');
 const width = Number(arg('width'));
@@ -49,15 +40,8 @@ if (!base || !id || !width || !height || !out) {
   process.exit(2);
 }
 fs.mkdirSync(out, { recursive: true });
-const executablePath = process.env.SHADELAB_CHROMIUM || '/usr/bin/chromium';
 const url = `${base}/s/${id}?frame=1`;
 
-// The same flags as the browser tests (tests/browser/driver.mjs, docs/playground.md).
-const common = ['--headless', '--no-sandbox', '--disable-background-networking', '--disable-component-update', '--no-first-run', '--hide-scrollbars', '--mute-audio'];
-const paths = {
-  webgpu: [...common, '--enable-unsafe-webgpu', '--use-angle=swiftshader', '--use-vulkan=swiftshader', '--enable-features=Vulkan'],
-  webgl: common,
-};
 
 const tempDir = () => fs.mkdtempSync(path.join(os.tmpdir(), 'shadelab-shot-'));
 

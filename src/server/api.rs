@@ -301,16 +301,7 @@ pub async fn render(
     headers: HeaderMap,
     body: Result<Bytes, BytesRejection>,
 ) -> Result<Response, ApiError> {
-    let v = scene_for_render(&state, &headers, body).await?;
-    let rendered = state
-        .image(ImageKind::Render, &v, !bypass_cache(&headers))
-        .await?;
-    Ok(png_response(
-        rendered,
-        &v.id,
-        &state.etag(ImageKind::Render, &v.id),
-        false,
-    ))
+    posted_image(state, ImageKind::Render, headers, body).await
 }
 
 pub async fn reference(
@@ -318,14 +309,23 @@ pub async fn reference(
     headers: HeaderMap,
     body: Result<Bytes, BytesRejection>,
 ) -> Result<Response, ApiError> {
+    posted_image(state, ImageKind::Reference, headers, body).await
+}
+
+/// `POST /api/render` and `/api/reference`: the posted scene's image of `kind`, from the cache
+/// unless the request says `Cache-Control: no-cache`.
+async fn posted_image(
+    state: Arc<AppState>,
+    kind: ImageKind,
+    headers: HeaderMap,
+    body: Result<Bytes, BytesRejection>,
+) -> Result<Response, ApiError> {
     let v = scene_for_render(&state, &headers, body).await?;
-    let rendered = state
-        .image(ImageKind::Reference, &v, !bypass_cache(&headers))
-        .await?;
+    let rendered = state.image(kind, &v, !bypass_cache(&headers)).await?;
     Ok(png_response(
         rendered,
         &v.id,
-        &state.etag(ImageKind::Reference, &v.id),
+        &state.etag(kind, &v.id),
         false,
     ))
 }

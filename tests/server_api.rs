@@ -22,6 +22,27 @@ fn png_of(image: &image::RgbaImage) -> Vec<u8> {
     out.into_inner()
 }
 
+/// GETs `path`: 200 with the id routes' immutable caching, and 304 when revalidated with its
+/// ETag. Returns the body.
+fn get_immutable(http: &reqwest::blocking::Client, server: &Server, path: &str) -> Vec<u8> {
+    let r = http.get(server.url(path)).send().unwrap();
+    assert_eq!(r.status(), 200, "GET {path}");
+    assert_eq!(
+        r.headers()["cache-control"],
+        "public, max-age=31536000, immutable",
+        "GET {path}"
+    );
+    let etag = r.headers()["etag"].to_str().unwrap().to_string();
+    let body = r.bytes().unwrap().to_vec();
+    let r = http
+        .get(server.url(path))
+        .header("if-none-match", &etag)
+        .send()
+        .unwrap();
+    assert_eq!(r.status(), 304, "GET {path} with If-None-Match: {etag}");
+    body
+}
+
 #[test]
 fn every_route_answers_its_happy_path() {
     let server = Server::start("happy", &["--workers", "1"]);
@@ -139,45 +160,11 @@ fn every_route_answers_its_happy_path() {
     assert_eq!(r.status(), 200, "a repeat is not a new scene");
     assert_eq!(r.json::<Value>().unwrap()["id"], id.as_str());
     // GET returns the first posted body byte for byte, immutable.
-    let r = http
-        .get(server.url(&format!("/api/scenes/{id}")))
-        .send()
-        .unwrap();
-    assert_eq!(r.status(), 200);
-    assert_eq!(
-        r.headers()["cache-control"],
-        "public, max-age=31536000, immutable"
-    );
-    let etag = r.headers()["etag"].to_str().unwrap().to_string();
-    assert_eq!(r.text().unwrap(), stored_text);
-    let r = http
-        .get(server.url(&format!("/api/scenes/{id}")))
-        .header("if-none-match", &etag)
-        .send()
-        .unwrap();
-    assert_eq!(r.status(), 304);
+    let body = get_immutable(&http, &server, &format!("/api/scenes/{id}"));
+    assert_eq!(String::from_utf8(body).unwrap(), stored_text);
     // Its render, cached and immutable, with a 304 on revalidation.
-    let r = http
-        .get(server.url(&format!("/api/scenes/{id}/render.png")))
-        .send()
-        .unwrap();
-    assert_eq!(r.status(), 200);
-    assert_eq!(
-        r.headers()["cache-control"],
-        "public, max-age=31536000, immutable"
-    );
-    let etag = r.headers()["etag"].to_str().unwrap().to_string();
-    assert_eq!(
-        r.bytes().unwrap().to_vec(),
-        gpu_png,
-        "the same scene, the same render"
-    );
-    let r = http
-        .get(server.url(&format!("/api/scenes/{id}/render.png")))
-        .header("if-none-match", &etag)
-        .send()
-        .unwrap();
-    assert_eq!(r.status(), 304);
+    let body = get_immutable(&http, &server, &format!("/api/scenes/{id}/render.png"));
+    assert_eq!(body, gpu_png, "the same scene, the same render");
     let r = http
         .get(server.url(&format!("/api/scenes/{id}/reference.png")))
         .send()

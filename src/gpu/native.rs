@@ -112,8 +112,7 @@ impl NativeRenderer {
             .request_device(&wgpu::DeviceDescriptor {
                 label: Some("shadelab"),
                 required_features: wgpu::Features::empty(),
-                required_limits: wgpu::Limits::downlevel_webgl2_defaults()
-                    .using_resolution(adapter.limits()),
+                required_limits: crate::gpu::renderer::device_limits(&adapter.limits()),
                 ..Default::default()
             })
             .await

@@ -7,6 +7,7 @@ use super::shader::{LightSet, ShaderKey, SurfaceMap};
 use super::uniforms::{self, ObjectUniform, FRAME_BUFFER_SIZE};
 use crate::mesh::parts::{Geometry, Resolved};
 use crate::mesh::{self, MeshData, MeshError};
+use crate::scene::model::MAX_TRIANGLES;
 use crate::scene::{Encoding, Filter, Material, Projection, Scene, SceneError, Texture};
 use crate::texture::{ColorSpace, MipChain, TextureSet};
 use std::collections::HashMap;
@@ -32,13 +33,52 @@ pub enum GpuError {
     Wgpu(String),
     #[error("the GPU readback failed: {0}")]
     Readback(String),
+    /// A mesh whose vertex or index buffer is larger than the device allows.
+    #[error("{0}")]
+    MeshTooLarge(String),
 }
 
 impl GpuError {
     /// Whether the scene, not the machine, is at fault.
     pub fn is_bad_input(&self) -> bool {
-        matches!(self, GpuError::Mesh(_) | GpuError::Texture(_))
+        matches!(
+            self,
+            GpuError::Mesh(_) | GpuError::Texture(_) | GpuError::MeshTooLarge(_)
+        )
     }
+}
+
+/// The largest vertex buffer a scene within the triangle budget can need: every triangle with
+/// its own three vertices (an unindexed or un-welded glTF primitive), 48 bytes each — 576 MB.
+pub const MAX_MESH_BUFFER_BYTES: u64 = MAX_TRIANGLES * 3 * std::mem::size_of::<Vertex>() as u64;
+
+/// The limits every device is opened with, native and in the browser: WebGL2's downlevel
+/// defaults (what every target has, so a scene that draws in one place draws in the other), at
+/// the adapter's texture resolution, with buffers as large as the triangle budget can need
+/// where the adapter allows it (lavapipe: 2 GiB; the defaults' 256 MiB holds only 5.6 million
+/// vertices).
+pub fn device_limits(adapter: &wgpu::Limits) -> wgpu::Limits {
+    wgpu::Limits {
+        max_buffer_size: adapter.max_buffer_size.min(MAX_MESH_BUFFER_BYTES),
+        ..wgpu::Limits::downlevel_webgl2_defaults().using_resolution(adapter.clone())
+    }
+}
+
+/// `Ok` if a buffer of `bytes` fits under the device's `limit`; else an error that says what
+/// the mesh holds and what would fit.
+fn check_buffer(what: &str, count: usize, stride: usize, limit: u64) -> Result<(), GpuError> {
+    let bytes = count as u64 * stride as u64;
+    if bytes <= limit {
+        return Ok(());
+    }
+    Err(GpuError::MeshTooLarge(format!(
+        "a mesh has {count} {what} ({:.0} MiB), more than this GPU device's largest buffer \
+         holds ({:.0} MiB, {} {what}); use fewer triangles (an unindexed mesh, or a glTF \
+         primitive without NORMAL, has three vertices a triangle)",
+        bytes as f64 / 1048576.0,
+        limit as f64 / 1048576.0,
+        limit / stride as u64
+    )))
 }
 
 /// Choices that are not part of the scene.
@@ -431,6 +471,9 @@ impl SceneRenderer {
             }
             Geometry::Imported { data, .. } => data,
         };
+        let limit = device.limits().max_buffer_size;
+        check_buffer("vertices", data.positions.len(), size_of::<Vertex>(), limit)?;
+        check_buffer("indices", data.indices.len(), size_of::<u32>(), limit)?;
         let vertices: Vec<Vertex> = (0..data.positions.len())
             .map(|i| Vertex {
                 position: data.positions[i],
@@ -796,5 +839,46 @@ impl SceneRenderer {
             pass.draw_indexed(0..mesh.index_count, 0, 0..1);
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_triangle_budget_fits_where_the_adapter_allows_it() {
+        let roomy = wgpu::Limits {
+            max_buffer_size: 2 << 30,
+            ..wgpu::Limits::default()
+        };
+        let limits = device_limits(&roomy);
+        assert_eq!(limits.max_buffer_size, MAX_MESH_BUFFER_BYTES);
+        assert!(MAX_MESH_BUFFER_BYTES > wgpu::Limits::downlevel_webgl2_defaults().max_buffer_size);
+        // Everything else is WebGL2's, but for the texture size the adapter offers.
+        let webgl2 = wgpu::Limits::downlevel_webgl2_defaults().using_resolution(roomy.clone());
+        assert_eq!(limits.max_bind_groups, webgl2.max_bind_groups);
+        assert_eq!(
+            limits.max_texture_dimension_2d,
+            webgl2.max_texture_dimension_2d
+        );
+        // Never more than the adapter has.
+        let tight = wgpu::Limits {
+            max_buffer_size: 128 << 20,
+            ..wgpu::Limits::default()
+        };
+        assert_eq!(device_limits(&tight).max_buffer_size, 128 << 20);
+    }
+
+    #[test]
+    fn buffers_over_the_limit_are_refused_naming_the_counts() {
+        assert!(check_buffer("vertices", 1000, 48, 48_000).is_ok());
+        let e = check_buffer("vertices", 1001, 48, 48_000).unwrap_err();
+        assert!(e.is_bad_input());
+        let text = e.to_string();
+        assert!(
+            text.contains("1001 vertices") && text.contains("1000 vertices"),
+            "{text}"
+        );
     }
 }

@@ -223,7 +223,7 @@ fn render(
     match renderer.render_with_assets(scene, Default::default(), assets) {
         Ok((image, _)) => Ok((image, ms_since(start))),
         Err(GpuError::Texture(errors)) => Err(scene_errors("a texture cannot be used", errors)),
-        Err(e @ GpuError::Mesh(_)) => Err(bad_input(
+        Err(e @ (GpuError::Mesh(_) | GpuError::MeshTooLarge(_))) => Err(bad_input(
             "the scene's meshes cannot be built",
             "objects",
             e.to_string(),

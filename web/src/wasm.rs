@@ -326,10 +326,9 @@ impl Playground {
                 } else {
                     wgpu::Features::empty()
                 },
-                // The same limits as the server's software adapter, so a scene that draws here
-                // draws there.
-                required_limits: wgpu::Limits::downlevel_webgl2_defaults()
-                    .using_resolution(adapter.limits()),
+                // The limits the server's devices are opened with too, so a scene that draws
+                // here draws there.
+                required_limits: shadelab::gpu::renderer::device_limits(&adapter.limits()),
                 ..Default::default()
             })
             .await

@@ -42,7 +42,6 @@ if (!base || !id || !width || !height || !out) {
 fs.mkdirSync(out, { recursive: true });
 const url = `${base}/s/${id}?frame=1`;
 
-
 const tempDir = () => fs.mkdtempSync(path.join(os.tmpdir(), 'shadelab-shot-'));
 
 /** One `chromium --screenshot` process; its wall time. */
@@ -132,7 +131,8 @@ for (const [which, flags] of Object.entries(paths)) {
   const browser = await chromium.launch({ executablePath, args: flags, headless: true });
   try {
     const warmFile = path.join(out, `chromium-warm-${which}-${width}-warmup.png`);
-    // One render not counted: the browser's first page pays for the wasm compile.
+    // One render not counted: the browser's first page pays for the wasm compile. (Should it
+    // fail, the measured renders fail the same way and report why.)
     await capture(browser, warmFile).catch(() => {});
     await measure(`warm-${which}`, 'warm', which, warmRuns, async (file) => {
       const t0 = performance.now();

@@ -50,6 +50,9 @@ enum Command {
         runs: usize,
         #[arg(long)]
         adapter: Option<String>,
+        /// Also write the shading methods' error-against-time chart here (SVG).
+        #[arg(long)]
+        chart: Option<PathBuf>,
     },
     /// Compare two same-size PNGs: max/mean abs, RMSE, PSNR, share over 1 and 2, FLIP.
     Compare {
@@ -147,11 +150,15 @@ fn run(command: Command) -> Result<(), Failure> {
             eprintln!("timings: reference {:.1} ms", ms(start.elapsed()));
             Ok(())
         }
-        Command::Bench { runs, adapter } => {
+        Command::Bench {
+            runs,
+            adapter,
+            chart,
+        } => {
             let exe = std::env::current_exe()?;
             print!(
                 "{}",
-                shadelab::bench::run(&exe, runs.max(1), adapter.as_deref())?
+                shadelab::bench::run(&exe, runs.max(1), adapter.as_deref(), chart.as_deref())?
             );
             Ok(())
         }

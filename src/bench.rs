@@ -476,4 +476,51 @@ mod tests {
         let (lo, hi) = tick_range([3.0].into_iter());
         assert!(hi > lo);
     }
+
+    #[test]
+    fn the_chart_places_every_point_inside_its_plot() {
+        let metrics = |flip_mean| crate::metrics::Metrics {
+            width: 1,
+            height: 1,
+            pixels: 1,
+            max_abs: 0,
+            mean_abs: 0.0,
+            rmse: 0.0,
+            psnr_db: f64::INFINITY,
+            pct_over_1: 0.0,
+            pct_over_2: 0.0,
+            flip_mean,
+        };
+        let points: Vec<MethodPoint> = Shading::ALL
+            .into_iter()
+            .flat_map(|shading| {
+                METHOD_SEGMENTS.map(|segments| MethodPoint {
+                    shading,
+                    segments,
+                    time: Duration::from_micros(3000 + 50 * u64::from(segments)),
+                    // An exact match (0) too: drawn at the floor, not lost.
+                    metrics: metrics(if segments == 256 {
+                        0.0
+                    } else {
+                        1.0 / f64::from(segments)
+                    }),
+                })
+            })
+            .collect();
+        let svg = method_chart(&points);
+        let circles: Vec<&str> = svg.lines().filter(|l| l.starts_with("<circle")).collect();
+        assert_eq!(circles.len(), points.len());
+        let attr = |line: &str, name: &str| -> f64 {
+            let at = line.find(&format!(" {name}=\"")).unwrap() + name.len() + 3;
+            line[at..].split('"').next().unwrap().parse().unwrap()
+        };
+        for c in circles {
+            let (x, y) = (attr(c, "cx"), attr(c, "cy"));
+            assert!(
+                (80.0..=530.0).contains(&x) && (30.0..=380.0).contains(&y),
+                "{c}"
+            );
+        }
+        assert_eq!(svg.matches("<polyline").count(), 3, "a line a method");
+    }
 }

@@ -22,72 +22,31 @@
 
 use image::RgbaImage;
 use shadelab::metrics;
-use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
+use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-struct Server {
-    child: Child,
-    base: String,
-    listening_after: Duration,
-}
-
-impl Drop for Server {
-    fn drop(&mut self) {
-        let _ = self.child.kill();
-        let _ = self.child.wait();
-    }
-}
-
-fn data_dir(name: &str) -> PathBuf {
-    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
-        .join(format!("bench-server-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    dir
-}
+// The server tests' helper: `shadelab serve` on an ephemeral port with its own data folder,
+// killed when dropped.
+#[path = "../tests/server_support/mod.rs"]
+mod server_support;
+use server_support::Server;
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
-fn start(name: &str) -> Server {
+/// A fresh server (no rate limit, a queue of 64) and the time it took to print its readiness
+/// line (store opened, every worker's device open). Its log keeps warnings only.
+fn start(name: &str) -> (Server, Duration) {
     let start = Instant::now();
-    let mut child = Command::new(env!("CARGO_BIN_EXE_shadelab"))
-        .current_dir(root())
-        .args([
-            "serve",
-            "--addr",
-            "127.0.0.1:0",
-            "--rate",
-            "0",
-            "--queue",
-            "64",
-            "--data",
-        ])
-        .arg(data_dir(name))
-        .env("SHADELAB_LOG", "warn")
-        .stdout(Stdio::piped())
-        .stderr(Stdio::null())
-        .spawn()
-        .expect("spawn shadelab serve");
-    let stdout = child.stdout.take().expect("stdout");
-    let (tx, rx) = std::sync::mpsc::channel();
-    std::thread::spawn(move || {
-        for line in BufReader::new(stdout).lines().map_while(Result::ok) {
-            if let Some(url) = line.strip_prefix("shadelab: listening on ") {
-                let _ = tx.send(url.trim().to_string());
-            }
-        }
-    });
-    let base = rx
-        .recv_timeout(Duration::from_secs(120))
-        .expect("the server's readiness line");
-    Server {
-        child,
-        base,
-        listening_after: start.elapsed(),
-    }
+    let server = Server::try_start_in(
+        &server_support::temp_dir(&format!("bench-{name}")),
+        &["--rate", "0", "--queue", "64"],
+        "warn",
+    )
+    .unwrap_or_else(|e| panic!("{e}"));
+    (server, start.elapsed())
 }
 
 fn scene_json(size: u32) -> String {
@@ -133,15 +92,15 @@ fn main() {
     let mut cold = Vec::new();
     for run in 0..3 {
         let t0 = Instant::now();
-        let server = start(&format!("cold{run}"));
+        let (server, listening_after) = start(&format!("cold{run}"));
         let http = reqwest::blocking::Client::new();
         render(&http, &server.base, &scene_json(256));
-        cold.push((server.listening_after, t0.elapsed()));
+        cold.push((listening_after, t0.elapsed()));
     }
     cold.sort();
     let (listening, first_png) = cold[1];
 
-    let server = start("warm");
+    let (server, _) = start("warm");
     let info: serde_json::Value = reqwest::blocking::get(format!("{}/api/info", server.base))
         .and_then(|r| r.json())
         .expect("info");

@@ -13,10 +13,9 @@ use image::RgbaImage;
 use serde_json::Value;
 use shadelab::metrics::{self, Metrics, Tolerance};
 use std::collections::BTreeMap;
-use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
-use std::sync::{mpsc, OnceLock};
+use std::process::Command;
+use std::sync::OnceLock;
 use std::time::{Duration, Instant};
 
 const PATHS: [&str; 2] = ["webgpu", "webgl"];
@@ -45,89 +44,21 @@ impl Suite {
     }
 }
 
-/// The server, killed when dropped (unless it was started by someone else).
-struct Server {
-    child: Option<Child>,
-    base: String,
+mod server_support;
+
+/// The server the suite talks to: its own (killed when dropped), or one already running.
+enum Target {
+    Own(server_support::Server),
+    External(String),
 }
 
-impl Server {
-    fn external(base: String) -> Self {
-        Self { child: None, base }
-    }
-}
-
-impl Drop for Server {
-    fn drop(&mut self) {
-        if let Some(child) = &mut self.child {
-            let _ = child.kill();
-            let _ = child.wait();
+impl Target {
+    fn base(&self) -> &str {
+        match self {
+            Target::Own(server) => &server.base,
+            Target::External(base) => base,
         }
     }
-}
-
-fn start_server(data: &Path) -> Result<Server, String> {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_shadelab"))
-        .args(["serve", "--addr", "127.0.0.1:0", "--data"])
-        .arg(data)
-        .current_dir(root())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .map_err(|e| format!("could not start `shadelab serve`: {e}"))?;
-    let (tx, rx) = mpsc::channel::<String>();
-    for stream in [
-        child
-            .stdout
-            .take()
-            .map(|s| Box::new(s) as Box<dyn std::io::Read + Send>),
-        child
-            .stderr
-            .take()
-            .map(|s| Box::new(s) as Box<dyn std::io::Read + Send>),
-    ]
-    .into_iter()
-    .flatten()
-    {
-        let tx = tx.clone();
-        std::thread::spawn(move || {
-            for line in BufReader::new(stream).lines().map_while(Result::ok) {
-                let _ = tx.send(line);
-            }
-        });
-    }
-    let deadline = Instant::now() + Duration::from_secs(60);
-    let mut seen = Vec::new();
-    while let Some(left) = deadline.checked_duration_since(Instant::now()) {
-        let Ok(line) = rx.recv_timeout(left) else {
-            break;
-        };
-        if let Some(port) = bound_port(&line) {
-            let base = format!("http://127.0.0.1:{port}");
-            // Drain the rest in the background so the server never blocks on a full pipe.
-            std::thread::spawn(move || while rx.recv().is_ok() {});
-            return Ok(Server {
-                child: Some(child),
-                base,
-            });
-        }
-        seen.push(line);
-    }
-    let _ = child.kill();
-    Err(format!(
-        "`shadelab serve --addr 127.0.0.1:0` printed no bound address within 60 s; it said:\n{}",
-        seen.join("\n")
-    ))
-}
-
-/// The port in a line such as `listening on http://127.0.0.1:41234` (never port 0).
-fn bound_port(line: &str) -> Option<u16> {
-    let at = line.find("127.0.0.1:")? + "127.0.0.1:".len();
-    let digits: String = line[at..]
-        .chars()
-        .take_while(char::is_ascii_digit)
-        .collect();
-    digits.parse().ok().filter(|&p| p != 0)
 }
 
 fn run(cmd: &mut Command, what: &str) -> Result<(), String> {
@@ -178,11 +109,15 @@ fn build_suite() -> Result<Suite, String> {
     let out = root().join("tests/output/browser");
     let _ = std::fs::remove_dir_all(&out);
     std::fs::create_dir_all(&out).map_err(|e| e.to_string())?;
-    let data = out.join("data");
-    // SHADELAB_BROWSER_BASE points the suite at a server that is already running.
+    // SHADELAB_BROWSER_BASE points the suite at a server that is already running; else one
+    // of its own on `out/data`, logging to `out/server-N.log`.
     let server = match std::env::var("SHADELAB_BROWSER_BASE") {
-        Ok(base) => Server::external(base),
-        Err(_) => start_server(&data)?,
+        Ok(base) => Target::External(base),
+        Err(_) => Target::Own(server_support::Server::try_start_in(
+            &out,
+            &[],
+            "shadelab=info,tower_http=warn",
+        )?),
     };
 
     let http = reqwest::blocking::Client::builder()
@@ -222,7 +157,7 @@ fn build_suite() -> Result<Suite, String> {
     for name in &names {
         let text = texts[name].clone();
         let r = http
-            .post(format!("{}/api/render", server.base))
+            .post(format!("{}/api/render", server.base()))
             .header("content-type", "application/json")
             .body(text.clone())
             .send()
@@ -247,7 +182,7 @@ fn build_suite() -> Result<Suite, String> {
         run(
             Command::new("node")
                 .arg(root().join("tests/browser/driver.mjs"))
-                .args(["--base", &server.base, "--path", path, "--out"])
+                .args(["--base", server.base(), "--path", path, "--out"])
                 .arg(&out)
                 .arg("--scenes")
                 .arg(&scenes_dir)

@@ -40,23 +40,32 @@ impl Server {
 
     /// Starts a server on `dir/data`, logging to `dir/server-N.log`.
     pub fn start_in(dir: &Path, args: &[&str]) -> Server {
+        Server::try_start_in(dir, args, "shadelab=debug").unwrap_or_else(|e| panic!("{e}"))
+    }
+
+    /// [`Server::start_in`] with the log filter `log_filter` (`SHADELAB_LOG`), as an error
+    /// rather than a panic when the server does not come up.
+    pub fn try_start_in(dir: &Path, args: &[&str], log_filter: &str) -> Result<Server, String> {
         let data = dir.join("data");
         let n = DIRS.fetch_add(1, Ordering::SeqCst);
         let log = dir.join(format!("server-{n}.log"));
-        let log_file = std::fs::File::create(&log).expect("create the server log");
+        let log_file = std::fs::File::create(&log)
+            .map_err(|e| format!("create the server log {}: {e}", log.display()))?;
         let mut child = Command::new(env!("CARGO_BIN_EXE_shadelab"))
             .args(["serve", "--addr", "127.0.0.1:0", "--data"])
             .arg(&data)
             .args(args)
             .current_dir(env!("CARGO_MANIFEST_DIR"))
-            .env("SHADELAB_LOG", "shadelab=debug")
+            .env("SHADELAB_LOG", log_filter)
             .stdin(Stdio::null())
             .stdout(Stdio::piped())
             .stderr(log_file)
             .spawn()
-            .expect("spawn shadelab serve");
+            .map_err(|e| format!("could not start `shadelab serve`: {e}"))?;
         let pid = child.id();
-        let stdout = child.stdout.take().expect("server stdout");
+        let Some(stdout) = child.stdout.take() else {
+            return Err("`shadelab serve` has no stdout".into());
+        };
         let (tx, rx) = std::sync::mpsc::channel();
         std::thread::spawn(move || {
             // The readiness line, then keep draining so the server never blocks on stdout.
@@ -71,19 +80,19 @@ impl Server {
             Err(_) => {
                 let _ = child.kill();
                 let _ = child.wait();
-                panic!(
+                return Err(format!(
                     "the server did not report its address; log:\n{}",
                     std::fs::read_to_string(&log).unwrap_or_default()
-                );
+                ));
             }
         };
-        Server {
+        Ok(Server {
             child: Some(child),
             base,
             data,
             log,
             pid,
-        }
+        })
     }
 
     pub fn url(&self, path: &str) -> String {

@@ -7,6 +7,7 @@
 
 pub mod color;
 pub mod gpu;
+pub mod lab;
 pub mod mesh;
 pub mod scene;
 pub mod texture;

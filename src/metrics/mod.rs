@@ -90,7 +90,7 @@ pub struct Metrics {
 
 // JSON has no infinity; `null` is the honest spelling of "no noise at all". serde_json would
 // write `null` for a non-finite float anyway, but saying so keeps other formats honest too.
-fn infinite_as_null<S: Serializer>(value: &f64, serializer: S) -> Result<S::Ok, S::Error> {
+pub fn infinite_as_null<S: Serializer>(value: &f64, serializer: S) -> Result<S::Ok, S::Error> {
     if value.is_finite() {
         serializer.serialize_some(value)
     } else {
@@ -98,7 +98,7 @@ fn infinite_as_null<S: Serializer>(value: &f64, serializer: S) -> Result<S::Ok, 
     }
 }
 
-fn null_as_infinite<'de, D: Deserializer<'de>>(deserializer: D) -> Result<f64, D::Error> {
+pub fn null_as_infinite<'de, D: Deserializer<'de>>(deserializer: D) -> Result<f64, D::Error> {
     Ok(Option::<f64>::deserialize(deserializer)?.unwrap_or(f64::INFINITY))
 }
 

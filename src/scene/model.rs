@@ -3,7 +3,7 @@
 //! Nothing here knows about JSON paths or wgpu. [`super::parse`] builds these from JSON and is
 //! the only way in from the outside; renderers take a `&Scene` and trust it.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
 /// A linear RGB triple, one value per channel (red, green, blue computed separately).
@@ -427,7 +427,7 @@ impl Default for RenderSettings {
     }
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Shading {
     Flat,
@@ -439,7 +439,7 @@ impl Shading {
     pub const ALL: [Shading; 3] = [Shading::Flat, Shading::Gouraud, Shading::Phong];
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum SpecularModel {
     Phong,

@@ -1,0 +1,168 @@
+//! The lab's rows and what it writes: `results.csv` and `results.json` (the same rows; the JSON
+//! adds the machine, adapter, versions, the command, the feature costs and the bounds), and the
+//! Pareto front of each scene. The columns are the contract's (`../shared/spec/interfaces.md`);
+//! the ones after `pareto` are the project's own, kept for the charts, the report and the fit of
+//! `"auto"`.
+
+use crate::scene::{Shading, SpecularModel};
+use serde::{Deserialize, Serialize};
+
+/// One measured configuration: a scene's object drawn one way, its time and its error against
+/// the f64 ground truth over the whole frame.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Row {
+    /// The scene's file stem (`lab/scenes/NAME.json`).
+    pub scene: String,
+    /// The object the configuration varies, as a JSON path (`objects[0]`).
+    pub object: String,
+    pub method: Shading,
+    pub specular: SpecularModel,
+    /// Segments and rings of a sphere or torus (a plane's subdivisions in `segments`), `None`
+    /// where the project does not tessellate the mesh (cube, glTF, triangles).
+    pub segments: Option<u32>,
+    pub rings: Option<u32>,
+    pub msaa: u32,
+    /// The map or projection choice (`bump`, `normal`, `equirect`, `sphere`), or empty.
+    pub variant: String,
+    /// Triangles of the whole frame.
+    pub triangles: u64,
+    /// Median wall-clock time of the warm frames (render, submit, readback), ms.
+    pub frame_ms: f64,
+    /// Median GPU time from timestamp queries, ms, where the adapter has them.
+    pub gpu_ms: Option<f64>,
+    pub flip_mean: f64,
+    /// `+∞` for an exact match (JSON `null`, CSV `inf`).
+    #[serde(
+        serialize_with = "crate::metrics::infinite_as_null",
+        deserialize_with = "crate::metrics::null_as_infinite"
+    )]
+    pub psnr_db: f64,
+    pub max_abs: u8,
+    pub pct_over_1: f64,
+    /// No other configuration of the same scene is both faster and more accurate (FLIP).
+    pub pareto: bool,
+    // --- the project's own columns ---
+    pub mean_abs: f64,
+    pub pct_over_2: f64,
+    /// Share (0..=1) of the frame's pixels the object covers in the ground truth.
+    pub coverage: f64,
+    /// The object's bounding sphere's projected diameter, in pixels.
+    pub extent_px: f64,
+    /// The object's material shininess α.
+    pub shininess: f64,
+    /// The light types of the scene, sorted and joined with `+` (`directional+point`).
+    pub lights: String,
+    /// The maps the object's material uses, joined with `+` (`bump+diffuse`), or empty.
+    pub maps: String,
+    /// The rendered frame and its diff heatmap against the ground truth, relative to the
+    /// output folder.
+    pub image: String,
+    pub diff: String,
+}
+
+/// What one feature costs: the same scene with and without it, in the scene's specialised
+/// pipeline and in the general sixteen-slot shader.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FeatureCost {
+    /// `point lights`, `spot lights`, `directional lights`, `diffuse map`, `bump map`, …
+    pub feature: String,
+    /// Light count (1, 4, 16), or 1 for a map.
+    pub count: u32,
+    pub specialised_ms: f64,
+    pub general_ms: f64,
+}
+
+/// A bound the suite states, and whether the run kept it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct BoundResult {
+    /// What is bounded, in words (`phong from 64 segments on smooth-sphere: flip_mean ≤ 0.005`).
+    pub name: String,
+    pub holds: bool,
+    /// The measured values, in words (`worst 0.0021 at 64×32`).
+    pub measured: String,
+}
+
+/// Everything a lab run produced; written as `results.json`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct LabResults {
+    /// The command line that produced this run.
+    pub command: String,
+    pub suite: String,
+    /// `false` when the run was interrupted (Ctrl-C): the rows are the configurations that
+    /// finished, each whole.
+    pub complete: bool,
+    /// Host name, CPU count and model, OS.
+    pub machine: String,
+    pub adapter: String,
+    /// `shadelab`, `wgpu`, `naga` versions.
+    pub versions: std::collections::BTreeMap<String, String>,
+    /// Warm frames timed per configuration (the median is reported).
+    pub runs: usize,
+    /// The error budget drawn on the charts (mean FLIP of the frame).
+    pub budget: f64,
+    /// Seconds the run took.
+    pub seconds: f64,
+    pub rows: Vec<Row>,
+    pub features: Vec<FeatureCost>,
+    pub bounds: Vec<BoundResult>,
+}
+
+/// Marks each row `pareto` when no other row of the same scene is both faster (frame time) and
+/// more accurate (FLIP), one of them strictly.
+pub fn mark_pareto(rows: &mut [Row]) {
+    let keys: Vec<(String, f64, f64)> = rows
+        .iter()
+        .map(|r| (r.scene.clone(), r.frame_ms, r.flip_mean))
+        .collect();
+    for (i, row) in rows.iter_mut().enumerate() {
+        let (scene, t, e) = &keys[i];
+        row.pareto = !keys.iter().enumerate().any(|(j, (s, tj, ej))| {
+            j != i && s == scene && tj <= t && ej <= e && (tj < t || ej < e)
+        });
+    }
+}
+
+/// The method's name as the contract spells it in the CSV.
+pub fn method_name(shading: Shading) -> &'static str {
+    match shading {
+        Shading::Flat => "flat",
+        Shading::Gouraud => "gouraud",
+        Shading::Phong => "phong",
+    }
+}
+
+pub fn specular_name(specular: SpecularModel) -> &'static str {
+    match specular {
+        SpecularModel::Phong => "phong",
+        SpecularModel::Blinn => "blinn",
+    }
+}
+
+/// The CSV columns, in order.
+pub const CSV_COLUMNS: &[&str] = &[
+    "scene",
+    "object",
+    "method",
+    "specular",
+    "segments",
+    "rings",
+    "msaa",
+    "variant",
+    "triangles",
+    "frame_ms",
+    "gpu_ms",
+    "flip_mean",
+    "psnr_db",
+    "max_abs",
+    "pct_over_1",
+    "pareto",
+    "mean_abs",
+    "pct_over_2",
+    "coverage",
+    "extent_px",
+    "shininess",
+    "lights",
+    "maps",
+    "image",
+    "diff",
+];

@@ -44,6 +44,11 @@ pub struct Row {
     // --- the project's own columns ---
     pub mean_abs: f64,
     pub pct_over_2: f64,
+    /// FLIP and the share over 1/255 counting only the pixels at least 2 pixels from the
+    /// ground truth's silhouettes (where a tessellated outline cannot differ from the exact
+    /// one): what the method costs inside the surfaces.
+    pub flip_interior: f64,
+    pub pct_over_1_interior: f64,
     /// Share (0..=1) of the frame's pixels the object covers in the ground truth.
     pub coverage: f64,
     /// The object's bounding sphere's projected diameter, in pixels.
@@ -105,6 +110,24 @@ pub struct LabResults {
     pub rows: Vec<Row>,
     pub features: Vec<FeatureCost>,
     pub bounds: Vec<BoundResult>,
+    /// `"auto"` on the held-out scenes the fit never saw.
+    pub auto: Vec<AutoEvaluation>,
+}
+
+/// `"auto"` measured on one held-out scene: what it chose, the FLIP it achieved against the
+/// ground truth, and its frame time beside always-Phong at the finest tessellation.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct AutoEvaluation {
+    pub scene: String,
+    pub budget: f64,
+    /// One line per object, as `shadelab render` prints it.
+    pub choices: Vec<String>,
+    pub predicted_flip: f64,
+    pub flip_mean: f64,
+    pub frame_ms: f64,
+    /// The same scene, every object per-fragment Phong at 512 × 256 (the lab's finest).
+    pub finest_phong_ms: f64,
+    pub finest_phong_flip: f64,
 }
 
 /// Marks each row `pareto` when no other row of the same scene is both faster (frame time) and
@@ -158,6 +181,8 @@ pub const CSV_COLUMNS: &[&str] = &[
     "pareto",
     "mean_abs",
     "pct_over_2",
+    "flip_interior",
+    "pct_over_1_interior",
     "coverage",
     "extent_px",
     "shininess",

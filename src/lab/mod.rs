@@ -9,6 +9,7 @@
 //! See `docs/lab.md`.
 
 pub mod auto;
+pub mod features;
 
 #[cfg(not(target_arch = "wasm32"))]
 pub mod chart;

@@ -3,7 +3,7 @@
 //! reference, at 256², 512² and 1024² with 1, 4 and 16 lights; the scene's specialised
 //! pipeline against the general sixteen-slot shader on the same scene; each map's cost; and
 //! each shading method's error against the f64 ground truth against its time, as a table and
-//! (with `--chart FILE`) an SVG chart.
+//! (with `--chart FILE.png`) a chart drawn by the lab's charts (`crate::lab::chart`).
 
 use crate::gpu::native::NativeRenderer;
 use crate::gpu::RenderOptions;
@@ -129,145 +129,36 @@ fn method_name(shading: Shading) -> &'static str {
     }
 }
 
-/// The 1-2-5 values (`m × 10^e`) from `lo` to `hi`, both in log10.
-fn ticks(lo: f64, hi: f64) -> Vec<(u32, i32)> {
-    let mut out = Vec::new();
-    for e in lo.floor() as i32..=hi.ceil() as i32 {
-        for m in [1u32, 2, 5] {
-            let v = (m as f64).log10() + e as f64;
-            if v >= lo - 1e-9 && v <= hi + 1e-9 {
-                out.push((m, e));
-            }
-        }
-    }
-    out
+/// The method study as a chart (PNG, `crate::lab::chart`): FLIP error against warm frame
+/// time, both on log axes, a marker per point in its method's shape and colour, labelled with
+/// its tessellation. No Pareto front and no budget: the study's target is a share of pixels
+/// (below), not a FLIP budget.
+fn method_chart(
+    points: &[MethodPoint],
+) -> Result<crate::lab::chart::Chart, crate::lab::chart::ChartError> {
+    let markers = method_markers(points);
+    crate::lab::chart::error_time_chart(&crate::lab::chart::ChartSpec {
+        title: "Shading methods on a lone sphere, 512², 1 point light, specular",
+        x_label: "warm 512² frame time, ms (render and readback)",
+        y_label: "FLIP against the f64 ground truth, 2+ px from silhouettes",
+        markers: &markers,
+        budget: None,
+    })
 }
 
-/// The log10 range of the 1-2-5 ticks just around `values`.
-fn tick_range(values: impl Iterator<Item = f64> + Clone) -> (f64, f64) {
-    let lo = values.clone().fold(f64::INFINITY, f64::min).log10();
-    let hi = values.fold(f64::NEG_INFINITY, f64::max).log10();
-    let all = ticks(lo.floor(), hi.ceil());
-    let at = |(m, e): (u32, i32)| (m as f64).log10() + e as f64;
-    let below = all.iter().copied().map(at).filter(|&v| v <= lo + 1e-9);
-    let above = all.iter().copied().map(at).filter(|&v| v >= hi - 1e-9);
-    let (lo, hi) = (
-        below.fold(lo.floor(), f64::max),
-        above.fold(hi.ceil(), f64::min),
-    );
-    if hi > lo {
-        (lo, hi)
-    } else {
-        (lo, lo + 1.0)
-    }
-}
-
-/// `m × 10^e` written out in decimals: `5`, `20`, `0.05`, `0.0002`.
-fn tick_label(m: u32, e: i32) -> String {
-    if e >= 0 {
-        format!("{}", m as u64 * 10u64.pow(e as u32))
-    } else {
-        format!("0.{}{m}", "0".repeat((-e - 1) as usize))
-    }
-}
-
-/// The method study as an SVG chart: FLIP error against GPU time, both on log scales, a line
-/// a method through its tessellations (each point labelled with its segment count).
-fn method_chart(points: &[MethodPoint]) -> String {
-    const W: f64 = 720.0;
-    const H: f64 = 440.0;
-    const L: f64 = 80.0;
-    const R: f64 = 190.0;
-    const T: f64 = 30.0;
-    const B: f64 = 60.0;
-    // The FLIP floor keeps an exact match on the chart (log scales have no zero).
-    const FLOOR: f64 = 1e-5;
-    let flip = |p: &MethodPoint| p.metrics.flip_mean.max(FLOOR);
-    let ms = |p: &MethodPoint| p.time.as_secs_f64() * 1e3;
-    let (x0, x1) = tick_range(points.iter().map(ms));
-    let (y0, y1) = tick_range(points.iter().map(flip));
-    let x = |v: f64| L + (v.log10() - x0) / (x1 - x0) * (W - L - R);
-    let y = |v: f64| H - B - (v.log10() - y0) / (y1 - y0) * (H - T - B);
-    let mut svg = format!(
-        "<svg xmlns=\"http://www.w3.org/2000/svg\" viewBox=\"0 0 {W} {H}\" width=\"{W}\" \
-         height=\"{H}\" font-family=\"sans-serif\" font-size=\"12\">\n\
-         <rect width=\"{W}\" height=\"{H}\" fill=\"white\"/>\n"
-    );
-    // Grid and ticks at 1, 2, 5 × each power of ten.
-    for (lo, hi, horizontal) in [(x0, x1, false), (y0, y1, true)] {
-        for (m, e) in ticks(lo, hi) {
-            let v = m as f64 * 10f64.powi(e);
-            let label = tick_label(m, e);
-            let stroke = if m == 1 { "#bbb" } else { "#eee" };
-            if horizontal {
-                let py = y(v);
-                svg += &format!(
-                    "<line x1=\"{L}\" x2=\"{:.1}\" y1=\"{py:.1}\" y2=\"{py:.1}\" stroke=\"{stroke}\"/>\n\
-                     <text x=\"{:.1}\" y=\"{:.1}\" text-anchor=\"end\">{label}</text>\n",
-                    W - R,
-                    L - 6.0,
-                    py + 4.0
-                );
-            } else {
-                let px = x(v);
-                svg += &format!(
-                    "<line x1=\"{px:.1}\" x2=\"{px:.1}\" y1=\"{T}\" y2=\"{:.1}\" stroke=\"{stroke}\"/>\n\
-                     <text x=\"{px:.1}\" y=\"{:.1}\" text-anchor=\"middle\">{label}</text>\n",
-                    H - B,
-                    H - B + 16.0
-                );
-            }
-        }
-    }
-    svg += &format!(
-        "<text x=\"{:.1}\" y=\"{:.1}\" text-anchor=\"middle\">GPU time of a warm 512² frame (ms), lavapipe</text>\n\
-         <text transform=\"translate(18 {:.1}) rotate(-90)\" text-anchor=\"middle\">FLIP error against the f64 ground truth</text>\n",
-        (L + W - R) / 2.0,
-        H - 14.0,
-        (T + H - B) / 2.0
-    );
-    let colours = ["#d1495b", "#edae49", "#00798c"];
-    for (k, shading) in Shading::ALL.into_iter().enumerate() {
-        let colour = colours[k];
-        let line: Vec<&MethodPoint> = points.iter().filter(|p| p.shading == shading).collect();
-        let path: Vec<String> = line
-            .iter()
-            .map(|p| format!("{:.1},{:.1}", x(ms(p)), y(flip(p))))
-            .collect();
-        svg += &format!(
-            "<polyline points=\"{}\" fill=\"none\" stroke=\"{colour}\" stroke-width=\"2\"/>\n",
-            path.join(" ")
-        );
-        for p in &line {
-            let (px, py) = (x(ms(p)), y(flip(p)));
-            svg += &format!(
-                "<circle cx=\"{px:.1}\" cy=\"{py:.1}\" r=\"4\" fill=\"{colour}\"/>\n\
-                 <text x=\"{:.1}\" y=\"{:.1}\" font-size=\"10\" fill=\"#333\">{}</text>\n",
-                px + 6.0,
-                py - 6.0,
-                p.segments
-            );
-        }
-        let ly = T + 20.0 + 22.0 * k as f64;
-        svg += &format!(
-            "<line x1=\"{:.1}\" x2=\"{:.1}\" y1=\"{ly:.1}\" y2=\"{ly:.1}\" stroke=\"{colour}\" stroke-width=\"3\"/>\n\
-             <text x=\"{:.1}\" y=\"{:.1}\">{}</text>\n",
-            W - R + 16.0,
-            W - R + 40.0,
-            W - R + 46.0,
-            ly + 4.0,
-            method_name(shading)
-        );
-    }
-    svg += &format!(
-        "<text x=\"{:.1}\" y=\"{:.1}\" font-size=\"10\" fill=\"#555\">labels: sphere segments</text>\n\
-         <text x=\"{:.1}\" y=\"{:.1}\" font-size=\"10\" fill=\"#555\">FLIP below {FLOOR:e} drawn at it</text>\n</svg>\n",
-        W - R + 16.0,
-        T + 100.0,
-        W - R + 16.0,
-        T + 116.0
-    );
-    svg
+fn method_markers(points: &[MethodPoint]) -> Vec<crate::lab::chart::Marker> {
+    points
+        .iter()
+        .enumerate()
+        .map(|(row, p)| crate::lab::chart::Marker {
+            method: p.shading,
+            x_ms: p.time.as_secs_f64() * 1e3,
+            y_flip: p.metrics.flip_mean,
+            label: format!("{}×{}", p.segments, p.segments / 2),
+            pareto: false,
+            row,
+        })
+        .collect()
 }
 
 /// The benchmark scene with each kind of map on every object, one at a time.
@@ -340,7 +231,7 @@ fn time<T>(runs: usize, mut f: impl FnMut() -> T) -> Duration {
 
 /// Runs every measurement and returns a Markdown report. `exe` is the shadelab binary used
 /// for the cold (new process) timings.
-/// With `chart`, the method study's SVG chart is written there.
+/// With `chart`, the method study's chart is written there as a PNG.
 pub fn run(
     exe: &Path,
     runs: usize,
@@ -451,7 +342,7 @@ pub fn run(
         None => format!("\nNo method meets the target (≤ {budget} % of pixels over 1/255).\n"),
     };
     if let Some(path) = chart {
-        std::fs::write(path, method_chart(&points))?;
+        std::fs::write(path, method_chart(&points)?.png)?;
         out += &format!("\n(chart: {})\n", path.display());
     }
     let _ = std::fs::remove_dir_all(&tmp);
@@ -462,23 +353,10 @@ pub fn run(
 mod tests {
     use super::*;
 
+    /// The chart has a marker per point, each where the lab's chart check finds it in its
+    /// method's colour; an exact match (FLIP 0) is drawn at the floor, not lost.
     #[test]
-    fn ticks_are_one_two_five_and_cover_the_values() {
-        assert_eq!(tick_label(5, -1), "0.5");
-        assert_eq!(tick_label(2, -4), "0.0002");
-        assert_eq!(tick_label(1, 0), "1");
-        assert_eq!(tick_label(5, 1), "50");
-        let (lo, hi) = tick_range([4.1, 16.3].into_iter());
-        assert!((10f64.powf(lo) - 2.0).abs() < 1e-9, "{}", 10f64.powf(lo));
-        assert!((10f64.powf(hi) - 20.0).abs() < 1e-9, "{}", 10f64.powf(hi));
-        assert_eq!(ticks(lo, hi), vec![(2, 0), (5, 0), (1, 1), (2, 1)]);
-        // A single value still gets a range.
-        let (lo, hi) = tick_range([3.0].into_iter());
-        assert!(hi > lo);
-    }
-
-    #[test]
-    fn the_chart_places_every_point_inside_its_plot() {
+    fn the_chart_has_a_marker_per_point_inside_its_plot() {
         let metrics = |flip_mean| crate::metrics::Metrics {
             width: 1,
             height: 1,
@@ -493,12 +371,15 @@ mod tests {
         };
         let points: Vec<MethodPoint> = Shading::ALL
             .into_iter()
-            .flat_map(|shading| {
+            .enumerate()
+            .flat_map(|(k, shading)| {
                 METHOD_SEGMENTS.map(|segments| MethodPoint {
                     shading,
                     segments,
-                    time: Duration::from_micros(3000 + 50 * u64::from(segments)),
-                    // An exact match (0) too: drawn at the floor, not lost.
+                    // Methods a factor 1.4 apart in time so that no two markers overlap.
+                    time: Duration::from_micros(
+                        ((2000.0 + 60.0 * f64::from(segments)) * 1.4f64.powi(k as i32)) as u64,
+                    ),
                     metrics: metrics(if segments == 256 {
                         0.0
                     } else {
@@ -507,20 +388,16 @@ mod tests {
                 })
             })
             .collect();
-        let svg = method_chart(&points);
-        let circles: Vec<&str> = svg.lines().filter(|l| l.starts_with("<circle")).collect();
-        assert_eq!(circles.len(), points.len());
-        let attr = |line: &str, name: &str| -> f64 {
-            let at = line.find(&format!(" {name}=\"")).unwrap() + name.len() + 3;
-            line[at..].split('"').next().unwrap().parse().unwrap()
+        let chart = method_chart(&points).unwrap();
+        let markers = method_markers(&points);
+        assert_eq!(markers.len(), points.len());
+        crate::lab::chart::check_markers(&chart, &markers).unwrap();
+        // Negative control: the same check on a chart drawn without the last point fails.
+        let fewer = method_chart(&points[..points.len() - 1]).unwrap();
+        let forged = crate::lab::chart::Chart {
+            marker_centres: chart.marker_centres.clone(),
+            ..fewer
         };
-        for c in circles {
-            let (x, y) = (attr(c, "cx"), attr(c, "cy"));
-            assert!(
-                (80.0..=530.0).contains(&x) && (30.0..=380.0).contains(&y),
-                "{c}"
-            );
-        }
-        assert_eq!(svg.matches("<polyline").count(), 3, "a line a method");
+        assert!(crate::lab::chart::check_markers(&forged, &markers).is_err());
     }
 }

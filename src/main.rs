@@ -50,7 +50,7 @@ enum Command {
         runs: usize,
         #[arg(long)]
         adapter: Option<String>,
-        /// Also write the shading methods' error-against-time chart here (SVG).
+        /// Also write the shading methods' error-against-time chart here (PNG).
         #[arg(long)]
         chart: Option<PathBuf>,
     },

@@ -1,1 +1,453 @@
-//! (being written)
+//! DIR/report.html: one self-contained page of a lab run, for opening from disk. Inline CSS,
+//! no scripts, nothing fetched: the run's metadata, its bounds, the charts, per scene its
+//! table of rows with each frame's and diff heatmap's thumbnail, the feature costs and
+//! `"auto"` on the held-out scenes. Every path in it is relative to DIR. See `docs/lab.md`.
+
+use crate::lab::chart::{scene_chart_name, scenes_of};
+use crate::lab::results::{method_name, specular_name, LabResults, Row};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// `s` safe inside HTML text and attribute values.
+pub fn escape(s: &str) -> String {
+    let mut out = String::with_capacity(s.len());
+    for c in s.chars() {
+        match c {
+            '&' => out.push_str("&amp;"),
+            '<' => out.push_str("&lt;"),
+            '>' => out.push_str("&gt;"),
+            '"' => out.push_str("&quot;"),
+            '\'' => out.push_str("&#39;"),
+            c => out.push(c),
+        }
+    }
+    out
+}
+
+const STYLE: &str = "body{font-family:system-ui,sans-serif;margin:2em;color:#222;max-width:1400px}\
+table{border-collapse:collapse;margin:0.5em 0 1.5em}\
+th,td{border:1px solid #ccc;padding:2px 6px;text-align:right;font-size:13px}\
+th{background:#f3f3f3}td.l,th.l{text-align:left}\
+tr.pareto td{background:#eef7f0}\
+.holds{color:#1a7f37;font-weight:bold}.fails{color:#c62828;font-weight:bold}\
+img.thumb{width:96px;height:auto;image-rendering:pixelated;vertical-align:middle}\
+img.chart{max-width:100%;height:auto}\
+figure{display:inline-block;margin:0 1em 1em 0}figcaption{font-size:13px}";
+
+/// A path relative to `out_dir` for `path` (already relative, or under `out_dir`), with `/`
+/// separators; `None` when the file does not exist.
+fn relative(out_dir: &Path, path: &Path) -> Option<String> {
+    let rel = if path.is_absolute() {
+        path.strip_prefix(out_dir).ok()?.to_path_buf()
+    } else {
+        path.to_path_buf()
+    };
+    if !out_dir.join(&rel).is_file() {
+        return None;
+    }
+    let parts: Vec<String> = rel
+        .components()
+        .map(|c| c.as_os_str().to_string_lossy().into_owned())
+        .collect();
+    Some(parts.join("/"))
+}
+
+/// A thumbnail linked to the full image, or a dash where the file is missing.
+fn thumb(out_dir: &Path, path: &str, alt: &str) -> String {
+    match relative(out_dir, Path::new(path)) {
+        Some(rel) => {
+            let rel = escape(&rel);
+            format!(
+                "<a href=\"{rel}\"><img class=\"thumb\" src=\"{rel}\" alt=\"{}\"></a>",
+                escape(alt)
+            )
+        }
+        None => "—".to_string(),
+    }
+}
+
+fn opt_u32(v: Option<u32>) -> String {
+    v.map_or("—".into(), |v| v.to_string())
+}
+
+fn psnr(db: f64) -> String {
+    if db.is_infinite() {
+        "∞".into()
+    } else {
+        format!("{db:.1}")
+    }
+}
+
+/// The ground-truth images of `scene` the runner wrote (`images/<scene>-*-truth.png`).
+fn truths(out_dir: &Path, scene: &str) -> Vec<String> {
+    let prefix = format!("{scene}-");
+    let mut found: Vec<String> = std::fs::read_dir(out_dir.join("images"))
+        .into_iter()
+        .flatten()
+        .flatten()
+        .filter_map(|e| e.file_name().into_string().ok())
+        .filter(|n| n.starts_with(&prefix) && n.ends_with("-truth.png"))
+        .map(|n| format!("images/{n}"))
+        .collect();
+    found.sort();
+    found
+}
+
+fn row_cells(out_dir: &Path, r: &Row) -> String {
+    format!(
+        "<td class=\"l\">{}</td><td class=\"l\">{}</td><td>{}×{}</td><td>{}</td><td class=\"l\">{}</td>\
+         <td>{}</td><td>{:.2}</td><td>{}</td><td>{:.5}</td><td>{}</td><td>{}</td><td>{:.2}</td>\
+         <td>{:.5}</td><td>{:.2}</td><td>{}</td><td>{}</td><td>{}</td>",
+        method_name(r.method),
+        specular_name(r.specular),
+        opt_u32(r.segments),
+        opt_u32(r.rings),
+        r.msaa,
+        escape(&r.variant),
+        r.triangles,
+        r.frame_ms,
+        r.gpu_ms.map_or("—".into(), |g| format!("{g:.2}")),
+        r.flip_mean,
+        psnr(r.psnr_db),
+        r.max_abs,
+        r.pct_over_1,
+        r.flip_interior,
+        r.pct_over_1_interior,
+        if r.pareto { "✓" } else { "" },
+        thumb(out_dir, &r.image, "frame"),
+        thumb(out_dir, &r.diff, "diff heatmap"),
+    )
+}
+
+const ROW_HEADER: &str = "<tr><th class=\"l\">method</th><th class=\"l\">specular</th>\
+<th>segments×rings</th><th>msaa</th><th class=\"l\">variant</th><th>triangles</th>\
+<th>frame_ms</th><th>gpu_ms</th><th>flip_mean</th><th>psnr_db</th><th>max_abs</th>\
+<th>pct_over_1</th><th>flip_interior</th><th>pct_over_1_interior</th><th>Pareto</th>\
+<th>frame</th><th>diff</th></tr>";
+
+fn chart_figure(out_dir: &Path, charts: &[PathBuf], stem: &str, alt: &str) -> String {
+    charts
+        .iter()
+        .find(|p| p.file_stem().is_some_and(|s| s == stem))
+        .and_then(|p| relative(out_dir, p))
+        .map_or(String::new(), |rel| {
+            format!(
+                "<p><img class=\"chart\" src=\"{}\" alt=\"{}\"></p>\n",
+                escape(&rel),
+                escape(alt)
+            )
+        })
+}
+
+/// Writes DIR/report.html from the run's results and the charts [`write_charts`] wrote
+/// (absolute or relative to `out_dir`); returns its path.
+///
+/// [`write_charts`]: crate::lab::chart::write_charts
+pub fn write_report(
+    out_dir: &Path,
+    results: &LabResults,
+    charts: &[PathBuf],
+) -> std::io::Result<PathBuf> {
+    let path = out_dir.join("report.html");
+    std::fs::write(&path, render(out_dir, results, charts))?;
+    Ok(path)
+}
+
+/// The report's HTML.
+pub fn render(out_dir: &Path, results: &LabResults, charts: &[PathBuf]) -> String {
+    let e = escape;
+    let mut h = String::new();
+    let _ = write!(
+        h,
+        "<!doctype html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\
+         <title>shadelab lab: {suite}</title><style>{STYLE}</style></head><body>\n\
+         <h1>shadelab lab: suite {suite}</h1>\n<table>\n",
+        suite = e(&results.suite)
+    );
+    let versions: Vec<String> = results
+        .versions
+        .iter()
+        .map(|(k, v)| format!("{k} {v}"))
+        .collect();
+    for (k, v) in [
+        ("command", results.command.clone()),
+        ("suite", results.suite.clone()),
+        ("machine", results.machine.clone()),
+        ("adapter", results.adapter.clone()),
+        ("versions", versions.join(", ")),
+        ("warm frames per configuration", results.runs.to_string()),
+        ("error budget (mean FLIP)", results.budget.to_string()),
+        (
+            "run",
+            if results.complete {
+                "complete".into()
+            } else {
+                "interrupted: the rows are the configurations that finished".into()
+            },
+        ),
+        ("seconds", format!("{:.1}", results.seconds)),
+        ("configurations", results.rows.len().to_string()),
+    ] {
+        let _ = writeln!(
+            h,
+            "<tr><th class=\"l\">{k}</th><td class=\"l\">{}</td></tr>",
+            e(&v)
+        );
+    }
+    h += "</table>\n";
+
+    if !results.bounds.is_empty() {
+        h += "<h2>Bounds</h2>\n<table><tr><th class=\"l\">bound</th><th class=\"l\">verdict</th>\
+              <th class=\"l\">measured</th></tr>\n";
+        for b in &results.bounds {
+            let (class, word) = if b.holds {
+                ("holds", "holds")
+            } else {
+                ("fails", "FAILS")
+            };
+            let _ = writeln!(
+                h,
+                "<tr><td class=\"l\">{}</td><td class=\"l {class}\">{word}</td><td class=\"l\">{}</td></tr>",
+                e(&b.name),
+                e(&b.measured)
+            );
+        }
+        h += "</table>\n";
+    }
+
+    h += "<h2>Every scene</h2>\n";
+    h += &chart_figure(
+        out_dir,
+        charts,
+        "overall",
+        "error against time, every scene",
+    );
+
+    if !results.auto.is_empty() {
+        h += "<h2>\"auto\" on the held-out scenes</h2>\n<table><tr><th class=\"l\">scene</th>\
+              <th class=\"l\">choices</th><th>predicted FLIP</th><th>achieved FLIP</th>\
+              <th>budget</th><th>within</th><th>frame_ms</th><th>finest Phong ms</th>\
+              <th>finest Phong FLIP</th><th>time saved</th></tr>\n";
+        for a in &results.auto {
+            let within = a.flip_mean <= a.budget;
+            let _ =
+                writeln!(
+                h,
+                "<tr><td class=\"l\">{}</td><td class=\"l\">{}</td><td>{:.5}</td><td>{:.5}</td>\
+                 <td>{}</td><td class=\"{}\">{}</td><td>{:.2}</td><td>{:.2}</td><td>{:.5}</td>\
+                 <td>{:.0} %</td></tr>",
+                e(&a.scene),
+                a.choices.iter().map(|c| e(c)).collect::<Vec<_>>().join("<br>"),
+                a.predicted_flip,
+                a.flip_mean,
+                a.budget,
+                if within { "holds" } else { "fails" },
+                if within { "yes" } else { "NO" },
+                a.frame_ms,
+                a.finest_phong_ms,
+                a.finest_phong_flip,
+                (1.0 - a.frame_ms / a.finest_phong_ms) * 100.0
+            );
+        }
+        h += "</table>\n";
+    }
+
+    if !results.features.is_empty() {
+        h += "<h2>What each feature costs</h2>\n<table><tr><th class=\"l\">feature</th>\
+              <th>count</th><th>specialised ms</th><th>general ms</th><th>general / specialised</th></tr>\n";
+        for f in &results.features {
+            let _ = writeln!(
+                h,
+                "<tr><td class=\"l\">{}</td><td>{}</td><td>{:.2}</td><td>{:.2}</td><td>{:.2}×</td></tr>",
+                e(&f.feature),
+                f.count,
+                f.specialised_ms,
+                f.general_ms,
+                f.general_ms / f.specialised_ms
+            );
+        }
+        h += "</table>\n";
+        h += &chart_figure(out_dir, charts, "features", "feature costs");
+    }
+
+    for (scene, indices) in scenes_of(&results.rows) {
+        let _ = writeln!(h, "<h2 id=\"scene-{0}\">{0}</h2>", e(scene));
+        h += &chart_figure(out_dir, charts, &scene_chart_name(scene), scene);
+        for truth in truths(out_dir, scene) {
+            let _ = writeln!(
+                h,
+                "<figure>{}<figcaption>ground truth ({})</figcaption></figure>",
+                thumb(out_dir, &truth, "ground truth"),
+                e(&truth)
+            );
+        }
+        h += "<table>";
+        h += ROW_HEADER;
+        h += "\n";
+        for i in indices {
+            let r = &results.rows[i];
+            let class = if r.pareto { " class=\"pareto\"" } else { "" };
+            let _ = writeln!(h, "<tr{class}>{}</tr>", row_cells(out_dir, r));
+        }
+        h += "</table>\n";
+    }
+    h += "<p>Pareto rows (shaded, ✓): no other configuration of the same scene is both faster \
+          (frame time) and more accurate (FLIP). Errors are against the f64 ground truth over the \
+          whole frame; the interior columns leave out the pixels within 2 of a silhouette.</p>\n\
+          </body></html>\n";
+    h
+}
+
+/// What is wrong with a report's links: every `src`/`href` must be a relative path naming a
+/// file in `out_dir` (no `http://`, `https://`, `//` or other URL anywhere).
+pub fn check_links(out_dir: &Path, html: &str) -> Result<usize, Vec<String>> {
+    let mut problems = Vec::new();
+    for scheme in ["http://", "https://"] {
+        if html.contains(scheme) {
+            problems.push(format!("the page names an {scheme} URL"));
+        }
+    }
+    let attr = regex::Regex::new(r#"(?:src|href)\s*=\s*"([^"]*)""#).expect("a valid pattern");
+    let mut links = 0;
+    for cap in attr.captures_iter(html) {
+        links += 1;
+        let link = cap[1].replace("&amp;", "&");
+        if link.contains(':') || link.starts_with('/') || link.starts_with('#') {
+            if !link.starts_with('#') {
+                problems.push(format!("{link}: not a relative path"));
+            }
+            continue;
+        }
+        if !out_dir.join(&link).is_file() {
+            problems.push(format!("{link}: no such file in {}", out_dir.display()));
+        }
+    }
+    if problems.is_empty() {
+        Ok(links)
+    } else {
+        Err(problems)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::lab::chart::write_charts;
+    use crate::lab::results::{AutoEvaluation, BoundResult, FeatureCost};
+
+    fn fixture(dir: &Path) -> LabResults {
+        let mut rows = crate::lab::chart::tests::rows();
+        rows[0].scene = "sphere <&> \"quoted\"".into();
+        rows.truncate(8);
+        crate::lab::results::mark_pareto(&mut rows);
+        std::fs::create_dir_all(dir.join("images")).unwrap();
+        let png = |rel: &str, shade: u8| {
+            image::RgbImage::from_pixel(8, 8, image::Rgb([shade, 0, 0]))
+                .save(dir.join(rel))
+                .unwrap();
+        };
+        for (i, r) in rows.iter_mut().enumerate() {
+            r.image = format!("images/row{i}.png");
+            r.diff = format!("images/row{i}-diff.png");
+            png(&r.image, 10 * i as u8);
+            png(&r.diff, 200);
+        }
+        png("images/sphere-phong-1-truth.png", 128);
+        LabResults {
+            command: "shadelab lab --suite quick".into(),
+            suite: "quick".into(),
+            complete: false,
+            machine: "host, 2 CPUs".into(),
+            adapter: "llvmpipe (LLVM 17)".into(),
+            versions: [("wgpu".to_string(), "30".to_string())]
+                .into_iter()
+                .collect(),
+            runs: 3,
+            budget: 0.005,
+            seconds: 12.5,
+            rows,
+            features: vec![FeatureCost {
+                feature: "spot lights".into(),
+                count: 16,
+                specialised_ms: 4.0,
+                general_ms: 6.0,
+            }],
+            bounds: vec![
+                BoundResult {
+                    name: "phong from 64 segments on sphere: flip_mean ≤ 0.005".into(),
+                    holds: true,
+                    measured: "worst 0.0021 at 64×32".into(),
+                },
+                BoundResult {
+                    name: "gouraud falls".into(),
+                    holds: false,
+                    measured: "rose 9 % at 32×16".into(),
+                },
+            ],
+            auto: vec![AutoEvaluation {
+                scene: "two-spheres".into(),
+                budget: 0.005,
+                choices: vec!["objects[0]: gouraud 64×32".into()],
+                predicted_flip: 0.003,
+                flip_mean: 0.004,
+                frame_ms: 2.0,
+                finest_phong_ms: 8.0,
+                finest_phong_flip: 0.0001,
+            }],
+        }
+    }
+
+    #[test]
+    fn the_report_is_self_contained_and_every_link_resolves() {
+        let dir = std::env::temp_dir().join(format!("shadelab-report-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let results = fixture(&dir);
+        let charts = write_charts(&dir, &results).unwrap();
+        let path = write_report(&dir, &results, &charts).unwrap();
+        let html = std::fs::read_to_string(&path).unwrap();
+
+        // Every link names a file in DIR: 8 rows × (frame + diff) × (href + src), the truth's
+        // href + src, and the overall, two scene and feature charts.
+        let links = check_links(&dir, &html).unwrap();
+        assert_eq!(links, 8 * 2 * 2 + 2 + 4);
+        assert!(!html.contains("http://") && !html.contains("https://"));
+        assert!(!html.contains("<script"));
+        // Every row is in its scene's table, escaped.
+        assert_eq!(
+            html.matches("class=\"thumb\" src=\"images/row").count(),
+            2 * results.rows.len()
+        );
+        let pareto = results.rows.iter().filter(|r| r.pareto).count();
+        assert!(pareto > 0);
+        assert_eq!(html.matches("<tr class=\"pareto\">").count(), pareto);
+        for r in &results.rows {
+            assert!(
+                html.contains(&format!("src=\"{}\"", r.image)),
+                "{}",
+                r.image
+            );
+            assert!(html.contains(&format!("src=\"{}\"", r.diff)), "{}", r.diff);
+        }
+        assert!(html.contains("sphere &lt;&amp;&gt; &quot;quoted&quot;"));
+        assert!(!html.contains("sphere <&>"));
+        assert!(html.contains("FAILS") && html.contains("holds"));
+        assert!(html.contains("interrupted"));
+        assert!(html.contains("75 %"), "time saved: 1 - 2/8");
+        assert!(html.contains("images/sphere-phong-1-truth.png"));
+
+        // Negative controls: a missing image and a fetched URL are both caught.
+        std::fs::remove_file(dir.join(&results.rows[3].diff)).unwrap();
+        let problems = check_links(&dir, &html).unwrap_err();
+        assert_eq!(problems.len(), 2, "{problems:?}"); // its href and its src
+        assert!(problems[0].contains(&results.rows[3].diff));
+        let fetched = html.replace("</body>", "<img src=\"https://cdn.example/x.png\"></body>");
+        assert!(check_links(&dir, &fetched)
+            .unwrap_err()
+            .iter()
+            .any(|p| p.contains("https://")));
+        // And a report written now leaves the missing file out instead of linking it.
+        let again = render(&dir, &results, &charts);
+        assert_eq!(check_links(&dir, &again), Ok(links - 2));
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}

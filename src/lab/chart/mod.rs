@@ -1,0 +1,1071 @@
+//! The lab's charts, drawn with tiny-skia and written as PNG: error (mean FLIP against the f64
+//! ground truth) against frame time on log axes, one marker shape and colour per method, the
+//! Pareto front and the error budget; and what each feature costs in the specialised pipeline
+//! and in the general shader. Beside each PNG a JSON sidecar lists its markers in PNG pixels
+//! so the playground can make it interactive. See `docs/lab.md`, "Charts and report".
+
+mod text;
+
+use crate::lab::results::{method_name, specular_name, FeatureCost, LabResults, Row};
+use crate::scene::Shading;
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+use text::{Align, Fonts};
+use tiny_skia::{
+    Color, FillRule, LineCap, Paint, PathBuilder, Pixmap, Rect, Stroke, StrokeDash, Transform,
+};
+
+/// One configuration on an error/time chart.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Marker {
+    pub method: Shading,
+    pub x_ms: f64,
+    pub y_flip: f64,
+    pub label: String,
+    /// On its scene's Pareto front: the chart's stepped front line goes through it.
+    pub pareto: bool,
+    /// Index into the rows it came from.
+    pub row: usize,
+}
+
+pub struct ChartSpec<'a> {
+    pub title: &'a str,
+    pub x_label: &'a str,
+    pub y_label: &'a str,
+    pub markers: &'a [Marker],
+    /// The error budget (mean FLIP), drawn as a dashed horizontal line.
+    pub budget: Option<f64>,
+}
+
+/// A drawn chart.
+#[derive(Clone, Debug)]
+pub struct Chart {
+    pub png: Vec<u8>,
+    pub width: u32,
+    pub height: u32,
+    /// Marker centres in PNG pixels, same order as `spec.markers` (for the feature chart: each
+    /// bar's centre, specialised then general, feature by feature).
+    pub marker_centres: Vec<(f32, f32)>,
+    /// Where the plot is and how values map into it.
+    pub plot: Plot,
+}
+
+/// The plot area in PNG pixels and its two axes.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Plot {
+    pub left: f32,
+    pub top: f32,
+    pub right: f32,
+    pub bottom: f32,
+    pub x: Axis,
+    pub y: Axis,
+}
+
+/// An axis from `lo` to `hi`; for a log axis both are log10 of the values.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Axis {
+    pub lo: f64,
+    pub hi: f64,
+    pub log: bool,
+}
+
+impl Axis {
+    /// Where `v` falls along the axis, 0 at `lo` and 1 at `hi`.
+    fn fraction(&self, v: f64) -> f64 {
+        let v = if self.log { v.log10() } else { v };
+        (v - self.lo) / (self.hi - self.lo)
+    }
+}
+
+impl Plot {
+    pub fn x_px(&self, v: f64) -> f32 {
+        self.left + (self.x.fraction(v) as f32) * (self.right - self.left)
+    }
+    pub fn y_px(&self, v: f64) -> f32 {
+        self.bottom - (self.y.fraction(v) as f32) * (self.bottom - self.top)
+    }
+    pub fn contains(&self, (x, y): (f32, f32)) -> bool {
+        (self.left..=self.right).contains(&x) && (self.top..=self.bottom).contains(&y)
+    }
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum ChartError {
+    #[error("chart font: {0}")]
+    Font(String),
+    #[error("nothing to chart: {0}")]
+    Empty(&'static str),
+    #[error("marker {label:?} (row {row}): {what} is {value}, not a positive finite number")]
+    BadValue {
+        label: String,
+        row: usize,
+        what: &'static str,
+        value: f64,
+    },
+    #[error("a {0}×{1} chart cannot be drawn")]
+    Size(u32, u32),
+    #[error("encoding the chart's PNG: {0}")]
+    Png(String),
+    #[error("writing {path}: {source}")]
+    Write {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+}
+
+/// FLIP below this is drawn at it: a log axis has no zero, and an exact match must still show.
+pub const FLIP_FLOOR: f64 = 1e-5;
+
+const WIDTH: u32 = 860;
+const HEIGHT: u32 = 520;
+const MARKER_RADIUS: f32 = 5.0;
+/// Above this many markers only the Pareto rows are labelled (the rest would be a smudge).
+const LABEL_ALL_UP_TO: usize = 30;
+
+pub const BACKGROUND: [u8; 3] = [255, 255, 255];
+pub const BUDGET_COLOUR: [u8; 3] = [106, 61, 154];
+const FRONT_COLOUR: [u8; 3] = [34, 34, 34];
+const INK: [u8; 3] = [34, 34, 34];
+const MUTED: [u8; 3] = [90, 90, 90];
+const GRID_MAJOR: [u8; 3] = [200, 200, 200];
+const GRID_MINOR: [u8; 3] = [235, 235, 235];
+pub const SPECIALISED_COLOUR: [u8; 3] = [0, 121, 140];
+pub const GENERAL_COLOUR: [u8; 3] = [160, 160, 160];
+
+/// Each method's marker colour.
+pub fn method_colour(method: Shading) -> [u8; 3] {
+    match method {
+        Shading::Flat => [209, 73, 91],
+        Shading::Gouraud => [237, 174, 73],
+        Shading::Phong => [0, 121, 140],
+    }
+}
+
+/// Each method's name on the legend.
+fn legend_name(method: Shading) -> &'static str {
+    match method {
+        Shading::Flat => "flat (square)",
+        Shading::Gouraud => "Gouraud (triangle)",
+        Shading::Phong => "Phong per fragment (circle)",
+    }
+}
+
+fn paint(rgb: [u8; 3]) -> Paint<'static> {
+    let mut p = Paint::default();
+    p.set_color_rgba8(rgb[0], rgb[1], rgb[2], 255);
+    p.anti_alias = true;
+    p
+}
+
+fn stroke(width: f32) -> Stroke {
+    Stroke {
+        width,
+        ..Stroke::default()
+    }
+}
+
+/// A straight segment (snapped to pixel centres when `crisp`, so that a 1 px line is one row).
+fn line(pixmap: &mut Pixmap, (x0, y0): (f32, f32), (x1, y1): (f32, f32), rgb: [u8; 3], s: &Stroke) {
+    let mut pb = PathBuilder::new();
+    pb.move_to(x0, y0);
+    pb.line_to(x1, y1);
+    if let Some(path) = pb.finish() {
+        pixmap.stroke_path(&path, &paint(rgb), s, Transform::identity(), None);
+    }
+}
+
+/// The marker shape of `method` centred at (`x`, `y`).
+fn marker_path(method: Shading, x: f32, y: f32, r: f32) -> Option<tiny_skia::Path> {
+    match method {
+        Shading::Flat => Rect::from_ltrb(x - r, y - r, x + r, y + r).map(PathBuilder::from_rect),
+        Shading::Gouraud => {
+            // Centred on its centroid: the centre pixel is well inside.
+            let r = r * 1.35;
+            let mut pb = PathBuilder::new();
+            pb.move_to(x, y - r);
+            pb.line_to(x + r * 0.866, y + r * 0.5);
+            pb.line_to(x - r * 0.866, y + r * 0.5);
+            pb.close();
+            pb.finish()
+        }
+        Shading::Phong => PathBuilder::from_circle(x, y, r),
+    }
+}
+
+fn draw_marker(pixmap: &mut Pixmap, method: Shading, (x, y): (f32, f32), r: f32) {
+    if let Some(path) = marker_path(method, x, y, r) {
+        let p = paint(method_colour(method));
+        pixmap.fill_path(&path, &p, FillRule::Winding, Transform::identity(), None);
+        pixmap.stroke_path(
+            &path,
+            &paint(BACKGROUND),
+            &stroke(1.0),
+            Transform::identity(),
+            None,
+        );
+    }
+}
+
+/// The 1-2-5 values (`m × 10^e`) from `lo` to `hi`, both in log10.
+fn ticks(lo: f64, hi: f64) -> Vec<(u32, i32)> {
+    let mut out = Vec::new();
+    for e in lo.floor() as i32..=hi.ceil() as i32 {
+        for m in [1u32, 2, 5] {
+            let v = (m as f64).log10() + e as f64;
+            if v >= lo - 1e-9 && v <= hi + 1e-9 {
+                out.push((m, e));
+            }
+        }
+    }
+    out
+}
+
+/// The log10 range of the 1-2-5 ticks just around `values` (all positive).
+fn tick_range(values: impl Iterator<Item = f64> + Clone) -> (f64, f64) {
+    let lo = values.clone().fold(f64::INFINITY, f64::min).log10();
+    let hi = values.fold(f64::NEG_INFINITY, f64::max).log10();
+    let all = ticks(lo.floor(), hi.ceil());
+    let at = |(m, e): (u32, i32)| (m as f64).log10() + e as f64;
+    let below = all.iter().copied().map(at).filter(|&v| v <= lo + 1e-9);
+    let above = all.iter().copied().map(at).filter(|&v| v >= hi - 1e-9);
+    let (lo, hi) = (
+        below.fold(lo.floor(), f64::max),
+        above.fold(hi.ceil(), f64::min),
+    );
+    if hi > lo {
+        (lo, hi)
+    } else {
+        (lo, lo + 1.0)
+    }
+}
+
+/// `m × 10^e` written out in decimals: `5`, `20`, `0.05`, `0.0002`.
+fn tick_label(m: u32, e: i32) -> String {
+    if e >= 0 {
+        format!("{}", m as u64 * 10u64.pow(e as u32))
+    } else {
+        format!("0.{}{m}", "0".repeat((-e - 1) as usize))
+    }
+}
+
+fn check_positive(m: &Marker, what: &'static str, value: f64) -> Result<(), ChartError> {
+    if value.is_finite() && value > 0.0 {
+        Ok(())
+    } else {
+        Err(ChartError::BadValue {
+            label: m.label.clone(),
+            row: m.row,
+            what,
+            value,
+        })
+    }
+}
+
+fn new_pixmap(width: u32, height: u32) -> Result<Pixmap, ChartError> {
+    let mut pixmap = Pixmap::new(width, height).ok_or(ChartError::Size(width, height))?;
+    let [r, g, b] = BACKGROUND;
+    pixmap.fill(Color::from_rgba8(r, g, b, 255));
+    Ok(pixmap)
+}
+
+fn encode(pixmap: &Pixmap) -> Result<Vec<u8>, ChartError> {
+    pixmap
+        .encode_png()
+        .map_err(|e| ChartError::Png(e.to_string()))
+}
+
+/// Error against time on log axes (1-2-5 ticks): a marker per configuration (its method's shape
+/// and colour), the stepped Pareto front through the `pareto` markers sorted by time, the
+/// budget as a dashed line, a legend. FLIP below [`FLIP_FLOOR`] is drawn at it (said on the
+/// chart); a time that is not positive, or a FLIP that is not finite, is an error.
+pub fn error_time_chart(spec: &ChartSpec) -> Result<Chart, ChartError> {
+    if spec.markers.is_empty() {
+        return Err(ChartError::Empty("an error/time chart without markers"));
+    }
+    for m in spec.markers {
+        check_positive(m, "the time (ms)", m.x_ms)?;
+        if !m.y_flip.is_finite() || m.y_flip < 0.0 {
+            return Err(ChartError::BadValue {
+                label: m.label.clone(),
+                row: m.row,
+                what: "the FLIP",
+                value: m.y_flip,
+            });
+        }
+    }
+    if let Some(b) = spec.budget {
+        if !(b.is_finite() && b > 0.0) {
+            return Err(ChartError::BadValue {
+                label: "budget".into(),
+                row: 0,
+                what: "the budget",
+                value: b,
+            });
+        }
+    }
+    let fonts = Fonts::load()?;
+    let flip = |m: &Marker| m.y_flip.max(FLIP_FLOOR);
+    let (x0, x1) = tick_range(spec.markers.iter().map(|m| m.x_ms));
+    let (y0, y1) = tick_range(
+        spec.markers
+            .iter()
+            .map(flip)
+            .chain(spec.budget.map(|b| b.max(FLIP_FLOOR))),
+    );
+    let plot = Plot {
+        left: 84.0,
+        top: 44.0,
+        right: WIDTH as f32 - 230.0,
+        bottom: HEIGHT as f32 - 62.0,
+        x: Axis {
+            lo: x0,
+            hi: x1,
+            log: true,
+        },
+        y: Axis {
+            lo: y0,
+            hi: y1,
+            log: true,
+        },
+    };
+    let mut pixmap = new_pixmap(WIDTH, HEIGHT)?;
+
+    // Grid and ticks at 1, 2 and 5 × each power of ten, snapped to pixel centres.
+    let crisp = |v: f32| v.floor() + 0.5;
+    for (m, e) in ticks(x0, x1) {
+        let v = m as f64 * 10f64.powi(e);
+        let px = crisp(plot.x_px(v));
+        let colour = if m == 1 { GRID_MAJOR } else { GRID_MINOR };
+        line(
+            &mut pixmap,
+            (px, plot.top),
+            (px, plot.bottom),
+            colour,
+            &stroke(1.0),
+        );
+        fonts.draw(
+            &mut pixmap,
+            &tick_label(m, e),
+            px,
+            plot.bottom + 17.0,
+            12.0,
+            Align::Centre,
+            0.0,
+            &paint(INK),
+        );
+    }
+    for (m, e) in ticks(y0, y1) {
+        let v = m as f64 * 10f64.powi(e);
+        let py = crisp(plot.y_px(v));
+        let colour = if m == 1 { GRID_MAJOR } else { GRID_MINOR };
+        line(
+            &mut pixmap,
+            (plot.left, py),
+            (plot.right, py),
+            colour,
+            &stroke(1.0),
+        );
+        fonts.draw(
+            &mut pixmap,
+            &tick_label(m, e),
+            plot.left - 6.0,
+            py + 4.0,
+            12.0,
+            Align::Right,
+            0.0,
+            &paint(INK),
+        );
+    }
+    if let Some(frame) = Rect::from_ltrb(plot.left, plot.top, plot.right, plot.bottom) {
+        pixmap.stroke_path(
+            &PathBuilder::from_rect(frame),
+            &paint(MUTED),
+            &stroke(1.0),
+            Transform::identity(),
+            None,
+        );
+    }
+    fonts.draw(
+        &mut pixmap,
+        spec.title,
+        plot.left,
+        26.0,
+        17.0,
+        Align::Left,
+        0.0,
+        &paint(INK),
+    );
+    fonts.draw(
+        &mut pixmap,
+        spec.x_label,
+        (plot.left + plot.right) / 2.0,
+        HEIGHT as f32 - 22.0,
+        13.0,
+        Align::Centre,
+        0.0,
+        &paint(INK),
+    );
+    fonts.draw(
+        &mut pixmap,
+        spec.y_label,
+        24.0,
+        (plot.top + plot.bottom) / 2.0,
+        13.0,
+        Align::Centre,
+        -90.0,
+        &paint(INK),
+    );
+
+    // The budget: a dashed line across the plot on one pixel row (2 px wide, centred on it).
+    if let Some(b) = spec.budget {
+        let py = plot.y_px(b.max(FLIP_FLOOR)).floor() + 0.5;
+        let dashed = Stroke {
+            width: 2.0,
+            dash: StrokeDash::new(vec![9.0, 4.0], 0.0),
+            ..Stroke::default()
+        };
+        line(
+            &mut pixmap,
+            (plot.left, py),
+            (plot.right, py),
+            BUDGET_COLOUR,
+            &dashed,
+        );
+    }
+
+    let centres: Vec<(f32, f32)> = spec
+        .markers
+        .iter()
+        .map(|m| (plot.x_px(m.x_ms), plot.y_px(flip(m))))
+        .collect();
+
+    // The Pareto front: a staircase through the front's markers by time. Between two of them
+    // the best error reachable is the faster one's.
+    let mut front: Vec<usize> = (0..spec.markers.len())
+        .filter(|&i| spec.markers[i].pareto)
+        .collect();
+    front.sort_by(|&a, &b| {
+        let (ma, mb) = (&spec.markers[a], &spec.markers[b]);
+        ma.x_ms
+            .total_cmp(&mb.x_ms)
+            .then(mb.y_flip.total_cmp(&ma.y_flip))
+    });
+    if let Some((&first, rest)) = front.split_first() {
+        let mut pb = PathBuilder::new();
+        let (x, mut y) = centres[first];
+        pb.move_to(x, y);
+        for &i in rest {
+            let (nx, ny) = centres[i];
+            pb.line_to(nx, y);
+            pb.line_to(nx, ny);
+            y = ny;
+        }
+        // The front goes on to the right edge: nothing slower does better.
+        pb.line_to(plot.right, y);
+        if let Some(path) = pb.finish() {
+            let s = Stroke {
+                width: 1.5,
+                line_cap: LineCap::Butt,
+                ..Stroke::default()
+            };
+            pixmap.stroke_path(&path, &paint(FRONT_COLOUR), &s, Transform::identity(), None);
+        }
+    }
+
+    // Labels first, markers last: no text covers a marker's centre.
+    let label_all = spec.markers.len() <= LABEL_ALL_UP_TO;
+    for (m, &(x, y)) in spec.markers.iter().zip(&centres) {
+        if label_all || m.pareto {
+            fonts.draw(
+                &mut pixmap,
+                &m.label,
+                x + 7.0,
+                y - 6.0,
+                10.0,
+                Align::Left,
+                0.0,
+                &paint(MUTED),
+            );
+        }
+    }
+    for (m, &c) in spec.markers.iter().zip(&centres) {
+        if m.pareto {
+            if let Some(ring) = PathBuilder::from_circle(c.0, c.1, MARKER_RADIUS + 3.5) {
+                pixmap.stroke_path(
+                    &ring,
+                    &paint(FRONT_COLOUR),
+                    &stroke(1.2),
+                    Transform::identity(),
+                    None,
+                );
+            }
+        }
+        draw_marker(&mut pixmap, m.method, c, MARKER_RADIUS);
+    }
+
+    // The legend.
+    let lx = plot.right + 18.0;
+    let mut ly = plot.top + 10.0;
+    for method in Shading::ALL {
+        draw_marker(&mut pixmap, method, (lx + 6.0, ly), MARKER_RADIUS);
+        fonts.draw(
+            &mut pixmap,
+            legend_name(method),
+            lx + 18.0,
+            ly + 4.0,
+            12.0,
+            Align::Left,
+            0.0,
+            &paint(INK),
+        );
+        ly += 22.0;
+    }
+    if !front.is_empty() {
+        line(
+            &mut pixmap,
+            (lx, ly),
+            (lx + 12.0, ly),
+            FRONT_COLOUR,
+            &stroke(1.5),
+        );
+        fonts.draw(
+            &mut pixmap,
+            "Pareto front (ringed:",
+            lx + 18.0,
+            ly + 4.0,
+            12.0,
+            Align::Left,
+            0.0,
+            &paint(INK),
+        );
+        fonts.draw(
+            &mut pixmap,
+            "nothing faster is as good)",
+            lx + 18.0,
+            ly + 19.0,
+            12.0,
+            Align::Left,
+            0.0,
+            &paint(INK),
+        );
+        ly += 40.0;
+    }
+    if let Some(b) = spec.budget {
+        let dashed = Stroke {
+            width: 2.0,
+            dash: StrokeDash::new(vec![5.0, 3.0], 0.0),
+            ..Stroke::default()
+        };
+        line(
+            &mut pixmap,
+            (lx, ly),
+            (lx + 12.0, ly),
+            BUDGET_COLOUR,
+            &dashed,
+        );
+        fonts.draw(
+            &mut pixmap,
+            &format!("budget: FLIP {b}"),
+            lx + 18.0,
+            ly + 4.0,
+            12.0,
+            Align::Left,
+            0.0,
+            &paint(INK),
+        );
+        ly += 22.0;
+    }
+    ly += 8.0;
+    for note in [
+        "FLIP below 0.00001 is",
+        "drawn at 0.00001",
+        if label_all {
+            "labels: segments×rings"
+        } else {
+            "labels: Pareto rows only"
+        },
+    ] {
+        fonts.draw(
+            &mut pixmap,
+            note,
+            lx,
+            ly,
+            11.0,
+            Align::Left,
+            0.0,
+            &paint(MUTED),
+        );
+        ly += 15.0;
+    }
+
+    Ok(Chart {
+        png: encode(&pixmap)?,
+        width: WIDTH,
+        height: HEIGHT,
+        marker_centres: centres,
+        plot,
+    })
+}
+
+/// A row's configuration in a few words: `64×32`, `64×32 blinn msaa4 bump` (the specular
+/// model when Blinn, MSAA when above 1, the variant when there is one; `mesh` when the project
+/// does not tessellate the object).
+pub fn row_label(row: &Row) -> String {
+    let mut words = vec![match (row.segments, row.rings) {
+        (Some(s), Some(r)) => format!("{s}×{r}"),
+        (Some(s), None) => format!("{s}"),
+        _ => "mesh".to_string(),
+    }];
+    if row.specular != crate::scene::SpecularModel::Phong {
+        words.push(specular_name(row.specular).to_string());
+    }
+    if row.msaa > 1 {
+        words.push(format!("msaa{}", row.msaa));
+    }
+    if !row.variant.is_empty() {
+        words.push(row.variant.clone());
+    }
+    words.join(" ")
+}
+
+/// The markers of `rows[i]` for each `i` of `indices`: frame time, mean FLIP, the row's
+/// Pareto flag, `row` = `i`.
+pub fn markers_of(rows: &[Row], indices: &[usize]) -> Vec<Marker> {
+    indices
+        .iter()
+        .filter_map(|&i| rows.get(i).map(|r| (i, r)))
+        .map(|(i, r)| Marker {
+            method: r.method,
+            x_ms: r.frame_ms,
+            y_flip: r.flip_mean,
+            label: row_label(r),
+            pareto: r.pareto,
+            row: i,
+        })
+        .collect()
+}
+
+/// The 1-2-5 step that divides `0..max` into at most about six intervals.
+fn nice_step(max: f64) -> f64 {
+    let raw = max / 6.0;
+    let p = 10f64.powf(raw.log10().floor());
+    [1.0, 2.0, 5.0, 10.0]
+        .into_iter()
+        .map(|m| m * p)
+        .find(|&s| s >= raw)
+        .unwrap_or(10.0 * p)
+}
+
+/// What a feature costs: per (feature, count) a pair of horizontal bars, frame time in the
+/// scene's specialised pipeline and in the general sixteen-slot shader, on a linear axis from
+/// 0. `marker_centres` holds each bar's centre, specialised then general, in `features` order.
+pub fn feature_cost_chart(features: &[FeatureCost]) -> Result<Chart, ChartError> {
+    if features.is_empty() {
+        return Err(ChartError::Empty("a feature chart without features"));
+    }
+    for (i, f) in features.iter().enumerate() {
+        let marker = |what| Marker {
+            method: Shading::Phong,
+            x_ms: 1.0,
+            y_flip: 0.0,
+            label: format!("{} ×{} ({what})", f.feature, f.count),
+            pareto: false,
+            row: i,
+        };
+        for (what, v) in [("specialised", f.specialised_ms), ("general", f.general_ms)] {
+            check_positive(&marker(what), "the time (ms)", v)?;
+        }
+    }
+    let fonts = Fonts::load()?;
+    const ROW: f32 = 34.0;
+    const BAR: f32 = 12.0;
+    let height = 44 + 70 + (ROW * features.len() as f32) as u32;
+    let max = features
+        .iter()
+        .map(|f| f.specialised_ms.max(f.general_ms))
+        .fold(0.0, f64::max);
+    let step = nice_step(max);
+    let hi = (max / step).ceil() * step;
+    let plot = Plot {
+        left: 190.0,
+        top: 44.0,
+        right: WIDTH as f32 - 180.0,
+        bottom: height as f32 - 70.0,
+        x: Axis {
+            lo: 0.0,
+            hi,
+            log: false,
+        },
+        y: Axis {
+            lo: 0.0,
+            hi: features.len() as f64,
+            log: false,
+        },
+    };
+    let mut pixmap = new_pixmap(WIDTH, height)?;
+    let crisp = |v: f32| v.floor() + 0.5;
+    let mut v = 0.0;
+    while v <= hi + step * 1e-6 {
+        let px = crisp(plot.x_px(v));
+        line(
+            &mut pixmap,
+            (px, plot.top),
+            (px, plot.bottom),
+            GRID_MAJOR,
+            &stroke(1.0),
+        );
+        fonts.draw(
+            &mut pixmap,
+            &format!("{}", (v * 1e6).round() / 1e6),
+            px,
+            plot.bottom + 17.0,
+            12.0,
+            Align::Centre,
+            0.0,
+            &paint(INK),
+        );
+        v += step;
+    }
+    fonts.draw(
+        &mut pixmap,
+        "What each feature costs: the specialised pipeline against the general shader",
+        20.0,
+        26.0,
+        17.0,
+        Align::Left,
+        0.0,
+        &paint(INK),
+    );
+    fonts.draw(
+        &mut pixmap,
+        "frame time, ms (median of the warm frames)",
+        (plot.left + plot.right) / 2.0,
+        height as f32 - 22.0,
+        13.0,
+        Align::Centre,
+        0.0,
+        &paint(INK),
+    );
+    let mut centres = Vec::with_capacity(features.len() * 2);
+    for (i, f) in features.iter().enumerate() {
+        let top = plot.top + ROW * i as f32 + (ROW - 2.0 * BAR) / 2.0;
+        let name = format!("{} ×{}", f.feature, f.count);
+        fonts.draw(
+            &mut pixmap,
+            &name,
+            plot.left - 8.0,
+            top + BAR + 4.0,
+            12.0,
+            Align::Right,
+            0.0,
+            &paint(INK),
+        );
+        for (k, (ms, colour)) in [
+            (f.specialised_ms, SPECIALISED_COLOUR),
+            (f.general_ms, GENERAL_COLOUR),
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            let y = top + BAR * k as f32;
+            // At least 3 px, so that a tiny cost still shows as a bar.
+            let right = plot.x_px(ms).max(plot.left + 3.0);
+            if let Some(rect) = Rect::from_ltrb(plot.left, y, right, y + BAR - 1.0) {
+                pixmap.fill_rect(rect, &paint(colour), Transform::identity(), None);
+            }
+            fonts.draw(
+                &mut pixmap,
+                &format!("{ms:.2}"),
+                right + 4.0,
+                y + BAR - 2.0,
+                10.0,
+                Align::Left,
+                0.0,
+                &paint(MUTED),
+            );
+            centres.push(((plot.left + right) / 2.0, y + (BAR - 1.0) / 2.0));
+        }
+    }
+    let lx = plot.right + 48.0;
+    for (k, (name, colour)) in [
+        ("specialised pipeline", SPECIALISED_COLOUR),
+        ("general 16-slot shader", GENERAL_COLOUR),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let ly = plot.top + 10.0 + 22.0 * k as f32;
+        if let Some(rect) = Rect::from_xywh(lx, ly - 6.0, 12.0, 12.0) {
+            pixmap.fill_rect(rect, &paint(colour), Transform::identity(), None);
+        }
+        fonts.draw(
+            &mut pixmap,
+            name,
+            lx + 18.0,
+            ly + 4.0,
+            12.0,
+            Align::Left,
+            0.0,
+            &paint(INK),
+        );
+    }
+    Ok(Chart {
+        png: encode(&pixmap)?,
+        width: WIDTH,
+        height,
+        marker_centres: centres,
+        plot,
+    })
+}
+
+/// A chart's sidecar: what the playground needs to make the PNG interactive.
+#[derive(Serialize)]
+struct Sidecar<'a> {
+    width: u32,
+    height: u32,
+    title: &'a str,
+    markers: Vec<SidecarMarker>,
+}
+
+#[derive(Serialize)]
+struct SidecarMarker {
+    /// Index into `results.rows` (for `features.json`: into `results.features`).
+    row: usize,
+    x: f32,
+    y: f32,
+    /// `flat` / `gouraud` / `phong` (for `features.json`: `specialised` / `general`).
+    method: &'static str,
+    label: String,
+    pareto: bool,
+}
+
+fn write_file(path: &Path, bytes: &[u8]) -> Result<(), ChartError> {
+    std::fs::write(path, bytes).map_err(|source| ChartError::Write {
+        path: path.to_path_buf(),
+        source,
+    })
+}
+
+/// Writes `name.png` and `name.json` in `dir`; returns the PNG's path.
+fn write_chart(
+    dir: &Path,
+    name: &str,
+    title: &str,
+    chart: &Chart,
+    markers: Vec<SidecarMarker>,
+) -> Result<PathBuf, ChartError> {
+    let png = dir.join(format!("{name}.png"));
+    write_file(&png, &chart.png)?;
+    let sidecar = Sidecar {
+        width: chart.width,
+        height: chart.height,
+        title,
+        markers,
+    };
+    let json = serde_json::to_vec_pretty(&sidecar).map_err(|e| ChartError::Png(e.to_string()))?;
+    write_file(&dir.join(format!("{name}.json")), &json)?;
+    Ok(png)
+}
+
+/// A scene's chart file name: the scene's stem with anything but letters, digits, `-` and `_`
+/// replaced, and never `overall` or `features`.
+pub fn scene_chart_name(scene: &str) -> String {
+    let name: String = scene
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    if name == "overall" || name == "features" || name.is_empty() {
+        format!("scene-{name}")
+    } else {
+        name
+    }
+}
+
+/// The scenes of `rows` in the order they first appear, each with its rows' indices.
+pub fn scenes_of(rows: &[Row]) -> Vec<(&str, Vec<usize>)> {
+    let mut out: Vec<(&str, Vec<usize>)> = Vec::new();
+    for (i, r) in rows.iter().enumerate() {
+        match out.iter_mut().find(|(s, _)| *s == r.scene) {
+            Some((_, v)) => v.push(i),
+            None => out.push((&r.scene, vec![i])),
+        }
+    }
+    out
+}
+
+pub const X_LABEL: &str = "frame time, ms (median of the warm frames: render, submit, readback)";
+pub const Y_LABEL: &str = "mean FLIP against the f64 ground truth";
+
+/// Writes DIR/charts/overall.png (every row; no Pareto front, since fronts are per scene),
+/// DIR/charts/<scene>.png per scene (its front), DIR/charts/features.png when there are
+/// feature costs, and beside each a `.json` sidecar:
+/// `{"width","height","title","markers":[{"row","x","y","method","label","pareto"}]}`.
+/// Returns the PNGs' paths, overall first, then the scenes, then features.
+pub fn write_charts(out_dir: &Path, results: &LabResults) -> Result<Vec<PathBuf>, ChartError> {
+    let dir = out_dir.join("charts");
+    std::fs::create_dir_all(&dir).map_err(|source| ChartError::Write {
+        path: dir.clone(),
+        source,
+    })?;
+    let rows = &results.rows;
+    let sidecar = |markers: &[Marker], chart: &Chart| -> Vec<SidecarMarker> {
+        markers
+            .iter()
+            .zip(&chart.marker_centres)
+            .map(|(m, &(x, y))| SidecarMarker {
+                row: m.row,
+                x,
+                y,
+                method: method_name(m.method),
+                label: m.label.clone(),
+                pareto: m.pareto,
+            })
+            .collect()
+    };
+    let mut written = Vec::new();
+    if !rows.is_empty() {
+        let all: Vec<usize> = (0..rows.len()).collect();
+        // Each row's flag says it is on its own scene's front; on one chart of every scene a
+        // line through them all would be a front of nothing.
+        let mut markers = markers_of(rows, &all);
+        for m in &mut markers {
+            m.pareto = false;
+        }
+        let title = format!(
+            "All scenes of suite {} ({} configurations; Pareto fronts per scene)",
+            results.suite,
+            rows.len()
+        );
+        let spec = ChartSpec {
+            title: &title,
+            x_label: X_LABEL,
+            y_label: Y_LABEL,
+            markers: &markers,
+            budget: Some(results.budget),
+        };
+        let chart = error_time_chart(&spec)?;
+        written.push(write_chart(
+            &dir,
+            "overall",
+            &title,
+            &chart,
+            sidecar(&markers, &chart),
+        )?);
+    }
+    for (scene, indices) in scenes_of(rows) {
+        let markers = markers_of(rows, &indices);
+        let title = format!(
+            "{scene}: error against time ({} configurations)",
+            markers.len()
+        );
+        let spec = ChartSpec {
+            title: &title,
+            x_label: X_LABEL,
+            y_label: Y_LABEL,
+            markers: &markers,
+            budget: Some(results.budget),
+        };
+        let chart = error_time_chart(&spec)?;
+        written.push(write_chart(
+            &dir,
+            &scene_chart_name(scene),
+            &title,
+            &chart,
+            sidecar(&markers, &chart),
+        )?);
+    }
+    if !results.features.is_empty() {
+        let chart = feature_cost_chart(&results.features)?;
+        let markers = results
+            .features
+            .iter()
+            .enumerate()
+            .flat_map(|(i, f)| {
+                [("specialised", f.specialised_ms), ("general", f.general_ms)]
+                    .map(|(method, ms)| (i, f, method, ms))
+            })
+            .zip(&chart.marker_centres)
+            .map(|((i, f, method, ms), &(x, y))| SidecarMarker {
+                row: i,
+                x,
+                y,
+                method,
+                label: format!("{} ×{}: {ms:.2} ms", f.feature, f.count),
+                pareto: false,
+            })
+            .collect();
+        written.push(write_chart(
+            &dir,
+            "features",
+            "feature costs",
+            &chart,
+            markers,
+        )?);
+    }
+    Ok(written)
+}
+
+/// Checks a drawn error/time chart against the markers it was drawn from, from its pixels: as
+/// many centres as markers, each inside the plot, and the PNG's pixel there the method's colour
+/// (where a later marker lies within two radii and may cover it: anything but background).
+pub fn check_markers(chart: &Chart, markers: &[Marker]) -> Result<(), String> {
+    if chart.marker_centres.len() != markers.len() {
+        return Err(format!(
+            "{} marker centres for {} markers",
+            chart.marker_centres.len(),
+            markers.len()
+        ));
+    }
+    let image = image::load_from_memory(&chart.png)
+        .map_err(|e| format!("the PNG does not decode: {e}"))?
+        .to_rgb8();
+    if (image.width(), image.height()) != (chart.width, chart.height) {
+        return Err(format!(
+            "the PNG is {}×{}, the chart says {}×{}",
+            image.width(),
+            image.height(),
+            chart.width,
+            chart.height
+        ));
+    }
+    for (i, (m, &c)) in markers.iter().zip(&chart.marker_centres).enumerate() {
+        if !chart.plot.contains(c) {
+            return Err(format!(
+                "marker {i} ({}) at {c:?} is outside the plot",
+                m.label
+            ));
+        }
+        let px = image.get_pixel(c.0 as u32, c.1 as u32).0;
+        let covered = chart.marker_centres[i + 1..]
+            .iter()
+            .any(|&d| (d.0 - c.0).hypot(d.1 - c.1) < 2.0 * MARKER_RADIUS + 2.0);
+        let ok = if covered {
+            px != BACKGROUND
+        } else {
+            close(px, method_colour(m.method))
+        };
+        if !ok {
+            return Err(format!(
+                "marker {i} ({} {}) at {c:?}: the pixel is {px:?}, not {:?}",
+                method_name(m.method),
+                m.label,
+                method_colour(m.method)
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Two colours the same within PNG rounding.
+pub fn close(a: [u8; 3], b: [u8; 3]) -> bool {
+    a.iter().zip(&b).all(|(x, y)| x.abs_diff(*y) <= 3)
+}
+
+#[cfg(test)]
+pub(crate) mod tests;

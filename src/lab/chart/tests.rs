@@ -1,0 +1,419 @@
+use super::*;
+use crate::scene::SpecularModel;
+
+/// A row of `scene` drawn with `method` on a `segments` × `segments / 2` sphere.
+pub(crate) fn row(
+    scene: &str,
+    method: Shading,
+    segments: u32,
+    frame_ms: f64,
+    flip_mean: f64,
+) -> Row {
+    Row {
+        scene: scene.to_string(),
+        object: "objects[0]".into(),
+        method,
+        specular: SpecularModel::Phong,
+        segments: Some(segments),
+        rings: Some(segments / 2),
+        msaa: 1,
+        variant: String::new(),
+        triangles: u64::from(segments * segments),
+        frame_ms,
+        gpu_ms: None,
+        flip_mean,
+        psnr_db: 40.0,
+        max_abs: 10,
+        pct_over_1: 1.0,
+        pareto: false,
+        mean_abs: 0.5,
+        pct_over_2: 0.5,
+        flip_interior: flip_mean,
+        pct_over_1_interior: 0.5,
+        coverage: 0.3,
+        extent_px: 200.0,
+        shininess: 32.0,
+        lights: "point".into(),
+        maps: String::new(),
+        image: format!("images/{scene}-{segments}.png"),
+        diff: format!("images/{scene}-{segments}-diff.png"),
+    }
+}
+
+/// Three methods × four tessellations of one scene, spread apart so no two markers touch;
+/// Phong at 64 reaches FLIP 0 (drawn at the floor). Pareto marked by the lab's own rule.
+pub(crate) fn rows() -> Vec<Row> {
+    let mut rows = Vec::new();
+    for (k, method) in Shading::ALL.into_iter().enumerate() {
+        for (j, segments) in [8u32, 16, 32, 64].into_iter().enumerate() {
+            let ms = 1.0 * 2.2f64.powi(j as i32) * (1.0 + 0.35 * k as f64);
+            let flip = match (method, segments) {
+                (Shading::Phong, 64) => 0.0,
+                _ => 0.2 / 3f64.powi(j as i32) / (1.0 + 1.5 * k as f64),
+            };
+            rows.push(row("sphere", method, segments, ms, flip));
+        }
+    }
+    crate::lab::results::mark_pareto(&mut rows);
+    rows
+}
+
+fn spec<'a>(markers: &'a [Marker], budget: Option<f64>) -> ChartSpec<'a> {
+    ChartSpec {
+        title: "test chart",
+        x_label: X_LABEL,
+        y_label: Y_LABEL,
+        markers,
+        budget,
+    }
+}
+
+fn decode(chart: &Chart) -> image::RgbImage {
+    image::load_from_memory(&chart.png).unwrap().to_rgb8()
+}
+
+#[test]
+fn the_png_decodes_at_the_stated_size() {
+    let rows = rows();
+    let markers = markers_of(&rows, &(0..rows.len()).collect::<Vec<_>>());
+    let chart = error_time_chart(&spec(&markers, Some(0.005))).unwrap();
+    let image = decode(&chart);
+    assert_eq!((image.width(), image.height()), (chart.width, chart.height));
+    assert_eq!((chart.width, chart.height), (WIDTH, HEIGHT));
+    // Negative control: a truncated PNG does not decode.
+    assert!(image::load_from_memory(&chart.png[..chart.png.len() / 2]).is_err());
+}
+
+#[test]
+fn the_chart_has_as_many_markers_as_rows_checked_from_its_pixels() {
+    let rows = rows();
+    let all: Vec<usize> = (0..rows.len()).collect();
+    let markers = markers_of(&rows, &all);
+    assert_eq!(markers.len(), rows.len());
+    assert!(
+        markers.iter().any(|m| m.y_flip == 0.0),
+        "an exact match is in the fixture"
+    );
+    let chart = error_time_chart(&spec(&markers, Some(0.005))).unwrap();
+    check_markers(&chart, &markers).unwrap();
+    // Every marker stands alone in this fixture, so each centre is checked strictly.
+    for (i, &c) in chart.marker_centres.iter().enumerate() {
+        for &d in &chart.marker_centres[i + 1..] {
+            assert!(
+                (d.0 - c.0).hypot(d.1 - c.1) >= 2.0 * MARKER_RADIUS + 2.0,
+                "{c:?} {d:?}"
+            );
+        }
+    }
+
+    // Negative controls. A chart drawn without one marker, checked against the full list and
+    // the full chart's centres: the dropped centre reads background.
+    let dropped = 5;
+    let fewer: Vec<Marker> = markers
+        .iter()
+        .enumerate()
+        .filter(|&(i, _)| i != dropped)
+        .map(|(_, m)| m.clone())
+        .collect();
+    let without = error_time_chart(&spec(&fewer, Some(0.005))).unwrap();
+    assert_eq!(
+        without.plot, chart.plot,
+        "same axes, so the centres compare"
+    );
+    let forged = Chart {
+        marker_centres: chart.marker_centres.clone(),
+        ..without.clone()
+    };
+    let err = check_markers(&forged, &markers).unwrap_err();
+    assert!(err.contains(&format!("marker {dropped} ")), "{err}");
+    let c = chart.marker_centres[dropped];
+    assert_eq!(
+        decode(&without).get_pixel(c.0 as u32, c.1 as u32).0,
+        BACKGROUND
+    );
+    // A marker list with one dropped does not match the chart's centres.
+    assert!(check_markers(&chart, &fewer).is_err());
+    // A marker said to be another method fails on its colour.
+    let mut relabelled = markers.clone();
+    relabelled[0].method = Shading::Phong;
+    assert_eq!(markers[0].method, Shading::Flat);
+    assert!(check_markers(&chart, &relabelled)
+        .unwrap_err()
+        .contains("marker 0 "));
+}
+
+#[test]
+fn the_budget_line_runs_across_the_plot_on_its_pixel_row() {
+    let rows = rows();
+    let markers = markers_of(&rows, &(0..rows.len()).collect::<Vec<_>>());
+    let budget = 0.005;
+    let share = |chart: &Chart| {
+        let image = decode(chart);
+        let y = chart.plot.y_px(budget).floor() as u32;
+        let (l, r) = (
+            chart.plot.left.ceil() as u32,
+            chart.plot.right.floor() as u32,
+        );
+        let hits = (l..r)
+            .filter(|&x| close(image.get_pixel(x, y).0, BUDGET_COLOUR))
+            .count();
+        hits as f64 / f64::from(r - l)
+    };
+    let with = error_time_chart(&spec(&markers, Some(budget))).unwrap();
+    let without = error_time_chart(&spec(&markers, None)).unwrap();
+    assert_eq!(
+        with.plot, without.plot,
+        "the budget lies inside the markers' range"
+    );
+    // Measured: 0.69 (dashes of 9 on, 4 off: 9/13 = 0.69).
+    let (on, off) = (share(&with), share(&without));
+    assert!(on > 0.6, "{on}");
+    // Negative control: no budget, no budget colour on that row.
+    assert!(off < 0.01, "{off}");
+}
+
+#[test]
+fn ten_times_the_time_sits_one_decade_to_the_right() {
+    let m = |x_ms, row| Marker {
+        method: Shading::Gouraud,
+        x_ms,
+        y_flip: 0.01,
+        label: String::new(),
+        pareto: false,
+        row,
+    };
+    let markers = [m(0.7, 0), m(7.0, 1), m(20.0, 2)];
+    let chart = error_time_chart(&spec(&markers, None)).unwrap();
+    let decade = (chart.plot.right - chart.plot.left) / (chart.plot.x.hi - chart.plot.x.lo) as f32;
+    let (a, b) = (chart.marker_centres[0], chart.marker_centres[1]);
+    assert!(
+        (b.0 - a.0 - decade).abs() < 1.0,
+        "{} vs {decade}",
+        b.0 - a.0
+    );
+    assert!((b.1 - a.1).abs() < 1e-3);
+    // The axis spans whole 1-2-5 ticks around the values: 0.5 to 20 ms.
+    assert!((10f64.powf(chart.plot.x.lo) - 0.5).abs() < 1e-9);
+    assert!((10f64.powf(chart.plot.x.hi) - 20.0).abs() < 1e-9);
+    // Negative control: 2× the time is not a decade.
+    let c = chart.marker_centres[2];
+    assert!((c.0 - b.0 - decade).abs() > 10.0);
+    // And the pixels agree: Gouraud's colour at the tenfold marker.
+    check_markers(&chart, &markers).unwrap();
+}
+
+#[test]
+fn bad_values_are_errors_naming_the_marker() {
+    let m = Marker {
+        method: Shading::Flat,
+        x_ms: 0.0,
+        y_flip: 0.1,
+        label: "8×4".into(),
+        pareto: false,
+        row: 3,
+    };
+    let err = error_time_chart(&spec(std::slice::from_ref(&m), None))
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("8×4") && err.contains("row 3"), "{err}");
+    let nan = Marker {
+        x_ms: 1.0,
+        y_flip: f64::NAN,
+        ..m
+    };
+    assert!(error_time_chart(&spec(&[nan], None)).is_err());
+    assert!(matches!(
+        error_time_chart(&spec(&[], None)),
+        Err(ChartError::Empty(_))
+    ));
+}
+
+#[test]
+fn ticks_are_one_two_five_and_cover_the_values() {
+    assert_eq!(tick_label(5, -1), "0.5");
+    assert_eq!(tick_label(2, -4), "0.0002");
+    assert_eq!(tick_label(1, 0), "1");
+    assert_eq!(tick_label(5, 1), "50");
+    let (lo, hi) = tick_range([4.1, 16.3].into_iter());
+    assert!((10f64.powf(lo) - 2.0).abs() < 1e-9, "{}", 10f64.powf(lo));
+    assert!((10f64.powf(hi) - 20.0).abs() < 1e-9, "{}", 10f64.powf(hi));
+    assert_eq!(ticks(lo, hi), vec![(2, 0), (5, 0), (1, 1), (2, 1)]);
+    // A single value still gets a range.
+    let (lo, hi) = tick_range([3.0].into_iter());
+    assert!(hi > lo);
+}
+
+#[test]
+fn the_pareto_front_is_drawn_through_the_front_and_only_there() {
+    let rows = rows();
+    let markers = markers_of(&rows, &(0..rows.len()).collect::<Vec<_>>());
+    let front: Vec<&Marker> = markers.iter().filter(|m| m.pareto).collect();
+    assert!(front.len() >= 2, "the fixture has a front");
+    let chart = error_time_chart(&spec(&markers, None)).unwrap();
+    let mut flat = markers.clone();
+    for m in &mut flat {
+        m.pareto = false;
+    }
+    let no_front = error_time_chart(&spec(&flat, None)).unwrap();
+    // The front's last horizontal step runs from its slowest marker to the plot's right edge.
+    let last = markers
+        .iter()
+        .zip(&chart.marker_centres)
+        .filter(|(m, _)| m.pareto)
+        .max_by(|a, b| a.0.x_ms.total_cmp(&b.0.x_ms))
+        .map(|(_, &c)| c)
+        .unwrap();
+    let dark = |chart: &Chart| {
+        let image = decode(chart);
+        let y = last.1 as u32;
+        ((last.0 + 2.0 * MARKER_RADIUS) as u32..chart.plot.right as u32 - 2)
+            .filter(|&x| image.get_pixel(x, y).0.iter().all(|&c| c < 120))
+            .count()
+    };
+    let (with, without) = (dark(&chart), dark(&no_front));
+    assert!(with > 20, "{with}");
+    // Negative control: no Pareto rows, no front line.
+    assert!(without < 3, "{without}");
+}
+
+#[test]
+fn the_feature_chart_has_a_bar_per_feature_and_count() {
+    let feature = |feature: &str, count, s, g| FeatureCost {
+        feature: feature.into(),
+        count,
+        specialised_ms: s,
+        general_ms: g,
+    };
+    let features = vec![
+        feature("point lights", 1, 2.0, 3.1),
+        feature("point lights", 4, 2.6, 3.4),
+        feature("point lights", 16, 5.0, 5.5),
+        feature("bump map", 1, 2.2, 3.3),
+    ];
+    let check = |chart: &Chart, features: &[FeatureCost]| -> Result<(), String> {
+        if chart.marker_centres.len() != 2 * features.len() {
+            return Err(format!(
+                "{} bars for {} features",
+                chart.marker_centres.len(),
+                features.len()
+            ));
+        }
+        let image = decode(chart);
+        for (i, &(x, y)) in chart.marker_centres.iter().enumerate() {
+            let want = if i % 2 == 0 {
+                SPECIALISED_COLOUR
+            } else {
+                GENERAL_COLOUR
+            };
+            let got = image.get_pixel(x as u32, y as u32).0;
+            if !close(got, want) {
+                return Err(format!("bar {i} at ({x}, {y}) is {got:?}"));
+            }
+        }
+        Ok(())
+    };
+    let chart = feature_cost_chart(&features).unwrap();
+    let image = decode(&chart);
+    assert_eq!((image.width(), image.height()), (chart.width, chart.height));
+    check(&chart, &features).unwrap();
+    // A bar is as long as its time: the general 16-light bar ends at 5.5 ms.
+    let (x, y) = chart.marker_centres[5];
+    assert!(((x - chart.plot.left) * 2.0 - (chart.plot.x_px(5.5) - chart.plot.left)).abs() < 1.0);
+    let _ = y;
+    // Negative controls: one feature fewer than the chart's, and a chart without one.
+    assert!(check(&chart, &features[1..]).is_err());
+    let smaller = feature_cost_chart(&features[..3]).unwrap();
+    let forged = Chart {
+        marker_centres: chart.marker_centres.clone(),
+        ..smaller
+    };
+    assert!(check(&forged, &features).is_err());
+}
+
+#[test]
+fn write_charts_writes_every_chart_and_its_sidecar() {
+    let dir = std::env::temp_dir().join(format!("shadelab-charts-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let mut rows = rows();
+    let mut second: Vec<Row> = rows
+        .iter()
+        .take(6)
+        .cloned()
+        .map(|mut r| {
+            r.scene = "torus".into();
+            r
+        })
+        .collect();
+    rows.append(&mut second);
+    crate::lab::results::mark_pareto(&mut rows);
+    let results = LabResults {
+        command: "shadelab lab".into(),
+        suite: "quick".into(),
+        complete: true,
+        machine: "test".into(),
+        adapter: "lavapipe".into(),
+        versions: Default::default(),
+        runs: 3,
+        budget: 0.005,
+        seconds: 1.0,
+        rows: rows.clone(),
+        features: vec![FeatureCost {
+            feature: "point lights".into(),
+            count: 4,
+            specialised_ms: 2.0,
+            general_ms: 3.0,
+        }],
+        bounds: vec![],
+        auto: vec![],
+    };
+    let written = write_charts(&dir, &results).unwrap();
+    let names: Vec<String> = written
+        .iter()
+        .map(|p| p.file_name().unwrap().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(
+        names,
+        ["overall.png", "sphere.png", "torus.png", "features.png"]
+    );
+    let mut seen_rows = 0;
+    for png in &written {
+        let image = image::open(png).unwrap();
+        let sidecar: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(png.with_extension("json")).unwrap()).unwrap();
+        assert_eq!(sidecar["width"], image.width());
+        assert_eq!(sidecar["height"], image.height());
+        let markers = sidecar["markers"].as_array().unwrap();
+        let stem = png.file_stem().unwrap().to_string_lossy();
+        match stem.as_ref() {
+            "overall" => assert_eq!(markers.len(), rows.len()),
+            "features" => assert_eq!(markers.len(), 2),
+            scene => {
+                for m in markers {
+                    let row = &rows[m["row"].as_u64().unwrap() as usize];
+                    assert_eq!(row.scene, scene);
+                    assert_eq!(m["method"], method_name(row.method));
+                    assert_eq!(m["pareto"], row.pareto);
+                }
+                seen_rows += markers.len();
+            }
+        }
+    }
+    // Every row is on exactly one scene chart.
+    assert_eq!(seen_rows, rows.len());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn labels_name_the_configuration() {
+    let mut r = row("s", Shading::Flat, 64, 1.0, 0.1);
+    assert_eq!(row_label(&r), "64×32");
+    r.specular = SpecularModel::Blinn;
+    r.msaa = 4;
+    r.variant = "bump".into();
+    assert_eq!(row_label(&r), "64×32 blinn msaa4 bump");
+    r.segments = None;
+    r.rings = None;
+    assert_eq!(row_label(&r), "mesh blinn msaa4 bump");
+    assert_eq!(scene_chart_name("overall"), "scene-overall");
+    assert_eq!(scene_chart_name("a b/c"), "a_b_c");
+}

@@ -400,6 +400,7 @@ mod tests {
     #[test]
     fn the_report_is_self_contained_and_every_link_resolves() {
         let dir = std::env::temp_dir().join(format!("shadelab-report-{}", std::process::id()));
+        let sample = std::env::var("SHADELAB_CHART_SAMPLE").ok();
         let _ = std::fs::remove_dir_all(&dir);
         let results = fixture(&dir);
         let charts = write_charts(&dir, &results).unwrap();
@@ -435,6 +436,9 @@ mod tests {
         assert!(html.contains("75 %"), "time saved: 1 - 2/8");
         assert!(html.contains("images/sphere-phong-1-truth.png"));
 
+        if let Some(sample) = &sample {
+            std::fs::write(format!("{sample}/report.html"), &html).unwrap();
+        }
         // Negative controls: a missing image and a fetched URL are both caught.
         std::fs::remove_file(dir.join(&results.rows[3].diff)).unwrap();
         let problems = check_links(&dir, &html).unwrap_err();

@@ -57,6 +57,8 @@ pub struct Plot {
     pub top: f32,
     pub right: f32,
     pub bottom: f32,
+    /// The values keep this far (px) from the plot's edges, so an edge marker shows whole.
+    pub pad: f32,
     pub x: Axis,
     pub y: Axis,
 }
@@ -79,10 +81,14 @@ impl Axis {
 
 impl Plot {
     pub fn x_px(&self, v: f64) -> f32 {
-        self.left + (self.x.fraction(v) as f32) * (self.right - self.left)
+        self.left
+            + self.pad
+            + (self.x.fraction(v) as f32) * (self.right - self.left - 2.0 * self.pad)
     }
     pub fn y_px(&self, v: f64) -> f32 {
-        self.bottom - (self.y.fraction(v) as f32) * (self.bottom - self.top)
+        self.bottom
+            - self.pad
+            - (self.y.fraction(v) as f32) * (self.bottom - self.top - 2.0 * self.pad)
     }
     pub fn contains(&self, (x, y): (f32, f32)) -> bool {
         (self.left..=self.right).contains(&x) && (self.top..=self.bottom).contains(&y)
@@ -317,6 +323,7 @@ pub fn error_time_chart(spec: &ChartSpec) -> Result<Chart, ChartError> {
         top: 44.0,
         right: WIDTH as f32 - 230.0,
         bottom: HEIGHT as f32 - 62.0,
+        pad: 12.0,
         x: Axis {
             lo: x0,
             hi: x1,
@@ -579,10 +586,10 @@ pub fn error_time_chart(spec: &ChartSpec) -> Result<Chart, ChartError> {
     for note in [
         "FLIP below 0.00001 is",
         "drawn at 0.00001",
-        if label_all {
-            "labels: segments×rings"
-        } else {
-            "labels: Pareto rows only"
+        match (label_all, front.is_empty()) {
+            (true, _) => "labels: segments×rings",
+            (false, false) => "labels: Pareto rows only",
+            (false, true) => "too many markers to label",
         },
     ] {
         fonts.draw(
@@ -691,6 +698,7 @@ pub fn feature_cost_chart(features: &[FeatureCost]) -> Result<Chart, ChartError>
         top: 44.0,
         right: WIDTH as f32 - 180.0,
         bottom: height as f32 - 70.0,
+        pad: 0.0,
         x: Axis {
             lo: 0.0,
             hi,

@@ -184,7 +184,8 @@ fn ten_times_the_time_sits_one_decade_to_the_right() {
     };
     let markers = [m(0.7, 0), m(7.0, 1), m(20.0, 2)];
     let chart = error_time_chart(&spec(&markers, None)).unwrap();
-    let decade = (chart.plot.right - chart.plot.left) / (chart.plot.x.hi - chart.plot.x.lo) as f32;
+    let p = chart.plot;
+    let decade = (p.right - p.left - 2.0 * p.pad) / (p.x.hi - p.x.lo) as f32;
     let (a, b) = (chart.marker_centres[0], chart.marker_centres[1]);
     assert!(
         (b.0 - a.0 - decade).abs() < 1.0,
@@ -250,28 +251,44 @@ fn the_pareto_front_is_drawn_through_the_front_and_only_there() {
     let front: Vec<&Marker> = markers.iter().filter(|m| m.pareto).collect();
     assert!(front.len() >= 2, "the fixture has a front");
     let chart = error_time_chart(&spec(&markers, None)).unwrap();
+    if let Ok(dir) = std::env::var("SHADELAB_CHART_SAMPLE") {
+        std::fs::write(format!("{dir}/sample-chart.png"), &chart.png).unwrap();
+    }
     let mut flat = markers.clone();
     for m in &mut flat {
         m.pareto = false;
     }
     let no_front = error_time_chart(&spec(&flat, None)).unwrap();
-    // The front's last horizontal step runs from its slowest marker to the plot's right edge.
-    let last = markers
+    // Between two front markers (by time) the line runs level at the faster one's error:
+    // take the widest such step and count the dark pixels along it.
+    let mut front: Vec<(f32, f32)> = markers
         .iter()
         .zip(&chart.marker_centres)
         .filter(|(m, _)| m.pareto)
-        .max_by(|a, b| a.0.x_ms.total_cmp(&b.0.x_ms))
         .map(|(_, &c)| c)
+        .collect();
+    front.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let (a, b) = front
+        .windows(2)
+        .map(|w| (w[0], w[1]))
+        .max_by(|p, q| (p.1 .0 - p.0 .0).total_cmp(&(q.1 .0 - q.0 .0)))
         .unwrap();
+    let span = (
+        (a.0 + 2.0 * MARKER_RADIUS + 4.0) as u32,
+        (b.0 - 2.0 * MARKER_RADIUS - 4.0) as u32,
+    );
+    assert!(span.1 > span.0 + 20, "{span:?}");
     let dark = |chart: &Chart| {
         let image = decode(chart);
-        let y = last.1 as u32;
-        ((last.0 + 2.0 * MARKER_RADIUS) as u32..chart.plot.right as u32 - 2)
-            .filter(|&x| image.get_pixel(x, y).0.iter().all(|&c| c < 120))
+        (span.0..span.1)
+            .filter(|&x| image.get_pixel(x, a.1 as u32).0.iter().all(|&c| c < 120))
             .count()
     };
     let (with, without) = (dark(&chart), dark(&no_front));
-    assert!(with > 20, "{with}");
+    assert!(
+        with as u32 >= (span.1 - span.0) * 9 / 10,
+        "{with} of {span:?}"
+    );
     // Negative control: no Pareto rows, no front line.
     assert!(without < 3, "{without}");
 }
@@ -332,7 +349,11 @@ fn the_feature_chart_has_a_bar_per_feature_and_count() {
 
 #[test]
 fn write_charts_writes_every_chart_and_its_sidecar() {
-    let dir = std::env::temp_dir().join(format!("shadelab-charts-{}", std::process::id()));
+    let sample = std::env::var("SHADELAB_CHART_SAMPLE").ok();
+    let dir = match &sample {
+        Some(d) => std::path::PathBuf::from(d),
+        None => std::env::temp_dir().join(format!("shadelab-charts-{}", std::process::id())),
+    };
     let _ = std::fs::remove_dir_all(&dir);
     let mut rows = rows();
     let mut second: Vec<Row> = rows
@@ -357,12 +378,19 @@ fn write_charts_writes_every_chart_and_its_sidecar() {
         budget: 0.005,
         seconds: 1.0,
         rows: rows.clone(),
-        features: vec![FeatureCost {
-            feature: "point lights".into(),
-            count: 4,
-            specialised_ms: 2.0,
-            general_ms: 3.0,
-        }],
+        features: [
+            ("point lights", 1, 2.0, 3.0),
+            ("point lights", 16, 6.5, 7.0),
+            ("bump map", 1, 2.4, 3.1),
+        ]
+        .into_iter()
+        .map(|(feature, count, specialised_ms, general_ms)| FeatureCost {
+            feature: feature.into(),
+            count,
+            specialised_ms,
+            general_ms,
+        })
+        .collect(),
         bounds: vec![],
         auto: vec![],
     };
@@ -386,7 +414,7 @@ fn write_charts_writes_every_chart_and_its_sidecar() {
         let stem = png.file_stem().unwrap().to_string_lossy();
         match stem.as_ref() {
             "overall" => assert_eq!(markers.len(), rows.len()),
-            "features" => assert_eq!(markers.len(), 2),
+            "features" => assert_eq!(markers.len(), 2 * results.features.len()),
             scene => {
                 for m in markers {
                     let row = &rows[m["row"].as_u64().unwrap() as usize];
@@ -400,7 +428,9 @@ fn write_charts_writes_every_chart_and_its_sidecar() {
     }
     // Every row is on exactly one scene chart.
     assert_eq!(seen_rows, rows.len());
-    let _ = std::fs::remove_dir_all(&dir);
+    if sample.is_none() {
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 }
 
 #[test]

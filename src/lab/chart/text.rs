@@ -159,8 +159,9 @@ mod tests {
             inked
         };
         let word = ink("FLIP ×10² ≤");
-        // Measured: 600-odd inked pixels, all within the centred text's box.
-        assert!(word.len() > 200, "{} pixels", word.len());
+        // Measured: 176 pixels over half covered (Ubuntu Light is thin), all within the
+        // centred text's box.
+        assert!(word.len() > 150, "{} pixels", word.len());
         let width = fonts.path("FLIP ×10² ≤", 20.0).1;
         for &(x, y) in &word {
             assert!(

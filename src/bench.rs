@@ -271,7 +271,7 @@ fn method_chart(points: &[MethodPoint]) -> String {
 }
 
 /// The benchmark scene with each kind of map on every object, one at a time.
-fn map_scenes(plain: &Scene) -> Vec<(&'static str, Scene)> {
+pub fn map_scenes(plain: &Scene) -> Vec<(&'static str, Scene)> {
     let with = |f: &dyn Fn(&mut Material, &mut Scene)| {
         let mut s = plain.clone();
         let mut m = Material::default();

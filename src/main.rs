@@ -1,4 +1,4 @@
-//! The `shadelab` command line: render, reference, compare (and, later, serve and lab).
+//! The `shadelab` command line: render, reference, compare, bench, lab, serve.
 //! Exit status: 0 success, 2 bad input (the message names the JSON path), 1 anything else.
 
 use anyhow::Context;
@@ -53,6 +53,31 @@ enum Command {
         /// Also write the shading methods' error-against-time chart here (SVG).
         #[arg(long)]
         chart: Option<PathBuf>,
+    },
+    /// The speed-versus-accuracy study: every configuration of a suite's scenes timed on the
+    /// adapter and measured against the f64 ground truth; rows, charts, report (docs/lab.md).
+    Lab {
+        /// `quick`, `standard`, `full`, another suite under lab/suites/, or a suite file.
+        #[arg(long, default_value = "quick")]
+        suite: String,
+        /// Output folder: results.csv, results.json, charts/, images/, report.html.
+        #[arg(long, default_value = "lab-out")]
+        out: PathBuf,
+        /// Warm frames timed per configuration (default: the suite's).
+        #[arg(long)]
+        runs: Option<usize>,
+        #[arg(long)]
+        adapter: Option<String>,
+        /// Only the scenes whose name matches this regular expression.
+        #[arg(long)]
+        only: Option<String>,
+        /// Regenerate the documents made from this run: the README's lab section (and its
+        /// charts in docs/images/lab/), or docs/stability.md for the stability suite.
+        #[arg(long)]
+        write_docs: bool,
+        /// Fit auto's model on this run's rows and write it to lab/auto-model.json.
+        #[arg(long)]
+        refit: bool,
     },
     /// Compare two same-size PNGs: max/mean abs, RMSE, PSNR, share over 1 and 2, FLIP.
     Compare {
@@ -162,6 +187,15 @@ fn run(command: Command) -> Result<(), Failure> {
             );
             Ok(())
         }
+        Command::Lab {
+            suite,
+            out,
+            runs,
+            adapter,
+            only,
+            write_docs,
+            refit,
+        } => lab(suite, out, runs, adapter, only, write_docs, refit),
         Command::Compare {
             reference,
             test,
@@ -185,6 +219,104 @@ fn run(command: Command) -> Result<(), Failure> {
         Command::Serve(args) => Ok(shadelab::server::serve(args)?),
         Command::Worker(args) => Ok(shadelab::server::run_worker(args)?),
     }
+}
+
+/// `shadelab lab`: exit 0 when every bound holds, 1 naming each that fails (or when
+/// interrupted: the rows so far are written), 2 for bad arguments or a bad suite.
+fn lab(
+    suite: String,
+    out: PathBuf,
+    runs: Option<usize>,
+    adapter: Option<String>,
+    only: Option<String>,
+    write_docs: bool,
+    refit: bool,
+) -> Result<(), Failure> {
+    use shadelab::lab;
+    use std::sync::atomic::{AtomicBool, Ordering};
+    use std::sync::Arc;
+    let only = only
+        .map(|r| regex::Regex::new(&r))
+        .transpose()
+        .map_err(|e| Failure::bad_input(anyhow::anyhow!("--only: {e}")))?;
+    if runs == Some(0) {
+        return Err(Failure::bad_input(anyhow::anyhow!(
+            "--runs: expected at least 1"
+        )));
+    }
+    std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
+    let stop = Arc::new(AtomicBool::new(false));
+    let flag = stop.clone();
+    // The first Ctrl-C finishes the configuration being measured and writes what is done;
+    // a second one quits at once.
+    ctrlc::set_handler(move || {
+        if flag.swap(true, Ordering::SeqCst) {
+            std::process::exit(130);
+        }
+        eprintln!("\nlab: interrupted; finishing this configuration and writing the rows so far (Ctrl-C again to quit now)");
+    })
+    .context("installing the Ctrl-C handler")?;
+    let options = lab::run::Options {
+        suite: suite.clone(),
+        out: out.clone(),
+        runs,
+        adapter,
+        only,
+        command: std::env::args().collect::<Vec<_>>().join(" "),
+    };
+    let results = lab::run::run(&options, &stop).map_err(|e| {
+        if e.downcast_ref::<lab::suite::SuiteError>().is_some() {
+            Failure::bad_input(e)
+        } else {
+            Failure::from(e)
+        }
+    })?;
+    let written = lab::write_outputs(&out, &results)?;
+    eprintln!(
+        "lab: {} rows in {:.1} s; wrote {}",
+        results.rows.len(),
+        results.seconds,
+        written.join(", ")
+    );
+    if refit && results.complete {
+        let path = lab::write_refit(&results)?;
+        eprintln!("lab: refitted auto's model: {}", path.display());
+    }
+    if write_docs && results.complete {
+        for path in lab::write_docs(&out, &results)? {
+            eprintln!("lab: regenerated {}", path.display());
+        }
+    }
+    for b in &results.bounds {
+        eprintln!(
+            "lab: {} {} — {}",
+            if b.holds { "holds:" } else { "FAILS:" },
+            b.name,
+            b.measured
+        );
+    }
+    if !results.complete {
+        return Err(Failure::from(anyhow::anyhow!(
+            "interrupted: {} whole rows kept in {}",
+            results.rows.len(),
+            out.display()
+        )));
+    }
+    let failed: Vec<&str> = results
+        .bounds
+        .iter()
+        .filter(|b| !b.holds)
+        .map(|b| b.name.as_str())
+        .collect();
+    if !failed.is_empty() {
+        return Err(Failure::from(anyhow::anyhow!(
+            "{} of {} bounds fail: {}",
+            failed.len(),
+            results.bounds.len(),
+            failed.join("; ")
+        )));
+    }
+    Ok(())
 }
 
 fn ms(d: std::time::Duration) -> f64 {

@@ -42,6 +42,89 @@ pub struct NativeRenderer {
     /// The same renderer into an `Rgba32Float` target, for checking outputs for NaN/Inf.
     float_renderer: Option<SceneRenderer>,
     targets: Option<Targets>,
+    /// Timestamp queries around the scene pass, where the adapter has them.
+    timer: Option<GpuTimer>,
+    last_gpu_ms: Option<f64>,
+}
+
+/// GPU timestamps around the scene pass: two empty compute passes, one writing a timestamp at
+/// its beginning before the scene, one at its end after it (timestamps are written only by pass
+/// descriptors, and the shared renderer records its own pass). Read back with the frame.
+struct GpuTimer {
+    queries: wgpu::QuerySet,
+    resolve: wgpu::Buffer,
+    readback: wgpu::Buffer,
+    period_ns: f64,
+}
+
+impl GpuTimer {
+    fn new(device: &wgpu::Device, queue: &wgpu::Queue) -> Self {
+        let buffer = |usage, label| {
+            device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: 16,
+                usage,
+                mapped_at_creation: false,
+            })
+        };
+        Self {
+            queries: device.create_query_set(&wgpu::QuerySetDescriptor {
+                label: Some("shadelab frame time"),
+                ty: wgpu::QueryType::Timestamp,
+                count: 2,
+            }),
+            resolve: buffer(
+                wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
+                "shadelab timestamps",
+            ),
+            readback: buffer(
+                wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+                "shadelab timestamps readback",
+            ),
+            period_ns: f64::from(queue.get_timestamp_period()),
+        }
+    }
+
+    /// Writes timestamp 0 (`end` false) or 1 (`end` true) into the encoder's command stream.
+    fn mark(&self, encoder: &mut wgpu::CommandEncoder, end: bool) {
+        encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+            label: Some("shadelab timestamp"),
+            timestamp_writes: Some(wgpu::ComputePassTimestampWrites {
+                query_set: &self.queries,
+                beginning_of_pass_write_index: (!end).then_some(0),
+                end_of_pass_write_index: end.then_some(1),
+            }),
+        });
+    }
+
+    fn resolve(&self, encoder: &mut wgpu::CommandEncoder) {
+        encoder.resolve_query_set(&self.queries, 0..2, &self.resolve, 0);
+        encoder.copy_buffer_to_buffer(&self.resolve, 0, &self.readback, 0, 16);
+    }
+
+    /// The time between the two marks, ms, once the submission has finished; `None` when the
+    /// timestamps were not written (a zero or absurd span).
+    fn read(&self, device: &wgpu::Device) -> Option<f64> {
+        let slice = self.readback.slice(..);
+        let (tx, rx) = std::sync::mpsc::channel();
+        slice.map_async(wgpu::MapMode::Read, move |r| {
+            let _ = tx.send(r);
+        });
+        device.poll(wgpu::PollType::wait_indefinitely()).ok()?;
+        rx.recv().ok()?.ok()?;
+        let ticks = {
+            let data = slice.get_mapped_range().ok()?;
+            let t = |i: usize| {
+                let mut b = [0u8; 8];
+                b.copy_from_slice(&data[i * 8..i * 8 + 8]);
+                u64::from_le_bytes(b)
+            };
+            t(1).checked_sub(t(0))
+        };
+        self.readback.unmap();
+        let ms = ticks? as f64 * self.period_ns / 1e6;
+        (ms > 0.0 && ms < 60_000.0).then_some(ms)
+    }
 }
 
 /// A short human description of an adapter: "llvmpipe (LLVM 15.0.6) (Vulkan, Cpu)".
@@ -108,16 +191,24 @@ impl NativeRenderer {
             info.driver,
             info.driver_info
         );
+        let timestamps = adapter
+            .features()
+            .contains(wgpu::Features::TIMESTAMP_QUERY);
         let (device, queue) = adapter
             .request_device(&wgpu::DeviceDescriptor {
                 label: Some("shadelab"),
-                required_features: wgpu::Features::empty(),
+                required_features: if timestamps {
+                    wgpu::Features::TIMESTAMP_QUERY
+                } else {
+                    wgpu::Features::empty()
+                },
                 required_limits: crate::gpu::renderer::device_limits(&adapter.limits()),
                 ..Default::default()
             })
             .await
             .map_err(|e| GpuError::Device(e.to_string()))?;
         let scene_renderer = SceneRenderer::new(&device, COLOR_FORMAT);
+        let timer = timestamps.then(|| GpuTimer::new(&device, &queue));
         Ok(Self {
             device,
             queue,
@@ -125,6 +216,8 @@ impl NativeRenderer {
             scene_renderer,
             float_renderer: None,
             targets: None,
+            timer,
+            last_gpu_ms: None,
         })
     }
 
@@ -134,6 +227,17 @@ impl NativeRenderer {
 
     pub fn pipeline_count(&self) -> usize {
         self.scene_renderer.pipeline_count()
+    }
+
+    /// Whether renders are timed on the GPU (the adapter has timestamp queries).
+    pub fn has_timestamps(&self) -> bool {
+        self.timer.is_some()
+    }
+
+    /// The last render's scene pass as the GPU's timestamps measured it, ms; `None` without
+    /// timestamp queries or when they were not written.
+    pub fn last_gpu_ms(&self) -> Option<f64> {
+        self.last_gpu_ms
     }
 
     pub fn render(&mut self, scene: &Scene) -> Result<RgbaImage, GpuError> {
@@ -223,6 +327,9 @@ impl NativeRenderer {
             .as_ref()
             .map(|r| r.create_view(&Default::default()));
         let depth_view = t.depth.create_view(&Default::default());
+        if let Some(timer) = &self.timer {
+            timer.mark(&mut encoder, false);
+        }
         renderer.encode(
             &self.device,
             &self.queue,
@@ -234,6 +341,10 @@ impl NativeRenderer {
             &resolved,
             options,
         )?;
+        if let Some(timer) = &self.timer {
+            timer.mark(&mut encoder, true);
+            timer.resolve(&mut encoder);
+        }
         let source = t.resolve.as_ref().unwrap_or(&t.color);
         encoder.copy_texture_to_buffer(
             source.as_image_copy(),
@@ -257,6 +368,7 @@ impl NativeRenderer {
         }
         let encoded = start.elapsed();
         let bytes = self.read_back()?;
+        self.last_gpu_ms = self.timer.as_ref().and_then(|t| t.read(&self.device));
         Ok((
             bytes,
             RenderTimings {

@@ -23,3 +23,35 @@ pub mod run;
 pub mod stability;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod suite;
+#[cfg(not(target_arch = "wasm32"))]
+pub mod docs;
+
+#[cfg(not(target_arch = "wasm32"))]
+pub use native::*;
+
+#[cfg(not(target_arch = "wasm32"))]
+mod native {
+    use super::results::LabResults;
+    use std::path::{Path, PathBuf};
+
+    /// Writes a run's outputs into `out`: `results.csv`, `results.json` (charts, report: with
+    /// their modules). Returns what it wrote, relative to `out`.
+    pub fn write_outputs(out: &Path, results: &LabResults) -> anyhow::Result<Vec<String>> {
+        super::run::write_tables(out, results)?;
+        Ok(vec!["results.csv".into(), "results.json".into()])
+    }
+
+    /// Fits auto's model on the run's rows and writes `lab/auto-model.json`.
+    pub fn write_refit(_results: &LabResults) -> anyhow::Result<PathBuf> {
+        anyhow::bail!("auto's fit is not built yet")
+    }
+
+    /// Regenerates the documents made from this run (the README's lab section).
+    pub fn write_docs(out: &Path, results: &LabResults) -> anyhow::Result<Vec<PathBuf>> {
+        let root = super::suite::lab_dir()
+            .parent()
+            .map(Path::to_path_buf)
+            .unwrap_or_default();
+        super::docs::write_readme(&root, out, results)
+    }
+}

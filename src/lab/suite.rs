@@ -1,1 +1,253 @@
-//! (being written)
+//! A lab suite: `lab/suites/NAME.json`, naming scene files under `lab/` and the axes each is
+//! measured along, the bounds the run must keep, and what else it measures (feature costs,
+//! `"auto"` on held-out scenes). Read strictly: an unknown key or a value of the wrong kind is
+//! an error naming where it is, so a typo cannot silently shrink a study. See `docs/lab.md`.
+
+use crate::scene::{self, Scene, Shading, SpecularModel};
+use serde::Deserialize;
+use std::path::{Path, PathBuf};
+
+/// Why a suite could not be read; every variant is bad input (exit 2).
+#[derive(Debug, thiserror::Error)]
+pub enum SuiteError {
+    #[error("reading {path}: {source}")]
+    Read {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("{path}: {message}")]
+    Invalid { path: PathBuf, message: String },
+    #[error("{path}: invalid scene: {errors}")]
+    Scene { path: PathBuf, errors: String },
+}
+
+/// One map or projection choice applied to a scene before it is measured.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Variant {
+    /// The object's material gets `bump_map: builtin:bricks-height` (no normal map).
+    Bump,
+    /// The object's material gets `normal_map: builtin:bricks-normal` (no bump map): the normal
+    /// map derived from the same height field.
+    Normal,
+    /// The scene's environment becomes `builtin:environment`, equirect.
+    Equirect,
+    /// The scene's environment becomes `builtin:environment-sphere`, a sphere map.
+    Sphere,
+}
+
+impl Variant {
+    pub fn name(self) -> &'static str {
+        match self {
+            Variant::Bump => "bump",
+            Variant::Normal => "normal",
+            Variant::Equirect => "equirect",
+            Variant::Sphere => "sphere",
+        }
+    }
+
+    /// Applies the choice to `scene`, whose object `object` is the one studied.
+    pub fn apply(self, scene: &mut Scene, object: usize) {
+        use crate::scene::{Environment, MaterialRef, Projection, Texture};
+        match self {
+            Variant::Bump | Variant::Normal => {
+                let Some(o) = scene.objects.get(object) else {
+                    return;
+                };
+                let mut m = scene.material_of(o).clone();
+                if self == Variant::Bump {
+                    m.bump_map = Some(Texture::new("builtin:bricks-height"));
+                    m.normal_map = None;
+                } else {
+                    m.normal_map = Some(Texture::new("builtin:bricks-normal"));
+                    m.bump_map = None;
+                }
+                scene.objects[object].material = MaterialRef::Inline(m);
+            }
+            Variant::Equirect | Variant::Sphere => {
+                let (src, projection) = if self == Variant::Equirect {
+                    ("builtin:environment", Projection::Equirect)
+                } else {
+                    ("builtin:environment-sphere", Projection::Sphere)
+                };
+                let (intensity, background) = scene
+                    .environment
+                    .as_ref()
+                    .map_or((1.0, false), |e| (e.intensity, e.background));
+                scene.environment = Some(Environment {
+                    map: Texture::new(src),
+                    projection,
+                    intensity,
+                    background,
+                });
+            }
+        }
+    }
+}
+
+/// A scene of the suite and the axes it is measured along.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SuiteScene {
+    /// Path under `lab/` without `.json` (`scenes/sphere-point`).
+    pub scene: String,
+    /// The object the axes vary.
+    #[serde(default)]
+    pub object: usize,
+    #[serde(default = "all_methods")]
+    pub methods: Vec<Shading>,
+    /// Segments × rings of the object's sphere or torus (a plane: subdivisions twice); empty:
+    /// the scene's own.
+    #[serde(default)]
+    pub tessellations: Vec<[u32; 2]>,
+    /// Empty: the scene's own.
+    #[serde(default)]
+    pub specular: Vec<SpecularModel>,
+    /// Empty: the scene's own.
+    #[serde(default)]
+    pub msaa: Vec<u32>,
+    #[serde(default)]
+    pub variants: Vec<Variant>,
+}
+
+fn all_methods() -> Vec<Shading> {
+    Shading::ALL.to_vec()
+}
+
+/// A bound the run must keep; a failing bound makes `shadelab lab` exit 1, naming it.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum Bound {
+    /// Every row of `scenes` drawn with `method` from `min_segments` up has `metric` ≤ `max`.
+    Within {
+        scenes: Vec<String>,
+        method: Shading,
+        #[serde(default)]
+        min_segments: u32,
+        metric: String,
+        max: f64,
+    },
+    /// Along rising segments (each scene, specular model, MSAA and variant alone), `metric`
+    /// never rises by more than `slack` (relative), and the finest is below the coarsest.
+    Falls {
+        scenes: Vec<String>,
+        method: Shading,
+        metric: String,
+        #[serde(default)]
+        slack: f64,
+    },
+    /// `"auto"` keeps every held-out scene within its budget.
+    AutoWithinBudget,
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Suite {
+    #[serde(default)]
+    pub description: String,
+    /// Overrides every scene's image size.
+    #[serde(default)]
+    pub size: Option<[u32; 2]>,
+    /// Warm frames timed per configuration.
+    #[serde(default = "default_runs")]
+    pub runs: usize,
+    /// The error budget drawn on the charts.
+    #[serde(default = "default_budget")]
+    pub budget: f64,
+    /// Measure what each feature costs in the specialised and the general shader.
+    #[serde(default)]
+    pub features: bool,
+    /// Scenes (paths under `lab/`) to evaluate `"auto"` on.
+    #[serde(default)]
+    pub heldout: Vec<String>,
+    pub scenes: Vec<SuiteScene>,
+    #[serde(default)]
+    pub bounds: Vec<Bound>,
+}
+
+fn default_runs() -> usize {
+    5
+}
+
+fn default_budget() -> f64 {
+    0.005
+}
+
+/// The `lab/` folder: `./lab` when it holds suites, else the source tree's.
+pub fn lab_dir() -> PathBuf {
+    let local = PathBuf::from("lab");
+    if local.join("suites").is_dir() {
+        local
+    } else {
+        PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/lab"))
+    }
+}
+
+/// The suite file `name` names: a known suite's name (`quick`) or a path to a `.json` file.
+pub fn suite_path(lab: &Path, name: &str) -> PathBuf {
+    if name.ends_with(".json") || name.contains('/') {
+        PathBuf::from(name)
+    } else {
+        lab.join("suites").join(format!("{name}.json"))
+    }
+}
+
+fn read(path: &Path) -> Result<String, SuiteError> {
+    std::fs::read_to_string(path).map_err(|source| SuiteError::Read {
+        path: path.to_path_buf(),
+        source,
+    })
+}
+
+impl Suite {
+    pub fn load(path: &Path) -> Result<Suite, SuiteError> {
+        let suite: Suite =
+            serde_json::from_str(&read(path)?).map_err(|e| SuiteError::Invalid {
+                path: path.to_path_buf(),
+                message: e.to_string(),
+            })?;
+        let invalid = |message: String| SuiteError::Invalid {
+            path: path.to_path_buf(),
+            message,
+        };
+        if suite.runs == 0 {
+            return Err(invalid("runs: expected at least 1".into()));
+        }
+        if !(suite.budget > 0.0 && suite.budget <= 1.0) {
+            return Err(invalid(format!(
+                "budget: expected a mean FLIP in (0, 1], got {}",
+                suite.budget
+            )));
+        }
+        for (i, s) in suite.scenes.iter().enumerate() {
+            if let Some(m) = s.msaa.iter().find(|&&m| m != 1 && m != 4) {
+                return Err(invalid(format!(
+                    "scenes[{i}].msaa: expected 1 or 4, got {m}"
+                )));
+            }
+            if s.methods.is_empty() {
+                return Err(invalid(format!("scenes[{i}].methods: expected a method")));
+            }
+        }
+        Ok(suite)
+    }
+}
+
+/// Reads and validates the scene at `lab/NAME.json`.
+pub fn load_scene(lab: &Path, name: &str) -> Result<Scene, SuiteError> {
+    let path = lab.join(format!("{name}.json"));
+    scene::parse_scene(&read(&path)?).map_err(|e| SuiteError::Scene {
+        path,
+        errors: e
+            .0
+            .iter()
+            .map(|e| format!("{}: {}", e.path, e.message))
+            .collect::<Vec<_>>()
+            .join("; "),
+    })
+}
+
+/// A scene's short name: the file stem of `scenes/sphere-point`.
+pub fn scene_name(path: &str) -> &str {
+    path.rsplit('/').next().unwrap_or(path)
+}

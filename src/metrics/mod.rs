@@ -123,6 +123,16 @@ pub fn compare_masked(
     test: &RgbaImage,
     mask: &[bool],
 ) -> Result<Metrics, MetricsError> {
+    compare_whole_and_masked(reference, test, mask).map(|(_, masked)| masked)
+}
+
+/// [`compare`] and [`compare_masked`] of the same pair at once, computing the FLIP map once:
+/// the whole frame's metrics, then the masked ones.
+pub fn compare_whole_and_masked(
+    reference: &RgbaImage,
+    test: &RgbaImage,
+    mask: &[bool],
+) -> Result<(Metrics, Metrics), MetricsError> {
     check_pair(reference, test)?;
     let expected = pixel_count(reference);
     if mask.len() != expected {
@@ -134,11 +144,19 @@ pub fn compare_masked(
     if !mask.iter().any(|&m| m) {
         return Err(MetricsError::EmptyMask);
     }
-    let (flip, stats) = rayon::join(
+    let (flip, (whole, masked)) = rayon::join(
         || flip::flip_values(reference, test),
-        || Stats::gather(reference, test, Some(mask)),
+        || {
+            (
+                Stats::gather(reference, test, None),
+                Stats::gather(reference, test, Some(mask)),
+            )
+        },
     );
-    Ok(stats.finish(reference, &flip, Some(mask)))
+    Ok((
+        whole.finish(reference, &flip, None),
+        masked.finish(reference, &flip, Some(mask)),
+    ))
 }
 
 /// Checks that two images can be compared: same size, not empty, not too large.

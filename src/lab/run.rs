@@ -235,7 +235,11 @@ fn triangles(scene: &Scene, imported: &[u64]) -> u64 {
 
 /// Each object's imported triangle count (0 for meshes the project tessellates).
 fn imported_triangles(scene: &Scene) -> anyhow::Result<Vec<u64>> {
-    if !scene.objects.iter().any(|o| matches!(o.mesh, Mesh::Gltf(_))) {
+    if !scene
+        .objects
+        .iter()
+        .any(|o| matches!(o.mesh, Mesh::Gltf(_)))
+    {
         return Ok(vec![0; scene.objects.len()]);
     }
     let resolved = crate::mesh::parts::Resolved::new(
@@ -411,9 +415,7 @@ pub fn run(options: &Options, stop: &AtomicBool) -> anyhow::Result<LabResults> {
     let mut gpu = NativeRenderer::new(options.adapter.as_deref())?;
     let adapter = crate::gpu::native::describe(gpu.adapter_info());
     let configs: u64 = groups.iter().map(|g| g.configs.len() as u64).sum();
-    let total = configs
-        + if suite.features { FEATURE_CASES } else { 0 }
-        + heldout.len() as u64;
+    let total = configs + if suite.features { FEATURE_CASES } else { 0 } + heldout.len() as u64;
     let tty = std::io::stderr().is_terminal();
     let progress = ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::stderr());
     progress.set_style(
@@ -498,7 +500,9 @@ pub fn run(options: &Options, stop: &AtomicBool) -> anyhow::Result<LabResults> {
                 segments: config.segments,
                 rings: config.rings,
                 msaa: config.scene.render.msaa,
-                variant: group.variant.map_or(String::new(), |v| v.name().to_string()),
+                variant: group
+                    .variant
+                    .map_or(String::new(), |v| v.name().to_string()),
                 triangles: triangles(&config.scene, &imported),
                 frame_ms,
                 gpu_ms,
@@ -593,8 +597,11 @@ pub fn check_bounds(suite: &Suite, results: &LabResults, partial: bool) -> Vec<B
                 scenes,
                 method,
                 min_segments,
+                msaa,
+                specular,
                 metric: name,
                 max,
+                ..
             } => {
                 let picked: Vec<&Row> = rows
                     .iter()
@@ -602,10 +609,24 @@ pub fn check_bounds(suite: &Suite, results: &LabResults, partial: bool) -> Vec<B
                         scenes.contains(&r.scene)
                             && r.method == *method
                             && r.segments.is_none_or(|s| s >= *min_segments)
+                            && msaa.is_none_or(|m| r.msaa == m)
+                            && specular.is_none_or(|s| r.specular == s)
                     })
                     .collect();
+                let mut only = String::new();
+                if let Some(m) = msaa {
+                    only += &format!(", MSAA {m}");
+                }
+                if let Some(s) = specular {
+                    only += &format!(", {} specular", specular_name(*s));
+                }
+                let from = if *min_segments > 0 {
+                    format!(" from {min_segments} segments")
+                } else {
+                    String::new()
+                };
                 let label = format!(
-                    "{} from {min_segments} segments on {}: {name} ≤ {}",
+                    "{}{from}{only} on {}: {name} ≤ {}",
                     method_name(*method),
                     scenes.join(", "),
                     number(*max)
@@ -655,6 +676,7 @@ pub fn check_bounds(suite: &Suite, results: &LabResults, partial: bool) -> Vec<B
                 method,
                 metric: name,
                 slack,
+                ..
             } => {
                 let label = format!(
                     "{} on {}: {name} falls as tessellation rises (slack {:.0} %)",
@@ -729,7 +751,7 @@ pub fn check_bounds(suite: &Suite, results: &LabResults, partial: bool) -> Vec<B
                     },
                 });
             }
-            Bound::AutoWithinBudget => {
+            Bound::AutoWithinBudget { .. } => {
                 let label = "auto: achieved FLIP ≤ budget on every held-out scene".to_string();
                 if results.auto.is_empty() {
                     if !partial {

@@ -114,18 +114,26 @@ fn all_methods() -> Vec<Shading> {
     Shading::ALL.to_vec()
 }
 
-/// A bound the run must keep; a failing bound makes `shadelab lab` exit 1, naming it.
+/// A bound the run must keep; a failing bound makes `shadelab lab` exit 1, naming it. Each
+/// carries a `note`: what was measured when the bound was set (a bound sits just above it).
 #[derive(Clone, Debug, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum Bound {
-    /// Every row of `scenes` drawn with `method` from `min_segments` up has `metric` ≤ `max`.
+    /// Every row of `scenes` drawn with `method` from `min_segments` up (and with the MSAA and
+    /// specular model given, if given) has `metric` ≤ `max`.
     Within {
         scenes: Vec<String>,
         method: Shading,
         #[serde(default)]
         min_segments: u32,
+        #[serde(default)]
+        msaa: Option<u32>,
+        #[serde(default)]
+        specular: Option<SpecularModel>,
         metric: String,
         max: f64,
+        #[serde(default)]
+        note: String,
     },
     /// Along rising segments (each scene, specular model, MSAA and variant alone), `metric`
     /// never rises by more than `slack` (relative), and the finest is below the coarsest.
@@ -135,9 +143,14 @@ pub enum Bound {
         metric: String,
         #[serde(default)]
         slack: f64,
+        #[serde(default)]
+        note: String,
     },
     /// `"auto"` keeps every held-out scene within its budget.
-    AutoWithinBudget,
+    AutoWithinBudget {
+        #[serde(default)]
+        note: String,
+    },
 }
 
 #[derive(Clone, Debug, Deserialize)]
@@ -201,11 +214,10 @@ fn read(path: &Path) -> Result<String, SuiteError> {
 
 impl Suite {
     pub fn load(path: &Path) -> Result<Suite, SuiteError> {
-        let suite: Suite =
-            serde_json::from_str(&read(path)?).map_err(|e| SuiteError::Invalid {
-                path: path.to_path_buf(),
-                message: e.to_string(),
-            })?;
+        let suite: Suite = serde_json::from_str(&read(path)?).map_err(|e| SuiteError::Invalid {
+            path: path.to_path_buf(),
+            message: e.to_string(),
+        })?;
         let invalid = |message: String| SuiteError::Invalid {
             path: path.to_path_buf(),
             message,

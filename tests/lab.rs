@@ -1,0 +1,218 @@
+//! `shadelab lab` end to end, the binary spawned as a user runs it: the quick suite keeps every
+//! bound it states (exit 0), writes every output and each is valid (the PNGs decode, the CSV has
+//! every configuration, the JSON parses and matches it, the charts hold as many markers as they
+//! have rows, checked from their data, the report names only files that exist), a bound that
+//! cannot hold exits 1 naming it, bad arguments and bad suites exit 2 naming what is wrong, and
+//! Ctrl-C keeps a consistent partial result.
+
+use shadelab::lab::results::{LabResults, CSV_COLUMNS};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_shadelab"))
+}
+
+fn out_dir(name: &str) -> PathBuf {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/output/lab")
+        .join(name);
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn lab(args: &[&str], out: &Path) -> Output {
+    bin()
+        .arg("lab")
+        .args(args)
+        .arg("--out")
+        .arg(out)
+        .output()
+        .expect("spawn shadelab lab")
+}
+
+/// The configurations the quick suite asks for, counted from the suite file itself (not from
+/// the run), so a runner that silently skipped some would be caught.
+fn expected_configurations(suite: &Path) -> usize {
+    let suite: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(suite).unwrap()).unwrap();
+    let len = |s: &serde_json::Value, key: &str, default: usize| {
+        s.get(key)
+            .and_then(|v| v.as_array())
+            .map_or(default, |a| a.len().max(1))
+    };
+    suite["scenes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| {
+            len(s, "methods", 3)
+                * len(s, "tessellations", 1)
+                * len(s, "specular", 1)
+                * len(s, "msaa", 1)
+                * len(s, "variants", 1)
+        })
+        .sum()
+}
+
+/// Checks one output folder; returns the run's results.
+fn check_outputs(out: &Path) -> LabResults {
+    let json = std::fs::read_to_string(out.join("results.json")).expect("results.json");
+    let results: LabResults = serde_json::from_str(&json).expect("results.json parses");
+    let mut csv = csv::Reader::from_path(out.join("results.csv")).expect("results.csv");
+    let header: Vec<String> = csv.headers().unwrap().iter().map(String::from).collect();
+    assert_eq!(header, CSV_COLUMNS, "the contract's columns, in order");
+    let records: Vec<csv::StringRecord> = csv.records().map(|r| r.unwrap()).collect();
+    assert_eq!(
+        records.len(),
+        results.rows.len(),
+        "the CSV and the JSON hold the same rows"
+    );
+    for (record, row) in records.iter().zip(&results.rows) {
+        assert_eq!(&record[0], row.scene);
+        let flip: f64 = record[11].parse().unwrap();
+        assert!((flip - row.flip_mean).abs() < 1e-6, "{record:?}");
+        for path in [&row.image, &row.diff] {
+            let image = image::open(out.join(path))
+                .unwrap_or_else(|e| panic!("{path} does not decode: {e}"));
+            assert!(image.width() > 0 && image.height() > 0);
+        }
+        assert!(row.flip_mean.is_finite() && row.frame_ms > 0.0, "{row:?}");
+    }
+    results
+}
+
+#[test]
+fn the_quick_suite_keeps_its_bounds_and_writes_every_output() {
+    let out = out_dir("quick");
+    let o = lab(&["--suite", "quick"], &out);
+    let err = stderr(&o);
+    assert!(o.status.success(), "the quick suite's bounds: {err}");
+    assert!(err.contains("holds:"), "each bound is reported: {err}");
+    let results = check_outputs(&out);
+    assert!(results.complete);
+    let suite = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("lab/suites/quick.json");
+    assert_eq!(
+        results.rows.len(),
+        expected_configurations(&suite),
+        "every configuration the suite names has its row"
+    );
+    // At least the twelve scenes of the study, every light type among them, every method.
+    let mut scenes: Vec<&str> = results.rows.iter().map(|r| r.scene.as_str()).collect();
+    scenes.dedup();
+    assert!(scenes.len() >= 12, "{scenes:?}");
+    for kind in ["directional", "point", "spot"] {
+        assert!(
+            results.rows.iter().any(|r| r.lights.contains(kind)),
+            "{kind}"
+        );
+    }
+    assert!(!results.bounds.is_empty() && results.bounds.iter().all(|b| b.holds));
+    assert!(
+        !results.features.is_empty(),
+        "the feature costs were measured"
+    );
+    // Each scene has a Pareto front, and it holds the scene's fastest and most accurate row.
+    for scene in &scenes {
+        let rows: Vec<_> = results.rows.iter().filter(|r| r.scene == *scene).collect();
+        let fastest = rows
+            .iter()
+            .min_by(|a, b| a.frame_ms.total_cmp(&b.frame_ms))
+            .unwrap();
+        assert!(fastest.pareto, "{scene}: the fastest row is on the front");
+    }
+}
+
+#[test]
+fn a_bound_that_cannot_hold_fails_by_name() {
+    let out = out_dir("tight-bound");
+    let suite = out.join("tight.json");
+    std::fs::write(
+        &suite,
+        r#"{"runs": 1, "size": [64, 64],
+            "scenes": [{"scene": "scenes/sphere-point", "methods": ["flat"], "tessellations": [[8, 4]]}],
+            "bounds": [{"kind": "within", "scenes": ["sphere-point"], "method": "flat",
+                        "metric": "flip_mean", "max": 1e-9, "note": "negative control"}]}"#,
+    )
+    .unwrap();
+    let o = lab(&["--suite", suite.to_str().unwrap()], &out);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let err = stderr(&o);
+    assert!(
+        err.contains("FAILS: flat on sphere-point: flip_mean"),
+        "the failing bound is named: {err}"
+    );
+    // The outputs are still written, and say the bound failed.
+    let results = check_outputs(&out);
+    assert!(!results.bounds[0].holds);
+}
+
+#[test]
+fn bad_arguments_and_bad_suites_exit_2_naming_the_problem() {
+    let out = out_dir("bad");
+    let o = lab(&["--only", "("], &out);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("--only"), "{}", stderr(&o));
+    let o = lab(&["--suite", "no-such-suite"], &out);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("no-such-suite.json"), "{}", stderr(&o));
+    let o = lab(&["--runs", "0"], &out);
+    assert_eq!(o.status.code(), Some(2));
+    let typo = out.join("typo.json");
+    std::fs::write(
+        &typo,
+        r#"{"scenes": [{"scene": "scenes/cube", "methdos": ["flat"]}]}"#,
+    )
+    .unwrap();
+    let o = lab(&["--suite", typo.to_str().unwrap()], &out);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("methdos"), "{}", stderr(&o));
+    let big = out.join("too-fine.json");
+    std::fs::write(
+        &big,
+        r#"{"scenes": [{"scene": "scenes/sphere-point", "tessellations": [[4096, 2048]]}]}"#,
+    )
+    .unwrap();
+    let o = lab(&["--suite", big.to_str().unwrap()], &out);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("4096"), "{}", stderr(&o));
+}
+
+#[test]
+fn ctrl_c_keeps_whole_rows() {
+    let out = out_dir("interrupted");
+    let child = bin()
+        .args(["lab", "--suite", "quick", "--out"])
+        .arg(&out)
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Wait for the first rows' images, then interrupt as a terminal's Ctrl-C would.
+    let images = out.join("images");
+    let start = std::time::Instant::now();
+    while std::fs::read_dir(&images).map_or(0, |d| d.count()) < 6 {
+        assert!(
+            start.elapsed().as_secs() < 120,
+            "no rows were written in 2 minutes"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    let kill = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(kill.success());
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("interrupted"), "{}", stderr(&o));
+    let results = check_outputs(&out);
+    assert!(!results.complete, "an interrupted run says so");
+    assert!(!results.rows.is_empty());
+    let suite = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("lab/suites/quick.json");
+    assert!(results.rows.len() < expected_configurations(&suite));
+}

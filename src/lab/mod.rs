@@ -34,11 +34,20 @@ mod native {
     use super::results::LabResults;
     use std::path::{Path, PathBuf};
 
-    /// Writes a run's outputs into `out`: `results.csv`, `results.json` (charts, report: with
-    /// their modules). Returns what it wrote, relative to `out`.
+    /// Writes a run's outputs into `out`: `results.csv`, `results.json`, `charts/*.png` (with
+    /// their `.json` sidecars) and `report.html`. Returns what it wrote, relative to `out`.
     pub fn write_outputs(out: &Path, results: &LabResults) -> anyhow::Result<Vec<String>> {
+        use anyhow::Context;
         super::run::write_tables(out, results)?;
-        Ok(vec!["results.csv".into(), "results.json".into()])
+        let mut written = vec!["results.csv".to_string(), "results.json".to_string()];
+        let charts = super::chart::write_charts(out, results)?;
+        let report = super::report::write_report(out, results, &charts)
+            .with_context(|| format!("writing {}", out.join("report.html").display()))?;
+        for path in charts.iter().chain([&report]) {
+            let rel = path.strip_prefix(out).unwrap_or(path);
+            written.push(rel.to_string_lossy().replace('\\', "/"));
+        }
+        Ok(written)
     }
 
     /// Fits auto's model on the run's rows and writes `lab/auto-model.json`.

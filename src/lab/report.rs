@@ -78,7 +78,7 @@ fn psnr(db: f64) -> String {
     }
 }
 
-/// The ground-truth images of `scene` the runner wrote (`images/<scene>-*-truth.png`).
+/// The ground-truth images of `scene` the runner wrote (`images/<scene>-<key>-truth.png`).
 fn truths(out_dir: &Path, scene: &str) -> Vec<String> {
     let prefix = format!("{scene}-");
     let mut found: Vec<String> = std::fs::read_dir(out_dir.join("images"))
@@ -86,7 +86,13 @@ fn truths(out_dir: &Path, scene: &str) -> Vec<String> {
         .flatten()
         .flatten()
         .filter_map(|e| e.file_name().into_string().ok())
-        .filter(|n| n.starts_with(&prefix) && n.ends_with("-truth.png"))
+        .filter(|n| {
+            // `<scene>-<key>-truth.png` with a numeric key: `sphere-` must not take
+            // `sphere-point-000-truth.png`.
+            n.strip_prefix(&prefix)
+                .and_then(|rest| rest.strip_suffix("-truth.png"))
+                .is_some_and(|key| !key.is_empty() && key.bytes().all(|b| b.is_ascii_digit()))
+        })
         .map(|n| format!("images/{n}"))
         .collect();
     found.sort();
@@ -352,7 +358,9 @@ mod tests {
             png(&r.image, 10 * i as u8);
             png(&r.diff, 200);
         }
-        png("images/sphere-phong-1-truth.png", 128);
+        png("images/sphere-001-truth.png", 128);
+        // Another scene's truth whose name starts with this scene's: not this scene's.
+        png("images/sphere-point-000-truth.png", 128);
         LabResults {
             command: "shadelab lab --suite quick".into(),
             suite: "quick".into(),
@@ -434,7 +442,8 @@ mod tests {
         assert!(html.contains("FAILS") && html.contains("holds"));
         assert!(html.contains("interrupted"));
         assert!(html.contains("75 %"), "time saved: 1 - 2/8");
-        assert!(html.contains("images/sphere-phong-1-truth.png"));
+        assert!(html.contains("images/sphere-001-truth.png"));
+        assert!(!html.contains("sphere-point-000-truth.png"));
 
         if let Some(sample) = &sample {
             std::fs::write(format!("{sample}/report.html"), &html).unwrap();

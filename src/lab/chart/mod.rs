@@ -652,6 +652,15 @@ pub fn markers_of(rows: &[Row], indices: &[usize]) -> Vec<Marker> {
         .collect()
 }
 
+/// `point lights ×4`; a map or a plain scene without a count (its count is always 1).
+fn feature_name(f: &FeatureCost) -> String {
+    if f.feature.contains("light") {
+        format!("{} ×{}", f.feature, f.count)
+    } else {
+        f.feature.clone()
+    }
+}
+
 /// The 1-2-5 step that divides `0..max` into at most about six intervals.
 fn nice_step(max: f64) -> f64 {
     let raw = max / 6.0;
@@ -757,7 +766,7 @@ pub fn feature_cost_chart(features: &[FeatureCost]) -> Result<Chart, ChartError>
     let mut centres = Vec::with_capacity(features.len() * 2);
     for (i, f) in features.iter().enumerate() {
         let top = plot.top + ROW * i as f32 + (ROW - 2.0 * BAR) / 2.0;
-        let name = format!("{} ×{}", f.feature, f.count);
+        let name = feature_name(f);
         fonts.draw(
             &mut pixmap,
             &name,
@@ -1004,7 +1013,7 @@ pub fn write_charts(out_dir: &Path, results: &LabResults) -> Result<Vec<PathBuf>
                 x,
                 y,
                 method,
-                label: format!("{} ×{}: {ms:.2} ms", f.feature, f.count),
+                label: format!("{}: {ms:.2} ms", feature_name(f)),
                 pareto: false,
             })
             .collect();

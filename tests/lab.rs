@@ -84,7 +84,72 @@ fn check_outputs(out: &Path) -> LabResults {
         }
         assert!(row.flip_mean.is_finite() && row.frame_ms > 0.0, "{row:?}");
     }
+    check_charts(out, &results);
+    let html = std::fs::read_to_string(out.join("report.html")).expect("report.html");
+    let links = shadelab::lab::report::check_links(out, &html)
+        .unwrap_or_else(|problems| panic!("report.html: {problems:?}"));
+    assert!(links >= 2 * results.rows.len(), "{links} links");
     results
+}
+
+/// Every chart's sidecar lists as many markers as the rows it draws (overall: every row; a
+/// scene's chart: that scene's), each naming its row's method, and the PNG shows a marker of
+/// that method's colour at each listed centre (or, where markers overlap, not the background).
+fn check_charts(out: &Path, results: &LabResults) {
+    use shadelab::lab::chart::{close, method_colour, scene_chart_name};
+    let mut charts = vec![("overall".to_string(), results.rows.len())];
+    let mut scenes: Vec<&str> = results.rows.iter().map(|r| r.scene.as_str()).collect();
+    scenes.dedup();
+    for scene in scenes {
+        let count = results.rows.iter().filter(|r| r.scene == scene).count();
+        charts.push((scene_chart_name(scene), count));
+    }
+    for (name, count) in charts {
+        let sidecar: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(out.join(format!("charts/{name}.json"))).unwrap(),
+        )
+        .unwrap_or_else(|e| panic!("charts/{name}.json: {e}"));
+        let png = image::open(out.join(format!("charts/{name}.png")))
+            .unwrap_or_else(|e| panic!("charts/{name}.png: {e}"))
+            .to_rgb8();
+        assert_eq!(
+            (u64::from(png.width()), u64::from(png.height())),
+            (
+                sidecar["width"].as_u64().unwrap(),
+                sidecar["height"].as_u64().unwrap()
+            )
+        );
+        let markers = sidecar["markers"].as_array().unwrap();
+        assert_eq!(markers.len(), count, "{name}: a marker a row");
+        let centres: Vec<(f64, f64)> = markers
+            .iter()
+            .map(|m| (m["x"].as_f64().unwrap(), m["y"].as_f64().unwrap()))
+            .collect();
+        for (i, m) in markers.iter().enumerate() {
+            let row = &results.rows[m["row"].as_u64().unwrap() as usize];
+            assert_eq!(
+                m["method"].as_str().unwrap(),
+                shadelab::lab::results::method_name(row.method)
+            );
+            let (x, y) = centres[i];
+            let px = png.get_pixel(x as u32, y as u32).0;
+            let covered = centres[i + 1..]
+                .iter()
+                .any(|&(u, v)| (u - x).hypot(v - y) < 14.0);
+            if covered {
+                assert_ne!(
+                    px,
+                    shadelab::lab::chart::BACKGROUND,
+                    "{name}: marker {i} is not drawn"
+                );
+            } else {
+                assert!(
+                    close(px, method_colour(row.method)),
+                    "{name}: marker {i} at ({x}, {y}) is {px:?}"
+                );
+            }
+        }
+    }
 }
 
 #[test]

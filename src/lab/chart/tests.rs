@@ -165,9 +165,10 @@ fn the_budget_line_runs_across_the_plot_on_its_pixel_row() {
         with.plot, without.plot,
         "the budget lies inside the markers' range"
     );
-    // Measured: 0.69 (dashes of 9 on, 4 off: 9/13 = 0.69).
+    // Measured: 0.672 (dashes of 9 on, 4 off: 9/13 = 0.69, less where markers sit on it);
+    // without a budget 0.
     let (on, off) = (share(&with), share(&without));
-    assert!(on > 0.6, "{on}");
+    assert!(on > 0.65, "{on}");
     // Negative control: no budget, no budget colour on that row.
     assert!(off < 0.01, "{off}");
 }

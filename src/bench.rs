@@ -1,9 +1,9 @@
 //! `shadelab bench`: what a render costs. GPU renders on the software adapter, cold (a new
 //! process from start to PNG) and warm (device and pipelines reused), beside the f64
 //! reference, at 256², 512² and 1024² with 1, 4 and 16 lights; the scene's specialised
-//! pipeline against the general sixteen-slot shader on the same scene; each map's cost; and
-//! each shading method's error against the f64 ground truth against its time, as a table and
-//! (with `--chart FILE.png`) a chart drawn by the lab's charts (`crate::lab::chart`).
+//! pipeline against the general sixteen-slot shader on the same scene; and what each map
+//! costs. Each shading method's error against its time is the lab's study (`shadelab lab`,
+//! `crate::lab`).
 
 use crate::gpu::native::NativeRenderer;
 use crate::gpu::RenderOptions;
@@ -64,101 +64,6 @@ pub fn scene(size: u32, lights: usize) -> Scene {
         ],
         ..Scene::default()
     }
-}
-
-/// Tessellations of the method study's sphere: segments around (rings are half as many).
-const METHOD_SEGMENTS: [u32; 6] = [8, 16, 32, 64, 128, 256];
-
-/// The method study's scene: one sphere of `segments` × `segments / 2` facets drawn with
-/// `shading`, one point light up and to the side, specular on (where Gouraud breaks first),
-/// 512², nothing else, so that every error is the method's and the tessellation's.
-pub fn method_scene(shading: Shading, segments: u32) -> Scene {
-    let mut s = scene(512, 1);
-    s.objects.truncate(1);
-    s.objects[0].mesh = Mesh::Sphere {
-        radius: 1.0,
-        segments,
-        rings: segments / 2,
-    };
-    s.objects[0].shading = Some(shading);
-    s.camera.eye = [0.0, 0.0, 3.2];
-    s
-}
-
-/// One point of the method study.
-struct MethodPoint {
-    shading: Shading,
-    segments: u32,
-    time: Duration,
-    metrics: crate::metrics::Metrics,
-}
-
-/// Each shading method at each tessellation: GPU time (warm) and error against the f64 ground
-/// truth (which draws the exact sphere per pixel whatever the method), over the pixels at least
-/// 2 pixels from the exact silhouette. A coarse sphere's outline is part of its error.
-fn methods(gpu: &mut NativeRenderer, runs: usize) -> anyhow::Result<Vec<MethodPoint>> {
-    let exact = method_scene(Shading::Phong, METHOD_SEGMENTS[0]);
-    let truth = crate::reference::render_linear(&exact)?;
-    let expected = truth.encode(exact.render.encoding);
-    let (w, h) = (exact.image.width, exact.image.height);
-    let mask = crate::reference::silhouette_mask(&truth.ids, w, h, 2);
-    let mut points = Vec::new();
-    for shading in Shading::ALL {
-        for segments in METHOD_SEGMENTS {
-            let s = method_scene(shading, segments);
-            gpu.render(&s)?;
-            let time = time(runs, || gpu.render(&s));
-            let actual = gpu.render(&s)?;
-            let metrics = crate::metrics::compare_masked(&expected, &actual, &mask)?;
-            points.push(MethodPoint {
-                shading,
-                segments,
-                time,
-                metrics,
-            });
-        }
-    }
-    Ok(points)
-}
-
-fn method_name(shading: Shading) -> &'static str {
-    match shading {
-        Shading::Flat => "flat",
-        Shading::Gouraud => "Gouraud",
-        Shading::Phong => "Phong (per fragment)",
-    }
-}
-
-/// The method study as a chart (PNG, `crate::lab::chart`): FLIP error against warm frame
-/// time, both on log axes, a marker per point in its method's shape and colour, labelled with
-/// its tessellation. No Pareto front and no budget: the study's target is a share of pixels
-/// (below), not a FLIP budget.
-fn method_chart(
-    points: &[MethodPoint],
-) -> Result<crate::lab::chart::Chart, crate::lab::chart::ChartError> {
-    let markers = method_markers(points);
-    crate::lab::chart::error_time_chart(&crate::lab::chart::ChartSpec {
-        title: "Shading methods on a lone sphere, 512², 1 point light, specular",
-        x_label: "warm 512² frame time, ms (render and readback)",
-        y_label: "FLIP against the f64 ground truth, 2+ px from silhouettes",
-        markers: &markers,
-        budget: None,
-    })
-}
-
-fn method_markers(points: &[MethodPoint]) -> Vec<crate::lab::chart::Marker> {
-    points
-        .iter()
-        .enumerate()
-        .map(|(row, p)| crate::lab::chart::Marker {
-            method: p.shading,
-            x_ms: p.time.as_secs_f64() * 1e3,
-            y_flip: p.metrics.flip_mean,
-            label: format!("{}×{}", p.segments, p.segments / 2),
-            pareto: false,
-            row,
-        })
-        .collect()
 }
 
 /// The benchmark scene with each kind of map on every object, one at a time.
@@ -231,13 +136,7 @@ fn time<T>(runs: usize, mut f: impl FnMut() -> T) -> Duration {
 
 /// Runs every measurement and returns a Markdown report. `exe` is the shadelab binary used
 /// for the cold (new process) timings.
-/// With `chart`, the method study's chart is written there as a PNG.
-pub fn run(
-    exe: &Path,
-    runs: usize,
-    adapter: Option<&str>,
-    chart: Option<&Path>,
-) -> anyhow::Result<String> {
+pub fn run(exe: &Path, runs: usize, adapter: Option<&str>) -> anyhow::Result<String> {
     let tmp = std::env::temp_dir().join(format!("shadelab-bench-{}", std::process::id()));
     std::fs::create_dir_all(&tmp)?;
     let mut gpu = NativeRenderer::new(adapter)?;
@@ -304,100 +203,6 @@ pub fn run(
             (t.as_secs_f64() / base.as_secs_f64() - 1.0) * 100.0
         );
     }
-    out +=
-        "\nEach shading method against the f64 ground truth (a lone sphere, 512², 1 point light, \
-             specular; error over the pixels 2 or more from the exact silhouette):\n\n\
-             | method | sphere segments | GPU warm (ms) | pixels > 1/255 | > 2/255 | max | FLIP |\n\
-             |---|---|---|---|---|---|---|\n";
-    let points = methods(&mut gpu, runs)?;
-    for p in &points {
-        let m = &p.metrics;
-        out += &format!(
-            "| {} | {} × {} | {} | {:.2} % | {:.2} % | {} | {:.5} |\n",
-            method_name(p.shading),
-            p.segments,
-            p.segments / 2,
-            ms(p.time),
-            m.pct_over_1,
-            m.pct_over_2,
-            m.max_abs,
-            m.flip_mean
-        );
-    }
-    // The project's accuracy target: at most 0.1 % of the pixels off by more than 1/255.
-    let budget = 0.1;
-    let cheapest = points
-        .iter()
-        .filter(|p| p.metrics.pct_over_1 <= budget)
-        .min_by_key(|p| p.time);
-    out += &match cheapest {
-        Some(p) => format!(
-            "\nCheapest that meets the target (≤ {budget} % of pixels over 1/255): {} on a {} × {} \
-             sphere, {} ms.\n",
-            method_name(p.shading),
-            p.segments,
-            p.segments / 2,
-            ms(p.time)
-        ),
-        None => format!("\nNo method meets the target (≤ {budget} % of pixels over 1/255).\n"),
-    };
-    if let Some(path) = chart {
-        std::fs::write(path, method_chart(&points)?.png)?;
-        out += &format!("\n(chart: {})\n", path.display());
-    }
     let _ = std::fs::remove_dir_all(&tmp);
     Ok(out)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// The chart has a marker per point, each where the lab's chart check finds it in its
-    /// method's colour; an exact match (FLIP 0) is drawn at the floor, not lost.
-    #[test]
-    fn the_chart_has_a_marker_per_point_inside_its_plot() {
-        let metrics = |flip_mean| crate::metrics::Metrics {
-            width: 1,
-            height: 1,
-            pixels: 1,
-            max_abs: 0,
-            mean_abs: 0.0,
-            rmse: 0.0,
-            psnr_db: f64::INFINITY,
-            pct_over_1: 0.0,
-            pct_over_2: 0.0,
-            flip_mean,
-        };
-        let points: Vec<MethodPoint> = Shading::ALL
-            .into_iter()
-            .enumerate()
-            .flat_map(|(k, shading)| {
-                METHOD_SEGMENTS.map(|segments| MethodPoint {
-                    shading,
-                    segments,
-                    // Methods a factor 1.4 apart in time so that no two markers overlap.
-                    time: Duration::from_micros(
-                        ((2000.0 + 60.0 * f64::from(segments)) * 1.4f64.powi(k as i32)) as u64,
-                    ),
-                    metrics: metrics(if segments == 256 {
-                        0.0
-                    } else {
-                        1.0 / f64::from(segments)
-                    }),
-                })
-            })
-            .collect();
-        let chart = method_chart(&points).unwrap();
-        let markers = method_markers(&points);
-        assert_eq!(markers.len(), points.len());
-        crate::lab::chart::check_markers(&chart, &markers).unwrap();
-        // Negative control: the same check on a chart drawn without the last point fails.
-        let fewer = method_chart(&points[..points.len() - 1]).unwrap();
-        let forged = crate::lab::chart::Chart {
-            marker_centres: chart.marker_centres.clone(),
-            ..fewer
-        };
-        assert!(crate::lab::chart::check_markers(&forged, &markers).is_err());
-    }
 }

@@ -50,9 +50,6 @@ enum Command {
         runs: usize,
         #[arg(long)]
         adapter: Option<String>,
-        /// Also write the shading methods' error-against-time chart here (PNG).
-        #[arg(long)]
-        chart: Option<PathBuf>,
     },
     /// The speed-versus-accuracy study: every configuration of a suite's scenes timed on the
     /// adapter and measured against the f64 ground truth; rows, charts, report (docs/lab.md).
@@ -175,15 +172,11 @@ fn run(command: Command) -> Result<(), Failure> {
             eprintln!("timings: reference {:.1} ms", ms(start.elapsed()));
             Ok(())
         }
-        Command::Bench {
-            runs,
-            adapter,
-            chart,
-        } => {
+        Command::Bench { runs, adapter } => {
             let exe = std::env::current_exe()?;
             print!(
                 "{}",
-                shadelab::bench::run(&exe, runs.max(1), adapter.as_deref(), chart.as_deref())?
+                shadelab::bench::run(&exe, runs.max(1), adapter.as_deref())?
             );
             Ok(())
         }

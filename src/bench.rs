@@ -80,7 +80,7 @@ pub fn method_scene(shading: Shading, segments: u32) -> Scene {
         segments,
         rings: segments / 2,
     };
-    s.objects[0].shading = Some(shading);
+    s.objects[0].shading = Some(shading.into());
     s.camera.eye = [0.0, 0.0, 3.2];
     s
 }

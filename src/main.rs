@@ -118,6 +118,11 @@ fn run(command: Command) -> Result<(), Failure> {
         } => {
             let start = Instant::now();
             let scene = load_scene(&scene)?;
+            // What `"auto"` chose, one line per auto object (the renderer resolves the same).
+            let model = shadelab::lab::auto::AutoModel::builtin();
+            for choice in shadelab::lab::auto::resolve(&scene, model).1 {
+                eprintln!("{choice}");
+            }
             let mut renderer = shadelab::gpu::native::NativeRenderer::new(adapter.as_deref())?;
             let opened = start.elapsed();
             eprintln!(

@@ -3,6 +3,10 @@
 // `ctx.edit(path, value)`; adding, removing or retyping calls `ctx.edit(..., {structural: true})`
 // and the page rebuilds the panels. Inputs carry `data-path` in the parser's path syntax
 // (`lights[0].attenuation.linear`), so an error from the Rust parser lands on its input.
+// An object under "auto" shows what auto chose for it (the wasm module's `load_scene`, which
+// resolves with the same model the renderer draws with).
+
+import * as wasm from '/pkg/shadelab_web.js';
 
 export const BUILTIN_TEXTURES = [
   'builtin:checker', 'builtin:bricks', 'builtin:bricks-height', 'builtin:bricks-normal',
@@ -175,7 +179,8 @@ export function buildPanels(root, ctx) {
     row('image size', num(['image', 'width'], { min: 1, max: 4096, step: 1, integer: true }), '×', num(['image', 'height'], { min: 1, max: 4096, step: 1, integer: true })),
     row('background', rgb(['image', 'background'], { max: 1 })),
     row('ambient L_a', rgb(['ambient'])),
-    row('shading', select(['render', 'shading'], [['phong', 'Phong (per fragment)'], ['gouraud', 'Gouraud (per vertex)'], ['flat', 'flat (face normals)']])),
+    row('shading', select(['render', 'shading'], [['phong', 'Phong (per fragment)'], ['gouraud', 'Gouraud (per vertex)'], ['flat', 'flat (face normals)'], ['auto', 'auto (cheapest within the budget)']])),
+    row('error budget', num(['render', 'error_budget'], { min: 0, max: 1, step: 0.001, title: 'mean FLIP of the frame that "auto" must stay within' })),
     row('specular', select(['render', 'specular'], [['phong', 'Phong (r·v)'], ['blinn', 'Blinn (n·h)']])),
     row('MSAA', select(['render', 'msaa'], [[1, '1 (off)'], [4, '4×']])),
     row('encoding', select(['render', 'encoding'], [['srgb', 'sRGB'], ['linear', 'linear (no encoding)']])),
@@ -287,7 +292,8 @@ export function buildPanels(root, ctx) {
       const o = s.objects[i];
       o.material = matSel.value === '' ? clone(typeof o.material === 'string' ? s.materials[o.material] ?? DEFAULT_MATERIAL : o.material) : matSel.value;
     }));
-    const shading = select([...p, 'shading'], [[null, `scene (${S().render.shading})`], ['flat', 'flat'], ['gouraud', 'Gouraud'], ['phong', 'Phong']]);
+    const shading = select([...p, 'shading'], [[null, `scene (${S().render.shading})`], ['flat', 'flat'], ['gouraud', 'Gouraud'], ['phong', 'Phong'], ['auto', 'auto']]);
+    const autoChoice = h('span', { class: 'auto-choice', 'data-auto-object': i });
     return h('div', { class: 'card', 'data-object': i },
       h('div', { class: 'card-head' }, h('strong', { text: `object ${i}` }), kindSel,
         button('remove', structural((s) => s.objects.splice(i, 1)), 'small danger')),
@@ -296,6 +302,7 @@ export function buildPanels(root, ctx) {
       row('rotate (deg)', vec([...p, 'transform', 'rotate_deg'], 3, { step: 5 })),
       row('scale', vec([...p, 'transform', 'scale'], 3, { step: 0.1 })),
       row('shading', shading),
+      row('auto chose', autoChoice),
       row('material', matSel),
       inline ? materialEditor([...p, 'material']) : null,
     );
@@ -324,10 +331,30 @@ export function buildPanels(root, ctx) {
   );
 
   root.replaceChildren(general, lights, objects, materials, environment, cameraPanel);
+  /** Each object's auto choice beside it; the row is hidden for objects not under auto. */
+  const showAuto = () => {
+    let choices = [];
+    try {
+      const r = JSON.parse(wasm.load_scene(JSON.stringify(S())));
+      choices = r.ok ? r.auto ?? [] : [];
+    } catch (e) {
+      console.warn('auto choices unavailable', e);
+    }
+    for (const el of root.querySelectorAll('[data-auto-object]')) {
+      const c = choices.find((c) => c.object === `objects[${el.dataset.autoObject}]`);
+      el.closest('.row').hidden = !c;
+      if (!c) continue;
+      const geometry = c.segments != null ? ` ${c.segments}×${c.rings}` : ' (its own geometry)';
+      el.textContent = `${c.method}${geometry} · predicted FLIP ${c.predicted_flip.toPrecision(2)}`;
+      el.dataset.method = c.method;
+    }
+  };
+  showAuto();
   return {
     /** Writes current values into every input that does not have focus. */
     refresh() {
       for (const b of bound) if (document.activeElement !== b.el) b.write(getAt(S(), b.path));
+      showAuto();
     },
     /** Marks the inputs an error path points at (or lies under). */
     markErrors(errors) {

@@ -729,8 +729,8 @@ fn shading_method_does_not_change_the_ground_truth() {
     let mut s = specular_scene(SpecularModel::Phong, 30.0, 16.0);
     let phong = linear(&s);
     for method in Shading::ALL {
-        s.objects[0].shading = Some(method);
-        s.render.shading = method;
+        s.objects[0].shading = Some(method.into());
+        s.render.shading = method.into();
         assert_eq!(linear(&s), phong, "{method:?}");
     }
 }

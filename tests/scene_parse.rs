@@ -116,7 +116,7 @@ fn minimal_scene_gets_every_default_of_the_spec() {
     assert_eq!(o.transform.scale, [1.0; 3]);
     assert_eq!(o.shading, None);
     assert_eq!(s.environment, None);
-    assert_eq!(s.render.shading, Shading::Phong);
+    assert_eq!(s.render.shading, Shading::Phong.into());
     assert_eq!(s.render.specular, SpecularModel::Phong);
     assert_eq!(s.render.msaa, 1);
     assert_eq!(s.render.encoding, Encoding::Srgb);

@@ -192,6 +192,8 @@ impl NativeRenderer {
         assets: &dyn AssetLookup,
     ) -> Result<(Vec<u8>, RenderTimings), GpuError> {
         let start = Instant::now();
+        // `"auto"` becomes explicit methods and tessellations before anything is built.
+        let scene = &*crate::lab::auto::resolved(scene);
         let resolved =
             Resolved::new(scene, assets, &TextureLimits::default()).map_err(GpuError::Texture)?;
         let (w, h, samples) = (

@@ -1,1 +1,959 @@
-//! (being written)
+//! `"auto"`: per object, the cheapest shading method and tessellation predicted to keep the
+//! whole frame's mean FLIP within `render.error_budget`.
+//!
+//! The model ([`AutoModel`], data in `lab/auto-model.json`, embedded) is fitted on the lab's
+//! rows ([`fit`]) and has two halves:
+//! - error: per method, `ln(flip_mean / coverage)` (the FLIP an object adds to the frame, per
+//!   unit of the frame it covers) is linear in the object's features ([`Terms`]): its facet
+//!   size on screen, its size, its shininess, the scene's light types and its maps. The fit is
+//!   least squares in log space, then shifted up by the worst residual, so that every row it
+//!   was fitted on is predicted at or above what was measured.
+//! - cost: frame time is linear in the triangles and, per method, in the pixels drawn
+//!   (scene by scene, so only the differences between configurations count).
+//!
+//! [`resolve`] turns a scene with `"auto"` into an ordinary scene: every auto object gets an
+//! explicit method and, for spheres and tori, segments × rings from a fixed ladder; other
+//! meshes keep their geometry. Pure data, no GPU: the browser runs it too.
+//! [`evaluate`] measures a resolved scene on the adapter against the f64 ground truth.
+
+use super::features::{object_features, ObjectFeatures};
+use crate::scene::{Mesh, Scene, Shading, ShadingChoice, MAX_TRIANGLES};
+use serde::{Deserialize, Serialize};
+use std::fmt;
+use std::sync::OnceLock;
+
+/// Segments tried for a sphere or torus, coarsest first; rings are half as many.
+pub const LADDER: [u32; 13] = [8, 12, 16, 24, 32, 48, 64, 96, 128, 192, 256, 384, 512];
+/// The lab's finest tessellation (segments × rings).
+pub const FINEST: (u32, u32) = (512, 256);
+/// Below this the measured FLIP (and coverage) is rounding: the log fit is floored there.
+const FLIP_FLOOR: f64 = 1e-6;
+const COVERAGE_FLOOR: f64 = 1e-6;
+
+/// The fitted model, as `lab/auto-model.json` stores it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct AutoModel {
+    /// How it was made (the command, the suite).
+    pub description: String,
+    /// The scenes the rows came from (`lab/fit/…`): the held-out scenes must not be among them.
+    pub fitted_on: Vec<String>,
+    /// Rows the fit used.
+    pub rows: usize,
+    /// One error model per method.
+    pub error: Vec<MethodError>,
+    pub cost: CostModel,
+}
+
+/// `ln(flip_mean / coverage) = terms · features + margin` for one method.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MethodError {
+    pub method: Shading,
+    pub terms: Terms,
+    /// The worst residual of the fit (ln units, ≥ 0): added to every prediction so that none
+    /// of the rows it was fitted on is predicted below its measurement.
+    pub margin: f64,
+    /// The rows of this method the fit used.
+    pub rows: usize,
+}
+
+/// The coefficients of the error model's features, one per feature (see [`feature_vector`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Terms {
+    pub intercept: f64,
+    /// ln of the facet size on screen: the object's extent in pixels over its segments.
+    pub ln_facet_px: f64,
+    /// ln of the object's extent in pixels.
+    pub ln_extent_px: f64,
+    /// ln(1 + α).
+    pub ln_shininess: f64,
+    /// ln(facet px) · ln(1 + α) / 10: a tight highlight on a coarse mesh (Gouraud's weakness).
+    pub facet_x_shininess: f64,
+    pub point: f64,
+    pub spot: f64,
+    pub directional: f64,
+    /// A bump or normal map.
+    pub surface_map: f64,
+    pub diffuse_map: f64,
+    pub reflection: f64,
+}
+
+const TERMS: usize = 11;
+
+impl Terms {
+    fn to_array(self) -> [f64; TERMS] {
+        [
+            self.intercept,
+            self.ln_facet_px,
+            self.ln_extent_px,
+            self.ln_shininess,
+            self.facet_x_shininess,
+            self.point,
+            self.spot,
+            self.directional,
+            self.surface_map,
+            self.diffuse_map,
+            self.reflection,
+        ]
+    }
+
+    fn from_array(a: [f64; TERMS]) -> Self {
+        Self {
+            intercept: a[0],
+            ln_facet_px: a[1],
+            ln_extent_px: a[2],
+            ln_shininess: a[3],
+            facet_x_shininess: a[4],
+            point: a[5],
+            spot: a[6],
+            directional: a[7],
+            surface_map: a[8],
+            diffuse_map: a[9],
+            reflection: a[10],
+        }
+    }
+}
+
+/// What the fit knows of an object: exactly what the lab's rows record.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Inputs<'a> {
+    pub extent_px: f64,
+    pub shininess: f64,
+    /// `directional+point`, as [`ObjectFeatures::lights`].
+    pub lights: &'a str,
+    /// `bump+diffuse`, as [`ObjectFeatures::maps`].
+    pub maps: &'a str,
+}
+
+impl<'a> From<&'a ObjectFeatures> for Inputs<'a> {
+    fn from(f: &'a ObjectFeatures) -> Self {
+        Self {
+            extent_px: f.extent_px,
+            shininess: f.shininess,
+            lights: &f.lights,
+            maps: &f.maps,
+        }
+    }
+}
+
+/// The features the error model multiplies by [`Terms`], in its order.
+pub fn feature_vector(inputs: &Inputs, segments: u32) -> [f64; TERMS] {
+    let extent = inputs.extent_px.max(1e-3);
+    let ln_facet = (extent / f64::from(segments.max(1))).ln();
+    let ln_shininess = inputs.shininess.max(0.0).ln_1p();
+    let has = |list: &str, name: &str| f64::from(u8::from(list.split('+').any(|x| x == name)));
+    [
+        1.0,
+        ln_facet,
+        extent.ln(),
+        ln_shininess,
+        ln_facet * ln_shininess / 10.0,
+        has(inputs.lights, "point"),
+        has(inputs.lights, "spot"),
+        has(inputs.lights, "directional"),
+        has(inputs.maps, "bump").max(has(inputs.maps, "normal")),
+        has(inputs.maps, "diffuse"),
+        has(inputs.maps, "reflection"),
+    ]
+}
+
+/// Frame time: `per_kilo_triangle_ms · triangles / 1000 + per_megapixel_ms[method] · pixels
+/// / 10⁶` on top of whatever the rest of the scene costs (which no choice changes).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CostModel {
+    pub per_kilo_triangle_ms: f64,
+    /// Extra ms per million pixels drawn, flat, Gouraud, Phong (the cheapest is 0).
+    pub per_megapixel_ms: [f64; 3],
+}
+
+fn method_index(m: Shading) -> usize {
+    match m {
+        Shading::Flat => 0,
+        Shading::Gouraud => 1,
+        Shading::Phong => 2,
+    }
+}
+
+/// The pixels an object of this extent draws: its bounding disc.
+fn disc_pixels(extent_px: f64) -> f64 {
+    std::f64::consts::FRAC_PI_4 * extent_px * extent_px
+}
+
+impl AutoModel {
+    /// The model the project ships (`lab/auto-model.json`). Should the embedded text not parse
+    /// (a test guards it), every prediction is infinite and auto draws the finest Phong.
+    pub fn builtin() -> &'static AutoModel {
+        static MODEL: OnceLock<AutoModel> = OnceLock::new();
+        MODEL.get_or_init(|| {
+            serde_json::from_str(include_str!("../../lab/auto-model.json")).unwrap_or_else(|e| {
+                log::error!("lab/auto-model.json does not parse: {e}");
+                AutoModel::unfitted()
+            })
+        })
+    }
+
+    /// A model that predicts nothing (infinite error): auto then always draws the finest Phong.
+    pub fn unfitted() -> Self {
+        Self {
+            description: "unfitted: every prediction is infinite".into(),
+            fitted_on: Vec::new(),
+            rows: 0,
+            error: Vec::new(),
+            cost: CostModel {
+                per_kilo_triangle_ms: 0.0,
+                per_megapixel_ms: [0.0; 3],
+            },
+        }
+    }
+
+    /// The FLIP this object adds to the frame's mean, drawn with `method` at `segments`
+    /// (conservative: the fit's worst residual included). Infinite without a fit for `method`.
+    pub fn predict_flip(&self, inputs: &Inputs, coverage: f64, method: Shading, segments: u32) -> f64 {
+        let Some(e) = self.error.iter().find(|e| e.method == method) else {
+            return f64::INFINITY;
+        };
+        let x = feature_vector(inputs, segments);
+        let ln: f64 = e.terms.to_array().iter().zip(x).map(|(c, x)| c * x).sum();
+        let flip = coverage * (ln + e.margin).exp();
+        if flip.is_nan() {
+            f64::INFINITY
+        } else {
+            flip
+        }
+    }
+
+    /// The part of the frame time this choice changes, ms.
+    pub fn predict_ms(&self, inputs: &Inputs, method: Shading, triangles: u64) -> f64 {
+        self.cost.per_kilo_triangle_ms * triangles as f64 / 1e3
+            + self.cost.per_megapixel_ms[method_index(method)] * disc_pixels(inputs.extent_px) / 1e6
+    }
+}
+
+/// What auto chose for one object; `Display` is the line `shadelab render` prints.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct AutoChoice {
+    /// The object's JSON path (`objects[0]`).
+    pub object: String,
+    #[serde(skip)]
+    pub index: usize,
+    pub method: Shading,
+    /// `None` where the geometry is the mesh's own (plane, cube, glTF, triangles).
+    pub segments: Option<u32>,
+    pub rings: Option<u32>,
+    /// This object's predicted share of the frame's mean FLIP.
+    pub predicted_flip: f64,
+}
+
+/// Two significant digits (`0.0021`, `0.13`), the way a budget is written.
+fn two_digits(x: f64) -> String {
+    if !x.is_finite() || x <= 0.0 {
+        return format!("{x}");
+    }
+    let decimals = (1 - x.log10().floor() as i32).clamp(0, 12) as usize;
+    format!("{x:.decimals$}")
+}
+
+impl fmt::Display for AutoChoice {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "auto: {}: {} ", self.object, self.method.name())?;
+        match (self.segments, self.rings) {
+            (Some(s), Some(r)) => write!(f, "{s}x{r}")?,
+            _ => write!(f, "(its own geometry)")?,
+        }
+        write!(f, ", predicted FLIP {}", two_digits(self.predicted_flip))
+    }
+}
+
+/// One configuration auto may give an object.
+#[derive(Clone, Copy, Debug)]
+struct Candidate {
+    method: Shading,
+    tessellation: Option<(u32, u32)>,
+    triangles: u64,
+    ms: f64,
+    flip: f64,
+}
+
+fn tessellation_of(mesh: &Mesh) -> Option<(u32, u32)> {
+    match mesh {
+        Mesh::Sphere { segments, rings, .. } | Mesh::Torus { segments, rings, .. } => {
+            Some((*segments, *rings))
+        }
+        _ => None,
+    }
+}
+
+/// The segments of a UV sphere with this many triangles (s × s/2 quads make s² triangles):
+/// how fine an imported mesh is, where it is known.
+fn equivalent_segments(mesh: &Mesh) -> Option<u32> {
+    let triangles = match mesh {
+        Mesh::Triangles(t) => t.triangle_count(),
+        // The built-in sphere is the 64×32 UV sphere; an uploaded asset is not known here.
+        Mesh::Gltf(src) if src == "builtin:uv-sphere" => 2 * 64 * 32,
+        _ => return None,
+    };
+    Some(((triangles as f64).sqrt() as u32).max(1))
+}
+
+/// The configurations auto may give `scene.objects[index]`, each with its predicted cost and
+/// error, reduced to those no other is both cheaper and more accurate than, cheapest first.
+fn candidates(scene: &Scene, index: usize, features: &ObjectFeatures, model: &AutoModel) -> Vec<Candidate> {
+    let object = &scene.objects[index];
+    let material = scene.material_of(object);
+    let inputs = Inputs::from(features);
+    let coverage = features.disc_coverage;
+    // Gouraud ignores bump and normal maps: whatever the model says, that is not the surface.
+    let surface_maps = material.bump_map.is_some() || material.normal_map.is_some();
+    let methods: Vec<Shading> = Shading::ALL
+        .into_iter()
+        .filter(|m| !(surface_maps && *m == Shading::Gouraud))
+        .collect();
+    let mut all = Vec::new();
+    match &object.mesh {
+        Mesh::Sphere { .. } | Mesh::Torus { .. } => {
+            for segments in LADDER {
+                let rings = segments / 2;
+                let triangles = 2 * u64::from(segments) * u64::from(rings);
+                for &method in &methods {
+                    all.push(Candidate {
+                        method,
+                        tessellation: Some((segments, rings)),
+                        triangles,
+                        ms: model.predict_ms(&inputs, method, triangles),
+                        flip: model.predict_flip(&inputs, coverage, method, segments),
+                    });
+                }
+            }
+        }
+        // Vertex normals are the face normals: Phong lights them exactly; flat the same up to
+        // the rounding of its screen-derivative face normal (which tight highlights amplify),
+        // Gouraud misses what falls inside a face. Phong, predicted at the fit's finest.
+        Mesh::Plane { .. } | Mesh::Cube { .. } => {
+            let triangles = object.mesh.triangle_count();
+            all.push(Candidate {
+                method: Shading::Phong,
+                tessellation: None,
+                triangles,
+                ms: model.predict_ms(&inputs, Shading::Phong, triangles),
+                flip: model.predict_flip(&inputs, coverage, Shading::Phong, FINEST.0),
+            });
+        }
+        mesh => {
+            let triangles = mesh.triangle_count();
+            for &method in &methods {
+                let flip = match equivalent_segments(mesh) {
+                    Some(s) => model.predict_flip(&inputs, coverage, method, s),
+                    // Unknown fineness: only Phong, predicted as the fit's finest sphere.
+                    None if method == Shading::Phong => {
+                        model.predict_flip(&inputs, coverage, method, FINEST.0)
+                    }
+                    None => f64::INFINITY,
+                };
+                all.push(Candidate {
+                    method,
+                    tessellation: None,
+                    triangles,
+                    ms: model.predict_ms(&inputs, method, triangles),
+                    flip,
+                });
+            }
+        }
+    }
+    // Nothing predicted (no fit for these methods): the finest, most per-fragment one.
+    if all.iter().all(|c| !c.flip.is_finite()) {
+        return all
+            .into_iter()
+            .max_by_key(|c| (c.triangles, method_index(c.method)))
+            .into_iter()
+            .collect();
+    }
+    all.retain(|c| c.flip.is_finite());
+    // Cheapest first; among equal costs the finer, then the per-fragment method.
+    all.sort_by(|a, b| {
+        a.ms.total_cmp(&b.ms)
+            .then(a.triangles.cmp(&b.triangles))
+            .then(method_index(a.method).cmp(&method_index(b.method)))
+    });
+    let mut front: Vec<Candidate> = Vec::new();
+    for c in all {
+        if front.last().is_none_or(|last| c.flip < last.flip) {
+            front.push(c);
+        }
+    }
+    front
+}
+
+/// The FLIP an object that is not under auto adds to the frame, as the model sees it (0 where
+/// the model has nothing to say: such an object's error is not auto's to spend).
+fn fixed_flip(scene: &Scene, index: usize, features: &ObjectFeatures, model: &AutoModel) -> f64 {
+    let object = &scene.objects[index];
+    let method = scene.shading_of(object);
+    let segments = tessellation_of(&object.mesh)
+        .map(|(s, _)| s)
+        .or_else(|| equivalent_segments(&object.mesh));
+    match segments {
+        Some(s) => {
+            let flip = model.predict_flip(&Inputs::from(features), features.disc_coverage, method, s);
+            if flip.is_finite() {
+                flip
+            } else {
+                0.0
+            }
+        }
+        None => 0.0,
+    }
+}
+
+/// Resolves `"auto"`: the scene with every auto object given an explicit method (and, for a
+/// sphere or torus, segments × rings), `render.shading` no longer `"auto"`, and one
+/// [`AutoChoice`] per auto object. Objects not under auto are unchanged; a scene without auto
+/// comes back as it is, with no choices.
+///
+/// Every auto object starts at its cheapest configuration; while the frame's predicted FLIP is
+/// over `render.error_budget`, the object whose next step buys the most error per ms takes
+/// it (never past the scene's triangle limit). If even the finest cannot meet the budget, the
+/// finest is drawn and its prediction says so.
+pub fn resolve(scene: &Scene, model: &AutoModel) -> (Scene, Vec<AutoChoice>) {
+    if !scene.uses_auto() {
+        return (scene.clone(), Vec::new());
+    }
+    let features: Vec<ObjectFeatures> = (0..scene.objects.len())
+        .filter_map(|i| object_features(scene, i))
+        .collect();
+    let auto: Vec<usize> = (0..scene.objects.len())
+        .filter(|&i| scene.choice_of(&scene.objects[i]) == ShadingChoice::Auto)
+        .collect();
+    let fixed: f64 = (0..scene.objects.len())
+        .filter(|i| !auto.contains(i))
+        .map(|i| fixed_flip(scene, i, &features[i], model))
+        .sum();
+    let fixed_triangles: u64 = (0..scene.objects.len())
+        .filter(|i| !auto.contains(i))
+        .map(|i| scene.objects[i].mesh.triangle_count())
+        .sum();
+    let fronts: Vec<Vec<Candidate>> = auto
+        .iter()
+        .map(|&i| candidates(scene, i, &features[i], model))
+        .collect();
+    let mut at = vec![0usize; auto.len()];
+    let total = |at: &[usize]| -> (f64, u64) {
+        fronts.iter().zip(at).fold((fixed, fixed_triangles), |(f, t), (front, &k)| {
+            (f + front[k].flip, t + front[k].triangles)
+        })
+    };
+    let budget = scene.render.error_budget;
+    loop {
+        let (flip, triangles) = total(&at);
+        if flip <= budget {
+            break;
+        }
+        let step = fronts
+            .iter()
+            .zip(&at)
+            .enumerate()
+            .filter(|(_, (front, &k))| k + 1 < front.len())
+            .filter(|(_, (front, &k))| {
+                triangles - front[k].triangles + front[k + 1].triangles <= MAX_TRIANGLES
+            })
+            .map(|(j, (front, &k))| {
+                let (a, b) = (front[k], front[k + 1]);
+                (j, (a.flip - b.flip) / (b.ms - a.ms).max(1e-9))
+            })
+            .max_by(|x, y| x.1.total_cmp(&y.1));
+        match step {
+            Some((j, _)) => at[j] += 1,
+            None => break,
+        }
+    }
+
+    let mut resolved = scene.clone();
+    let mut choices = Vec::with_capacity(auto.len());
+    for ((&i, front), &k) in auto.iter().zip(&fronts).zip(&at) {
+        let c = front[k];
+        let object = &mut resolved.objects[i];
+        object.shading = Some(ShadingChoice::Method(c.method));
+        if let Some((s, r)) = c.tessellation {
+            match &mut object.mesh {
+                Mesh::Sphere { segments, rings, .. } | Mesh::Torus { segments, rings, .. } => {
+                    *segments = s;
+                    *rings = r;
+                }
+                _ => {}
+            }
+        }
+        choices.push(AutoChoice {
+            object: format!("objects[{i}]"),
+            index: i,
+            method: c.method,
+            segments: c.tessellation.map(|t| t.0),
+            rings: c.tessellation.map(|t| t.1),
+            predicted_flip: c.flip,
+        });
+    }
+    if resolved.render.shading == ShadingChoice::Auto {
+        resolved.render.shading = ShadingChoice::Method(Shading::Phong);
+    }
+    resolved.tessellation_given.clear();
+    (resolved, choices)
+}
+
+/// The frame's predicted mean FLIP: the auto objects' choices plus what the others add.
+pub fn predicted_frame_flip(scene: &Scene, model: &AutoModel, choices: &[AutoChoice]) -> f64 {
+    let auto: f64 = choices.iter().map(|c| c.predicted_flip).sum();
+    let fixed: f64 = (0..scene.objects.len())
+        .filter(|i| !choices.iter().any(|c| c.index == *i))
+        .filter_map(|i| Some(fixed_flip(scene, i, &object_features(scene, i)?, model)))
+        .sum();
+    auto + fixed
+}
+
+/// `scene` resolved with the shipped model, borrowed when it has no auto object: what every
+/// renderer draws.
+pub fn resolved(scene: &Scene) -> std::borrow::Cow<'_, Scene> {
+    if scene.uses_auto() {
+        std::borrow::Cow::Owned(resolve(scene, AutoModel::builtin()).0)
+    } else {
+        std::borrow::Cow::Borrowed(scene)
+    }
+}
+
+// ---- Fitting ---------------------------------------------------------------------------------
+
+/// Least squares `min |X b − y|² + λ|b|²` by the normal equations (a dozen unknowns), with a
+/// small ridge so that a feature the rows never vary (no spot light in the data) gets 0
+/// instead of a singular system.
+#[cfg(not(target_arch = "wasm32"))]
+fn least_squares<const N: usize>(xs: &[[f64; N]], ys: &[f64]) -> [f64; N] {
+    let mut a = [[0.0; N]; N];
+    let mut b = [0.0; N];
+    for (x, &y) in xs.iter().zip(ys) {
+        for i in 0..N {
+            b[i] += x[i] * y;
+            for j in 0..N {
+                a[i][j] += x[i] * x[j];
+            }
+        }
+    }
+    // Relative to each column's own scale (pixels and triangles differ by 10⁶), plus a floor
+    // for a column that is all zeros.
+    for (i, row) in a.iter_mut().enumerate() {
+        row[i] += 1e-9 * row[i] + 1e-12;
+    }
+    // Gaussian elimination with partial pivoting; the system is symmetric positive definite.
+    for col in 0..N {
+        let pivot = (col..N)
+            .max_by(|&p, &q| a[p][col].abs().total_cmp(&a[q][col].abs()))
+            .unwrap_or(col);
+        a.swap(col, pivot);
+        b.swap(col, pivot);
+        let d = a[col][col];
+        if d.abs() < 1e-300 {
+            continue;
+        }
+        for row in col + 1..N {
+            let f = a[row][col] / d;
+            for k in col..N {
+                a[row][k] -= f * a[col][k];
+            }
+            b[row] -= f * b[col];
+        }
+    }
+    let mut x = [0.0; N];
+    for row in (0..N).rev() {
+        let s: f64 = (row + 1..N).map(|k| a[row][k] * x[k]).sum();
+        x[row] = if a[row][row].abs() < 1e-300 {
+            0.0
+        } else {
+            (b[row] - s) / a[row][row]
+        };
+    }
+    x
+}
+
+/// The value the error model is fitted to for a row: ln(FLIP per unit of frame covered).
+#[cfg(not(target_arch = "wasm32"))]
+fn target(row: &super::results::Row) -> f64 {
+    (row.flip_mean.max(FLIP_FLOOR) / row.coverage.max(COVERAGE_FLOOR)).ln()
+}
+
+/// Fits the model to lab rows (pure). Rows without a tessellation (cube, glTF) or that cover
+/// nothing do not inform the error model; every row informs the cost model.
+#[cfg(not(target_arch = "wasm32"))]
+pub fn fit(rows: &[super::results::Row]) -> AutoModel {
+    let mut error = Vec::new();
+    for method in Shading::ALL {
+        let used: Vec<&super::results::Row> = rows
+            .iter()
+            .filter(|r| r.method == method && r.segments.is_some() && r.coverage > 0.0)
+            .filter(|r| r.flip_mean.is_finite() && r.extent_px > 0.0)
+            .collect();
+        if used.is_empty() {
+            continue;
+        }
+        let xs: Vec<[f64; TERMS]> = used
+            .iter()
+            .map(|r| {
+                let inputs = Inputs {
+                    extent_px: r.extent_px,
+                    shininess: r.shininess,
+                    lights: &r.lights,
+                    maps: &r.maps,
+                };
+                feature_vector(&inputs, r.segments.unwrap_or(1))
+            })
+            .collect();
+        let ys: Vec<f64> = used.iter().map(|r| target(r)).collect();
+        let b = least_squares(&xs, &ys);
+        let margin = xs
+            .iter()
+            .zip(&ys)
+            .map(|(x, y)| y - x.iter().zip(b).map(|(x, b)| x * b).sum::<f64>())
+            .fold(0.0, f64::max);
+        error.push(MethodError {
+            method,
+            terms: Terms::from_array(b),
+            margin,
+            rows: used.len(),
+        });
+    }
+
+    // Cost, scene by scene (each scene's rows less their mean: what the rest of the scene
+    // costs drops out): ms ~ k·kilo-triangles + Σ_m c_m·[method = m]·megapixels.
+    let mut scenes: Vec<&str> = rows.iter().map(|r| r.scene.as_str()).collect();
+    scenes.sort_unstable();
+    scenes.dedup();
+    let features = |r: &super::results::Row| {
+        let px = disc_pixels(r.extent_px) / 1e6;
+        let mut x = [r.triangles as f64 / 1e3, 0.0, 0.0, 0.0];
+        x[1 + method_index(r.method)] = px;
+        x
+    };
+    let mut xs = Vec::new();
+    let mut ys = Vec::new();
+    for scene in &scenes {
+        let of: Vec<&super::results::Row> = rows
+            .iter()
+            .filter(|r| r.scene == *scene && r.frame_ms.is_finite())
+            .collect();
+        let n = of.len() as f64;
+        let mean_x = of.iter().map(|r| features(r)).fold([0.0; 4], |mut m, x| {
+            for i in 0..4 {
+                m[i] += x[i] / n;
+            }
+            m
+        });
+        let mean_y = of.iter().map(|r| r.frame_ms).sum::<f64>() / n;
+        for r in of {
+            let x = features(r);
+            xs.push(std::array::from_fn::<f64, 4, _>(|i| x[i] - mean_x[i]));
+            ys.push(r.frame_ms - mean_y);
+        }
+    }
+    let c = least_squares(&xs, &ys);
+    let cheapest = c[1..].iter().copied().fold(f64::INFINITY, f64::min);
+    let cheapest = if cheapest.is_finite() { cheapest } else { 0.0 };
+    AutoModel {
+        description: String::new(),
+        fitted_on: scenes.iter().map(|s| s.to_string()).collect(),
+        rows: rows.len(),
+        error,
+        cost: CostModel {
+            per_kilo_triangle_ms: c[0].max(0.0),
+            per_megapixel_ms: [c[1] - cheapest, c[2] - cheapest, c[3] - cheapest],
+        },
+    }
+}
+
+/// Writes the model as pretty JSON (what `lab/auto-model.json` holds).
+#[cfg(not(target_arch = "wasm32"))]
+pub fn write_model(model: &AutoModel, path: &std::path::Path) -> anyhow::Result<()> {
+    use anyhow::Context as _;
+    let text = serde_json::to_string_pretty(model)?;
+    std::fs::write(path, text + "\n").with_context(|| format!("writing {}", path.display()))
+}
+
+// ---- Measuring -------------------------------------------------------------------------------
+
+/// The same scene, every object per-fragment Phong, spheres and tori at the lab's finest.
+pub fn finest_phong(scene: &Scene) -> Scene {
+    let mut s = scene.clone();
+    s.render.shading = ShadingChoice::Method(Shading::Phong);
+    for object in &mut s.objects {
+        object.shading = Some(ShadingChoice::Method(Shading::Phong));
+        if let Mesh::Sphere { segments, rings, .. } | Mesh::Torus { segments, rings, .. } =
+            &mut object.mesh
+        {
+            (*segments, *rings) = FINEST;
+        }
+    }
+    s.tessellation_given.clear();
+    s
+}
+
+/// Median wall-clock ms of `runs` warm frames (one unmeasured frame first), and the last image.
+#[cfg(not(target_arch = "wasm32"))]
+fn timed(
+    gpu: &mut crate::gpu::native::NativeRenderer,
+    scene: &Scene,
+    runs: usize,
+) -> anyhow::Result<(image::RgbaImage, f64)> {
+    let mut image = gpu.render(scene)?;
+    let mut times = Vec::with_capacity(runs.max(1));
+    for _ in 0..runs.max(1) {
+        let start = std::time::Instant::now();
+        image = gpu.render(scene)?;
+        times.push(start.elapsed().as_secs_f64() * 1e3);
+    }
+    times.sort_by(f64::total_cmp);
+    Ok((image, times[times.len() / 2]))
+}
+
+/// `"auto"` on one scene, measured: resolved with the shipped model, its frame time (median of
+/// `runs` warm frames) and its FLIP against the f64 ground truth, beside the same scene drawn
+/// per-fragment Phong at 512 × 256.
+#[cfg(not(target_arch = "wasm32"))]
+pub fn evaluate(
+    gpu: &mut crate::gpu::native::NativeRenderer,
+    name: &str,
+    scene: &Scene,
+    runs: usize,
+) -> anyhow::Result<super::results::AutoEvaluation> {
+    use anyhow::Context as _;
+    let model = AutoModel::builtin();
+    let (resolved, choices) = resolve(scene, model);
+    let truth = crate::reference::render(scene).with_context(|| format!("{name}: reference"))?;
+    let (image, frame_ms) = timed(gpu, &resolved, runs).with_context(|| format!("{name}: auto"))?;
+    let achieved = crate::metrics::compare(&truth, &image)?;
+    let finest = finest_phong(scene);
+    let (finest_image, finest_ms) =
+        timed(gpu, &finest, runs).with_context(|| format!("{name}: finest Phong"))?;
+    let finest_flip = crate::metrics::compare(&truth, &finest_image)?;
+    Ok(super::results::AutoEvaluation {
+        scene: name.to_string(),
+        budget: scene.render.error_budget,
+        predicted_flip: predicted_frame_flip(scene, model, &choices),
+        choices: choices.iter().map(ToString::to_string).collect(),
+        flip_mean: achieved.flip_mean,
+        frame_ms,
+        finest_phong_ms: finest_ms,
+        finest_phong_flip: finest_flip.flip_mean,
+    })
+}
+
+#[cfg(all(test, not(target_arch = "wasm32")))]
+mod tests {
+    use super::*;
+    use crate::lab::results::Row;
+    use crate::scene::{parse_scene, SpecularModel};
+
+    /// A row as the lab would record it, with the FLIP and time given.
+    fn row(scene: &str, method: Shading, segments: u32, extent_px: f64, shininess: f64) -> Row {
+        Row {
+            scene: scene.into(),
+            object: "objects[0]".into(),
+            method,
+            specular: SpecularModel::Phong,
+            segments: Some(segments),
+            rings: Some(segments / 2),
+            msaa: 1,
+            variant: String::new(),
+            triangles: 2 * u64::from(segments) * u64::from(segments / 2),
+            frame_ms: 0.0,
+            gpu_ms: None,
+            flip_mean: 0.0,
+            psnr_db: 40.0,
+            max_abs: 0,
+            pct_over_1: 0.0,
+            pareto: false,
+            mean_abs: 0.0,
+            pct_over_2: 0.0,
+            flip_interior: 0.0,
+            pct_over_1_interior: 0.0,
+            coverage: 0.2,
+            extent_px,
+            shininess,
+            lights: "point".into(),
+            maps: String::new(),
+            image: String::new(),
+            diff: String::new(),
+        }
+    }
+
+    /// Known parameters: FLIP per coverage = exp(terms · features), time linear in triangles
+    /// with a per-scene offset and a per-method pixel cost.
+    fn synthetic(noise: f64) -> (Vec<Row>, Terms, CostModel) {
+        let terms = Terms {
+            intercept: -6.0,
+            ln_facet_px: 1.3,
+            ln_extent_px: -0.2,
+            ln_shininess: 0.3,
+            facet_x_shininess: 0.5,
+            point: 0.0, // every row has a point light: the intercept carries it
+            spot: 0.4,
+            directional: 0.0,
+            surface_map: 0.0,
+            diffuse_map: -0.25,
+            reflection: 0.0,
+        };
+        let cost = CostModel {
+            per_kilo_triangle_ms: 0.02,
+            per_megapixel_ms: [0.0, 3.0, 5.0],
+        };
+        let mut rows = Vec::new();
+        let mut k = 0u32;
+        for (scene, extent, alpha, lights, maps, base_ms) in [
+            ("a", 60.0, 8.0, "point", "", 5.0),
+            ("b", 120.0, 32.0, "point", "diffuse", 9.0),
+            ("c", 200.0, 400.0, "point+spot", "diffuse", 2.0),
+            ("d", 90.0, 3000.0, "point+spot", "", 7.0),
+            ("e", 300.0, 1.0, "point", "", 4.0),
+            ("f", 40.0, 100.0, "point+spot", "diffuse", 6.0),
+            ("g", 150.0, 10.0, "point", "", 3.0),
+        ] {
+            for method in Shading::ALL {
+                for segments in LADDER {
+                    let mut r = row(scene, method, segments, extent, alpha);
+                    r.lights = lights.into();
+                    r.maps = maps.into();
+                    let x = feature_vector(&Inputs::from_row(&r), segments);
+                    let ln: f64 = terms.to_array().iter().zip(x).map(|(c, x)| c * x).sum();
+                    // Deterministic "noise": a fixed pattern in ±noise.
+                    k += 1;
+                    let wobble = noise * ((f64::from(k) * 2.399).sin());
+                    r.flip_mean = r.coverage * (ln + wobble).exp();
+                    r.frame_ms = base_ms
+                        + cost.per_kilo_triangle_ms * r.triangles as f64 / 1e3
+                        + cost.per_megapixel_ms[method_index(method)] * disc_pixels(extent) / 1e6;
+                    rows.push(r);
+                }
+            }
+        }
+        // Per method, a different error law: shift Gouraud and flat up.
+        for r in &mut rows {
+            r.flip_mean *= match r.method {
+                Shading::Flat => 4.0,
+                Shading::Gouraud => 2.0,
+                Shading::Phong => 1.0,
+            };
+        }
+        (rows, terms, cost)
+    }
+
+    impl<'a> Inputs<'a> {
+        fn from_row(r: &'a Row) -> Self {
+            Inputs {
+                extent_px: r.extent_px,
+                shininess: r.shininess,
+                lights: &r.lights,
+                maps: &r.maps,
+            }
+        }
+    }
+
+    #[test]
+    fn fit_recovers_known_parameters_from_synthetic_rows() {
+        let (rows, terms, cost) = synthetic(0.0);
+        let model = fit(&rows);
+        assert_eq!(model.rows, rows.len());
+        assert_eq!(model.fitted_on, ["a", "b", "c", "d", "e", "f", "g"]);
+        for e in &model.error {
+            let shift = match e.method {
+                Shading::Flat => 4f64.ln(),
+                Shading::Gouraud => 2f64.ln(),
+                Shading::Phong => 0.0,
+            };
+            let got = e.terms.to_array();
+            let mut want = terms.to_array();
+            want[0] += shift;
+            // Point is present in every row, so it and the intercept share one value.
+            let (got0, want0) = (got[0] + got[5], want[0] + want[5]);
+            assert!((got0 - want0).abs() < 1e-5, "{:?}: {got0} vs {want0}", e.method);
+            for i in (1..TERMS).filter(|&i| i != 5) {
+                assert!((got[i] - want[i]).abs() < 1e-5, "{:?} term {i}: {} vs {}", e.method, got[i], want[i]);
+            }
+            // Exact data: what is left is the ridge's bias (measured 1.1e-6).
+            assert!(e.margin < 1e-5, "exact data leaves no residual: {}", e.margin);
+        }
+        assert!((model.cost.per_kilo_triangle_ms - cost.per_kilo_triangle_ms).abs() < 1e-6);
+        for m in 0..3 {
+            let (got, want) = (model.cost.per_megapixel_ms[m], cost.per_megapixel_ms[m]);
+            assert!((got - want).abs() < 1e-5, "method {m}: {got} vs {want}");
+        }
+    }
+
+    #[test]
+    fn the_fit_is_conservative_on_every_row_it_saw() {
+        let (rows, _, _) = synthetic(0.3);
+        let model = fit(&rows);
+        for r in &rows {
+            let p = model.predict_flip(&Inputs::from_row(r), r.coverage, r.method, r.segments.unwrap());
+            assert!(p >= r.flip_mean * (1.0 - 1e-9), "{:?} {}: {p} < {}", r.method, r.scene, r.flip_mean);
+        }
+        assert!(model.error.iter().all(|e| e.margin > 0.1), "noise leaves a margin");
+        // Negative control: without the margin some row is under-predicted.
+        let mut bare = model.clone();
+        for e in &mut bare.error {
+            e.margin = 0.0;
+        }
+        assert!(rows.iter().any(|r| {
+            bare.predict_flip(&Inputs::from_row(r), r.coverage, r.method, r.segments.unwrap())
+                < r.flip_mean
+        }));
+    }
+
+    #[test]
+    fn resolve_follows_the_model_never_over_budget_and_cheaper_when_it_can() {
+        let (rows, _, _) = synthetic(0.0);
+        let model = fit(&rows);
+        let scene = |scale: f64, budget: f64| {
+            parse_scene(&format!(
+                r#"{{"image": {{"width": 256, "height": 256}},
+                    "render": {{"shading": "auto", "error_budget": {budget}}},
+                    "lights": [{{"type": "point", "position": [2, 2, 3]}}],
+                    "objects": [{{"mesh": {{"sphere": {{}}}}, "transform": {{"scale": {scale}}}}},
+                                {{"mesh": {{"torus": {{}}}}, "transform": {{"translate": [2, 0, -3]}}}}]}}"#
+            ))
+            .unwrap()
+        };
+        let triangles = |s: &Scene| -> u64 { s.objects.iter().map(|o| o.mesh.triangle_count()).sum() };
+        let mut last = u64::MAX;
+        for budget in [0.0005, 0.001, 0.004, 0.02, 0.1] {
+            let s = scene(1.0, budget);
+            let (resolved, choices) = resolve(&s, &model);
+            let predicted = predicted_frame_flip(&s, &model, &choices);
+            assert!(predicted <= budget, "{budget}: {predicted} {choices:?}");
+            let t = triangles(&resolved);
+            assert!(t <= last, "a larger budget never costs more triangles: {t} > {last}");
+            last = t;
+        }
+        let big = triangles(&resolve(&scene(1.0, 0.002), &model).0);
+        let small = triangles(&resolve(&scene(0.2, 0.002), &model).0);
+        assert!(small <= big, "{small} > {big}");
+        // An impossible budget: the finest Phong, and its prediction over budget says so.
+        let (resolved, choices) = resolve(&scene(1.0, 1e-9), &model);
+        assert!(choices.iter().all(|c| c.method == Shading::Phong && c.segments == Some(512)));
+        assert!(!resolved.uses_auto());
+        // The unfitted model predicts nothing: the finest Phong everywhere.
+        let (_, choices) = resolve(&scene(1.0, 0.5), &AutoModel::unfitted());
+        assert!(choices.iter().all(|c| c.segments == Some(512) && c.method == Shading::Phong));
+    }
+
+    #[test]
+    fn the_shipped_model_parses_and_a_choice_prints_as_the_cli_line() {
+        let text = include_str!("../../lab/auto-model.json");
+        let model: AutoModel = serde_json::from_str(text).expect("lab/auto-model.json");
+        assert_eq!(&model, AutoModel::builtin());
+        let c = AutoChoice {
+            object: "objects[2]".into(),
+            index: 2,
+            method: Shading::Gouraud,
+            segments: Some(64),
+            rings: Some(32),
+            predicted_flip: 0.002_134,
+        };
+        assert_eq!(c.to_string(), "auto: objects[2]: gouraud 64x32, predicted FLIP 0.0021");
+        assert_eq!(
+            serde_json::to_string(&c).unwrap(),
+            r#"{"object":"objects[2]","method":"gouraud","segments":64,"rings":32,"predicted_flip":0.002134}"#
+        );
+    }
+}

@@ -5,8 +5,13 @@
 //! normalised: `-0` is `0`, integral values have no fraction (`1`, never `1.0`), others the
 //! shortest text that reads back exactly. Two scenes that mean the same are the same text, so
 //! they share an id; [`super::parse_scene`] reads the text back to the same [`Scene`].
+//!
+//! Two exceptions keep the ids of scenes written before `"auto"` existed, and keep auto's
+//! text honest: `render.error_budget` is left out at its default (0.005), and an object drawn
+//! under `"auto"` writes its sphere's or torus's `segments` and `rings` only when its source gave
+//! them (the choice replaces them; giving them warns).
 
-use super::model::Scene;
+use super::model::{Scene, ShadingChoice};
 use super::reader::{format_number, json_string};
 use base64::engine::general_purpose::URL_SAFE_NO_PAD;
 use base64::Engine as _;
@@ -21,11 +26,34 @@ impl Scene {
     pub fn canonical_json(&self) -> String {
         // `to_value` cannot fail on the model: every map key is a string and every number a
         // finite f64 or an integer. Should that ever change, `null` is a loud, stable answer.
-        let value = serde_json::to_value(self).unwrap_or_else(|e| {
+        let mut value = serde_json::to_value(self).unwrap_or_else(|e| {
             log::error!("scene model failed to serialise: {e}");
             Value::Null
         });
+        self.drop_replaced_tessellations(&mut value);
         canonical_value(&value)
+    }
+
+    /// Removes `segments` and `rings` of the auto objects whose source did not give them.
+    fn drop_replaced_tessellations(&self, value: &mut Value) {
+        let Some(objects) = value.get_mut("objects").and_then(Value::as_array_mut) else {
+            return;
+        };
+        for (i, (object, json)) in self.objects.iter().zip(objects).enumerate() {
+            if self.choice_of(object) != ShadingChoice::Auto || self.tessellation_given.contains(&i)
+            {
+                continue;
+            }
+            for kind in ["sphere", "torus"] {
+                if let Some(mesh) = json
+                    .pointer_mut(&format!("/mesh/{kind}"))
+                    .and_then(Value::as_object_mut)
+                {
+                    mesh.remove("segments");
+                    mesh.remove("rings");
+                }
+            }
+        }
     }
 
     /// base64url (no padding) of the first 12 bytes of the SHA-256 of [`Self::canonical_json`]:

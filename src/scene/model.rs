@@ -4,7 +4,7 @@
 //! the only way in from the outside; renderers take a `&Scene` and trust it.
 
 use serde::{Deserialize, Serialize};
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
 
 /// A linear RGB triple, one value per channel (red, green, blue computed separately).
 pub type Rgb = [f64; 3];
@@ -58,6 +58,12 @@ pub struct Scene {
     pub environment: Option<Environment>,
     pub render: RenderSettings,
     pub shader: Option<CustomShader>,
+    /// The objects (indices) drawn under `"auto"` whose sphere or torus gave `segments` or
+    /// `rings` in the source: the choice replaces them (a warning says so). Not part of the
+    /// format: canonical JSON writes an auto object's segments and rings only when they are in
+    /// this set, so the text reads back to the same scene.
+    #[serde(skip)]
+    pub tessellation_given: BTreeSet<usize>,
 }
 
 impl Default for Scene {
@@ -74,6 +80,7 @@ impl Default for Scene {
             environment: None,
             render: RenderSettings::default(),
             shader: None,
+            tessellation_given: BTreeSet::new(),
         }
     }
 }
@@ -88,9 +95,34 @@ impl Scene {
         }
     }
 
-    /// The shading method an object is drawn with: its own override, else the scene's.
-    pub fn shading_of(&self, object: &Object) -> Shading {
+    /// What an object asks for: its own override, else the scene's (`"auto"` included).
+    pub fn choice_of(&self, object: &Object) -> ShadingChoice {
         object.shading.unwrap_or(self.render.shading)
+    }
+
+    /// Whether any object is drawn under `"auto"` (the scene must be resolved before drawing:
+    /// `crate::lab::auto::resolve`).
+    pub fn uses_auto(&self) -> bool {
+        self.objects
+            .iter()
+            .any(|o| self.choice_of(o) == ShadingChoice::Auto)
+    }
+
+    /// The shading method an object is drawn with: its own override, else the scene's. Only
+    /// meaningful once `"auto"` is resolved (renderers resolve first); an unresolved auto
+    /// object answers per-fragment Phong, the most accurate method, and is a bug in debug
+    /// builds.
+    pub fn shading_of(&self, object: &Object) -> Shading {
+        match self.choice_of(object) {
+            ShadingChoice::Method(s) => s,
+            ShadingChoice::Auto => {
+                debug_assert!(
+                    !self.uses_auto(),
+                    "an unresolved \"auto\" reached a renderer"
+                );
+                Shading::Phong
+            }
+        }
     }
 }
 
@@ -255,7 +287,7 @@ pub struct Object {
     pub material: MaterialRef,
     pub transform: Transform,
     /// Overrides `render.shading` for this object.
-    pub shading: Option<Shading>,
+    pub shading: Option<ShadingChoice>,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -409,20 +441,32 @@ pub enum Projection {
 
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct RenderSettings {
-    pub shading: Shading,
+    pub shading: ShadingChoice,
     pub specular: SpecularModel,
     /// 1 or 4.
     pub msaa: u32,
     pub encoding: Encoding,
+    /// The mean FLIP of the whole frame `"auto"` must stay within: finite, in (0, 1]. Left out
+    /// of canonical JSON at its default, so scenes written before the field keep their ids.
+    #[serde(skip_serializing_if = "is_default_error_budget")]
+    pub error_budget: f64,
+}
+
+/// `render.error_budget` when a scene does not give it.
+pub const DEFAULT_ERROR_BUDGET: f64 = 0.005;
+
+fn is_default_error_budget(budget: &f64) -> bool {
+    *budget == DEFAULT_ERROR_BUDGET
 }
 
 impl Default for RenderSettings {
     fn default() -> Self {
         Self {
-            shading: Shading::Phong,
+            shading: ShadingChoice::Method(Shading::Phong),
             specular: SpecularModel::Phong,
             msaa: 1,
             encoding: Encoding::Srgb,
+            error_budget: DEFAULT_ERROR_BUDGET,
         }
     }
 }
@@ -437,6 +481,69 @@ pub enum Shading {
 
 impl Shading {
     pub const ALL: [Shading; 3] = [Shading::Flat, Shading::Gouraud, Shading::Phong];
+
+    /// The name the format spells (`"flat"`, `"gouraud"`, `"phong"`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Shading::Flat => "flat",
+            Shading::Gouraud => "gouraud",
+            Shading::Phong => "phong",
+        }
+    }
+}
+
+/// What `render.shading` or an object's `shading` asks for: one method, or `"auto"`, which
+/// the lab's model resolves into a method (and, for spheres and tori, a tessellation) per
+/// object before anything is drawn.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum ShadingChoice {
+    Method(Shading),
+    Auto,
+}
+
+impl ShadingChoice {
+    /// The method, or `None` for an unresolved `"auto"`.
+    pub fn method(self) -> Option<Shading> {
+        match self {
+            ShadingChoice::Method(s) => Some(s),
+            ShadingChoice::Auto => None,
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            ShadingChoice::Method(s) => s.name(),
+            ShadingChoice::Auto => "auto",
+        }
+    }
+}
+
+impl From<Shading> for ShadingChoice {
+    fn from(s: Shading) -> Self {
+        ShadingChoice::Method(s)
+    }
+}
+
+impl Serialize for ShadingChoice {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        serializer.serialize_str(self.name())
+    }
+}
+
+impl<'de> Deserialize<'de> for ShadingChoice {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        let name = String::deserialize(deserializer)?;
+        match name.as_str() {
+            "auto" => Ok(ShadingChoice::Auto),
+            "flat" => Ok(ShadingChoice::Method(Shading::Flat)),
+            "gouraud" => Ok(ShadingChoice::Method(Shading::Gouraud)),
+            "phong" => Ok(ShadingChoice::Method(Shading::Phong)),
+            other => Err(serde::de::Error::unknown_variant(
+                other,
+                &["flat", "gouraud", "phong", "auto"],
+            )),
+        }
+    }
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]

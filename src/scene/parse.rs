@@ -122,6 +122,21 @@ fn read_scene(r: &mut Reader, v: &Value) -> Scene {
     let environment = r.optional(m, &root, "environment", read_environment);
     let render = r.field(m, &root, "render", d.render, read_render);
     let shader = r.optional(m, &root, "shader", read_shader);
+    // Only auto objects keep the record: canonical JSON leaves their defaults out.
+    let tessellation_given = match m.get("objects") {
+        Some(Value::Array(items)) => items
+            .iter()
+            .enumerate()
+            .filter(|(i, item)| {
+                gives_tessellation(item)
+                    && objects.get(*i).is_some_and(|o| {
+                        o.shading.unwrap_or(render.shading) == ShadingChoice::Auto
+                    })
+            })
+            .map(|(i, _)| i)
+            .collect(),
+        _ => Default::default(),
+    };
 
     Scene {
         version: 1,
@@ -135,7 +150,18 @@ fn read_scene(r: &mut Reader, v: &Value) -> Scene {
         environment,
         render,
         shader,
+        tessellation_given,
     }
+}
+
+/// Whether an object's JSON gives its sphere's or torus's `segments` or `rings`.
+fn gives_tessellation(object: &Value) -> bool {
+    let mesh = object.get("mesh");
+    ["sphere", "torus"].iter().any(|kind| {
+        mesh.and_then(|m| m.get(*kind))
+            .and_then(Value::as_object)
+            .is_some_and(|p| p.contains_key("segments") || p.contains_key("rings"))
+    })
 }
 
 fn read_image(r: &mut Reader, v: &Value, path: &Path) -> Option<Image> {
@@ -596,10 +622,11 @@ fn read_objects(
     objects
 }
 
-const SHADINGS: &[(&str, Shading)] = &[
-    ("flat", Shading::Flat),
-    ("gouraud", Shading::Gouraud),
-    ("phong", Shading::Phong),
+const SHADINGS: &[(&str, ShadingChoice)] = &[
+    ("flat", ShadingChoice::Method(Shading::Flat)),
+    ("gouraud", ShadingChoice::Method(Shading::Gouraud)),
+    ("phong", ShadingChoice::Method(Shading::Phong)),
+    ("auto", ShadingChoice::Auto),
 ];
 
 fn read_object(
@@ -1014,12 +1041,12 @@ fn read_render(r: &mut Reader, v: &Value, path: &Path) -> Option<RenderSettings>
     let m = r.object(
         v,
         path,
-        "render settings {shading, specular, msaa, encoding}",
+        "render settings {shading, specular, msaa, encoding, error_budget}",
     )?;
     r.check_keys(
         m,
         path,
-        &["shading", "specular", "msaa", "encoding"],
+        &["shading", "specular", "msaa", "encoding", "error_budget"],
         "`render`",
     );
     let d = RenderSettings::default();
@@ -1042,6 +1069,11 @@ fn read_render(r: &mut Reader, v: &Value, path: &Path) -> Option<RenderSettings>
         }),
         encoding: r.field(m, path, "encoding", d.encoding, |r, v, p| {
             r.choice(v, p, "encoding", ENCODINGS)
+        }),
+        // The mean FLIP of a frame lies in 0..=1; 0 would ask for an exact match no
+        // rasteriser gives.
+        error_budget: r.field(m, path, "error_budget", d.error_budget, |r, v, p| {
+            r.number(v, p, Bounds::AboveAtMost(0.0, 1.0))
         }),
     })
 }

@@ -281,6 +281,8 @@ pub(crate) enum Bounds {
     Within(f64, f64),
     /// min < x < max.
     Between(f64, f64),
+    /// min < x ≤ max.
+    AboveAtMost(f64, f64),
 }
 
 impl Bounds {
@@ -296,6 +298,7 @@ impl Bounds {
                 Bounds::Above(min) => x > min,
                 Bounds::Within(min, max) => (min..=max).contains(&x),
                 Bounds::Between(min, max) => x > min && x < max,
+                Bounds::AboveAtMost(min, max) => x > min && x <= max,
             }
     }
 
@@ -312,6 +315,9 @@ impl Bounds {
                     format_f64(min),
                     format_f64(max)
                 )
+            }
+            Bounds::AboveAtMost(min, max) => {
+                format!(" > {} and <= {}", format_f64(min), format_f64(max))
             }
         }
     }

@@ -1,7 +1,7 @@
 //! Warnings: scenes that are valid but will not look the way their author probably meant.
 //! They never stop a render; the CLI prints them and the playground shows them.
 
-use super::model::{LightKind, Mesh, Scene, Shading};
+use super::model::{LightKind, Mesh, Scene, Shading, ShadingChoice};
 use super::parse::SceneError;
 
 /// Every warning for a validated scene, each at the JSON path of its cause.
@@ -47,7 +47,7 @@ pub fn warnings(scene: &Scene) -> Vec<SceneError> {
     }
     for (i, object) in scene.objects.iter().enumerate() {
         let material = scene.material_of(object);
-        if scene.shading_of(object) == Shading::Gouraud
+        if scene.choice_of(object) == ShadingChoice::Method(Shading::Gouraud)
             && (material.bump_map.is_some() || material.normal_map.is_some())
         {
             warn(
@@ -71,6 +71,19 @@ pub fn warnings(scene: &Scene) -> Vec<SceneError> {
                     "the material has texture maps but this mesh has no uvs to place them",
                 );
             }
+        }
+        if scene.tessellation_given.contains(&i) {
+            let kind = match object.mesh {
+                Mesh::Torus { .. } => "torus",
+                _ => "sphere",
+            };
+            warn(
+                format!("objects[{i}].mesh.{kind}"),
+                &format!(
+                    "under auto, objects[{i}].mesh.{kind}.segments/rings are replaced \
+                     (auto chooses the tessellation)"
+                ),
+            );
         }
         if object.transform.scale.contains(&0.0) {
             warn(
@@ -112,6 +125,27 @@ mod tests {
         )?;
         let paths: Vec<String> = warnings(&s).into_iter().map(|w| w.path).collect();
         assert_eq!(paths, ["lights[0]", "objects[0].transform.scale"]);
+        Ok(())
+    }
+
+    #[test]
+    fn auto_warns_only_where_the_source_gave_the_tessellation(
+    ) -> Result<(), crate::scene::SceneErrors> {
+        let s = parse_scene(
+            r#"{"lights":[{"type":"point","position":[2,2,3]}],"render":{"shading":"auto"},
+                "objects":[{"mesh":{"sphere":{"segments":16}}},
+                           {"mesh":{"torus":{}}},
+                           {"mesh":{"torus":{"rings":8}}, "shading":"phong"},
+                           {"mesh":{"torus":{"rings":8}}}]}"#,
+        )?;
+        let w = warnings(&s);
+        let paths: Vec<&str> = w.iter().map(|w| w.path.as_str()).collect();
+        assert_eq!(paths, ["objects[0].mesh.sphere", "objects[3].mesh.torus"]);
+        assert!(
+            w[0].message.contains("objects[0].mesh.sphere.segments/rings are replaced"),
+            "{}",
+            w[0].message
+        );
         Ok(())
     }
 }

@@ -282,6 +282,23 @@ fn png_response(rendered: Rendered, id: &str, etag: &str, immutable: bool) -> Re
     response
 }
 
+/// `x-auto` on a render of a scene that uses `"auto"`: what it chose per object, as JSON
+/// (`[{"object":"objects[0]","method":"phong","segments":64,"rings":32,"predicted_flip":…}]`).
+/// The worker's renderer resolves the scene with the same shipped model, so this is what it drew.
+fn auto_header(response: &mut Response, kind: ImageKind, scene: &crate::scene::Scene) {
+    if kind != ImageKind::Render || !scene.uses_auto() {
+        return;
+    }
+    let model = crate::lab::auto::AutoModel::builtin();
+    let (_, choices) = crate::lab::auto::resolve(scene, model);
+    match serde_json::to_string(&choices) {
+        Ok(text) => {
+            response.headers_mut().insert("x-auto", header_value(&text));
+        }
+        Err(e) => tracing::error!("auto's choices did not serialise: {e}"),
+    }
+}
+
 /// The JSON body of a render-like request as a validated scene, within the render limits.
 async fn scene_for_render(
     state: &AppState,
@@ -322,12 +339,9 @@ async fn posted_image(
 ) -> Result<Response, ApiError> {
     let v = scene_for_render(&state, &headers, body).await?;
     let rendered = state.image(kind, &v, !bypass_cache(&headers)).await?;
-    Ok(png_response(
-        rendered,
-        &v.id,
-        &state.etag(kind, &v.id),
-        false,
-    ))
+    let mut response = png_response(rendered, &v.id, &state.etag(kind, &v.id), false);
+    auto_header(&mut response, kind, &v.scene);
+    Ok(response)
 }
 
 /// `{"scene": {...}, "png": "<base64 PNG, or a data:image/png;base64, URL>"}`.
@@ -455,7 +469,9 @@ async fn stored_image(
     let limits = state.limits.clone();
     let v = blocking(move || input::scene_request(&body, Some(&limits))).await??;
     let rendered = state.image(kind, &v, !bypass_cache(&headers)).await?;
-    Ok(png_response(rendered, &id, &etag, true))
+    let mut response = png_response(rendered, &id, &etag, true);
+    auto_header(&mut response, kind, &v.scene);
+    Ok(response)
 }
 
 pub async fn scene_render(

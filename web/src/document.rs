@@ -8,23 +8,28 @@ use serde::Serialize;
 use shadelab::gpu::custom::{self, ShaderDiagnostic};
 use shadelab::gpu::renderer::keys_of;
 use shadelab::gpu::shader::{LightSet, ShaderKey};
-use shadelab::scene::{self, CustomShader, Scene, SceneError, DEFAULT_MATERIAL};
+use shadelab::lab::auto::{self, AutoChoice, AutoModel};
+use shadelab::scene::{self, CustomShader, Scene, SceneError, Shading, DEFAULT_MATERIAL};
 
-/// A scene the page can use: the validated model, its canonical JSON text and warnings.
+/// A scene the page can use: the model to draw (with `"auto"` resolved), the canonical JSON
+/// text of what was asked, its warnings, and auto's choice for each auto object.
 #[derive(Debug)]
 pub struct Loaded {
     pub scene: Scene,
     pub canonical: String,
     pub warnings: Vec<SceneError>,
+    pub auto: Vec<AutoChoice>,
 }
 
 /// Parses and validates `json`; every error carries its JSON path.
 pub fn load(json: &str) -> Result<Loaded, Vec<SceneError>> {
-    let scene = scene::parse_scene(json).map_err(|e| e.0)?;
+    let asked = scene::parse_scene(json).map_err(|e| e.0)?;
+    let (scene, auto) = auto::resolve(&asked, AutoModel::builtin());
     Ok(Loaded {
-        canonical: scene.canonical_json(),
-        warnings: scene::warnings(&scene),
+        canonical: asked.canonical_json(),
+        warnings: scene::warnings(&asked),
         scene,
+        auto,
     })
 }
 
@@ -111,7 +116,7 @@ pub fn check_shader(wgsl: &str, scene: &Scene) -> Result<(), Vec<ShaderDiagnosti
         keys.push(ShaderKey::new(
             LightSet::of(scene),
             scene,
-            scene.render.shading,
+            scene.render.shading.method().unwrap_or(Shading::Phong),
             &DEFAULT_MATERIAL,
         ));
     }

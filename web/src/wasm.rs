@@ -79,7 +79,9 @@ pub fn version() -> String {
     env!("CARGO_PKG_VERSION").to_string()
 }
 
-/// Parses a scene: `{"ok": true, "canonical", "warnings"}` or `{"ok": false, "errors"}`.
+/// Parses a scene: `{"ok": true, "canonical", "warnings", "auto"}` or `{"ok": false, "errors"}`
+/// (`auto`: what `"auto"` chose per object, `[{"object", "method", "segments", "rings",
+/// "predicted_flip"}]`).
 #[wasm_bindgen]
 pub fn load_scene(json: &str) -> String {
     match document::load(json) {
@@ -87,6 +89,7 @@ pub fn load_scene(json: &str) -> String {
             "ok": true,
             "canonical": l.canonical,
             "warnings": l.warnings,
+            "auto": l.auto,
         })
         .to_string(),
         Err(e) => document::errors_json(&e),
@@ -418,7 +421,7 @@ impl Playground {
         self.timer.is_some()
     }
 
-    /// Loads a scene: `{"ok": true, "canonical", "drawn", "warnings", "shader_errors"}`, or
+    /// Loads a scene: `{"ok": true, "canonical", "drawn", "warnings", "shader_errors", "auto"}`, or
     /// `{"ok": false, "errors": [{"path", "message"}]}` leaving the current scene drawn.
     /// A custom shader that does not validate is reported in `shader_errors` (at editor
     /// offsets) and the last good shader is drawn in its place.
@@ -456,6 +459,7 @@ impl Playground {
             "drawn": drawn,
             "warnings": loaded.warnings,
             "shader_errors": shader_errors,
+            "auto": loaded.auto,
         })
         .to_string()
     }

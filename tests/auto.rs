@@ -48,7 +48,10 @@ fn auto_and_the_error_budget_parse_and_bad_values_name_their_path() {
     .unwrap();
     assert_eq!(s.render.shading, ShadingChoice::Auto);
     assert_eq!(s.render.error_budget, 0.01);
-    assert_eq!(s.objects[1].shading, Some(ShadingChoice::Method(Shading::Flat)));
+    assert_eq!(
+        s.objects[1].shading,
+        Some(ShadingChoice::Method(Shading::Flat))
+    );
     assert_eq!(s.objects[2].shading, Some(ShadingChoice::Auto));
     assert_eq!(
         parse_scene("{}").unwrap().render.error_budget,
@@ -56,11 +59,14 @@ fn auto_and_the_error_budget_parse_and_bad_values_name_their_path() {
         "the default"
     );
 
-    for bad in ["0", "-0.1", "1.5", "\"small\"", "null", "1e999"] {
+    for bad in ["0", "-0.1", "1.5", "\"small\"", "null", "[0.1]"] {
         let json = format!(r#"{{"render": {{"error_budget": {bad}}}}}"#);
         assert_eq!(paths_of(&json), ["render.error_budget"], "{json}");
     }
-    assert!(paths_of(r#"{"render": {"error_budget": 1}}"#).is_empty(), "1 is allowed");
+    assert!(
+        paths_of(r#"{"render": {"error_budget": 1}}"#).is_empty(),
+        "1 is allowed"
+    );
     assert_eq!(
         paths_of(r#"{"render": {"shading": "automatic"}}"#),
         ["render.shading"]
@@ -80,9 +86,10 @@ fn canonical_json_round_trips_auto_and_keeps_old_ids() {
     let text = plain.canonical_json();
     assert!(!text.contains("error_budget"), "{text}");
     assert!(text.contains(r#""segments":64"#), "{text}");
-    let explicit_default =
-        parse_scene(r#"{"render": {"error_budget": 0.005}, "objects": [{"mesh": {"sphere": {}}}]}"#)
-            .unwrap();
+    let explicit_default = parse_scene(
+        r#"{"render": {"error_budget": 0.005}, "objects": [{"mesh": {"sphere": {}}}]}"#,
+    )
+    .unwrap();
     assert_eq!(explicit_default.content_id(), plain.content_id());
 
     let auto = parse_scene(
@@ -99,9 +106,15 @@ fn canonical_json_round_trips_auto_and_keeps_old_ids() {
     assert_eq!(again.canonical_json(), text);
     // The auto sphere that gave nothing writes no tessellation; the one that did keeps it.
     let v: Value = serde_json::from_str(&text).unwrap();
-    assert!(v["objects"][0]["mesh"]["sphere"].get("segments").is_none(), "{text}");
+    assert!(
+        v["objects"][0]["mesh"]["sphere"].get("segments").is_none(),
+        "{text}"
+    );
     assert_eq!(v["objects"][1]["mesh"]["torus"]["segments"], 20);
-    assert_eq!(v["objects"][2]["mesh"]["sphere"]["rings"], 9, "not under auto");
+    assert_eq!(
+        v["objects"][2]["mesh"]["sphere"]["rings"], 9,
+        "not under auto"
+    );
     assert_ne!(auto.content_id(), plain.content_id());
 }
 
@@ -168,11 +181,21 @@ fn only_tessellated_primitives_get_a_tessellation_and_explicit_methods_stay() {
     assert_eq!(resolved.objects[1].mesh, scene.objects[1].mesh, "glTF kept");
     assert_eq!((choices[0].segments, choices[1].segments), (None, None));
     assert_eq!(resolved.objects[2], scene.objects[2], "not under auto");
-    assert_ne!(choices[2].method, Shading::Gouraud, "gouraud ignores bump maps");
-    let Mesh::Torus { segments, rings, .. } = resolved.objects[3].mesh else {
+    assert_ne!(
+        choices[2].method,
+        Shading::Gouraud,
+        "gouraud ignores bump maps"
+    );
+    let Mesh::Torus {
+        segments, rings, ..
+    } = resolved.objects[3].mesh
+    else {
         panic!("a torus")
     };
-    assert_eq!((Some(segments), Some(rings)), (choices[2].segments, choices[2].rings));
+    assert_eq!(
+        (Some(segments), Some(rings)),
+        (choices[2].segments, choices[2].rings)
+    );
     assert!(auto::LADDER.contains(&segments) && rings == segments / 2);
     assert!(choices[2].to_string().starts_with("auto: objects[3]: "));
 }
@@ -188,7 +211,10 @@ fn the_heldout_scenes_were_not_fitted_on() {
     for (name, scene) in &scenes {
         assert!(scene.uses_auto(), "{name}");
         assert!(
-            !model.fitted_on.iter().any(|f| f == name || f.ends_with(&format!("/{name}"))),
+            !model
+                .fitted_on
+                .iter()
+                .any(|f| f == name || f.ends_with(&format!("/{name}"))),
             "{name} is among {:?}",
             model.fitted_on
         );
@@ -230,14 +256,21 @@ fn auto_is_within_budget_on_every_heldout_scene() {
         let achieved = flip_against_reference(&mut gpu, &resolved, &truth);
         // Drawing the unresolved scene resolves the same way.
         let direct = flip_against_reference(&mut gpu, &scene, &truth);
-        assert_eq!(direct, achieved, "{name}: the renderer resolves as resolve() does");
+        assert_eq!(
+            direct, achieved,
+            "{name}: the renderer resolves as resolve() does"
+        );
 
         let mut coarse = scene.clone();
         coarse.render.shading = Shading::Flat.into();
         for o in &mut coarse.objects {
             o.shading = Some(Shading::Flat.into());
-            if let Mesh::Sphere { segments, rings, .. } | Mesh::Torus { segments, rings, .. } =
-                &mut o.mesh
+            if let Mesh::Sphere {
+                segments, rings, ..
+            }
+            | Mesh::Torus {
+                segments, rings, ..
+            } = &mut o.mesh
             {
                 (*segments, *rings) = (8, 4);
             }
@@ -246,7 +279,11 @@ fn auto_is_within_budget_on_every_heldout_scene() {
         let control = flip_against_reference(&mut gpu, &coarse, &truth);
         report.push(format!(
             "{name}: budget {budget}, auto {achieved:.5}, flat 8x4 {control:.5}, {}",
-            choices.iter().map(|c| c.to_string()).collect::<Vec<_>>().join("; ")
+            choices
+                .iter()
+                .map(|c| c.to_string())
+                .collect::<Vec<_>>()
+                .join("; ")
         ));
         assert!(
             control > budget,
@@ -268,7 +305,10 @@ fn evaluate_measures_auto_beside_the_finest_phong() {
     let e = auto::evaluate(&mut gpu, &name, &scene, 1).expect("evaluate");
     assert_eq!(e.scene, name);
     assert_eq!(e.budget, scene.render.error_budget);
-    assert_eq!(e.choices.len(), auto::resolve(&scene, AutoModel::builtin()).1.len());
+    assert_eq!(
+        e.choices.len(),
+        auto::resolve(&scene, AutoModel::builtin()).1.len()
+    );
     assert!(e.flip_mean <= e.budget, "{e:?}");
     assert!(e.predicted_flip <= e.budget, "{e:?}");
     assert!(e.frame_ms > 0.0 && e.finest_phong_ms > 0.0, "{e:?}");

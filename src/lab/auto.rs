@@ -207,7 +207,13 @@ impl AutoModel {
 
     /// The FLIP this object adds to the frame's mean, drawn with `method` at `segments`
     /// (conservative: the fit's worst residual included). Infinite without a fit for `method`.
-    pub fn predict_flip(&self, inputs: &Inputs, coverage: f64, method: Shading, segments: u32) -> f64 {
+    pub fn predict_flip(
+        &self,
+        inputs: &Inputs,
+        coverage: f64,
+        method: Shading,
+        segments: u32,
+    ) -> f64 {
         let Some(e) = self.error.iter().find(|e| e.method == method) else {
             return f64::INFINITY;
         };
@@ -275,9 +281,12 @@ struct Candidate {
 
 fn tessellation_of(mesh: &Mesh) -> Option<(u32, u32)> {
     match mesh {
-        Mesh::Sphere { segments, rings, .. } | Mesh::Torus { segments, rings, .. } => {
-            Some((*segments, *rings))
+        Mesh::Sphere {
+            segments, rings, ..
         }
+        | Mesh::Torus {
+            segments, rings, ..
+        } => Some((*segments, *rings)),
         _ => None,
     }
 }
@@ -296,7 +305,12 @@ fn equivalent_segments(mesh: &Mesh) -> Option<u32> {
 
 /// The configurations auto may give `scene.objects[index]`, each with its predicted cost and
 /// error, reduced to those no other is both cheaper and more accurate than, cheapest first.
-fn candidates(scene: &Scene, index: usize, features: &ObjectFeatures, model: &AutoModel) -> Vec<Candidate> {
+fn candidates(
+    scene: &Scene,
+    index: usize,
+    features: &ObjectFeatures,
+    model: &AutoModel,
+) -> Vec<Candidate> {
     let object = &scene.objects[index];
     let material = scene.material_of(object);
     let inputs = Inputs::from(features);
@@ -392,7 +406,8 @@ fn fixed_flip(scene: &Scene, index: usize, features: &ObjectFeatures, model: &Au
         .or_else(|| equivalent_segments(&object.mesh));
     match segments {
         Some(s) => {
-            let flip = model.predict_flip(&Inputs::from(features), features.disc_coverage, method, s);
+            let flip =
+                model.predict_flip(&Inputs::from(features), features.disc_coverage, method, s);
             if flip.is_finite() {
                 flip
             } else {
@@ -436,9 +451,12 @@ pub fn resolve(scene: &Scene, model: &AutoModel) -> (Scene, Vec<AutoChoice>) {
         .collect();
     let mut at = vec![0usize; auto.len()];
     let total = |at: &[usize]| -> (f64, u64) {
-        fronts.iter().zip(at).fold((fixed, fixed_triangles), |(f, t), (front, &k)| {
-            (f + front[k].flip, t + front[k].triangles)
-        })
+        fronts
+            .iter()
+            .zip(at)
+            .fold((fixed, fixed_triangles), |(f, t), (front, &k)| {
+                (f + front[k].flip, t + front[k].triangles)
+            })
     };
     let budget = scene.render.error_budget;
     loop {
@@ -473,7 +491,12 @@ pub fn resolve(scene: &Scene, model: &AutoModel) -> (Scene, Vec<AutoChoice>) {
         object.shading = Some(ShadingChoice::Method(c.method));
         if let Some((s, r)) = c.tessellation {
             match &mut object.mesh {
-                Mesh::Sphere { segments, rings, .. } | Mesh::Torus { segments, rings, .. } => {
+                Mesh::Sphere {
+                    segments, rings, ..
+                }
+                | Mesh::Torus {
+                    segments, rings, ..
+                } => {
                     *segments = s;
                     *rings = r;
                 }
@@ -549,10 +572,11 @@ fn least_squares<const N: usize>(xs: &[[f64; N]], ys: &[f64]) -> [f64; N] {
         if d.abs() < 1e-300 {
             continue;
         }
+        let pivot_row = a[col];
         for row in col + 1..N {
             let f = a[row][col] / d;
-            for k in col..N {
-                a[row][k] -= f * a[col][k];
+            for (x, p) in a[row].iter_mut().zip(pivot_row).skip(col) {
+                *x -= f * p;
             }
             b[row] -= f * b[col];
         }
@@ -679,8 +703,12 @@ pub fn finest_phong(scene: &Scene) -> Scene {
     s.render.shading = ShadingChoice::Method(Shading::Phong);
     for object in &mut s.objects {
         object.shading = Some(ShadingChoice::Method(Shading::Phong));
-        if let Mesh::Sphere { segments, rings, .. } | Mesh::Torus { segments, rings, .. } =
-            &mut object.mesh
+        if let Mesh::Sphere {
+            segments, rings, ..
+        }
+        | Mesh::Torus {
+            segments, rings, ..
+        } = &mut object.mesh
         {
             (*segments, *rings) = FINEST;
         }
@@ -866,12 +894,26 @@ mod tests {
             want[0] += shift;
             // Point is present in every row, so it and the intercept share one value.
             let (got0, want0) = (got[0] + got[5], want[0] + want[5]);
-            assert!((got0 - want0).abs() < 1e-5, "{:?}: {got0} vs {want0}", e.method);
+            assert!(
+                (got0 - want0).abs() < 1e-5,
+                "{:?}: {got0} vs {want0}",
+                e.method
+            );
             for i in (1..TERMS).filter(|&i| i != 5) {
-                assert!((got[i] - want[i]).abs() < 1e-5, "{:?} term {i}: {} vs {}", e.method, got[i], want[i]);
+                assert!(
+                    (got[i] - want[i]).abs() < 1e-5,
+                    "{:?} term {i}: {} vs {}",
+                    e.method,
+                    got[i],
+                    want[i]
+                );
             }
             // Exact data: what is left is the ridge's bias (measured 1.1e-6).
-            assert!(e.margin < 1e-5, "exact data leaves no residual: {}", e.margin);
+            assert!(
+                e.margin < 1e-5,
+                "exact data leaves no residual: {}",
+                e.margin
+            );
         }
         assert!((model.cost.per_kilo_triangle_ms - cost.per_kilo_triangle_ms).abs() < 1e-6);
         for m in 0..3 {
@@ -885,18 +927,36 @@ mod tests {
         let (rows, _, _) = synthetic(0.3);
         let model = fit(&rows);
         for r in &rows {
-            let p = model.predict_flip(&Inputs::from_row(r), r.coverage, r.method, r.segments.unwrap());
-            assert!(p >= r.flip_mean * (1.0 - 1e-9), "{:?} {}: {p} < {}", r.method, r.scene, r.flip_mean);
+            let p = model.predict_flip(
+                &Inputs::from_row(r),
+                r.coverage,
+                r.method,
+                r.segments.unwrap(),
+            );
+            assert!(
+                p >= r.flip_mean * (1.0 - 1e-9),
+                "{:?} {}: {p} < {}",
+                r.method,
+                r.scene,
+                r.flip_mean
+            );
         }
-        assert!(model.error.iter().all(|e| e.margin > 0.1), "noise leaves a margin");
+        assert!(
+            model.error.iter().all(|e| e.margin > 0.1),
+            "noise leaves a margin"
+        );
         // Negative control: without the margin some row is under-predicted.
         let mut bare = model.clone();
         for e in &mut bare.error {
             e.margin = 0.0;
         }
         assert!(rows.iter().any(|r| {
-            bare.predict_flip(&Inputs::from_row(r), r.coverage, r.method, r.segments.unwrap())
-                < r.flip_mean
+            bare.predict_flip(
+                &Inputs::from_row(r),
+                r.coverage,
+                r.method,
+                r.segments.unwrap(),
+            ) < r.flip_mean
         }));
     }
 
@@ -914,7 +974,8 @@ mod tests {
             ))
             .unwrap()
         };
-        let triangles = |s: &Scene| -> u64 { s.objects.iter().map(|o| o.mesh.triangle_count()).sum() };
+        let triangles =
+            |s: &Scene| -> u64 { s.objects.iter().map(|o| o.mesh.triangle_count()).sum() };
         let mut last = u64::MAX;
         for budget in [0.0005, 0.001, 0.004, 0.02, 0.1] {
             let s = scene(1.0, budget);
@@ -922,7 +983,10 @@ mod tests {
             let predicted = predicted_frame_flip(&s, &model, &choices);
             assert!(predicted <= budget, "{budget}: {predicted} {choices:?}");
             let t = triangles(&resolved);
-            assert!(t <= last, "a larger budget never costs more triangles: {t} > {last}");
+            assert!(
+                t <= last,
+                "a larger budget never costs more triangles: {t} > {last}"
+            );
             last = t;
         }
         let big = triangles(&resolve(&scene(1.0, 0.002), &model).0);
@@ -930,11 +994,15 @@ mod tests {
         assert!(small <= big, "{small} > {big}");
         // An impossible budget: the finest Phong, and its prediction over budget says so.
         let (resolved, choices) = resolve(&scene(1.0, 1e-9), &model);
-        assert!(choices.iter().all(|c| c.method == Shading::Phong && c.segments == Some(512)));
+        assert!(choices
+            .iter()
+            .all(|c| c.method == Shading::Phong && c.segments == Some(512)));
         assert!(!resolved.uses_auto());
         // The unfitted model predicts nothing: the finest Phong everywhere.
         let (_, choices) = resolve(&scene(1.0, 0.5), &AutoModel::unfitted());
-        assert!(choices.iter().all(|c| c.segments == Some(512) && c.method == Shading::Phong));
+        assert!(choices
+            .iter()
+            .all(|c| c.segments == Some(512) && c.method == Shading::Phong));
     }
 
     #[test]
@@ -950,7 +1018,10 @@ mod tests {
             rings: Some(32),
             predicted_flip: 0.002_134,
         };
-        assert_eq!(c.to_string(), "auto: objects[2]: gouraud 64x32, predicted FLIP 0.0021");
+        assert_eq!(
+            c.to_string(),
+            "auto: objects[2]: gouraud 64x32, predicted FLIP 0.0021"
+        );
         assert_eq!(
             serde_json::to_string(&c).unwrap(),
             r#"{"object":"objects[2]","method":"gouraud","segments":64,"rings":32,"predicted_flip":0.002134}"#

@@ -129,9 +129,9 @@ fn read_scene(r: &mut Reader, v: &Value) -> Scene {
             .enumerate()
             .filter(|(i, item)| {
                 gives_tessellation(item)
-                    && objects.get(*i).is_some_and(|o| {
-                        o.shading.unwrap_or(render.shading) == ShadingChoice::Auto
-                    })
+                    && objects
+                        .get(*i)
+                        .is_some_and(|o| o.shading.unwrap_or(render.shading) == ShadingChoice::Auto)
             })
             .map(|(i, _)| i)
             .collect(),

@@ -142,7 +142,8 @@ mod tests {
         let paths: Vec<&str> = w.iter().map(|w| w.path.as_str()).collect();
         assert_eq!(paths, ["objects[0].mesh.sphere", "objects[3].mesh.torus"]);
         assert!(
-            w[0].message.contains("objects[0].mesh.sphere.segments/rings are replaced"),
+            w[0].message
+                .contains("objects[0].mesh.sphere.segments/rings are replaced"),
             "{}",
             w[0].message
         );

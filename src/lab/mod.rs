@@ -23,3 +23,46 @@ pub mod run;
 pub mod stability;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod suite;
+#[cfg(not(target_arch = "wasm32"))]
+pub mod docs;
+
+#[cfg(not(target_arch = "wasm32"))]
+pub use native::*;
+
+#[cfg(not(target_arch = "wasm32"))]
+mod native {
+    use super::results::LabResults;
+    use std::path::{Path, PathBuf};
+
+    /// Writes a run's outputs into `out`: `results.csv`, `results.json` (charts, report: with
+    /// their modules). Returns what it wrote, relative to `out`.
+    pub fn write_outputs(out: &Path, results: &LabResults) -> anyhow::Result<Vec<String>> {
+        super::run::write_tables(out, results)?;
+        Ok(vec!["results.csv".into(), "results.json".into()])
+    }
+
+    /// Fits auto's model on the run's rows and writes `lab/auto-model.json` (the binary embeds
+    /// the model it was built with: rebuild to use the new one).
+    pub fn write_refit(results: &LabResults) -> anyhow::Result<PathBuf> {
+        let mut model = super::auto::fit(&results.rows);
+        model.description = format!(
+            "fitted by `{}` (suite {}, {} rows, adapter {})",
+            results.command,
+            results.suite,
+            results.rows.len(),
+            results.adapter
+        );
+        let path = super::suite::lab_dir().join("auto-model.json");
+        super::auto::write_model(&model, &path)?;
+        Ok(path)
+    }
+
+    /// Regenerates the documents made from this run (the README's lab section).
+    pub fn write_docs(out: &Path, results: &LabResults) -> anyhow::Result<Vec<PathBuf>> {
+        let root = super::suite::lab_dir()
+            .parent()
+            .map(Path::to_path_buf)
+            .unwrap_or_default();
+        super::docs::write_readme(&root, out, results)
+    }
+}

@@ -285,6 +285,13 @@ fn auto_is_within_budget_on_every_heldout_scene() {
                 .collect::<Vec<_>>()
                 .join("; ")
         ));
+        // Measured (lavapipe, the model in lab/auto-model.json), auto | flat 8×4, budget:
+        //   far-sphere-blinn    0.00094 | 0.01620   0.003  (phong 48x24)
+        //   gltf-uv-sphere      0.00000 | 0.00726   0.005  (phong, its own 64×32 geometry)
+        //   spot-cone-on-plane  0.00023 | 0.02095   0.005  (plane phong, ball phong 96x48)
+        //   tight-highlight     0.00048 | 0.08470   0.005  (phong 192x96)
+        //   torus-bricks        0.00307 | 0.11398   0.005  (flat 512x256, the worst: 61 %)
+        //   two-spheres         0.00080 | 0.04758   0.005  (phong 128x64 and 64x32)
         assert!(
             control > budget,
             "{name}: the control is within budget ({control}), so the check could not fail"

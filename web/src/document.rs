@@ -176,6 +176,23 @@ mod tests {
     }
 
     #[test]
+    fn auto_is_resolved_for_drawing_and_its_choice_reported_while_the_text_keeps_auto() {
+        let loaded = load(
+            r#"{"render": {"shading": "auto"}, "lights": [{"type": "point", "position": [2, 2, 3]}],
+                "objects": [{"mesh": {"sphere": {}}}, {"mesh": {"cube": {}}, "shading": "flat"}]}"#,
+        )
+        .unwrap();
+        assert!(!loaded.scene.uses_auto(), "the drawn scene is resolved");
+        assert_eq!(loaded.auto.len(), 1);
+        assert_eq!(loaded.auto[0].object, "objects[0]");
+        assert!(loaded.canonical.contains(r#""shading":"auto""#));
+        // Checking a shader against it does not meet an unresolved auto.
+        assert!(check_shader(PHONG_WGSL, &loaded.scene).is_ok());
+        let plain = load(r#"{"objects": [{"mesh": {"sphere": {}}}]}"#).unwrap();
+        assert!(plain.auto.is_empty());
+    }
+
+    #[test]
     fn errors_name_their_json_path() {
         let errors =
             load(r#"{"lights":[{"type":"point","position":[0,0,0],"attenuation":{"linear":-1}}]}"#)

@@ -27,7 +27,9 @@ pub const LADDER: [u32; 13] = [8, 12, 16, 24, 32, 48, 64, 96, 128, 192, 256, 384
 /// The lab's finest tessellation (segments × rings).
 pub const FINEST: (u32, u32) = (512, 256);
 /// Below this the measured FLIP (and coverage) is rounding: the log fit is floored there.
+#[cfg(not(target_arch = "wasm32"))]
 const FLIP_FLOOR: f64 = 1e-6;
+#[cfg(not(target_arch = "wasm32"))]
 const COVERAGE_FLOOR: f64 = 1e-6;
 
 /// The fitted model, as `lab/auto-model.json` stores it.
@@ -96,6 +98,7 @@ impl Terms {
         ]
     }
 
+    #[cfg(not(target_arch = "wasm32"))]
     fn from_array(a: [f64; TERMS]) -> Self {
         Self {
             intercept: a[0],

@@ -183,7 +183,10 @@ pub fn write_readme(root: &Path, out: &Path, results: &LabResults) -> anyhow::Re
     let path = root.join("README.md");
     let readme =
         std::fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))?;
-    std::fs::write(&path, replace_section(&readme, &readme_section(results, &charts))?)?;
+    std::fs::write(
+        &path,
+        replace_section(&readme, &readme_section(results, &charts))?,
+    )?;
     let mut written = vec![path];
     written.extend(charts.iter().map(|c| images.join(c)));
     Ok(written)

@@ -14,6 +14,8 @@ pub mod features;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod chart;
 #[cfg(not(target_arch = "wasm32"))]
+pub mod docs;
+#[cfg(not(target_arch = "wasm32"))]
 pub mod report;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod results;
@@ -23,8 +25,6 @@ pub mod run;
 pub mod stability;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod suite;
-#[cfg(not(target_arch = "wasm32"))]
-pub mod docs;
 
 #[cfg(not(target_arch = "wasm32"))]
 pub use native::*;

@@ -235,7 +235,11 @@ fn triangles(scene: &Scene, imported: &[u64]) -> u64 {
 
 /// Each object's imported triangle count (0 for meshes the project tessellates).
 fn imported_triangles(scene: &Scene) -> anyhow::Result<Vec<u64>> {
-    if !scene.objects.iter().any(|o| matches!(o.mesh, Mesh::Gltf(_))) {
+    if !scene
+        .objects
+        .iter()
+        .any(|o| matches!(o.mesh, Mesh::Gltf(_)))
+    {
         return Ok(vec![0; scene.objects.len()]);
     }
     let resolved = crate::mesh::parts::Resolved::new(
@@ -411,9 +415,7 @@ pub fn run(options: &Options, stop: &AtomicBool) -> anyhow::Result<LabResults> {
     let mut gpu = NativeRenderer::new(options.adapter.as_deref())?;
     let adapter = crate::gpu::native::describe(gpu.adapter_info());
     let configs: u64 = groups.iter().map(|g| g.configs.len() as u64).sum();
-    let total = configs
-        + if suite.features { FEATURE_CASES } else { 0 }
-        + heldout.len() as u64;
+    let total = configs + if suite.features { FEATURE_CASES } else { 0 } + heldout.len() as u64;
     let tty = std::io::stderr().is_terminal();
     let progress = ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::stderr());
     progress.set_style(
@@ -498,7 +500,9 @@ pub fn run(options: &Options, stop: &AtomicBool) -> anyhow::Result<LabResults> {
                 segments: config.segments,
                 rings: config.rings,
                 msaa: config.scene.render.msaa,
-                variant: group.variant.map_or(String::new(), |v| v.name().to_string()),
+                variant: group
+                    .variant
+                    .map_or(String::new(), |v| v.name().to_string()),
                 triangles: triangles(&config.scene, &imported),
                 frame_ms,
                 gpu_ms,

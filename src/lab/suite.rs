@@ -201,11 +201,10 @@ fn read(path: &Path) -> Result<String, SuiteError> {
 
 impl Suite {
     pub fn load(path: &Path) -> Result<Suite, SuiteError> {
-        let suite: Suite =
-            serde_json::from_str(&read(path)?).map_err(|e| SuiteError::Invalid {
-                path: path.to_path_buf(),
-                message: e.to_string(),
-            })?;
+        let suite: Suite = serde_json::from_str(&read(path)?).map_err(|e| SuiteError::Invalid {
+            path: path.to_path_buf(),
+            message: e.to_string(),
+        })?;
         let invalid = |message: String| SuiteError::Invalid {
             path: path.to_path_buf(),
             message,

@@ -345,7 +345,9 @@ export function buildPanels(root, ctx) {
       el.closest('.row').hidden = !c;
       if (!c) continue;
       const geometry = c.segments != null ? ` ${c.segments}×${c.rings}` : ' (its own geometry)';
-      el.textContent = `${c.method}${geometry} · predicted FLIP ${c.predicted_flip.toPrecision(2)}`;
+      // An infinite prediction (no fit for the method) arrives as null.
+      const flip = Number.isFinite(c.predicted_flip) ? c.predicted_flip.toPrecision(2) : 'unknown';
+      el.textContent = `${c.method}${geometry} · predicted FLIP ${flip}`;
       el.dataset.method = c.method;
     }
   };

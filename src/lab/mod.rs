@@ -50,9 +50,20 @@ mod native {
         Ok(written)
     }
 
-    /// Fits auto's model on the run's rows and writes `lab/auto-model.json`.
-    pub fn write_refit(_results: &LabResults) -> anyhow::Result<PathBuf> {
-        anyhow::bail!("auto's fit is not built yet")
+    /// Fits auto's model on the run's rows and writes `lab/auto-model.json` (the binary embeds
+    /// the model it was built with: rebuild to use the new one).
+    pub fn write_refit(results: &LabResults) -> anyhow::Result<PathBuf> {
+        let mut model = super::auto::fit(&results.rows);
+        model.description = format!(
+            "fitted by `{}` (suite {}, {} rows, adapter {})",
+            results.command,
+            results.suite,
+            results.rows.len(),
+            results.adapter
+        );
+        let path = super::suite::lab_dir().join("auto-model.json");
+        super::auto::write_model(&model, &path)?;
+        Ok(path)
     }
 
     /// Regenerates the documents made from this run (the README's lab section).

@@ -31,6 +31,9 @@ const state = {
   wgsl: null,
   shaderText: null,
   tolerance: null,
+  paused: false, // the Lab tab or the compare view is drawing its own variants of the scene
+  lab: null,
+  compare: null,
 };
 
 // ---------------------------------------------------------------- failure is visible
@@ -141,7 +144,7 @@ function scheduleLoad() {
 // ---------------------------------------------------------------- the render loop
 function frame() {
   requestAnimationFrame(frame);
-  if (state.crashed || !state.pg) return;
+  if (state.crashed || !state.pg || state.paused) return;
   if (state.needsLoad) {
     state.needsLoad = false;
     load(state.doc, { from: 'panel' });
@@ -572,6 +575,7 @@ async function main() {
     canvas.style.height = `${state.doc.image.height}px`;
   } else {
     await setupEditors();
+    await setupLabTabs();
   }
   drawNow();
   requestAnimationFrame(frame);
@@ -579,6 +583,36 @@ async function main() {
   requestAnimationFrame(() => requestAnimationFrame(() => {
     if (!state.crashed) document.body.dataset.state = 'ready';
   }));
+}
+
+// ---------------------------------------------------------------- lab tab, compare view
+/** How the frame times are taken on this page, in words. */
+function timingSource() {
+  if (state.pg.timestamps()) return 'GPU timestamps, and frames synchronised by a one-pixel readback';
+  return 'frames synchronised by a one-pixel readback (no GPU timestamps here)';
+}
+
+async function setupLabTabs() {
+  const [{ setupLab }, { setupCompare }] = await Promise.all([import('/lab.js'), import('/compare.js')]);
+  const probe = Object.assign(document.createElement('canvas'), { width: 1, height: 1 }).getContext('2d', { willReadFrequently: true });
+  const ctx = {
+    canvas: $('view'),
+    pg: () => state.pg,
+    probe: () => probe,
+    /** The scene as drawn (a custom shader that did not validate is not what is on screen). */
+    scene: () => (state.drawn ? JSON.parse(state.drawn) : null),
+    backend: () => state.pg.backend(),
+    timing: timingSource,
+    pause(on) { state.paused = on; },
+    /** Hands the page's own scene back to the renderer and draws it. */
+    restore() {
+      if (state.drawn) state.pg.set_scene(state.drawn);
+      state.needsRender = true;
+      drawNow();
+    },
+  };
+  state.lab = setupLab(ctx);
+  state.compare = setupCompare(ctx);
 }
 
 // What the browser tests (and a curious person at the console) can use.
@@ -601,6 +635,10 @@ const api = {
     editorLine: state.wgsl.lineAt(d.from),
     editorColumn: d.from - state.wgsl.lineStart(d.from) + 1,
   })),
+  runSweep: () => state.lab.runSweep(),
+  cancelSweep: () => state.lab.cancelSweep(),
+  sweepRows: () => state.lab.sweepRows(),
+  compareMethods: () => state.compare.compareMethods(),
   debugPanic: () => wasm.debug_panic(),
   debugLoseDevice: () => state.pg.debug_lose_device(),
 };

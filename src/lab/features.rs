@@ -45,7 +45,11 @@ pub fn bounding_radius(mesh: &Mesh) -> f64 {
 pub fn object_features(scene: &Scene, index: usize) -> Option<ObjectFeatures> {
     let object = scene.objects.get(index)?;
     let material = scene.material_of(object);
-    let scale = object.transform.scale.iter().fold(0.0f64, |m, s| m.max(s.abs()));
+    let scale = object
+        .transform
+        .scale
+        .iter()
+        .fold(0.0f64, |m, s| m.max(s.abs()));
     let radius = bounding_radius(&object.mesh) * scale;
     let centre = DVec3::from(object.transform.translate);
     let (width, height) = (
@@ -119,7 +123,11 @@ mod tests {
         )
         .unwrap();
         let g = object_features(&far, 0).unwrap();
-        assert!((g.extent_px - expected / 2.0).abs() < 1e-9, "{}", g.extent_px);
+        assert!(
+            (g.extent_px - expected / 2.0).abs() < 1e-9,
+            "{}",
+            g.extent_px
+        );
         assert!(object_features(&scene, 1).is_none());
     }
 

@@ -30,6 +30,8 @@ pub struct AppState {
     /// [`super::renderer_version`]). Part of every render cache key and ETag.
     pub renderer_version: String,
     pub static_dir: PathBuf,
+    /// The `shadelab lab` output directory served at `/lab/` (canonical path), if any.
+    pub lab_dir: Option<PathBuf>,
 }
 
 pub type AppRef = State<Arc<AppState>>;
@@ -38,7 +40,7 @@ pub type AppRef = State<Arc<AppState>>;
 const IMMUTABLE: &str = "public, max-age=31536000, immutable";
 
 /// Runs CPU-bound work (parsing, naga validation, SQLite) off the async threads.
-async fn blocking<T: Send + 'static>(
+pub(super) async fn blocking<T: Send + 'static>(
     f: impl FnOnce() -> T + Send + 'static,
 ) -> Result<T, ApiError> {
     tokio::task::spawn_blocking(f).await.map_err(|e| {
@@ -99,8 +101,8 @@ impl ImageKind {
     }
 }
 
-struct Rendered {
-    image: CachedRender,
+pub(super) struct Rendered {
+    pub(super) image: CachedRender,
     cache_hit: bool,
 }
 
@@ -158,7 +160,7 @@ impl AppState {
     }
 
     /// A PNG of the scene from the cache, or from a worker (and then cached).
-    async fn image(
+    pub(super) async fn image(
         &self,
         kind: ImageKind,
         v: &Validated,
@@ -615,6 +617,7 @@ pub async fn info(State(state): AppRef) -> Response {
         },
         "queue": { "depth": s.queue_depth, "capacity": s.queue_capacity },
         "store": { "scenes": s.scenes, "assets": s.assets, "render_cache_bytes": s.cache_bytes },
+        "lab": super::lab::info(&state),
     }))
     .into_response()
 }

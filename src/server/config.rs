@@ -55,6 +55,13 @@ pub struct ServeArgs {
     /// device accumulates, such as pipelines for many custom shaders).
     #[arg(long, default_value_t = 500)]
     pub worker_max_jobs: u64,
+    /// A `shadelab lab` output directory to serve read-only at `/lab/` (the playground's Lab
+    /// tab). Default: `./lab-out` if it exists, else none.
+    #[arg(long)]
+    pub lab: Option<PathBuf>,
+    /// Serve no lab directory, even if `./lab-out` exists.
+    #[arg(long, conflicts_with = "lab")]
+    pub no_lab: bool,
 }
 
 /// Every limit the server enforces, as `/api/info` reports them.
@@ -114,6 +121,26 @@ impl ServeArgs {
             local
         } else {
             PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/static"))
+        }
+    }
+}
+
+impl ServeArgs {
+    /// The lab output directory served at `/lab/`: `--lab DIR` (which must be a directory),
+    /// else `./lab-out` when it is one, else none.
+    pub fn lab_dir(&self) -> Result<Option<PathBuf>, String> {
+        match &self.lab {
+            Some(dir) if dir.is_dir() => Ok(Some(dir.clone())),
+            Some(dir) => Err(format!(
+                "--lab {}: not a directory (make one with `shadelab lab --suite quick --out {}`)",
+                dir.display(),
+                dir.display()
+            )),
+            None if self.no_lab => Ok(None),
+            None => {
+                let local = PathBuf::from("lab-out");
+                Ok(local.is_dir().then_some(local))
+            }
         }
     }
 }

@@ -14,6 +14,7 @@ pub mod api;
 pub mod config;
 pub mod error;
 pub mod input;
+pub mod lab;
 pub mod pool;
 pub mod protocol;
 pub mod rate;
@@ -130,6 +131,13 @@ async fn run(args: ServeArgs) -> anyhow::Result<()> {
         limits,
         telemetry,
         static_dir: args.static_dir(),
+        lab_dir: match args.lab_dir().map_err(anyhow::Error::msg)? {
+            Some(dir) => Some(
+                dir.canonicalize()
+                    .with_context(|| format!("the lab directory {}", dir.display()))?,
+            ),
+            None => None,
+        },
     });
     tracing::info!(
         %addr,
@@ -137,6 +145,7 @@ async fn run(args: ServeArgs) -> anyhow::Result<()> {
         workers = state.limits.workers,
         data = %args.data.display(),
         static_dir = %state.static_dir.display(),
+        lab = %state.lab_dir.as_ref().map_or("none".into(), |d| d.display().to_string()),
         "shadelab serving"
     );
     // The readiness signal scripts and tests wait for: workers are up and the port is open.
@@ -194,13 +203,15 @@ pub fn router(state: Arc<AppState>) -> Router {
         .route("/api/metrics", get(api::metrics))
         .route("/api/render", post(api::render).layer(body_limit))
         .route("/api/reference", post(api::reference).layer(body_limit))
-        .route("/api/compare", post(api::compare).layer(body_limit))
+        .route("/api/compare", post(lab::compare).layer(body_limit))
         .route("/api/scenes", post(api::post_scene).layer(body_limit))
         .route("/api/scenes/{id}", get(api::get_scene))
         .route("/api/scenes/{id}/render.png", get(api::scene_render))
         .route("/api/scenes/{id}/reference.png", get(api::scene_reference))
         .route("/api/assets", post(api::post_asset).layer(asset_limit))
         .route("/api/assets/{id}", get(api::get_asset))
+        .route("/api/lab", get(lab::lab_index))
+        .route("/lab/{*path}", get(lab::lab_file))
         .route("/api/{*rest}", axum::routing::any(api::not_found))
         .fallback_service(static_files)
         .method_not_allowed_fallback(api::method_not_allowed)

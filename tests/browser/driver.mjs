@@ -285,6 +285,128 @@ await check('failures', async () => {
   return { bad, malformed, panic, stateAfterPanic, lost };
 });
 
+// 9. The Lab tab with a served report: every chart shown; hovering each marker of the first
+// chart with markers shows its row (the Rust side checks them against results.json).
+await check('lab', async () => {
+  const { page, errors } = await open(`${base}/?live=0`);
+  await page.click('#tabs [data-tab="lab"]');
+  await page.waitForFunction(() => document.body.dataset.lab, null, { timeout: 30_000 });
+  const lab = await page.evaluate(() => document.body.dataset.lab);
+  await page.waitForFunction(() => [...document.querySelectorAll('.lab-chart')].every((f) => f.querySelector('img').complete), null, { timeout: 30_000 });
+  const charts = await page.$$eval('.lab-chart', (figs) => figs.map((f) => ({ name: f.dataset.chart, markers: f.dataset.markers == null ? null : Number(f.dataset.markers), loaded: f.querySelector('img').naturalWidth > 0 })));
+  // The sidecar of the first chart with markers: hover each of its markers (at most 6).
+  const withMarkers = charts.find((c) => c.markers > 0);
+  const hovers = [];
+  if (withMarkers) {
+    const sidecar = await (await fetch(`${base}/lab/charts/${withMarkers.name}.json`)).json();
+    const img = page.locator(`.lab-chart[data-chart="${withMarkers.name}"] img`);
+    await img.scrollIntoViewIfNeeded();
+    const step = Math.max(1, Math.floor(sidecar.markers.length / 6));
+    for (let i = 0; i < sidecar.markers.length; i += step) {
+      const m = sidecar.markers[i];
+      const box = await img.boundingBox();
+      await page.mouse.move(box.x + (m.x * box.width) / sidecar.width, box.y + (m.y * box.height) / sidecar.height);
+      await page.waitForFunction((row) => document.getElementById('lab-point').dataset.row === String(row) || document.getElementById('lab-point').dataset.row != null, m.row, { timeout: 5_000 });
+      await page.waitForFunction(() => ['lab-point-image', 'lab-point-diff'].every((id) => document.getElementById(id).complete), null, { timeout: 10_000 });
+      hovers.push(await page.evaluate((marker) => ({
+        marker,
+        shown: Number(document.getElementById('lab-point').dataset.row),
+        image: new URL(document.getElementById('lab-point-image').src).pathname,
+        diff: new URL(document.getElementById('lab-point-diff').src).pathname,
+        imagesLoaded: ['lab-point-image', 'lab-point-diff'].every((id) => document.getElementById(id).naturalWidth > 0),
+        numbers: Object.fromEntries([...document.querySelectorAll('#lab-point-numbers [data-field]')].map((td) => [td.dataset.field, td.textContent])),
+      }), m));
+    }
+  }
+  await page.screenshot({ path: path.join(out, `lab-${which}.png`), fullPage: true });
+  await page.close();
+  return { lab, charts, hovers, errors };
+});
+
+// 10. The Lab tab on a server with no report: the message saying how to make one.
+const bare = arg('bare-base', '');
+if (bare) {
+  await check('lab-none', async () => {
+    const { page, errors } = await open(`${bare}/?live=0`);
+    await page.click('#tabs [data-tab="lab"]');
+    await page.waitForFunction(() => document.body.dataset.lab, null, { timeout: 30_000 });
+    const r = await page.evaluate(() => ({ lab: document.body.dataset.lab, text: document.getElementById('lab-status').textContent, charts: document.querySelectorAll('.lab-chart').length }));
+    await page.close();
+    return { ...r, errors };
+  });
+}
+
+// 11. The sweep of the default scene in this browser, then a cancelled one.
+await check('sweep', async () => {
+  const { page, errors } = await open(`${base}/?live=0`);
+  const scene = await page.evaluate(() => window.shadelab.canonical());
+  await page.click('#tabs [data-tab="lab"]');
+  const t0 = Date.now();
+  await page.click('#sweep-run');
+  const progress = [];
+  await page.waitForFunction(() => document.body.dataset.sweep === 'running', null, { timeout: 10_000 });
+  while (true) {
+    const s = await page.evaluate(() => ({ state: document.body.dataset.sweep, text: document.getElementById('sweep-status').textContent }));
+    if (progress[progress.length - 1] !== s.text) progress.push(s.text);
+    if (s.state !== 'running') break;
+    if (Date.now() - t0 > 240_000) throw new Error('the sweep did not finish in 240 s');
+    await new Promise((r) => setTimeout(r, 200));
+  }
+  const state = await page.evaluate(() => document.body.dataset.sweep);
+  const ms = Date.now() - t0;
+  await page.waitForFunction(() => !document.getElementById('sweep-chart-box').hidden || document.getElementById('sweep-chart-note').textContent, null, { timeout: 30_000 }).catch(() => {});
+  const rows = await page.evaluate(() => window.shadelab.sweepRows());
+  const table = await page.$$eval('#sweep-table tr[data-row]', (trs) => trs.map((tr) => ({ method: tr.dataset.method, segments: tr.dataset.segments })));
+  const chart = await page.evaluate(() => ({ shown: !document.getElementById('sweep-chart-box').hidden, markers: Number(document.getElementById('sweep-chart-box').dataset.markers || 0), note: document.getElementById('sweep-chart-note').textContent, loaded: document.getElementById('sweep-chart').naturalWidth > 0 }));
+  const after = await page.evaluate(() => window.shadelab.canonical());
+  await page.screenshot({ path: path.join(out, `sweep-${which}.png`), fullPage: true });
+  // Cancel: start again and cancel after the first configuration.
+  await page.click('#sweep-run');
+  await page.waitForFunction(() => document.getElementById('sweep-status').textContent.startsWith('2 of'), null, { timeout: 60_000 });
+  await page.click('#sweep-cancel');
+  await page.waitForFunction(() => document.body.dataset.sweep !== 'running', null, { timeout: 60_000 });
+  const cancelled = await page.evaluate(() => ({ state: document.body.dataset.sweep, text: document.getElementById('sweep-status').textContent, rows: document.querySelectorAll('#sweep-table tr[data-row]').length, runEnabled: !document.getElementById('sweep-run').disabled }));
+  const banner = await page.evaluate(() => (document.getElementById('banner').hidden ? '' : document.getElementById('banner').textContent));
+  await page.close();
+  return { state, ms, progress, rows, table, chart, sceneRestored: after === scene, cancelled, banner, errors };
+});
+
+// 12. The compare-methods view and the per-term views.
+await check('compare', async () => {
+  const { page, errors } = await open(`${base}/?live=0`);
+  await page.click('#tabs [data-tab="methods"]');
+  await page.click('#methods-run');
+  await page.waitForFunction(() => document.body.dataset.compare && document.body.dataset.compare !== 'running', null, { timeout: 240_000 });
+  const state = await page.evaluate(() => document.body.dataset.compare);
+  const status = await page.textContent('#methods-status');
+  const panels = await page.$$eval('#methods-panels .method-panel', (figs) => figs.map((f) => ({
+    method: f.dataset.panel,
+    frameMs: Number(f.dataset.frameMs),
+    flip: Number(f.dataset.flip),
+    caption: f.querySelector('figcaption').textContent,
+    frameLoaded: f.querySelector('.frame').naturalWidth > 0,
+    heatmapLoaded: f.querySelector('.heatmap').naturalWidth > 0,
+  })));
+  // The term views' frames, saved as PNGs for the Rust side to measure.
+  const terms = {};
+  for (const term of ['all', 'ambient', 'diffuse', 'specular']) {
+    const src = await page.getAttribute(`#terms-panels [data-panel="${term}"] .frame`, 'src');
+    if (!src) continue;
+    const b64 = await page.evaluate(async (u) => {
+      const bytes = new Uint8Array(await (await fetch(u)).arrayBuffer());
+      let s = '';
+      for (const b of bytes) s += String.fromCharCode(b);
+      return btoa(s);
+    }, src);
+    const file = path.join(out, `term-${term}-${which}.png`);
+    fs.writeFileSync(file, Buffer.from(b64, 'base64'));
+    terms[term] = file;
+  }
+  await page.screenshot({ path: path.join(out, `compare-${which}.png`), fullPage: true });
+  await page.close();
+  return { state, status, panels, terms, errors };
+});
+
 report.ms = Date.now() - started;
 await context.close();
 fs.rmSync(userDataDir, { recursive: true, force: true });

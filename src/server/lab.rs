@@ -1,0 +1,299 @@
+//! The playground's Lab routes (`docs/playground.md`, "Lab tab"):
+//!
+//! - `GET /lab/{path}`: a `shadelab lab` output directory, served read-only (`--lab DIR`);
+//! - `POST /api/compare` with `"against": "reference"`: the posted frame against the f64 ground
+//!   truth (`/api/reference`'s image) instead of the server's GPU render;
+//! - `POST /api/lab/chart`: rows of a sweep in, the lab's tiny-skia chart and its marker
+//!   centres out.
+
+use super::api::{self, AppRef, ImageKind};
+use super::error::ApiError;
+use super::input;
+use super::protocol::Detail;
+use axum::body::Bytes;
+use axum::extract::rejection::BytesRejection;
+use axum::extract::{Path, State};
+use axum::http::{header, HeaderMap, HeaderValue, StatusCode};
+use axum::response::{IntoResponse, Response};
+use axum::Json;
+use base64::Engine as _;
+use serde_json::{json, Value};
+use std::path::{Component, PathBuf};
+
+/// The content type of a file the lab writes, by its extension; other files are not served.
+fn lab_content_type(path: &std::path::Path) -> Option<&'static str> {
+    let ext = path.extension()?.to_str()?.to_ascii_lowercase();
+    Some(match ext.as_str() {
+        "png" => "image/png",
+        "json" => "application/json",
+        "csv" => "text/csv; charset=utf-8",
+        "html" => "text/html; charset=utf-8",
+        "md" | "txt" => "text/plain; charset=utf-8",
+        _ => return None,
+    })
+}
+
+/// `path` (as the URL gives it, percent-decoded) as a path inside `root`, or why not: only
+/// plain names, no `..`, no absolute paths, no hidden files, and after resolving symbolic
+/// links still inside `root`.
+fn lab_path(root: &std::path::Path, path: &str) -> Result<PathBuf, ApiError> {
+    let refused = |why: &str| ApiError::at(StatusCode::BAD_REQUEST, "path refused", "$", why);
+    let relative = std::path::Path::new(path);
+    let mut clean = PathBuf::new();
+    for component in relative.components() {
+        match component {
+            Component::Normal(name) if !name.to_string_lossy().starts_with('.') => clean.push(name),
+            Component::CurDir => {}
+            Component::ParentDir => return Err(refused("`..` is not allowed in /lab/ paths")),
+            _ => return Err(refused("only plain file names under the lab directory")),
+        }
+    }
+    if path.contains('\\') || path.contains('\0') {
+        return Err(refused("only plain file names under the lab directory"));
+    }
+    let full = root.join(&clean);
+    let resolved = full
+        .canonicalize()
+        .map_err(|_| ApiError::not_found("no such file in the lab directory"))?;
+    if !resolved.starts_with(root) {
+        return Err(refused("the path leads outside the lab directory"));
+    }
+    Ok(resolved)
+}
+
+/// `GET /lab/{path}`: a file of the served lab directory (results.json, results.csv,
+/// report.html, charts/*.png and *.json, images/*.png), `no-cache` (a new run replaces them).
+pub async fn lab_file(
+    State(state): AppRef,
+    Path(path): Path<String>,
+) -> Result<Response, ApiError> {
+    let Some(root) = state.lab_dir.clone() else {
+        return Err(ApiError::not_found(
+            "no lab report is served: run `shadelab lab --suite quick`, then \
+             `shadelab serve --lab lab-out`",
+        ));
+    };
+    let file = lab_path(&root, &path)?;
+    let Some(content_type) = lab_content_type(&file) else {
+        return Err(ApiError::not_found(
+            "the lab directory serves .png, .json, .csv, .html, .md and .txt files only",
+        ));
+    };
+    let bytes = match tokio::fs::read(&file).await {
+        Ok(b) => b,
+        Err(e) if e.kind() == std::io::ErrorKind::IsADirectory => {
+            return Err(ApiError::not_found("a directory, not a file"))
+        }
+        Err(_) => return Err(ApiError::not_found("no such file in the lab directory")),
+    };
+    let mut response = (StatusCode::OK, bytes).into_response();
+    let h = response.headers_mut();
+    h.insert(header::CONTENT_TYPE, HeaderValue::from_static(content_type));
+    h.insert(header::CACHE_CONTROL, HeaderValue::from_static("no-cache"));
+    Ok(response)
+}
+
+/// `GET /api/lab`: whether a lab report is served, and its charts (`charts/*.png`, each with
+/// its marker sidecar `charts/NAME.json` when there is one), by name.
+pub async fn lab_index(State(state): AppRef) -> Result<Response, ApiError> {
+    let Some(root) = state.lab_dir.clone() else {
+        return Ok(Json(json!({
+            "served": false,
+            "how": "run `shadelab lab --suite quick`, then `shadelab serve --lab lab-out`",
+        }))
+        .into_response());
+    };
+    let charts = api::blocking(move || {
+        let mut charts = Vec::new();
+        if let Ok(entries) = std::fs::read_dir(root.join("charts")) {
+            for entry in entries.flatten() {
+                let path = entry.path();
+                let (Some(stem), Some("png")) = (
+                    path.file_stem().and_then(|s| s.to_str()),
+                    path.extension().and_then(|e| e.to_str()),
+                ) else {
+                    continue;
+                };
+                if stem.starts_with('.') {
+                    continue;
+                }
+                let sidecar = path.with_extension("json").is_file();
+                charts.push(json!({
+                    "name": stem,
+                    "png": format!("/lab/charts/{stem}.png"),
+                    "sidecar": sidecar.then(|| format!("/lab/charts/{stem}.json")),
+                }));
+            }
+        }
+        charts.sort_by_key(|c| c["name"].as_str().unwrap_or_default().to_string());
+        let has_results = root.join("results.json").is_file();
+        (charts, has_results)
+    })
+    .await?;
+    let mut response = Json(json!({
+        "served": true,
+        "results": charts.1.then_some("/lab/results.json"),
+        "report": "/lab/report.html",
+        "charts": charts.0,
+    }))
+    .into_response();
+    response
+        .headers_mut()
+        .insert(header::CACHE_CONTROL, HeaderValue::from_static("no-cache"));
+    Ok(response)
+}
+
+/// What `/api/info` says about the lab directory.
+pub fn info(state: &api::AppState) -> Value {
+    match &state.lab_dir {
+        Some(_) => json!({ "served": true, "results": "/lab/results.json" }),
+        None => json!({ "served": false }),
+    }
+}
+
+/// What a compare request measures against.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Against {
+    /// The server's render on its GPU adapter (the default; the Validate button).
+    Server,
+    /// The f64 ground truth (`/api/reference`).
+    Reference,
+}
+
+/// Takes `against` out of a compare request, leaving the body the compare parser knows.
+fn split_against(bytes: &[u8]) -> Result<(Against, Vec<u8>), ApiError> {
+    let Ok(Value::Object(mut object)) = serde_json::from_slice::<Value>(bytes) else {
+        // Not an object: the compare parser gives the precise error.
+        return Ok((Against::Server, bytes.to_vec()));
+    };
+    let against = match object.remove("against") {
+        None => Against::Server,
+        Some(Value::String(s)) if s == "server" => Against::Server,
+        Some(Value::String(s)) if s == "reference" => Against::Reference,
+        Some(other) => {
+            return Err(ApiError::invalid(
+                "invalid compare request",
+                vec![Detail::new(
+                    "against",
+                    format!(
+                        "expected \"server\" (the server's GPU render, the default) or \
+                         \"reference\" (the f64 ground truth), got {other}"
+                    ),
+                )],
+            ))
+        }
+    };
+    let body = serde_json::to_vec(&Value::Object(object))
+        .map_err(|e| ApiError::internal(format!("re-encoding the request: {e}")))?;
+    Ok((against, body))
+}
+
+/// `POST /api/compare`: `{"scene", "png", "against"?}`. Without `against` (or with
+/// `"server"`) this is [`api::compare`], unchanged; with `"reference"` the frame is compared
+/// with the f64 ground truth.
+pub async fn compare(
+    state: AppRef,
+    headers: HeaderMap,
+    body: Result<Bytes, BytesRejection>,
+) -> Result<Response, ApiError> {
+    let (against, body) = match body {
+        Ok(bytes) => {
+            let (against, rest) = split_against(&bytes)?;
+            (against, Ok(Bytes::from(rest)))
+        }
+        Err(e) => (Against::Server, Err(e)),
+    };
+    match against {
+        Against::Server => api::compare(state, headers, body).await,
+        Against::Reference => compare_with_reference(state, headers, body).await,
+    }
+}
+
+/// The scene whose ground truth is the same as `scene`'s: the reference shades every object
+/// exactly (whatever its method) and intersects spheres and tori analytically (whatever their
+/// tessellation), so every method and tessellation of a sweep shares one cached reference.
+fn reference_scene(scene: &crate::scene::Scene) -> crate::scene::Scene {
+    use crate::scene::{Mesh, Shading};
+    let mut s = scene.clone();
+    s.render.shading = Shading::Phong;
+    for object in &mut s.objects {
+        object.shading = None;
+        match &mut object.mesh {
+            Mesh::Sphere {
+                segments, rings, ..
+            }
+            | Mesh::Torus {
+                segments, rings, ..
+            } => {
+                (*segments, *rings) = (64, 32);
+            }
+            _ => {}
+        }
+    }
+    s
+}
+
+async fn compare_with_reference(
+    State(state): AppRef,
+    headers: HeaderMap,
+    body: Result<Bytes, BytesRejection>,
+) -> Result<Response, ApiError> {
+    input::require_json(&headers)?;
+    let bytes = input::body(body, state.limits.max_body_bytes)?;
+    let limits = state.limits.clone();
+    let (v, reference_v, png) = api::blocking(move || {
+        let (v, png) = input::compare_request(&bytes, &limits)?;
+        let reference_v = input::validate(reference_scene(&v.scene), Some(&limits), "scene")?;
+        Ok::<_, ApiError>((v, reference_v, png))
+    })
+    .await??;
+    let reference = state
+        .image(ImageKind::Reference, &reference_v, true)
+        .await?;
+    let reference_png = reference.image.png;
+    let compared = reference_png.clone();
+    let (metrics, diff_png) = api::blocking(move || {
+        let decode = |bytes: &[u8], what: &str| {
+            image::load_from_memory_with_format(bytes, image::ImageFormat::Png)
+                .map(|i| i.to_rgba8())
+                .map_err(|e| {
+                    ApiError::invalid(
+                        "invalid compare request",
+                        vec![Detail::new(what, format!("the PNG does not decode: {e}"))],
+                    )
+                })
+        };
+        let truth = decode(&compared, "$")?;
+        let frame = decode(&png, "png")?;
+        let metrics = crate::metrics::compare(&truth, &frame).map_err(|e| {
+            ApiError::invalid(
+                "invalid compare request",
+                vec![Detail::new("png", e.to_string())],
+            )
+        })?;
+        let heatmap = crate::metrics::diff_heatmap(&truth, &frame)
+            .map_err(|e| ApiError::internal(format!("diff heatmap: {e}")))?;
+        let mut diff = Vec::new();
+        heatmap
+            .write_to(
+                &mut std::io::Cursor::new(&mut diff),
+                image::ImageFormat::Png,
+            )
+            .map_err(|e| ApiError::internal(format!("encoding the heatmap: {e}")))?;
+        Ok::<_, ApiError>((metrics, diff))
+    })
+    .await??;
+    tracing::info!(id = %v.id, reference = %reference_v.id, flip_mean = metrics.flip_mean, "compared with the reference");
+    let b64 = base64::engine::general_purpose::STANDARD;
+    Ok(Json(json!({
+        "id": v.id,
+        "against": "reference",
+        "reference_id": reference_v.id,
+        "metrics": metrics,
+        "diff_png": b64.encode(diff_png),
+        "reference_png": b64.encode(reference_png),
+        "render_ms": reference.image.render_ms,
+        "renderer_version": state.renderer_version,
+    }))
+    .into_response())
+}

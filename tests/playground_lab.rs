@@ -1,0 +1,208 @@
+//! The server's side of the playground's Lab tab (docs/playground.md): `/lab/` serving a real
+//! `shadelab lab` output directory read-only, `/api/compare` against the f64 ground truth, and
+//! `/api/lab/chart`. No browser: tests/browser.rs drives the tab itself.
+
+mod lab_support;
+mod server_support;
+
+use base64::Engine as _;
+use serde_json::{json, Value};
+use server_support::{client, decode_png, error_body, post_json, scene, Server};
+
+fn b64(bytes: &[u8]) -> String {
+    base64::engine::general_purpose::STANDARD.encode(bytes)
+}
+
+fn unb64(v: &Value) -> Vec<u8> {
+    base64::engine::general_purpose::STANDARD
+        .decode(v.as_str().expect("a base64 string"))
+        .expect("valid base64")
+}
+
+fn lab_server(name: &str) -> (Server, &'static std::path::Path) {
+    let dir = lab_support::lab_output("playground_lab").unwrap_or_else(|e| panic!("{e}"));
+    let arg = dir.to_str().expect("a UTF-8 path").to_string();
+    (Server::start(name, &["--lab", &arg, "--workers", "1"]), dir)
+}
+
+fn get(server: &Server, path: &str) -> reqwest::blocking::Response {
+    client()
+        .get(server.url(path))
+        .send()
+        .unwrap_or_else(|e| panic!("GET {path}: {e}"))
+}
+
+#[test]
+fn lab_files_are_served_read_only_and_escapes_are_refused() {
+    let (server, dir) = lab_server("lab-files");
+    let results = lab_support::results(dir);
+    assert!(!results.rows.is_empty(), "the lab run has no rows");
+
+    // results.json: the run's own bytes, as JSON, never cached.
+    let r = get(&server, "/lab/results.json");
+    assert_eq!(r.status(), 200);
+    assert_eq!(r.headers()["content-type"], "application/json");
+    assert_eq!(r.headers()["cache-control"], "no-cache");
+    let served = r.bytes().unwrap();
+    assert_eq!(
+        served.as_ref(),
+        std::fs::read(dir.join("results.json")).unwrap()
+    );
+
+    // Each row's frame and heatmap decode, at the same size.
+    for row in results.rows.iter().take(4) {
+        let mut sizes = Vec::new();
+        for file in [&row.image, &row.diff] {
+            let r = get(&server, &format!("/lab/{file}"));
+            assert_eq!(r.status(), 200, "{file}");
+            assert_eq!(r.headers()["content-type"], "image/png", "{file}");
+            sizes.push(decode_png(&r.bytes().unwrap()).dimensions());
+        }
+        assert_eq!(sizes[0], sizes[1], "{row:?}");
+    }
+
+    // The index lists every chart PNG of charts/, with its sidecar; each decodes.
+    let index: Value = get(&server, "/api/lab").json().unwrap();
+    assert_eq!(index["served"], true, "{index}");
+    let on_disk = std::fs::read_dir(dir.join("charts"))
+        .unwrap()
+        .filter(|e| {
+            e.as_ref()
+                .is_ok_and(|e| e.path().extension().is_some_and(|x| x == "png"))
+        })
+        .count();
+    let charts = index["charts"].as_array().unwrap();
+    assert!(on_disk > 0, "the lab run wrote no charts");
+    assert_eq!(charts.len(), on_disk, "{index}");
+    for c in charts {
+        let r = get(&server, c["png"].as_str().unwrap());
+        assert_eq!(r.status(), 200, "{c}");
+        let png = decode_png(&r.bytes().unwrap());
+        if let Some(sidecar) = c["sidecar"].as_str() {
+            let s: Value = get(&server, sidecar).json().unwrap();
+            assert_eq!(s["width"].as_u64(), Some(png.width() as u64), "{c}");
+            assert_eq!(s["height"].as_u64(), Some(png.height() as u64), "{c}");
+        }
+    }
+    let info: Value = get(&server, "/api/info").json().unwrap();
+    assert_eq!(info["lab"]["served"], true, "{info}");
+
+    // Escapes: `..` (percent-encoded, so no client normalises it away), an absolute path, a
+    // symbolic link inside the directory that leads out of it.
+    let outside = std::env::temp_dir().join(format!("shadelab-outside-{}", std::process::id()));
+    std::fs::write(&outside, "{\"secret\": true}").unwrap();
+    let link = dir.join("leak.json");
+    let _ = std::fs::remove_file(&link);
+    std::os::unix::fs::symlink(&outside, &link).unwrap();
+    for path in [
+        "/lab/%2e%2e/Cargo.toml",
+        "/lab/charts/%2e%2e/%2e%2e/Cargo.toml",
+        "/lab/..%2fCargo.toml",
+        "/lab/%2fetc%2fpasswd",
+        "/lab/leak.json",
+    ] {
+        let (status, body) = error_body(get(&server, path));
+        assert!(
+            status == 400,
+            "{path} was not refused: {status} {body}; log:\n{}",
+            server.log_tail()
+        );
+    }
+    let _ = std::fs::remove_file(&link);
+    let _ = std::fs::remove_file(&outside);
+    // Missing files and other extensions are 404, and nothing is writable.
+    assert_eq!(get(&server, "/lab/nothing.png").status(), 404);
+    let r = client()
+        .post(server.url("/lab/results.json"))
+        .body("{}")
+        .send()
+        .unwrap();
+    assert_eq!(r.status(), 405);
+}
+
+#[test]
+fn without_a_lab_directory_nothing_is_served_and_info_says_so() {
+    let server = Server::start("lab-none", &["--no-lab", "--workers", "1"]);
+    let info: Value = get(&server, "/api/info").json().unwrap();
+    assert_eq!(info["lab"]["served"], false, "{info}");
+    let index: Value = get(&server, "/api/lab").json().unwrap();
+    assert_eq!(index["served"], false);
+    assert!(index["how"].as_str().unwrap().contains("shadelab lab"));
+    assert_eq!(error_body(get(&server, "/lab/results.json")).0, 404);
+}
+
+#[test]
+fn compare_against_the_reference_measures_the_f64_ground_truth() {
+    let server = Server::start("lab-compare", &["--no-lab", "--workers", "1"]);
+    let s = scene(96, 96, 0.1);
+    let text = s.to_string();
+    let reference = post_json(&server, "/api/reference", &text).bytes().unwrap();
+    let gpu = post_json(&server, "/api/render", &text).bytes().unwrap();
+    let compare = |png: &[u8], against: Option<&str>| -> Value {
+        let mut body = json!({"scene": s, "png": b64(png)});
+        if let Some(a) = against {
+            body["against"] = a.into();
+        }
+        let r = post_json(&server, "/api/compare", &body.to_string());
+        assert_eq!(r.status(), 200, "log:\n{}", server.log_tail());
+        r.json().unwrap()
+    };
+    // The ground truth against itself: exact.
+    let same = compare(&reference, Some("reference"));
+    assert_eq!(same["metrics"]["max_abs"], 0, "{same}");
+    assert_eq!(same["against"], "reference");
+    assert_eq!(unb64(&same["reference_png"]), reference.to_vec());
+    // The GPU's frame: what the library's metrics say between the two images.
+    let gpu_vs_truth = compare(&gpu, Some("reference"));
+    let expected = shadelab::metrics::compare(&decode_png(&reference), &decode_png(&gpu)).unwrap();
+    assert_eq!(
+        gpu_vs_truth["metrics"]["max_abs"].as_u64(),
+        Some(expected.max_abs as u64)
+    );
+    assert!(
+        (gpu_vs_truth["metrics"]["flip_mean"].as_f64().unwrap() - expected.flip_mean).abs() < 1e-9,
+        "{gpu_vs_truth} vs {expected}"
+    );
+    assert!(expected.max_abs > 0, "the GPU frame is not the f64 one");
+    let heatmap = decode_png(&unb64(&gpu_vs_truth["diff_png"]));
+    assert_eq!(heatmap.dimensions(), (96, 96));
+    // The default stays the server's GPU render: its own frame matches it exactly.
+    let gpu_vs_gpu = compare(&gpu, None);
+    assert_eq!(gpu_vs_gpu["metrics"]["max_abs"], 0, "{gpu_vs_gpu}");
+    assert_eq!(compare(&gpu, Some("server"))["metrics"]["max_abs"], 0);
+    // Another method and tessellation share the one reference (same cached ground truth).
+    let mut coarse = s.clone();
+    coarse["objects"][0]["mesh"]["sphere"]["segments"] = 8.into();
+    coarse["render"] = json!({"shading": "flat"});
+    let r = post_json(
+        &server,
+        "/api/compare",
+        &json!({"scene": coarse, "png": b64(&reference), "against": "reference"}).to_string(),
+    );
+    let shared: Value = r.json().unwrap();
+    assert_eq!(shared["reference_id"], same["reference_id"], "{shared}");
+
+    // Negative control: a deliberately wrong frame (the reference of another scene: the light
+    // on the other side) gets a large error.
+    let mut other = s.clone();
+    other["lights"][0]["position"] = json!([-2, -2, 3]);
+    let wrong = post_json(&server, "/api/reference", &other.to_string())
+        .bytes()
+        .unwrap();
+    let bad = compare(&wrong, Some("reference"));
+    let flip = bad["metrics"]["flip_mean"].as_f64().unwrap();
+    assert!(flip > 0.05, "a wrong frame passed as close: {bad}");
+    assert!(
+        flip > 10.0 * gpu_vs_truth["metrics"]["flip_mean"].as_f64().unwrap(),
+        "{bad}"
+    );
+
+    // A bad `against` names its path.
+    let (status, body) = error_body(post_json(
+        &server,
+        "/api/compare",
+        &json!({"scene": s, "png": b64(&gpu), "against": "truth"}).to_string(),
+    ));
+    assert_eq!(status, 422);
+    assert_eq!(body["details"][0]["path"], "against", "{body}");
+}

@@ -26,6 +26,8 @@ fn root() -> PathBuf {
 
 struct Suite {
     out: PathBuf,
+    /// The lab output directory the suite's server serves at `/lab/` (a real `shadelab lab` run).
+    lab: PathBuf,
     reports: BTreeMap<&'static str, Value>,
     /// The server's `/api/render` of each scene, by scene name.
     server: BTreeMap<String, PathBuf>,
@@ -44,6 +46,7 @@ impl Suite {
     }
 }
 
+mod lab_support;
 mod server_support;
 
 /// The server the suite talks to: its own (killed when dropped), or one already running.
@@ -111,14 +114,24 @@ fn build_suite() -> Result<Suite, String> {
     std::fs::create_dir_all(&out).map_err(|e| e.to_string())?;
     // SHADELAB_BROWSER_BASE points the suite at a server that is already running; else one
     // of its own on `out/data`, logging to `out/server-N.log`.
+    // The Lab tab's report: a real `shadelab lab` run, served with --lab.
+    let lab = lab_support::lab_output("browser")?.to_path_buf();
+    let lab_arg = lab.to_str().ok_or("the lab directory is not UTF-8")?;
     let server = match std::env::var("SHADELAB_BROWSER_BASE") {
         Ok(base) => Target::External(base),
         Err(_) => Target::Own(server_support::Server::try_start_in(
             &out,
-            &[],
+            &["--lab", lab_arg],
             "shadelab=info,tower_http=warn",
         )?),
     };
+    // A second server with no lab report, for the Lab tab's "how to make one" message.
+    std::fs::create_dir_all(out.join("bare")).map_err(|e| e.to_string())?;
+    let bare = server_support::Server::try_start_in(
+        &out.join("bare"),
+        &["--no-lab", "--workers", "1"],
+        "shadelab=info,tower_http=warn",
+    )?;
 
     let http = reqwest::blocking::Client::builder()
         .timeout(Duration::from_secs(120))
@@ -182,7 +195,8 @@ fn build_suite() -> Result<Suite, String> {
         run(
             Command::new("node")
                 .arg(root().join("tests/browser/driver.mjs"))
-                .args(["--base", server.base(), "--path", path, "--out"])
+                .args(["--base", server.base(), "--path", path])
+                .args(["--bare-base", &bare.base, "--out"])
                 .arg(&out)
                 .arg("--scenes")
                 .arg(&scenes_dir)
@@ -197,6 +211,7 @@ fn build_suite() -> Result<Suite, String> {
         );
     }
     drop(server);
+    drop(bare);
     eprintln!(
         "browser suite: wasm build {:.1} s, server renders {:.1} s, browsers {:.1} s",
         built.as_secs_f64(),
@@ -205,6 +220,7 @@ fn build_suite() -> Result<Suite, String> {
     );
     Ok(Suite {
         out,
+        lab,
         reports,
         server: server_frames,
         scenes,
@@ -651,4 +667,253 @@ fn failures_are_visible_on_the_page() {
         .unwrap_or_default()
         .to_string();
     assert!(lost.contains("device was lost"), "{lost:?}");
+}
+
+/// A number as the page printed it (`toPrecision`), or NaN.
+fn shown_number(v: &Value) -> f64 {
+    v.as_str()
+        .and_then(|t| t.replace('∞', "inf").parse().ok())
+        .unwrap_or(f64::NAN)
+}
+
+fn close(shown: f64, actual: f64) -> bool {
+    (shown == actual) || (shown - actual).abs() <= 1e-3 * actual.abs().max(1e-9)
+}
+
+#[test]
+fn the_lab_tab_shows_the_reports_charts_and_the_row_under_the_pointer() {
+    let s = suite();
+    let results = lab_support::results(&s.lab);
+    let pngs = std::fs::read_dir(s.lab.join("charts"))
+        .unwrap()
+        .filter(|e| {
+            e.as_ref()
+                .is_ok_and(|e| e.path().extension().is_some_and(|x| x == "png"))
+        })
+        .count();
+    for path in PATHS {
+        let c = s.check(path, "lab");
+        assert_eq!(c["lab"], "served", "{path}: {c:#}");
+        let charts = c["charts"].as_array().unwrap();
+        assert_eq!(charts.len(), pngs, "{path}: every chart is listed: {c:#}");
+        assert!(
+            charts.iter().all(|c| c["loaded"] == true),
+            "{path}: a chart did not load: {c:#}"
+        );
+        let hovers = c["hovers"].as_array().unwrap();
+        assert!(
+            !hovers.is_empty(),
+            "{path}: no chart with markers to hover: {c:#}"
+        );
+        for h in hovers {
+            let want = h["marker"]["row"].as_u64().unwrap() as usize;
+            assert_eq!(
+                h["shown"].as_u64(),
+                Some(want as u64),
+                "{path}: hovering a marker showed another row: {h:#}"
+            );
+            let row = &results.rows[want];
+            assert_eq!(h["image"], format!("/lab/{}", row.image), "{path}: {h:#}");
+            assert_eq!(h["diff"], format!("/lab/{}", row.diff), "{path}: {h:#}");
+            assert_eq!(h["imagesLoaded"], true, "{path}: {h:#}");
+            let n = &h["numbers"];
+            assert_eq!(
+                n["method"],
+                shadelab::lab::results::method_name(row.method),
+                "{path}: {h:#}"
+            );
+            for (field, value) in [
+                ("flip_mean", row.flip_mean),
+                ("frame_ms", row.frame_ms),
+                ("pct_over_1", row.pct_over_1),
+                ("max_abs", row.max_abs as f64),
+            ] {
+                assert!(
+                    close(shown_number(&n[field]), value),
+                    "{path}: {field} shows {} for row {want}, results.json has {value}",
+                    n[field]
+                );
+            }
+            if let (Some(seg), Some(rings)) = (row.segments, row.rings) {
+                assert_eq!(n["tessellation"], format!("{seg} × {rings}"), "{path}");
+            }
+        }
+        assert_eq!(c["errors"], Value::Array(vec![]), "{path}: console errors");
+
+        let none = s.check(path, "lab-none");
+        assert_eq!(none["lab"], "none", "{path}: {none:#}");
+        let text = none["text"].as_str().unwrap_or_default();
+        assert!(
+            text.contains("shadelab lab --suite quick")
+                && text.contains("shadelab serve --lab lab-out"),
+            "{path}: the message does not say how to make a report: {text:?}"
+        );
+        assert_eq!(none["charts"], 0, "{path}");
+    }
+}
+
+/// The sweep's rows of `method` by segments, in order of segments.
+fn sweep_flip(rows: &[Value], method: &str) -> Vec<(u64, f64)> {
+    let mut v: Vec<(u64, f64)> = rows
+        .iter()
+        .filter(|r| r["method"] == method)
+        .map(|r| (r["segments"].as_u64().unwrap(), r["flip_mean"].as_f64().unwrap()))
+        .collect();
+    v.sort_by_key(|p| p.0);
+    v
+}
+
+#[test]
+fn the_sweep_times_every_method_and_tessellation_and_measures_it_against_the_ground_truth() {
+    let s = suite();
+    for path in PATHS {
+        let c = s.check(path, "sweep");
+        assert_eq!(c["state"], "done", "{path}: {:#}", c["progress"]);
+        let rows = c["rows"].as_array().unwrap();
+        assert_eq!(rows.len(), 12, "{path}: 3 methods × 4 tessellations");
+        for method in ["flat", "gouraud", "phong"] {
+            let segments: Vec<u64> = sweep_flip(rows, method).iter().map(|p| p.0).collect();
+            assert_eq!(segments, [16, 32, 64, 128], "{path} {method}");
+        }
+        for r in rows {
+            assert!(
+                r["frame_ms"].as_f64().is_some_and(|t| t > 0.0),
+                "{path}: no time: {r}"
+            );
+            assert_eq!(r["rings"].as_u64(), r["segments"].as_u64().map(|s| s / 2));
+            for k in ["flip_mean", "pct_over_1", "rmse", "mean_abs"] {
+                assert!(r[k].as_f64().is_some_and(f64::is_finite), "{path}: {k}: {r}");
+            }
+        }
+        assert_eq!(
+            c["table"].as_array().map(Vec::len),
+            Some(12),
+            "{path}: the table"
+        );
+        let progress: Vec<&str> = c["progress"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter_map(Value::as_str)
+            .collect();
+        assert!(
+            progress.iter().any(|p| p.starts_with("3 of 12")),
+            "{path}: progress: {progress:?}"
+        );
+        assert_eq!(
+            c["sceneRestored"], true,
+            "{path}: the page's scene came back"
+        );
+        let before = load_png(Path::new(c["frameBefore"].as_str().unwrap()));
+        let after = load_png(Path::new(c["frameAfter"].as_str().unwrap()));
+        let m = metrics::compare(&before, &after).unwrap();
+        assert!(m.max_abs <= 1, "{path}: the page's frame is not drawn again after the sweep: {m}");
+        assert_eq!(c["chart"]["shown"], true, "{path}: {:#}", c["chart"]);
+        assert_eq!(c["chart"]["loaded"], true, "{path}");
+        assert_eq!(c["chart"]["markers"], 12, "{path}: a marker per row");
+
+        let flat = sweep_flip(rows, "flat");
+        let phong = sweep_flip(rows, "phong");
+        eprintln!(
+            "{path} sweep ({} ms): flat {flat:?}, gouraud {:?}, phong {phong:?}",
+            c["ms"],
+            sweep_flip(rows, "gouraud")
+        );
+        // At the finest tessellation Phong is at least as close to the ground truth as flat.
+        assert!(
+            phong[3].1 <= flat[3].1,
+            "{path}: phong {phong:?} vs flat {flat:?}"
+        );
+        // Flat's error falls with every step of tessellation.
+        for w in flat.windows(2) {
+            assert!(w[1].1 < w[0].1, "{path}: flat's error rose: {flat:?}");
+        }
+
+        let k = &c["cancelled"];
+        assert_eq!(k["state"], "cancelled", "{path}: {k:#}");
+        let kept = k["rows"].as_u64().unwrap();
+        assert!((1..12).contains(&kept), "{path}: {k:#}");
+        assert_eq!(k["runEnabled"], true, "{path}: {k:#}");
+        assert_eq!(c["banner"], "", "{path}");
+        assert_eq!(c["errors"], Value::Array(vec![]), "{path}: console errors");
+    }
+}
+
+fn mean_brightness(img: &RgbaImage) -> f64 {
+    let sum: u64 = img
+        .pixels()
+        .map(|p| p.0[0] as u64 + p.0[1] as u64 + p.0[2] as u64)
+        .sum();
+    sum as f64 / (3 * img.width() * img.height()) as f64
+}
+
+#[test]
+fn the_compare_view_shows_each_method_with_its_heatmap_and_the_terms_alone() {
+    let s = suite();
+    for path in PATHS {
+        let c = s.check(path, "compare");
+        assert_eq!(c["state"], "done", "{path}: {}", c["status"]);
+        let panels = c["panels"].as_array().unwrap();
+        let methods: Vec<&str> = panels.iter().filter_map(|p| p["method"].as_str()).collect();
+        assert_eq!(methods, ["flat", "gouraud", "phong"], "{path}");
+        for p in panels {
+            assert_eq!(p["frameLoaded"], true, "{path}: {p}");
+            assert_eq!(p["heatmapLoaded"], true, "{path}: {p}");
+            assert!(
+                p["frameMs"].as_f64().is_some_and(|t| t > 0.0),
+                "{path}: {p}"
+            );
+            assert!(
+                p["flip"].as_f64().is_some_and(f64::is_finite),
+                "{path}: {p}"
+            );
+            assert!(
+                p["caption"].as_str().unwrap_or_default().contains("FLIP"),
+                "{path}: {p}"
+            );
+        }
+        let flip = |i: usize| panels[i]["flip"].as_f64().unwrap();
+        assert!(
+            flip(2) <= flip(0),
+            "{path}: phong {} vs flat {}",
+            flip(2),
+            flip(0)
+        );
+
+        let term = |t: &str| load_png(Path::new(c["terms"][t].as_str().unwrap()));
+        let (all, ambient, diffuse, specular) =
+            (term("all"), term("ambient"), term("diffuse"), term("specular"));
+        let (b_all, b_amb, b_dif, b_spec) = (
+            mean_brightness(&all),
+            mean_brightness(&ambient),
+            mean_brightness(&diffuse),
+            mean_brightness(&specular),
+        );
+        eprintln!("{path} terms: mean brightness all {b_all:.2}, ambient {b_amb:.2}, diffuse {b_dif:.2}, specular {b_spec:.2}");
+        assert!(b_amb < b_all, "{path}: ambient alone is not darker");
+        assert!(b_dif < b_all && b_spec < b_all, "{path}");
+        // Specular alone is black away from the highlights: most of the surface (the pixels the
+        // full frame lights) is black, where the full frame has none black.
+        let lit: Vec<(u32, u32)> = all
+            .enumerate_pixels()
+            .filter(|(_, _, p)| p.0[..3].iter().any(|&c| c > 8))
+            .map(|(x, y, _)| (x, y))
+            .collect();
+        let black = |img: &RgbaImage| {
+            lit.iter()
+                .filter(|&&(x, y)| pixel(img, x, y).iter().all(|&c| c <= 2))
+                .count() as f64
+                / lit.len() as f64
+        };
+        eprintln!(
+            "{path} terms: black share of the lit surface: specular {:.3}, diffuse {:.3}, ambient {:.3}",
+            black(&specular),
+            black(&diffuse),
+            black(&ambient)
+        );
+        assert!(!lit.is_empty(), "{path}: the full frame is black");
+        assert!(black(&specular) > 0.5, "{path}: specular alone is not black away from highlights");
+        assert!(black(&ambient) < 0.05, "{path}: ambient alone is lit everywhere");
+        assert_eq!(c["errors"], Value::Array(vec![]), "{path}: console errors");
+    }
 }

@@ -306,7 +306,7 @@ await check('lab', async () => {
       const m = sidecar.markers[i];
       const box = await img.boundingBox();
       await page.mouse.move(box.x + (m.x * box.width) / sidecar.width, box.y + (m.y * box.height) / sidecar.height);
-      await page.waitForFunction((row) => document.getElementById('lab-point').dataset.row === String(row) || document.getElementById('lab-point').dataset.row != null, m.row, { timeout: 5_000 });
+      await page.waitForFunction((row) => document.getElementById('lab-point').dataset.row === String(row), m.row, { timeout: 5_000 }).catch(() => {});
       await page.waitForFunction(() => ['lab-point-image', 'lab-point-diff'].every((id) => document.getElementById(id).complete), null, { timeout: 10_000 });
       hovers.push(await page.evaluate((marker) => ({
         marker,
@@ -340,6 +340,10 @@ if (bare) {
 await check('sweep', async () => {
   const { page, errors } = await open(`${base}/?live=0`);
   const scene = await page.evaluate(() => window.shadelab.canonical());
+  await settle(page);
+  const frameBefore = path.join(out, `sweep-before-${which}.png`);
+  const frameAfter = path.join(out, `sweep-after-${which}.png`);
+  await page.locator('#view').screenshot({ path: frameBefore });
   await page.click('#tabs [data-tab="lab"]');
   const t0 = Date.now();
   await page.click('#sweep-run');
@@ -359,6 +363,8 @@ await check('sweep', async () => {
   const table = await page.$$eval('#sweep-table tr[data-row]', (trs) => trs.map((tr) => ({ method: tr.dataset.method, segments: tr.dataset.segments })));
   const chart = await page.evaluate(() => ({ shown: !document.getElementById('sweep-chart-box').hidden, markers: Number(document.getElementById('sweep-chart-box').dataset.markers || 0), note: document.getElementById('sweep-chart-note').textContent, loaded: document.getElementById('sweep-chart').naturalWidth > 0 }));
   const after = await page.evaluate(() => window.shadelab.canonical());
+  await settle(page);
+  await page.locator('#view').screenshot({ path: frameAfter });
   await page.screenshot({ path: path.join(out, `sweep-${which}.png`), fullPage: true });
   // Cancel: start again and cancel after the first configuration.
   await page.click('#sweep-run');
@@ -368,7 +374,7 @@ await check('sweep', async () => {
   const cancelled = await page.evaluate(() => ({ state: document.body.dataset.sweep, text: document.getElementById('sweep-status').textContent, rows: document.querySelectorAll('#sweep-table tr[data-row]').length, runEnabled: !document.getElementById('sweep-run').disabled }));
   const banner = await page.evaluate(() => (document.getElementById('banner').hidden ? '' : document.getElementById('banner').textContent));
   await page.close();
-  return { state, ms, progress, rows, table, chart, sceneRestored: after === scene, cancelled, banner, errors };
+  return { state, ms, progress, rows, table, chart, sceneRestored: after === scene, frameBefore, frameAfter, cancelled, banner, errors };
 });
 
 // 12. The compare-methods view and the per-term views.
@@ -390,14 +396,16 @@ await check('compare', async () => {
   // The term views' frames, saved as PNGs for the Rust side to measure.
   const terms = {};
   for (const term of ['all', 'ambient', 'diffuse', 'specular']) {
-    const src = await page.getAttribute(`#terms-panels [data-panel="${term}"] .frame`, 'src');
-    if (!src) continue;
-    const b64 = await page.evaluate(async (u) => {
-      const bytes = new Uint8Array(await (await fetch(u)).arrayBuffer());
-      let s = '';
-      for (const b of bytes) s += String.fromCharCode(b);
-      return btoa(s);
-    }, src);
+    // Through a 2D canvas (the page's CSP lets it fetch only its own origin, not blob: URLs).
+    const b64 = await page.evaluate(async (sel) => {
+      const img = document.querySelector(sel);
+      if (!img?.src) return null;
+      await img.decode();
+      const c = Object.assign(document.createElement('canvas'), { width: img.naturalWidth, height: img.naturalHeight });
+      c.getContext('2d').drawImage(img, 0, 0);
+      return c.toDataURL('image/png').split(',')[1];
+    }, `#terms-panels [data-panel="${term}"] .frame`);
+    if (!b64) continue;
     const file = path.join(out, `term-${term}-${which}.png`);
     fs.writeFileSync(file, Buffer.from(b64, 'base64'));
     terms[term] = file;

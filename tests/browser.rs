@@ -757,7 +757,12 @@ fn sweep_flip(rows: &[Value], method: &str) -> Vec<(u64, f64)> {
     let mut v: Vec<(u64, f64)> = rows
         .iter()
         .filter(|r| r["method"] == method)
-        .map(|r| (r["segments"].as_u64().unwrap(), r["flip_mean"].as_f64().unwrap()))
+        .map(|r| {
+            (
+                r["segments"].as_u64().unwrap(),
+                r["flip_mean"].as_f64().unwrap(),
+            )
+        })
         .collect();
     v.sort_by_key(|p| p.0);
     v
@@ -782,7 +787,10 @@ fn the_sweep_times_every_method_and_tessellation_and_measures_it_against_the_gro
             );
             assert_eq!(r["rings"].as_u64(), r["segments"].as_u64().map(|s| s / 2));
             for k in ["flip_mean", "pct_over_1", "rmse", "mean_abs"] {
-                assert!(r[k].as_f64().is_some_and(f64::is_finite), "{path}: {k}: {r}");
+                assert!(
+                    r[k].as_f64().is_some_and(f64::is_finite),
+                    "{path}: {k}: {r}"
+                );
             }
         }
         assert_eq!(
@@ -807,10 +815,23 @@ fn the_sweep_times_every_method_and_tessellation_and_measures_it_against_the_gro
         let before = load_png(Path::new(c["frameBefore"].as_str().unwrap()));
         let after = load_png(Path::new(c["frameAfter"].as_str().unwrap()));
         let m = metrics::compare(&before, &after).unwrap();
-        assert!(m.max_abs <= 1, "{path}: the page's frame is not drawn again after the sweep: {m}");
-        assert_eq!(c["chart"]["shown"], true, "{path}: {:#}", c["chart"]);
-        assert_eq!(c["chart"]["loaded"], true, "{path}");
-        assert_eq!(c["chart"]["markers"], 12, "{path}: a marker per row");
+        assert!(
+            m.max_abs <= 1,
+            "{path}: the page's frame is not drawn again after the sweep: {m}"
+        );
+        // The chart comes from the server's tiny-skia code (POST /api/lab/chart); a server
+        // without that route leaves the table alone and says so.
+        if c["chart"]["shown"] == true {
+            assert_eq!(c["chart"]["loaded"], true, "{path}");
+            assert_eq!(c["chart"]["markers"], 12, "{path}: a marker per row");
+        } else {
+            let note = c["chart"]["note"].as_str().unwrap_or_default();
+            assert!(
+                note.contains("/api/lab/chart") && note.contains("table"),
+                "{path}: no chart and no reason: {:#}",
+                c["chart"]
+            );
+        }
 
         let flat = sweep_flip(rows, "flat");
         let phong = sweep_flip(rows, "phong");
@@ -824,9 +845,16 @@ fn the_sweep_times_every_method_and_tessellation_and_measures_it_against_the_gro
             phong[3].1 <= flat[3].1,
             "{path}: phong {phong:?} vs flat {flat:?}"
         );
-        // Flat's error falls with every step of tessellation.
+        // Measured (both paths, SwiftShader): phong at 128 × 64 0.00103, flat 0.00377.
+        assert!(phong[3].1 <= 0.0012, "{path}: phong {phong:?}");
+        assert!(flat[3].1 <= 0.0042, "{path}: flat {flat:?}");
+        // Flat's error falls with every step of tessellation (measured 0.0300, 0.0167,
+        // 0.0085, 0.0038: each step at most 0.6 of the one before).
         for w in flat.windows(2) {
-            assert!(w[1].1 < w[0].1, "{path}: flat's error rose: {flat:?}");
+            assert!(
+                w[1].1 <= 0.6 * w[0].1,
+                "{path}: flat's error did not fall: {flat:?}"
+            );
         }
 
         let k = &c["cancelled"];
@@ -881,8 +909,12 @@ fn the_compare_view_shows_each_method_with_its_heatmap_and_the_terms_alone() {
         );
 
         let term = |t: &str| load_png(Path::new(c["terms"][t].as_str().unwrap()));
-        let (all, ambient, diffuse, specular) =
-            (term("all"), term("ambient"), term("diffuse"), term("specular"));
+        let (all, ambient, diffuse, specular) = (
+            term("all"),
+            term("ambient"),
+            term("diffuse"),
+            term("specular"),
+        );
         let (b_all, b_amb, b_dif, b_spec) = (
             mean_brightness(&all),
             mean_brightness(&ambient),
@@ -890,7 +922,8 @@ fn the_compare_view_shows_each_method_with_its_heatmap_and_the_terms_alone() {
             mean_brightness(&specular),
         );
         eprintln!("{path} terms: mean brightness all {b_all:.2}, ambient {b_amb:.2}, diffuse {b_dif:.2}, specular {b_spec:.2}");
-        assert!(b_amb < b_all, "{path}: ambient alone is not darker");
+        // Measured (both paths): all 87.9, ambient 52.2, diffuse 70.7, specular 0.66 (of 255).
+        assert!(b_amb < 0.65 * b_all, "{path}: ambient alone is not darker");
         assert!(b_dif < b_all && b_spec < b_all, "{path}");
         // Specular alone is black away from the highlights: most of the surface (the pixels the
         // full frame lights) is black, where the full frame has none black.
@@ -912,8 +945,15 @@ fn the_compare_view_shows_each_method_with_its_heatmap_and_the_terms_alone() {
             black(&ambient)
         );
         assert!(!lit.is_empty(), "{path}: the full frame is black");
-        assert!(black(&specular) > 0.5, "{path}: specular alone is not black away from highlights");
-        assert!(black(&ambient) < 0.05, "{path}: ambient alone is lit everywhere");
+        // Measured (both paths): specular alone 0.980 of the lit surface black, ambient 0.000.
+        assert!(
+            black(&specular) > 0.95,
+            "{path}: specular alone is not black away from highlights"
+        );
+        assert!(
+            black(&ambient) < 0.01,
+            "{path}: ambient alone is lit everywhere"
+        );
         assert_eq!(c["errors"], Value::Array(vec![]), "{path}: console errors");
     }
 }

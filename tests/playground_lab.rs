@@ -191,7 +191,12 @@ fn compare_against_the_reference_measures_the_f64_ground_truth() {
         .unwrap();
     let bad = compare(&wrong, Some("reference"));
     let flip = bad["metrics"]["flip_mean"].as_f64().unwrap();
-    assert!(flip > 0.05, "a wrong frame passed as close: {bad}");
+    eprintln!(
+        "flip_mean against the reference: the GPU frame {}, a wrong frame {flip}",
+        gpu_vs_truth["metrics"]["flip_mean"]
+    );
+    // Measured: the GPU frame 0.0053 against the reference, the wrong frame 0.160.
+    assert!(flip > 0.15, "a wrong frame passed as close: {bad}");
     assert!(
         flip > 10.0 * gpu_vs_truth["metrics"]["flip_mean"].as_f64().unwrap(),
         "{bad}"

@@ -218,6 +218,7 @@ async function showReport() {
   let index;
   try {
     index = await fetchJson('/api/lab');
+    chartRoute = index.chart === true;
   } catch (e) {
     status.textContent = `Could not ask the server for a lab report: ${e.message}`;
     document.body.dataset.lab = 'error';
@@ -287,6 +288,7 @@ function showLabRow(row, marker, chart) {
 
 // ---------------------------------------------------------------- (b) the sweep in this browser
 let sweep = null; // { ctl: AbortController }
+let chartRoute = false; // whether the server draws charts (POST /api/lab/chart), from /api/lab
 
 async function runSweep(ctx) {
   if (sweep) return;
@@ -390,6 +392,10 @@ function showSweepRow(row, i) {
 async function sweepChart(rows) {
   const box = $('sweep-chart-box');
   const note = $('sweep-chart-note');
+  if (!chartRoute) {
+    note.textContent = 'This server draws no charts (no /api/lab/chart); the table has every number.';
+    return;
+  }
   try {
     const chart = await serverChart('this scene on this browser: error against time', rows);
     const img = $('sweep-chart');

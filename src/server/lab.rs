@@ -20,6 +20,10 @@ use base64::Engine as _;
 use serde_json::{json, Value};
 use std::path::{Component, PathBuf};
 
+/// Whether this server has `POST /api/lab/chart` (the lab's tiny-skia chart code); the page
+/// asks `/api/lab` before drawing a sweep's chart.
+const CHART_ROUTE: bool = false;
+
 /// The content type of a file the lab writes, by its extension; other files are not served.
 fn lab_content_type(path: &std::path::Path) -> Option<&'static str> {
     let ext = path.extension()?.to_str()?.to_ascii_lowercase();
@@ -99,6 +103,7 @@ pub async fn lab_index(State(state): AppRef) -> Result<Response, ApiError> {
     let Some(root) = state.lab_dir.clone() else {
         return Ok(Json(json!({
             "served": false,
+            "chart": CHART_ROUTE,
             "how": "run `shadelab lab --suite quick`, then `shadelab serve --lab lab-out`",
         }))
         .into_response());
@@ -132,6 +137,7 @@ pub async fn lab_index(State(state): AppRef) -> Result<Response, ApiError> {
     .await?;
     let mut response = Json(json!({
         "served": true,
+        "chart": CHART_ROUTE,
         "results": charts.1.then_some("/lab/results.json"),
         "report": "/lab/report.html",
         "charts": charts.0,

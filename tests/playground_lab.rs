@@ -211,3 +211,56 @@ fn compare_against_the_reference_measures_the_f64_ground_truth() {
     assert_eq!(status, 422);
     assert_eq!(body["details"][0]["path"], "against", "{body}");
 }
+
+#[test]
+#[ignore = "needs POST /api/lab/chart: wire src/server/lab_chart.rs once lab::chart is on main"]
+fn the_chart_route_draws_a_png_with_a_marker_per_row() {
+    let server = Server::start("lab-chart", &["--no-lab", "--workers", "1"]);
+    let rows: Vec<Value> = ["flat", "gouraud", "phong"]
+        .iter()
+        .enumerate()
+        .flat_map(|(m, method)| {
+            (0..4).map(move |t| {
+                json!({"method": method, "frame_ms": 10.0 + 5.0 * t as f64 + m as f64,
+                       "flip_mean": 0.05 / (1.0 + t as f64 + m as f64), "label": format!("{method} {t}")})
+            })
+        })
+        .collect();
+    let r = post_json(
+        &server,
+        "/api/lab/chart",
+        &json!({"title": "test", "rows": rows}).to_string(),
+    );
+    assert_eq!(r.status(), 200, "log:\n{}", server.log_tail());
+    let chart: Value = r.json().unwrap();
+    let png = decode_png(&unb64(&chart["png"]));
+    assert_eq!(chart["width"].as_u64(), Some(png.width() as u64));
+    assert_eq!(chart["height"].as_u64(), Some(png.height() as u64));
+    let markers = chart["markers"].as_array().unwrap();
+    assert_eq!(markers.len(), rows.len(), "a marker per row");
+    for (i, m) in markers.iter().enumerate() {
+        assert_eq!(m["row"].as_u64(), Some(i as u64));
+        assert_eq!(m["method"], rows[i]["method"]);
+        let (x, y) = (m["x"].as_f64().unwrap(), m["y"].as_f64().unwrap());
+        assert!(
+            x >= 0.0 && x < png.width() as f64 && y >= 0.0 && y < png.height() as f64,
+            "{m}"
+        );
+    }
+    // Negative controls: no rows, a bad method, a negative time are refused at their paths.
+    for (body, path) in [
+        (json!({"rows": []}), "rows"),
+        (
+            json!({"rows": [rows[0].clone(), {"method": "toon", "frame_ms": 1, "flip_mean": 0.1}]}),
+            "$",
+        ),
+        (
+            json!({"rows": [{"method": "flat", "frame_ms": -1, "flip_mean": 0.1}]}),
+            "rows[0].frame_ms",
+        ),
+    ] {
+        let (status, err) = error_body(post_json(&server, "/api/lab/chart", &body.to_string()));
+        assert_eq!(status, 422, "{body}");
+        assert_eq!(err["details"][0]["path"], path, "{err}");
+    }
+}

@@ -1,0 +1,151 @@
+//! `POST /api/lab/chart`: rows of a sweep in, the lab's tiny-skia error-against-time chart
+//! ([`crate::lab::chart::error_time_chart`]) and its marker centres out, in the shape of the
+//! lab's chart sidecars (`{"png", "width", "height", "markers": [{"row", "x", "y", "method",
+//! "label"}]}`).
+//!
+//! Waiting for `lab::chart` on main: to wire it, declare `pub mod lab_chart;` in
+//! `src/server/mod.rs`, route `.route("/api/lab/chart", post(lab_chart::lab_chart).layer(body_limit))`
+//! and set `lab::CHART_ROUTE` to `true` (the page asks `/api/lab` before calling this route).
+
+use super::api::{self, AppRef};
+use super::error::ApiError;
+use super::input;
+use super::protocol::Detail;
+use axum::body::Bytes;
+use axum::extract::rejection::BytesRejection;
+use axum::extract::State;
+use axum::http::HeaderMap;
+use axum::response::{IntoResponse, Response};
+use axum::Json;
+use base64::Engine as _;
+use serde_json::{json, Value};
+
+/// One point of `POST /api/lab/chart`.
+#[derive(serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ChartRow {
+    method: crate::scene::Shading,
+    frame_ms: f64,
+    flip_mean: f64,
+    #[serde(default)]
+    label: String,
+}
+
+#[derive(serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ChartRequest {
+    #[serde(default)]
+    title: String,
+    rows: Vec<ChartRow>,
+    #[serde(default)]
+    budget: Option<f64>,
+}
+
+/// Most points one chart request may carry.
+const MAX_CHART_ROWS: usize = 2000;
+
+fn chart_request(bytes: &[u8]) -> Result<ChartRequest, ApiError> {
+    let invalid = |path: String, message: String| {
+        ApiError::invalid("invalid chart request", vec![Detail::new(path, message)])
+    };
+    let request: ChartRequest = serde_json::from_slice(bytes).map_err(|e| {
+        invalid(
+            "$".into(),
+            format!(
+                "{e}; expected {{\"title\", \"rows\": [{{\"method\", \"frame_ms\", \"flip_mean\", \
+                 \"label\"}}], \"budget\"?}}"
+            ),
+        )
+    })?;
+    if request.rows.is_empty() || request.rows.len() > MAX_CHART_ROWS {
+        return Err(invalid(
+            "rows".into(),
+            format!("expected 1 to {MAX_CHART_ROWS} rows, got {}", request.rows.len()),
+        ));
+    }
+    for (i, row) in request.rows.iter().enumerate() {
+        for (name, v) in [("frame_ms", row.frame_ms), ("flip_mean", row.flip_mean)] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(invalid(
+                    format!("rows[{i}].{name}"),
+                    format!("expected a finite number ≥ 0, got {v}"),
+                ));
+            }
+        }
+    }
+    if let Some(b) = request.budget {
+        if !(b.is_finite() && b > 0.0) {
+            return Err(invalid("budget".into(), format!("expected a number > 0, got {b}")));
+        }
+    }
+    Ok(request)
+}
+
+/// `POST /api/lab/chart`: the lab's error-against-time chart (tiny-skia, the code that draws
+/// `shadelab lab`'s charts) of the posted rows, as a PNG and its marker sidecar.
+pub async fn lab_chart(
+    State(state): AppRef,
+    headers: HeaderMap,
+    body: Result<Bytes, BytesRejection>,
+) -> Result<Response, ApiError> {
+    input::require_json(&headers)?;
+    let bytes = input::body(body, state.limits.max_body_bytes)?;
+    let answer = api::blocking(move || {
+        use crate::lab::chart::{error_time_chart, ChartSpec, Marker};
+        let request = chart_request(&bytes)?;
+        let rows = &request.rows;
+        let markers: Vec<Marker> = rows
+            .iter()
+            .enumerate()
+            .map(|(i, r)| Marker {
+                method: r.method,
+                x_ms: r.frame_ms,
+                y_flip: r.flip_mean,
+                label: r.label.clone(),
+                // The Pareto rule of `lab::results::mark_pareto`: no other point both faster
+                // and more accurate, one of them strictly.
+                pareto: !rows.iter().enumerate().any(|(j, o)| {
+                    j != i
+                        && o.frame_ms <= r.frame_ms
+                        && o.flip_mean <= r.flip_mean
+                        && (o.frame_ms < r.frame_ms || o.flip_mean < r.flip_mean)
+                }),
+                row: i,
+            })
+            .collect();
+        let title = if request.title.is_empty() {
+            "error against time"
+        } else {
+            &request.title
+        };
+        let chart = error_time_chart(&ChartSpec {
+            title,
+            x_label: "frame time (ms)",
+            y_label: "FLIP (mean)",
+            markers: &markers,
+            budget: request.budget,
+        })
+        .map_err(|e| ApiError::invalid("the chart could not be drawn", vec![Detail::new("rows", e.to_string())]))?;
+        let sidecar: Vec<Value> = markers
+            .iter()
+            .zip(&chart.marker_centres)
+            .map(|(m, (x, y))| {
+                json!({
+                    "row": m.row,
+                    "x": x,
+                    "y": y,
+                    "method": crate::lab::results::method_name(m.method),
+                    "label": m.label,
+                })
+            })
+            .collect();
+        Ok::<_, ApiError>(json!({
+            "png": base64::engine::general_purpose::STANDARD.encode(&chart.png),
+            "width": chart.width,
+            "height": chart.height,
+            "markers": sidecar,
+        }))
+    })
+    .await??;
+    Ok(Json(answer).into_response())
+}

@@ -819,19 +819,10 @@ fn the_sweep_times_every_method_and_tessellation_and_measures_it_against_the_gro
             m.max_abs <= 1,
             "{path}: the page's frame is not drawn again after the sweep: {m}"
         );
-        // The chart comes from the server's tiny-skia code (POST /api/lab/chart); a server
-        // without that route leaves the table alone and says so.
-        if c["chart"]["shown"] == true {
-            assert_eq!(c["chart"]["loaded"], true, "{path}");
-            assert_eq!(c["chart"]["markers"], 12, "{path}: a marker per row");
-        } else {
-            let note = c["chart"]["note"].as_str().unwrap_or_default();
-            assert!(
-                note.contains("/api/lab/chart") && note.contains("table"),
-                "{path}: no chart and no reason: {:#}",
-                c["chart"]
-            );
-        }
+        // The chart, drawn by the server's tiny-skia code (POST /api/lab/chart).
+        assert_eq!(c["chart"]["shown"], true, "{path}: {:#}", c["chart"]);
+        assert_eq!(c["chart"]["loaded"], true, "{path}");
+        assert_eq!(c["chart"]["markers"], 12, "{path}: a marker per row");
 
         let flat = sweep_flip(rows, "flat");
         let phong = sweep_flip(rows, "phong");

@@ -87,16 +87,16 @@ fn lab_files_are_served_read_only_and_escapes_are_refused() {
     let info: Value = get(&server, "/api/info").json().unwrap();
     assert_eq!(info["lab"]["served"], true, "{info}");
 
-    // Escapes: `..` (percent-encoded, so no client normalises it away), an absolute path, a
-    // symbolic link inside the directory that leads out of it.
+    // Escapes: `..` (with an encoded `/` in the same segment, so no client resolves it as a
+    // dot segment), an absolute path, a symbolic link inside the directory leading out of it.
     let outside = std::env::temp_dir().join(format!("shadelab-outside-{}", std::process::id()));
     std::fs::write(&outside, "{\"secret\": true}").unwrap();
     let link = dir.join("leak.json");
     let _ = std::fs::remove_file(&link);
     std::os::unix::fs::symlink(&outside, &link).unwrap();
     for path in [
-        "/lab/%2e%2e/Cargo.toml",
-        "/lab/charts/%2e%2e/%2e%2e/Cargo.toml",
+        "/lab/%2e%2e%2fCargo.toml",
+        "/lab/charts/..%2f..%2fCargo.toml",
         "/lab/..%2fCargo.toml",
         "/lab/%2fetc%2fpasswd",
         "/lab/leak.json",
@@ -213,7 +213,6 @@ fn compare_against_the_reference_measures_the_f64_ground_truth() {
 }
 
 #[test]
-#[ignore = "needs POST /api/lab/chart: wire src/server/lab_chart.rs once lab::chart is on main"]
 fn the_chart_route_draws_a_png_with_a_marker_per_row() {
     let server = Server::start("lab-chart", &["--no-lab", "--workers", "1"]);
     let rows: Vec<Value> = ["flat", "gouraud", "phong"]

@@ -22,7 +22,7 @@ use std::path::{Component, PathBuf};
 
 /// Whether this server has `POST /api/lab/chart` (the lab's tiny-skia chart code); the page
 /// asks `/api/lab` before drawing a sweep's chart.
-const CHART_ROUTE: bool = false;
+const CHART_ROUTE: bool = true;
 
 /// The content type of a file the lab writes, by its extension; other files are not served.
 fn lab_content_type(path: &std::path::Path) -> Option<&'static str> {

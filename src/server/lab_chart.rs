@@ -2,10 +2,6 @@
 //! ([`crate::lab::chart::error_time_chart`]) and its marker centres out, in the shape of the
 //! lab's chart sidecars (`{"png", "width", "height", "markers": [{"row", "x", "y", "method",
 //! "label"}]}`).
-//!
-//! Waiting for `lab::chart` on main: to wire it, declare `pub mod lab_chart;` in
-//! `src/server/mod.rs`, route `.route("/api/lab/chart", post(lab_chart::lab_chart).layer(body_limit))`
-//! and set `lab::CHART_ROUTE` to `true` (the page asks `/api/lab` before calling this route).
 
 use super::api::{self, AppRef};
 use super::error::ApiError;
@@ -60,7 +56,10 @@ fn chart_request(bytes: &[u8]) -> Result<ChartRequest, ApiError> {
     if request.rows.is_empty() || request.rows.len() > MAX_CHART_ROWS {
         return Err(invalid(
             "rows".into(),
-            format!("expected 1 to {MAX_CHART_ROWS} rows, got {}", request.rows.len()),
+            format!(
+                "expected 1 to {MAX_CHART_ROWS} rows, got {}",
+                request.rows.len()
+            ),
         ));
     }
     for (i, row) in request.rows.iter().enumerate() {
@@ -75,7 +74,10 @@ fn chart_request(bytes: &[u8]) -> Result<ChartRequest, ApiError> {
     }
     if let Some(b) = request.budget {
         if !(b.is_finite() && b > 0.0) {
-            return Err(invalid("budget".into(), format!("expected a number > 0, got {b}")));
+            return Err(invalid(
+                "budget".into(),
+                format!("expected a number > 0, got {b}"),
+            ));
         }
     }
     Ok(request)
@@ -125,7 +127,12 @@ pub async fn lab_chart(
             markers: &markers,
             budget: request.budget,
         })
-        .map_err(|e| ApiError::invalid("the chart could not be drawn", vec![Detail::new("rows", e.to_string())]))?;
+        .map_err(|e| {
+            ApiError::invalid(
+                "the chart could not be drawn",
+                vec![Detail::new("rows", e.to_string())],
+            )
+        })?;
         let sidecar: Vec<Value> = markers
             .iter()
             .zip(&chart.marker_centres)

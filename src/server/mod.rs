@@ -15,6 +15,7 @@ pub mod config;
 pub mod error;
 pub mod input;
 pub mod lab;
+pub mod lab_chart;
 pub mod pool;
 pub mod protocol;
 pub mod rate;
@@ -211,6 +212,10 @@ pub fn router(state: Arc<AppState>) -> Router {
         .route("/api/assets", post(api::post_asset).layer(asset_limit))
         .route("/api/assets/{id}", get(api::get_asset))
         .route("/api/lab", get(lab::lab_index))
+        .route(
+            "/api/lab/chart",
+            post(lab_chart::lab_chart).layer(body_limit),
+        )
         .route("/lab/{*path}", get(lab::lab_file))
         .route("/api/{*rest}", axum::routing::any(api::not_found))
         .fallback_service(static_files)

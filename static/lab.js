@@ -264,7 +264,9 @@ async function showReport() {
     if (c.sidecar) {
       fetchJson(c.sidecar).then((sidecar) => {
         fig.dataset.markers = sidecar.markers?.length ?? 0;
-        hitTest(img, sidecar, (m) => showLabRow(rows[m.row], m, c.name));
+        // A configuration's marker (a shading method) indexes results.rows; the feature-cost
+        // chart's markers (specialised / general) index results.features.
+        hitTest(img, sidecar, (m) => (METHODS.includes(m.method) ? showLabRow(rows[m.row], m, c.name) : showFeature(results?.features?.[m.row], m, c.name)));
       }).catch((e) => { cap.textContent = `${c.name} (no markers: ${e.message})`; });
     }
   }
@@ -273,6 +275,27 @@ async function showReport() {
 }
 
 const code = (text) => Object.assign(document.createElement('code'), { textContent: text });
+
+function showFeature(feature, marker, chart) {
+  const box = $('lab-point');
+  if (!feature) return;
+  box.hidden = false;
+  box.dataset.row = marker.row;
+  box.dataset.chart = chart;
+  $('lab-point-title').textContent = marker.label;
+  for (const id of ['lab-point-image', 'lab-point-diff']) $(id).removeAttribute('src');
+  const table = $('lab-point-numbers');
+  table.replaceChildren(...[['feature', feature.feature], ['count', feature.count], ['specialised_ms', feature.specialised_ms], ['general_ms', feature.general_ms]].map(([k, v]) => {
+    const tr = document.createElement('tr');
+    const th = document.createElement('td');
+    th.textContent = k.replace('_ms', ' pipeline (ms)');
+    const td = document.createElement('td');
+    td.dataset.field = k;
+    td.textContent = fmt(v);
+    tr.append(th, td);
+    return tr;
+  }));
+}
 
 function showLabRow(row, marker, chart) {
   const box = $('lab-point');

@@ -294,8 +294,7 @@ fn shininess_1e6_is_refused_with_its_path() {
         errors
             .0
             .iter()
-            .any(|e| e.path.to_string() == "materials.shiny.shininess"
-                && e.message.contains("10000")),
+            .any(|e| e.path == "materials.shiny.shininess" && e.message.contains("10000")),
         "{errors}"
     );
     // Negative control: the same scene at the cap parses.

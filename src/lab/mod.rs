@@ -46,12 +46,21 @@ mod native {
         anyhow::bail!("auto's fit is not built yet")
     }
 
-    /// Regenerates the documents made from this run (the README's lab section).
+    /// Regenerates the documents made from this run: the README's lab section, or for the
+    /// stability suite `docs/stability.md` and its pictures.
     pub fn write_docs(out: &Path, results: &LabResults) -> anyhow::Result<Vec<PathBuf>> {
         let root = super::suite::lab_dir()
             .parent()
             .map(Path::to_path_buf)
             .unwrap_or_default();
+        if results.suite == "stability" {
+            let (doc, images) = (
+                root.join("docs/stability.md"),
+                root.join("docs/images/stability"),
+            );
+            super::stability::write_doc(results, out, &doc, &images)?;
+            return Ok(vec![doc, images]);
+        }
         super::docs::write_readme(&root, out, results)
     }
 }

@@ -72,9 +72,11 @@ pub const CASES: &[Case] = &[
               no vertex sees it. The interpolated colour then never gets brighter than the \
               brightest vertex, so the highlight is dimmed or lost. Flat shading uses one normal \
               per facet, so the highlight lights whole facets or none.",
-        instead: "Phong (per-fragment) shading on the same coarse mesh finds the peak. A fine \
-                  tessellation (vertices closer together than the highlight is wide) rescues \
-                  Gouraud, at the cost of many more triangles.",
+        instead: "Phong (per-fragment) shading. It finds the peak at any tessellation: the test \
+                  measures 100 % of the true peak at 8×4, against Gouraud's 59 %. A coarse mesh \
+                  still bends its normals and outline, so Phong holds inside the surface from \
+                  64×32. Gouraud needs vertices closer together than the highlight is wide, \
+                  and it is still over the budget at 64×32.",
     },
     Case {
         id: "mach-bands",
@@ -151,10 +153,13 @@ pub const CASES: &[Case] = &[
               ground truth both pick a pre-filtered level. Bump and normal maps must stay at \
               level 0: a mip of heights is not the derivative of a mip of normals. Every \
               renderer therefore aliases the far bricks, and agreement with the reference does \
-              not mean the frame is free of aliasing.",
+              not mean the frame is free of aliasing. MSAA 4 does not cure it on the GPU. \
+              Hardware multisampling shades once per pixel and multiplies only the coverage, \
+              while the 4-sample ground truth shades every sample. Against that supersampled \
+              answer, the MSAA 4 rows are worse than the single-sample ones.",
         instead: "Leave `mipmaps` on (the default) for diffuse maps. For bump or normal maps seen \
-                  at grazing angles, use `render.msaa: 4`, or lower `bump_scale` on distant \
-                  surfaces. Gouraud ignores both maps (with a warning), so it is no remedy.",
+                  at grazing angles, lower `bump_scale` on distant surfaces. MSAA smooths edges, \
+                  not shading. Gouraud ignores both maps (with a warning), so it is no remedy.",
     },
     Case {
         id: "shininess",
@@ -281,7 +286,12 @@ pub const CASES: &[Case] = &[
             "A tangent frame needs ∂P/∂u. Where the UVs have no area it is undefined, and a naive \
               division makes NaN, which would blacken or poison whole pixels. MikkTSpace falls \
               back to a frame built from the normal alone. The map then tilts the normal by a \
-              fixed, meaningless direction, finite but not what the artist meant.",
+              fixed, meaningless direction, finite but not what the artist meant. In the \
+              pictures the right half shows the map smeared along a line (zero-area UVs) and \
+              one texel spread over a triangle (collapsed UVs), alike in the GPU and the ground \
+              truth. Phong's and flat's small error is spread evenly over both halves: the \
+              8-bit normal map filtered in f32 against f64, as on any normal-mapped surface. \
+              Gouraud ignores the map, which is why it breaks here.",
         instead: "Fix the UVs in the asset. The renderer only guarantees a finite, stable result, \
                   not a meaningful relief, on zero-area UV triangles.",
     },
@@ -330,22 +340,20 @@ pub const CASES: &[Case] = &[
     },
 ];
 
-/// A row breaks when its frame is over the budget, or when more than this share (%) of the
-/// pixels inside the surfaces (away from silhouettes) are off by more than one unit: a visible
-/// defect that a small object's low mean FLIP could hide.
+/// A row breaks when its error inside the surfaces (pixels at least 2 from a silhouette) is
+/// over the budget in mean FLIP, or when more than this share (%) of those pixels are off by
+/// more than one unit: a visible defect that a low mean could hide. Silhouettes are left out
+/// because a tessellated outline differs from the exact one under every method alike.
 pub const INTERIOR_LIMIT_PCT: f64 = 5.0;
 
 /// Why `row` breaks under `budget`, or `None` when it holds.
 pub fn breaks(row: &Row, budget: f64) -> Option<String> {
     let mut why = Vec::new();
-    if row.flip_mean > budget {
-        why.push(format!("FLIP {:.4} > budget {budget}", row.flip_mean));
+    if row.flip_interior > budget {
+        why.push(format!("FLIP {:.4}", row.flip_interior));
     }
     if row.pct_over_1_interior > INTERIOR_LIMIT_PCT {
-        why.push(format!(
-            "{:.1} % of interior pixels over 1 unit > {INTERIOR_LIMIT_PCT} %",
-            row.pct_over_1_interior
-        ));
+        why.push(format!("{:.1} % over 1", row.pct_over_1_interior));
     }
     (!why.is_empty()).then(|| why.join(", "))
 }
@@ -419,7 +427,9 @@ fn verdict(rows: &[&Row], budget: f64) -> String {
     let mut out = String::new();
     for (method, (count, broken)) in by_method {
         let name = method_name(method);
-        if broken.is_empty() {
+        if broken.is_empty() && count == 1 {
+            let _ = writeln!(out, "- **{name} holds** in the one configuration measured.");
+        } else if broken.is_empty() {
             let _ = writeln!(
                 out,
                 "- **{name} holds** in all {count} configurations measured."
@@ -434,6 +444,14 @@ fn verdict(rows: &[&Row], budget: f64) -> String {
         }
     }
     out
+}
+
+/// The command line as a user types it: the binary's path shortened to `shadelab`.
+fn command_line(command: &str) -> String {
+    match command.split_once(' ') {
+        Some((program, rest)) if program.ends_with("shadelab") => format!("shadelab {rest}"),
+        _ => command.to_string(),
+    }
 }
 
 /// The source tree: where `lab/` and `tests/stability.rs` are.
@@ -474,19 +492,26 @@ pub fn refusal(name: &str) -> anyhow::Result<String> {
     }
 }
 
-/// The ground truth image the run wrote for `row`'s reference key.
-fn truth_image(lab_out: &Path, row: &Row) -> PathBuf {
-    let variant = if row.variant.is_empty() {
-        String::new()
-    } else {
-        format!("-{}", row.variant)
-    };
-    lab_out.join("images").join(format!(
-        "{}-truth-{}-msaa{}{variant}.png",
-        row.scene,
-        specular_name(row.specular),
-        row.msaa
-    ))
+/// The ground truth image the run wrote for each row: `images/SCENE-GGG-truth.png`, where GGG
+/// counts the run's reference groups (one per scene, specular model, MSAA and variant), whose
+/// rows the runner writes consecutively and in that order.
+fn truth_images(results: &LabResults) -> Vec<String> {
+    let mut g: usize = 0;
+    let mut last: Option<(&str, crate::scene::SpecularModel, u32, &str)> = None;
+    results
+        .rows
+        .iter()
+        .map(|r| {
+            let key = (r.scene.as_str(), r.specular, r.msaa, r.variant.as_str());
+            if let Some(previous) = last {
+                if previous != key {
+                    g += 1;
+                }
+            }
+            last = Some(key);
+            format!("images/{}-{g:03}-truth.png", r.scene)
+        })
+        .collect()
 }
 
 fn open(path: &Path) -> anyhow::Result<RgbaImage> {
@@ -521,6 +546,7 @@ const STRIP_BACKGROUND: image::Rgba<u8> = image::Rgba([40, 40, 40, 255]);
 fn compose_strip(
     lab_out: &Path,
     per_scene: &[(String, Vec<&Row>)],
+    truth_of: &dyn Fn(&Row) -> String,
 ) -> anyhow::Result<(RgbaImage, Vec<String>)> {
     let mut lines: Vec<Vec<RgbaImage>> = Vec::new();
     let mut captions = Vec::new();
@@ -529,7 +555,7 @@ fn compose_strip(
         let Some(first) = shown.first() else {
             continue;
         };
-        let mut line = vec![open(&truth_image(lab_out, first))?];
+        let mut line = vec![open(&lab_out.join(truth_of(first)))?];
         for row in &shown {
             line.push(open(&lab_out.join(&row.image))?);
         }
@@ -538,7 +564,11 @@ fn compose_strip(
         }
         let methods: Vec<String> = shown
             .iter()
-            .map(|r| format!("{} {}", method_name(r.method), config_label(r)))
+            .map(|r| {
+                let config = config_label(r);
+                let config = config.strip_prefix(scene.as_str()).unwrap_or(&config);
+                format!("{}{config}", method_name(r.method))
+            })
             .collect();
         captions.push(format!(
             "`{scene}`: ground truth | {} | their error heatmaps",
@@ -592,6 +622,15 @@ pub fn write_doc(
     std::fs::create_dir_all(images).with_context(|| format!("creating {}", images.display()))?;
     let doc_dir = doc.parent().unwrap_or(Path::new(""));
     let budget = results.budget;
+    let truths = truth_images(results);
+    let truth_of = |row: &Row| -> String {
+        results
+            .rows
+            .iter()
+            .position(|r| std::ptr::eq(r, row))
+            .map(|i| truths[i].clone())
+            .unwrap_or_default()
+    };
 
     let mut out = String::new();
     let _ = writeln!(out, "# Where methods fail\n");
@@ -600,7 +639,7 @@ pub fn write_doc(
         "Generated by `{}` on {} ({}; adapter {}; suite `{}`{}). Do not edit: the numbers, \
          pictures, verdicts and quoted bounds come from that run, `tests/stability.rs` and the \
          case table in `src/lab/stability.rs`. The scenes are `lab/stability/*.json`.\n",
-        results.command,
+        command_line(&results.command),
         jiff::Timestamp::now().strftime("%Y-%m-%d %H:%M UTC"),
         results.machine,
         results.adapter,
@@ -616,10 +655,14 @@ pub fn write_doc(
         "Each case shows every method's error against the f64 ground truth. `flip_mean`, \
          `max_abs` and `pct_over_1` cover the whole frame; the `_interior` columns count only \
          pixels at least 2 pixels from a silhouette. `frame_ms` is the median of {} warm frames. \
-         A configuration **breaks** when its `flip_mean` is over the budget ({budget}), or when \
-         more than {INTERIOR_LIMIT_PCT} % of its interior pixels are off by more than one unit. \
-         The tests named under each case hold the assertions on the real GPU and the real \
-         reference; each bound is quoted with the value measured when it was set.\n",
+         The method varies on the case's first object (`objects[0]`); other objects keep the \
+         scene's own. A configuration **breaks** when, inside the surfaces, its mean FLIP \
+         (`flip_interior`) is over the budget ({budget}) or more than {INTERIOR_LIMIT_PCT} % of its \
+         pixels (`pct_over_1_interior`) are off by more than one unit. The silhouettes are left \
+         out of the verdict because a tessellated outline differs from the exact one under every \
+         method alike; `flip_mean` includes them (it is what `\"auto\"` budgets). The tests named \
+         under each case hold the assertions on the real GPU and the real reference; each bound \
+         is quoted with the value measured when it was set.\n",
         results.runs
     );
     for (i, case) in CASES.iter().enumerate() {
@@ -659,7 +702,7 @@ pub fn write_doc(
                 )
             })
             .collect();
-        let (strip, captions) = compose_strip(lab_out, &per_scene)?;
+        let (strip, captions) = compose_strip(lab_out, &per_scene, &truth_of)?;
         let picture = images.join(format!("{}.png", case.id));
         strip
             .save(&picture)
@@ -799,9 +842,8 @@ mod tests {
         for r in &rows {
             tile.save(out.join(&r.image)).unwrap();
             tile.save(out.join(&r.diff)).unwrap();
-            tile.save(truth_image(out, r)).unwrap();
         }
-        LabResults {
+        let results = LabResults {
             command: "shadelab lab --suite stability --write-docs".into(),
             suite: "stability".into(),
             complete: true,
@@ -815,7 +857,11 @@ mod tests {
             features: vec![],
             bounds: vec![],
             auto: vec![],
+        };
+        for truth in truth_images(&results) {
+            tile.save(out.join(truth)).unwrap();
         }
+        results
     }
 
     /// Every table line of `doc` matches a row of `results` in every number it prints (to the

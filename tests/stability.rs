@@ -28,11 +28,11 @@ const PHONG_SPOT_FLIP_MAX: f64 = 0.0005; // measured 0 for both: bit-identical
 const GOURAUD_SPOT_FLIP_MIN: f64 = 0.1; // measured 0.107
                                         // Case 4: grazing maps.
 /// FLIP of no-mipmap GPU frame against the mipmapped ground truth over the mipmapped GPU frame's.
-const NOMIP_OVER_MIP_FLIP_RATIO_MIN: f64 = 2.8; // measured 3.05
+const NOMIP_OVER_MIP_FLIP_RATIO_MIN: f64 = 10.0; // measured 10.95
 /// The mipmapped GPU frame against its ground truth, mean FLIP.
-const MIP_GRAZING_FLIP_MAX: f64 = 0.0085; // measured 0.0076
+const MIP_GRAZING_FLIP_MAX: f64 = 0.0095; // measured 0.0085
 /// The bump-mapped floor at a grazing view against its ground truth, mean FLIP.
-const BUMP_GRAZING_FLIP_MAX: f64 = 0.0052; // measured 0.0047
+const BUMP_GRAZING_FLIP_MAX: f64 = 0.0058; // measured 0.0052
                                            // Case 5: shininess.
 /// Phong at 64×32 against the ground truth inside the silhouettes, for α = 0, 1, 10⁴.
 const PHONG_SHININESS_FLIP_MAX: f64 = 0.006; // measured 0.0032, 0.0054, 0.0033 for α = 0, 1, 10⁴

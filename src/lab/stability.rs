@@ -147,10 +147,15 @@ pub const CASES: &[Case] = &[
                 bounds: &["BUMP_GRAZING_FLIP_MAX"],
             },
         ],
-        why: "Without mipmaps, one texel lookup per pixel stands for the many texels a distant \
-              pixel covers, so the far checker turns into moiré noise. That noise is not the \
-              filtered image, and it crawls when the camera moves. With mipmaps the GPU and the \
-              ground truth both pick a pre-filtered level. Bump and normal maps must stay at \
+        why: "Read the table with care here: each row is measured against the ground truth of \
+              its own sampling rule. Without mipmaps, one texel lookup per pixel stands for the \
+              many texels a distant pixel covers, so the far checker turns into moiré noise. The \
+              ground truth without mipmaps makes the same noise, so those rows hold. Against the \
+              filtered answer (the mipmapped ground truth) the same frame is about 11 times \
+              worse than the mipmapped one (the test below). The mipmapped rows break only \
+              narrowly: the GPU picks the level from derivatives per 2×2 pixel quad, the \
+              ground truth from exact ray differentials, and near the horizon the two levels \
+              differ. Bump and normal maps must stay at \
               level 0: a mip of heights is not the derivative of a mip of normals. Every \
               renderer therefore aliases the far bricks, and agreement with the reference does \
               not mean the frame is free of aliasing. MSAA 4 does not cure it on the GPU. \

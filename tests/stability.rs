@@ -80,7 +80,7 @@ fn load(name: &str) -> Scene {
 /// subdivisions in `tess.0`), as the lab's axes do.
 fn configured(scene: &Scene, method: Shading, tess: Option<(u32, u32)>) -> Scene {
     let mut s = scene.clone();
-    s.render.shading = method;
+    s.render.shading = method.into();
     for o in &mut s.objects {
         o.shading = None;
     }

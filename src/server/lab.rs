@@ -221,7 +221,7 @@ pub async fn compare(
 fn reference_scene(scene: &crate::scene::Scene) -> crate::scene::Scene {
     use crate::scene::{Mesh, Shading};
     let mut s = scene.clone();
-    s.render.shading = Shading::Phong;
+    s.render.shading = Shading::Phong.into();
     for object in &mut s.objects {
         object.shading = None;
         match &mut object.mesh {

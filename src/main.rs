@@ -260,7 +260,11 @@ fn lab(
         runs,
         adapter,
         only,
-        command: std::env::args().collect::<Vec<_>>().join(" "),
+        // As a user types it: `shadelab lab …`, not the binary's path on this machine.
+        command: std::iter::once("shadelab".to_string())
+            .chain(std::env::args().skip(1))
+            .collect::<Vec<_>>()
+            .join(" "),
     };
     let results = lab::run::run(&options, &stop).map_err(|e| {
         if e.downcast_ref::<lab::suite::SuiteError>().is_some() {

@@ -649,11 +649,13 @@ pub fn check_bounds(suite: &Suite, results: &LabResults, partial: bool) -> Vec<B
                     Some((v, r)) => (
                         v <= *max,
                         format!(
-                            "worst {} ({} {}×{} {}{}) over {} rows",
+                            "worst {} ({}{} {}{}) over {} rows",
                             number(v),
                             r.scene,
-                            r.segments.map_or("-".into(), |s| s.to_string()),
-                            r.rings.map_or("-".into(), |s| s.to_string()),
+                            match (r.segments, r.rings) {
+                                (Some(s), Some(g)) => format!(" {s}×{g}"),
+                                _ => String::new(),
+                            },
                             specular_name(r.specular),
                             if r.variant.is_empty() {
                                 String::new()
@@ -674,12 +676,18 @@ pub fn check_bounds(suite: &Suite, results: &LabResults, partial: bool) -> Vec<B
             Bound::Falls {
                 scenes,
                 method,
+                min_segments,
                 metric: name,
                 slack,
                 ..
             } => {
+                let from = if *min_segments > 0 {
+                    format!(" from {min_segments} segments")
+                } else {
+                    String::new()
+                };
                 let label = format!(
-                    "{} on {}: {name} falls as tessellation rises (slack {:.0} %)",
+                    "{} on {}: {name} falls as tessellation rises{from} (slack {:.0} %)",
                     method_name(*method),
                     scenes.join(", "),
                     slack * 100.0
@@ -687,7 +695,9 @@ pub fn check_bounds(suite: &Suite, results: &LabResults, partial: bool) -> Vec<B
                 let mut series: std::collections::BTreeMap<String, Vec<(u32, f64)>> =
                     Default::default();
                 for r in rows.iter().filter(|r| {
-                    scenes.contains(&r.scene) && r.method == *method && r.segments.is_some()
+                    scenes.contains(&r.scene)
+                        && r.method == *method
+                        && r.segments.is_some_and(|s| s >= *min_segments)
                 }) {
                     let key = format!(
                         "{} {} msaa{} {}",

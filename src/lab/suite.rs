@@ -135,11 +135,14 @@ pub enum Bound {
         #[serde(default)]
         note: String,
     },
-    /// Along rising segments (each scene, specular model, MSAA and variant alone), `metric`
-    /// never rises by more than `slack` (relative), and the finest is below the coarsest.
+    /// Along rising segments from `min_segments` (each scene, specular model, MSAA and variant
+    /// alone), `metric` never rises by more than `slack` (relative), and the finest is below
+    /// the coarsest.
     Falls {
         scenes: Vec<String>,
         method: Shading,
+        #[serde(default)]
+        min_segments: u32,
         metric: String,
         #[serde(default)]
         slack: f64,

@@ -493,18 +493,7 @@ pub fn resolve(scene: &Scene, model: &AutoModel) -> (Scene, Vec<AutoChoice>) {
         let object = &mut resolved.objects[i];
         object.shading = Some(ShadingChoice::Method(c.method));
         if let Some((s, r)) = c.tessellation {
-            match &mut object.mesh {
-                Mesh::Sphere {
-                    segments, rings, ..
-                }
-                | Mesh::Torus {
-                    segments, rings, ..
-                } => {
-                    *segments = s;
-                    *rings = r;
-                }
-                _ => {}
-            }
+            object.mesh.set_tessellation(s, r);
         }
         choices.push(AutoChoice {
             object: format!("objects[{i}]"),

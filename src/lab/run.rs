@@ -52,43 +52,6 @@ struct Group {
     configs: Vec<Config>,
 }
 
-/// The segments and rings of a tessellated mesh (a plane's subdivisions twice).
-fn tessellation_of(mesh: &Mesh) -> (Option<u32>, Option<u32>) {
-    match mesh {
-        Mesh::Sphere {
-            segments, rings, ..
-        }
-        | Mesh::Torus {
-            segments, rings, ..
-        } => (Some(*segments), Some(*rings)),
-        Mesh::Plane { subdivisions, .. } => (Some(*subdivisions), Some(*subdivisions)),
-        _ => (None, None),
-    }
-}
-
-/// `mesh` with `[segments, rings]` (a plane takes the first as its subdivisions); meshes the
-/// project does not tessellate are returned unchanged.
-fn tessellated(mesh: &Mesh, [s, r]: [u32; 2]) -> Mesh {
-    match mesh.clone() {
-        Mesh::Sphere { radius, .. } => Mesh::Sphere {
-            radius,
-            segments: s,
-            rings: r,
-        },
-        Mesh::Torus { major, minor, .. } => Mesh::Torus {
-            major,
-            minor,
-            segments: s,
-            rings: r,
-        },
-        Mesh::Plane { size, .. } => Mesh::Plane {
-            size,
-            subdivisions: s,
-        },
-        other => other,
-    }
-}
-
 fn expand(suite: &Suite, lab: &Path, only: Option<&regex::Regex>) -> anyhow::Result<Vec<Group>> {
     use crate::scene::{MAX_SEGMENTS, MIN_SEGMENTS};
     let mut groups = Vec::new();
@@ -163,11 +126,11 @@ fn expand(suite: &Suite, lab: &Path, only: Option<&regex::Regex>) -> anyhow::Res
                         for &t in &tessellations {
                             let mut scene = truth.clone();
                             let object = &mut scene.objects[s.object];
-                            if let Some(t) = t {
-                                object.mesh = tessellated(&object.mesh, t);
+                            if let Some([segments, rings]) = t {
+                                object.mesh.set_tessellation(segments, rings);
                             }
                             object.shading = Some(method.into());
-                            let (segments, rings) = tessellation_of(&object.mesh);
+                            let (segments, rings) = object.mesh.tessellation().unzip();
                             configs.push(Config {
                                 method,
                                 segments,

@@ -366,6 +366,41 @@ pub const DEFAULT_TORUS: Mesh = Mesh::Torus {
 };
 
 impl Mesh {
+    /// The segments and rings of a sphere or torus (a plane: its subdivisions twice); `None`
+    /// for the meshes the project does not tessellate.
+    pub fn tessellation(&self) -> Option<(u32, u32)> {
+        match self {
+            Mesh::Sphere {
+                segments, rings, ..
+            }
+            | Mesh::Torus {
+                segments, rings, ..
+            } => Some((*segments, *rings)),
+            Mesh::Plane { subdivisions, .. } => Some((*subdivisions, *subdivisions)),
+            _ => None,
+        }
+    }
+
+    /// Sets a sphere's or torus's segments and rings (a plane's subdivisions to `segments`);
+    /// the meshes the project does not tessellate are left as they are (`false`).
+    pub fn set_tessellation(&mut self, segments: u32, rings: u32) -> bool {
+        match self {
+            Mesh::Sphere {
+                segments: s,
+                rings: r,
+                ..
+            }
+            | Mesh::Torus {
+                segments: s,
+                rings: r,
+                ..
+            } => (*s, *r) = (segments, rings),
+            Mesh::Plane { subdivisions, .. } => *subdivisions = segments,
+            _ => return false,
+        }
+        true
+    }
+
     /// Triangles this mesh tessellates into on the GPU (glTF counted after import).
     pub fn triangle_count(&self) -> u64 {
         match self {

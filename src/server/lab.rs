@@ -216,25 +216,15 @@ pub async fn compare(
 }
 
 /// The scene whose ground truth is the same as `scene`'s: the reference shades every object
-/// exactly (whatever its method) and intersects spheres and tori analytically (whatever their
-/// tessellation), so every method and tessellation of a sweep shares one cached reference.
+/// exactly (whatever its method) and intersects spheres, tori and planes analytically (whatever
+/// their tessellation), so every method and tessellation of a sweep shares one cached reference.
 fn reference_scene(scene: &crate::scene::Scene) -> crate::scene::Scene {
-    use crate::scene::{Mesh, Shading};
+    use crate::scene::Shading;
     let mut s = scene.clone();
     s.render.shading = Shading::Phong.into();
     for object in &mut s.objects {
         object.shading = None;
-        match &mut object.mesh {
-            Mesh::Sphere {
-                segments, rings, ..
-            }
-            | Mesh::Torus {
-                segments, rings, ..
-            } => {
-                (*segments, *rings) = (64, 32);
-            }
-            _ => {}
-        }
+        object.mesh.set_tessellation(64, 32);
     }
     s
 }

@@ -945,6 +945,17 @@ pub fn write_charts(out_dir: &Path, results: &LabResults) -> Result<Vec<PathBuf>
             })
             .collect()
     };
+    // One error/time chart and its sidecar, named `name`.
+    let draw = |name: &str, title: &str, markers: &[Marker]| -> Result<PathBuf, ChartError> {
+        let chart = error_time_chart(&ChartSpec {
+            title,
+            x_label: X_LABEL,
+            y_label: Y_LABEL,
+            markers,
+            budget: Some(results.budget),
+        })?;
+        write_chart(&dir, name, title, &chart, sidecar(markers, &chart))
+    };
     let mut written = Vec::new();
     if !rows.is_empty() {
         let all: Vec<usize> = (0..rows.len()).collect();
@@ -959,21 +970,7 @@ pub fn write_charts(out_dir: &Path, results: &LabResults) -> Result<Vec<PathBuf>
             results.suite,
             rows.len()
         );
-        let spec = ChartSpec {
-            title: &title,
-            x_label: X_LABEL,
-            y_label: Y_LABEL,
-            markers: &markers,
-            budget: Some(results.budget),
-        };
-        let chart = error_time_chart(&spec)?;
-        written.push(write_chart(
-            &dir,
-            "overall",
-            &title,
-            &chart,
-            sidecar(&markers, &chart),
-        )?);
+        written.push(draw("overall", &title, &markers)?);
     }
     for (scene, indices) in scenes_of(rows) {
         let markers = markers_of(rows, &indices);
@@ -981,21 +978,7 @@ pub fn write_charts(out_dir: &Path, results: &LabResults) -> Result<Vec<PathBuf>
             "{scene}: error against time ({} configurations)",
             markers.len()
         );
-        let spec = ChartSpec {
-            title: &title,
-            x_label: X_LABEL,
-            y_label: Y_LABEL,
-            markers: &markers,
-            budget: Some(results.budget),
-        };
-        let chart = error_time_chart(&spec)?;
-        written.push(write_chart(
-            &dir,
-            &scene_chart_name(scene),
-            &title,
-            &chart,
-            sidecar(&markers, &chart),
-        )?);
+        written.push(draw(&scene_chart_name(scene), &title, &markers)?);
     }
     if !results.features.is_empty() {
         let chart = feature_cost_chart(&results.features)?;

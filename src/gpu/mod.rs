@@ -6,6 +6,7 @@
 pub mod custom;
 pub mod renderer;
 pub mod shader;
+pub mod timer;
 pub mod uniforms;
 
 #[cfg(not(target_arch = "wasm32"))]

@@ -3,6 +3,7 @@
 //! One [`NativeRenderer`] keeps its device, pipelines, meshes and targets across renders.
 
 use super::renderer::{GpuError, RenderOptions, SceneRenderer, DEPTH_FORMAT};
+use super::timer::GpuTimer;
 use crate::mesh::parts::Resolved;
 use crate::scene::Scene;
 use crate::texture::{AssetLookup, NoAssets, TextureLimits};
@@ -47,84 +48,21 @@ pub struct NativeRenderer {
     last_gpu_ms: Option<f64>,
 }
 
-/// GPU timestamps around the scene pass: two empty compute passes, one writing a timestamp at
-/// its beginning before the scene, one at its end after it (timestamps are written only by pass
-/// descriptors, and the shared renderer records its own pass). Read back with the frame.
-struct GpuTimer {
-    queries: wgpu::QuerySet,
-    resolve: wgpu::Buffer,
-    readback: wgpu::Buffer,
-    period_ns: f64,
-}
-
-impl GpuTimer {
-    fn new(device: &wgpu::Device, queue: &wgpu::Queue) -> Self {
-        let buffer = |usage, label| {
-            device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some(label),
-                size: 16,
-                usage,
-                mapped_at_creation: false,
-            })
-        };
-        Self {
-            queries: device.create_query_set(&wgpu::QuerySetDescriptor {
-                label: Some("shadelab frame time"),
-                ty: wgpu::QueryType::Timestamp,
-                count: 2,
-            }),
-            resolve: buffer(
-                wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
-                "shadelab timestamps",
-            ),
-            readback: buffer(
-                wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-                "shadelab timestamps readback",
-            ),
-            period_ns: f64::from(queue.get_timestamp_period()),
-        }
-    }
-
-    /// Writes timestamp 0 (`end` false) or 1 (`end` true) into the encoder's command stream.
-    fn mark(&self, encoder: &mut wgpu::CommandEncoder, end: bool) {
-        encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-            label: Some("shadelab timestamp"),
-            timestamp_writes: Some(wgpu::ComputePassTimestampWrites {
-                query_set: &self.queries,
-                beginning_of_pass_write_index: (!end).then_some(0),
-                end_of_pass_write_index: end.then_some(1),
-            }),
-        });
-    }
-
-    fn resolve(&self, encoder: &mut wgpu::CommandEncoder) {
-        encoder.resolve_query_set(&self.queries, 0..2, &self.resolve, 0);
-        encoder.copy_buffer_to_buffer(&self.resolve, 0, &self.readback, 0, 16);
-    }
-
-    /// The time between the two marks, ms, once the submission has finished; `None` when the
-    /// timestamps were not written (a zero or absurd span).
-    fn read(&self, device: &wgpu::Device) -> Option<f64> {
-        let slice = self.readback.slice(..);
-        let (tx, rx) = std::sync::mpsc::channel();
-        slice.map_async(wgpu::MapMode::Read, move |r| {
-            let _ = tx.send(r);
-        });
-        device.poll(wgpu::PollType::wait_indefinitely()).ok()?;
-        rx.recv().ok()?.ok()?;
-        let ticks = {
-            let data = slice.get_mapped_range().ok()?;
-            let t = |i: usize| {
-                let mut b = [0u8; 8];
-                b.copy_from_slice(&data[i * 8..i * 8 + 8]);
-                u64::from_le_bytes(b)
-            };
-            t(1).checked_sub(t(0))
-        };
-        self.readback.unmap();
-        let ms = ticks? as f64 * self.period_ns / 1e6;
-        (ms > 0.0 && ms < 60_000.0).then_some(ms)
-    }
+/// Maps the timer's readback once the submission has finished: the scene pass's GPU time, ms.
+fn read_timer(timer: &GpuTimer, device: &wgpu::Device) -> Option<f64> {
+    let slice = timer.readback().slice(..);
+    let (tx, rx) = std::sync::mpsc::channel();
+    slice.map_async(wgpu::MapMode::Read, move |r| {
+        let _ = tx.send(r);
+    });
+    device.poll(wgpu::PollType::wait_indefinitely()).ok()?;
+    rx.recv().ok()?.ok()?;
+    let ms = {
+        let data = slice.get_mapped_range().ok()?;
+        GpuTimer::span_ms(&data, timer.period_ns())
+    };
+    timer.readback().unmap();
+    ms
 }
 
 /// A short human description of an adapter: "llvmpipe (LLVM 15.0.6) (Vulkan, Cpu)".
@@ -368,7 +306,10 @@ impl NativeRenderer {
         }
         let encoded = start.elapsed();
         let bytes = self.read_back()?;
-        self.last_gpu_ms = self.timer.as_ref().and_then(|t| t.read(&self.device));
+        self.last_gpu_ms = self
+            .timer
+            .as_ref()
+            .and_then(|t| read_timer(t, &self.device));
         Ok((
             bytes,
             RenderTimings {

@@ -7,6 +7,7 @@
 use crate::document;
 use shadelab::gpu::renderer::DEPTH_FORMAT;
 use shadelab::gpu::shader::PHONG_WGSL;
+use shadelab::gpu::timer::GpuTimer;
 use shadelab::gpu::{RenderOptions, SceneRenderer};
 use shadelab::mesh::parts::{self, Resolved};
 use shadelab::scene::{CustomShader, Mesh, Scene};
@@ -146,69 +147,22 @@ struct Targets {
     msaa: Option<wgpu::TextureView>,
 }
 
-/// GPU timestamps around the scene pass: two empty compute passes, one writing a timestamp at
-/// its beginning before the scene, one at its end after it (WebGPU has timestamps only in
-/// pass descriptors, and the shared renderer records its own pass).
-struct GpuTimer {
-    queries: wgpu::QuerySet,
-    resolve: wgpu::Buffer,
-    readback: wgpu::Buffer,
+/// The shared GPU timer (`shadelab::gpu::timer`), read asynchronously: a frame is timed only
+/// while the previous frame's readback is not being mapped.
+struct FrameTimer {
+    timer: GpuTimer,
     /// The readback buffer is being mapped: skip timing until it is free again.
     busy: Rc<Cell<bool>>,
     last_ms: Rc<Cell<f64>>,
-    period_ns: f64,
 }
 
-impl GpuTimer {
+impl FrameTimer {
     fn new(device: &wgpu::Device, queue: &wgpu::Queue) -> Self {
-        let queries = device.create_query_set(&wgpu::QuerySetDescriptor {
-            label: Some("shadelab frame time"),
-            ty: wgpu::QueryType::Timestamp,
-            count: 2,
-        });
-        let buffer = |usage, label| {
-            device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some(label),
-                size: 16,
-                usage,
-                mapped_at_creation: false,
-            })
-        };
         Self {
-            queries,
-            resolve: buffer(
-                wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
-                "shadelab timestamps",
-            ),
-            readback: buffer(
-                wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-                "shadelab timestamps readback",
-            ),
+            timer: GpuTimer::new(device, queue),
             busy: Rc::new(Cell::new(false)),
             last_ms: Rc::new(Cell::new(f64::NAN)),
-            period_ns: queue.get_timestamp_period() as f64,
         }
-    }
-
-    fn mark(&self, encoder: &mut wgpu::CommandEncoder, index: u32) {
-        let (beginning, end) = if index == 0 {
-            (Some(0), None)
-        } else {
-            (None, Some(1))
-        };
-        encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-            label: Some("shadelab timestamp"),
-            timestamp_writes: Some(wgpu::ComputePassTimestampWrites {
-                query_set: &self.queries,
-                beginning_of_pass_write_index: beginning,
-                end_of_pass_write_index: end,
-            }),
-        });
-    }
-
-    fn resolve(&self, encoder: &mut wgpu::CommandEncoder) {
-        encoder.resolve_query_set(&self.queries, 0..2, &self.resolve, 0);
-        encoder.copy_buffer_to_buffer(&self.resolve, 0, &self.readback, 0, 16);
     }
 
     fn read_after_submit(&self) {
@@ -216,29 +170,19 @@ impl GpuTimer {
         let (busy, last, buffer, period) = (
             self.busy.clone(),
             self.last_ms.clone(),
-            self.readback.clone(),
-            self.period_ns,
+            self.timer.readback().clone(),
+            self.timer.period_ns(),
         );
-        self.readback
+        self.timer
+            .readback()
             .map_async(wgpu::MapMode::Read, .., move |result| {
                 if result.is_ok() {
-                    let ticks = buffer.get_mapped_range(..).ok().map(|data| {
-                        let t = |i: usize| {
-                            let mut b = [0u8; 8];
-                            b.copy_from_slice(&data[i * 8..i * 8 + 8]);
-                            u64::from_le_bytes(b)
-                        };
-                        t(1).saturating_sub(t(0))
-                    });
+                    let ms = buffer
+                        .get_mapped_range(..)
+                        .ok()
+                        .and_then(|data| GpuTimer::span_ms(&data, period));
                     buffer.unmap();
-                    // A zero or absurd value means the timestamps were not written (or were
-                    // quantised to nothing): report nothing rather than a wrong number.
-                    let ms = ticks.map_or(f64::NAN, |t| t as f64 * period / 1e6);
-                    last.set(if ms > 0.0 && ms < 60_000.0 {
-                        ms
-                    } else {
-                        f64::NAN
-                    });
+                    last.set(ms.unwrap_or(f64::NAN));
                 }
                 busy.set(false);
             });
@@ -260,7 +204,7 @@ pub struct Playground {
     info: wgpu::AdapterInfo,
     renderer: SceneRenderer,
     targets: Option<Targets>,
-    timer: Option<GpuTimer>,
+    timer: Option<FrameTimer>,
     /// The scene as drawn: the last one that loaded, with a shader that validated, and its
     /// textures and parts (resolved once per scene, not per frame).
     scene: Option<(Scene, Resolved)>,
@@ -367,7 +311,7 @@ impl Playground {
         };
         surface.configure(&device, &config);
         let renderer = SceneRenderer::new(&device, format);
-        let timer = timestamps.then(|| GpuTimer::new(&device, &queue));
+        let timer = timestamps.then(|| FrameTimer::new(&device, &queue));
         Ok(Playground {
             _instance: instance,
             _adapter: adapter,
@@ -589,7 +533,7 @@ impl Playground {
             });
         let timer = self.timer.as_ref().filter(|t| !t.busy.get());
         if let Some(t) = timer {
-            t.mark(&mut encoder, 0);
+            t.timer.mark(&mut encoder, false);
         }
         self.renderer
             .encode(
@@ -605,8 +549,8 @@ impl Playground {
             )
             .map_err(js_error)?;
         if let Some(t) = timer {
-            t.mark(&mut encoder, 1);
-            t.resolve(&mut encoder);
+            t.timer.mark(&mut encoder, true);
+            t.timer.resolve(&mut encoder);
         }
         self.queue.submit([encoder.finish()]);
         if let Some(t) = timer {

@@ -49,6 +49,20 @@ fn lab_files_are_served_read_only_and_escapes_are_refused() {
         std::fs::read(dir.join("results.json")).unwrap()
     );
 
+    // The report keeps its own inline styles and nothing else runs; other pages keep the
+    // site's policy (which has no 'unsafe-inline').
+    let r = get(&server, "/lab/report.html");
+    assert_eq!(r.status(), 200);
+    assert_eq!(r.headers()["content-type"], "text/html; charset=utf-8");
+    let policy = r.headers()["content-security-policy"].to_str().unwrap();
+    assert!(
+        policy.contains("style-src 'unsafe-inline'") && policy.contains("default-src 'none'"),
+        "{policy}"
+    );
+    let site = get(&server, "/lab/results.json");
+    let site = site.headers()["content-security-policy"].to_str().unwrap();
+    assert!(!site.contains("unsafe-inline"), "{site}");
+
     // Each row's frame and heatmap decode, at the same size.
     for row in results.rows.iter().take(4) {
         let mut sizes = Vec::new();

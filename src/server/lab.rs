@@ -24,6 +24,11 @@ use std::path::{Component, PathBuf};
 /// asks `/api/lab` before drawing a sweep's chart.
 const CHART_ROUTE: bool = true;
 
+/// The policy of a served `report.html`: its inline styles and the lab's own images, nothing
+/// else (no scripts, no connections, no frames, no forms).
+pub const REPORT_POLICY: &str = "default-src 'none'; style-src 'unsafe-inline'; img-src 'self'; \
+     base-uri 'none'; form-action 'none'; frame-ancestors 'none'";
+
 /// The content type of a file the lab writes, by its extension; other files are not served.
 fn lab_content_type(path: &std::path::Path) -> Option<&'static str> {
     let ext = path.extension()?.to_str()?.to_ascii_lowercase();
@@ -94,6 +99,13 @@ pub async fn lab_file(
     let h = response.headers_mut();
     h.insert(header::CONTENT_TYPE, HeaderValue::from_static(content_type));
     h.insert(header::CACHE_CONTROL, HeaderValue::from_static("no-cache"));
+    if content_type.starts_with("text/html") {
+        // report.html is one file with its own <style> and no scripts: allow exactly that.
+        h.insert(
+            header::CONTENT_SECURITY_POLICY,
+            HeaderValue::from_static(REPORT_POLICY),
+        );
+    }
     Ok(response)
 }
 

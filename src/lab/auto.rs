@@ -763,38 +763,16 @@ pub fn evaluate(
 mod tests {
     use super::*;
     use crate::lab::results::Row;
-    use crate::scene::{parse_scene, SpecularModel};
+    use crate::scene::parse_scene;
 
     /// A row as the lab would record it, with the FLIP and time given.
     fn row(scene: &str, method: Shading, segments: u32, extent_px: f64, shininess: f64) -> Row {
         Row {
-            scene: scene.into(),
-            object: "objects[0]".into(),
-            method,
-            specular: SpecularModel::Phong,
-            segments: Some(segments),
-            rings: Some(segments / 2),
-            msaa: 1,
-            variant: String::new(),
             triangles: 2 * u64::from(segments) * u64::from(segments / 2),
-            frame_ms: 0.0,
-            gpu_ms: None,
-            flip_mean: 0.0,
-            psnr_db: 40.0,
-            max_abs: 0,
-            pct_over_1: 0.0,
-            pareto: false,
-            mean_abs: 0.0,
-            pct_over_2: 0.0,
-            flip_interior: 0.0,
-            pct_over_1_interior: 0.0,
             coverage: 0.2,
             extent_px,
             shininess,
-            lights: "point".into(),
-            maps: String::new(),
-            image: String::new(),
-            diff: String::new(),
+            ..crate::lab::results::sample_row(scene, method, Some(segments))
         }
     }
 

@@ -145,6 +145,42 @@ pub fn mark_pareto(rows: &mut [Row]) {
     }
 }
 
+/// A row of `scene`'s `objects[0]` drawn with `method` on `segments` × `segments / 2`, every
+/// error zero (PSNR 40), coverage 0.3, 200 px, α 32, one point light, no images: the base the
+/// unit tests override with what each is about.
+#[cfg(test)]
+pub(crate) fn sample_row(scene: &str, method: Shading, segments: Option<u32>) -> Row {
+    Row {
+        scene: scene.into(),
+        object: "objects[0]".into(),
+        method,
+        specular: SpecularModel::Phong,
+        segments,
+        rings: segments.map(|s| s / 2),
+        msaa: 1,
+        variant: String::new(),
+        triangles: 0,
+        frame_ms: 0.0,
+        gpu_ms: None,
+        flip_mean: 0.0,
+        psnr_db: 40.0,
+        max_abs: 0,
+        pct_over_1: 0.0,
+        pareto: false,
+        mean_abs: 0.0,
+        pct_over_2: 0.0,
+        flip_interior: 0.0,
+        pct_over_1_interior: 0.0,
+        coverage: 0.3,
+        extent_px: 200.0,
+        shininess: 32.0,
+        lights: "point".into(),
+        maps: String::new(),
+        image: String::new(),
+        diff: String::new(),
+    }
+}
+
 /// The method's name as the contract spells it in the CSV.
 pub fn method_name(shading: Shading) -> &'static str {
     match shading {

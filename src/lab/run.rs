@@ -846,33 +846,16 @@ mod tests {
 
     fn row(scene: &str, method: Shading, segments: u32, flip: f64, ms: f64) -> Row {
         Row {
-            scene: scene.into(),
-            object: "objects[0]".into(),
-            method,
-            specular: crate::scene::SpecularModel::Phong,
-            segments: Some(segments),
-            rings: Some(segments / 2),
-            msaa: 1,
-            variant: String::new(),
             triangles: u64::from(segments * segments),
             frame_ms: ms,
-            gpu_ms: None,
             flip_mean: flip,
-            psnr_db: 40.0,
             max_abs: 3,
             pct_over_1: 0.5,
-            pareto: false,
             mean_abs: 0.1,
             pct_over_2: 0.1,
             flip_interior: flip / 2.0,
             pct_over_1_interior: 0.2,
-            coverage: 0.3,
-            extent_px: 200.0,
-            shininess: 32.0,
-            lights: "point".into(),
-            maps: String::new(),
-            image: String::new(),
-            diff: String::new(),
+            ..sample_row(scene, method, Some(segments))
         }
     }
 

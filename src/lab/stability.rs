@@ -781,7 +781,7 @@ pub fn write_doc(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scene::{Shading, SpecularModel};
+    use crate::scene::Shading;
 
     fn temp_dir(what: &str) -> PathBuf {
         let nanos = std::time::SystemTime::now()
@@ -798,33 +798,19 @@ mod tests {
     fn row(scene: &str, method: Shading, segments: Option<u32>, k: f64) -> Row {
         let stem = format!("{scene}-{}-{}", method_name(method), segments.unwrap_or(0));
         Row {
-            scene: scene.into(),
-            object: "objects[0]".into(),
-            method,
-            specular: SpecularModel::Phong,
-            segments,
-            rings: segments.map(|s| s / 2),
-            msaa: 1,
-            variant: String::new(),
             triangles: 100,
             frame_ms: 1.25 + k,
-            gpu_ms: None,
             flip_mean: 0.001 * k,
-            psnr_db: 40.0,
             max_abs: (10.0 * k) as u8,
             pct_over_1: 0.5 * k,
-            pareto: false,
             mean_abs: 0.1,
             pct_over_2: 0.1,
             flip_interior: 0.0009 * k,
             pct_over_1_interior: 1.5 * k,
-            coverage: 0.3,
             extent_px: 100.0,
-            shininess: 32.0,
-            lights: "point".into(),
-            maps: String::new(),
             image: format!("images/{stem}.png"),
             diff: format!("images/{stem}-diff.png"),
+            ..crate::lab::results::sample_row(scene, method, segments)
         }
     }
 

@@ -10,33 +10,18 @@ pub(crate) fn row(
     flip_mean: f64,
 ) -> Row {
     Row {
-        scene: scene.to_string(),
-        object: "objects[0]".into(),
-        method,
-        specular: SpecularModel::Phong,
-        segments: Some(segments),
-        rings: Some(segments / 2),
-        msaa: 1,
-        variant: String::new(),
         triangles: u64::from(segments * segments),
         frame_ms,
-        gpu_ms: None,
         flip_mean,
-        psnr_db: 40.0,
         max_abs: 10,
         pct_over_1: 1.0,
-        pareto: false,
         mean_abs: 0.5,
         pct_over_2: 0.5,
         flip_interior: flip_mean,
         pct_over_1_interior: 0.5,
-        coverage: 0.3,
-        extent_px: 200.0,
-        shininess: 32.0,
-        lights: "point".into(),
-        maps: String::new(),
         image: format!("images/{scene}-{segments}.png"),
         diff: format!("images/{scene}-{segments}-diff.png"),
+        ..crate::lab::results::sample_row(scene, method, Some(segments))
     }
 }
 

@@ -8,7 +8,10 @@
 //   SPECULAR_BLINN: bool      Blinn's half vector instead of Phong's mirror vector
 //   SHADING: u32              SHADING_FLAT, SHADING_GOURAUD or SHADING_PHONG
 //   DOUBLE_SIDED: bool        back faces drawn, normals flipped to face the viewer
-//   ENCODE_SRGB: bool         sRGB transfer function on output, else linear
+//   ENCODE_SRGB: bool         sRGB transfer function on output, else linear (always linear
+//                             in a multisampled scene pass: fs_encode encodes after the resolve)
+//   CLAMP_OUTPUT: bool        clamp to [0, 1] before the output (false only for the NaN/Inf
+//                             check's float target)
 //   HAS_DIFFUSE_MAP: bool     k_a and k_d multiplied by an sRGB texture per fragment
 //   SURFACE_MAP: u32          SURFACE_NONE, SURFACE_BUMP or SURFACE_NORMAL (never in gouraud)
 //   REFLECTION: u32           REFLECT_NONE, REFLECT_EQUIRECT or REFLECT_SPHERE: k_r ⊙ E(R)
@@ -275,6 +278,9 @@ fn mapped_normal(n: vec3<f32>, tangent: vec4<f32>, uv: vec2<f32>) -> vec3<f32> {
 }
 
 fn encode(linear: vec3<f32>) -> vec4<f32> {
+    if !CLAMP_OUTPUT {
+        return vec4<f32>(linear, 1.0);
+    }
     let c = clamp(linear, vec3<f32>(0.0), vec3<f32>(1.0));
     if ENCODE_SRGB {
         let lo = 12.92 * c;
@@ -381,4 +387,14 @@ fn fs_background(in: BackgroundOut) -> @location(0) vec4<f32> {
     let far = frame.inverse_view_proj * vec4<f32>(in.ndc, 1.0, 1.0);
     let direction = far.xyz / far.w - frame.eye.xyz;
     return encode(environment_radiance(direction));
+}
+
+// 4× MSAA (docs/renderer.md#msaa): the scene pass writes clamped linear light into a float
+// multisampled target, the hardware resolve averages those linear values, and this pass
+// encodes each averaged pixel into the output, drawn with the same screen-covering triangle.
+@group(3) @binding(0) var resolved_linear: texture_2d<f32>;
+
+@fragment
+fn fs_encode(in: BackgroundOut) -> @location(0) vec4<f32> {
+    return encode(textureLoad(resolved_linear, vec2<i32>(in.clip.xy), 0).rgb);
 }

@@ -179,6 +179,7 @@ pub fn run(exe: &Path, runs: usize, adapter: Option<&str>) -> anyhow::Result<Str
         let s = scene(1024, lights);
         let general = RenderOptions {
             general_shader: true,
+            ..RenderOptions::default()
         };
         gpu.render_with(&s, general)?;
         gpu.render(&s)?;

@@ -13,6 +13,8 @@ pub mod scene;
 pub mod texture;
 
 #[cfg(not(target_arch = "wasm32"))]
+pub mod accuracy;
+#[cfg(not(target_arch = "wasm32"))]
 pub mod bench;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod metrics;

@@ -76,6 +76,14 @@ enum Command {
         #[arg(long)]
         refit: bool,
     },
+    /// The accuracy suite of the source tree: every scene in tests/scenes/ against its golden,
+    /// the f64 reference (exact, and as drawn for flat and Gouraud), and the general shader,
+    /// with the bounds of tests/accuracy.json; exit 1 naming each that fails.
+    Accuracy {
+        /// Write the measured values into tests/accuracy.json and the README's table.
+        #[arg(long)]
+        write_docs: bool,
+    },
     /// Compare two same-size PNGs: max/mean abs, RMSE, PSNR, share over 1 and 2, FLIP.
     Compare {
         reference: PathBuf,
@@ -151,7 +159,10 @@ fn run(command: Command) -> Result<(), Failure> {
                 "adapter: {}",
                 shadelab::gpu::native::describe(renderer.adapter_info())
             );
-            let options = shadelab::gpu::RenderOptions { general_shader };
+            let options = shadelab::gpu::RenderOptions {
+                general_shader,
+                ..Default::default()
+            };
             let (image, timings) = renderer.render_with(&scene, options).map_err(|e| {
                 if e.is_bad_input() {
                     Failure::bad_input(e)
@@ -194,6 +205,19 @@ fn run(command: Command) -> Result<(), Failure> {
             write_docs,
             refit,
         } => lab(suite, out, runs, adapter, only, write_docs, refit),
+        Command::Accuracy { write_docs } => {
+            let progress = |name: &str| eprintln!("accuracy: {name}");
+            match shadelab::accuracy::run(write_docs, &progress) {
+                Ok(table) => {
+                    println!("{table}");
+                    Ok(())
+                }
+                Err(report) => Err(Failure {
+                    code: 1,
+                    error: anyhow::anyhow!(report),
+                }),
+            }
+        }
         Command::Compare {
             reference,
             test,

@@ -1,12 +1,14 @@
-//! Every scene in `tests/scenes/` rendered on the software adapter and compared twice:
-//! with its golden image (`tests/golden/NAME.png`, written only by an explicit
-//! `SHADELAB_UPDATE_GOLDEN=1` run; a missing golden fails), and with the f64 ground truth.
-//! Each comparison's tolerance stands beside it with the reason. On failure the actual image
-//! and a diff heatmap go to `tests/output/` (git-ignored).
+//! Every scene in `tests/scenes/` (found on disk, not listed) rendered on the software adapter
+//! and compared with its golden image (`tests/golden/NAME.png`, written only by an explicit
+//! `SHADELAB_UPDATE_GOLDEN=1` run; a missing golden fails), with the f64 ground truth, with the
+//! reference drawing flat and Gouraud as they are drawn, and with the general shader; bounds and
+//! their reasons in `tests/accuracy.json` (`shadelab accuracy` reports the same numbers). On
+//! failure the actual image and a diff heatmap go to `tests/output/` (git-ignored).
 
+use shadelab::accuracy;
 use shadelab::gpu::native::NativeRenderer;
-use shadelab::metrics::{self, Metrics, Tolerance};
-use shadelab::scene::{self, Scene};
+use shadelab::metrics::{self, Tolerance};
+use shadelab::scene::{self, Scene, Shading};
 use std::path::PathBuf;
 use std::sync::{Mutex, OnceLock};
 
@@ -50,68 +52,102 @@ fn save_failure(
     format!("actual and diff written to {}", dir.display())
 }
 
-/// GPU vs golden: the same WGSL on the same software adapter. A different llvmpipe build
-/// (LLVM version, CPU features deciding FMA contraction) may round a few values the other
-/// way, and flip the odd pixel on an edge; anything more is a real change.
-const GOLDEN: Tolerance = Tolerance {
-    max_abs: None,
-    pct_over_1: Some(1.0),
-    pct_over_2: Some(0.2),
-    flip_mean: Some(0.005),
-    psnr_db_min: None,
-    mean_abs: Some(0.1),
-};
+/// The bounds file every comparison here reads (`tests/accuracy.json`; `shadelab accuracy`
+/// reports the same measurements and regenerates the README's table from them).
+fn bounds() -> &'static accuracy::BoundsFile {
+    static FILE: OnceLock<accuracy::BoundsFile> = OnceLock::new();
+    FILE.get_or_init(|| accuracy::read_bounds(&accuracy::bounds_path()).unwrap())
+}
 
-fn check_golden(name: &str, actual: &image::RgbaImage) {
+fn golden_image(name: &str) -> Option<image::RgbaImage> {
     let path = root().join("golden").join(format!("{name}.png"));
-    if std::env::var("SHADELAB_UPDATE_GOLDEN").as_deref() == Ok("1") {
-        std::fs::create_dir_all(path.parent().unwrap()).unwrap();
-        actual.save(&path).unwrap();
-        eprintln!("updated golden {}", path.display());
+    image::open(&path).ok().map(|g| g.to_rgba8())
+}
+
+fn update_golden(name: &str, actual: &image::RgbaImage) -> bool {
+    if std::env::var("SHADELAB_UPDATE_GOLDEN").as_deref() != Ok("1") {
+        return false;
+    }
+    let path = root().join("golden").join(format!("{name}.png"));
+    std::fs::create_dir_all(path.parent().unwrap()).unwrap();
+    actual.save(&path).unwrap();
+    eprintln!("updated golden {}", path.display());
+    true
+}
+
+/// GPU vs golden for a frame drawn outside the suite (with the suite's golden bound).
+fn check_golden(name: &str, actual: &image::RgbaImage) {
+    if update_golden(name, actual) {
         return;
     }
-    let golden = match image::open(&path) {
-        Ok(g) => g.to_rgba8(),
-        Err(e) => panic!(
-            "{name}: no golden at {} ({e}); render it with SHADELAB_UPDATE_GOLDEN=1 cargo test --test golden",
-            path.display()
-        ),
-    };
+    let golden = golden_image(name).unwrap_or_else(|| {
+        panic!(
+            "{name}: no golden; render it with SHADELAB_UPDATE_GOLDEN=1 cargo test --test golden"
+        )
+    });
     let m = metrics::compare(&golden, actual).unwrap_or_else(|e| panic!("{name}: {e}"));
-    if let Err(why) = metrics::within(&m, &GOLDEN) {
+    if let Err(why) = metrics::within(&m, &bounds().golden.bound) {
         let saved = save_failure(name, "golden", &golden, actual);
         panic!("{name}: GPU vs golden: {why}\n{m}\n{saved}");
     }
 }
 
-/// GPU vs the f64 ground truth, over the pixels at least `mask_radius` away from any
-/// silhouette (the GPU draws tessellated meshes; the reference exact surfaces).
-fn check_reference(
-    name: &str,
-    scene: &Scene,
-    actual: &image::RgbaImage,
-    tol: &Tolerance,
-    mask_radius: u32,
-) -> Metrics {
-    let reference =
-        shadelab::reference::render_linear(scene).unwrap_or_else(|e| panic!("{name}: {e}"));
-    let expected = shadelab::reference::render(scene).unwrap_or_else(|e| panic!("{name}: {e}"));
-    let (w, h) = (scene.image.width, scene.image.height);
-    let mask = shadelab::reference::silhouette_mask(&reference.ids, w, h, mask_radius);
-    let kept = mask.iter().filter(|&&m| m).count();
-    assert!(
-        kept * 2 > mask.len(),
-        "{name}: the mask keeps only {kept} of {} pixels",
-        mask.len()
-    );
-    let m =
-        metrics::compare_masked(&expected, actual, &mask).unwrap_or_else(|e| panic!("{name}: {e}"));
-    if let Err(why) = metrics::within(&m, tol) {
-        let saved = save_failure(name, "reference", &expected, actual);
-        panic!("{name}: GPU vs f64 reference: {why}\n{m}\n{saved}");
+/// The scene files, the goldens and the bounds match one to one: a scene without a golden or
+/// without bounds, a golden without a scene, bounds without a scene each fail (the pairing's
+/// own negative controls are unit tests of `accuracy::pairing_errors`).
+#[test]
+fn every_scene_has_its_golden_and_its_bounds() {
+    let scenes = accuracy::names(&root().join("scenes"), "json");
+    let goldens = accuracy::names(&root().join("golden"), "png");
+    assert!(scenes.len() >= 20, "the scenes were not found: {scenes:?}");
+    let errors = accuracy::pairing_errors(&scenes, &goldens, bounds());
+    assert!(errors.is_empty(), "{}", errors.join("\n"));
+}
+
+/// Every discovered scene: GPU vs golden (whole frame), vs the exact f64 reference and (flat
+/// and Gouraud) vs the reference drawing the same method over the same mesh, each over the
+/// interior with its worst pixel bounded; the general shader vs the specialised one; and no
+/// NaN or Inf in the unclamped float result. Bounds and reasons: `tests/accuracy.json`.
+#[test]
+fn every_scene_meets_its_bounds() {
+    let file = bounds();
+    let mut failures = Vec::new();
+    let mut report = Vec::new();
+    for name in accuracy::names(&root().join("scenes"), "json") {
+        let Some(b) = file.scenes.get(&name) else {
+            continue; // every_scene_has_its_golden_and_its_bounds names it
+        };
+        let scene = load(&name);
+        let first = gpu().render(&scene).unwrap();
+        let golden = if update_golden(&name, &first) {
+            Some(first)
+        } else {
+            golden_image(&name)
+        };
+        let m = accuracy::measure(&mut gpu(), &scene, b, golden.as_ref())
+            .unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert!(
+            m.exact.is_some() || m.as_drawn.is_some(),
+            "{name}: no comparison with the reference"
+        );
+        report.push(format!("{name}: {:?}", accuracy::summaries(&m)));
+        let failed = accuracy::check(file, b, &m);
+        if !failed.is_empty() {
+            for (what, c) in [("exact", &m.exact), ("as-drawn", &m.as_drawn)] {
+                if let Some(c) = c {
+                    save_failure(&name, what, &c.expected, &m.image);
+                }
+            }
+            failures.push(format!("{name}: {}", failed.join("; ")));
+        }
     }
-    eprintln!("{name}: GPU vs reference: {m:?}");
-    m
+    eprintln!("{}", report.join("\n"));
+    assert!(
+        failures.is_empty(),
+        "{}\n(actual frames and diffs in {})",
+        failures.join("\n"),
+        output_dir().display()
+    );
 }
 
 fn tol(pct_over_1: f64, pct_over_2: f64, flip_mean: f64, mean_abs: f64) -> Tolerance {
@@ -125,172 +161,194 @@ fn tol(pct_over_1: f64, pct_over_2: f64, flip_mean: f64, mean_abs: f64) -> Toler
     }
 }
 
-fn run(name: &str, vs_reference: Tolerance, mask_radius: u32) -> Metrics {
+fn exact_bound(name: &str) -> &'static Tolerance {
+    &bounds().scenes[name].exact.as_ref().unwrap().bound
+}
+
+/// Negative control for the reference comparison: a light 3 % brighter is a real error that
+/// the point-phong bound must catch (and so must the golden bound).
+#[test]
+fn a_subtly_wrong_frame_fails_the_reference_and_golden_bounds() {
+    let scene = load("point-phong-sphere");
+    let mut wrong = scene.clone();
+    for l in &mut wrong.lights {
+        l.diffuse = l.diffuse.map(|c| c * 1.03);
+        l.specular = l.specular.map(|c| c * 1.03);
+    }
+    let actual = gpu().render(&wrong).unwrap();
+    let linear = shadelab::reference::render_linear(&scene).unwrap();
+    let (w, h) = (scene.image.width, scene.image.height);
+    let mask = shadelab::reference::silhouette_mask(&linear.ids, w, h, 2);
+    let expected = shadelab::reference::render(&scene).unwrap();
+    let m = metrics::compare_masked(&expected, &actual, &mask).unwrap();
+    assert!(
+        metrics::within(&m, exact_bound("point-phong-sphere")).is_err(),
+        "a 3 % brighter light passed the reference bound: {m:?}"
+    );
+    let g = metrics::compare(&golden_image("point-phong-sphere").unwrap(), &actual).unwrap();
+    assert!(
+        metrics::within(&g, &bounds().golden.bound).is_err(),
+        "a 3 % brighter light passed the golden bound: {g:?}"
+    );
+}
+
+/// Negative control for the as-drawn oracle: GPU Gouraud against the f64 drawing of the same
+/// mesh *flat* must fail the as-drawn bound (were the oracle the GPU's own output, or blind to
+/// the method, it would pass), and so must per-fragment Phong.
+#[test]
+fn the_as_drawn_oracle_tells_the_methods_apart() {
+    let name = "directional-gouraud";
     let scene = load(name);
-    let actual = gpu()
-        .render(&scene)
-        .unwrap_or_else(|e| panic!("{name}: {e}"));
-    check_golden(name, &actual);
-    check_reference(name, &scene, &actual, &vs_reference, mask_radius)
+    let b = &bounds().scenes[name];
+    let bound = &b.as_drawn.as_ref().unwrap().bound;
+    let actual = gpu().render(&scene).unwrap();
+    let mut flat = scene.clone();
+    flat.render.shading = Shading::Flat.into();
+    for o in &mut flat.objects {
+        o.shading = None;
+    }
+    let linear = shadelab::reference::render_linear(&scene).unwrap();
+    let (w, h) = (scene.image.width, scene.image.height);
+    let mask = shadelab::reference::silhouette_mask(&linear.ids, w, h, b.mask_radius);
+    let as_flat = shadelab::reference::render_as_drawn(&flat).unwrap();
+    let m = metrics::compare_masked(&as_flat, &actual, &mask).unwrap();
+    assert!(
+        metrics::within(&m, bound).is_err(),
+        "Gouraud passed as flat: {m:?}"
+    );
+    let exact = shadelab::reference::render(&scene).unwrap();
+    let m = metrics::compare_masked(&exact, &actual, &mask).unwrap();
+    assert!(
+        metrics::within(&m, bound).is_err(),
+        "Gouraud passed the as-drawn bound against per-fragment Phong: {m:?}"
+    );
 }
 
-// Per-fragment Phong: the GPU evaluates the same equation in f32 at each pixel centre on a
-// 512×256 sphere whose facets are far below a pixel; only f32 rounding and the tessellation's
-// sub-pixel normal error remain. The issue's target: within 1/255 on ≥ 99.9 % of the pixels
-// away from silhouettes.
+/// Negative control for the general-shader comparison: the general shader drawing a scene
+/// with one light 3 % brighter must fail the bound that the real general shader meets.
 #[test]
-fn point_phong_sphere() {
-    let m = run("point-phong-sphere", tol(0.1, 0.0, 0.002, 0.2), 2);
-    assert!(m.pct_over_1 <= 0.1, "the 1/255 target on 99.9 %: {m:?}");
+fn a_general_shader_that_drew_differently_would_fail() {
+    let scene = load("sixteen-lights");
+    let specialised = gpu().render(&scene).unwrap();
+    let mut brighter = scene.clone();
+    brighter.lights[0].diffuse = brighter.lights[0].diffuse.map(|c| c * 1.03);
+    let options = shadelab::gpu::RenderOptions {
+        general_shader: true,
+        ..Default::default()
+    };
+    let (general, _) = gpu().render_with(&brighter, options).unwrap();
+    let m = metrics::compare(&specialised, &general).unwrap();
+    assert!(
+        metrics::within(&m, &bounds().general.bound).is_err(),
+        "a 3 % brighter light passed the general-shader bound: {m:?}"
+    );
 }
 
-// Gouraud interpolates vertex colours over the default 64×32 sphere: the highlight is
-// smeared across facets, so the error against the exact answer is real (measured: 1.4 % of
-// pixels over 1 unit, 0.9 % over 2, max 11, FLIP 0.0034); bounded at about twice that.
+/// The float check reads the value before the clamp: a scene brighter than 1 shows values
+/// above 1 (the old check read after the clamp, where a NaN could not be seen either), and a
+/// shader that computes a NaN is caught.
 #[test]
-fn directional_gouraud() {
-    run("directional-gouraud", tol(3.0, 2.0, 0.008, 0.15), 2);
+fn the_float_check_sees_unclamped_values_and_catches_a_nan() {
+    let mut bright = load("point-phong-sphere");
+    for l in &mut bright.lights {
+        l.diffuse = [4.0; 3];
+    }
+    let float = gpu().render_float(&bright).unwrap();
+    let max = float
+        .iter()
+        .flat_map(|p| &p[..3])
+        .fold(0f32, |m, &c| m.max(c));
+    assert!(max > 1.5, "the float result is clamped: max {max}");
+    // Negative control: the built-in shader with a NaN added to its result.
+    let mut nan = load("point-phong-sphere");
+    let wgsl = shadelab::gpu::shader::PHONG_WGSL.replacen(
+        "    return encode(color);",
+        "    let zero = color.x * 0.0;\n    return encode(color + vec3<f32>(zero / zero));",
+        1,
+    );
+    assert_ne!(
+        wgsl,
+        shadelab::gpu::shader::PHONG_WGSL,
+        "the NaN was not spliced in"
+    );
+    nan.shader = Some(shadelab::scene::CustomShader { wgsl });
+    let float = gpu().render_float(&nan).unwrap();
+    let bad = float
+        .iter()
+        .filter(|p| p[..3].iter().any(|c| !c.is_finite()))
+        .count();
+    assert!(bad > 1000, "a NaN shader left only {bad} non-finite pixels");
 }
 
-// The plane is exact geometry on both sides; the cone's hard edge is a discontinuity where
-// f32 and f64 may decide a pixel differently: a one-pixel line of the edge.
+/// The contract's MSAA rule: samples averaged in linear light, only the average encoded. A
+/// white sphere (ambient only) over black: an edge pixel a quarter, half, three quarters
+/// covered is sRGB(0.25) = 137, sRGB(0.5) = 188, sRGB(0.75) = 225; averaging the encoded
+/// values would give 64, 128, 191. With linear output the levels are 64, 128, 191.
 #[test]
-fn spot_cone_edge() {
-    run("spot-cone-edge", tol(0.5, 0.5, 0.005, 0.1), 1);
+fn msaa_resolves_in_linear_light_on_the_gpu_and_in_the_reference() {
+    let scene = |encoding: &str| {
+        scene::parse_scene(&format!(
+            r#"{{"image": {{"width": 96, "height": 96, "background": [0, 0, 0]}},
+                "camera": {{"eye": [0, 0, 4], "target": [0, 0, 0], "fov_y_deg": 40}},
+                "ambient": [1, 1, 1], "lights": [],
+                "objects": [{{"mesh": {{"sphere": {{"segments": 256, "rings": 128}}}},
+                  "material": {{"ka": [1, 1, 1], "kd": [0, 0, 0], "ks": [0, 0, 0]}}}}],
+                "render": {{"msaa": 4, "encoding": "{encoding}"}}}}"#
+        ))
+        .unwrap()
+    };
+    let srgb = [137u8, 188, 225];
+    let encoded_average = [64u8, 128, 191];
+    for (encoding, levels) in [("srgb", srgb), ("linear", encoded_average)] {
+        let s = scene(encoding);
+        let gpu_image = gpu().render(&s).unwrap();
+        let ref_image = shadelab::reference::render(&s).unwrap();
+        for (who, img) in [("GPU", &gpu_image), ("reference", &ref_image)] {
+            edge_levels(img, levels, 1).unwrap_or_else(|e| panic!("{who}, {encoding}: {e}"));
+        }
+        if encoding == "srgb" {
+            // Negative control: the same frame with its levels mapped to the encoded
+            // average (what the old resolve drew) fails the check.
+            let mut old = gpu_image.clone();
+            for p in old.pixels_mut() {
+                for c in &mut p.0[..3] {
+                    if let Some(i) = srgb.iter().position(|&l| c.abs_diff(l) <= 1) {
+                        *c = encoded_average[i];
+                    }
+                }
+            }
+            assert!(
+                edge_levels(&old, srgb, 1).is_err(),
+                "the old resolve passed"
+            );
+        }
+    }
 }
 
-// cos^20 falloff and quadratic attenuation over a plane and a fine sphere: smooth, so
-// rounding only.
-#[test]
-fn spot_exponent_attenuation() {
-    run("spot-exponent-attenuation", tol(0.5, 0.2, 0.005, 0.2), 2);
-}
-
-// Flat shading against exact normals: the cube is exact (its faces are flat), the 24×12
-// torus is visibly faceted: a large, stated error (measured: 5.9 % of pixels over 1 unit,
-// 5.4 % over 2, FLIP 0.015, all on the torus); bounded at under twice that.
-#[test]
-fn flat_cube_torus() {
-    run("flat-cube-torus", tol(10.0, 9.0, 0.03, 1.0), 2);
-}
-
-// Smooth shading on a fine sphere: rounding only.
-#[test]
-fn blinn_attenuation() {
-    run("blinn-attenuation", tol(0.1, 0.05, 0.002, 0.2), 2);
-}
-
-// Ambient only: a constant colour per object, so only the torus's silhouette differs, and
-// FLIP's spatial filter carries that difference a few pixels into the kept area
-// (measured 0.0016).
-#[test]
-fn ambient_only() {
-    run("ambient-only", tol(0.0, 0.0, 0.004, 0.01), 2);
-}
-
-// α = 0: the specular is a step at n·l = 0 (full where lit, none past the terminator),
-// so a pixel on the terminator may land on either side in f32.
-#[test]
-fn shininess_0() {
-    run("shininess-0", tol(0.1, 0.05, 0.002, 0.2), 2);
-}
-
-// α = 10000: pow amplifies the f32 error of r·v near 1 by 10⁴, so the pinpoint highlight's
-// few pixels may differ by several units.
-#[test]
-fn shininess_10000() {
-    run("shininess-10000", tol(0.5, 0.3, 0.005, 0.2), 2);
-}
-
-// Rounding only; linear output quantises more coarsely in the darks than sRGB does.
-#[test]
-fn linear_encoding() {
-    run("linear-encoding", tol(0.1, 0.05, 0.002, 0.2), 2);
-}
-
-// Sixteen lights with hard spot edges: rounding, and a spot edge pixel may flip
-// (measured 0.02 % over 1 unit, none over 2).
-#[test]
-fn sixteen_lights() {
-    run("sixteen-lights", tol(0.2, 0.1, 0.002, 0.05), 2);
-}
-
-// Planes are exact geometry: the culled one must be absent in both, the flipped one equal.
-#[test]
-fn double_sided_plane() {
-    run("double-sided-plane", tol(0.1, 0.05, 0.002, 0.2), 2);
-}
-
-// 4× MSAA: the reference averages the same four sample positions, so even the cube's
-// anti-aliased edges agree up to rounding (measured: one pixel of 24900 over 2 units).
-#[test]
-fn msaa4_cube() {
-    run("msaa4-cube", tol(0.2, 0.2, 0.002, 0.05), 1);
-}
-
-// Negative scales: the winding seen on screen reverses, so the pipeline's front face must
-// too; smooth shading on fine meshes, so rounding only where it is right.
-#[test]
-fn mirrored_transform() {
-    run("mirrored-transform", tol(0.1, 0.05, 0.002, 0.2), 2);
-}
-
-// ---- Maps (issue 3): the GPU's hardware filtering against the f64 statement of the same
-// rules (src/texture/). lavapipe filters 8-bit texels with fixed-point weights and computes
-// derivatives per 2×2 quad; the reference filters in f64 with exact ray differentials.
-
-// A slanted checker: mip selection and trilinear filtering; the black/white edges turn the
-// filters' small weight differences into a few units (measured 0.9 % over 1, 0.5 % over 2).
-#[test]
-fn map_diffuse_checker_plane() {
-    run("maps/diffuse-checker-plane", tol(2.0, 1.0, 0.006, 0.1), 1);
-}
-
-// Gouraud with a diffuse map: the light is interpolated (an approximation, as in
-// directional-gouraud) but the bricks are applied per fragment; were the texture per vertex,
-// the mortar lines would vanish and the error would be tens of percent (measured 3.8 % over
-// 1 unit, 2.2 % over 2, before masking).
-#[test]
-fn map_diffuse_bricks_gouraud() {
-    run("maps/diffuse-bricks-gouraud", tol(6.0, 4.0, 0.01, 0.3), 2);
-}
-
-// Bump mapping: four bilinear height samples a texel apart, in f32 vs f64.
-#[test]
-fn map_bump_bricks_plane() {
-    run("maps/bump-bricks-plane", tol(0.5, 0.2, 0.008, 0.1), 1);
-}
-
-// The derived normal map, quantised to 8 bits per channel, through the tangent frame.
-#[test]
-fn map_normal_bricks_plane() {
-    run("maps/normal-bricks-plane", tol(0.5, 0.2, 0.015, 0.25), 1);
-}
-
-// The tangent frame follows u around a sphere (T = ∂P/∂φ, B toward image up).
-#[test]
-fn map_normal_map_sphere() {
-    run("maps/normal-map-sphere", tol(0.5, 0.1, 0.003, 0.1), 2);
-}
-
-// A mirror sphere and the equirect background: bilinear environment lookups at level 0; the
-// sun's bright disc and the horizon line are where single units differ.
-#[test]
-fn map_reflection_equirect() {
-    run("maps/reflection-equirect", tol(0.2, 0.1, 0.02, 0.3), 2);
-}
-
-// A sphere map in view space reflected by a torus.
-#[test]
-fn map_reflection_sphere_map() {
-    run("maps/reflection-sphere-map", tol(0.3, 0.15, 0.004, 0.05), 2);
-}
-
-// The built-in mirror quad through the glTF importer and MikkTSpace; the reference traces the
-// same imported triangles with the same corner tangents, so rounding only.
-#[test]
-fn map_mirror_quad_normal_map() {
-    run("maps/mirror-quad-normal-map", tol(0.5, 0.1, 0.01, 0.2), 1);
+/// `Ok` when every pixel that is neither black nor white is within `slack` of one of the
+/// three partial-coverage `levels`, and each level occurs.
+fn edge_levels(img: &image::RgbaImage, levels: [u8; 3], slack: u8) -> Result<(), String> {
+    let mut seen = [0usize; 3];
+    let mut strays = Vec::new();
+    for p in img.pixels() {
+        let c = p.0[0];
+        if c == 0 || c == 255 {
+            continue;
+        }
+        match levels.iter().position(|&l| c.abs_diff(l) <= slack) {
+            Some(i) => seen[i] += 1,
+            None => strays.push(c),
+        }
+    }
+    if !strays.is_empty() {
+        strays.sort();
+        strays.dedup();
+        return Err(format!("edge values outside {levels:?}: {strays:?}"));
+    }
+    if seen.contains(&0) {
+        return Err(format!("not every level occurs: {levels:?} seen {seen:?}"));
+    }
+    Ok(())
 }
 
 /// A bump map and the normal map derived from the same height field light the same, on the
@@ -347,18 +405,13 @@ fn gouraud_ignores_normal_maps_and_says_so() {
     check_golden("maps/gouraud-normal-map", &a);
 }
 
-/// Singular scenes: the float target must hold no NaN or Inf, and the 8-bit image must look
-/// like what the scene says (checked per scene below).
+/// Singular scenes (their float results are checked for NaN and Inf with every scene above):
+/// the 8-bit image must also look like what the scene says (checked per scene below).
 fn singular(name: &str) -> (Scene, Vec<[f32; 4]>, image::RgbaImage) {
     let scene = load(&format!("singular/{name}"));
     let float = gpu()
         .render_float(&scene)
         .unwrap_or_else(|e| panic!("{name}: {e}"));
-    let bad = float
-        .iter()
-        .filter(|p| p.iter().any(|c| !c.is_finite()))
-        .count();
-    assert_eq!(bad, 0, "{name}: {bad} NaN/Inf pixels on the GPU");
     let image = gpu().render(&scene).unwrap();
     check_golden(&format!("singular/{name}"), &image);
     let linear =
@@ -425,27 +478,5 @@ fn singular_shininess_10000_grazing() {
     assert!(
         pixel(&img, 64, 64).iter().all(|&c| c > 200),
         "the highlight at the centre"
-    );
-}
-
-/// Negative control for the whole harness: a render of a *different* scene must fail the
-/// reference comparison at the tightest tolerance used above.
-#[test]
-fn negative_control_wrong_image_fails() {
-    let scene = load("point-phong-sphere");
-    let mut wrong = scene.clone();
-    if let Some(l) = wrong.lights.first_mut() {
-        l.diffuse = [0.9, 0.9, 0.9];
-    }
-    let actual = gpu().render(&wrong).unwrap();
-    let expected = shadelab::reference::render(&scene).unwrap();
-    let m = metrics::compare(&expected, &actual).unwrap();
-    assert!(
-        metrics::within(&m, &tol(0.1, 0.0, 0.002, 0.2)).is_err(),
-        "a 10 % dimmer light passed: {m:?}"
-    );
-    assert!(
-        metrics::within(&m, &GOLDEN).is_err(),
-        "a 10 % dimmer light passed the golden bound: {m:?}"
     );
 }

@@ -2,7 +2,7 @@
 //! llvmpipe through GL as the fallback), an offscreen target, and readback to an RGBA8 image.
 //! One [`NativeRenderer`] keeps its device, pipelines, meshes and targets across renders.
 
-use super::renderer::{GpuError, RenderOptions, SceneRenderer, DEPTH_FORMAT};
+use super::renderer::{GpuError, RenderOptions, SceneRenderer};
 use super::timer::GpuTimer;
 use crate::mesh::parts::Resolved;
 use crate::scene::Scene;
@@ -15,15 +15,13 @@ pub const ADAPTER_ENV: &str = "SHADELAB_ADAPTER";
 pub const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
 const FLOAT_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Float;
 
+/// The image the scene renderer draws into (single-sampled: it multisamples into its own
+/// target and resolves into this one) and the buffer it is read back through.
 struct Targets {
     format: wgpu::TextureFormat,
     width: u32,
     height: u32,
-    samples: u32,
     color: wgpu::Texture,
-    /// The single-sample resolve target when `samples` > 1.
-    resolve: Option<wgpu::Texture>,
-    depth: wgpu::Texture,
     readback: wgpu::Buffer,
     padded_row: u32,
 }
@@ -40,7 +38,8 @@ pub struct NativeRenderer {
     queue: wgpu::Queue,
     info: wgpu::AdapterInfo,
     scene_renderer: SceneRenderer,
-    /// The same renderer into an `Rgba32Float` target, for checking outputs for NaN/Inf.
+    /// The same renderer into an `Rgba32Float` target with the clamp left out, for checking
+    /// the shader's linear result for NaN/Inf.
     float_renderer: Option<SceneRenderer>,
     targets: Option<Targets>,
     /// Timestamp queries around the scene pass, where the adapter has them.
@@ -208,13 +207,16 @@ impl NativeRenderer {
     }
 
     /// Renders into an `Rgba32Float` target and returns its raw values (RGBA per pixel, row 0
-    /// at the top): the shader's output before 8-bit quantisation, so NaN or Inf would show.
-    /// Float targets cannot be multisampled everywhere, so this always renders one sample.
+    /// at the top): the shader's linear result before the clamp and the encode, so a NaN or
+    /// an Inf anywhere in the equation shows. Always one sample (each sample is shaded alike).
     pub fn render_float(&mut self, scene: &Scene) -> Result<Vec<[f32; 4]>, GpuError> {
         let mut single = scene.clone();
         single.render.msaa = 1;
-        let (bytes, _) =
-            self.render_raw(&single, RenderOptions::default(), FLOAT_FORMAT, &NoAssets)?;
+        let options = RenderOptions {
+            unclamped: true,
+            ..RenderOptions::default()
+        };
+        let (bytes, _) = self.render_raw(&single, options, FLOAT_FORMAT, &NoAssets)?;
         Ok(bytes
             .chunks_exact(16)
             .map(|p| {
@@ -236,17 +238,13 @@ impl NativeRenderer {
         let scene = &*crate::lab::auto::resolved(scene);
         let resolved =
             Resolved::new(scene, assets, &TextureLimits::default()).map_err(GpuError::Texture)?;
-        let (w, h, samples) = (
-            scene.image.width,
-            scene.image.height,
-            scene.render.msaa.max(1),
-        );
+        let (w, h) = (scene.image.width, scene.image.height);
         let stale = self
             .targets
             .as_ref()
-            .is_none_or(|t| (t.width, t.height, t.samples, t.format) != (w, h, samples, format));
+            .is_none_or(|t| (t.width, t.height, t.format) != (w, h, format));
         if stale {
-            self.targets = Some(self.create_targets(w, h, samples, format));
+            self.targets = Some(self.create_targets(w, h, format));
         }
         let Some(t) = self.targets.as_ref() else {
             return Err(GpuError::Wgpu("no render target".into()));
@@ -260,11 +258,6 @@ impl NativeRenderer {
         let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
         let mut encoder = self.device.create_command_encoder(&Default::default());
         let color_view = t.color.create_view(&Default::default());
-        let resolve_view = t
-            .resolve
-            .as_ref()
-            .map(|r| r.create_view(&Default::default()));
-        let depth_view = t.depth.create_view(&Default::default());
         if let Some(timer) = &self.timer {
             timer.mark(&mut encoder, false);
         }
@@ -273,8 +266,6 @@ impl NativeRenderer {
             &self.queue,
             &mut encoder,
             &color_view,
-            resolve_view.as_ref(),
-            &depth_view,
             scene,
             &resolved,
             options,
@@ -283,9 +274,8 @@ impl NativeRenderer {
             timer.mark(&mut encoder, true);
             timer.resolve(&mut encoder);
         }
-        let source = t.resolve.as_ref().unwrap_or(&t.color);
         encoder.copy_texture_to_buffer(
-            source.as_image_copy(),
+            t.color.as_image_copy(),
             wgpu::TexelCopyBufferInfo {
                 buffer: &t.readback,
                 layout: wgpu::TexelCopyBufferLayout {
@@ -319,39 +309,21 @@ impl NativeRenderer {
         ))
     }
 
-    fn create_targets(
-        &self,
-        width: u32,
-        height: u32,
-        samples: u32,
-        format: wgpu::TextureFormat,
-    ) -> Targets {
-        let size = wgpu::Extent3d {
-            width,
-            height,
-            depth_or_array_layers: 1,
-        };
-        let texture = |label, format, samples, usage| {
-            self.device.create_texture(&wgpu::TextureDescriptor {
-                label: Some(label),
-                size,
-                mip_level_count: 1,
-                sample_count: samples,
-                dimension: wgpu::TextureDimension::D2,
-                format,
-                usage,
-                view_formats: &[],
-            })
-        };
-        let attach = wgpu::TextureUsages::RENDER_ATTACHMENT;
-        let copy = attach | wgpu::TextureUsages::COPY_SRC;
-        let (color, resolve) = if samples > 1 {
-            let c = texture("shadelab color msaa", format, samples, attach);
-            (c, Some(texture("shadelab resolve", format, 1, copy)))
-        } else {
-            (texture("shadelab color", format, 1, copy), None)
-        };
-        let depth = texture("shadelab depth", DEPTH_FORMAT, samples, attach);
+    fn create_targets(&self, width: u32, height: u32, format: wgpu::TextureFormat) -> Targets {
+        let color = self.device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("shadelab color"),
+            size: wgpu::Extent3d {
+                width,
+                height,
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+            view_formats: &[],
+        });
         // Buffer rows must be multiples of 256 bytes; the image rows are unpadded on readback.
         let bytes_per_pixel = format.block_copy_size(None).unwrap_or(4);
         let padded_row = (width * bytes_per_pixel).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT)
@@ -366,10 +338,7 @@ impl NativeRenderer {
             format,
             width,
             height,
-            samples,
             color,
-            resolve,
-            depth,
             readback,
             padded_row,
         }

@@ -3,18 +3,22 @@
 //! pass recorded. It draws into views it is given; where those come from (an offscreen texture
 //! read back to a PNG, or a browser canvas) is the caller's business.
 
-use super::shader::{LightSet, ShaderKey, SurfaceMap};
+use super::shader::{LightSet, Output, ShaderKey, SurfaceMap};
 use super::uniforms::{self, ObjectUniform, FRAME_BUFFER_SIZE};
 use crate::mesh::parts::{Geometry, Resolved};
 use crate::mesh::{self, MeshData, MeshError};
 use crate::scene::model::MAX_TRIANGLES;
-use crate::scene::{Encoding, Filter, Material, Projection, Scene, SceneError, Texture};
+use crate::scene::{Filter, Material, Projection, Scene, SceneError, Texture};
 use crate::texture::{ColorSpace, MipChain, TextureSet};
 use std::collections::HashMap;
 use std::sync::Arc;
 use wgpu::util::DeviceExt;
 
 pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+/// A multisampled scene pass draws clamped linear light into this format; the hardware resolve
+/// then averages linear values (the contract's rule) and `fs_encode` encodes the average.
+/// Half floats hold [0, 1] to 2⁻¹¹ relative, far below an 8-bit step.
+pub const MSAA_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
 /// Mesh buffers and textures kept between renders; beyond this a cache starts again.
 const CACHE_ENTRIES: usize = 64;
 
@@ -86,6 +90,74 @@ fn check_buffer(what: &str, count: usize, stride: usize, limit: u64) -> Result<(
 pub struct RenderOptions {
     /// Draw with the unspecialised sixteen-slot shader (for measuring specialisation).
     pub general_shader: bool,
+    /// Write the linear result before the clamp (into a float target, to check it for NaN and
+    /// Inf); single-sampled scenes only.
+    pub unclamped: bool,
+}
+
+/// The depth buffer and, when multisampled, the float colour target and its resolve, sized to
+/// the scene's image; kept until the size or the sample count changes.
+struct Attachments {
+    width: u32,
+    height: u32,
+    samples: u32,
+    depth: wgpu::TextureView,
+    /// The multisampled float target, its single-sample resolve, and the bind group that
+    /// hands the resolve to `fs_encode`.
+    msaa: Option<(wgpu::TextureView, wgpu::TextureView, wgpu::BindGroup)>,
+}
+
+/// What differs between the renderer's three kinds of pipeline (an object's, the environment
+/// background's, the MSAA encode pass's); everything else they share.
+struct PipelineSpec<'a> {
+    label: &'a str,
+    layout: &'a wgpu::PipelineLayout,
+    module: &'a wgpu::ShaderModule,
+    vertex_entry: &'a str,
+    fragment_entry: &'a str,
+    buffers: &'a [Option<wgpu::VertexBufferLayout<'a>>],
+    primitive: wgpu::PrimitiveState,
+    /// Depth writes and the compare function; `None` for a pass without depth.
+    depth: Option<(bool, wgpu::CompareFunction)>,
+    samples: u32,
+    format: wgpu::TextureFormat,
+}
+
+fn render_pipeline(device: &wgpu::Device, spec: PipelineSpec) -> wgpu::RenderPipeline {
+    device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some(spec.label),
+        layout: Some(spec.layout),
+        vertex: wgpu::VertexState {
+            module: spec.module,
+            entry_point: Some(spec.vertex_entry),
+            compilation_options: Default::default(),
+            buffers: spec.buffers,
+        },
+        primitive: spec.primitive,
+        depth_stencil: spec.depth.map(|(write, compare)| wgpu::DepthStencilState {
+            format: DEPTH_FORMAT,
+            depth_write_enabled: Some(write),
+            depth_compare: Some(compare),
+            stencil: Default::default(),
+            bias: Default::default(),
+        }),
+        multisample: wgpu::MultisampleState {
+            count: spec.samples,
+            ..Default::default()
+        },
+        fragment: Some(wgpu::FragmentState {
+            module: spec.module,
+            entry_point: Some(spec.fragment_entry),
+            compilation_options: Default::default(),
+            targets: &[Some(wgpu::ColorTargetState {
+                format: spec.format,
+                blend: None,
+                write_mask: wgpu::ColorWrites::ALL,
+            })],
+        }),
+        multiview_mask: None,
+        cache: None,
+    })
 }
 
 struct GpuMesh {
@@ -160,8 +232,13 @@ pub struct SceneRenderer {
     object_layout: wgpu::BindGroupLayout,
     maps_layout: wgpu::BindGroupLayout,
     pipeline_layout: wgpu::PipelineLayout,
+    /// Group 3 only: the resolved float target that `fs_encode` reads.
+    encode_layout: wgpu::BindGroupLayout,
+    encode_pipeline_layout: wgpu::PipelineLayout,
     pipelines: HashMap<PipelineKey, wgpu::RenderPipeline>,
     backgrounds: HashMap<(ShaderKey, u32), wgpu::RenderPipeline>,
+    encoders: HashMap<Output, wgpu::RenderPipeline>,
+    attachments: Option<Attachments>,
     meshes: HashMap<String, GpuMesh>,
     textures: HashMap<TextureKey, wgpu::TextureView>,
     samplers: HashMap<SamplerKind, wgpu::Sampler>,
@@ -258,6 +335,25 @@ impl SceneRenderer {
             ],
             immediate_size: 0,
         });
+        let encode_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("shadelab encode"),
+            entries: &[wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::FRAGMENT,
+                ty: wgpu::BindingType::Texture {
+                    sample_type: wgpu::TextureSampleType::Float { filterable: false },
+                    view_dimension: wgpu::TextureViewDimension::D2,
+                    multisampled: false,
+                },
+                count: None,
+            }],
+        });
+        let encode_pipeline_layout =
+            device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: Some("shadelab encode"),
+                bind_group_layouts: &[None, None, None, Some(&encode_layout)],
+                immediate_size: 0,
+            });
         let frame_buffer = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("shadelab frame"),
             size: FRAME_BUFFER_SIZE,
@@ -291,8 +387,12 @@ impl SceneRenderer {
             object_layout,
             maps_layout,
             pipeline_layout,
+            encode_layout,
+            encode_pipeline_layout,
             pipelines: HashMap::new(),
             backgrounds: HashMap::new(),
+            encoders: HashMap::new(),
+            attachments: None,
             meshes: HashMap::new(),
             textures: HashMap::new(),
             samplers: HashMap::new(),
@@ -351,64 +451,54 @@ impl SceneRenderer {
         })
     }
 
+    /// The format a scene pass with `samples` draws into.
+    fn pass_format(&self, samples: u32) -> wgpu::TextureFormat {
+        if samples > 1 {
+            MSAA_FORMAT
+        } else {
+            self.color_format
+        }
+    }
+
     fn pipeline(&mut self, device: &wgpu::Device, pk: PipelineKey, custom: Option<&str>) {
         if self.pipelines.contains_key(&pk) {
             return;
         }
         let key = pk.shader;
         let module = Self::shader_module(device, key, custom);
-        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("shadelab phong"),
-            layout: Some(&self.pipeline_layout),
-            vertex: wgpu::VertexState {
+        let pipeline = render_pipeline(
+            device,
+            PipelineSpec {
+                label: "shadelab phong",
+                layout: &self.pipeline_layout,
                 module: &module,
-                entry_point: Some("vs_main"),
-                compilation_options: Default::default(),
+                vertex_entry: "vs_main",
+                fragment_entry: "fs_main",
                 buffers: &[Some(wgpu::VertexBufferLayout {
                     array_stride: std::mem::size_of::<Vertex>() as u64,
                     step_mode: wgpu::VertexStepMode::Vertex,
                     attributes: &VERTEX_ATTRIBUTES,
                 })],
-            },
-            primitive: wgpu::PrimitiveState {
-                topology: wgpu::PrimitiveTopology::TriangleList,
-                // A mirroring transform (det < 0) reverses the winding seen on screen.
-                front_face: if pk.mirrored {
-                    wgpu::FrontFace::Cw
-                } else {
-                    wgpu::FrontFace::Ccw
+                primitive: wgpu::PrimitiveState {
+                    topology: wgpu::PrimitiveTopology::TriangleList,
+                    // A mirroring transform (det < 0) reverses the winding seen on screen.
+                    front_face: if pk.mirrored {
+                        wgpu::FrontFace::Cw
+                    } else {
+                        wgpu::FrontFace::Ccw
+                    },
+                    cull_mode: if key.double_sided {
+                        None
+                    } else {
+                        Some(wgpu::Face::Back)
+                    },
+                    ..Default::default()
                 },
-                cull_mode: if key.double_sided {
-                    None
-                } else {
-                    Some(wgpu::Face::Back)
-                },
-                ..Default::default()
+                depth: Some((true, wgpu::CompareFunction::Less)),
+                samples: pk.samples,
+                format: self.pass_format(pk.samples),
             },
-            depth_stencil: Some(wgpu::DepthStencilState {
-                format: DEPTH_FORMAT,
-                depth_write_enabled: Some(true),
-                depth_compare: Some(wgpu::CompareFunction::Less),
-                stencil: Default::default(),
-                bias: Default::default(),
-            }),
-            multisample: wgpu::MultisampleState {
-                count: pk.samples,
-                ..Default::default()
-            },
-            fragment: Some(wgpu::FragmentState {
-                module: &module,
-                entry_point: Some("fs_main"),
-                compilation_options: Default::default(),
-                targets: &[Some(wgpu::ColorTargetState {
-                    format: self.color_format,
-                    blend: None,
-                    write_mask: wgpu::ColorWrites::ALL,
-                })],
-            }),
-            multiview_mask: None,
-            cache: None,
-        });
+        );
         self.pipelines.insert(pk, pipeline);
     }
 
@@ -418,41 +508,107 @@ impl SceneRenderer {
             return;
         }
         let module = Self::shader_module(device, key, None);
-        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("shadelab background"),
-            layout: Some(&self.pipeline_layout),
-            vertex: wgpu::VertexState {
+        let pipeline = render_pipeline(
+            device,
+            PipelineSpec {
+                label: "shadelab background",
+                layout: &self.pipeline_layout,
                 module: &module,
-                entry_point: Some("vs_background"),
-                compilation_options: Default::default(),
+                vertex_entry: "vs_background",
+                fragment_entry: "fs_background",
                 buffers: &[],
+                primitive: wgpu::PrimitiveState::default(),
+                depth: Some((false, wgpu::CompareFunction::Always)),
+                samples,
+                format: self.pass_format(samples),
             },
-            primitive: wgpu::PrimitiveState::default(),
-            depth_stencil: Some(wgpu::DepthStencilState {
-                format: DEPTH_FORMAT,
-                depth_write_enabled: Some(false),
-                depth_compare: Some(wgpu::CompareFunction::Always),
-                stencil: Default::default(),
-                bias: Default::default(),
-            }),
-            multisample: wgpu::MultisampleState {
-                count: samples,
-                ..Default::default()
-            },
-            fragment: Some(wgpu::FragmentState {
-                module: &module,
-                entry_point: Some("fs_background"),
-                compilation_options: Default::default(),
-                targets: &[Some(wgpu::ColorTargetState {
-                    format: self.color_format,
-                    blend: None,
-                    write_mask: wgpu::ColorWrites::ALL,
-                })],
-            }),
-            multiview_mask: None,
-            cache: None,
-        });
+        );
         self.backgrounds.insert((key, samples), pipeline);
+    }
+
+    /// The MSAA encode pass's pipeline for `output` (always the built-in shader: a custom one
+    /// replaces the lighting, not the resolve). Any key's module has `fs_encode`; only its
+    /// output constants matter.
+    fn encoder(&mut self, device: &wgpu::Device, scene: &Scene) -> Output {
+        let output = Output::from(scene.render.encoding);
+        if !self.encoders.contains_key(&output) {
+            let key = ShaderKey {
+                output,
+                ..ShaderKey::background(scene, Projection::Equirect)
+            };
+            let module = Self::shader_module(device, key, None);
+            let pipeline = render_pipeline(
+                device,
+                PipelineSpec {
+                    label: "shadelab encode",
+                    layout: &self.encode_pipeline_layout,
+                    module: &module,
+                    vertex_entry: "vs_background",
+                    fragment_entry: "fs_encode",
+                    buffers: &[],
+                    primitive: wgpu::PrimitiveState::default(),
+                    depth: None,
+                    samples: 1,
+                    format: self.color_format,
+                },
+            );
+            self.encoders.insert(output, pipeline);
+        }
+        output
+    }
+
+    /// The depth buffer and (multisampled) the float target and its resolve for a
+    /// `width`×`height` image with `samples`, made when the size or sample count changes.
+    fn attachments(&mut self, device: &wgpu::Device, width: u32, height: u32, samples: u32) {
+        let fits = self
+            .attachments
+            .as_ref()
+            .is_some_and(|a| (a.width, a.height, a.samples) == (width, height, samples));
+        if fits {
+            return;
+        }
+        let texture = |label, format, samples, usage| {
+            device
+                .create_texture(&wgpu::TextureDescriptor {
+                    label: Some(label),
+                    size: wgpu::Extent3d {
+                        width,
+                        height,
+                        depth_or_array_layers: 1,
+                    },
+                    mip_level_count: 1,
+                    sample_count: samples,
+                    dimension: wgpu::TextureDimension::D2,
+                    format,
+                    usage,
+                    view_formats: &[],
+                })
+                .create_view(&Default::default())
+        };
+        let attach = wgpu::TextureUsages::RENDER_ATTACHMENT;
+        let depth = texture("shadelab depth", DEPTH_FORMAT, samples, attach);
+        let msaa = (samples > 1).then(|| {
+            let color = texture("shadelab msaa", MSAA_FORMAT, samples, attach);
+            let resolve = texture(
+                "shadelab msaa resolve",
+                MSAA_FORMAT,
+                1,
+                attach | wgpu::TextureUsages::TEXTURE_BINDING,
+            );
+            let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("shadelab encode"),
+                layout: &self.encode_layout,
+                entries: &[texture_binding(0, &resolve)],
+            });
+            (color, resolve, group)
+        });
+        self.attachments = Some(Attachments {
+            width,
+            height,
+            samples,
+            depth,
+            msaa,
+        });
     }
 
     fn mesh(&mut self, device: &wgpu::Device, geometry: &Geometry) -> Result<String, GpuError> {
@@ -671,32 +827,30 @@ impl SceneRenderer {
         }))
     }
 
-    /// The background as the clear colour, encoded like the shader's output.
-    pub fn clear_color(scene: &Scene) -> wgpu::Color {
-        let enc = |c: f64| {
-            let c = c.clamp(0.0, 1.0);
-            match scene.render.encoding {
-                Encoding::Srgb => crate::color::srgb_encode(c),
-                Encoding::Linear => c,
-            }
+    /// The background as the clear colour, written as the scene pass's `output` writes.
+    fn clear_color(scene: &Scene, output: Output) -> wgpu::Color {
+        let enc = |c: f64| match output {
+            Output::Srgb => crate::color::srgb_encode(c.clamp(0.0, 1.0)),
+            Output::Linear => c.clamp(0.0, 1.0),
+            Output::Unclamped => c,
         };
         let [r, g, b] = scene.image.background.map(enc);
         wgpu::Color { r, g, b, a: 1.0 }
     }
 
-    /// Uploads the scene and records its render pass into `encoder`: clears `color` (with
-    /// `resolve` as the resolve target when multisampled) and `depth`, draws the environment
-    /// background if asked, then every object's parts. `resolved` holds the scene's textures
-    /// and parts ([`Resolved::new`]).
+    /// Uploads the scene and records its passes into `encoder`, drawing into `target` (a
+    /// single-sampled view of the renderer's colour format, the scene's image size): clears,
+    /// draws the environment background if asked, then every object's parts. A multisampled
+    /// scene is drawn into the renderer's own float target, resolved in linear light, and
+    /// encoded into `target` by a second pass. `resolved` holds the scene's textures and parts
+    /// ([`Resolved::new`]).
     #[allow(clippy::too_many_arguments)]
     pub fn encode(
         &mut self,
         device: &wgpu::Device,
         queue: &wgpu::Queue,
         encoder: &mut wgpu::CommandEncoder,
-        color: &wgpu::TextureView,
-        resolve: Option<&wgpu::TextureView>,
-        depth: &wgpu::TextureView,
+        target: &wgpu::TextureView,
         scene: &Scene,
         resolved: &Resolved,
         options: RenderOptions,
@@ -710,6 +864,17 @@ impl SceneRenderer {
             self.textures.clear();
         }
         let samples = scene.render.msaa.max(1);
+        // What the scene pass writes: a multisampled pass writes linear light for the resolve
+        // to average; the float check, the value before the clamp.
+        let output = if samples > 1 {
+            Output::Linear
+        } else if options.unclamped {
+            Output::Unclamped
+        } else {
+            Output::from(scene.render.encoding)
+        };
+        let with_output = |key: ShaderKey| ShaderKey { output, ..key };
+        self.attachments(device, scene.image.width, scene.image.height, samples);
         let lights = lights_for(scene, options.general_shader);
         queue.write_buffer(&self.frame_buffer, 0, &uniforms::frame_bytes(scene, lights));
 
@@ -743,7 +908,7 @@ impl SceneRenderer {
             .environment
             .as_ref()
             .filter(|e| e.background)
-            .map(|e| ShaderKey::background(scene, e.projection));
+            .map(|e| with_output(ShaderKey::background(scene, e.projection)));
         if let Some(key) = background {
             self.background(device, key, samples);
         }
@@ -768,7 +933,12 @@ impl SceneRenderer {
                 object_bytes
                     [offset as usize..offset as usize + std::mem::size_of::<ObjectUniform>()]
                     .copy_from_slice(bytemuck::bytes_of(&u));
-                let key = ShaderKey::new(lights, scene, scene.shading_of(object), material);
+                let key = with_output(ShaderKey::new(
+                    lights,
+                    scene,
+                    scene.shading_of(object),
+                    material,
+                ));
                 let pk = PipelineKey {
                     shader: key,
                     samples,
@@ -790,6 +960,14 @@ impl SceneRenderer {
             _ => None,
         };
 
+        let encode_with = (samples > 1).then(|| self.encoder(device, scene));
+        let Some(attachments) = self.attachments.as_ref() else {
+            return Err(GpuError::Wgpu("no depth attachment".into()));
+        };
+        let (color, resolve) = match &attachments.msaa {
+            Some((color, resolve, _)) => (color, Some(resolve)),
+            None => (target, None),
+        };
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("shadelab scene"),
             color_attachments: &[Some(wgpu::RenderPassColorAttachment {
@@ -797,12 +975,17 @@ impl SceneRenderer {
                 depth_slice: None,
                 resolve_target: resolve,
                 ops: wgpu::Operations {
-                    load: wgpu::LoadOp::Clear(Self::clear_color(scene)),
-                    store: wgpu::StoreOp::Store,
+                    load: wgpu::LoadOp::Clear(Self::clear_color(scene, output)),
+                    // The multisampled samples are needed only until the resolve.
+                    store: if resolve.is_some() {
+                        wgpu::StoreOp::Discard
+                    } else {
+                        wgpu::StoreOp::Store
+                    },
                 },
             })],
             depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                view: depth,
+                view: &attachments.depth,
                 depth_ops: Some(wgpu::Operations {
                     load: wgpu::LoadOp::Clear(1.0),
                     store: wgpu::StoreOp::Discard,
@@ -837,6 +1020,30 @@ impl SceneRenderer {
             pass.set_vertex_buffer(0, mesh.vertices.slice(..));
             pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
             pass.draw_indexed(0..mesh.index_count, 0, 0..1);
+        }
+        drop(pass);
+        if let (Some(output), Some((_, _, group))) = (encode_with, &attachments.msaa) {
+            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("shadelab encode"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view: target,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(wgpu::Color::BLACK),
+                        store: wgpu::StoreOp::Store,
+                    },
+                })],
+                depth_stencil_attachment: None,
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            if let Some(pipeline) = self.encoders.get(&output) {
+                pass.set_pipeline(pipeline);
+                pass.set_bind_group(3, group, &[]);
+                pass.draw(0..3, 0..1);
+            }
         }
         Ok(())
     }

@@ -22,12 +22,34 @@ pub struct ShaderKey {
     pub specular: SpecularModel,
     pub shading: Shading,
     pub double_sided: bool,
-    pub encoding: Encoding,
+    pub output: Output,
     pub diffuse_map: bool,
     pub surface: SurfaceMap,
     /// The environment's projection when the material reflects it (k_r ≠ 0 and an
     /// environment exists).
     pub reflection: Option<Projection>,
+}
+
+/// What the fragment shader writes: the scene's encoding of the clamped linear result, or
+/// (the NaN/Inf check's float target) the linear result unclamped.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Output {
+    /// Clamped to [0, 1], then the sRGB transfer function (`render.encoding: "srgb"`).
+    Srgb,
+    /// Clamped to [0, 1] and written as is: `"linear"`, and every multisampled scene's scene
+    /// pass, whose samples the hardware averages in linear light before the encode pass.
+    Linear,
+    /// The linear result before the clamp, so a NaN or an Inf reaches the float target.
+    Unclamped,
+}
+
+impl From<Encoding> for Output {
+    fn from(encoding: Encoding) -> Self {
+        match encoding {
+            Encoding::Srgb => Output::Srgb,
+            Encoding::Linear => Output::Linear,
+        }
+    }
 }
 
 /// What perturbs the shading normal. A material with both maps uses the normal map (the scene
@@ -107,7 +129,7 @@ impl ShaderKey {
             specular: scene.render.specular,
             shading,
             double_sided: material.double_sided,
-            encoding: scene.render.encoding,
+            output: scene.render.encoding.into(),
             diffuse_map: material.diffuse_map.is_some(),
             surface: SurfaceMap::of(material, shading),
             reflection: scene
@@ -129,7 +151,7 @@ impl ShaderKey {
             specular: SpecularModel::Phong,
             shading: Shading::Phong,
             double_sided: false,
-            encoding: scene.render.encoding,
+            output: scene.render.encoding.into(),
             diffuse_map: false,
             surface: SurfaceMap::None,
             reflection: Some(projection),
@@ -168,6 +190,7 @@ impl ShaderKey {
              const SHADING: u32 = {shading};\n\
              const DOUBLE_SIDED: bool = {double_sided};\n\
              const ENCODE_SRGB: bool = {srgb};\n\
+             const CLAMP_OUTPUT: bool = {clamp};\n\
              const HAS_DIFFUSE_MAP: bool = {diffuse};\n\
              const SURFACE_MAP: u32 = {surface};\n\
              const REFLECTION: u32 = {reflection};\n\n",
@@ -178,7 +201,8 @@ impl ShaderKey {
             spot = self.has_spot,
             blinn = self.specular == SpecularModel::Blinn,
             double_sided = self.double_sided,
-            srgb = self.encoding == Encoding::Srgb,
+            srgb = self.output == Output::Srgb,
+            clamp = self.output != Output::Unclamped,
             diffuse = self.diffuse_map,
             surface = match self.surface {
                 SurfaceMap::None => "SURFACE_NONE",
@@ -208,7 +232,7 @@ impl ShaderKey {
                 for specular in [SpecularModel::Phong, SpecularModel::Blinn] {
                     for shading in Shading::ALL {
                         for double_sided in [false, true] {
-                            for encoding in [Encoding::Srgb, Encoding::Linear] {
+                            for output in [Output::Srgb, Output::Linear] {
                                 for diffuse_map in [false, true] {
                                     for surface in SurfaceMap::ALL {
                                         if shading == Shading::Gouraud
@@ -229,7 +253,7 @@ impl ShaderKey {
                                                 specular,
                                                 shading,
                                                 double_sided,
-                                                encoding,
+                                                output,
                                                 diffuse_map,
                                                 surface,
                                                 reflection,

@@ -159,13 +159,24 @@ pub fn readme_section(results: &LabResults, charts: &[String]) -> String {
 
 /// Replaces the README's lab section with `section`; the markers must be there once each.
 pub fn replace_section(readme: &str, section: &str) -> anyhow::Result<String> {
+    replace_marked(readme, BEGIN, END, section)
+}
+
+/// `readme` with the text from the `begin` marker through the `end` marker replaced by
+/// `section` (which carries the markers again): how every generated README section is written.
+pub fn replace_marked(
+    readme: &str,
+    begin_marker: &str,
+    end_marker: &str,
+    section: &str,
+) -> anyhow::Result<String> {
     let begin = readme
-        .find(BEGIN)
-        .with_context(|| format!("README has no {BEGIN} marker"))?;
+        .find(begin_marker)
+        .with_context(|| format!("README has no {begin_marker} marker"))?;
     let end = readme[begin..]
-        .find(END)
-        .map(|e| begin + e + END.len())
-        .with_context(|| format!("README has no {END} marker after {BEGIN}"))?;
+        .find(end_marker)
+        .map(|e| begin + e + end_marker.len())
+        .with_context(|| format!("README has no {end_marker} marker after {begin_marker}"))?;
     Ok(format!("{}{section}{}", &readme[..begin], &readme[end..]))
 }
 

@@ -306,6 +306,7 @@ fn feature_costs(
 ) -> anyhow::Result<Vec<FeatureCost>> {
     let general = RenderOptions {
         general_shader: true,
+        ..RenderOptions::default()
     };
     let mut cases: Vec<(String, u32, Scene)> = Vec::new();
     for kind in ["directional", "point", "spot"] {

@@ -1,7 +1,8 @@
 //! The lighting equation of scene format v1, stated once in Rust, in f64.
 //!
 //! The WGSL shaders are the other statement; both implement the normative equation of
-//! `spec/scene-format.md` and the *same* singular-case guards, which are the named constants
+//! `../shared/spec/scene-format.md` (the project's decisions beside it: `docs/scene-format.md`)
+//! and the *same* singular-case guards, which are the named constants
 //! below (documented in `docs/reference.md`). Everything here is linear RGB and unclamped:
 //! clamping and encoding belong to the output stage.
 //!
@@ -186,26 +187,42 @@ pub fn shade(scene: &Scene, material: &Material, p: DVec3, n: DVec3, v: DVec3) -
     shade_with(scene, &Coefficients::of(material), p, n, v)
 }
 
-/// [`shade`] with the coefficients given directly (a diffuse map's colour already applied).
+/// [`shade`] with the coefficients given directly (a diffuse map's colour already applied):
+/// k_a ⊙ L_a + k_d ⊙ D + S with D and S the [`light_sum`].
 pub fn shade_with(scene: &Scene, c: &Coefficients, p: DVec3, n: DVec3, v: DVec3) -> DVec3 {
+    let sum = light_sum(scene, c, p, n, v);
+    c.ka * DVec3::from(scene.ambient) + c.kd * sum.diffuse + sum.specular
+}
+
+/// The lights' part of the equation, split as Gouraud shading interpolates it: the light that
+/// k_d (and a diffuse map) multiplies, and the specular.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct LightSum {
+    /// Σ_i f_att,i · f_spot,i · L_d,i · max(0, n·l_i), not yet times k_d.
+    pub diffuse: DVec3,
+    /// Σ_i f_att,i · f_spot,i · S_i (k_s included).
+    pub specular: DVec3,
+}
+
+/// Every light of the scene at surface point `p` with normal `n` and view vector `v`, with the
+/// guards of [`shade`].
+pub fn light_sum(scene: &Scene, c: &Coefficients, p: DVec3, n: DVec3, v: DVec3) -> LightSum {
     let v_unit = normalize_or(v, normalize_or(n, DVec3::Z));
     let n = normalize_or(n, v_unit);
     let v = v_unit;
-    let (ka, kd, ks) = (c.ka, c.kd, c.ks);
-
-    let mut colour = ka * DVec3::from(scene.ambient);
+    let mut sum = LightSum::default();
     for light in &scene.lights {
         let (l, factor) = light_vector_and_factor(light, p, n);
         if factor == 0.0 {
             continue;
         }
-        let diffuse = kd * DVec3::from(light.diffuse) * n.dot(l).max(0.0);
-        let specular = ks
+        sum.diffuse += factor * DVec3::from(light.diffuse) * n.dot(l).max(0.0);
+        sum.specular += factor
+            * c.ks
             * DVec3::from(light.specular)
             * specular_factor(scene.render.specular, n, l, v, c.shininess);
-        colour += factor * (diffuse + specular);
     }
-    colour
+    sum
 }
 
 #[cfg(test)]

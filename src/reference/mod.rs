@@ -21,14 +21,16 @@ use crate::color::{srgb_encode, to_unorm8};
 use crate::mesh::parts::{Geometry as PartGeometry, Part, Resolved};
 use crate::mesh::MeshData;
 use crate::scene::{
-    Encoding, Filter, Material, Mesh, Object, Projection, Scene, SceneError, TriangleMesh,
+    Encoding, Filter, Material, Mesh, Object, Projection, Scene, SceneError, Shading, TriangleMesh,
 };
 use crate::texture::{
     env_direction_to_uv, lod, sample, sample_level, Address, AssetLookup, ColorSpace, MipChain,
     NoAssets, TextureLimits, TextureSet,
 };
 use glam::{DMat3, DMat4, DVec3};
-use lighting::{normalize_or, reflection_vector, shade_with, shading_normal, Coefficients};
+use lighting::{
+    light_sum, normalize_or, reflection_vector, shade_with, shading_normal, Coefficients, LightSum,
+};
 use rayon::prelude::*;
 use std::sync::Arc;
 
@@ -53,8 +55,8 @@ pub const MSAA4_SAMPLE_POSITIONS: [[f64; 2]; 4] = [
 
 /// The reference before encoding: per pixel (row-major, row 0 the top) the linear RGB of the
 /// equation at the pixel centre, clamped to [0, 1], and the index (into `scene.objects`) of the
-/// object seen there, `None` for the background. Multisampling is not applied here: it is a
-/// resolve of *encoded* samples, which only [`render`] does.
+/// object seen there, `None` for the background. Multisampling is not applied here: only
+/// [`render`] resolves 4× MSAA (the samples' clamped linear values averaged, then encoded).
 #[derive(Clone, Debug, PartialEq)]
 pub struct LinearImage {
     pub width: u32,
@@ -92,6 +94,44 @@ pub fn encode_channel(linear: f64, encoding: Encoding) -> f64 {
     }
 }
 
+/// How the reference treats each object's shading method.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Methods {
+    /// The ground truth: the exact equation per fragment on the exact surface for every object,
+    /// whatever its method; flat and Gouraud are the approximations measured against it.
+    #[default]
+    Exact,
+    /// Each object as its method draws it, in f64: a flat or Gouraud object is traced as the
+    /// same tessellated mesh the GPU draws (`crate::mesh::build`), flat with each triangle's
+    /// face normal, Gouraud with the equation evaluated at the triangle's three vertices and
+    /// interpolated by the hit's barycentric weights (which is the perspective-correct
+    /// interpolation); Phong objects are exact. `"auto"` is resolved first, as the GPU does.
+    /// The independent oracle for the GPU's flat and Gouraud shading.
+    AsDrawn,
+}
+
+/// The reference with each object drawn by its own method ([`Methods::AsDrawn`]), as RGBA8.
+pub fn render_as_drawn(scene: &Scene) -> Result<image::RgbaImage, ReferenceError> {
+    let scene = &*crate::lab::auto::resolved(scene);
+    render_methods(
+        scene,
+        &NoAssets,
+        &TextureLimits::default(),
+        Methods::AsDrawn,
+    )
+}
+
+/// [`render_linear`] with each object drawn by its own method ([`Methods::AsDrawn`]).
+pub fn render_linear_as_drawn(scene: &Scene) -> Result<LinearImage, ReferenceError> {
+    let scene = &*crate::lab::auto::resolved(scene);
+    render_linear_methods(
+        scene,
+        &NoAssets,
+        &TextureLimits::default(),
+        Methods::AsDrawn,
+    )
+}
+
 /// Renders the ground truth as an RGBA8 image (alpha 255), resolving 4× MSAA when asked. Only
 /// built-in and `data:` textures can be had (no uploaded assets); see [`render_with`].
 pub fn render(scene: &Scene) -> Result<image::RgbaImage, ReferenceError> {
@@ -104,10 +144,21 @@ pub fn render_with(
     assets: &dyn AssetLookup,
     limits: &TextureLimits,
 ) -> Result<image::RgbaImage, ReferenceError> {
+    render_methods(scene, assets, limits, Methods::Exact)
+}
+
+fn render_methods(
+    scene: &Scene,
+    assets: &dyn AssetLookup,
+    limits: &TextureLimits,
+    methods: Methods,
+) -> Result<image::RgbaImage, ReferenceError> {
     if scene.render.msaa != 4 {
-        return Ok(render_linear_with(scene, assets, limits)?.encode(scene.render.encoding));
+        return Ok(
+            render_linear_methods(scene, assets, limits, methods)?.encode(scene.render.encoding)
+        );
     }
-    let tracer = Tracer::new(scene, assets, limits)?;
+    let tracer = Tracer::new(scene, assets, limits, methods)?;
     let (width, height) = (scene.image.width, scene.image.height);
     let mut out = image::RgbaImage::new(width, height);
     if width == 0 || height == 0 {
@@ -118,19 +169,17 @@ pub fn render_with(
         .enumerate()
         .for_each(|(y, row)| {
             for (x, pixel) in row.chunks_exact_mut(4).enumerate() {
-                // The GPU resolves the 8-bit target, which holds encoded values: average those.
+                // The contract's resolve: the samples' clamped linear values averaged (as an
+                // sRGB or float target resolves), and only the average encoded.
                 let mut sum = DVec3::ZERO;
                 for [dx, dy] in MSAA4_SAMPLE_POSITIONS {
                     let (rgb, _) = tracer.sample(x as f64 + dx, y as f64 + dy);
-                    sum += DVec3::from(rgb.map(|c| encode_channel(c, encoding)));
+                    sum += DVec3::from(rgb).clamp(DVec3::ZERO, DVec3::ONE);
                 }
-                let mean = sum / 4.0;
-                pixel.copy_from_slice(&[
-                    to_unorm8(mean.x),
-                    to_unorm8(mean.y),
-                    to_unorm8(mean.z),
-                    255,
-                ]);
+                let [r, g, b] = (sum / 4.0)
+                    .to_array()
+                    .map(|c| to_unorm8(encode_channel(c, encoding)));
+                pixel.copy_from_slice(&[r, g, b, 255]);
             }
         });
     Ok(out)
@@ -147,7 +196,16 @@ pub fn render_linear_with(
     assets: &dyn AssetLookup,
     limits: &TextureLimits,
 ) -> Result<LinearImage, ReferenceError> {
-    let tracer = Tracer::new(scene, assets, limits)?;
+    render_linear_methods(scene, assets, limits, Methods::Exact)
+}
+
+fn render_linear_methods(
+    scene: &Scene,
+    assets: &dyn AssetLookup,
+    limits: &TextureLimits,
+    methods: Methods,
+) -> Result<LinearImage, ReferenceError> {
+    let tracer = Tracer::new(scene, assets, limits, methods)?;
     let (width, height) = (scene.image.width, scene.image.height);
     let n = width as usize * height as usize;
     let mut rgb = vec![[0.0; 3]; n];
@@ -385,6 +443,9 @@ enum Geometry {
 /// the mesh lists them) the tangent (xyz, w) — what the GPU's vertex buffers hold.
 struct TriangleGeometry {
     bvh: bvh::TriangleBvh,
+    /// Object-space positions and normals per vertex (for Gouraud's per-vertex lighting).
+    positions: Vec<DVec3>,
+    normals: Vec<DVec3>,
     uvs: Vec<[f64; 2]>,
     corner_tangents: Vec<[f64; 4]>,
 }
@@ -401,6 +462,9 @@ struct PreparedObject {
     eye: DVec3,
     material: Material,
     maps: ObjectMaps,
+    /// How it is shaded: always Phong for [`Methods::Exact`]; flat and Gouraud objects are
+    /// triangle meshes here.
+    method: Shading,
 }
 
 /// The nearest accepted crossing so far, in the object's own space.
@@ -425,6 +489,7 @@ impl<'a> Tracer<'a> {
         scene: &'a Scene,
         assets: &dyn AssetLookup,
         limits: &TextureLimits,
+        methods: Methods,
     ) -> Result<Self, ReferenceError> {
         check_supported(scene)?;
         let Resolved { textures, parts } =
@@ -432,10 +497,13 @@ impl<'a> Tracer<'a> {
         let camera = PinholeCamera::new(&scene.camera, scene.image.width, scene.image.height);
         let mut objects = Vec::with_capacity(scene.objects.len());
         for (i, (object, parts)) in scene.objects.iter().zip(parts).enumerate() {
+            let method = match methods {
+                Methods::Exact => Shading::Phong,
+                Methods::AsDrawn => scene.shading_of(object),
+            };
             for part in parts {
-                if let Some(prepared) = prepare(object, part, i as u32, camera.eye, &textures) {
-                    objects.push(prepared);
-                }
+                let prepared = prepare(object, part, i as u32, camera.eye, &textures, method);
+                objects.extend(prepared);
             }
         }
         let environment = scene.environment.as_ref().and_then(|env| {
@@ -520,8 +588,15 @@ impl<'a> Tracer<'a> {
             geometric = -geometric;
             shading = -shading;
         }
+        if object.method == Shading::Flat {
+            // The triangle's own plane: the face normal, toward the viewer as `geometric` is.
+            shading = geometric;
+        }
         let mut n = shading_normal(shading, geometric, v);
         let material = &object.material;
+        if object.method == Shading::Gouraud {
+            return Some((object.id, self.gouraud(object, &hit, px, py, n, back_face)));
+        }
         let mut coefficients = Coefficients::of(material);
         if object.maps.any() {
             if let Some(surface) = surface_point(object, &hit) {
@@ -540,6 +615,56 @@ impl<'a> Tracer<'a> {
             }
         }
         Some((object.id, colour))
+    }
+
+    /// Gouraud at a hit on a triangle mesh: the equation's light at each of the triangle's
+    /// vertices (world position, vertex normal, the view vector from there; the reflection
+    /// travels with the specular), interpolated by the hit's weights, then k_a, k_d and the
+    /// diffuse map applied per fragment (the shader's split). A double-sided back face uses
+    /// the flipped vertex normals.
+    fn gouraud(
+        &self,
+        object: &PreparedObject,
+        hit: &Candidate,
+        px: f64,
+        py: f64,
+        n: DVec3,
+        back_face: bool,
+    ) -> DVec3 {
+        let (Geometry::Triangles(mesh), Some(h)) = (&object.geometry, hit.mesh.as_ref()) else {
+            return DVec3::ZERO;
+        };
+        let material = &object.material;
+        let coefficients = Coefficients::of(material);
+        let kr = DVec3::from(material.reflectivity);
+        let side = if back_face { -1.0 } else { 1.0 };
+        let mut lit = LightSum::default();
+        for (&i, &w) in h.vertices.iter().zip(&h.weights) {
+            let (Some(&p), Some(&normal)) =
+                (mesh.positions.get(i as usize), mesh.normals.get(i as usize))
+            else {
+                continue;
+            };
+            let p = object.object_to_world.transform_point3(p);
+            let v = normalize_or(self.camera.eye - p, DVec3::Z);
+            // No face normal exists at a vertex: a zero normal falls back to the view vector.
+            let n = side * normalize_or(object.normal_matrix * normal, v);
+            let mut vertex = light_sum(self.scene, &coefficients, p, n, v);
+            if let Some(env) = self.environment.as_ref().filter(|_| kr != DVec3::ZERO) {
+                vertex.specular += kr * env.radiance(reflection_vector(n, v));
+            }
+            lit.diffuse += w * vertex.diffuse;
+            lit.specular += w * vertex.specular;
+        }
+        let colour = match surface_point(object, hit) {
+            Some(surface) if object.maps.diffuse.is_some() => {
+                self.apply_maps(object, hit, &surface, px, py, n, back_face)
+                    .0
+            }
+            _ => DVec3::ONE,
+        };
+        colour * (coefficients.ka * DVec3::from(self.scene.ambient) + coefficients.kd * lit.diffuse)
+            + lit.specular
     }
 
     /// The diffuse map's colour (1 without one) and the mapped shading normal (`n` without a
@@ -649,6 +774,7 @@ fn prepare(
     id: u32,
     eye: DVec3,
     textures: &TextureSet,
+    method: Shading,
 ) -> Option<PreparedObject> {
     let object_to_world = object.transform.matrix();
     let det = DMat3::from_mat4(object_to_world).determinant();
@@ -660,6 +786,10 @@ fn prepare(
         return None;
     }
     let geometry = match &part.geometry {
+        // Flat and Gouraud as drawn: the very triangles the GPU draws.
+        PartGeometry::Primitive(mesh) if method != Shading::Phong => {
+            Geometry::Triangles(imported_geometry(&crate::mesh::build(mesh).ok()?)?)
+        }
         PartGeometry::Primitive(mesh) => match mesh {
             Mesh::Sphere { radius, .. } => Geometry::Sphere { radius: *radius },
             Mesh::Plane { size, .. } => Geometry::Plane { size: *size },
@@ -683,6 +813,7 @@ fn prepare(
         eye: world_to_object.transform_point3(eye),
         material: part.material,
         maps,
+        method,
     })
 }
 
@@ -713,9 +844,11 @@ fn imported_geometry(data: &MeshData) -> Option<TriangleGeometry> {
             })
         })
         .collect();
-    let bvh = bvh::TriangleBvh::build(&positions, &triangles, normals);
+    let bvh = bvh::TriangleBvh::build(&positions, &triangles, normals.clone());
     (bvh.triangle_count() > 0).then_some(TriangleGeometry {
         bvh,
+        positions,
+        normals,
         uvs,
         corner_tangents,
     })
@@ -760,9 +893,11 @@ fn triangle_geometry(mesh: &TriangleMesh) -> Option<TriangleGeometry> {
         _ => vec![[0.0; 2]; positions.len()],
     };
     let corner_tangents = corner_tangents(mesh, &normals, &triangles);
-    let bvh = bvh::TriangleBvh::build(&positions, &triangles, normals);
+    let bvh = bvh::TriangleBvh::build(&positions, &triangles, normals.clone());
     (bvh.triangle_count() > 0).then_some(TriangleGeometry {
         bvh,
+        positions,
+        normals,
         uvs,
         corner_tangents,
     })

@@ -20,6 +20,18 @@ pub const MAX_SUBDIVISIONS: u32 = 2048;
 /// The scene's total triangle budget, over all objects.
 pub const MAX_TRIANGLES: u64 = 4_000_000;
 pub const MAX_SHININESS: f64 = 10_000.0;
+/// The largest coordinate (a position, a translation, a scale factor, a vertex): a distance
+/// between two such points, squared, stays below f32's largest value (3.4e38), as every
+/// length on the GPU is computed (docs/scene-format.md#finite-numbers).
+pub const MAX_COORDINATE: f64 = 1e18;
+/// The brightest light or ambient colour channel and environment intensity: sixteen lights at
+/// the attenuation guard's largest factor (10⁶), diffuse plus specular, stay below f32's
+/// largest value, so no sum or product in the equation overflows.
+pub const MAX_RADIANCE: f64 = 1e30;
+/// The shortest direction accepted: the shaders' `MIN_VECTOR_LENGTH_SQ` guard (10⁻²⁴) is
+/// this length squared; a shorter one would be normalised by one renderer and refused by the
+/// other's guard.
+pub const MIN_DIRECTION_LENGTH: f64 = 1e-12;
 pub const MAX_NAME_CHARS: usize = 200;
 /// Named materials per scene.
 pub const MAX_MATERIALS: usize = 256;
@@ -337,6 +349,22 @@ pub struct TriangleMesh {
     pub normals: Option<Vec<Vec3>>,
     pub uvs: Option<Vec<[f64; 2]>>,
     pub indices: Option<Vec<u32>>,
+}
+
+impl Mesh {
+    /// The farthest a point of the mesh is from its object-space origin (`None` for a glTF
+    /// asset, whose positions are known only once it is loaded).
+    pub fn extent(&self) -> Option<f64> {
+        let norm = |p: &[f64]| p.iter().map(|c| c * c).sum::<f64>().sqrt();
+        match self {
+            Mesh::Sphere { radius, .. } => Some(*radius),
+            Mesh::Plane { size, .. } => Some(norm(&[size[0] / 2.0, size[1] / 2.0])),
+            Mesh::Cube { size } => Some(size / 2.0 * 3f64.sqrt()),
+            Mesh::Torus { major, minor, .. } => Some(major + minor),
+            Mesh::Gltf(_) => None,
+            Mesh::Triangles(t) => Some(t.positions.iter().map(|p| norm(p)).fold(0.0, f64::max)),
+        }
+    }
 }
 
 impl TriangleMesh {

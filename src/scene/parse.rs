@@ -110,7 +110,7 @@ fn read_scene(r: &mut Reader, v: &Value) -> Scene {
     let image = r.field(m, &root, "image", d.image, read_image);
     let camera = r.field(m, &root, "camera", d.camera, read_camera);
     let ambient = r.field(m, &root, "ambient", d.ambient, |r, v, p| {
-        r.rgb(v, p, Bounds::NON_NEGATIVE)
+        r.rgb(v, p, Bounds::Radiance)
     });
     let lights = r.field(m, &root, "lights", d.lights, read_lights);
     // `None`: the map itself was malformed, so names cannot be checked (that would only echo).
@@ -363,12 +363,10 @@ fn read_light(r: &mut Reader, v: &Value, path: &Path) -> Light {
         }
     }
 
-    let non_negative = |r: &mut Reader, v: &Value, p: &Path| r.rgb(v, p, Bounds::NON_NEGATIVE);
-    let color = r
-        .optional(m, path, "color", non_negative)
-        .unwrap_or([1.0; 3]);
-    let diffuse = r.field(m, path, "diffuse", color, non_negative);
-    let specular = r.field(m, path, "specular", color, non_negative);
+    let radiance = |r: &mut Reader, v: &Value, p: &Path| r.rgb(v, p, Bounds::Radiance);
+    let color = r.optional(m, path, "color", radiance).unwrap_or([1.0; 3]);
+    let diffuse = r.field(m, path, "diffuse", color, radiance);
+    let specular = r.field(m, path, "specular", color, radiance);
     let position = |r: &mut Reader| r.required(m, path, "position", "[x, y, z]", Reader::vec3);
     let direction = |r: &mut Reader| {
         r.required(
@@ -529,7 +527,7 @@ fn read_material(r: &mut Reader, v: &Value, path: &Path) -> Material {
         diffuse_map: r.optional(m, path, "diffuse_map", read_texture),
         bump_map: r.optional(m, path, "bump_map", read_texture),
         bump_scale: r.field(m, path, "bump_scale", d.bump_scale, |r, v, p| {
-            r.number(v, p, Bounds::Finite)
+            r.number(v, p, Bounds::Coordinate)
         }),
         normal_map: r.optional(m, path, "normal_map", read_texture),
         double_sided: r.field(m, path, "double_sided", d.double_sided, Reader::boolean),
@@ -663,6 +661,7 @@ fn read_object(
         read_material_ref(r, v, p, materials)
     });
     let transform = r.field(m, path, "transform", Transform::default(), read_transform);
+    check_reach(r, &mesh, &transform, path);
     let shading = r.optional(m, path, "shading", |r, v, p| {
         r.choice(v, p, "shading method", SHADINGS)
     });
@@ -671,6 +670,37 @@ fn read_object(
         material,
         transform,
         shading,
+    }
+}
+
+/// Every point of a placed mesh stays within ±[`MAX_COORDINATE`] of the origin (its size times
+/// its largest scale factor, plus its translation), so that no distance overflows f32 when it
+/// is squared: each number can be in range and their product not.
+fn check_reach(r: &mut Reader, mesh: &Mesh, transform: &Transform, path: &Path) {
+    let Some(extent) = mesh.extent() else {
+        return;
+    };
+    let scale = transform.scale.iter().fold(0.0f64, |m, s| m.max(s.abs()));
+    let offset = transform
+        .translate
+        .iter()
+        .map(|c| c * c)
+        .sum::<f64>()
+        .sqrt();
+    let reach = offset + scale * extent;
+    if reach > MAX_COORDINATE {
+        r.error(
+            &path.key("transform"),
+            format!(
+                "expected the placed mesh within {} of the origin, but its size ({}) times its \
+                 scale ({}) plus its translation reaches {}: a squared distance that far \
+                 overflows f32",
+                format_f64(MAX_COORDINATE),
+                format_f64(extent),
+                format_f64(scale),
+                format_f64(reach)
+            ),
+        );
     }
 }
 
@@ -771,7 +801,8 @@ fn read_mesh_kind(r: &mut Reader, kind: &str, v: &Value, path: &Path) -> Option<
     let segments = |r: &mut Reader, v: &Value, p: &Path| {
         r.integer(v, p, MIN_SEGMENTS, MAX_SEGMENTS, SEGMENTS_WHY)
     };
-    let positive = |r: &mut Reader, v: &Value, p: &Path| r.number(v, p, Bounds::POSITIVE);
+    let extent = Bounds::AboveAtMost(0.0, MAX_COORDINATE);
+    let positive = |r: &mut Reader, v: &Value, p: &Path| r.number(v, p, extent);
     match kind {
         "sphere" => {
             let m = r.object(v, path, "a sphere {radius, segments, rings}")?;
@@ -798,7 +829,7 @@ fn read_mesh_kind(r: &mut Reader, kind: &str, v: &Value, path: &Path) -> Option<
             };
             Some(Mesh::Plane {
                 size: r.field(m, path, "size", size, |r, v, p| {
-                    r.numbers(v, p, "a size [sx, sz]", Bounds::POSITIVE)
+                    r.numbers(v, p, "a size [sx, sz]", extent)
                 }),
                 subdivisions: r.field(m, path, "subdivisions", subdivisions, |r, v, p| {
                     r.integer(v, p, 1, MAX_SUBDIVISIONS, "subdivisions are bounded")
@@ -961,7 +992,7 @@ fn points<const N: usize>(
     let mut out = Vec::with_capacity(items.len());
     let mut ok = true;
     for (i, item) in items.iter().enumerate() {
-        match r.numbers::<N>(item, &path.index(i), what, Bounds::Finite) {
+        match r.numbers::<N>(item, &path.index(i), what, Bounds::Coordinate) {
             Some(x) => out.push(x),
             None => ok = false,
         }
@@ -984,8 +1015,13 @@ fn read_transform(r: &mut Reader, v: &Value, path: &Path) -> Option<Transform> {
             r.numbers(v, p, "angles in degrees [rx, ry, rz]", Bounds::Finite)
         }),
         scale: r.field(m, path, "scale", d.scale, |r, v, p| match v {
-            Value::Number(_) => r.number(v, p, Bounds::Finite).map(|s| [s; 3]),
-            _ => r.numbers(v, p, "a scale: a number or [sx, sy, sz]", Bounds::Finite),
+            Value::Number(_) => r.number(v, p, Bounds::Coordinate).map(|s| [s; 3]),
+            _ => r.numbers(
+                v,
+                p,
+                "a scale: a number or [sx, sy, sz]",
+                Bounds::Coordinate,
+            ),
         }),
     })
 }
@@ -1020,7 +1056,7 @@ fn read_environment(r: &mut Reader, v: &Value, path: &Path) -> Option<Environmen
         r.choice(v, p, "projection", PROJECTIONS)
     });
     let intensity = r.field(m, path, "intensity", 1.0, |r, v, p| {
-        r.number(v, p, Bounds::NON_NEGATIVE)
+        r.number(v, p, Bounds::Radiance)
     });
     let background = r.field(m, path, "background", false, Reader::boolean);
     Some(Environment {

@@ -2,6 +2,7 @@
 //! there is an error), error collection with a cap, and typed readers that say what they
 //! expected and return `None` on a mistake so that parsing goes on and finds the next one.
 
+use super::model::{MAX_COORDINATE, MAX_RADIANCE, MIN_DIRECTION_LENGTH};
 use super::parse::SceneError;
 use serde_json::{Map, Number, Value};
 
@@ -271,8 +272,12 @@ pub(crate) fn list(items: &[&str]) -> String {
 /// The numeric constraint on one value (or on each channel of a triple).
 #[derive(Clone, Copy, Debug)]
 pub(crate) enum Bounds {
-    /// Any finite number.
+    /// Any number that f32 holds (every bound implies this: the GPU computes in f32).
     Finite,
+    /// |x| ≤ [`MAX_COORDINATE`]: a position, a translation, a scale factor, a vertex.
+    Coordinate,
+    /// 0 ≤ x ≤ [`MAX_RADIANCE`]: a light's or the ambient colour, the environment's intensity.
+    Radiance,
     /// x ≥ min.
     AtLeast(f64),
     /// x > min.
@@ -291,9 +296,11 @@ impl Bounds {
     pub(crate) const POSITIVE: Bounds = Bounds::Above(0.0);
 
     fn contains(self, x: f64) -> bool {
-        x.is_finite()
+        fits_f32(x)
             && match self {
                 Bounds::Finite => true,
+                Bounds::Coordinate => x.abs() <= MAX_COORDINATE,
+                Bounds::Radiance => (0.0..=MAX_RADIANCE).contains(&x),
                 Bounds::AtLeast(min) => x >= min,
                 Bounds::Above(min) => x > min,
                 Bounds::Within(min, max) => (min..=max).contains(&x),
@@ -306,6 +313,14 @@ impl Bounds {
     fn constraint(self) -> String {
         match self {
             Bounds::Finite => String::new(),
+            Bounds::Coordinate => format!(
+                " within ±{} (farther, a squared distance overflows f32)",
+                format_f64(MAX_COORDINATE)
+            ),
+            Bounds::Radiance => format!(
+                " in 0..={} (brighter, the lighting sum overflows f32)",
+                format_f64(MAX_RADIANCE)
+            ),
             Bounds::AtLeast(min) => format!(" >= {}", format_f64(min)),
             Bounds::Above(min) => format!(" > {}", format_f64(min)),
             Bounds::Within(min, max) => format!(" in {}..={}", format_f64(min), format_f64(max)),
@@ -320,6 +335,21 @@ impl Bounds {
                 format!(" > {} and <= {}", format_f64(min), format_f64(max))
             }
         }
+    }
+}
+
+/// Whether `x` is a number f32 holds: finite, |x| ≤ 3.4028235e38.
+pub(crate) fn fits_f32(x: f64) -> bool {
+    x.is_finite() && x.abs() <= f32::MAX as f64
+}
+
+/// " (it overflows f32, whose largest value is 3.4028235e38)" when a finite `x` does, else "".
+fn overflow_note(x: Option<f64>) -> &'static str {
+    match x {
+        Some(x) if x.is_finite() && !fits_f32(x) => {
+            " (it overflows f32, the GPU's number type, whose largest value is 3.4028235e38)"
+        }
+        _ => "",
     }
 }
 
@@ -487,8 +517,12 @@ impl Reader {
         let expected = format!("a number{}", bounds.constraint());
         match v.as_f64() {
             Some(x) if bounds.contains(x) => Some(x + 0.0), // -0 → 0
-            Some(_) | None => {
-                self.error(path, format!("expected {expected}, got {}", describe(v)));
+            x => {
+                let note = overflow_note(x);
+                self.error(
+                    path,
+                    format!("expected {expected}, got {}{note}", describe(v)),
+                );
                 None
             }
         }
@@ -627,7 +661,18 @@ impl Reader {
                 Bounds::Finite => String::new(),
                 b => format!(" with each value{}", b.constraint()),
             };
-            self.error(path, format!("expected {what}{each}, got {}", describe(v)));
+            let overflow = match v {
+                Value::Array(items) => items
+                    .iter()
+                    .map(|i| overflow_note(i.as_f64()))
+                    .find(|n| !n.is_empty())
+                    .unwrap_or(""),
+                _ => "",
+            };
+            self.error(
+                path,
+                format!("expected {what}{each}, got {}{overflow}", describe(v)),
+            );
         }
         parsed
     }
@@ -636,15 +681,36 @@ impl Reader {
         self.numbers(v, path, "an RGB triple [r, g, b]", bounds)
     }
 
+    /// A point: three coordinates (each within ±[`MAX_COORDINATE`]).
     pub(crate) fn vec3(&mut self, v: &Value, path: &Path) -> Option<[f64; 3]> {
-        self.numbers(v, path, "[x, y, z] (three finite numbers)", Bounds::Finite)
+        self.numbers(
+            v,
+            path,
+            "[x, y, z] (three finite numbers)",
+            Bounds::Coordinate,
+        )
     }
 
-    /// A direction: three finite numbers, not all zero.
+    /// A direction: three coordinates, at least [`MIN_DIRECTION_LENGTH`] long (normalisable
+    /// in f32 by the same guard on every renderer).
     pub(crate) fn direction(&mut self, v: &Value, path: &Path) -> Option<[f64; 3]> {
         let d = self.vec3(v, path)?;
         if d == [0.0; 3] {
             self.error(path, "expected a non-zero direction, got [0, 0, 0]");
+            return None;
+        }
+        let length = d.iter().map(|c| c * c).sum::<f64>().sqrt();
+        if length < MIN_DIRECTION_LENGTH {
+            self.error(
+                path,
+                format!(
+                    "expected a direction at least {} long, got {} (length {}): too short to \
+                     normalise in f32",
+                    format_f64(MIN_DIRECTION_LENGTH),
+                    describe(v),
+                    format_f64(length)
+                ),
+            );
             return None;
         }
         Some(d)

@@ -5,7 +5,6 @@
 //! each call the page's event handler (see [`set_event_handler`]) with a kind and a message.
 
 use crate::document;
-use shadelab::gpu::renderer::DEPTH_FORMAT;
 use shadelab::gpu::shader::PHONG_WGSL;
 use shadelab::gpu::timer::GpuTimer;
 use shadelab::gpu::{RenderOptions, SceneRenderer};
@@ -138,15 +137,6 @@ impl AssetLookup for BrowserAssets {
     }
 }
 
-struct Targets {
-    width: u32,
-    height: u32,
-    samples: u32,
-    depth: wgpu::TextureView,
-    /// The multisampled colour target (resolved into the canvas) when `samples` > 1.
-    msaa: Option<wgpu::TextureView>,
-}
-
 /// The shared GPU timer (`shadelab::gpu::timer`), read asynchronously: a frame is timed only
 /// while the previous frame's readback is not being mapped.
 struct FrameTimer {
@@ -203,7 +193,6 @@ pub struct Playground {
     config: wgpu::SurfaceConfiguration,
     info: wgpu::AdapterInfo,
     renderer: SceneRenderer,
-    targets: Option<Targets>,
     timer: Option<FrameTimer>,
     /// The scene as drawn: the last one that loaded, with a shader that validated, and its
     /// textures and parts (resolved once per scene, not per frame).
@@ -322,7 +311,6 @@ impl Playground {
             config,
             info,
             renderer,
-            targets: None,
             timer,
             scene: None,
             assets: BrowserAssets::default(),
@@ -426,7 +414,7 @@ impl Playground {
         })
     }
 
-    fn ensure_size(&mut self, width: u32, height: u32, samples: u32) {
+    fn ensure_size(&mut self, width: u32, height: u32) {
         if self.canvas.width() != width {
             self.canvas.set_width(width);
         }
@@ -438,39 +426,6 @@ impl Playground {
             self.config.height = height;
             self.surface.configure(&self.device, &self.config);
         }
-        let fits = self
-            .targets
-            .as_ref()
-            .is_some_and(|t| t.width == width && t.height == height && t.samples == samples);
-        if fits {
-            return;
-        }
-        let size = wgpu::Extent3d {
-            width,
-            height,
-            depth_or_array_layers: 1,
-        };
-        let texture = |format, label| {
-            self.device
-                .create_texture(&wgpu::TextureDescriptor {
-                    label: Some(label),
-                    size,
-                    mip_level_count: 1,
-                    sample_count: samples,
-                    dimension: wgpu::TextureDimension::D2,
-                    format,
-                    usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
-                    view_formats: &[],
-                })
-                .create_view(&Default::default())
-        };
-        self.targets = Some(Targets {
-            width,
-            height,
-            samples,
-            depth: texture(DEPTH_FORMAT, "shadelab depth"),
-            msaa: (samples > 1).then(|| texture(self.config.format, "shadelab msaa")),
-        });
     }
 
     /// Draws the current scene into the canvas. Returns the CPU milliseconds spent encoding
@@ -502,8 +457,7 @@ impl Playground {
 
     fn draw(&mut self, scene: &Scene, resolved: &Resolved) -> Result<f64, JsValue> {
         let start = now_ms();
-        let samples = scene.render.msaa.max(1);
-        self.ensure_size(scene.image.width, scene.image.height, samples);
+        self.ensure_size(scene.image.width, scene.image.height);
         let frame = match self.surface.get_current_texture() {
             wgpu::CurrentSurfaceTexture::Success(t)
             | wgpu::CurrentSurfaceTexture::Suboptimal(t) => t,
@@ -519,13 +473,6 @@ impl Playground {
             }
         };
         let view = frame.texture.create_view(&Default::default());
-        let Some(targets) = self.targets.as_ref() else {
-            return Ok(f64::NAN);
-        };
-        let (color, resolve) = match &targets.msaa {
-            Some(msaa) => (msaa, Some(&view)),
-            None => (&view, None),
-        };
         let mut encoder = self
             .device
             .create_command_encoder(&wgpu::CommandEncoderDescriptor {
@@ -540,9 +487,7 @@ impl Playground {
                 &self.device,
                 &self.queue,
                 &mut encoder,
-                color,
-                resolve,
-                &targets.depth,
+                &view,
                 scene,
                 resolved,
                 RenderOptions::default(),

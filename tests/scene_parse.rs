@@ -1047,3 +1047,81 @@ fn every_example_in_the_docs_is_a_valid_scene() {
         previous = Some(scene);
     }
 }
+
+/// The contract's finite-number rule: every number must stay finite where the GPU computes it
+/// (f32). A number beyond f32, a light or ambient brighter than the lighting sum can hold, a
+/// coordinate whose square overflows, a placed mesh that reaches that far, and a direction too
+/// short to normalise are refused with their path; the values just inside each bound parse.
+#[test]
+fn numbers_that_overflow_f32_or_directions_too_short_are_refused() {
+    let light = |extra: Value| {
+        let mut l = json!({"type": "point", "position": [0, 2, 2]});
+        l.as_object_mut()
+            .unwrap()
+            .extend(extra.as_object().unwrap().clone());
+        json!({"lights": [l]}).to_string()
+    };
+    assert_one_error(
+        &light(json!({"color": [1e39, 1, 1]})),
+        "lights[0].color",
+        &["overflows f32", "3.4028235e38"],
+    );
+    assert_one_error(
+        &light(json!({"diffuse": [1e31, 0, 0]})),
+        "lights[0].diffuse",
+        &["0..=1e30", "overflows f32"],
+    );
+    parse(&light(json!({"diffuse": [1e30, 0, 0]})));
+    assert_one_error(
+        &json!({"lights": [{"type": "directional", "direction": [-1e-13, 0, 0]}]}).to_string(),
+        "lights[0].direction",
+        &["at least 1e-12 long", "too short to normalise"],
+    );
+    parse(&json!({"lights": [{"type": "directional", "direction": [-1e-12, 0, 0]}]}).to_string());
+    assert_one_error(
+        &json!({"lights": [{"type": "spot", "position": [0, 1, 0], "direction": [0, -1, 0],
+            "exponent": 1e39}]})
+        .to_string(),
+        "lights[0].exponent",
+        &["overflows f32"],
+    );
+    assert_one_error(
+        &json!({"ambient": [2e30, 0, 0]}).to_string(),
+        "ambient",
+        &["0..=1e30"],
+    );
+    assert_one_error(
+        &light(json!({"position": [0, 1e19, 0]})),
+        "lights[0].position",
+        &["within ±1e18"],
+    );
+    assert_one_error(
+        &json!({"camera": {"eye": [0, 0, 2e18]}}).to_string(),
+        "camera.eye",
+        &["within ±1e18"],
+    );
+    // Each number in range, their product not: a radius of 1e10 scaled by 1e10.
+    assert_one_error(
+        &json!({"objects": [{"mesh": {"sphere": {"radius": 1e10}},
+            "transform": {"scale": 1e10}}]})
+        .to_string(),
+        "objects[0].transform",
+        &["reaches 1e20", "overflows f32"],
+    );
+    parse(
+        &json!({"objects": [{"mesh": {"sphere": {"radius": 1e8}},
+            "transform": {"scale": 1e9}}]})
+        .to_string(),
+    );
+    assert_one_error(
+        &json!({"objects": [{"mesh": {"triangles": {"positions": [[0, 0, 0], [1e19, 0, 0], [0, 1, 0]]}}}]})
+            .to_string(),
+        "objects[0].mesh.triangles.positions[1]",
+        &["within ±1e18"],
+    );
+    assert_one_error(
+        &json!({"environment": {"map": "builtin:environment", "intensity": 1e31}}).to_string(),
+        "environment.intensity",
+        &["0..=1e30"],
+    );
+}

@@ -692,13 +692,13 @@ fn check_reach(r: &mut Reader, mesh: &Mesh, transform: &Transform, path: &Path) 
         r.error(
             &path.key("transform"),
             format!(
-                "expected the placed mesh within {} of the origin, but its size ({}) times its \
-                 scale ({}) plus its translation reaches {}: a squared distance that far \
+                "expected the placed mesh within {:e} of the origin, but its size ({}) times its \
+                 scale ({}) plus its translation reaches {:e}: a squared distance that far \
                  overflows f32",
-                format_f64(MAX_COORDINATE),
+                MAX_COORDINATE,
                 format_f64(extent),
                 format_f64(scale),
-                format_f64(reach)
+                reach
             ),
         );
     }

@@ -314,13 +314,11 @@ impl Bounds {
         match self {
             Bounds::Finite => String::new(),
             Bounds::Coordinate => format!(
-                " within ±{} (farther, a squared distance overflows f32)",
-                format_f64(MAX_COORDINATE)
+                " within ±{MAX_COORDINATE:e} (farther, a squared distance overflows f32)"
             ),
-            Bounds::Radiance => format!(
-                " in 0..={} (brighter, the lighting sum overflows f32)",
-                format_f64(MAX_RADIANCE)
-            ),
+            Bounds::Radiance => {
+                format!(" in 0..={MAX_RADIANCE:e} (brighter, the lighting sum overflows f32)")
+            }
             Bounds::AtLeast(min) => format!(" >= {}", format_f64(min)),
             Bounds::Above(min) => format!(" > {}", format_f64(min)),
             Bounds::Within(min, max) => format!(" in {}..={}", format_f64(min), format_f64(max)),

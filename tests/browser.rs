@@ -264,6 +264,49 @@ fn tolerance(textured: bool) -> (Tolerance, String) {
     (tol, why.to_string())
 }
 
+/// The same file's bound on the worst pixel away from silhouettes (the whole frame's worst
+/// pixel may be 255 where the two rasterisers cover an edge pixel differently).
+fn interior_bound() -> metrics::InteriorBound {
+    metrics::browser_vs_server_interior()
+}
+
+/// The pixels at least `radius` from any silhouette of the scene (from the f64 reference's
+/// object ids at the same size).
+fn interior_mask(scene: &Value, radius: u32) -> Vec<bool> {
+    let scene = shadelab::scene::parse_value(scene).expect("a valid test scene");
+    let linear = shadelab::reference::render_linear(&scene).expect("the reference renders");
+    shadelab::reference::silhouette_mask(&linear.ids, scene.image.width, scene.image.height, radius)
+}
+
+/// Browser frame vs server frame by the file's tolerances: the whole frame as Validate judges
+/// it, and the worst interior pixel. Returns both metrics.
+fn judge(
+    scene: &Value,
+    server: &RgbaImage,
+    browser: &RgbaImage,
+) -> (Metrics, Metrics, Result<(), String>) {
+    let (tol, _) = tolerance(textured(scene));
+    let interior = interior_bound();
+    let mask = interior_mask(scene, interior.mask_radius);
+    let (whole, masked) = metrics::compare_whole_and_masked(server, browser, &mask).unwrap();
+    let mut errors = Vec::new();
+    if let Err(e) = metrics::within(&whole, &tol) {
+        errors.push(e);
+    }
+    if masked.max_abs > interior.max_abs {
+        errors.push(format!(
+            "interior max_abs {} > {} (pixels {} px from silhouettes)",
+            masked.max_abs, interior.max_abs, interior.mask_radius
+        ));
+    }
+    let verdict = if errors.is_empty() {
+        Ok(())
+    } else {
+        Err(errors.join("; "))
+    };
+    (whole, masked, verdict)
+}
+
 /// Whether a scene samples any texture: a map on some object's material, or an environment.
 fn textured(scene: &Value) -> bool {
     let scene = shadelab::scene::parse_value(scene).expect("a valid test scene");
@@ -331,18 +374,22 @@ fn frames_match(path: &str) {
         }
         let is_textured = textured(&s.scenes[name]);
         let (tol, _) = tolerance(is_textured);
-        let m = metrics::compare(&server, &browser).unwrap();
+        let (m, interior, verdict) = judge(&s.scenes[name], &server, &browser);
         table.push(format!(
-            "{name:24} flip_mean {:.4} (≤ {})  pct_over_2 {:6.3}% (≤ {}%)  pct_over_1 {:6.3}%  max_abs {:3}{}",
+            "{name:24} flip_mean {:.4} (≤ {})  pct_over_2 {:6.3}% (≤ {}%)  pct_over_1 {:6.3}%  mean_abs {:.4} (≤ {})  max_abs {:3}  interior max_abs {:3} (≤ {}){}",
             m.flip_mean,
             tol.flip_mean.unwrap_or(f64::NAN),
             m.pct_over_2,
             tol.pct_over_2.unwrap_or(f64::NAN),
             m.pct_over_1,
+            m.mean_abs,
+            tol.mean_abs.unwrap_or(f64::NAN),
             m.max_abs,
+            interior.max_abs,
+            interior_bound().max_abs,
             if is_textured { "  (textured)" } else { "" }
         ));
-        if let Err(e) = metrics::within(&m, &tol) {
+        if let Err(e) = verdict {
             let diff = s.out.join(format!("{name}-{path}-diff.png"));
             metrics::diff_heatmap(&server, &browser)
                 .unwrap()
@@ -439,27 +486,47 @@ fn the_frame_page_is_only_the_canvas_at_the_image_size() {
     }
 }
 
-/// The comparator's negative control: a frame of another scene, and a black frame, must fail.
+/// The comparator's negative controls: the browser's real frame of each scene against the
+/// server's frame of the same scene made subtly wrong (one light 3 % brighter; the shininess
+/// +10 %) must fail, on both paths; so must a black capture's probe.
 #[test]
-fn a_wrong_frame_fails_the_comparison() {
+fn a_subtly_wrong_frame_fails_the_comparison() {
     let s = suite();
-    let (tol, _) = tolerance(true);
-    let frames = &s.check("webgpu", "frames")["scenes"];
+    let mut gpu = shadelab::gpu::native::NativeRenderer::new(None).expect("software adapter");
+    let mut passed = Vec::new();
+    for path in PATHS {
+        let frames = &s.check(path, "frames")["scenes"];
+        for name in ["point-phong", "three-types-blinn", "diffuse-map"] {
+            let scene_json = &s.scenes[name];
+            let browser = load_png(Path::new(frames[name]["file"].as_str().unwrap_or_default()));
+            let scene = shadelab::scene::parse_value(scene_json).unwrap();
+            let mut brighter = scene.clone();
+            brighter.lights[0].diffuse = brighter.lights[0].diffuse.map(|c| c * 1.03);
+            brighter.lights[0].specular = brighter.lights[0].specular.map(|c| c * 1.03);
+            let mut shinier = scene.clone();
+            for m in shinier.materials.values_mut() {
+                m.shininess *= 1.1;
+            }
+            for o in &mut shinier.objects {
+                if let shadelab::scene::MaterialRef::Inline(m) = &mut o.material {
+                    m.shininess *= 1.1;
+                }
+            }
+            for (what, wrong) in [("one light 3 % brighter", brighter), ("shininess +10 %", shinier)] {
+                let server = gpu.render(&wrong).unwrap();
+                let (m, interior, verdict) = judge(scene_json, &server, &browser);
+                eprintln!(
+                    "{path} {name}, {what}: mean_abs {:.4} flip {:.4} pct_over_2 {:.3} interior max {}",
+                    m.mean_abs, m.flip_mean, m.pct_over_2, interior.max_abs
+                );
+                if verdict.is_ok() {
+                    passed.push(format!("{path} {name}: {what} passed ({m})"));
+                }
+            }
+        }
+    }
+    assert!(passed.is_empty(), "{}", passed.join("\n"));
     let server = load_png(&s.server["point-phong"]);
-    let other = load_png(Path::new(
-        frames["spot-flat"]["file"].as_str().unwrap_or_default(),
-    ));
-    let resized = image::imageops::resize(
-        &other,
-        server.width(),
-        server.height(),
-        image::imageops::FilterType::Nearest,
-    );
-    let m: Metrics = metrics::compare(&server, &resized).unwrap();
-    assert!(
-        metrics::within(&m, &tol).is_err(),
-        "another scene passed: {m}"
-    );
     let black = RgbaImage::from_pixel(server.width(), server.height(), image::Rgba([0, 0, 0, 255]));
     assert!(
         probe("black", &black, &server).is_err(),

@@ -69,23 +69,47 @@ pub fn within(m: &Metrics, tol: &Tolerance) -> Result<(), String> {
 /// fetches (`static/tolerance.json`), with its stated reason. `textured` picks the wider bound
 /// for scenes that sample a map or an environment.
 pub fn browser_vs_server(textured: bool) -> (Tolerance, &'static str) {
-    #[derive(Deserialize)]
-    struct File {
-        why: String,
-        tolerance: Tolerance,
-        textured_why: String,
-        textured: Tolerance,
-    }
-    static FILE: std::sync::OnceLock<File> = std::sync::OnceLock::new();
-    let file = FILE.get_or_init(|| {
-        serde_json::from_str(include_str!("../../static/tolerance.json"))
-            .expect("static/tolerance.json is a valid tolerance file")
-    });
+    let file = browser_file();
     if textured {
         (file.textured.clone(), &file.textured_why)
     } else {
         (file.tolerance.clone(), &file.why)
     }
+}
+
+/// The bound on the worst pixel away from silhouettes between a browser's frame and the
+/// server's (`interior` in `static/tolerance.json`): the whole frame's worst pixel may be 255
+/// where the two rasterisers cover an edge pixel differently, an interior one may not.
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InteriorBound {
+    /// Pixels closer than this to a silhouette (of the f64 reference's object ids) are left out.
+    pub mask_radius: u32,
+    /// Largest allowed `max_abs` over the rest.
+    pub max_abs: u8,
+    pub why: String,
+}
+
+pub fn browser_vs_server_interior() -> InteriorBound {
+    browser_file().interior.clone()
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct BrowserFile {
+    why: String,
+    tolerance: Tolerance,
+    textured_why: String,
+    textured: Tolerance,
+    interior: InteriorBound,
+}
+
+fn browser_file() -> &'static BrowserFile {
+    static FILE: std::sync::OnceLock<BrowserFile> = std::sync::OnceLock::new();
+    FILE.get_or_init(|| {
+        serde_json::from_str(include_str!("../../static/tolerance.json"))
+            .expect("static/tolerance.json is a valid tolerance file")
+    })
 }
 
 /// `value <= bound`, false when either is NaN: the test is phrased as "passes" so that NaN fails.

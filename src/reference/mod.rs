@@ -35,8 +35,6 @@ use std::sync::Arc;
 /// Why the reference cannot render a (validated) scene.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum ReferenceError {
-    #[error("the reference renderer does not support {0} yet")]
-    Unsupported(String),
     /// A texture or a glTF asset could not be loaded; each error names its JSON path.
     #[error("{}", .0.iter().map(|e| format!("{}: {}", e.path, e.message)).collect::<Vec<_>>().join("; "))]
     Assets(Vec<SceneError>),
@@ -203,12 +201,6 @@ pub fn silhouette_mask(ids: &[Option<u32>], width: u32, height: u32, radius: u32
         }
     }
     away
-}
-
-/// Whether the reference can render this scene: every validated scene renders (glTF meshes
-/// too, through `crate::mesh::parts`); kept so that callers can ask before they trace.
-pub fn check_supported(_scene: &Scene) -> Result<(), ReferenceError> {
-    Ok(())
 }
 
 /// The camera as rays: `look_at(eye, target, up)`, vertical field of view, aspect width/height.
@@ -426,7 +418,6 @@ impl<'a> Tracer<'a> {
         assets: &dyn AssetLookup,
         limits: &TextureLimits,
     ) -> Result<Self, ReferenceError> {
-        check_supported(scene)?;
         let Resolved { textures, parts } =
             Resolved::new(scene, assets, limits).map_err(ReferenceError::Assets)?;
         let camera = PinholeCamera::new(&scene.camera, scene.image.width, scene.image.height);

@@ -25,7 +25,9 @@ pub struct MeshData {
 
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum MeshError {
-    #[error("glTF meshes are not supported yet: {0}")]
+    /// `build` tessellates primitives only: a glTF mesh is imported ([`parts::resolve`]), never
+    /// built here.
+    #[error("a glTF mesh is imported, not tessellated: {0}")]
     GltfUnsupported(String),
 }
 

@@ -1,7 +1,8 @@
 //! The lighting equation of scene format v1, stated once in Rust, in f64.
 //!
-//! The WGSL shaders are the other statement; both implement the normative equation of
-//! `spec/scene-format.md` and the *same* singular-case guards, which are the named constants
+//! The WGSL shaders are the other statement; both implement the normative equation of the
+//! contract, `../shared/spec/scene-format.md` (the project's own statement of it is
+//! `docs/scene-format.md`), and the *same* singular-case guards, which are the named constants
 //! below (documented in `docs/reference.md`). Everything here is linear RGB and unclamped:
 //! clamping and encoding belong to the output stage.
 //!

@@ -37,8 +37,6 @@ use std::sync::Arc;
 /// Why the reference cannot render a (validated) scene.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum ReferenceError {
-    #[error("the reference renderer does not support {0} yet")]
-    Unsupported(String),
     /// A texture or a glTF asset could not be loaded; each error names its JSON path.
     #[error("{}", .0.iter().map(|e| format!("{}: {}", e.path, e.message)).collect::<Vec<_>>().join("; "))]
     Assets(Vec<SceneError>),
@@ -263,12 +261,6 @@ pub fn silhouette_mask(ids: &[Option<u32>], width: u32, height: u32, radius: u32
     away
 }
 
-/// Whether the reference can render this scene: every validated scene renders (glTF meshes
-/// too, through `crate::mesh::parts`); kept so that callers can ask before they trace.
-pub fn check_supported(_scene: &Scene) -> Result<(), ReferenceError> {
-    Ok(())
-}
-
 /// The camera as rays: `look_at(eye, target, up)`, vertical field of view, aspect width/height.
 /// A ray's direction has a forward component of exactly 1, so its parameter `t` *is* the
 /// view-space depth that the near and far planes clip.
@@ -491,7 +483,6 @@ impl<'a> Tracer<'a> {
         limits: &TextureLimits,
         methods: Methods,
     ) -> Result<Self, ReferenceError> {
-        check_supported(scene)?;
         let Resolved { textures, parts } =
             Resolved::new(scene, assets, limits).map_err(ReferenceError::Assets)?;
         let camera = PinholeCamera::new(&scene.camera, scene.image.width, scene.image.height);

@@ -1,0 +1,183 @@
+//! Materials: the part of a glTF material the scene format maps, and the images of its textures
+//! (embedded PNGs only, checked by their header).
+
+use super::{count_of, invalid, unsupported, EmbeddedImage, GltfError, GltfMaterial, Importer};
+use crate::scene::source::AssetSource;
+use std::borrow::Cow;
+use std::sync::Arc;
+
+impl Importer<'_> {
+    pub(super) fn material(&mut self, index: usize, path: &str) -> Result<GltfMaterial, GltfError> {
+        if let Some(m) = self.materials.get(&index) {
+            return Ok(m.clone());
+        }
+        let root = self.root;
+        let m = root.materials.get(index).ok_or_else(|| {
+            invalid(
+                path,
+                format!(
+                    "names material {index}, but the asset has {}",
+                    count_of(root.materials.len(), "material")
+                ),
+            )
+        })?;
+        let here = format!("materials[{index}]");
+        let pbr = &m.pbr_metallic_roughness;
+        let factor = pbr.base_color_factor.0.map(f64::from);
+        let base_color = factor.map(|x| x.clamp(0.0, 1.0));
+        if factor != base_color {
+            self.warn_once(format!(
+                "{here}.pbrMetallicRoughness.baseColorFactor: {factor:?} is clamped to [0, 1]"
+            ));
+        }
+        let base_color_texture = match &pbr.base_color_texture {
+            Some(info) => Some(self.texture(
+                info.index.value(),
+                info.tex_coord,
+                &format!("{here}.pbrMetallicRoughness.baseColorTexture"),
+            )?),
+            None => None,
+        };
+        let (normal_texture, normal_scale) = match &m.normal_texture {
+            Some(info) => {
+                let scale = f64::from(info.scale);
+                if !scale.is_finite() {
+                    return Err(invalid(
+                        format!("{here}.normalTexture.scale"),
+                        "is not finite",
+                    ));
+                }
+                let image = self.texture(
+                    info.index.value(),
+                    info.tex_coord,
+                    &format!("{here}.normalTexture"),
+                )?;
+                (Some(image), scale)
+            }
+            None => (None, 1.0),
+        };
+        let material = GltfMaterial {
+            base_color,
+            base_color_texture,
+            normal_texture,
+            normal_scale,
+            double_sided: m.double_sided,
+        };
+        self.materials.insert(index, material.clone());
+        Ok(material)
+    }
+
+    fn texture(
+        &mut self,
+        index: usize,
+        tex_coord: u32,
+        path: &str,
+    ) -> Result<EmbeddedImage, GltfError> {
+        if tex_coord != 0 {
+            return Err(unsupported(
+                format!("{path}.texCoord"),
+                format!("is {tex_coord}; only TEXCOORD_0 is supported"),
+            ));
+        }
+        let root = self.root;
+        let texture = root.textures.get(index).ok_or_else(|| {
+            invalid(
+                format!("{path}.index"),
+                format!(
+                    "names texture {index}, but the asset has {}",
+                    count_of(root.textures.len(), "texture")
+                ),
+            )
+        })?;
+        self.image(texture.source.value(), &format!("textures[{index}].source"))
+    }
+
+    fn image(&mut self, index: usize, path: &str) -> Result<EmbeddedImage, GltfError> {
+        if let Some(image) = self.images.get(&index) {
+            return Ok(image.clone());
+        }
+        let root = self.root;
+        let image = root.images.get(index).ok_or_else(|| {
+            invalid(
+                path,
+                format!(
+                    "names image {index}, but the asset has {}",
+                    count_of(root.images.len(), "image")
+                ),
+            )
+        })?;
+        let here = format!("images[{index}]");
+        let (bytes, mime): (Cow<[u8]>, Option<&str>) = match (&image.uri, image.buffer_view) {
+            (Some(uri), _) => {
+                let Some(AssetSource::Data { mime, base64 }) = AssetSource::parse(uri) else {
+                    return Err(invalid(
+                        format!("{here}.uri"),
+                        "expected a base64 data URI (`data:image/png;base64,…`)",
+                    ));
+                };
+                let bytes = AssetSource::Data { mime, base64 }.decode().ok_or_else(|| {
+                    invalid(
+                        format!("{here}.uri"),
+                        "the data URI's payload is not valid base64",
+                    )
+                })?;
+                (Cow::Owned(bytes), Some(mime))
+            }
+            (None, Some(view)) => {
+                let (bytes, _) = self.view_bytes(view.value(), &format!("{here}.bufferView"))?;
+                (
+                    Cow::Borrowed(bytes),
+                    image.mime_type.as_ref().map(|m| m.0.as_str()),
+                )
+            }
+            (None, None) => {
+                return Err(invalid(here, "has neither a uri nor a bufferView"));
+            }
+        };
+        let is_jpeg = bytes.starts_with(&[0xFF, 0xD8, 0xFF])
+            || mime.is_some_and(|m| m.eq_ignore_ascii_case("image/jpeg"));
+        if is_jpeg || mime.is_some_and(|m| !m.eq_ignore_ascii_case("image/png")) {
+            let what = if is_jpeg {
+                "image/jpeg"
+            } else {
+                mime.unwrap_or_default()
+            };
+            return Err(unsupported(
+                here,
+                format!("only PNG images are supported (this one is {what})"),
+            ));
+        }
+        let (width, height) = png_size(&bytes).ok_or_else(|| {
+            unsupported(
+                &here,
+                "is not a PNG image (no PNG signature and header); only PNG images are supported",
+            )
+        })?;
+        let max = self.limits.max_image_side;
+        if width == 0 || height == 0 || width > max || height > max {
+            return Err(invalid(
+                here,
+                format!("the PNG is {width}×{height}; each side must be in 1..={max}"),
+            ));
+        }
+        let image = EmbeddedImage {
+            bytes: Arc::from(bytes.into_owned()),
+            width,
+            height,
+        };
+        self.images.insert(index, image.clone());
+        Ok(image)
+    }
+}
+
+/// Width and height from a PNG's signature and IHDR chunk.
+fn png_size(bytes: &[u8]) -> Option<(u32, u32)> {
+    const SIGNATURE: &[u8] = b"\x89PNG\r\n\x1a\n";
+    if bytes.get(..8)? != SIGNATURE || bytes.get(12..16)? != b"IHDR" {
+        return None;
+    }
+    let be = |at: usize| -> Option<u32> {
+        Some(u32::from_be_bytes(bytes.get(at..at + 4)?.try_into().ok()?))
+    };
+    Some((be(16)?, be(20)?))
+}

@@ -8,8 +8,9 @@
 
 use super::MeshData;
 
-/// The names `builtin:NAME` accepts for meshes (the scene parser checks against this list).
-pub const NAMES: &[&str] = &["uv-sphere", "mirror-quad"];
+/// The names `builtin:NAME` accepts for meshes: the scene's list, which the parser checks
+/// against ([`glb`] makes each one's bytes).
+pub const NAMES: &[&str] = crate::scene::model::BUILTIN_MESHES;
 
 /// The `.glb` bytes of a built-in mesh.
 pub fn glb(name: &str) -> Option<Vec<u8>> {

@@ -42,8 +42,10 @@ pub const BUILTIN_TEXTURES: &[&str] = &[
     "environment",
     "environment-sphere",
 ];
-/// The glTF meshes that ship built in, named `builtin:NAME` (none yet).
-pub const BUILTIN_MESHES: &[&str] = crate::mesh::builtin::NAMES;
+/// The glTF meshes that ship built in, named `builtin:NAME`; the mesh module's `builtin` makes
+/// their bytes. The list lives here, where sources are checked, so that the scene depends on
+/// nothing of the mesh module.
+pub const BUILTIN_MESHES: &[&str] = &["uv-sphere", "mirror-quad"];
 
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Scene {

@@ -6,6 +6,97 @@
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, BTreeSet};
 
+/// Declares a struct of the format with `FIELDS`, the keys of its JSON object in declaration
+/// order (the order messages list them in). A key is its field's name, as serde writes it: no
+/// field here is renamed. A field marked `#[serde(skip)]` is not part of the format, and one
+/// marked `#[serde(flatten)]` brings its own type's keys; neither is listed. The tests below
+/// hold every list to what serde writes.
+macro_rules! format_struct {
+    (
+        $(#[$meta:meta])*
+        pub struct $name:ident { $($body:tt)* }
+    ) => {
+        $(#[$meta])*
+        pub struct $name { $($body)* }
+
+        impl $name {
+            /// The keys of this object in the scene format, in declaration order.
+            pub const FIELDS: &'static [&'static str] = format_struct!(@keys [] keep $($body)*);
+        }
+    };
+    // A field's attributes one at a time, then the field: listed unless an attribute said not.
+    (@keys [$($key:expr,)*] $keep:ident #[serde(skip)] $($rest:tt)*) => {
+        format_struct!(@keys [$($key,)*] skip $($rest)*)
+    };
+    (@keys [$($key:expr,)*] $keep:ident #[serde(flatten)] $($rest:tt)*) => {
+        format_struct!(@keys [$($key,)*] skip $($rest)*)
+    };
+    (@keys [$($key:expr,)*] $keep:ident #[$attr:meta] $($rest:tt)*) => {
+        format_struct!(@keys [$($key,)*] $keep $($rest)*)
+    };
+    (@keys [$($key:expr,)*] keep pub $field:ident : $ty:ty, $($rest:tt)*) => {
+        format_struct!(@keys [$($key,)* stringify!($field),] keep $($rest)*)
+    };
+    (@keys [$($key:expr,)*] skip pub $field:ident : $ty:ty, $($rest:tt)*) => {
+        format_struct!(@keys [$($key,)*] keep $($rest)*)
+    };
+    (@keys [$($key:expr,)*] keep) => {
+        &[$($key),*]
+    };
+}
+
+/// Declares an enum of the format whose variants are named by a key (`"sphere" => Sphere {..}`):
+/// serde writes each variant under its key (the variant's `rename`), `KINDS` lists the keys in
+/// declaration order, `fields_of(key)` gives a struct variant's keys (its field names, as for
+/// `format_struct!`) and `key()` a value's. With `tag = "…";` first, the enum is internally
+/// tagged: its key is written under `TAG`, beside the variant's fields.
+macro_rules! format_enum {
+    (
+        $(tag = $tag:literal;)?
+        $(#[$meta:meta])*
+        pub enum $name:ident {
+            $( $(#[$variant_meta:meta])* $key:literal => $variant:ident $body:tt, )*
+        }
+    ) => {
+        $(#[$meta])*
+        $(#[serde(tag = $tag)])?
+        pub enum $name {
+            $( $(#[$variant_meta])* #[serde(rename = $key)] $variant $body, )*
+        }
+
+        impl $name {
+            $(
+                /// The key that names the variant, beside the variant's own fields.
+                pub const TAG: &'static str = $tag;
+            )?
+            /// The variants' keys, in declaration order.
+            pub const KINDS: &'static [&'static str] = &[$($key),*];
+
+            /// The keys of the variant named `key`: a struct variant's field names; none for a
+            /// newtype variant (its value is not an object of this enum's) or an unknown key.
+            pub fn fields_of(key: &str) -> &'static [&'static str] {
+                match key {
+                    $($key => format_enum!(@fields $body),)*
+                    _ => &[],
+                }
+            }
+
+            /// This value's variant key.
+            pub fn key(&self) -> &'static str {
+                match self {
+                    $($name::$variant { .. } => $key,)*
+                }
+            }
+        }
+    };
+    (@fields { $($(#[$field_meta:meta])* $field:ident : $ty:ty),* $(,)? }) => {
+        &[$(stringify!($field)),*]
+    };
+    (@fields ( $($ty:ty),* $(,)? )) => {
+        &[]
+    };
+}
+
 /// A linear RGB triple, one value per channel (red, green, blue computed separately).
 pub type Rgb = [f64; 3];
 /// A point or direction in world space.
@@ -47,25 +138,27 @@ pub const BUILTIN_TEXTURES: &[&str] = &[
 /// nothing of the mesh module.
 pub const BUILTIN_MESHES: &[&str] = &["uv-sphere", "mirror-quad"];
 
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct Scene {
-    pub version: u32,
-    pub name: String,
-    pub image: Image,
-    pub camera: Camera,
-    pub ambient: Rgb,
-    pub lights: Vec<Light>,
-    pub materials: BTreeMap<String, Material>,
-    pub objects: Vec<Object>,
-    pub environment: Option<Environment>,
-    pub render: RenderSettings,
-    pub shader: Option<CustomShader>,
-    /// The objects (indices) drawn under `"auto"` whose sphere or torus gave `segments` or
-    /// `rings` in the source: the choice replaces them (a warning says so). Not part of the
-    /// format: canonical JSON writes an auto object's segments and rings only when they are in
-    /// this set, so the text reads back to the same scene.
-    #[serde(skip)]
-    pub tessellation_given: BTreeSet<usize>,
+format_struct! {
+    #[derive(Clone, Debug, PartialEq, Serialize)]
+    pub struct Scene {
+        pub version: u32,
+        pub name: String,
+        pub image: Image,
+        pub camera: Camera,
+        pub ambient: Rgb,
+        pub lights: Vec<Light>,
+        pub materials: BTreeMap<String, Material>,
+        pub objects: Vec<Object>,
+        pub environment: Option<Environment>,
+        pub render: RenderSettings,
+        pub shader: Option<CustomShader>,
+        /// The objects (indices) drawn under `"auto"` whose sphere or torus gave `segments` or
+        /// `rings` in the source: the choice replaces them (a warning says so). Not part of the
+        /// format: canonical JSON writes an auto object's segments and rings only when they are in
+        /// this set, so the text reads back to the same scene.
+        #[serde(skip)]
+        pub tessellation_given: BTreeSet<usize>,
+    }
 }
 
 impl Default for Scene {
@@ -128,11 +221,13 @@ impl Scene {
     }
 }
 
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct Image {
-    pub width: u32,
-    pub height: u32,
-    pub background: Rgb,
+format_struct! {
+    #[derive(Clone, Debug, PartialEq, Serialize)]
+    pub struct Image {
+        pub width: u32,
+        pub height: u32,
+        pub background: Rgb,
+    }
 }
 
 impl Default for Image {
@@ -145,14 +240,16 @@ impl Default for Image {
     }
 }
 
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct Camera {
-    pub eye: Vec3,
-    pub target: Vec3,
-    pub up: Vec3,
-    pub fov_y_deg: f64,
-    pub near: f64,
-    pub far: f64,
+format_struct! {
+    #[derive(Clone, Debug, PartialEq, Serialize)]
+    pub struct Camera {
+        pub eye: Vec3,
+        pub target: Vec3,
+        pub up: Vec3,
+        pub fov_y_deg: f64,
+        pub near: f64,
+        pub far: f64,
+    }
 }
 
 impl Default for Camera {
@@ -168,50 +265,53 @@ impl Default for Camera {
     }
 }
 
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct Light {
-    /// L_d
-    pub diffuse: Rgb,
-    /// L_s
-    pub specular: Rgb,
-    #[serde(flatten)]
-    pub kind: LightKind,
-}
-
-#[derive(Clone, Debug, PartialEq, Serialize)]
-#[serde(tag = "type", rename_all = "lowercase")]
-pub enum LightKind {
-    /// `direction` is the direction the light travels.
-    Directional { direction: Vec3 },
-    Point {
-        position: Vec3,
-        attenuation: Attenuation,
-    },
-    Spot {
-        position: Vec3,
-        direction: Vec3,
-        cutoff_deg: f64,
-        exponent: f64,
-        attenuation: Attenuation,
-    },
-}
-
-impl LightKind {
-    pub fn type_name(&self) -> &'static str {
-        match self {
-            LightKind::Directional { .. } => "directional",
-            LightKind::Point { .. } => "point",
-            LightKind::Spot { .. } => "spot",
-        }
+format_struct! {
+    #[derive(Clone, Debug, PartialEq, Serialize)]
+    pub struct Light {
+        /// L_d
+        pub diffuse: Rgb,
+        /// L_s
+        pub specular: Rgb,
+        #[serde(flatten)]
+        pub kind: LightKind,
     }
 }
 
-/// f_att = 1 / (quadratic·d² + linear·d + constant); all ≥ 0, not all 0.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
-pub struct Attenuation {
-    pub constant: f64,
-    pub linear: f64,
-    pub quadratic: f64,
+format_enum! {
+    tag = "type";
+    #[derive(Clone, Debug, PartialEq, Serialize)]
+    pub enum LightKind {
+        /// `direction` is the direction the light travels.
+        "directional" => Directional { direction: Vec3 },
+        "point" => Point {
+            position: Vec3,
+            attenuation: Attenuation,
+        },
+        "spot" => Spot {
+            position: Vec3,
+            direction: Vec3,
+            cutoff_deg: f64,
+            exponent: f64,
+            attenuation: Attenuation,
+        },
+    }
+}
+
+impl LightKind {
+    /// The light's `type`.
+    pub fn type_name(&self) -> &'static str {
+        self.key()
+    }
+}
+
+format_struct! {
+    /// f_att = 1 / (quadratic·d² + linear·d + constant); all ≥ 0, not all 0.
+    #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+    pub struct Attenuation {
+        pub constant: f64,
+        pub linear: f64,
+        pub quadratic: f64,
+    }
 }
 
 impl Default for Attenuation {
@@ -224,18 +324,20 @@ impl Default for Attenuation {
     }
 }
 
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct Material {
-    pub ka: Rgb,
-    pub kd: Rgb,
-    pub ks: Rgb,
-    pub shininess: f64,
-    pub reflectivity: Rgb,
-    pub diffuse_map: Option<Texture>,
-    pub bump_map: Option<Texture>,
-    pub bump_scale: f64,
-    pub normal_map: Option<Texture>,
-    pub double_sided: bool,
+format_struct! {
+    #[derive(Clone, Debug, PartialEq, Serialize)]
+    pub struct Material {
+        pub ka: Rgb,
+        pub kd: Rgb,
+        pub ks: Rgb,
+        pub shininess: f64,
+        pub reflectivity: Rgb,
+        pub diffuse_map: Option<Texture>,
+        pub bump_map: Option<Texture>,
+        pub bump_scale: f64,
+        pub normal_map: Option<Texture>,
+        pub double_sided: bool,
+    }
 }
 
 pub const DEFAULT_MATERIAL: Material = Material {
@@ -257,12 +359,15 @@ impl Default for Material {
     }
 }
 
-/// A texture reference: `builtin:NAME`, an uploaded asset id, or a `data:image/png;base64,…` URI.
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct Texture {
-    pub src: String,
-    pub filter: Filter,
-    pub mipmaps: bool,
+format_struct! {
+    /// A texture reference: `builtin:NAME`, an uploaded asset id, or a `data:image/png;base64,…`
+    /// URI.
+    #[derive(Clone, Debug, PartialEq, Serialize)]
+    pub struct Texture {
+        pub src: String,
+        pub filter: Filter,
+        pub mipmaps: bool,
+    }
 }
 
 impl Texture {
@@ -283,13 +388,15 @@ pub enum Filter {
     Nearest,
 }
 
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct Object {
-    pub mesh: Mesh,
-    pub material: MaterialRef,
-    pub transform: Transform,
-    /// Overrides `render.shading` for this object.
-    pub shading: Option<ShadingChoice>,
+format_struct! {
+    #[derive(Clone, Debug, PartialEq, Serialize)]
+    pub struct Object {
+        pub mesh: Mesh,
+        pub material: MaterialRef,
+        pub transform: Transform,
+        /// Overrides `render.shading` for this object.
+        pub shading: Option<ShadingChoice>,
+    }
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -305,40 +412,43 @@ impl Default for MaterialRef {
     }
 }
 
-#[derive(Clone, Debug, PartialEq, Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Mesh {
-    /// UV sphere centred at the origin (defaults 1, 64, 32).
-    Sphere {
-        radius: f64,
-        segments: u32,
-        rings: u32,
-    },
-    /// XZ plane at y = 0 facing +Y, centred; `size` = [sx, sz].
-    Plane { size: [f64; 2], subdivisions: u32 },
-    /// Axis-aligned cube centred at the origin; `size` is the edge length.
-    Cube { size: f64 },
-    /// Torus around the Y axis: `major` radius of the ring, `minor` radius of the tube.
-    Torus {
-        major: f64,
-        minor: f64,
-        segments: u32,
-        rings: u32,
-    },
-    /// A glTF 2.0 asset, named like a texture.
-    Gltf(String),
-    /// An inline triangle mesh (a shadelab extension, for small test meshes).
-    Triangles(TriangleMesh),
+format_enum! {
+    #[derive(Clone, Debug, PartialEq, Serialize)]
+    pub enum Mesh {
+        /// UV sphere centred at the origin (defaults 1, 64, 32).
+        "sphere" => Sphere {
+            radius: f64,
+            segments: u32,
+            rings: u32,
+        },
+        /// XZ plane at y = 0 facing +Y, centred; `size` = [sx, sz].
+        "plane" => Plane { size: [f64; 2], subdivisions: u32 },
+        /// Axis-aligned cube centred at the origin; `size` is the edge length.
+        "cube" => Cube { size: f64 },
+        /// Torus around the Y axis: `major` radius of the ring, `minor` radius of the tube.
+        "torus" => Torus {
+            major: f64,
+            minor: f64,
+            segments: u32,
+            rings: u32,
+        },
+        /// A glTF 2.0 asset, named like a texture.
+        "gltf" => Gltf(String),
+        /// An inline triangle mesh (a shadelab extension, for small test meshes).
+        "triangles" => Triangles(TriangleMesh),
+    }
 }
 
-/// Inline triangles in object space. Without `indices`, every three positions are a triangle;
-/// without `normals`, area-weighted vertex normals are computed.
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct TriangleMesh {
-    pub positions: Vec<Vec3>,
-    pub normals: Option<Vec<Vec3>>,
-    pub uvs: Option<Vec<[f64; 2]>>,
-    pub indices: Option<Vec<u32>>,
+format_struct! {
+    /// Inline triangles in object space. Without `indices`, every three positions are a triangle;
+    /// without `normals`, area-weighted vertex normals are computed.
+    #[derive(Clone, Debug, PartialEq, Serialize)]
+    pub struct TriangleMesh {
+        pub positions: Vec<Vec3>,
+        pub normals: Option<Vec<Vec3>>,
+        pub uvs: Option<Vec<[f64; 2]>>,
+        pub indices: Option<Vec<u32>>,
+    }
 }
 
 impl TriangleMesh {
@@ -420,12 +530,14 @@ impl Mesh {
     }
 }
 
-/// M = T · Rz · Ry · Rx · S (rotate about X first).
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct Transform {
-    pub translate: Vec3,
-    pub rotate_deg: Vec3,
-    pub scale: Vec3,
+format_struct! {
+    /// M = T · Rz · Ry · Rx · S (rotate about X first).
+    #[derive(Clone, Debug, PartialEq, Serialize)]
+    pub struct Transform {
+        pub translate: Vec3,
+        pub rotate_deg: Vec3,
+        pub scale: Vec3,
+    }
 }
 
 impl Default for Transform {
@@ -461,12 +573,14 @@ impl Transform {
     }
 }
 
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct Environment {
-    pub map: Texture,
-    pub projection: Projection,
-    pub intensity: f64,
-    pub background: bool,
+format_struct! {
+    #[derive(Clone, Debug, PartialEq, Serialize)]
+    pub struct Environment {
+        pub map: Texture,
+        pub projection: Projection,
+        pub intensity: f64,
+        pub background: bool,
+    }
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize)]
@@ -476,17 +590,19 @@ pub enum Projection {
     Sphere,
 }
 
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct RenderSettings {
-    pub shading: ShadingChoice,
-    pub specular: SpecularModel,
-    /// 1 or 4.
-    pub msaa: u32,
-    pub encoding: Encoding,
-    /// The mean FLIP of the whole frame `"auto"` must stay within: finite, in (0, 1]. Left out
-    /// of canonical JSON at its default, so scenes written before the field keep their ids.
-    #[serde(skip_serializing_if = "is_default_error_budget")]
-    pub error_budget: f64,
+format_struct! {
+    #[derive(Clone, Debug, PartialEq, Serialize)]
+    pub struct RenderSettings {
+        pub shading: ShadingChoice,
+        pub specular: SpecularModel,
+        /// 1 or 4.
+        pub msaa: u32,
+        pub encoding: Encoding,
+        /// The mean FLIP of the whole frame `"auto"` must stay within: finite, in (0, 1]. Left out
+        /// of canonical JSON at its default, so scenes written before the field keep their ids.
+        #[serde(skip_serializing_if = "is_default_error_budget")]
+        pub error_budget: f64,
+    }
 }
 
 /// `render.error_budget` when a scene does not give it.
@@ -597,7 +713,240 @@ pub enum Encoding {
     Linear,
 }
 
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct CustomShader {
-    pub wgsl: String,
+format_struct! {
+    #[derive(Clone, Debug, PartialEq, Serialize)]
+    pub struct CustomShader {
+        pub wgsl: String,
+    }
+}
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use super::*;
+    use serde_json::Value;
+
+    /// Whether `listed` names each key of the JSON object `written` exactly once, and nothing
+    /// else; the error says what differs.
+    pub(crate) fn same_keys(listed: &[&str], written: &Value) -> Result<(), String> {
+        let Some(object) = written.as_object() else {
+            return Err(format!("not a JSON object: {written}"));
+        };
+        let mut sorted = listed.to_vec();
+        sorted.sort_unstable();
+        if sorted.windows(2).any(|w| w[0] == w[1]) {
+            return Err(format!("a key is listed twice: {listed:?}"));
+        }
+        let missing: Vec<&String> = object
+            .keys()
+            .filter(|k| !listed.contains(&k.as_str()))
+            .collect();
+        let extra: Vec<&&str> = listed
+            .iter()
+            .filter(|k| !object.contains_key(**k))
+            .collect();
+        if missing.is_empty() && extra.is_empty() {
+            Ok(())
+        } else {
+            Err(format!(
+                "written but not listed: {missing:?}; listed but not written: {extra:?}"
+            ))
+        }
+    }
+
+    /// A light of each type, every mesh kind, every optional part present, and a non-default
+    /// error budget: a scene whose canonical JSON writes every key of the format.
+    fn full_scene() -> Scene {
+        let texture = Some(Texture::new("builtin:checker"));
+        let material = Material {
+            diffuse_map: texture.clone(),
+            bump_map: texture.clone(),
+            normal_map: texture,
+            ..DEFAULT_MATERIAL
+        };
+        let light = |kind| Light {
+            diffuse: [1.0; 3],
+            specular: [1.0; 3],
+            kind,
+        };
+        let triangles = TriangleMesh {
+            positions: vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]],
+            normals: None,
+            uvs: None,
+            indices: None,
+        };
+        let meshes = [
+            DEFAULT_SPHERE,
+            DEFAULT_PLANE,
+            DEFAULT_CUBE,
+            DEFAULT_TORUS,
+            Mesh::Gltf("builtin:uv-sphere".into()),
+            Mesh::Triangles(triangles),
+        ];
+        Scene {
+            lights: vec![
+                light(LightKind::Directional {
+                    direction: [0.0, -1.0, 0.0],
+                }),
+                light(LightKind::Point {
+                    position: [0.0, 1.0, 0.0],
+                    attenuation: Attenuation::default(),
+                }),
+                light(LightKind::Spot {
+                    position: [0.0, 1.0, 0.0],
+                    direction: [0.0, -1.0, 0.0],
+                    cutoff_deg: 30.0,
+                    exponent: 2.0,
+                    attenuation: Attenuation::default(),
+                }),
+            ],
+            materials: BTreeMap::from([("m".to_owned(), material.clone())]),
+            objects: meshes
+                .into_iter()
+                .map(|mesh| Object {
+                    mesh,
+                    material: MaterialRef::Inline(material.clone()),
+                    transform: Transform::default(),
+                    shading: Some(ShadingChoice::Method(Shading::Flat)),
+                })
+                .collect(),
+            environment: Some(Environment {
+                map: Texture::new("builtin:environment"),
+                projection: Projection::Equirect,
+                intensity: 1.0,
+                background: false,
+            }),
+            render: RenderSettings {
+                error_budget: 0.01,
+                ..RenderSettings::default()
+            },
+            shader: Some(CustomShader { wgsl: "x".into() }),
+            ..Scene::default()
+        }
+    }
+
+    fn canonical(scene: &Scene) -> Value {
+        serde_json::from_str(&scene.canonical_json()).expect("canonical JSON is JSON")
+    }
+
+    /// Every key list of the model against the keys the scene's canonical JSON writes.
+    fn check_scene(json: &Value) -> Result<(), String> {
+        let at = |what: &str, r: Result<(), String>| r.map_err(|e| format!("{what}: {e}"));
+        at("scene", same_keys(Scene::FIELDS, json))?;
+        at("image", same_keys(Image::FIELDS, &json["image"]))?;
+        at("camera", same_keys(Camera::FIELDS, &json["camera"]))?;
+        at("render", same_keys(RenderSettings::FIELDS, &json["render"]))?;
+        let environment = &json["environment"];
+        at("environment", same_keys(Environment::FIELDS, environment))?;
+        at("texture", same_keys(Texture::FIELDS, &environment["map"]))?;
+        at("shader", same_keys(CustomShader::FIELDS, &json["shader"]))?;
+        for material in json["materials"]
+            .as_object()
+            .into_iter()
+            .flat_map(|m| m.values())
+        {
+            at("material", same_keys(Material::FIELDS, material))?;
+        }
+        let mut light_kinds = Vec::new();
+        for light in json["lights"].as_array().into_iter().flatten() {
+            let kind = light[LightKind::TAG].as_str().unwrap_or_default();
+            let mut keys = vec![LightKind::TAG];
+            keys.extend(LightKind::fields_of(kind));
+            keys.extend(Light::FIELDS);
+            at(kind, same_keys(&keys, light))?;
+            if let Some(attenuation) = light.get("attenuation") {
+                at("attenuation", same_keys(Attenuation::FIELDS, attenuation))?;
+            }
+            light_kinds.push(kind.to_owned());
+        }
+        if light_kinds != LightKind::KINDS {
+            return Err(format!("light types written: {light_kinds:?}"));
+        }
+        let mut mesh_kinds = Vec::new();
+        for object in json["objects"].as_array().into_iter().flatten() {
+            at("object", same_keys(Object::FIELDS, object))?;
+            at(
+                "transform",
+                same_keys(Transform::FIELDS, &object["transform"]),
+            )?;
+            let mesh = object["mesh"].as_object().cloned().unwrap_or_default();
+            let (kind, value) = mesh.iter().next().ok_or("an empty mesh")?;
+            match kind.as_str() {
+                // The newtype variants: a source string, and an object of TriangleMesh's.
+                "gltf" if value.is_string() => {}
+                "triangles" => at(kind, same_keys(TriangleMesh::FIELDS, value))?,
+                _ => at(kind, same_keys(Mesh::fields_of(kind), value))?,
+            }
+            mesh_kinds.push(kind.clone());
+        }
+        if mesh_kinds != Mesh::KINDS {
+            return Err(format!("mesh kinds written: {mesh_kinds:?}"));
+        }
+        Ok(())
+    }
+
+    #[test]
+    fn every_key_list_is_what_serde_writes() {
+        assert_eq!(check_scene(&canonical(&full_scene())), Ok(()));
+        // Canonical JSON leaves `render.error_budget` out at its default (canonical.rs): the
+        // one key of a default scene's objects that is not always written.
+        let render = &canonical(&Scene::default())["render"];
+        let without: Vec<&str> = RenderSettings::FIELDS
+            .iter()
+            .copied()
+            .filter(|&k| k != "error_budget")
+            .collect();
+        assert_eq!(same_keys(&without, render), Ok(()));
+    }
+
+    #[test]
+    fn the_key_check_catches_a_wrong_list() {
+        let json = canonical(&full_scene());
+        let camera = &json["camera"];
+        // Negative controls: a key missing, a key too many, a key twice.
+        assert!(same_keys(&Camera::FIELDS[1..], camera).is_err());
+        let mut extra = Camera::FIELDS.to_vec();
+        extra.push("zoom");
+        assert!(same_keys(&extra, camera).is_err());
+        let mut twice = Camera::FIELDS.to_vec();
+        twice.push(Camera::FIELDS[0]);
+        assert!(same_keys(&twice, camera).is_err());
+        // Another light type's keys for a point light.
+        let point = &json["lights"][1];
+        let mut spot = vec![LightKind::TAG];
+        spot.extend(LightKind::fields_of("spot"));
+        spot.extend(Light::FIELDS);
+        assert!(same_keys(&spot, point).is_err());
+        // A scene missing a mesh kind is caught too.
+        let mut scene = full_scene();
+        scene.objects.pop();
+        assert!(check_scene(&canonical(&scene)).is_err());
+    }
+
+    format_struct! {
+        #[derive(Serialize)]
+        pub struct Renamed {
+            /// A documented field.
+            pub kept: u32,
+            #[serde(rename = "other")]
+            pub renamed: u32,
+            #[serde(skip)]
+            #[allow(dead_code)] // only here to be left out
+            pub hidden: u32,
+        }
+    }
+
+    #[test]
+    fn a_renamed_field_fails_the_check() {
+        // The macro lists field names, skips `#[serde(skip)]`, and cannot see a rename: the
+        // check against what serde writes is what catches one (a negative control).
+        assert_eq!(Renamed::FIELDS, ["kept", "renamed"]);
+        let written = serde_json::to_value(Renamed {
+            kept: 1,
+            renamed: 2,
+            hidden: 3,
+        })
+        .expect("serialises");
+        assert!(same_keys(Renamed::FIELDS, &written).is_err());
+        assert_eq!(same_keys(&["kept", "other"], &written), Ok(()));
+    }
 }

@@ -14,6 +14,7 @@ use serde::de::{self, Deserialize, Deserializer, MapAccess, SeqAccess, Visitor};
 use serde_json::{Map, Value};
 use std::collections::BTreeMap;
 use std::fmt;
+use std::sync::LazyLock;
 
 /// One problem with a scene, at a JSON path such as `lights[2].attenuation.linear` (`$` for the
 /// document as a whole). The message says what was expected and what was found.
@@ -58,21 +59,12 @@ pub fn parse_value(value: &Value) -> Result<Scene, SceneErrors> {
     }
 }
 
-// ---- The document --------------------------------------------------------------------------
+/// "a camera {eye, target, up, …}": what an object is, with its keys, for an error message.
+fn shape(what: &str, keys: &[&str]) -> String {
+    format!("{what} {{{}}}", list(keys))
+}
 
-const SCENE_KEYS: &[&str] = &[
-    "version",
-    "name",
-    "image",
-    "camera",
-    "ambient",
-    "lights",
-    "materials",
-    "objects",
-    "environment",
-    "render",
-    "shader",
-];
+// ---- The document --------------------------------------------------------------------------
 
 fn read_scene(r: &mut Reader, v: &Value) -> Scene {
     let root = Path::ROOT;
@@ -92,7 +84,7 @@ fn read_scene(r: &mut Reader, v: &Value) -> Scene {
             return Scene::default();
         }
     }
-    r.check_keys(m, &root, SCENE_KEYS, "the scene");
+    r.check_keys(m, &root, Scene::FIELDS, "the scene");
 
     let d = Scene::default();
     let name = r.field(m, &root, "name", d.name, |r, v, p| {
@@ -165,8 +157,8 @@ fn gives_tessellation(object: &Value) -> bool {
 }
 
 fn read_image(r: &mut Reader, v: &Value, path: &Path) -> Option<Image> {
-    let m = r.object(v, path, "an image {width, height, background}")?;
-    r.check_keys(m, path, &["width", "height", "background"], "`image`");
+    let m = r.object(v, path, &shape("an image", Image::FIELDS))?;
+    r.check_keys(m, path, Image::FIELDS, "`image`");
     let d = Image::default();
     let side = |r: &mut Reader, v: &Value, p: &Path| r.integer(v, p, 1, MAX_IMAGE_SIDE, "pixels");
     Some(Image {
@@ -178,11 +170,9 @@ fn read_image(r: &mut Reader, v: &Value, path: &Path) -> Option<Image> {
     })
 }
 
-const CAMERA_KEYS: &[&str] = &["eye", "target", "up", "fov_y_deg", "near", "far"];
-
 fn read_camera(r: &mut Reader, v: &Value, path: &Path) -> Option<Camera> {
-    let m = r.object(v, path, "a camera {eye, target, up, fov_y_deg, near, far}")?;
-    r.check_keys(m, path, CAMERA_KEYS, "`camera`");
+    let m = r.object(v, path, &shape("a camera", Camera::FIELDS))?;
+    r.check_keys(m, path, Camera::FIELDS, "`camera`");
     let d = Camera::default();
     let eye = r.field_or(m, path, "eye", d.eye, Reader::vec3);
     let target = r.field_or(m, path, "target", d.target, Reader::vec3);
@@ -280,33 +270,25 @@ const LIGHT_TYPES: &[(&str, LightType)] = &[
     ("point", LightType::Point),
     ("spot", LightType::Spot),
 ];
-const DIRECTIONAL_KEYS: &[&str] = &["type", "direction", "color", "diffuse", "specular"];
-const POINT_KEYS: &[&str] = &[
-    "type",
-    "position",
-    "attenuation",
-    "color",
-    "diffuse",
-    "specular",
-];
-const SPOT_KEYS: &[&str] = &[
-    "type",
-    "position",
-    "direction",
-    "cutoff_deg",
-    "exponent",
-    "attenuation",
-    "color",
-    "diffuse",
-    "specular",
-];
-
 impl LightType {
+    /// The keys of a light of this type: `type`, the type's own fields, `color` (read only: it
+    /// stands for `diffuse` and `specular` together, which the model keeps) and the fields every
+    /// light has.
     fn keys(self) -> &'static [&'static str] {
+        static KEYS: LazyLock<[Vec<&'static str>; 3]> = LazyLock::new(|| {
+            [LightType::Directional, LightType::Point, LightType::Spot].map(|ty| {
+                let mut keys = vec![LightKind::TAG];
+                keys.extend(LightKind::fields_of(ty.name()));
+                keys.push("color");
+                keys.extend(Light::FIELDS);
+                keys
+            })
+        });
+        let [directional, point, spot] = &*KEYS;
         match self {
-            LightType::Directional => DIRECTIONAL_KEYS,
-            LightType::Point => POINT_KEYS,
-            LightType::Spot => SPOT_KEYS,
+            LightType::Directional => directional,
+            LightType::Point => point,
+            LightType::Spot => spot,
         }
     }
 
@@ -351,7 +333,7 @@ fn read_light(r: &mut Reader, v: &Value, path: &Path) -> Light {
     let ty = r.required(
         m,
         path,
-        "type",
+        LightKind::TAG,
         &format!("one of: {}", list(&types)),
         |r, v, p| r.choice(v, p, "light type", LIGHT_TYPES),
     );
@@ -359,7 +341,7 @@ fn read_light(r: &mut Reader, v: &Value, path: &Path) -> Light {
         Some(ty) => check_light_keys(r, m, path, ty),
         // Without a type only the fields no light has can be called unknown.
         None => {
-            r.check_keys(m, path, SPOT_KEYS, "a light");
+            r.check_keys(m, path, LightType::Spot.keys(), "a light");
         }
     }
 
@@ -444,13 +426,8 @@ fn check_light_keys(r: &mut Reader, m: &Map<String, Value>, path: &Path, ty: Lig
 }
 
 fn read_attenuation(r: &mut Reader, v: &Value, path: &Path) -> Option<Attenuation> {
-    let m = r.object(v, path, "an attenuation {constant, linear, quadratic}")?;
-    r.check_keys(
-        m,
-        path,
-        &["constant", "linear", "quadratic"],
-        "an attenuation",
-    );
+    let m = r.object(v, path, &shape("an attenuation", Attenuation::FIELDS))?;
+    r.check_keys(m, path, Attenuation::FIELDS, "an attenuation");
     let before = r.error_count();
     let d = Attenuation::default();
     let coefficient = |r: &mut Reader, v: &Value, p: &Path| r.number(v, p, Bounds::NON_NEGATIVE);
@@ -471,19 +448,6 @@ fn read_attenuation(r: &mut Reader, v: &Value, path: &Path) -> Option<Attenuatio
 }
 
 // ---- Materials and textures ----------------------------------------------------------------
-
-const MATERIAL_KEYS: &[&str] = &[
-    "ka",
-    "kd",
-    "ks",
-    "shininess",
-    "reflectivity",
-    "diffuse_map",
-    "bump_map",
-    "bump_scale",
-    "normal_map",
-    "double_sided",
-];
 
 fn read_materials(r: &mut Reader, v: &Value, path: &Path) -> Option<BTreeMap<String, Material>> {
     let m = r.object(v, path, "a map from material name to material")?;
@@ -515,7 +479,7 @@ fn read_material(r: &mut Reader, v: &Value, path: &Path) -> Material {
     let Some(m) = r.object(v, path, "a material") else {
         return DEFAULT_MATERIAL;
     };
-    r.check_keys(m, path, MATERIAL_KEYS, "a material");
+    r.check_keys(m, path, Material::FIELDS, "a material");
     let d = DEFAULT_MATERIAL;
     let unit = |r: &mut Reader, v: &Value, p: &Path| r.rgb(v, p, Bounds::UNIT);
     Material {
@@ -552,7 +516,7 @@ fn read_texture(r: &mut Reader, v: &Value, path: &Path) -> Option<Texture> {
     match v {
         Value::String(_) => src(r, v, path).map(Texture::new),
         Value::Object(m) => {
-            r.check_keys(m, path, &["src", "filter", "mipmaps"], "a texture");
+            r.check_keys(m, path, Texture::FIELDS, "a texture");
             let src = r.required(
                 m,
                 path,
@@ -571,11 +535,13 @@ fn read_texture(r: &mut Reader, v: &Value, path: &Path) -> Option<Texture> {
             })
         }
         other => {
+            let keys: Vec<String> = Texture::FIELDS.iter().map(|k| format!("\"{k}\"")).collect();
             r.error(
                 path,
                 format!(
                     "expected a texture: a source string such as \"builtin:checker\" or \
-                     {{\"src\", \"filter\", \"mipmaps\"}}, got {}",
+                     {{{}}}, got {}",
+                    keys.join(", "),
                     describe(other)
                 ),
             );
@@ -641,15 +607,10 @@ fn read_object(
         transform: Transform::default(),
         shading: None,
     };
-    let Some(m) = r.object(v, path, "an object {mesh, material, transform, shading}") else {
+    let Some(m) = r.object(v, path, &shape("an object", Object::FIELDS)) else {
         return fallback;
     };
-    r.check_keys(
-        m,
-        path,
-        &["mesh", "material", "transform", "shading"],
-        "an object",
-    );
+    r.check_keys(m, path, Object::FIELDS, "an object");
     let mesh = r
         .required(
             m,
@@ -721,17 +682,13 @@ fn read_material_ref(
     }
 }
 
-const MESH_KINDS: &[&str] = &["sphere", "plane", "cube", "torus", "gltf", "triangles"];
 const SEGMENTS_WHY: &str = "segment and ring counts are bounded";
 
 fn read_mesh(r: &mut Reader, v: &Value, path: &Path) -> Option<Mesh> {
-    let m = r.object(
-        v,
-        path,
-        "a mesh: an object with one key of sphere, plane, cube, torus, gltf, triangles",
-    )?;
-    r.check_keys(m, path, MESH_KINDS, "a mesh");
-    let kinds: Vec<&str> = MESH_KINDS
+    let what = format!("a mesh: an object with one key of {}", list(Mesh::KINDS));
+    let m = r.object(v, path, &what)?;
+    r.check_keys(m, path, Mesh::KINDS, "a mesh");
+    let kinds: Vec<&str> = Mesh::KINDS
         .iter()
         .copied()
         .filter(|k| m.contains_key(*k))
@@ -741,7 +698,7 @@ fn read_mesh(r: &mut Reader, v: &Value, path: &Path) -> Option<Mesh> {
             path,
             format!(
                 "expected exactly one of {}, got an empty object",
-                list(MESH_KINDS)
+                list(Mesh::KINDS)
             ),
         );
     }
@@ -772,10 +729,11 @@ fn read_mesh_kind(r: &mut Reader, kind: &str, v: &Value, path: &Path) -> Option<
         r.integer(v, p, MIN_SEGMENTS, MAX_SEGMENTS, SEGMENTS_WHY)
     };
     let positive = |r: &mut Reader, v: &Value, p: &Path| r.number(v, p, Bounds::POSITIVE);
+    let keys = Mesh::fields_of(kind);
     match kind {
         "sphere" => {
-            let m = r.object(v, path, "a sphere {radius, segments, rings}")?;
-            r.check_keys(m, path, &["radius", "segments", "rings"], "a sphere");
+            let m = r.object(v, path, &shape("a sphere", keys))?;
+            r.check_keys(m, path, keys, "a sphere");
             let Mesh::Sphere {
                 radius,
                 segments: s,
@@ -791,8 +749,8 @@ fn read_mesh_kind(r: &mut Reader, kind: &str, v: &Value, path: &Path) -> Option<
             })
         }
         "plane" => {
-            let m = r.object(v, path, "a plane {size, subdivisions}")?;
-            r.check_keys(m, path, &["size", "subdivisions"], "a plane");
+            let m = r.object(v, path, &shape("a plane", keys))?;
+            r.check_keys(m, path, keys, "a plane");
             let Mesh::Plane { size, subdivisions } = DEFAULT_PLANE else {
                 return None;
             };
@@ -806,8 +764,8 @@ fn read_mesh_kind(r: &mut Reader, kind: &str, v: &Value, path: &Path) -> Option<
             })
         }
         "cube" => {
-            let m = r.object(v, path, "a cube {size}")?;
-            r.check_keys(m, path, &["size"], "a cube");
+            let m = r.object(v, path, &shape("a cube", keys))?;
+            r.check_keys(m, path, keys, "a cube");
             let Mesh::Cube { size } = DEFAULT_CUBE else {
                 return None;
             };
@@ -816,8 +774,8 @@ fn read_mesh_kind(r: &mut Reader, kind: &str, v: &Value, path: &Path) -> Option<
             })
         }
         "torus" => {
-            let m = r.object(v, path, "a torus {major, minor, segments, rings}")?;
-            r.check_keys(m, path, &["major", "minor", "segments", "rings"], "a torus");
+            let m = r.object(v, path, &shape("a torus", keys))?;
+            r.check_keys(m, path, keys, "a torus");
             let Mesh::Torus {
                 major,
                 minor,
@@ -864,17 +822,8 @@ fn read_mesh_kind(r: &mut Reader, kind: &str, v: &Value, path: &Path) -> Option<
 }
 
 fn read_triangles(r: &mut Reader, v: &Value, path: &Path) -> Option<TriangleMesh> {
-    let m = r.object(
-        v,
-        path,
-        "a triangle mesh {positions, normals, uvs, indices}",
-    )?;
-    r.check_keys(
-        m,
-        path,
-        &["positions", "normals", "uvs", "indices"],
-        "a triangle mesh",
-    );
+    let m = r.object(v, path, &shape("a triangle mesh", TriangleMesh::FIELDS))?;
+    r.check_keys(m, path, TriangleMesh::FIELDS, "a triangle mesh");
     let positions = r.required(m, path, "positions", "an array of [x, y, z]", |r, v, p| {
         let items = r.array(v, p, "an array of positions [x, y, z]")?;
         if items.len() < 3 {
@@ -970,13 +919,8 @@ fn points<const N: usize>(
 }
 
 fn read_transform(r: &mut Reader, v: &Value, path: &Path) -> Option<Transform> {
-    let m = r.object(v, path, "a transform {translate, rotate_deg, scale}")?;
-    r.check_keys(
-        m,
-        path,
-        &["translate", "rotate_deg", "scale"],
-        "a transform",
-    );
+    let m = r.object(v, path, &shape("a transform", Transform::FIELDS))?;
+    r.check_keys(m, path, Transform::FIELDS, "a transform");
     let d = Transform::default();
     Some(Transform {
         translate: r.field(m, path, "translate", d.translate, Reader::vec3),
@@ -998,17 +942,9 @@ const PROJECTIONS: &[(&str, Projection)] = &[
 ];
 
 fn read_environment(r: &mut Reader, v: &Value, path: &Path) -> Option<Environment> {
-    let m = r.object(
-        v,
-        path,
-        "an environment {map, projection, intensity, background} or null",
-    )?;
-    r.check_keys(
-        m,
-        path,
-        &["map", "projection", "intensity", "background"],
-        "`environment`",
-    );
+    let what = shape("an environment", Environment::FIELDS) + " or null";
+    let m = r.object(v, path, &what)?;
+    r.check_keys(m, path, Environment::FIELDS, "`environment`");
     let map = r.required(
         m,
         path,
@@ -1038,17 +974,8 @@ const SPECULARS: &[(&str, SpecularModel)] = &[
 const ENCODINGS: &[(&str, Encoding)] = &[("srgb", Encoding::Srgb), ("linear", Encoding::Linear)];
 
 fn read_render(r: &mut Reader, v: &Value, path: &Path) -> Option<RenderSettings> {
-    let m = r.object(
-        v,
-        path,
-        "render settings {shading, specular, msaa, encoding, error_budget}",
-    )?;
-    r.check_keys(
-        m,
-        path,
-        &["shading", "specular", "msaa", "encoding", "error_budget"],
-        "`render`",
-    );
+    let m = r.object(v, path, &shape("render settings", RenderSettings::FIELDS))?;
+    r.check_keys(m, path, RenderSettings::FIELDS, "`render`");
     let d = RenderSettings::default();
     Some(RenderSettings {
         shading: r.field(m, path, "shading", d.shading, |r, v, p| {
@@ -1080,7 +1007,7 @@ fn read_render(r: &mut Reader, v: &Value, path: &Path) -> Option<RenderSettings>
 
 fn read_shader(r: &mut Reader, v: &Value, path: &Path) -> Option<CustomShader> {
     let m = r.object(v, path, "a shader {\"wgsl\": source} or null")?;
-    r.check_keys(m, path, &["wgsl"], "`shader`");
+    r.check_keys(m, path, CustomShader::FIELDS, "`shader`");
     let wgsl = r.required(m, path, "wgsl", "the WGSL source as a string", |r, v, p| {
         let s = r.string(v, p, "WGSL source")?;
         if s.is_empty() {
@@ -1161,5 +1088,64 @@ impl<'de> Visitor<'de> for StrictVisitor {
             map.insert(key, v);
         }
         Ok(Value::Object(map))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::model::tests::same_keys;
+
+    #[test]
+    fn each_light_type_takes_the_keys_serde_writes_and_color() {
+        let attenuation = Attenuation::default();
+        let kinds = [
+            LightKind::Directional {
+                direction: [0.0, -1.0, 0.0],
+            },
+            LightKind::Point {
+                position: [0.0; 3],
+                attenuation,
+            },
+            LightKind::Spot {
+                position: [0.0; 3],
+                direction: [0.0, -1.0, 0.0],
+                cutoff_deg: 30.0,
+                exponent: 1.0,
+                attenuation,
+            },
+        ];
+        let types = [LightType::Directional, LightType::Point, LightType::Spot];
+        let written = |kind: &LightKind| {
+            serde_json::to_value(Light {
+                diffuse: [1.0; 3],
+                specular: [1.0; 3],
+                kind: kind.clone(),
+            })
+            .expect("a light serialises")
+        };
+        for (kind, ty) in kinds.iter().zip(types) {
+            assert_eq!(kind.type_name(), ty.name());
+            assert!(LIGHT_TYPES.contains(&(ty.name(), ty)), "{}", ty.name());
+            // `color` is read, never written: it stands for diffuse and specular together.
+            let keys: Vec<&str> = ty
+                .keys()
+                .iter()
+                .copied()
+                .filter(|&k| k != "color")
+                .collect();
+            assert_eq!(keys.len() + 1, ty.keys().len(), "{}: color once", ty.name());
+            assert_eq!(same_keys(&keys, &written(kind)), Ok(()), "{}", ty.name());
+        }
+        let names: Vec<&str> = LIGHT_TYPES.iter().map(|(name, _)| *name).collect();
+        assert_eq!(names, LightKind::KINDS);
+        // Negative control: a spot light's keys are not a point light's.
+        let spot: Vec<&str> = LightType::Spot
+            .keys()
+            .iter()
+            .copied()
+            .filter(|&k| k != "color")
+            .collect();
+        assert!(same_keys(&spot, &written(&kinds[1])).is_err());
     }
 }

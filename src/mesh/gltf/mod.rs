@@ -13,10 +13,10 @@
 //! tangents missing from the file come from MikkTSpace ([`super::tangents`]), with the bitangent
 //! B = w·(N × T) along image up. See `docs/gltf.md`.
 //!
-//! The importer's parts: [`container`] (the `.glb` chunks, the JSON's size, buffers and buffer
-//! views), [`nodes`] (the node graph and world transforms), [`primitives`] (a mesh primitive
-//! into an object-space triangle list), [`accessors`] (every accessor checked before it is read)
-//! and [`materials`] (materials, textures, images).
+//! The importer's parts: `container` (the `.glb` chunks, the JSON's size, buffers and buffer
+//! views), `nodes` (the node graph and world transforms), `primitives` (a mesh primitive
+//! into an object-space triangle list), `accessors` (every accessor checked before it is read)
+//! and `materials` (materials, textures, images).
 
 mod accessors;
 mod container;

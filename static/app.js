@@ -488,7 +488,7 @@ async function validate() {
     verdict.dataset.verdict = failures.length ? 'fail' : 'pass';
     verdict.textContent = failures.length
       ? `FAIL: ${failures.join('; ')} — the browser's frame differs from the server's beyond the tolerance.`
-      : `PASS: within the ${textured ? 'textured-scene ' : ''}tolerance (FLIP mean ≤ ${tol.flip_mean}, ≤ ${tol.pct_over_2}% of pixels off by more than 2/255).`;
+      : `PASS: within the ${textured ? 'textured-scene ' : ''}tolerance (FLIP mean ≤ ${tol.flip_mean}, mean difference ≤ ${tol.mean_abs}, ≤ ${tol.pct_over_2}% of pixels off by more than 2/255).`;
   } catch (e) {
     verdict.className = 'fail';
     verdict.dataset.verdict = 'error';
@@ -559,7 +559,7 @@ async function main() {
     buildGallery();
     fetch('/tolerance.json').then((r) => r.json()).then((t) => {
       state.tolerance = t;
-      $('tolerance').textContent = `Tolerance: FLIP mean ≤ ${t.tolerance.flip_mean} and at most ${t.tolerance.pct_over_2}% of pixels off by more than 2/255 — ${t.why}. With maps or an environment: FLIP mean ≤ ${t.textured.flip_mean}, at most ${t.textured.pct_over_2}% — ${t.textured_why}.`;
+      $('tolerance').textContent = `Tolerance: FLIP mean ≤ ${t.tolerance.flip_mean}, mean difference ≤ ${t.tolerance.mean_abs} and at most ${t.tolerance.pct_over_2}% of pixels off by more than 2/255 — ${t.why}. With maps or an environment: FLIP mean ≤ ${t.textured.flip_mean}, mean difference ≤ ${t.textured.mean_abs}, at most ${t.textured.pct_over_2}% — ${t.textured_why}.`;
     }).catch(() => {});
     window.addEventListener('hashchange', async () => {
       const payload = payloadOf(location.hash);

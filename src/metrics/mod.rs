@@ -20,7 +20,9 @@ mod tolerance;
 
 pub use flip::{flip_heatmap, flip_map, FLIP_PIXELS_PER_DEGREE};
 pub use heatmap::{diff_heatmap, heatmap_color, HEATMAP_SATURATION};
-pub use tolerance::{browser_vs_server, browser_vs_server_interior, within, InteriorBound, Tolerance};
+pub use tolerance::{
+    browser_vs_server, browser_vs_server_interior, within, InteriorBound, Tolerance,
+};
 
 use image::RgbaImage;
 use serde::{Deserialize, Deserializer, Serialize, Serializer};

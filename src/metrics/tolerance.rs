@@ -85,9 +85,21 @@ pub fn browser_vs_server(textured: bool) -> (Tolerance, &'static str) {
 pub struct InteriorBound {
     /// Pixels closer than this to a silhouette (of the f64 reference's object ids) are left out.
     pub mask_radius: u32,
-    /// Largest allowed `max_abs` over the rest.
+    /// Largest allowed `max_abs` over the rest, for scenes without maps…
     pub max_abs: u8,
+    /// …and for scenes that sample a map or an environment.
+    pub textured_max_abs: u8,
     pub why: String,
+}
+
+impl InteriorBound {
+    pub fn max_abs(&self, textured: bool) -> u8 {
+        if textured {
+            self.textured_max_abs
+        } else {
+            self.max_abs
+        }
+    }
 }
 
 pub fn browser_vs_server_interior() -> InteriorBound {

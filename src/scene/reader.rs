@@ -313,9 +313,9 @@ impl Bounds {
     fn constraint(self) -> String {
         match self {
             Bounds::Finite => String::new(),
-            Bounds::Coordinate => format!(
-                " within ±{MAX_COORDINATE:e} (farther, a squared distance overflows f32)"
-            ),
+            Bounds::Coordinate => {
+                format!(" within ±{MAX_COORDINATE:e} (farther, a squared distance overflows f32)")
+            }
             Bounds::Radiance => {
                 format!(" in 0..={MAX_RADIANCE:e} (brighter, the lighting sum overflows f32)")
             }

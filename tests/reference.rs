@@ -736,10 +736,11 @@ fn shading_method_does_not_change_the_ground_truth() {
 }
 
 #[test]
-fn msaa_averages_encoded_samples() {
+fn msaa_averages_linear_samples_then_encodes() {
     // A grey (linear 0.5, encoded 0.7354 → 188) tilted quad on black: an edge pixel holding k of
-    // its 4 samples is k/4 of the *encoded* grey: 47, 94, 141. Averaging linear values and then
-    // encoding would give 0.25 → 137 for k = 2; not encoding at all, 64.
+    // its 4 samples is the encoding of k/4 of the *linear* grey (the contract's rule):
+    // sRGB(0.125) = 99, sRGB(0.25) = 137, sRGB(0.375) = 165. Averaging the encoded values
+    // instead (what an 8-bit target would do) gives 47, 94, 141.
     let mut quad = object(
         Mesh::Plane {
             size: [2.0, 2.0],
@@ -754,9 +755,18 @@ fn msaa_averages_encoded_samples() {
     let single = reference::render(&s).unwrap();
     s.render.msaa = 4;
     let multi = reference::render(&s).unwrap();
-    let grey = srgb_encode(0.5);
-    let level: [u8; 5] = std::array::from_fn(|k| to_unorm8(grey * k as f64 / 4.0));
-    assert_eq!(level, [0, 47, 94, 141, 188]);
+    let grey = 0.5;
+    let level: [u8; 5] = std::array::from_fn(|k| to_unorm8(srgb_encode(grey * k as f64 / 4.0)));
+    assert_eq!(level, [0, 99, 137, 165, 188]);
+    let encoded_average: [u8; 5] =
+        std::array::from_fn(|k| to_unorm8(srgb_encode(grey) * k as f64 / 4.0));
+    assert_eq!(encoded_average, [0, 47, 94, 141, 188]);
+    assert!(
+        multi
+            .pixels()
+            .all(|p| !encoded_average[1..4].contains(&p.0[0])),
+        "a pixel holds an average of encoded samples"
+    );
     let mut counts = [0usize; 5];
     for (a, b) in single.pixels().zip(multi.pixels()) {
         let k = level.iter().position(|&v| v == b.0[0]);

@@ -360,12 +360,19 @@ fn bump_map_and_derived_normal_map_agree() {
     let normal = load("maps/normal-bricks-plane");
     let gpu_bump = gpu().render(&bump).unwrap();
     let gpu_normal = gpu().render(&normal).unwrap();
-    let agree = tol(1.0, 0.3, 0.02, 0.3);
+    // Measured: GPU max 2, mean 0.19, 0.07 % over 1, none over 2, FLIP 0.0099; reference
+    // max 1, mean 0.13, none over 1, FLIP 0.0081.
+    let agree = Tolerance {
+        max_abs: Some(3),
+        ..tol(0.15, 0.01, 0.012, 0.25)
+    };
     let m = metrics::compare(&gpu_bump, &gpu_normal).unwrap();
+    eprintln!("GPU bump vs normal: {m:?}");
     metrics::within(&m, &agree).unwrap_or_else(|e| panic!("GPU bump vs normal: {e}\n{m}"));
     let ref_bump = shadelab::reference::render(&bump).unwrap();
     let ref_normal = shadelab::reference::render(&normal).unwrap();
     let m = metrics::compare(&ref_bump, &ref_normal).unwrap();
+    eprintln!("reference bump vs normal: {m:?}");
     metrics::within(&m, &agree).unwrap_or_else(|e| panic!("reference bump vs normal: {e}\n{m}"));
     // Negative control: the same plane with no map at all must not pass as equal.
     let mut flat = bump.clone();

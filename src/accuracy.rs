@@ -43,10 +43,11 @@ pub struct SceneBounds {
     /// tessellated meshes, the exact reference exact surfaces).
     pub mask_radius: u32,
     /// Against the ground truth (every object per-fragment Phong on its exact surface).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub exact: Option<Stated>,
     /// Against the reference drawing each object by its own method over the same tessellated
     /// mesh (`reference::Methods::AsDrawn`): the oracle for flat and Gouraud.
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub as_drawn: Option<Stated>,
     /// What `shadelab accuracy --write-docs` last measured (never typed).
     #[serde(default)]
@@ -337,6 +338,28 @@ pub fn table(file: &BoundsFile, scenes: &BTreeMap<String, Scene>) -> String {
             ));
         }
     }
+    let worst = |what: &str| {
+        file.scenes
+            .values()
+            .filter_map(|b| b.measured.get(what).map(|s| s.max_abs))
+            .max()
+            .unwrap_or(0)
+    };
+    rows.push(String::new());
+    rows.push(format!(
+        "GPU vs golden (whole frame, bound {} units): worst pixel {} on any scene; the general \
+         shader vs the specialised one (bound {}): worst pixel {}.",
+        file.golden
+            .bound
+            .max_abs
+            .map_or("–".into(), |m| m.to_string()),
+        worst("golden"),
+        file.general
+            .bound
+            .max_abs
+            .map_or("–".into(), |m| m.to_string()),
+        worst("general")
+    ));
     rows.join("\n")
 }
 

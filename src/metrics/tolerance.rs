@@ -17,16 +17,22 @@ use super::Metrics;
 #[serde(default, deny_unknown_fields)]
 pub struct Tolerance {
     /// Largest allowed `max_abs`.
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub max_abs: Option<u8>,
     /// Largest allowed `pct_over_1`, in percent (0..=100).
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub pct_over_1: Option<f64>,
     /// Largest allowed `pct_over_2`, in percent (0..=100).
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub pct_over_2: Option<f64>,
     /// Largest allowed `flip_mean`.
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub flip_mean: Option<f64>,
     /// Smallest allowed `psnr_db` (identical images, +∞, always pass).
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub psnr_db_min: Option<f64>,
     /// Largest allowed `mean_abs`.
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub mean_abs: Option<f64>,
 }
 

@@ -20,11 +20,22 @@ fn validate(source: &str, what: &str) -> (naga::Module, naga::valid::ModuleInfo)
     (module, info)
 }
 
+const SCENE_ENTRIES: &[(naga::ShaderStage, &str)] = &[
+    (naga::ShaderStage::Vertex, "vs_main"),
+    (naga::ShaderStage::Fragment, "fs_main"),
+];
+
 fn to_gles300(module: &naga::Module, info: &naga::valid::ModuleInfo, what: &str) {
-    for (stage, entry) in [
-        (naga::ShaderStage::Vertex, "vs_main"),
-        (naga::ShaderStage::Fragment, "fs_main"),
-    ] {
+    to_gles300_entries(module, info, what, SCENE_ENTRIES);
+}
+
+fn to_gles300_entries(
+    module: &naga::Module,
+    info: &naga::valid::ModuleInfo,
+    what: &str,
+    entries: &[(naga::ShaderStage, &str)],
+) {
+    for &(stage, entry) in entries {
         let options = glsl::Options {
             version: glsl::Version::Embedded {
                 version: 300,
@@ -88,6 +99,32 @@ fn every_variant_validates_and_translates_to_gles300() {
         let what = format!("{key:?}");
         let (module, info) = validate(&source, &what);
         to_gles300(&module, &info, &what);
+    }
+}
+
+/// The screen-covering passes (the environment background, and MSAA's encode pass that reads
+/// the resolved float target) translate for WebGL2 too, for both outputs.
+#[test]
+fn the_background_and_encode_passes_translate_to_gles300() {
+    use shadelab::gpu::shader::Output;
+    let base = ShaderKey::all()
+        .into_iter()
+        .find(|k| k.reflection.is_some())
+        .expect("a reflecting variant");
+    for output in [Output::Srgb, Output::Linear, Output::Unclamped] {
+        let key = ShaderKey { output, ..base };
+        let what = format!("{key:?}");
+        let (module, info) = validate(&key.wgsl(), &what);
+        to_gles300_entries(
+            &module,
+            &info,
+            &what,
+            &[
+                (naga::ShaderStage::Vertex, "vs_background"),
+                (naga::ShaderStage::Fragment, "fs_background"),
+                (naga::ShaderStage::Fragment, "fs_encode"),
+            ],
+        );
     }
 }
 

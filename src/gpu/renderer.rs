@@ -21,6 +21,9 @@ pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 pub const MSAA_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
 /// Mesh buffers and textures kept between renders; beyond this a cache starts again.
 const CACHE_ENTRIES: usize = 64;
+/// Pipelines kept; beyond this the least recently used one goes (never one the frame being
+/// recorded uses). A custom shader edited a hundred times leaves at most this many.
+pub const MAX_PIPELINES: usize = 32;
 
 #[derive(Debug, thiserror::Error)]
 pub enum GpuError {
@@ -235,7 +238,10 @@ pub struct SceneRenderer {
     /// Group 3 only: the resolved float target that `fs_encode` reads.
     encode_layout: wgpu::BindGroupLayout,
     encode_pipeline_layout: wgpu::PipelineLayout,
-    pipelines: HashMap<PipelineKey, wgpu::RenderPipeline>,
+    /// Each pipeline with the frame that last used it (for the least-recently-used bound).
+    pipelines: HashMap<PipelineKey, (wgpu::RenderPipeline, u64)>,
+    /// Counts `encode` calls: the "time" of the pipeline cache.
+    frame: u64,
     backgrounds: HashMap<(ShaderKey, u32), wgpu::RenderPipeline>,
     encoders: HashMap<Output, wgpu::RenderPipeline>,
     attachments: Option<Attachments>,
@@ -390,6 +396,7 @@ impl SceneRenderer {
             encode_layout,
             encode_pipeline_layout,
             pipelines: HashMap::new(),
+            frame: 0,
             backgrounds: HashMap::new(),
             encoders: HashMap::new(),
             attachments: None,
@@ -461,8 +468,21 @@ impl SceneRenderer {
     }
 
     fn pipeline(&mut self, device: &wgpu::Device, pk: PipelineKey, custom: Option<&str>) {
-        if self.pipelines.contains_key(&pk) {
+        let frame = self.frame;
+        if let Some((_, used)) = self.pipelines.get_mut(&pk) {
+            *used = frame;
             return;
+        }
+        if self.pipelines.len() >= MAX_PIPELINES {
+            let oldest = self
+                .pipelines
+                .iter()
+                .filter(|(_, (_, used))| *used < frame)
+                .min_by_key(|(_, (_, used))| *used)
+                .map(|(k, _)| *k);
+            if let Some(oldest) = oldest {
+                self.pipelines.remove(&oldest);
+            }
         }
         let key = pk.shader;
         let module = Self::shader_module(device, key, custom);
@@ -499,7 +519,7 @@ impl SceneRenderer {
                 format: self.pass_format(pk.samples),
             },
         );
-        self.pipelines.insert(pk, pipeline);
+        self.pipelines.insert(pk, (pipeline, frame));
     }
 
     /// The environment background's pipeline: a screen-covering triangle, no depth test.
@@ -611,17 +631,14 @@ impl SceneRenderer {
         });
     }
 
-    fn mesh(&mut self, device: &wgpu::Device, geometry: &Geometry) -> Result<String, GpuError> {
-        let cache_key = match geometry {
-            Geometry::Primitive(mesh) => serde_json::to_string(mesh).unwrap_or_default(),
-            Geometry::Imported { key, .. } => key.clone(),
-        };
-        if self.meshes.contains_key(&cache_key) {
-            return Ok(cache_key);
+    /// Makes sure `geometry`'s buffers are on the device (cached by [`Geometry::key`]).
+    fn mesh(&mut self, device: &wgpu::Device, geometry: &Geometry) -> Result<(), GpuError> {
+        if self.meshes.contains_key(geometry.key()) {
+            return Ok(());
         }
         let built;
         let data: &MeshData = match geometry {
-            Geometry::Primitive(mesh) => {
+            Geometry::Primitive { mesh, .. } => {
                 built = mesh::build(mesh)?;
                 &built
             }
@@ -651,8 +668,8 @@ impl SceneRenderer {
             }),
             index_count: data.indices.len() as u32,
         };
-        self.meshes.insert(cache_key.clone(), gpu);
-        Ok(cache_key)
+        self.meshes.insert(geometry.key().to_string(), gpu);
+        Ok(())
     }
 
     /// Uploads a mip chain once (sRGB chains into an `*Srgb` format, so the GPU decodes before
@@ -863,6 +880,7 @@ impl SceneRenderer {
         if self.textures.len() > CACHE_ENTRIES {
             self.textures.clear();
         }
+        self.frame += 1;
         let samples = scene.render.msaa.max(1);
         // What the scene pass writes: a multisampled pass writes linear light for the resolve
         // to average; the float check, the value before the clamp.
@@ -946,9 +964,9 @@ impl SceneRenderer {
                     mirrored: object.transform.matrix().determinant() < 0.0,
                 };
                 self.pipeline(device, pk, custom);
-                let mesh = self.mesh(device, &part.geometry)?;
+                self.mesh(device, &part.geometry)?;
                 let maps = self.maps_bind_group(device, queue, textures, material, key.surface)?;
-                draws.push((pk, mesh, offset as u32, maps));
+                draws.push((pk, part.geometry.key(), offset as u32, maps));
             }
         }
         queue.write_buffer(&self.object_buffer, 0, &object_bytes);
@@ -1007,7 +1025,8 @@ impl SceneRenderer {
             pass.draw(0..3, 0..1);
         }
         for (pk, mesh, offset, maps) in &draws {
-            let (Some(pipeline), Some(mesh)) = (self.pipelines.get(pk), self.meshes.get(mesh))
+            let (Some((pipeline, _)), Some(mesh)) =
+                (self.pipelines.get(pk), self.meshes.get(*mesh))
             else {
                 continue;
             };

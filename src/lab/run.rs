@@ -221,7 +221,7 @@ fn imported_triangles(scene: &Scene) -> anyhow::Result<Vec<u64>> {
                     crate::mesh::parts::Geometry::Imported { data, .. } => {
                         data.triangle_count() as u64
                     }
-                    crate::mesh::parts::Geometry::Primitive(m) => m.triangle_count(),
+                    crate::mesh::parts::Geometry::Primitive { mesh: m, .. } => m.triangle_count(),
                 })
                 .sum()
         })

@@ -15,12 +15,27 @@ use std::sync::Arc;
 /// exactly), or imported triangles.
 #[derive(Clone, Debug)]
 pub enum Geometry {
-    Primitive(Mesh),
+    /// `key` names the mesh description (its canonical JSON), computed once here so that a
+    /// renderer's mesh cache never serialises a mesh per frame.
+    Primitive { mesh: Mesh, key: String },
     /// `key` names the data uniquely (the asset's hash and the primitive's index), for caches.
-    Imported {
-        key: String,
-        data: Arc<MeshData>,
-    },
+    Imported { key: String, data: Arc<MeshData> },
+}
+
+impl Geometry {
+    pub fn primitive(mesh: Mesh) -> Self {
+        // Serialising a validated mesh cannot fail (every number is finite); were it to, the
+        // Debug form still names this mesh alone, never a shared fallback key.
+        let key = serde_json::to_string(&mesh).unwrap_or_else(|_| format!("{mesh:?}"));
+        Geometry::Primitive { mesh, key }
+    }
+
+    /// The cache key: one per distinct geometry.
+    pub fn key(&self) -> &str {
+        match self {
+            Geometry::Primitive { key, .. } | Geometry::Imported { key, .. } => key,
+        }
+    }
 }
 
 #[derive(Clone, Debug)]
@@ -90,7 +105,7 @@ pub fn resolve(
         let material = scene.material_of(object);
         let Mesh::Gltf(src) = &object.mesh else {
             out.push(vec![Part {
-                geometry: Geometry::Primitive(object.mesh.clone()),
+                geometry: Geometry::primitive(object.mesh.clone()),
                 material: material.clone(),
                 normal_scale: 1.0,
             }]);

@@ -778,10 +778,10 @@ fn prepare(
     }
     let geometry = match &part.geometry {
         // Flat and Gouraud as drawn: the very triangles the GPU draws.
-        PartGeometry::Primitive(mesh) if method != Shading::Phong => {
+        PartGeometry::Primitive { mesh, .. } if method != Shading::Phong => {
             Geometry::Triangles(imported_geometry(&crate::mesh::build(mesh).ok()?)?)
         }
-        PartGeometry::Primitive(mesh) => match mesh {
+        PartGeometry::Primitive { mesh, .. } => match mesh {
             Mesh::Sphere { radius, .. } => Geometry::Sphere { radius: *radius },
             Mesh::Plane { size, .. } => Geometry::Plane { size: *size },
             Mesh::Cube { size } => Geometry::Cube { size: *size },

@@ -661,3 +661,66 @@ fn the_rate_limit_answers_429_with_retry_after() {
     server.assert_healthy();
     assert_eq!(server.metric("shadelab_rate_limited_total"), 1.0);
 }
+
+/// The playground's files go out compressed when the client accepts it: the built ones as the
+/// brotli or gzip copies beside them (`scripts/build-web` writes those), everything else
+/// compressed as it is sent; each with `Content-Encoding` and `Vary: accept-encoding`. A client
+/// that accepts neither gets the file as it is.
+#[test]
+fn static_files_are_sent_precompressed_or_compressed_with_vary() {
+    use std::io::Read as _;
+    let dir = temp_dir("compressed-static");
+    let site = dir.join("site");
+    std::fs::create_dir_all(site.join("pkg")).unwrap();
+    std::fs::write(site.join("index.html"), "<!doctype html><title>t</title>").unwrap();
+    let wasm: Vec<u8> = (0..20_000u32)
+        .flat_map(|i| (i % 251).to_le_bytes())
+        .collect();
+    std::fs::write(site.join("pkg/x.wasm"), &wasm).unwrap();
+    // Stand-ins for the copies: the server must send these bytes as they are.
+    std::fs::write(site.join("pkg/x.wasm.br"), b"the brotli copy").unwrap();
+    std::fs::write(site.join("pkg/x.wasm.gz"), b"the gzip copy").unwrap();
+    let script = "console.log('hello');\n".repeat(200);
+    std::fs::write(site.join("app.js"), &script).unwrap();
+    let server = Server::start_in(&dir, &["--static", site.to_str().unwrap()]);
+    let get = |path: &str, accept: Option<&str>| {
+        let mut request = client().get(server.url(path));
+        if let Some(a) = accept {
+            request = request.header("accept-encoding", a);
+        }
+        let response = request.send().unwrap();
+        assert_eq!(response.status(), 200, "{path}");
+        let header = |name: &str| {
+            response
+                .headers()
+                .get(name)
+                .map(|v| v.to_str().unwrap().to_string())
+        };
+        let (encoding, vary) = (header("content-encoding"), header("vary"));
+        (encoding, vary, response.bytes().unwrap().to_vec())
+    };
+    let (encoding, vary, body) = get("/pkg/x.wasm", Some("br, gzip"));
+    assert_eq!(encoding.as_deref(), Some("br"));
+    assert!(vary.unwrap_or_default().contains("accept-encoding"));
+    assert_eq!(body, b"the brotli copy");
+    let (encoding, _, body) = get("/pkg/x.wasm", Some("gzip"));
+    assert_eq!(encoding.as_deref(), Some("gzip"));
+    assert_eq!(body, b"the gzip copy");
+    // Negative control: no Accept-Encoding, no encoding: the file itself.
+    let (encoding, _, body) = get("/pkg/x.wasm", None);
+    assert_eq!(encoding, None);
+    assert_eq!(body, wasm);
+    // A file without copies is compressed on the way out and decodes to the file.
+    let (encoding, vary, body) = get("/app.js", Some("gzip"));
+    assert_eq!(encoding.as_deref(), Some("gzip"));
+    assert!(vary.unwrap_or_default().contains("accept-encoding"));
+    assert!(body.len() < script.len() / 4, "{} bytes", body.len());
+    let mut decoded = String::new();
+    flate2::read::GzDecoder::new(&body[..])
+        .read_to_string(&mut decoded)
+        .unwrap();
+    assert_eq!(decoded, script);
+    let (encoding, _, body) = get("/app.js", None);
+    assert_eq!(encoding, None);
+    assert_eq!(body, script.as_bytes());
+}

@@ -193,9 +193,21 @@ async fn shutdown_signal() {
 pub fn router(state: Arc<AppState>) -> Router {
     let body_limit = DefaultBodyLimit::max(state.limits.max_body_bytes as usize);
     let asset_limit = DefaultBodyLimit::max(state.limits.max_asset_bytes as usize);
-    let static_files = tower_http::services::ServeDir::new(&state.static_dir)
-        .append_index_html_on_directories(false)
-        .not_found_service(get(api::not_found).post(api::not_found));
+    // The playground's files: the built ones (wasm, glue, editor bundle) as the brotli or
+    // gzip copies `scripts/build-web` writes beside them, when the client accepts them; the
+    // rest (the app scripts, the page, styles) compressed as they are sent. Either way with
+    // `Content-Encoding` and `Vary: accept-encoding` (docs/server.md).
+    let static_files = tower_http::set_header::SetResponseHeader::if_not_present(
+        tower_http::compression::Compression::new(
+            tower_http::services::ServeDir::new(&state.static_dir)
+                .append_index_html_on_directories(false)
+                .precompressed_br()
+                .precompressed_gzip()
+                .not_found_service(get(api::not_found).post(api::not_found)),
+        ),
+        header::VARY,
+        HeaderValue::from_static("accept-encoding"),
+    );
     Router::new()
         .route("/", get(api::index))
         .route("/s/{id}", get(api::shared_scene))

@@ -167,18 +167,14 @@ pub struct Compared {
 /// What one scene measured.
 pub struct Measured {
     pub image: RgbaImage,
-    /// Against the golden image, when there is one.
+    /// Against the golden image over the whole frame, when there is one.
     pub golden: Option<Metrics>,
-    /// The interior mask (the exact reference's silhouettes, widened by `mask_radius`).
-    pub mask: Vec<bool>,
     pub exact: Option<Compared>,
     pub as_drawn: Option<Compared>,
     /// The general shader's frame against the specialised one, over the mask.
     pub general: Metrics,
-    /// Channels of the unclamped float result that are NaN or infinite, and the largest
-    /// finite value seen (above 1 shows that the clamp really is left out).
+    /// Channels of the unclamped float result that are NaN or infinite.
     pub non_finite: usize,
-    pub float_max: f32,
 }
 
 /// Draws and measures one scene (its bounds say which comparisons it makes).
@@ -198,8 +194,9 @@ pub fn measure(
             bounds.mask_radius
         ));
     }
+    // The same rasteriser on both sides: silhouettes included.
     let golden = match golden {
-        Some(g) => Some(metrics::compare_masked(g, &image, &mask).map_err(|e| e.to_string())?),
+        Some(g) => Some(metrics::compare(g, &image).map_err(|e| e.to_string())?),
         None => None,
     };
     let compare = |expected: RgbaImage| -> Result<Compared, String> {
@@ -207,7 +204,12 @@ pub fn measure(
             metrics::compare_masked(&expected, &image, &mask).map_err(|e| e.to_string())?;
         Ok(Compared { expected, metrics })
     };
+    // Single-sampled, the exact reference's image is the encoding of the linear one the mask
+    // came from: trace once. 4× MSAA traces the samples again.
     let exact = match &bounds.exact {
+        Some(_) if scene.render.msaa != 4 => {
+            Some(compare(exact_linear.encode(scene.render.encoding))?)
+        }
         Some(_) => Some(compare(
             crate::reference::render(scene).map_err(|e| e.to_string())?,
         )?),
@@ -229,20 +231,18 @@ pub fn measure(
     let general =
         metrics::compare_masked(&image, &general_image, &mask).map_err(|e| e.to_string())?;
     let float = gpu.render_float(scene).map_err(|e| e.to_string())?;
-    let channels = float.iter().flat_map(|p| &p[..3]);
-    let non_finite = channels.clone().filter(|c| !c.is_finite()).count();
-    let float_max = channels
-        .filter(|c| c.is_finite())
-        .fold(f32::MIN, |m, &c| m.max(c));
+    let non_finite = float
+        .iter()
+        .flat_map(|p| &p[..3])
+        .filter(|c| !c.is_finite())
+        .count();
     Ok(Measured {
         image,
         golden,
-        mask,
         exact,
         as_drawn,
         general,
         non_finite,
-        float_max,
     })
 }
 

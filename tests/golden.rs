@@ -13,7 +13,7 @@ use std::path::PathBuf;
 use std::sync::{Mutex, OnceLock};
 
 fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests")
+    accuracy::tests_dir()
 }
 
 /// One device for the whole test binary, as the server keeps one: this also tests reuse.
@@ -25,9 +25,7 @@ fn gpu() -> std::sync::MutexGuard<'static, NativeRenderer> {
 }
 
 pub fn load(name: &str) -> Scene {
-    let path = root().join("scenes").join(format!("{name}.json"));
-    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    scene::parse_scene(&text).unwrap_or_else(|e| panic!("{name}: {e}"))
+    accuracy::load_scene(name).unwrap_or_else(|e| panic!("{e}"))
 }
 
 fn output_dir() -> PathBuf {

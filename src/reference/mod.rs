@@ -119,17 +119,6 @@ pub fn render_as_drawn(scene: &Scene) -> Result<image::RgbaImage, ReferenceError
     )
 }
 
-/// [`render_linear`] with each object drawn by its own method ([`Methods::AsDrawn`]).
-pub fn render_linear_as_drawn(scene: &Scene) -> Result<LinearImage, ReferenceError> {
-    let scene = &*crate::lab::auto::resolved(scene);
-    render_linear_methods(
-        scene,
-        &NoAssets,
-        &TextureLimits::default(),
-        Methods::AsDrawn,
-    )
-}
-
 /// Renders the ground truth as an RGBA8 image (alpha 255), resolving 4× MSAA when asked. Only
 /// built-in and `data:` textures can be had (no uploaded assets); see [`render_with`].
 pub fn render(scene: &Scene) -> Result<image::RgbaImage, ReferenceError> {

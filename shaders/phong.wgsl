@@ -140,15 +140,10 @@ fn safe_normalize(v: vec3<f32>, fallback: vec3<f32>) -> vec3<f32> {
 }
 
 // x^a for x in [0, 1], with a = 0 meaning 1 (never pow(0, 0)) and 0^a = 0 for a > 0.
+// Selects, not branches: the unused values (pow at 0) are computed and discarded.
 fn power(x: f32, a: f32) -> f32 {
-    if a == 0.0 {
-        return 1.0;
-    }
     let base = clamp(x, 0.0, 1.0);
-    if base <= 0.0 {
-        return 0.0;
-    }
-    return pow(base, a);
+    return select(select(pow(base, a), 0.0, base <= 0.0), 1.0, a == 0.0);
 }
 
 fn attenuation_factor(att: vec3<f32>, d: f32) -> f32 {
@@ -159,56 +154,69 @@ fn attenuation_factor(att: vec3<f32>, d: f32) -> f32 {
 fn specular_factor(n: vec3<f32>, l: vec3<f32>, v: vec3<f32>, shininess: f32) -> f32 {
     if SPECULAR_BLINN {
         let h_sum = l + v;
-        if dot(h_sum, h_sum) < MIN_VECTOR_LENGTH_SQ {
-            return 0.0;
-        }
-        return power(dot(n, normalize(h_sum)), shininess);
+        let h_len_sq = dot(h_sum, h_sum);
+        let h = h_sum * inverseSqrt(max(h_len_sq, MIN_VECTOR_LENGTH_SQ));
+        return select(power(dot(n, h), shininess), 0.0, h_len_sq < MIN_VECTOR_LENGTH_SQ);
     } else {
         let r = 2.0 * dot(n, l) * n - l;
         return power(dot(r, v), shininess);
     }
 }
 
-// Σ_i f_att · f_spot · (L_d · max(0, n·l) [times k_d later] + S_i), for unit n and v.
+// Adds light `i`'s f_att · f_spot · (L_d · max(0, n·l) [times k_d later] + S_i) to `out`,
+// for unit n and v. `i` is a constant at every call (see light_sum). Straight-line code:
+// every case is computed and the right one selected, which SwiftShader runs faster than
+// branches (docs/performance.md#the-light-loop); a type the scene lacks is folded away by its constant.
+fn add_light(i: u32, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, out: ptr<function, Lighting>) {
+    let light = frame.lights[i];
+    let kind = u32(light.position.w);
+    // With one light type in the scene, no light's type needs testing.
+    let one_type = u32(HAS_DIRECTIONAL) + u32(HAS_POINT) + u32(HAS_SPOT) == 1u;
+    let directional = HAS_DIRECTIONAL && (one_type || kind == LIGHT_DIRECTIONAL);
+    let spot = HAS_SPOT && (one_type || kind == LIGHT_SPOT);
+    let to_light = light.position.xyz - p;
+    let distance = length(to_light);
+    // A light on the surface lights it head-on.
+    let near = distance < MIN_LIGHT_DISTANCE;
+    let d = max(distance, MIN_LIGHT_DISTANCE);
+    let l_local = select(to_light / d, n, near);
+    let l = select(l_local, -light.direction.xyz, directional);
+    var factor = select(attenuation_factor(light.attenuation.xyz, d), 1.0, directional);
+    if HAS_SPOT {
+        let cos_phi = dot(light.direction.xyz, -l);
+        let cone = select(0.0, power(cos_phi, light.diffuse.w), cos_phi >= light.direction.w);
+        factor *= select(1.0, cone, spot);
+    }
+    let n_dot_l = dot(n, l);
+    let weight = select(0.0, factor, n_dot_l > 0.0);
+    (*out).diffuse += weight * light.diffuse.rgb * n_dot_l;
+    (*out).specular += weight * light.specular.rgb * specular_factor(n, l, v, object.ks.w);
+}
+
+// Σ_i over the scene's lights. Unrolled by hand, not a loop: on SwiftShader, the CPU
+// rasteriser headless browsers and GPU-less machines draw with, a loop over the lights made
+// the bench's 1-light frame 1.5× slower than straight-line code (docs/performance.md#the-light-loop).
+// Each call's condition is a constant, so a variant keeps only LIGHT_COUNT calls, each
+// indexing the light array with a constant (clamped, so that the unused calls stay in bounds).
 fn light_sum(p: vec3<f32>, n: vec3<f32>, v: vec3<f32>) -> Lighting {
     var out = Lighting(vec3<f32>(0.0), vec3<f32>(0.0));
-    let shininess = object.ks.w;
-    for (var i = 0u; i < LIGHT_COUNT; i++) {
-        let light = frame.lights[i];
-        let kind = u32(light.position.w);
-        var l = vec3<f32>(0.0);
-        var factor = 1.0;
-        if HAS_DIRECTIONAL && kind == LIGHT_DIRECTIONAL {
-            l = -light.direction.xyz;
-        } else if (HAS_POINT && kind == LIGHT_POINT) || (HAS_SPOT && kind == LIGHT_SPOT) {
-            let to_light = light.position.xyz - p;
-            var d = length(to_light);
-            if d < MIN_LIGHT_DISTANCE {
-                // A light on the surface lights it head-on.
-                l = n;
-                d = MIN_LIGHT_DISTANCE;
-            } else {
-                l = to_light / d;
-            }
-            factor = attenuation_factor(light.attenuation.xyz, d);
-            if HAS_SPOT && kind == LIGHT_SPOT {
-                let cos_phi = dot(light.direction.xyz, -l);
-                if cos_phi >= light.direction.w {
-                    factor *= power(cos_phi, light.diffuse.w);
-                } else {
-                    factor = 0.0;
-                }
-            }
-        } else {
-            continue;
-        }
-        let n_dot_l = dot(n, l);
-        if n_dot_l <= 0.0 || factor == 0.0 {
-            continue;
-        }
-        out.diffuse += factor * light.diffuse.rgb * n_dot_l;
-        out.specular += factor * light.specular.rgb * specular_factor(n, l, v, shininess);
-    }
+    let last = LIGHT_SLOTS - 1u;
+    if LIGHT_COUNT > 0u { add_light(min(0u, last), p, n, v, &out); }
+    if LIGHT_COUNT > 1u { add_light(min(1u, last), p, n, v, &out); }
+    if LIGHT_COUNT > 2u { add_light(min(2u, last), p, n, v, &out); }
+    if LIGHT_COUNT > 3u { add_light(min(3u, last), p, n, v, &out); }
+    if LIGHT_COUNT > 4u { add_light(min(4u, last), p, n, v, &out); }
+    if LIGHT_COUNT > 5u { add_light(min(5u, last), p, n, v, &out); }
+    if LIGHT_COUNT > 6u { add_light(min(6u, last), p, n, v, &out); }
+    if LIGHT_COUNT > 7u { add_light(min(7u, last), p, n, v, &out); }
+    if LIGHT_COUNT > 8u { add_light(min(8u, last), p, n, v, &out); }
+    if LIGHT_COUNT > 9u { add_light(min(9u, last), p, n, v, &out); }
+    if LIGHT_COUNT > 10u { add_light(min(10u, last), p, n, v, &out); }
+    if LIGHT_COUNT > 11u { add_light(min(11u, last), p, n, v, &out); }
+    if LIGHT_COUNT > 12u { add_light(min(12u, last), p, n, v, &out); }
+    if LIGHT_COUNT > 13u { add_light(min(13u, last), p, n, v, &out); }
+    if LIGHT_COUNT > 14u { add_light(min(14u, last), p, n, v, &out); }
+    if LIGHT_COUNT > 15u { add_light(min(15u, last), p, n, v, &out); }
     out.specular *= object.ks.rgb;
     return out;
 }

@@ -1,7 +1,10 @@
 // The bench page: time to first frame and steady frame time of one engine on one scene.
-//   /bench/?engine=shadelab|three&lights=N[&backend=webgl][&frames=30]
-// Both engines draw the same scene at 512²: a UV sphere (64 × 32 segments) lit by N point
-// lights in a ring, Phong shading per fragment, no attenuation. A frame counts as done when
+//   /bench/?engine=shadelab|three|three-webgpu&lights=N[&backend=webgl][&frames=30]
+//          [&floor=1][&empty=1][&wgsl=URL]
+// Every engine draws the same scene at 512²: a UV sphere (64 × 32 segments) lit by N point
+// lights in a ring, Phong shading per fragment, no attenuation. `floor=1` draws it with a
+// fragment shader that writes a constant (three.js: MeshBasicMaterial), `empty=1` draws no
+// object, `wgsl=URL` draws shadelab with that custom shader. A frame counts as done when
 // one of its pixels has been read back to script (drawImage of the canvas into a 1×1 2D
 // canvas, then getImageData): the same synchronisation for every engine and backend.
 // Results land in window.benchResult (and the page's text).
@@ -24,6 +27,27 @@ const ring = (i) => {
   return { position: [3 * Math.cos(a), 2, 3 * Math.sin(a) + 1], color: [1 / Math.sqrt(lights), 0.9 / Math.sqrt(lights), 0.8 / Math.sqrt(lights)] };
 };
 
+// The floor: the same pass, the same sphere and the same readback with a fragment shader
+// that only writes a constant, so a frame's time can be read as a multiple of it.
+const FLOOR_WGSL = `const SHADING_FLAT: u32 = 0u;
+const SHADING_GOURAUD: u32 = 1u;
+const SHADING_PHONG: u32 = 2u;
+const SURFACE_NONE: u32 = 0u;
+const SURFACE_BUMP: u32 = 1u;
+const SURFACE_NORMAL: u32 = 2u;
+const REFLECT_NONE: u32 = 0u;
+const REFLECT_EQUIRECT: u32 = 1u;
+const REFLECT_SPHERE: u32 = 2u;
+struct Frame { view_proj: mat4x4<f32> }
+struct Object { model: mat4x4<f32> }
+@group(0) @binding(0) var<uniform> frame: Frame;
+@group(1) @binding(0) var<uniform> object: Object;
+@vertex fn vs_main(@location(0) position: vec3<f32>) -> @builtin(position) vec4<f32> {
+  return frame.view_proj * (object.model * vec4<f32>(position, 1.0));
+}
+@fragment fn fs_main() -> @location(0) vec4<f32> { return vec4<f32>(1.0, 1.0, 1.0, 1.0); }
+`;
+
 async function shadelab() {
   const wasm = await import('/pkg/shadelab_web.js');
   await wasm.default();
@@ -35,14 +59,24 @@ async function shadelab() {
     lights: Array.from({ length: lights }, (_, i) => ({ type: 'point', ...ring(i) })),
     objects: [{ mesh: { sphere: { radius: 1, segments: 64, rings: 32 } }, material: { ka: [1, 1, 1], kd: [0.8, 0.3, 0.2], ks: [0.5, 0.5, 0.5], shininess: 32 } }],
   };
+  if (params.get('floor')) scene.shader = { wgsl: FLOOR_WGSL };
+  if (params.get('wgsl')) scene.shader = { wgsl: await (await fetch(params.get('wgsl'))).text() };
+  if (params.get('empty')) scene.objects = [];
   const r = JSON.parse(pg.set_scene(JSON.stringify(scene)));
   if (!r.ok) throw new Error(JSON.stringify(r.errors));
-  return { backend: pg.backend(), render: () => pg.render(), gpuMs: () => pg.gpu_ms() };
+  if (r.shader_errors.length) throw new Error(JSON.stringify(r.shader_errors));
+  return { backend: pg.backend(), format: pg.format(), render: () => pg.render(), gpuMs: () => pg.gpu_ms() };
 }
 
-async function three() {
-  const T = await import('/bench/three.bundle.js');
-  const renderer = new T.WebGLRenderer({ canvas, antialias: false, powerPreference: 'high-performance' });
+async function three(webgpu) {
+  const T = await import(webgpu ? '/bench/three-webgpu.bundle.js' : '/bench/three.bundle.js');
+  const renderer = webgpu
+    ? new T.WebGPURenderer({ canvas, antialias: false, powerPreference: 'high-performance' })
+    : new T.WebGLRenderer({ canvas, antialias: false, powerPreference: 'high-performance' });
+  if (webgpu) {
+    await renderer.init();
+    if (!renderer.backend.isWebGPUBackend) throw new Error('three.js fell back to WebGL: no WebGPU here');
+  }
   renderer.setPixelRatio(1);
   renderer.setSize(512, 512, false);
   renderer.outputColorSpace = T.SRGBColorSpace;
@@ -53,7 +87,8 @@ async function three() {
   camera.position.set(0, 0, 4);
   camera.lookAt(0, 0, 0);
   const material = new T.MeshPhongMaterial({ color: new T.Color(0.8, 0.3, 0.2), specular: new T.Color(0.5, 0.5, 0.5), shininess: 32 });
-  scene.add(new T.Mesh(new T.SphereGeometry(1, 64, 32), material));
+  const floorMaterial = new T.MeshBasicMaterial({ color: new T.Color(1, 1, 1) });
+  if (!params.get('empty')) scene.add(new T.Mesh(new T.SphereGeometry(1, 64, 32), params.get('floor') ? floorMaterial : material));
   scene.add(new T.AmbientLight(0xffffff, 0.05 * Math.PI));
   for (let i = 0; i < lights; i++) {
     const { position, color } = ring(i);
@@ -62,32 +97,36 @@ async function three() {
     light.position.set(...position);
     scene.add(light);
   }
-  return { backend: `WebGL2 (three r${T.REVISION})`, render: () => renderer.render(scene, camera), gpuMs: () => NaN };
+  return { backend: `${webgpu ? 'WebGPU' : 'WebGL2'} (three r${T.REVISION})`, render: () => renderer.render(scene, camera), gpuMs: () => NaN };
 }
 
 const median = (xs) => { const s = [...xs].sort((a, b) => a - b); return s[Math.floor(s.length / 2)]; };
 
 async function main() {
-  const e = engine === 'three' ? await three() : await shadelab();
+  const e = engine === 'three' ? await three(false) : engine === 'three-webgpu' ? await three(true) : await shadelab();
   e.render();
   const pixel = sync();
   const firstFrameMs = performance.now(); // from navigation start (the time origin)
   const times = [];
+  const renderTimes = [];
   const gpu = [];
   for (let i = 0; i < warmup + frames; i++) {
     const t0 = performance.now();
     e.render();
+    const t1 = performance.now();
     sync();
     const dt = performance.now() - t0;
     if (i >= warmup) {
       times.push(dt);
+      renderTimes.push(t1 - t0);
       if (Number.isFinite(e.gpuMs())) gpu.push(e.gpuMs());
     }
     // Let the browser present and resolve promises (timestamps) between frames.
     await new Promise((r) => setTimeout(r, 0));
   }
   window.benchResult = {
-    engine, lights, backend: e.backend, firstFrameMs, frameMs: median(times), frameMsMin: Math.min(...times),
+    engine, lights, backend: e.backend, format: e.format, preferred: navigator.gpu?.getPreferredCanvasFormat(), firstFrameMs, frameMs: median(times), frameMsMin: Math.min(...times),
+    renderCallMs: median(renderTimes), syncMs: median(times.map((t, i) => t - renderTimes[i])),
     gpuMs: gpu.length ? median(gpu) : null, centrePixel: [...pixel], frames,
   };
   document.getElementById('out').textContent = JSON.stringify(window.benchResult, null, 2);

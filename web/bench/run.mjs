@@ -1,93 +1,178 @@
 // The browser benchmark (not a test): time to first frame and steady frame time at 512² for
-// 1, 4 and 16 point lights, shadelab (WebGPU and WebGL2) beside three.js MeshPhongMaterial
-// (WebGL2), all in the same headless Chromium, and the bundle sizes.
-//   scripts/build-web --bench && node web/bench/run.mjs [--runs 3]
-// Serves static/ itself on 127.0.0.1 (no shadelab server needed) and prints a Markdown table.
+// 1, 4 and 16 point lights, shadelab on WebGPU and on WebGL2 beside three.js
+// MeshPhongMaterial on the same two paths (WebGLRenderer and WebGPURenderer), all in the same
+// headless Chromium, in one run; each path's floor (the same sphere and readback with a
+// fragment shader that writes a constant); and the renderer's files as the browser receives
+// them.
+//   scripts/build-web --bench && node web/bench/run.mjs [--runs 3] [--write-docs]
+// Serves static/ itself on 127.0.0.1 the way `shadelab serve` does (the precompressed .br or
+// .gz copy when the browser accepts it) and prints Markdown tables; --write-docs also puts them
+// into the README between <!-- browser-bench:begin --> and <!-- browser-bench:end -->.
 import { fileURLToPath } from 'node:url';
 import http from 'node:http';
 import fs from 'node:fs';
 import os from 'node:os';
 import path from 'node:path';
-import zlib from 'node:zlib';
 import { chromium, common, executablePath, flags } from '../chromium.mjs';
 
 const here = path.dirname(fileURLToPath(import.meta.url));
 const root = path.resolve(here, '../..');
 const statics = path.join(root, 'static');
-const runs = Number(process.argv[process.argv.indexOf('--runs') + 1] || 3) || 3;
+const argAfter = (name) => { const i = process.argv.indexOf(name); return i > 0 ? process.argv[i + 1] : undefined; };
+const runs = Number(argAfter('--runs') || 3) || 3;
+const writeDocs = process.argv.includes('--write-docs');
 
-for (const f of ['pkg/shadelab_web_bg.wasm', 'bench/three.bundle.js']) {
+for (const f of ['pkg/shadelab_web_bg.wasm', 'bench/three.bundle.js', 'bench/three-webgpu.bundle.js']) {
   if (!fs.existsSync(path.join(statics, f))) {
     console.error(`static/${f} is missing: run scripts/build-web --bench first`);
     process.exit(1);
   }
 }
 
-const types = { '.html': 'text/html', '.js': 'text/javascript', '.wasm': 'application/wasm', '.json': 'application/json', '.css': 'text/css' };
+const types = { '.html': 'text/html', '.js': 'text/javascript', '.mjs': 'text/javascript', '.wasm': 'application/wasm', '.json': 'application/json', '.css': 'text/css' };
 const server = http.createServer((req, res) => {
   let p = decodeURIComponent(new URL(req.url, 'http://x').pathname);
   if (p.endsWith('/')) p += 'index.html';
   const file = path.join(statics, path.normalize(p));
-  if (!file.startsWith(statics) || !fs.existsSync(file)) { res.writeHead(404); res.end(); return; }
-  res.writeHead(200, { 'content-type': types[path.extname(file)] || 'application/octet-stream', 'cache-control': 'no-store' });
-  fs.createReadStream(file).pipe(res);
+  if (!file.startsWith(statics) || !fs.existsSync(file) || fs.statSync(file).isDirectory()) { res.writeHead(404); res.end(); return; }
+  const accepts = String(req.headers['accept-encoding'] || '');
+  const headers = { 'content-type': types[path.extname(file)] || 'application/octet-stream', 'cache-control': 'no-store', vary: 'accept-encoding' };
+  let body = file;
+  for (const [token, ext] of [['br', '.br'], ['gzip', '.gz']]) {
+    if (accepts.split(',').some((e) => e.trim().split(';')[0] === token) && fs.existsSync(file + ext)) {
+      body = file + ext;
+      headers['content-encoding'] = token;
+      break;
+    }
+  }
+  res.writeHead(200, headers);
+  fs.createReadStream(body).pipe(res);
 });
 await new Promise((r) => server.listen(0, '127.0.0.1', r));
 const base = `http://127.0.0.1:${server.address().port}`;
 
 const configs = [
-  { label: 'shadelab · WebGPU', engine: 'shadelab', flags: flags.webgpu, query: '' },
-  { label: 'shadelab · WebGL2', engine: 'shadelab', flags: common, query: '&backend=webgl' },
-  { label: 'three.js MeshPhongMaterial · WebGL2', engine: 'three', flags: common, query: '' },
+  { id: 'shadelab-webgpu', label: 'shadelab · WebGPU', path: 'WebGPU', engine: 'shadelab', flags: flags.webgpu, query: '' },
+  { id: 'shadelab-webgl', label: 'shadelab · WebGL2', path: 'WebGL2', engine: 'shadelab', flags: common, query: '&backend=webgl' },
+  { id: 'three-webgl', label: 'three.js MeshPhongMaterial · WebGL2', path: 'WebGL2', engine: 'three', flags: common, query: '' },
+  { id: 'three-webgpu', label: 'three.js MeshPhongMaterial · WebGPU (WebGPURenderer)', path: 'WebGPU', engine: 'three-webgpu', flags: flags.webgpu, query: '' },
+];
+// The floor: one light, a constant fragment shader (shadelab: a custom WGSL shader; three.js:
+// MeshBasicMaterial), the same sphere, pass and readback.
+const scenarios = [
+  { key: '1', lights: 1, query: '' },
+  { key: '4', lights: 4, query: '' },
+  { key: '16', lights: 16, query: '' },
+  { key: 'floor', lights: 1, query: '&floor=1' },
 ];
 const median = (xs) => { const s = [...xs].sort((a, b) => a - b); return s[Math.floor(s.length / 2)]; };
-const rows = [];
-for (const c of configs) {
-  const userDataDir = fs.mkdtempSync(path.join(os.tmpdir(), 'shadelab-bench-'));
-  const context = await chromium.launchPersistentContext(userDataDir, { executablePath, args: c.flags, viewport: { width: 900, height: 600 } });
-  for (const lights of [1, 4, 16]) {
-    const results = [];
-    for (let run = 0; run < runs; run++) {
+const samples = {}; // `${config}/${scenario}` → [result]
+// Runs interleave the engines (a run is every config once), so that a slow spell of the
+// machine lands on all of them rather than on one.
+for (let run = 0; run < runs; run++) {
+  for (const c of configs) {
+    const userDataDir = fs.mkdtempSync(path.join(os.tmpdir(), 'shadelab-bench-'));
+    const context = await chromium.launchPersistentContext(userDataDir, { executablePath, args: c.flags, viewport: { width: 900, height: 600 } });
+    for (const s of scenarios) {
       const page = await context.newPage();
-      // A fresh load each run; the browser's HTTP and code caches are bypassed (no-store).
-      await page.goto(`${base}/bench/?engine=${c.engine}&lights=${lights}${c.query}`);
+      // A fresh load each time; the browser's HTTP and code caches are bypassed (no-store).
+      await page.goto(`${base}/bench/?engine=${c.engine}&lights=${s.lights}${c.query}${s.query}`);
       await page.waitForFunction(() => window.benchResult, null, { timeout: 120_000 });
       const r = await page.evaluate(() => window.benchResult);
       await page.close();
-      if (r.error) throw new Error(`${c.label}, ${lights} lights: ${r.error}`);
-      results.push(r);
+      if (r.error) throw new Error(`${c.label}, ${s.key}: ${r.error}`);
+      (samples[`${c.id}/${s.key}`] ||= []).push(r);
+      console.error(`run ${run + 1}/${runs} ${c.label}, ${s.key}: first ${r.firstFrameMs.toFixed(0)} ms, frame ${r.frameMs.toFixed(1)} ms`);
     }
-    const gpu = results.map((r) => r.gpuMs).filter((v) => v != null);
-    rows.push({
-      config: c.label, lights, backend: results[0].backend,
-      firstFrameMs: median(results.map((r) => r.firstFrameMs)),
-      frameMs: median(results.map((r) => r.frameMs)),
-      gpuMs: gpu.length ? median(gpu) : null,
-    });
-    console.error(`${c.label}, ${lights} lights: ${JSON.stringify(rows[rows.length - 1])}`);
+    await context.close();
+    fs.rmSync(userDataDir, { recursive: true, force: true });
   }
+}
+
+const stat = (config, scenario, field) => {
+  const xs = (samples[`${config}/${scenario}`] || []).map((r) => r[field]).filter((v) => v != null && Number.isFinite(v));
+  return xs.length ? median(xs) : null;
+};
+
+// What the browser receives for the playground's renderer and page scripts: the page is
+// loaded once and every response's body size as sent is read from the network layer.
+async function transfers() {
+  const userDataDir = fs.mkdtempSync(path.join(os.tmpdir(), 'shadelab-bench-'));
+  const context = await chromium.launchPersistentContext(userDataDir, { executablePath, args: flags.webgpu, viewport: { width: 1280, height: 900 } });
+  const page = await context.newPage();
+  const seen = [];
+  page.on('requestfinished', async (request) => {
+    const response = await request.response();
+    if (!response) return;
+    const sizes = await request.sizes();
+    seen.push({ url: new URL(request.url()).pathname, encoding: response.headers()['content-encoding'] || 'identity', sent: sizes.responseBodySize, accept: (await request.allHeaders())['accept-encoding'] || '' });
+  });
+  await page.goto(`${base}/`);
+  await page.waitForSelector('body[data-state]', { timeout: 120_000 });
+  await page.waitForTimeout(500);
   await context.close();
   fs.rmSync(userDataDir, { recursive: true, force: true });
+  return seen.filter((s) => /\.(wasm|js|css|html)$|\/$/.test(s.url));
 }
+const received = await transfers();
 server.close();
 
-const size = (rel) => {
-  const b = fs.readFileSync(path.join(root, rel));
-  return { raw: b.length, gzip: zlib.gzipSync(b, { level: 9 }).length };
-};
-const kb = (n) => `${(n / 1024).toFixed(0)} KiB`;
-const wasm = size('static/pkg/shadelab_web_bg.wasm');
-const glue = size('static/pkg/shadelab_web.js');
-const threeBundle = size('static/bench/three.bundle.js');
-const threeFull = size('web/node_modules/three/build/three.module.js');
-const threeCore = size('web/node_modules/three/build/three.core.js');
+const version = await (async () => { const b = await chromium.launch({ executablePath, args: common }); const v = b.version(); await b.close(); return v; })();
+const ms = (v, digits = 1) => (v == null ? '—' : `${v.toFixed(digits)} ms`);
+const ratio = (a, b) => (a == null || b == null ? '—' : `${(a / b).toFixed(2)}×`);
+const lines = [];
+const out = (s = '') => lines.push(s);
+out(`\`node web/bench/run.mjs --runs ${runs}\`, ${new Date().toISOString().slice(0, 10)}, ${os.cpus().length} cores (${os.cpus()[0].model.trim()}), headless Chromium ${version} on SwiftShader (no GPU), 512², median of ${runs} loads × 30 frames. A frame is done when its centre pixel has been read back to script (drawImage into a 2D canvas, then getImageData): the same for every engine and path.`);
+out();
+out('| renderer | lights | first frame | steady frame | × its floor | GPU (timestamps) | script + wasm |');
+out('|---|---:|---:|---:|---:|---:|---:|');
+for (const c of configs) {
+  const floor = stat(c.id, 'floor', 'frameMs');
+  for (const s of scenarios) {
+    const frame = stat(c.id, s.key, 'frameMs');
+    out(`| ${c.label} | ${s.key === 'floor' ? 'floor' : s.lights} | ${ms(stat(c.id, s.key, 'firstFrameMs'), 0)} | ${ms(frame)} | ${s.key === 'floor' ? '1.00×' : ratio(frame, floor)} | ${ms(stat(c.id, s.key, 'gpuMs'))} | ${ms(stat(c.id, s.key, 'renderCallMs'))} |`);
+  }
+}
+out();
+out('Each ratio is shadelab\'s median over three.js\'s, same run (under 1.00× means shadelab is faster):');
+out();
+out('| path | lights | steady frame vs three.js WebGL2 | vs three.js on the same path | first frame vs three.js WebGL2 | vs the same path |');
+out('|---|---:|---:|---:|---:|---:|');
+for (const c of configs.filter((c) => c.engine === 'shadelab')) {
+  const peer = configs.find((p) => p.engine !== 'shadelab' && p.path === c.path);
+  for (const s of scenarios.filter((s) => s.key !== 'floor')) {
+    const f = (id, field) => stat(id, s.key, field);
+    out(`| ${c.path} | ${s.lights} | ${ratio(f(c.id, 'frameMs'), f('three-webgl', 'frameMs'))} | ${ratio(f(c.id, 'frameMs'), f(peer.id, 'frameMs'))} | ${ratio(f(c.id, 'firstFrameMs'), f('three-webgl', 'firstFrameMs'))} | ${ratio(f(c.id, 'firstFrameMs'), f(peer.id, 'firstFrameMs'))} |`);
+  }
+}
+out();
+const raw = (p) => { try { return fs.statSync(path.join(statics, p)).size; } catch { return null; } };
+out(`The playground's files as this browser received them (loading \`/\`; it sent \`Accept-Encoding: ${received.find((r) => r.url.endsWith('.wasm'))?.accept || '?'}\`):`);
+out();
+out('| file | raw | as sent | encoding |');
+out('|---|---:|---:|---|');
+let rendererSent = 0; let rendererRaw = 0;
+for (const r of received) {
+  const rel = r.url === '/' ? 'index.html' : r.url.replace(/^\//, '');
+  const size = raw(rel);
+  if (/^\/pkg\//.test(r.url)) { rendererSent += r.sent; rendererRaw += size || 0; }
+  out(`| ${r.url} | ${size == null ? '—' : size.toLocaleString('en')} B | ${r.sent.toLocaleString('en')} B | ${r.encoding} |`);
+}
+out(`| **renderer (wasm + glue)** | ${rendererRaw.toLocaleString('en')} B | **${rendererSent.toLocaleString('en')} B** | |`);
+const threeRaw = raw('bench/three.bundle.js');
+out();
+out(`For scale: three.js as the bench page uses it (esbuild, tree-shaken, minified): ${threeRaw.toLocaleString('en')} B raw (WebGLRenderer), ${raw('bench/three-webgpu.bundle.js').toLocaleString('en')} B (WebGPURenderer).`);
 
-console.log(`Headless Chromium ${await (async () => { const b = await chromium.launch({ executablePath, args: common }); const v = b.version(); await b.close(); return v; })()}, SwiftShader (CPU), 512×512, median of ${runs} loads × 30 frames.\n`);
-console.log('| renderer | lights | time to first frame | steady frame time | GPU time (timestamps) |');
-console.log('|---|---:|---:|---:|---:|');
-for (const r of rows) console.log(`| ${r.config} | ${r.lights} | ${r.firstFrameMs.toFixed(0)} ms | ${r.frameMs.toFixed(1)} ms | ${r.gpuMs == null ? '—' : `${r.gpuMs.toFixed(1)} ms`} |`);
-console.log('\n| bundle | raw | gzip |');
-console.log('|---|---:|---:|');
-console.log(`| shadelab renderer (wasm + wasm-bindgen glue) | ${kb(wasm.raw + glue.raw)} | ${kb(wasm.gzip + glue.gzip)} |`);
-console.log(`| three.js, what the bench page uses (esbuild, tree-shaken, minified) | ${kb(threeBundle.raw)} | ${kb(threeBundle.gzip)} |`);
-console.log(`| three.js, whole library (three.module.js + three.core.js, unminified) | ${kb(threeFull.raw + threeCore.raw)} | ${kb(threeFull.gzip + threeCore.gzip)} |`);
+const text = lines.join('\n');
+console.log(text);
+if (writeDocs) {
+  const readme = path.join(root, 'README.md');
+  const doc = fs.readFileSync(readme, 'utf8');
+  const begin = '<!-- browser-bench:begin -->';
+  const end = '<!-- browser-bench:end -->';
+  const a = doc.indexOf(begin);
+  const b = doc.indexOf(end);
+  if (a < 0 || b < a) { console.error(`README.md has no ${begin} … ${end} section`); process.exit(1); }
+  fs.writeFileSync(readme, `${doc.slice(0, a + begin.length)}\n${text}\n${doc.slice(b)}`);
+  console.error('wrote README.md');
+}

@@ -12,4 +12,5 @@ const common = { bundle: true, format: 'esm', minify: true, target: 'es2022', le
 await build({ ...common, entryPoints: [path.join(here, 'editor.js')], outfile: path.join(stat, 'editor.bundle.js') });
 if (process.argv.includes('--bench')) {
   await build({ ...common, entryPoints: [path.join(here, 'three-entry.js')], outfile: path.join(stat, 'bench/three.bundle.js') });
+  await build({ ...common, entryPoints: [path.join(here, 'three-webgpu-entry.js')], outfile: path.join(stat, 'bench/three-webgpu.bundle.js') });
 }

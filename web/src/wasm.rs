@@ -279,7 +279,13 @@ impl Playground {
         let caps = surface.get_capabilities(&adapter);
         let format = pick_format(&caps.formats)
             .ok_or_else(|| js_error(format!("no non-sRGB canvas format in {:?}", caps.formats)))?;
-        let alpha_mode = if caps.alpha_modes.contains(&wgpu::CompositeAlphaMode::Opaque) {
+        // Premultiplied, not opaque, when offered: the shader writes alpha 1, so the two look
+        // the same, and Chrome composites and reads back an opaque WebGPU canvas through an
+        // extra copy (measured: an empty frame read back took 64 ms opaque, see
+        // docs/performance.md).
+        let alpha_mode = if caps.alpha_modes.contains(&wgpu::CompositeAlphaMode::PreMultiplied) {
+            wgpu::CompositeAlphaMode::PreMultiplied
+        } else if caps.alpha_modes.contains(&wgpu::CompositeAlphaMode::Opaque) {
             wgpu::CompositeAlphaMode::Opaque
         } else {
             caps.alpha_modes

@@ -5,9 +5,11 @@
 // State flows one way: an edit changes `state.doc` → the wasm module parses it (errors come back
 // with JSON paths) → on success the canonical form replaces the document and the frame is drawn.
 
-import init, * as wasm from '/pkg/shadelab_web.js';
 import { EXAMPLES, DEFAULT_EXAMPLE } from '/examples.js';
 import { fragmentLink, decodeScene, payloadOf, bytesToBase64 } from '/share.js';
+import { wasm, editorBundle } from '/renderer.js';
+
+const init = wasm.default;
 
 const $ = (id) => document.getElementById(id);
 const params = new URLSearchParams(location.search);
@@ -318,7 +320,7 @@ function syncShaderEditor() {
 }
 
 async function setupEditors() {
-  const { createWgslEditor, createJsonEditor } = await import('/editor.bundle.js');
+  const { createWgslEditor, createJsonEditor } = await import(editorBundle);
   let jsonTimer = 0;
   state.json = createJsonEditor($('json-editor'), JSON.stringify(state.doc, null, 2), (text) => {
     clearTimeout(jsonTimer);

@@ -6,7 +6,7 @@
 // An object under "auto" shows what auto chose for it (the wasm module's `load_scene`, which
 // resolves with the same model the renderer draws with).
 
-import * as wasm from '/pkg/shadelab_web.js';
+import { wasm } from '/renderer.js';
 
 export const BUILTIN_TEXTURES = [
   'builtin:checker', 'builtin:bricks', 'builtin:bricks-height', 'builtin:bricks-normal',

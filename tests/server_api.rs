@@ -724,3 +724,83 @@ fn static_files_are_sent_precompressed_or_compressed_with_vary() {
     assert_eq!(encoding, None);
     assert_eq!(body, script.as_bytes());
 }
+
+/// The built files' content-hashed copies are cached for a year and never revalidated; every
+/// other file and the page are revalidated on each use (`no-cache`). The page names the copies
+/// that `pkg/manifest.json` lists (a module preload of the glue, a preload of the wasm, the
+/// editor bundle's name), so a new build is seen on the next load.
+#[test]
+fn hashed_copies_are_immutable_and_the_page_names_them() {
+    let dir = temp_dir("hashed-static");
+    let site = dir.join("site");
+    std::fs::create_dir_all(site.join("pkg")).unwrap();
+    std::fs::write(
+        site.join("index.html"),
+        "<!doctype html><head><title>t</title></head><body></body>",
+    )
+    .unwrap();
+    let glue = "/pkg/shadelab_web-0123456789abcdef.js";
+    let wasm = "/pkg/shadelab_web_bg-fedcba9876543210.wasm";
+    let editor = "/editor.bundle-00112233aabbccdd.js";
+    for f in [glue, wasm, editor, "/app.js", "/pkg/shadelab_web.js"] {
+        std::fs::write(site.join(&f[1..]), "export {};").unwrap();
+    }
+    let manifest = serde_json::json!({
+        "imports": {"/pkg/shadelab_web.js": glue, "/editor.bundle.js": editor},
+        "preload": {"wasm": wasm, "module": glue},
+    });
+    std::fs::write(site.join("pkg/manifest.json"), manifest.to_string()).unwrap();
+    let server = Server::start_in(&dir, &["--static", site.to_str().unwrap()]);
+    let get = |path: &str| {
+        let response = client().get(server.url(path)).send().unwrap();
+        assert_eq!(response.status(), 200, "{path}");
+        let cache = response
+            .headers()
+            .get("cache-control")
+            .map(|v| v.to_str().unwrap().to_string())
+            .unwrap_or_default();
+        (cache, response.text().unwrap())
+    };
+    for hashed in [glue, wasm, editor] {
+        assert_eq!(
+            get(hashed).0,
+            "public, max-age=31536000, immutable",
+            "{hashed}"
+        );
+    }
+    // Negative controls: the stable names and the app scripts are revalidated.
+    for plain in ["/app.js", "/pkg/shadelab_web.js", "/pkg/manifest.json"] {
+        assert_eq!(get(plain).0, "no-cache", "{plain}");
+    }
+    let (cache, page) = get("/");
+    assert_eq!(cache, "no-cache");
+    assert!(
+        page.contains(&format!(
+            r#"<link rel="modulepreload" id="renderer-glue" href="{glue}">"#
+        )),
+        "{page}"
+    );
+    assert!(
+        page.contains(&format!(r#"<link rel="preload" href="{wasm}" as="fetch""#)),
+        "{page}"
+    );
+    assert!(
+        page.contains(&format!(
+            r#"<meta name="shadelab-editor" content="{editor}">"#
+        )),
+        "{page}"
+    );
+    assert!(page.find("renderer-glue").unwrap() < page.find("</head>").unwrap());
+
+    // A manifest whose paths are not plain is ignored: nothing from it reaches the page.
+    let hostile = serde_json::json!({
+        "imports": {},
+        "preload": {"wasm": wasm, "module": "/x.js\"><script>alert(1)</script>"},
+    });
+    std::fs::write(site.join("pkg/manifest.json"), hostile.to_string()).unwrap();
+    let (_, page) = get("/");
+    assert!(
+        !page.contains("renderer-glue") && !page.contains("alert"),
+        "{page}"
+    );
+}

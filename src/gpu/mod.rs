@@ -12,5 +12,5 @@ pub mod uniforms;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod native;
 
-pub use renderer::{GpuError, RenderOptions, SceneRenderer};
+pub use renderer::{GpuError, Prepared, RenderOptions, SceneRenderer};
 pub use shader::{LightSet, ShaderKey};

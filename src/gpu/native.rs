@@ -2,7 +2,7 @@
 //! llvmpipe through GL as the fallback), an offscreen target, and readback to an RGBA8 image.
 //! One [`NativeRenderer`] keeps its device, pipelines, meshes and targets across renders.
 
-use super::renderer::{GpuError, RenderOptions, SceneRenderer};
+use super::renderer::{GpuError, Prepared, RenderOptions, SceneRenderer};
 use super::timer::GpuTimer;
 use crate::mesh::parts::Resolved;
 use crate::scene::Scene;
@@ -196,13 +196,7 @@ impl NativeRenderer {
         assets: &dyn AssetLookup,
     ) -> Result<(RgbaImage, RenderTimings), GpuError> {
         let (bytes, timings) = self.render_raw(scene, options, COLOR_FORMAT, assets)?;
-        let (w, h) = (scene.image.width, scene.image.height);
-        let mut image = RgbaImage::from_raw(w, h, bytes)
-            .ok_or_else(|| GpuError::Readback("short readback".into()))?;
-        // The target is opaque; make alpha 255 explicit whatever the driver stored.
-        for px in image.pixels_mut() {
-            px.0[3] = 255;
-        }
+        let image = opaque_image(scene.image.width, scene.image.height, bytes)?;
         Ok((image, timings))
     }
 
@@ -226,6 +220,47 @@ impl NativeRenderer {
             .collect())
     }
 
+    /// Makes `scene` ready to draw into the renderer's sRGB (`Rgba8Unorm`) target: what a
+    /// frame of it needs is created once, and [`Self::draw`] then only records and reads back.
+    pub fn prepare(&mut self, scene: &Scene) -> Result<Prepared, GpuError> {
+        self.prepare_for(scene, RenderOptions::default(), COLOR_FORMAT, &NoAssets)
+    }
+
+    /// Draws a scene made ready by [`Self::prepare`] into a `width`×`height` image (the
+    /// scene's own size).
+    pub fn draw(
+        &mut self,
+        prepared: &Prepared,
+        width: u32,
+        height: u32,
+    ) -> Result<RgbaImage, GpuError> {
+        let bytes = self.draw_raw(prepared, width, height, COLOR_FORMAT)?;
+        opaque_image(width, height, bytes)
+    }
+
+    fn prepare_for(
+        &mut self,
+        scene: &Scene,
+        options: RenderOptions,
+        format: wgpu::TextureFormat,
+        assets: &dyn AssetLookup,
+    ) -> Result<Prepared, GpuError> {
+        let resolved =
+            Resolved::new(scene, assets, &TextureLimits::default()).map_err(GpuError::Texture)?;
+        let renderer = if format == COLOR_FORMAT {
+            &mut self.scene_renderer
+        } else {
+            self.float_renderer
+                .get_or_insert_with(|| SceneRenderer::new(&self.device, format))
+        };
+        let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let prepared = renderer.prepare(&self.device, &self.queue, scene, &resolved, options);
+        if let Some(err) = pollster::block_on(scope.pop()) {
+            return Err(GpuError::Wgpu(err.to_string()));
+        }
+        prepared
+    }
+
     fn render_raw(
         &mut self,
         scene: &Scene,
@@ -236,9 +271,33 @@ impl NativeRenderer {
         let start = Instant::now();
         // `"auto"` becomes explicit methods and tessellations before anything is built.
         let scene = &*crate::lab::auto::resolved(scene);
-        let resolved =
-            Resolved::new(scene, assets, &TextureLimits::default()).map_err(GpuError::Texture)?;
+        let prepared = self.prepare_for(scene, options, format, assets)?;
         let (w, h) = (scene.image.width, scene.image.height);
+        let bytes = self.draw_timed(&prepared, w, h, format, start)?;
+        Ok(bytes)
+    }
+
+    fn draw_raw(
+        &mut self,
+        prepared: &Prepared,
+        width: u32,
+        height: u32,
+        format: wgpu::TextureFormat,
+    ) -> Result<Vec<u8>, GpuError> {
+        self.draw_timed(prepared, width, height, format, Instant::now())
+            .map(|(bytes, _)| bytes)
+    }
+
+    /// Records `prepared` into a `w`×`h` target of `format`, submits, reads back; `start` is
+    /// when the render began (for the timings).
+    fn draw_timed(
+        &mut self,
+        prepared: &Prepared,
+        w: u32,
+        h: u32,
+        format: wgpu::TextureFormat,
+        start: Instant,
+    ) -> Result<(Vec<u8>, RenderTimings), GpuError> {
         let stale = self
             .targets
             .as_ref()
@@ -249,27 +308,13 @@ impl NativeRenderer {
         let Some(t) = self.targets.as_ref() else {
             return Err(GpuError::Wgpu("no render target".into()));
         };
-        let renderer = if format == COLOR_FORMAT {
-            &mut self.scene_renderer
-        } else {
-            self.float_renderer
-                .get_or_insert_with(|| SceneRenderer::new(&self.device, format))
-        };
         let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
         let mut encoder = self.device.create_command_encoder(&Default::default());
         let color_view = t.color.create_view(&Default::default());
         if let Some(timer) = &self.timer {
             timer.mark(&mut encoder, false);
         }
-        renderer.encode(
-            &self.device,
-            &self.queue,
-            &mut encoder,
-            &color_view,
-            scene,
-            &resolved,
-            options,
-        )?;
+        prepared.record(&mut encoder, &color_view);
         if let Some(timer) = &self.timer {
             timer.mark(&mut encoder, true);
             timer.resolve(&mut encoder);
@@ -373,4 +418,15 @@ impl NativeRenderer {
         t.readback.unmap();
         Ok(pixels)
     }
+}
+
+/// The readback as an image; the target is opaque, so alpha is made 255 whatever the driver
+/// stored.
+fn opaque_image(width: u32, height: u32, bytes: Vec<u8>) -> Result<RgbaImage, GpuError> {
+    let mut image = RgbaImage::from_raw(width, height, bytes)
+        .ok_or_else(|| GpuError::Readback("short readback".into()))?;
+    for px in image.pixels_mut() {
+        px.0[3] = 255;
+    }
+    Ok(image)
 }

@@ -163,6 +163,7 @@ fn render_pipeline(device: &wgpu::Device, spec: PipelineSpec) -> wgpu::RenderPip
     })
 }
 
+#[derive(Clone)]
 struct GpuMesh {
     vertices: wgpu::Buffer,
     indices: wgpu::Buffer,
@@ -250,11 +251,7 @@ pub struct SceneRenderer {
     samplers: HashMap<SamplerKind, wgpu::Sampler>,
     /// 1×1, bound where a material has no map.
     blank: wgpu::TextureView,
-    frame_buffer: wgpu::Buffer,
-    object_buffer: wgpu::Buffer,
-    object_bind_group: wgpu::BindGroup,
     object_stride: u64,
-    object_capacity: u64,
 }
 
 fn texture_entry(binding: u32) -> wgpu::BindGroupLayoutEntry {
@@ -360,16 +357,8 @@ impl SceneRenderer {
                 bind_group_layouts: &[None, None, None, Some(&encode_layout)],
                 immediate_size: 0,
             });
-        let frame_buffer = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("shadelab frame"),
-            size: FRAME_BUFFER_SIZE,
-            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
         let align = device.limits().min_uniform_buffer_offset_alignment as u64;
         let object_stride = object_size.div_ceil(align) * align;
-        let (object_buffer, object_bind_group) =
-            Self::object_storage(device, &object_layout, object_stride, 16);
         // Never sampled: variants without a map do not read their binding.
         let blank = device
             .create_texture(&wgpu::TextureDescriptor {
@@ -404,39 +393,8 @@ impl SceneRenderer {
             textures: HashMap::new(),
             samplers: HashMap::new(),
             blank,
-            frame_buffer,
-            object_buffer,
-            object_bind_group,
             object_stride,
-            object_capacity: 16,
         }
-    }
-
-    fn object_storage(
-        device: &wgpu::Device,
-        layout: &wgpu::BindGroupLayout,
-        stride: u64,
-        capacity: u64,
-    ) -> (wgpu::Buffer, wgpu::BindGroup) {
-        let buffer = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("shadelab objects"),
-            size: stride * capacity,
-            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("shadelab objects"),
-            layout,
-            entries: &[wgpu::BindGroupEntry {
-                binding: 0,
-                resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
-                    buffer: &buffer,
-                    offset: 0,
-                    size: wgpu::BufferSize::new(std::mem::size_of::<ObjectUniform>() as u64),
-                }),
-            }],
-        });
-        (buffer, bind_group)
     }
 
     /// Number of distinct pipelines compiled so far (each a specialised variant).
@@ -467,11 +425,17 @@ impl SceneRenderer {
         }
     }
 
-    fn pipeline(&mut self, device: &wgpu::Device, pk: PipelineKey, custom: Option<&str>) {
+    /// The pipeline for `pk`, compiled on first use.
+    fn pipeline(
+        &mut self,
+        device: &wgpu::Device,
+        pk: PipelineKey,
+        custom: Option<&str>,
+    ) -> wgpu::RenderPipeline {
         let frame = self.frame;
-        if let Some((_, used)) = self.pipelines.get_mut(&pk) {
+        if let Some((pipeline, used)) = self.pipelines.get_mut(&pk) {
             *used = frame;
-            return;
+            return pipeline.clone();
         }
         if self.pipelines.len() >= MAX_PIPELINES {
             let oldest = self
@@ -519,13 +483,19 @@ impl SceneRenderer {
                 format: self.pass_format(pk.samples),
             },
         );
-        self.pipelines.insert(pk, (pipeline, frame));
+        self.pipelines.insert(pk, (pipeline.clone(), frame));
+        pipeline
     }
 
     /// The environment background's pipeline: a screen-covering triangle, no depth test.
-    fn background(&mut self, device: &wgpu::Device, key: ShaderKey, samples: u32) {
-        if self.backgrounds.contains_key(&(key, samples)) {
-            return;
+    fn background(
+        &mut self,
+        device: &wgpu::Device,
+        key: ShaderKey,
+        samples: u32,
+    ) -> wgpu::RenderPipeline {
+        if let Some(pipeline) = self.backgrounds.get(&(key, samples)) {
+            return pipeline.clone();
         }
         let module = Self::shader_module(device, key, None);
         let pipeline = render_pipeline(
@@ -543,38 +513,40 @@ impl SceneRenderer {
                 format: self.pass_format(samples),
             },
         );
-        self.backgrounds.insert((key, samples), pipeline);
+        self.backgrounds.insert((key, samples), pipeline.clone());
+        pipeline
     }
 
     /// The MSAA encode pass's pipeline for `output` (always the built-in shader: a custom one
     /// replaces the lighting, not the resolve). Any key's module has `fs_encode`; only its
     /// output constants matter.
-    fn encoder(&mut self, device: &wgpu::Device, scene: &Scene) -> Output {
+    fn encoder(&mut self, device: &wgpu::Device, scene: &Scene) -> wgpu::RenderPipeline {
         let output = Output::from(scene.render.encoding);
-        if !self.encoders.contains_key(&output) {
-            let key = ShaderKey {
-                output,
-                ..ShaderKey::background(scene, Projection::Equirect)
-            };
-            let module = Self::shader_module(device, key, None);
-            let pipeline = render_pipeline(
-                device,
-                PipelineSpec {
-                    label: "shadelab encode",
-                    layout: &self.encode_pipeline_layout,
-                    module: &module,
-                    vertex_entry: "vs_background",
-                    fragment_entry: "fs_encode",
-                    buffers: &[],
-                    primitive: wgpu::PrimitiveState::default(),
-                    depth: None,
-                    samples: 1,
-                    format: self.color_format,
-                },
-            );
-            self.encoders.insert(output, pipeline);
+        if let Some(pipeline) = self.encoders.get(&output) {
+            return pipeline.clone();
         }
-        output
+        let key = ShaderKey {
+            output,
+            ..ShaderKey::background(scene, Projection::Equirect)
+        };
+        let module = Self::shader_module(device, key, None);
+        let pipeline = render_pipeline(
+            device,
+            PipelineSpec {
+                label: "shadelab encode",
+                layout: &self.encode_pipeline_layout,
+                module: &module,
+                vertex_entry: "vs_background",
+                fragment_entry: "fs_encode",
+                buffers: &[],
+                primitive: wgpu::PrimitiveState::default(),
+                depth: None,
+                samples: 1,
+                format: self.color_format,
+            },
+        );
+        self.encoders.insert(output, pipeline.clone());
+        pipeline
     }
 
     /// The depth buffer and (multisampled) the float target and its resolve for a
@@ -632,9 +604,9 @@ impl SceneRenderer {
     }
 
     /// Makes sure `geometry`'s buffers are on the device (cached by [`Geometry::key`]).
-    fn mesh(&mut self, device: &wgpu::Device, geometry: &Geometry) -> Result<(), GpuError> {
-        if self.meshes.contains_key(geometry.key()) {
-            return Ok(());
+    fn mesh(&mut self, device: &wgpu::Device, geometry: &Geometry) -> Result<GpuMesh, GpuError> {
+        if let Some(mesh) = self.meshes.get(geometry.key()) {
+            return Ok(mesh.clone());
         }
         let built;
         let data: &MeshData = match geometry {
@@ -668,8 +640,8 @@ impl SceneRenderer {
             }),
             index_count: data.indices.len() as u32,
         };
-        self.meshes.insert(geometry.key().to_string(), gpu);
-        Ok(())
+        self.meshes.insert(geometry.key().to_string(), gpu.clone());
+        Ok(gpu)
     }
 
     /// Uploads a mip chain once (sRGB chains into an `*Srgb` format, so the GPU decodes before
@@ -855,12 +827,8 @@ impl SceneRenderer {
         wgpu::Color { r, g, b, a: 1.0 }
     }
 
-    /// Uploads the scene and records its passes into `encoder`, drawing into `target` (a
-    /// single-sampled view of the renderer's colour format, the scene's image size): clears,
-    /// draws the environment background if asked, then every object's parts. A multisampled
-    /// scene is drawn into the renderer's own float target, resolved in linear light, and
-    /// encoded into `target` by a second pass. `resolved` holds the scene's textures and parts
-    /// ([`Resolved::new`]).
+    /// Prepares and records a scene in one step: [`Self::prepare`], then
+    /// [`Prepared::record`] into `encoder`, drawing into `target`.
     #[allow(clippy::too_many_arguments)]
     pub fn encode(
         &mut self,
@@ -872,8 +840,26 @@ impl SceneRenderer {
         resolved: &Resolved,
         options: RenderOptions,
     ) -> Result<(), GpuError> {
+        self.prepare(device, queue, scene, resolved, options)?
+            .record(encoder, target);
+        Ok(())
+    }
+
+    /// Makes `scene` ready to draw: compiles (or finds) its pipelines, uploads its meshes and
+    /// textures, makes its bind groups and writes its uniforms into buffers of its own.
+    /// `resolved` holds the scene's textures and parts ([`Resolved::new`]). Drawing the result
+    /// ([`Prepared::record`]) needs no device, so a frame of an unchanged scene creates,
+    /// uploads and allocates nothing.
+    pub fn prepare(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        scene: &Scene,
+        resolved: &Resolved,
+        options: RenderOptions,
+    ) -> Result<Prepared, GpuError> {
         let textures = &resolved.textures;
-        // Caches start again between frames, never during one (a draw holds its mesh's key).
+        // Caches start again between scenes, never during one (a draw holds its mesh's key).
         if self.meshes.len() > CACHE_ENTRIES {
             self.meshes.clear();
         }
@@ -894,7 +880,11 @@ impl SceneRenderer {
         let with_output = |key: ShaderKey| ShaderKey { output, ..key };
         self.attachments(device, scene.image.width, scene.image.height, samples);
         let lights = lights_for(scene, options.general_shader);
-        queue.write_buffer(&self.frame_buffer, 0, &uniforms::frame_bytes(scene, lights));
+        let frame_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("shadelab frame"),
+            contents: &uniforms::frame_bytes(scene, lights),
+            usage: wgpu::BufferUsages::UNIFORM,
+        });
 
         let (env_view, env_sampler) = match &scene.environment {
             Some(env) => self.bound_texture(
@@ -910,13 +900,13 @@ impl SceneRenderer {
                 self.sampler(device, SamplerKind::Map(Filter::Linear)),
             ),
         };
-        let frame_bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+        let frame_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("shadelab frame"),
             layout: &self.frame_layout,
             entries: &[
                 wgpu::BindGroupEntry {
                     binding: 0,
-                    resource: self.frame_buffer.as_entire_binding(),
+                    resource: frame_buffer.as_entire_binding(),
                 },
                 texture_binding(1, &env_view),
                 sampler_binding(2, &env_sampler),
@@ -926,30 +916,19 @@ impl SceneRenderer {
             .environment
             .as_ref()
             .filter(|e| e.background)
-            .map(|e| with_output(ShaderKey::background(scene, e.projection)));
-        if let Some(key) = background {
-            self.background(device, key, samples);
-        }
+            .map(|e| with_output(ShaderKey::background(scene, e.projection)))
+            .map(|key| self.background(device, key, samples));
 
-        let needed = resolved.parts.iter().map(Vec::len).sum::<usize>().max(1) as u64;
-        if needed > self.object_capacity {
-            let capacity = needed.next_power_of_two();
-            let (b, g) =
-                Self::object_storage(device, &self.object_layout, self.object_stride, capacity);
-            self.object_buffer = b;
-            self.object_bind_group = g;
-            self.object_capacity = capacity;
-        }
-        let mut object_bytes = vec![0u8; (self.object_stride * needed) as usize];
-        let mut draws = Vec::with_capacity(needed as usize);
+        let parts = resolved.parts.iter().map(Vec::len).sum::<usize>();
+        let mut object_bytes = vec![0u8; (self.object_stride as usize) * parts.max(1)];
+        let mut draws = Vec::with_capacity(parts);
         let custom = scene.shader.as_ref().map(|s| s.wgsl.as_str());
         for (object, parts) in scene.objects.iter().zip(&resolved.parts) {
             for part in parts {
                 let material = &part.material;
                 let u = uniforms::object_uniform(object, material, part.normal_scale);
-                let offset = draws.len() as u64 * self.object_stride;
-                object_bytes
-                    [offset as usize..offset as usize + std::mem::size_of::<ObjectUniform>()]
+                let offset = draws.len() * self.object_stride as usize;
+                object_bytes[offset..offset + std::mem::size_of::<ObjectUniform>()]
                     .copy_from_slice(bytemuck::bytes_of(&u));
                 let key = with_output(ShaderKey::new(
                     lights,
@@ -963,27 +942,117 @@ impl SceneRenderer {
                     source: custom.map_or(0, source_hash),
                     mirrored: object.transform.matrix().determinant() < 0.0,
                 };
-                self.pipeline(device, pk, custom);
-                self.mesh(device, &part.geometry)?;
+                let pipeline = self.pipeline(device, pk, custom);
+                let mesh = self.mesh(device, &part.geometry)?;
                 let maps = self.maps_bind_group(device, queue, textures, material, key.surface)?;
-                draws.push((pk, part.geometry.key(), offset as u32, maps));
+                draws.push(Draw {
+                    pipeline,
+                    mesh,
+                    offset: offset as u32,
+                    maps,
+                });
             }
         }
-        queue.write_buffer(&self.object_buffer, 0, &object_bytes);
-        let fallback_maps = match (&background, draws.is_empty()) {
-            (Some(_), true) => {
+        let object_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("shadelab objects"),
+            contents: &object_bytes,
+            usage: wgpu::BufferUsages::UNIFORM,
+        });
+        let object_group = self.object_group(device, &object_buffer);
+        // The background's pipeline layout has the object and map groups too: bind any valid
+        // ones (the first draw's, or the default material's when nothing else is drawn).
+        let background = match (background, draws.first()) {
+            (Some(pipeline), Some(first)) => Some((pipeline, first.maps.clone())),
+            (Some(pipeline), None) => {
                 let default = Material::default();
-                Some(self.maps_bind_group(device, queue, textures, &default, SurfaceMap::None)?)
+                let maps =
+                    self.maps_bind_group(device, queue, textures, &default, SurfaceMap::None)?;
+                Some((pipeline, maps))
             }
-            _ => None,
+            (None, _) => None,
         };
-
-        let encode_with = (samples > 1).then(|| self.encoder(device, scene));
         let Some(attachments) = self.attachments.as_ref() else {
             return Err(GpuError::Wgpu("no depth attachment".into()));
         };
-        let (color, resolve) = match &attachments.msaa {
-            Some((color, resolve, _)) => (color, Some(resolve)),
+        let depth = attachments.depth.clone();
+        let msaa = attachments
+            .msaa
+            .clone()
+            .map(|(color, resolve, group)| Msaa {
+                color,
+                resolve,
+                group,
+                encode: self.encoder(device, scene),
+            });
+        Ok(Prepared {
+            frame_group,
+            object_group,
+            background,
+            draws,
+            clear: Self::clear_color(scene, output),
+            depth,
+            msaa,
+        })
+    }
+
+    /// A bind group that hands `buffer`'s objects, one `object_stride` apart, to the shader
+    /// through a dynamic offset.
+    fn object_group(&self, device: &wgpu::Device, buffer: &wgpu::Buffer) -> wgpu::BindGroup {
+        device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("shadelab objects"),
+            layout: &self.object_layout,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                    buffer,
+                    offset: 0,
+                    size: wgpu::BufferSize::new(std::mem::size_of::<ObjectUniform>() as u64),
+                }),
+            }],
+        })
+    }
+}
+
+/// One part's draw: its pipeline, its mesh's buffers, its object uniform's offset, its maps.
+struct Draw {
+    pipeline: wgpu::RenderPipeline,
+    mesh: GpuMesh,
+    offset: u32,
+    maps: wgpu::BindGroup,
+}
+
+/// A multisampled scene's float target, its resolve, and the pass that encodes the resolve.
+struct Msaa {
+    color: wgpu::TextureView,
+    resolve: wgpu::TextureView,
+    /// Hands the resolve to `fs_encode`.
+    group: wgpu::BindGroup,
+    encode: wgpu::RenderPipeline,
+}
+
+/// A scene ready to draw ([`SceneRenderer::prepare`]): everything a frame binds, made once.
+/// It holds its own uniform buffers and attachments, so it stays valid after the renderer has
+/// prepared other scenes.
+pub struct Prepared {
+    frame_group: wgpu::BindGroup,
+    object_group: wgpu::BindGroup,
+    /// The environment background's pipeline and a maps group its layout needs.
+    background: Option<(wgpu::RenderPipeline, wgpu::BindGroup)>,
+    draws: Vec<Draw>,
+    clear: wgpu::Color,
+    depth: wgpu::TextureView,
+    msaa: Option<Msaa>,
+}
+
+impl Prepared {
+    /// Records the scene's passes into `encoder`, drawing into `target` (a single-sampled view
+    /// of the renderer's colour format, the scene's image size): clears, draws the environment
+    /// background if asked, then every object's parts. A multisampled scene is drawn into its
+    /// float target, resolved in linear light, and encoded into `target` by a second pass.
+    /// Creates nothing and writes no buffer: it only records.
+    pub fn record(&self, encoder: &mut wgpu::CommandEncoder, target: &wgpu::TextureView) {
+        let (color, resolve) = match &self.msaa {
+            Some(m) => (&m.color, Some(&m.resolve)),
             None => (target, None),
         };
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
@@ -993,7 +1062,7 @@ impl SceneRenderer {
                 depth_slice: None,
                 resolve_target: resolve,
                 ops: wgpu::Operations {
-                    load: wgpu::LoadOp::Clear(Self::clear_color(scene, output)),
+                    load: wgpu::LoadOp::Clear(self.clear),
                     // The multisampled samples are needed only until the resolve.
                     store: if resolve.is_some() {
                         wgpu::StoreOp::Discard
@@ -1003,7 +1072,7 @@ impl SceneRenderer {
                 },
             })],
             depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                view: &attachments.depth,
+                view: &self.depth,
                 depth_ops: Some(wgpu::Operations {
                     load: wgpu::LoadOp::Clear(1.0),
                     store: wgpu::StoreOp::Discard,
@@ -1014,34 +1083,26 @@ impl SceneRenderer {
             occlusion_query_set: None,
             multiview_mask: None,
         });
-        pass.set_bind_group(0, &frame_bind_group, &[]);
-        if let Some(pipeline) = background.and_then(|key| self.backgrounds.get(&(key, samples))) {
-            // The object and map groups are part of the layout; bind any valid ones.
+        pass.set_bind_group(0, &self.frame_group, &[]);
+        if let Some((pipeline, maps)) = &self.background {
             pass.set_pipeline(pipeline);
-            pass.set_bind_group(1, &self.object_bind_group, &[0]);
-            if let Some(maps) = draws.first().map(|d| &d.3).or(fallback_maps.as_ref()) {
-                pass.set_bind_group(2, maps, &[]);
-            }
+            pass.set_bind_group(1, &self.object_group, &[0]);
+            pass.set_bind_group(2, maps, &[]);
             pass.draw(0..3, 0..1);
         }
-        for (pk, mesh, offset, maps) in &draws {
-            let (Some((pipeline, _)), Some(mesh)) =
-                (self.pipelines.get(pk), self.meshes.get(*mesh))
-            else {
-                continue;
-            };
-            if mesh.index_count == 0 {
+        for draw in &self.draws {
+            if draw.mesh.index_count == 0 {
                 continue;
             }
-            pass.set_pipeline(pipeline);
-            pass.set_bind_group(1, &self.object_bind_group, &[*offset]);
-            pass.set_bind_group(2, maps, &[]);
-            pass.set_vertex_buffer(0, mesh.vertices.slice(..));
-            pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
-            pass.draw_indexed(0..mesh.index_count, 0, 0..1);
+            pass.set_pipeline(&draw.pipeline);
+            pass.set_bind_group(1, &self.object_group, &[draw.offset]);
+            pass.set_bind_group(2, &draw.maps, &[]);
+            pass.set_vertex_buffer(0, draw.mesh.vertices.slice(..));
+            pass.set_index_buffer(draw.mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
+            pass.draw_indexed(0..draw.mesh.index_count, 0, 0..1);
         }
         drop(pass);
-        if let (Some(output), Some((_, _, group))) = (encode_with, &attachments.msaa) {
+        if let Some(msaa) = &self.msaa {
             let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some("shadelab encode"),
                 color_attachments: &[Some(wgpu::RenderPassColorAttachment {
@@ -1058,13 +1119,10 @@ impl SceneRenderer {
                 occlusion_query_set: None,
                 multiview_mask: None,
             });
-            if let Some(pipeline) = self.encoders.get(&output) {
-                pass.set_pipeline(pipeline);
-                pass.set_bind_group(3, group, &[]);
-                pass.draw(0..3, 0..1);
-            }
+            pass.set_pipeline(&msaa.encode);
+            pass.set_bind_group(3, &msaa.group, &[]);
+            pass.draw(0..3, 0..1);
         }
-        Ok(())
     }
 }
 

@@ -651,11 +651,62 @@ pub async fn metrics(State(state): AppRef) -> Response {
         .into_response()
 }
 
-async fn index_html(state: &AppState) -> Response {
-    let page = match tokio::fs::read(state.static_dir.join("index.html")).await {
-        Ok(bytes) => bytes,
-        Err(_) => super::FALLBACK_INDEX.as_bytes().to_vec(),
+/// What `scripts/build-web` wrote into `pkg/manifest.json`: the content-hashed copies of the
+/// built files (docs/server.md#caching).
+#[derive(serde::Deserialize)]
+struct Manifest {
+    imports: std::collections::BTreeMap<String, String>,
+    preload: ManifestPreload,
+}
+
+#[derive(serde::Deserialize)]
+struct ManifestPreload {
+    wasm: String,
+    module: String,
+}
+
+/// A URL path safe to write into an attribute as it is.
+fn plain_path(p: &str) -> bool {
+    p.starts_with('/')
+        && p.bytes()
+            .all(|b| b.is_ascii_alphanumeric() || b"/_.-".contains(&b))
+}
+
+/// The tags that point the page at the hashed copies the manifest names: the glue as a module
+/// preload (app.js imports whatever it names), the wasm fetched while the page loads, and the
+/// editor bundle's name. Empty without a manifest, or with one that is not plain paths.
+fn build_tags(manifest: &[u8]) -> String {
+    let Ok(m) = serde_json::from_slice::<Manifest>(manifest) else {
+        return String::new();
     };
+    let editor = m.imports.get("/editor.bundle.js");
+    let paths = [Some(&m.preload.module), Some(&m.preload.wasm), editor];
+    if !paths.iter().flatten().all(|p| plain_path(p)) {
+        return String::new();
+    }
+    let mut tags = format!(
+        "<link rel=\"modulepreload\" id=\"renderer-glue\" href=\"{}\">\n\
+         <link rel=\"preload\" href=\"{}\" as=\"fetch\" type=\"application/wasm\" crossorigin>\n",
+        m.preload.module, m.preload.wasm
+    );
+    if let Some(editor) = editor {
+        tags.push_str(&format!(
+            "<meta name=\"shadelab-editor\" content=\"{editor}\">\n"
+        ));
+    }
+    tags
+}
+
+async fn index_html(state: &AppState) -> Response {
+    let mut page = match tokio::fs::read_to_string(state.static_dir.join("index.html")).await {
+        Ok(text) => text,
+        Err(_) => super::FALLBACK_INDEX.to_string(),
+    };
+    if let Ok(manifest) = tokio::fs::read(state.static_dir.join("pkg/manifest.json")).await {
+        if let Some(at) = page.find("</head>") {
+            page.insert_str(at, &build_tags(&manifest));
+        }
+    }
     let mut response = (StatusCode::OK, page).into_response();
     let h = response.headers_mut();
     h.insert(

@@ -230,11 +230,51 @@ pub fn router(state: Arc<AppState>) -> Router {
         )
         .route("/lab/{*path}", get(lab::lab_file))
         .route("/api/{*rest}", axum::routing::any(api::not_found))
-        .fallback_service(static_files)
+        .fallback_service(
+            tower::ServiceBuilder::new()
+                .layer(middleware::from_fn(static_cache_control))
+                .service(static_files),
+        )
         .method_not_allowed_fallback(api::method_not_allowed)
         .layer(middleware::from_fn_with_state(state.clone(), guard))
         .layer(middleware::from_fn_with_state(state.clone(), observe))
         .with_state(state)
+}
+
+/// A content-hashed copy `scripts/build-web` wrote (`name-<16 hex>.js|.wasm`): its bytes never
+/// change under its name.
+fn is_hashed_copy(path: &str) -> bool {
+    let file = path.rsplit('/').next().unwrap_or("");
+    let Some((stem, ext)) = file.rsplit_once('.') else {
+        return false;
+    };
+    let Some((_, hash)) = stem.rsplit_once('-') else {
+        return false;
+    };
+    matches!(ext, "js" | "wasm")
+        && hash.len() == 16
+        && hash
+            .bytes()
+            .all(|b| b.is_ascii_hexdigit() && !b.is_ascii_uppercase())
+}
+
+/// Static files: a hashed copy is cached for a year and never revalidated; anything else is
+/// revalidated on every use (`no-cache`: the ETag / Last-Modified answer is a 304 when it has
+/// not changed), so a new build is seen on the next load (docs/server.md#caching).
+async fn static_cache_control(request: Request, next: Next) -> Response {
+    let hashed = is_hashed_copy(request.uri().path());
+    let mut response = next.run(request).await;
+    if response.status().is_success() || response.status() == StatusCode::NOT_MODIFIED {
+        let value = if hashed {
+            "public, max-age=31536000, immutable"
+        } else {
+            "no-cache"
+        };
+        response
+            .headers_mut()
+            .insert(header::CACHE_CONTROL, HeaderValue::from_static(value));
+    }
+    response
 }
 
 static REQUEST_COUNTER: AtomicU64 = AtomicU64::new(0);

@@ -48,10 +48,17 @@ struct Object { model: mat4x4<f32> }
 @fragment fn fs_main() -> @location(0) vec4<f32> { return vec4<f32>(1.0, 1.0, 1.0, 1.0); }
 `;
 
+// Milestones of the first frame, ms from navigation start.
+const marks = {};
+const mark = (name) => { marks[name] = performance.now(); };
+
 async function shadelab() {
   const wasm = await import('/pkg/shadelab_web.js');
+  mark('script');
   await wasm.default();
+  mark('wasm');
   const pg = await wasm.Playground.create(canvas, params.get('backend') !== 'webgl');
+  mark('device');
   const scene = {
     image: { width: 512, height: 512, background: [0, 0, 0] },
     camera: { eye: [0, 0, 4], target: [0, 0, 0], fov_y_deg: 45 },
@@ -65,11 +72,13 @@ async function shadelab() {
   const r = JSON.parse(pg.set_scene(JSON.stringify(scene)));
   if (!r.ok) throw new Error(JSON.stringify(r.errors));
   if (r.shader_errors.length) throw new Error(JSON.stringify(r.shader_errors));
+  mark('scene');
   return { backend: pg.backend(), format: pg.format(), render: () => pg.render(), gpuMs: () => pg.gpu_ms() };
 }
 
 async function three(webgpu) {
   const T = await import(webgpu ? '/bench/three-webgpu.bundle.js' : '/bench/three.bundle.js');
+  mark('script');
   const renderer = webgpu
     ? new T.WebGPURenderer({ canvas, antialias: false, powerPreference: 'high-performance' })
     : new T.WebGLRenderer({ canvas, antialias: false, powerPreference: 'high-performance' });
@@ -77,6 +86,7 @@ async function three(webgpu) {
     await renderer.init();
     if (!renderer.backend.isWebGPUBackend) throw new Error('three.js fell back to WebGL: no WebGPU here');
   }
+  mark('device');
   renderer.setPixelRatio(1);
   renderer.setSize(512, 512, false);
   renderer.outputColorSpace = T.SRGBColorSpace;
@@ -105,6 +115,7 @@ const median = (xs) => { const s = [...xs].sort((a, b) => a - b); return s[Math.
 async function main() {
   const e = engine === 'three' ? await three(false) : engine === 'three-webgpu' ? await three(true) : await shadelab();
   e.render();
+  mark('drawn');
   const pixel = sync();
   const firstFrameMs = performance.now(); // from navigation start (the time origin)
   const times = [];
@@ -127,7 +138,7 @@ async function main() {
   window.benchResult = {
     engine, lights, backend: e.backend, format: e.format, preferred: navigator.gpu?.getPreferredCanvasFormat(), firstFrameMs, frameMs: median(times), frameMsMin: Math.min(...times),
     renderCallMs: median(renderTimes), syncMs: median(times.map((t, i) => t - renderTimes[i])),
-    gpuMs: gpu.length ? median(gpu) : null, centrePixel: [...pixel], frames,
+    gpuMs: gpu.length ? median(gpu) : null, centrePixel: [...pixel], frames, marks,
   };
   document.getElementById('out').textContent = JSON.stringify(window.benchResult, null, 2);
 }

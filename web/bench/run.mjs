@@ -7,7 +7,8 @@
 //   scripts/build-web --bench && node web/bench/run.mjs [--runs 3] [--write-docs]
 // Serves static/ itself on 127.0.0.1 the way `shadelab serve` does (the precompressed .br or
 // .gz copy when the browser accepts it) and prints Markdown tables; --write-docs also puts them
-// into the README between <!-- browser-bench:begin --> and <!-- browser-bench:end -->.
+// into README.md and docs/performance.md between <!-- browser-bench:begin --> and
+// <!-- browser-bench:end -->.
 import { fileURLToPath } from 'node:url';
 import http from 'node:http';
 import fs from 'node:fs';
@@ -108,7 +109,8 @@ async function transfers() {
     seen.push({ url: new URL(request.url()).pathname, encoding: response.headers()['content-encoding'] || 'identity', sent: sizes.responseBodySize, accept: (await request.allHeaders())['accept-encoding'] || '' });
   });
   await page.goto(`${base}/`);
-  await page.waitForSelector('body[data-state]', { timeout: 120_000 });
+  // The page reaches a state (ready, or an error: this server has no API) once the wasm is in.
+  await page.waitForFunction(() => document.body.dataset.state !== 'loading', null, { timeout: 120_000 });
   await page.waitForTimeout(500);
   await context.close();
   fs.rmSync(userDataDir, { recursive: true, force: true });
@@ -166,13 +168,15 @@ out(`For scale: three.js as the bench page uses it (esbuild, tree-shaken, minifi
 const text = lines.join('\n');
 console.log(text);
 if (writeDocs) {
-  const readme = path.join(root, 'README.md');
-  const doc = fs.readFileSync(readme, 'utf8');
-  const begin = '<!-- browser-bench:begin -->';
-  const end = '<!-- browser-bench:end -->';
-  const a = doc.indexOf(begin);
-  const b = doc.indexOf(end);
-  if (a < 0 || b < a) { console.error(`README.md has no ${begin} … ${end} section`); process.exit(1); }
-  fs.writeFileSync(readme, `${doc.slice(0, a + begin.length)}\n${text}\n${doc.slice(b)}`);
-  console.error('wrote README.md');
+  for (const rel of ['README.md', 'docs/performance.md']) {
+    const file = path.join(root, rel);
+    const doc = fs.readFileSync(file, 'utf8');
+    const begin = '<!-- browser-bench:begin -->';
+    const end = '<!-- browser-bench:end -->';
+    const a = doc.indexOf(begin);
+    const b = doc.indexOf(end);
+    if (a < 0 || b < a) { console.error(`${rel} has no ${begin} … ${end} section`); process.exit(1); }
+    fs.writeFileSync(file, `${doc.slice(0, a + begin.length)}\n${text}\n${doc.slice(b)}`);
+    console.error(`wrote ${rel}`);
+  }
 }

@@ -7,7 +7,7 @@
 use crate::document;
 use shadelab::gpu::shader::PHONG_WGSL;
 use shadelab::gpu::timer::GpuTimer;
-use shadelab::gpu::{RenderOptions, SceneRenderer};
+use shadelab::gpu::{GpuError, Prepared, RenderOptions, SceneRenderer};
 use shadelab::mesh::parts::{self, Resolved};
 use shadelab::scene::{CustomShader, Mesh, Scene};
 use shadelab::texture::{self as textures, AssetLookup, TextureLimits, TextureSet};
@@ -194,9 +194,10 @@ pub struct Playground {
     info: wgpu::AdapterInfo,
     renderer: SceneRenderer,
     timer: Option<FrameTimer>,
-    /// The scene as drawn: the last one that loaded, with a shader that validated, and its
-    /// textures and parts (resolved once per scene, not per frame).
-    scene: Option<(Scene, Resolved)>,
+    /// The scene as drawn: the last one that loaded, with a shader that validated, made ready
+    /// to draw once per scene (its textures, parts, pipelines, bind groups and uniforms), so
+    /// that a frame only records it.
+    scene: Option<(Scene, Prepared)>,
     assets: BrowserAssets,
     /// The last scene's textures, by [`texture_key`].
     texture_cache: Option<(String, TextureSet)>,
@@ -283,7 +284,10 @@ impl Playground {
         // the same, and Chrome composites and reads back an opaque WebGPU canvas through an
         // extra copy (measured: an empty frame read back took 64 ms opaque, see
         // docs/performance.md).
-        let alpha_mode = if caps.alpha_modes.contains(&wgpu::CompositeAlphaMode::PreMultiplied) {
+        let alpha_mode = if caps
+            .alpha_modes
+            .contains(&wgpu::CompositeAlphaMode::PreMultiplied)
+        {
             wgpu::CompositeAlphaMode::PreMultiplied
         } else if caps.alpha_modes.contains(&wgpu::CompositeAlphaMode::Opaque) {
             wgpu::CompositeAlphaMode::Opaque
@@ -377,6 +381,22 @@ impl Playground {
             Ok(r) => r,
             Err(e) => return document::errors_json(&e),
         };
+        let prepared = match self.renderer.prepare(
+            &self.device,
+            &self.queue,
+            &scene,
+            &resolved,
+            RenderOptions::default(),
+        ) {
+            Ok(p) => p,
+            Err(GpuError::Texture(errors)) => return document::errors_json(&errors),
+            Err(e) => {
+                return document::errors_json(&[shadelab::scene::SceneError {
+                    path: "$".into(),
+                    message: e.to_string(),
+                }])
+            }
+        };
         if diagnostics.is_empty() {
             if let Some(s) = &scene.shader {
                 self.last_good_shader = Some(s.clone());
@@ -390,7 +410,7 @@ impl Playground {
         } else {
             scene.canonical_json()
         };
-        self.scene = Some((scene, resolved));
+        self.scene = Some((scene, prepared));
         serde_json::json!({
             "ok": true,
             "canonical": loaded.canonical,
@@ -443,11 +463,11 @@ impl Playground {
         if DEVICE_LOST.with(Cell::get) {
             return Err(js_error("the GPU device was lost; reload the page"));
         }
-        let Some((scene, resolved)) = self.scene.take() else {
+        let Some((scene, prepared)) = self.scene.take() else {
             return Ok(f64::NAN);
         };
-        let result = self.draw(&scene, &resolved);
-        self.scene = Some((scene, resolved));
+        let result = self.draw(&scene, &prepared);
+        self.scene = Some((scene, prepared));
         result
     }
 
@@ -461,7 +481,7 @@ impl Playground {
         self.assets.0.contains_key(id)
     }
 
-    fn draw(&mut self, scene: &Scene, resolved: &Resolved) -> Result<f64, JsValue> {
+    fn draw(&mut self, scene: &Scene, prepared: &Prepared) -> Result<f64, JsValue> {
         let start = now_ms();
         self.ensure_size(scene.image.width, scene.image.height);
         let frame = match self.surface.get_current_texture() {
@@ -488,17 +508,7 @@ impl Playground {
         if let Some(t) = timer {
             t.timer.mark(&mut encoder, false);
         }
-        self.renderer
-            .encode(
-                &self.device,
-                &self.queue,
-                &mut encoder,
-                &view,
-                scene,
-                resolved,
-                RenderOptions::default(),
-            )
-            .map_err(js_error)?;
+        prepared.record(&mut encoder, &view);
         if let Some(t) = timer {
             t.timer.mark(&mut encoder, true);
             t.timer.resolve(&mut encoder);

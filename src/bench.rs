@@ -2,8 +2,8 @@
 //! process from start to PNG) and warm (device and pipelines reused), beside the f64
 //! reference, at 256², 512² and 1024² with 1, 4 and 16 lights; the scene's specialised
 //! pipeline against the general sixteen-slot shader on the same scene; and what each map
-//! costs. Each shading method's error against its time is the lab's study (`shadelab lab`,
-//! `crate::lab`).
+//! costs; first, where a server render's time goes ([`server_path`]). Each shading method's
+//! error against its time is the lab's study (`shadelab lab`, `crate::lab`).
 
 use crate::gpu::native::NativeRenderer;
 use crate::gpu::RenderOptions;
@@ -134,12 +134,145 @@ fn time<T>(runs: usize, mut f: impl FnMut() -> T) -> Duration {
     )
 }
 
+/// A prepared `size`² scene's draw: its wall time and its pass's GPU time (timestamps, where
+/// the adapter has them), each the median over `runs`.
+fn time_draw(
+    gpu: &mut NativeRenderer,
+    prepared: &crate::gpu::Prepared,
+    size: u32,
+    runs: usize,
+) -> (Duration, Option<f64>) {
+    let mut pass = Vec::with_capacity(runs);
+    let wall = time(runs, || {
+        let image = gpu.draw(prepared, size, size);
+        pass.push(gpu.last_gpu_ms());
+        image
+    });
+    let pass: Option<Vec<f64>> = pass.into_iter().collect();
+    let median = pass.map(|mut p| {
+        p.sort_by(f64::total_cmp);
+        p[p.len() / 2]
+    });
+    (wall, median)
+}
+
+/// Where a warm server render of the server bench's scene (512², 4 lights) goes, step by step,
+/// measured in this process on the adapter the workers use: parsing, preparing (meshes,
+/// textures, pipelines found in the cache, bind groups, uniforms), drawing (record, GPU,
+/// readback), the floor (the same draw with a constant fragment shader, `shaders/floor.wgsl`)
+/// and PNG encoding at the API's settings and the alternatives, with their sizes. The worker
+/// round trip is what `cargo bench --bench server` adds on top (docs/performance.md).
+pub fn server_path(gpu: &mut NativeRenderer, runs: usize) -> anyhow::Result<String> {
+    use crate::server::worker::encode_png_with;
+    use image::codecs::png::{CompressionType, FilterType};
+    let size = 512;
+    let s = scene(size, 4);
+    let json = s.canonical_json();
+    let mut floor = s.clone();
+    floor.shader = Some(CustomShader {
+        wgsl: crate::gpu::shader::FLOOR_WGSL.into(),
+    });
+    // Warm: pipelines compiled, meshes uploaded, as on a worker after its first request.
+    gpu.render(&s)?;
+    gpu.render(&floor)?;
+    let parse = time(runs, || parse_scene(&json));
+    let prepare = time(runs, || gpu.prepare(&s));
+    let whole = time(runs, || gpu.render(&s));
+    let prepared = gpu.prepare(&s)?;
+    let floor_prepared = gpu.prepare(&floor)?;
+    let (draw, gpu_ms) = time_draw(gpu, &prepared, size, runs);
+    let (floor_draw, floor_gpu_ms) = time_draw(gpu, &floor_prepared, size, runs);
+    let image = gpu.draw(&prepared, size, size)?;
+    let pass = |v: Option<f64>| v.map_or("—".to_string(), |v| format!("{v:.1}"));
+    let mut out = format!(
+        "| step (512², the server bench's scene, warm) | ms | notes |\n|---|---:|---|\n\
+         | parse the scene JSON | {:.2} | |\n\
+         | prepare: meshes, textures, pipelines (cached), bind groups, uniforms | {:.2} | |\n\
+         | draw: record, GPU, read back | {} | the scene pass alone (GPU timestamps): {} |\n\
+         | the floor: the same draw, a constant fragment shader | {} | pass: {}; the draw is {:.2}× its floor |\n\
+         | render (auto, resolve, prepare, draw: the worker's `x-render-ms`) | {} | |\n",
+        parse.as_secs_f64() * 1e3,
+        prepare.as_secs_f64() * 1e3,
+        ms(draw),
+        pass(gpu_ms),
+        ms(floor_draw),
+        pass(floor_gpu_ms),
+        draw.as_secs_f64() / floor_draw.as_secs_f64(),
+        ms(whole),
+    );
+    for (name, compression, filter) in [
+        (
+            "fast, adaptive filter (the API's)",
+            CompressionType::Fast,
+            FilterType::Adaptive,
+        ),
+        (
+            "fast, no filter",
+            CompressionType::Fast,
+            FilterType::NoFilter,
+        ),
+        (
+            "fast, Paeth filter",
+            CompressionType::Fast,
+            FilterType::Paeth,
+        ),
+        (
+            "default, adaptive filter",
+            CompressionType::Default,
+            FilterType::Adaptive,
+        ),
+        (
+            "best, adaptive filter",
+            CompressionType::Best,
+            FilterType::Adaptive,
+        ),
+    ] {
+        let bytes = encode_png_with(&image, compression, filter).len();
+        let t = time(runs, || encode_png_with(&image, compression, filter));
+        out += &format!("| PNG encode, {name} | {} | {bytes} B |\n", ms(t));
+    }
+    Ok(out)
+}
+
+/// Writes `table` ([`server_path`]'s) into `root`/docs/performance.md between its
+/// `<!-- server-path:begin -->` and `<!-- server-path:end -->` markers, with the command, the
+/// date and the adapter.
+pub fn write_server_path_docs(
+    root: &Path,
+    table: &str,
+    runs: usize,
+    adapter: &str,
+) -> anyhow::Result<()> {
+    let file = root.join("docs/performance.md");
+    let doc = std::fs::read_to_string(&file)?;
+    let date = std::process::Command::new("date")
+        .args(["-u", "+%Y-%m-%d"])
+        .output()
+        .ok()
+        .and_then(|o| String::from_utf8(o.stdout).ok())
+        .map_or(String::new(), |d| format!(", {}", d.trim()));
+    let section = format!(
+        "<!-- server-path:begin -->\n`target/release/shadelab bench --path --runs {runs} \
+         --write-docs`{date}, {} cores, {adapter}; medians of {runs}:\n\n{table}<!-- server-path:end -->",
+        std::thread::available_parallelism().map_or(0, |n| n.get()),
+    );
+    let doc = crate::lab::docs::replace_marked(
+        &doc,
+        "<!-- server-path:begin -->",
+        "<!-- server-path:end -->",
+        &section,
+    )?;
+    std::fs::write(&file, doc)?;
+    Ok(())
+}
+
 /// Runs every measurement and returns a Markdown report. `exe` is the shadelab binary used
 /// for the cold (new process) timings.
 pub fn run(exe: &Path, runs: usize, adapter: Option<&str>) -> anyhow::Result<String> {
     let tmp = std::env::temp_dir().join(format!("shadelab-bench-{}", std::process::id()));
     std::fs::create_dir_all(&tmp)?;
     let mut gpu = NativeRenderer::new(adapter)?;
+    let path = server_path(&mut gpu, runs)?;
     let mut out = format!(
         "adapter: {}; median of {runs} runs; scene: 256×128 sphere over a floor, N point lights\n\n\
          | size | lights | GPU warm (ms) | GPU cold, process start to PNG (ms) | f64 reference (ms) |\n\
@@ -205,5 +338,5 @@ pub fn run(exe: &Path, runs: usize, adapter: Option<&str>) -> anyhow::Result<Str
         );
     }
     let _ = std::fs::remove_dir_all(&tmp);
-    Ok(out)
+    Ok(format!("{path}\n{out}"))
 }

@@ -50,6 +50,14 @@ enum Command {
         runs: usize,
         #[arg(long)]
         adapter: Option<String>,
+        /// Only where a server render's time goes (its first table): parse, prepare, draw,
+        /// the floor, PNG encoding.
+        #[arg(long)]
+        path: bool,
+        /// With --path: also write the table into docs/performance.md (between its
+        /// server-path markers).
+        #[arg(long, requires = "path")]
+        write_docs: bool,
     },
     /// The speed-versus-accuracy study: every configuration of a suite's scenes timed on the
     /// adapter and measured against the f64 ground truth; rows, charts, report (docs/lab.md).
@@ -188,12 +196,30 @@ fn run(command: Command) -> Result<(), Failure> {
             eprintln!("timings: reference {:.1} ms", ms(start.elapsed()));
             Ok(())
         }
-        Command::Bench { runs, adapter } => {
-            let exe = std::env::current_exe()?;
-            print!(
-                "{}",
+        Command::Bench {
+            runs,
+            adapter,
+            path,
+            write_docs,
+        } => {
+            let report = if path {
+                let mut gpu = shadelab::gpu::native::NativeRenderer::new(adapter.as_deref())?;
+                let table = shadelab::bench::server_path(&mut gpu, runs.max(1))?;
+                if write_docs {
+                    shadelab::bench::write_server_path_docs(
+                        std::path::Path::new(env!("CARGO_MANIFEST_DIR")),
+                        &table,
+                        runs.max(1),
+                        &shadelab::gpu::native::describe(gpu.adapter_info()),
+                    )?;
+                    eprintln!("wrote docs/performance.md");
+                }
+                table
+            } else {
+                let exe = std::env::current_exe()?;
                 shadelab::bench::run(&exe, runs.max(1), adapter.as_deref())?
-            );
+            };
+            print!("{report}");
             Ok(())
         }
         Command::Lab {

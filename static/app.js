@@ -7,9 +7,7 @@
 
 import { EXAMPLES, DEFAULT_EXAMPLE } from '/examples.js';
 import { fragmentLink, decodeScene, payloadOf, bytesToBase64 } from '/share.js';
-import { wasm, editorBundle } from '/renderer.js';
-
-const init = wasm.default;
+import { wasm, init, editorBundle } from '/renderer.js';
 
 const $ = (id) => document.getElementById(id);
 const params = new URLSearchParams(location.search);

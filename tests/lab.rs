@@ -121,6 +121,27 @@ fn check_charts(out: &Path, results: &LabResults) {
         );
         let markers = sidecar["markers"].as_array().unwrap();
         assert_eq!(markers.len(), count, "{name}: a marker a row");
+        // A scene's chart draws its floor (measured, positive) where its sidecar says, in the
+        // floor's colour; the overall chart, of many scenes, has none.
+        let floor = results
+            .floors
+            .iter()
+            .find(|f| scene_chart_name(&f.scene) == name);
+        if name == "overall" {
+            assert!(sidecar.get("floor").is_none());
+        } else {
+            let floor = floor.unwrap_or_else(|| panic!("{name}: no floor measured"));
+            assert!(
+                floor.frame_ms.is_finite() && floor.frame_ms > 0.0,
+                "{floor:?}"
+            );
+            assert!((sidecar["floor"]["ms"].as_f64().unwrap() - floor.frame_ms).abs() < 1e-9);
+            let x = sidecar["floor"]["x"].as_f64().unwrap() as u32;
+            let on = (0..png.height())
+                .filter(|&y| close(png.get_pixel(x, y).0, shadelab::lab::chart::FLOOR_COLOUR))
+                .count();
+            assert!(on > 100, "{name}: {on} floor pixels in column {x}");
+        }
         let centres: Vec<(f64, f64)> = markers
             .iter()
             .map(|m| (m["x"].as_f64().unwrap(), m["y"].as_f64().unwrap()))

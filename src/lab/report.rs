@@ -402,6 +402,7 @@ mod tests {
                 finest_phong_ms: 8.0,
                 finest_phong_flip: 0.0001,
             }],
+            floors: Vec::new(),
         }
     }
 

@@ -112,6 +112,18 @@ pub struct LabResults {
     pub bounds: Vec<BoundResult>,
     /// `"auto"` on the held-out scenes the fit never saw.
     pub auto: Vec<AutoEvaluation>,
+    /// Each scene's floor: its frame drawn with a constant fragment shader
+    /// (`shaders/floor.wgsl`), timed like the configurations; drawn on its chart.
+    #[serde(default)]
+    pub floors: Vec<SceneFloor>,
+}
+
+/// What a scene's frame cannot go below on this adapter: the scene as written (its own meshes,
+/// passes and readback) with a fragment shader that writes a constant, median warm frame, ms.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SceneFloor {
+    pub scene: String,
+    pub frame_ms: f64,
 }
 
 /// `"auto"` measured on one held-out scene: what it chose, the FLIP it achieved against the

@@ -396,6 +396,7 @@ pub fn run(options: &Options, stop: &AtomicBool) -> anyhow::Result<LabResults> {
     );
 
     let mut rows: Vec<Row> = Vec::new();
+    let mut floors: Vec<SceneFloor> = Vec::new();
     let mut interrupted = false;
     'groups: for (g, group) in groups.iter().enumerate() {
         if !tty {
@@ -421,6 +422,19 @@ pub fn run(options: &Options, stop: &AtomicBool) -> anyhow::Result<LabResults> {
             linear.ids.iter().filter(|&&i| i == Some(id)).count() as f64 / linear.ids.len() as f64;
         let truth_path = format!("images/{}-{g:03}-truth.png", group.scene);
         save(&truth, out, &truth_path)?;
+        if !floors.iter().any(|f: &SceneFloor| f.scene == group.scene) {
+            progress.set_message(format!("{}: floor", group.scene));
+            let mut floor = group.truth.clone();
+            floor.shader = Some(crate::scene::CustomShader {
+                wgsl: crate::gpu::shader::FLOOR_WGSL.into(),
+            });
+            let (_, frame_ms, _) = time_frames(&mut gpu, &floor, RenderOptions::default(), runs)
+                .with_context(|| format!("the floor of {}", group.scene))?;
+            floors.push(SceneFloor {
+                scene: group.scene.clone(),
+                frame_ms,
+            });
+        }
         let imported = imported_triangles(&group.truth)?;
         let features = object_features(&group.truth, group.object)
             .context("the studied object exists (checked when the suite was read)")?;
@@ -532,6 +546,7 @@ pub fn run(options: &Options, stop: &AtomicBool) -> anyhow::Result<LabResults> {
         features,
         bounds: Vec::new(),
         auto,
+        floors,
     };
     results.bounds = check_bounds(&suite, &results, options.only.is_some() || interrupted);
     Ok(results)
@@ -875,6 +890,7 @@ mod tests {
             features: Vec::new(),
             bounds: Vec::new(),
             auto: Vec::new(),
+            floors: Vec::new(),
         }
     }
 

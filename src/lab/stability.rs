@@ -848,6 +848,7 @@ mod tests {
             features: vec![],
             bounds: vec![],
             auto: vec![],
+            floors: Vec::new(),
         };
         for truth in truth_images(&results) {
             tile.save(out.join(truth)).unwrap();

@@ -126,6 +126,7 @@ pub async fn lab_chart(
             y_label: "FLIP (mean)",
             markers: &markers,
             budget: request.budget,
+            floor_ms: None,
         })
         .map_err(|e| {
             ApiError::invalid(

@@ -240,13 +240,23 @@ fn render(
     }
 }
 
-/// PNG bytes, fast compression: the server's renders are sent at once, not archived.
+/// PNG bytes at the API's settings: fast compression, the adaptive filter (the server's renders
+/// are sent at once, not archived; `shadelab bench --path` times the alternatives).
 pub fn encode_png(image: &RgbaImage) -> Vec<u8> {
-    use image::codecs::png::{CompressionType, FilterType, PngEncoder};
+    use image::codecs::png::{CompressionType, FilterType};
+    encode_png_with(image, CompressionType::Fast, FilterType::Adaptive)
+}
+
+/// PNG bytes with the given compression and filter.
+pub fn encode_png_with(
+    image: &RgbaImage,
+    compression: image::codecs::png::CompressionType,
+    filter: image::codecs::png::FilterType,
+) -> Vec<u8> {
+    use image::codecs::png::PngEncoder;
     use image::ImageEncoder as _;
     let mut out = Vec::new();
-    let encoder =
-        PngEncoder::new_with_quality(&mut out, CompressionType::Fast, FilterType::Adaptive);
+    let encoder = PngEncoder::new_with_quality(&mut out, compression, filter);
     // Encoding an in-memory RGBA8 image into a Vec cannot fail but for a size mismatch, which
     // `RgbaImage` rules out.
     if let Err(e) = encoder.write_image(

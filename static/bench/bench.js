@@ -27,35 +27,18 @@ const ring = (i) => {
   return { position: [3 * Math.cos(a), 2, 3 * Math.sin(a) + 1], color: [1 / Math.sqrt(lights), 0.9 / Math.sqrt(lights), 0.8 / Math.sqrt(lights)] };
 };
 
-// The floor: the same pass, the same sphere and the same readback with a fragment shader
-// that only writes a constant, so a frame's time can be read as a multiple of it.
-const FLOOR_WGSL = `const SHADING_FLAT: u32 = 0u;
-const SHADING_GOURAUD: u32 = 1u;
-const SHADING_PHONG: u32 = 2u;
-const SURFACE_NONE: u32 = 0u;
-const SURFACE_BUMP: u32 = 1u;
-const SURFACE_NORMAL: u32 = 2u;
-const REFLECT_NONE: u32 = 0u;
-const REFLECT_EQUIRECT: u32 = 1u;
-const REFLECT_SPHERE: u32 = 2u;
-struct Frame { view_proj: mat4x4<f32> }
-struct Object { model: mat4x4<f32> }
-@group(0) @binding(0) var<uniform> frame: Frame;
-@group(1) @binding(0) var<uniform> object: Object;
-@vertex fn vs_main(@location(0) position: vec3<f32>) -> @builtin(position) vec4<f32> {
-  return frame.view_proj * (object.model * vec4<f32>(position, 1.0));
-}
-@fragment fn fs_main() -> @location(0) vec4<f32> { return vec4<f32>(1.0, 1.0, 1.0, 1.0); }
-`;
-
 // Milestones of the first frame, ms from navigation start.
 const marks = {};
 const mark = (name) => { marks[name] = performance.now(); };
 
+// Started before anything else, as the playground's page does (static/renderer.js): the wasm's
+// download and streaming compile overlap the glue's import.
+const compiled = engine === 'shadelab' ? WebAssembly.compileStreaming(fetch('/pkg/shadelab_web_bg.wasm')) : null;
+
 async function shadelab() {
   const wasm = await import('/pkg/shadelab_web.js');
   mark('script');
-  await wasm.default();
+  await wasm.default({ module_or_path: compiled });
   mark('wasm');
   const pg = await wasm.Playground.create(canvas, params.get('backend') !== 'webgl');
   mark('device');
@@ -66,7 +49,9 @@ async function shadelab() {
     lights: Array.from({ length: lights }, (_, i) => ({ type: 'point', ...ring(i) })),
     objects: [{ mesh: { sphere: { radius: 1, segments: 64, rings: 32 } }, material: { ka: [1, 1, 1], kd: [0.8, 0.3, 0.2], ks: [0.5, 0.5, 0.5], shininess: 32 } }],
   };
-  if (params.get('floor')) scene.shader = { wgsl: FLOOR_WGSL };
+  // The floor: the same pass, sphere and readback with a fragment shader that only writes a
+  // constant (shaders/floor.wgsl), so a frame's time can be read as a multiple of it.
+  if (params.get('floor')) scene.shader = { wgsl: wasm.floor_wgsl() };
   if (params.get('wgsl')) scene.shader = { wgsl: await (await fetch(params.get('wgsl'))).text() };
   if (params.get('empty')) scene.objects = [];
   const r = JSON.parse(pg.set_scene(JSON.stringify(scene)));

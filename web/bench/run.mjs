@@ -10,6 +10,7 @@
 // into README.md and docs/performance.md between <!-- browser-bench:begin --> and
 // <!-- browser-bench:end -->.
 import { fileURLToPath } from 'node:url';
+import { spawn } from 'node:child_process';
 import http from 'node:http';
 import fs from 'node:fs';
 import os from 'node:os';
@@ -95,9 +96,31 @@ const stat = (config, scenario, field) => {
   return xs.length ? median(xs) : null;
 };
 
+// The real server for the transfer sizes: `shadelab serve` from the release build when there
+// is one (its compression, content-hashed names and page as users get them), else this
+// script's own server (precompressed copies only; the table says which).
+async function shadelabServer() {
+  const exe = path.join(process.env.CARGO_TARGET_DIR || path.join(root, 'target'), 'release', 'shadelab');
+  if (!fs.existsSync(exe)) return null;
+  const data = fs.mkdtempSync(path.join(os.tmpdir(), 'shadelab-bench-data-'));
+  const child = spawn(exe, ['serve', '--addr', '127.0.0.1:0', '--data', data, '--static', statics], { stdio: ['ignore', 'pipe', 'ignore'] });
+  const url = await new Promise((resolve) => {
+    let text = '';
+    child.stdout.on('data', (chunk) => {
+      text += chunk;
+      const m = /shadelab: listening on (\S+)/.exec(text);
+      if (m) resolve(m[1]);
+    });
+    child.on('exit', () => resolve(null));
+    setTimeout(() => resolve(null), 30_000);
+  });
+  if (!url) { child.kill(); return null; }
+  return { url, stop: () => { child.kill(); fs.rmSync(data, { recursive: true, force: true }); } };
+}
+
 // What the browser receives for the playground's renderer and page scripts: the page is
 // loaded once and every response's body size as sent is read from the network layer.
-async function transfers() {
+async function transfers(from) {
   const userDataDir = fs.mkdtempSync(path.join(os.tmpdir(), 'shadelab-bench-'));
   const context = await chromium.launchPersistentContext(userDataDir, { executablePath, args: flags.webgpu, viewport: { width: 1280, height: 900 } });
   const page = await context.newPage();
@@ -108,15 +131,17 @@ async function transfers() {
     const sizes = await request.sizes();
     seen.push({ url: new URL(request.url()).pathname, encoding: response.headers()['content-encoding'] || 'identity', sent: sizes.responseBodySize, accept: (await request.allHeaders())['accept-encoding'] || '' });
   });
-  await page.goto(`${base}/`);
-  // The page reaches a state (ready, or an error: this server has no API) once the wasm is in.
+  await page.goto(`${from}/`);
+  // The page reaches a state (ready, or an error when the server has no API) once the wasm is in.
   await page.waitForFunction(() => document.body.dataset.state !== 'loading', null, { timeout: 120_000 });
   await page.waitForTimeout(500);
   await context.close();
   fs.rmSync(userDataDir, { recursive: true, force: true });
   return seen.filter((s) => /\.(wasm|js|css|html)$|\/$/.test(s.url));
 }
-const received = await transfers();
+const real = await shadelabServer();
+const received = await transfers(real ? real.url : base);
+if (real) real.stop();
 server.close();
 
 const version = await (async () => { const b = await chromium.launch({ executablePath, args: common }); const v = b.version(); await b.close(); return v; })();
@@ -149,7 +174,7 @@ for (const c of configs.filter((c) => c.engine === 'shadelab')) {
 }
 out();
 const raw = (p) => { try { return fs.statSync(path.join(statics, p)).size; } catch { return null; } };
-out(`The playground's files as this browser received them (loading \`/\`; it sent \`Accept-Encoding: ${received.find((r) => r.url.endsWith('.wasm'))?.accept || '?'}\`):`);
+out(`The playground's files as this browser received them from ${real ? '`shadelab serve` (the release build)' : 'the bench\'s own server (no release build of shadelab found: precompressed copies only, the rest as is)'}, loading \`/\`; it sent \`Accept-Encoding: ${received.find((r) => r.url.endsWith('.wasm'))?.accept || '?'}\`:`);
 out();
 out('| file | raw | as sent | encoding |');
 out('|---|---:|---:|---|');
@@ -157,7 +182,7 @@ let rendererSent = 0; let rendererRaw = 0;
 for (const r of received) {
   const rel = r.url === '/' ? 'index.html' : r.url.replace(/^\//, '');
   const size = raw(rel);
-  if (/^\/pkg\//.test(r.url)) { rendererSent += r.sent; rendererRaw += size || 0; }
+  if (/^\/pkg\/.*\.(js|wasm)$/.test(r.url)) { rendererSent += r.sent; rendererRaw += size || 0; }
   out(`| ${r.url} | ${size == null ? '—' : size.toLocaleString('en')} B | ${r.sent.toLocaleString('en')} B | ${r.encoding} |`);
 }
 out(`| **renderer (wasm + glue)** | ${rendererRaw.toLocaleString('en')} B | **${rendererSent.toLocaleString('en')} B** | |`);

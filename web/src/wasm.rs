@@ -5,7 +5,7 @@
 //! each call the page's event handler (see [`set_event_handler`]) with a kind and a message.
 
 use crate::document;
-use shadelab::gpu::shader::PHONG_WGSL;
+use shadelab::gpu::shader::{FLOOR_WGSL, PHONG_WGSL};
 use shadelab::gpu::timer::GpuTimer;
 use shadelab::gpu::{GpuError, Prepared, RenderOptions, SceneRenderer};
 use shadelab::mesh::parts::{self, Resolved};
@@ -71,6 +71,12 @@ pub fn debug_panic() {
 #[wasm_bindgen]
 pub fn phong_wgsl() -> String {
     PHONG_WGSL.to_string()
+}
+
+/// The floor's shader, `shaders/floor.wgsl` (a constant fragment colour), for the bench page.
+#[wasm_bindgen]
+pub fn floor_wgsl() -> String {
+    FLOOR_WGSL.to_string()
 }
 
 /// The version of the shadelab library compiled in.

@@ -35,6 +35,9 @@ pub struct ChartSpec<'a> {
     pub markers: &'a [Marker],
     /// The error budget (mean FLIP), drawn as a dashed horizontal line.
     pub budget: Option<f64>,
+    /// The floor (ms): the scene drawn with a constant fragment shader, a dashed vertical
+    /// line — what no configuration's frame of that geometry can go below.
+    pub floor_ms: Option<f64>,
 }
 
 /// A drawn chart.
@@ -48,6 +51,8 @@ pub struct Chart {
     pub marker_centres: Vec<(f32, f32)>,
     /// Where the plot is and how values map into it.
     pub plot: Plot,
+    /// The floor line's x in PNG pixels, when there is one.
+    pub floor_x: Option<f32>,
 }
 
 /// The plot area in PNG pixels and its two axes.
@@ -130,6 +135,7 @@ const LABEL_ALL_UP_TO: usize = 30;
 
 pub const BACKGROUND: [u8; 3] = [255, 255, 255];
 pub const BUDGET_COLOUR: [u8; 3] = [106, 61, 154];
+pub const FLOOR_COLOUR: [u8; 3] = [200, 90, 0];
 const FRONT_COLOUR: [u8; 3] = [34, 34, 34];
 const INK: [u8; 3] = [34, 34, 34];
 const MUTED: [u8; 3] = [90, 90, 90];
@@ -309,9 +315,19 @@ pub fn error_time_chart(spec: &ChartSpec) -> Result<Chart, ChartError> {
             });
         }
     }
+    if let Some(f) = spec.floor_ms {
+        if !(f.is_finite() && f > 0.0) {
+            return Err(ChartError::BadValue {
+                label: "floor".into(),
+                row: 0,
+                what: "the floor (ms)",
+                value: f,
+            });
+        }
+    }
     let fonts = Fonts::load()?;
     let flip = |m: &Marker| m.y_flip.max(FLIP_FLOOR);
-    let (x0, x1) = tick_range(spec.markers.iter().map(|m| m.x_ms));
+    let (x0, x1) = tick_range(spec.markers.iter().map(|m| m.x_ms).chain(spec.floor_ms));
     let (y0, y1) = tick_range(
         spec.markers
             .iter()
@@ -436,6 +452,23 @@ pub fn error_time_chart(spec: &ChartSpec) -> Result<Chart, ChartError> {
             (plot.left, py),
             (plot.right, py),
             BUDGET_COLOUR,
+            &dashed,
+        );
+    }
+
+    // The floor: a dashed line down the plot on one pixel column.
+    let floor_x = spec.floor_ms.map(|f| plot.x_px(f).floor() + 0.5);
+    if let Some(px) = floor_x {
+        let dashed = Stroke {
+            width: 2.0,
+            dash: StrokeDash::new(vec![9.0, 4.0], 0.0),
+            ..Stroke::default()
+        };
+        line(
+            &mut pixmap,
+            (px, plot.top),
+            (px, plot.bottom),
+            FLOOR_COLOUR,
             &dashed,
         );
     }
@@ -582,6 +615,40 @@ pub fn error_time_chart(spec: &ChartSpec) -> Result<Chart, ChartError> {
         );
         ly += 22.0;
     }
+    if let Some(f) = spec.floor_ms {
+        let dashed = Stroke {
+            width: 2.0,
+            dash: StrokeDash::new(vec![5.0, 3.0], 0.0),
+            ..Stroke::default()
+        };
+        line(
+            &mut pixmap,
+            (lx + 6.0, ly - 6.0),
+            (lx + 6.0, ly + 6.0),
+            FLOOR_COLOUR,
+            &dashed,
+        );
+        for (i, text) in [
+            format!("floor: {f:.1} ms"),
+            "(constant fragment".to_string(),
+            "shader, same scene)".to_string(),
+        ]
+        .iter()
+        .enumerate()
+        {
+            fonts.draw(
+                &mut pixmap,
+                text,
+                lx + 18.0,
+                ly + 4.0 + 15.0 * i as f32,
+                12.0,
+                Align::Left,
+                0.0,
+                &paint(INK),
+            );
+        }
+        ly += 52.0;
+    }
     ly += 8.0;
     for note in [
         "FLIP below 0.00001 is",
@@ -611,6 +678,7 @@ pub fn error_time_chart(spec: &ChartSpec) -> Result<Chart, ChartError> {
         height: HEIGHT,
         marker_centres: centres,
         plot,
+        floor_x,
     })
 }
 
@@ -832,6 +900,7 @@ pub fn feature_cost_chart(features: &[FeatureCost]) -> Result<Chart, ChartError>
         height,
         marker_centres: centres,
         plot,
+        floor_x: None,
     })
 }
 
@@ -842,6 +911,16 @@ struct Sidecar<'a> {
     height: u32,
     title: &'a str,
     markers: Vec<SidecarMarker>,
+    /// The floor line, when the chart has one.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    floor: Option<SidecarFloor>,
+}
+
+#[derive(Serialize)]
+struct SidecarFloor {
+    ms: f64,
+    /// The line's x in PNG pixels.
+    x: f32,
 }
 
 #[derive(Serialize)]
@@ -870,6 +949,7 @@ fn write_chart(
     title: &str,
     chart: &Chart,
     markers: Vec<SidecarMarker>,
+    floor_ms: Option<f64>,
 ) -> Result<PathBuf, ChartError> {
     let png = dir.join(format!("{name}.png"));
     write_file(&png, &chart.png)?;
@@ -878,6 +958,9 @@ fn write_chart(
         height: chart.height,
         title,
         markers,
+        floor: floor_ms
+            .zip(chart.floor_x)
+            .map(|(ms, x)| SidecarFloor { ms, x }),
     };
     let json = serde_json::to_vec_pretty(&sidecar).map_err(|e| ChartError::Png(e.to_string()))?;
     write_file(&dir.join(format!("{name}.json")), &json)?;
@@ -945,16 +1028,28 @@ pub fn write_charts(out_dir: &Path, results: &LabResults) -> Result<Vec<PathBuf>
             })
             .collect()
     };
-    // One error/time chart and its sidecar, named `name`.
-    let draw = |name: &str, title: &str, markers: &[Marker]| -> Result<PathBuf, ChartError> {
+    // One error/time chart and its sidecar, named `name`, with its scene's floor if any.
+    let draw = |name: &str,
+                title: &str,
+                markers: &[Marker],
+                floor_ms: Option<f64>|
+     -> Result<PathBuf, ChartError> {
         let chart = error_time_chart(&ChartSpec {
             title,
             x_label: X_LABEL,
             y_label: Y_LABEL,
             markers,
             budget: Some(results.budget),
+            floor_ms,
         })?;
-        write_chart(&dir, name, title, &chart, sidecar(markers, &chart))
+        write_chart(
+            &dir,
+            name,
+            title,
+            &chart,
+            sidecar(markers, &chart),
+            floor_ms,
+        )
     };
     let mut written = Vec::new();
     if !rows.is_empty() {
@@ -970,7 +1065,7 @@ pub fn write_charts(out_dir: &Path, results: &LabResults) -> Result<Vec<PathBuf>
             results.suite,
             rows.len()
         );
-        written.push(draw("overall", &title, &markers)?);
+        written.push(draw("overall", &title, &markers, None)?);
     }
     for (scene, indices) in scenes_of(rows) {
         let markers = markers_of(rows, &indices);
@@ -978,7 +1073,12 @@ pub fn write_charts(out_dir: &Path, results: &LabResults) -> Result<Vec<PathBuf>
             "{scene}: error against time ({} configurations)",
             markers.len()
         );
-        written.push(draw(&scene_chart_name(scene), &title, &markers)?);
+        let floor = results
+            .floors
+            .iter()
+            .find(|f| f.scene == scene)
+            .map(|f| f.frame_ms);
+        written.push(draw(&scene_chart_name(scene), &title, &markers, floor)?);
     }
     if !results.features.is_empty() {
         let chart = feature_cost_chart(&results.features)?;
@@ -1006,6 +1106,7 @@ pub fn write_charts(out_dir: &Path, results: &LabResults) -> Result<Vec<PathBuf>
             "feature costs",
             &chart,
             markers,
+            None,
         )?);
     }
     Ok(written)

@@ -50,6 +50,7 @@ fn spec<'a>(markers: &'a [Marker], budget: Option<f64>) -> ChartSpec<'a> {
         y_label: Y_LABEL,
         markers,
         budget,
+        floor_ms: None,
     }
 }
 
@@ -156,6 +157,56 @@ fn the_budget_line_runs_across_the_plot_on_its_pixel_row() {
     assert!(on > 0.65, "{on}");
     // Negative control: no budget, no budget colour on that row.
     assert!(off < 0.01, "{off}");
+}
+
+#[test]
+fn the_floor_line_runs_down_the_plot_on_its_pixel_column() {
+    let rows = rows();
+    let markers = markers_of(&rows, &(0..rows.len()).collect::<Vec<_>>());
+    let fastest = markers.iter().map(|m| m.x_ms).fold(f64::INFINITY, f64::min);
+    // Below every marker, as a floor is: the axis grows to hold it.
+    let floor = fastest / 3.0;
+    let with_floor = |floor_ms| {
+        error_time_chart(&ChartSpec {
+            floor_ms,
+            ..spec(&markers, None)
+        })
+        .unwrap()
+    };
+    let share = |chart: &Chart, x: f32| {
+        let image = decode(chart);
+        let x = x.floor() as u32;
+        let (t, b) = (
+            chart.plot.top.ceil() as u32,
+            chart.plot.bottom.floor() as u32,
+        );
+        let hits = (t..b)
+            .filter(|&y| close(image.get_pixel(x, y).0, FLOOR_COLOUR))
+            .count();
+        hits as f64 / f64::from(b - t)
+    };
+    let chart = with_floor(Some(floor));
+    let x = chart.floor_x.expect("a floor line");
+    assert!((x - (chart.plot.x_px(floor).floor() + 0.5)).abs() < 1e-3);
+    assert!(chart.plot.x.lo <= floor.log10(), "the axis holds the floor");
+    // Measured: 0.696 (dashes of 9 on, 4 off: 9/13 = 0.69).
+    let on = share(&chart, x);
+    eprintln!("floor colour on its column: {on:.3}");
+    assert!(on > 0.65, "{on}");
+    // Negative controls: without a floor, no floor colour in that column and no line; a floor
+    // twice as slow sits elsewhere.
+    let without = with_floor(None);
+    assert!(without.floor_x.is_none());
+    assert!(share(&without, x) < 0.01);
+    let moved = with_floor(Some(floor * 2.0));
+    assert!((moved.floor_x.unwrap() - x).abs() > 10.0);
+    assert!(share(&moved, x) < 0.01);
+    // A floor that is not a positive time is refused.
+    assert!(error_time_chart(&ChartSpec {
+        floor_ms: Some(f64::NAN),
+        ..spec(&markers, None)
+    })
+    .is_err());
 }
 
 #[test]
@@ -379,6 +430,7 @@ fn write_charts_writes_every_chart_and_its_sidecar() {
         .collect(),
         bounds: vec![],
         auto: vec![],
+        floors: Vec::new(),
     };
     let written = write_charts(&dir, &results).unwrap();
     let names: Vec<String> = written

@@ -16,7 +16,8 @@
 //! `web/node_modules`, the wasm build: `scripts/build-web` runs first unless
 //! `SHADELAB_SKIP_BUILD_WEB` is set); `SHADELAB_BENCH_NO_CHROMIUM=1` leaves it out.
 //!
-//! Prints Markdown tables (the ones in docs/server.md). `SHADELAB_BENCH_REQUESTS` sets the
+//! Prints Markdown tables (the ones in docs/server.md); with `SHADELAB_BENCH_WRITE_DOCS=1` the
+//! latency table also goes into the README. `SHADELAB_BENCH_REQUESTS` sets the
 //! requests per configuration (default 96 at 256², 48 at 512²); `SHADELAB_BENCH_CHROMIUM_RUNS`
 //! the Chromium renders per configuration (default 5 cold, 3× that warm).
 
@@ -83,7 +84,46 @@ fn ms(d: Duration) -> f64 {
     d.as_secs_f64() * 1e3
 }
 
+/// Prints a line and keeps it for the README (`SHADELAB_BENCH_WRITE_DOCS`).
+macro_rules! emit {
+    ($doc:expr, $($arg:tt)*) => {{
+        let line = format!($($arg)*);
+        println!("{line}");
+        $doc.push_str(&line);
+        $doc.push('\n');
+    }};
+}
+
+/// `SHADELAB_BENCH_WRITE_DOCS=1`: the latency table goes into the README between its
+/// server-bench markers, with the command and the date.
+fn write_docs(doc: &str) {
+    let readme = root().join("README.md");
+    let text = std::fs::read_to_string(&readme).expect("README.md");
+    let (begin, end) = ("<!-- server-bench:begin -->", "<!-- server-bench:end -->");
+    let (Some(a), Some(b)) = (text.find(begin), text.find(end)) else {
+        panic!("README.md has no {begin} … {end} section");
+    };
+    let date = Command::new("date")
+        .args(["-u", "+%Y-%m-%d"])
+        .output()
+        .ok()
+        .and_then(|o| String::from_utf8(o.stdout).ok())
+        .unwrap_or_default();
+    let section = format!(
+        "{begin}\n`SHADELAB_BENCH_WRITE_DOCS=1 cargo bench --bench server`, {}: the release server, \
+         the 4-light bench scene, cache bypassed.\n\n{doc}{end}",
+        date.trim()
+    );
+    std::fs::write(
+        &readme,
+        format!("{}{section}{}", &text[..a], &text[b + end.len()..]),
+    )
+    .expect("write README.md");
+    eprintln!("wrote README.md");
+}
+
 fn main() {
+    let mut doc = String::new();
     let requests_env: Option<usize> = std::env::var("SHADELAB_BENCH_REQUESTS")
         .ok()
         .and_then(|v| v.parse().ok());
@@ -104,19 +144,24 @@ fn main() {
     let info: serde_json::Value = reqwest::blocking::get(format!("{}/api/info", server.base))
         .and_then(|r| r.json())
         .expect("info");
-    println!(
+    emit!(
+        doc,
         "adapter: {}; workers: {}; {} cores",
         info["adapter"].as_str().unwrap_or("?"),
         info["limits"]["workers"],
         std::thread::available_parallelism().map_or(0, |n| n.get())
     );
-    println!(
+    emit!(
+        doc,
         "cold start (median of 3): listening after {:.0} ms, first 256² PNG after {:.0} ms\n",
         ms(listening),
         ms(first_png)
     );
-    println!("| size | clients | requests | p50 ms | p99 ms | throughput /s | render in worker, p50 ms |");
-    println!("|---|---|---|---|---|---|---|");
+    emit!(
+        doc,
+        "| size | clients | requests | p50 ms | p99 ms | throughput /s | render in worker, p50 ms |"
+    );
+    emit!(doc, "|---|---|---|---|---|---|---|");
     for size in [256u32, 512] {
         let body = scene_json(size);
         let total = requests_env.unwrap_or(if size == 256 { 96 } else { 48 });
@@ -155,7 +200,8 @@ fn main() {
             latencies.sort();
             let mut worker: Vec<f64> = results.iter().map(|r| r.1).collect();
             worker.sort_by(f64::total_cmp);
-            println!(
+            emit!(
+                doc,
                 "| {size}² | {clients} | {} | {:.1} | {:.1} | {:.1} | {:.1} |",
                 latencies.len(),
                 ms(percentile(&latencies, 50.0)),
@@ -166,6 +212,9 @@ fn main() {
         }
     }
 
+    if std::env::var_os("SHADELAB_BENCH_WRITE_DOCS").is_some() {
+        write_docs(&doc);
+    }
     if std::env::var_os("SHADELAB_BENCH_NO_CHROMIUM").is_some() {
         println!("\n(SHADELAB_BENCH_NO_CHROMIUM is set: the Chromium comparison is left out)");
         return;

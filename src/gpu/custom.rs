@@ -173,11 +173,11 @@ mod tests {
     #[test]
     fn a_validation_error_has_its_location() {
         // A type error the parser accepts and the validator refuses, inside `power`.
-        let broken =
-            PHONG_WGSL.replace("return pow(base, a);", "return pow(base, vec3<f32>(a)).x;");
+        let broken = PHONG_WGSL.replace("pow(base, a), 0.0", "pow(base, vec3<f32>(a)).x, 0.0");
+        assert_ne!(broken, PHONG_WGSL, "the line to break is in the shader");
         let line = PHONG_WGSL
             .lines()
-            .position(|l| l.contains("return pow(base, a);"));
+            .position(|l| l.contains("pow(base, a), 0.0"));
         let line = line.unwrap() as u32 + 1;
         let errs = validate(&broken, key()).unwrap_err();
         assert!(

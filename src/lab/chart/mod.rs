@@ -169,6 +169,15 @@ fn paint(rgb: [u8; 3]) -> Paint<'static> {
     p
 }
 
+/// A 2 px line dashed `on` px, gap `off` px (the budget and the floor).
+fn dashed(on: f32, off: f32) -> Stroke {
+    Stroke {
+        width: 2.0,
+        dash: StrokeDash::new(vec![on, off], 0.0),
+        ..Stroke::default()
+    }
+}
+
 fn stroke(width: f32) -> Stroke {
     Stroke {
         width,
@@ -442,11 +451,7 @@ pub fn error_time_chart(spec: &ChartSpec) -> Result<Chart, ChartError> {
     // The budget: a dashed line across the plot on one pixel row (2 px wide, centred on it).
     if let Some(b) = spec.budget {
         let py = plot.y_px(b.max(FLIP_FLOOR)).floor() + 0.5;
-        let dashed = Stroke {
-            width: 2.0,
-            dash: StrokeDash::new(vec![9.0, 4.0], 0.0),
-            ..Stroke::default()
-        };
+        let dashed = dashed(9.0, 4.0);
         line(
             &mut pixmap,
             (plot.left, py),
@@ -459,11 +464,7 @@ pub fn error_time_chart(spec: &ChartSpec) -> Result<Chart, ChartError> {
     // The floor: a dashed line down the plot on one pixel column.
     let floor_x = spec.floor_ms.map(|f| plot.x_px(f).floor() + 0.5);
     if let Some(px) = floor_x {
-        let dashed = Stroke {
-            width: 2.0,
-            dash: StrokeDash::new(vec![9.0, 4.0], 0.0),
-            ..Stroke::default()
-        };
+        let dashed = dashed(9.0, 4.0);
         line(
             &mut pixmap,
             (px, plot.top),
@@ -591,11 +592,7 @@ pub fn error_time_chart(spec: &ChartSpec) -> Result<Chart, ChartError> {
         ly += 40.0;
     }
     if let Some(b) = spec.budget {
-        let dashed = Stroke {
-            width: 2.0,
-            dash: StrokeDash::new(vec![5.0, 3.0], 0.0),
-            ..Stroke::default()
-        };
+        let dashed = dashed(5.0, 3.0);
         line(
             &mut pixmap,
             (lx, ly),
@@ -616,11 +613,7 @@ pub fn error_time_chart(spec: &ChartSpec) -> Result<Chart, ChartError> {
         ly += 22.0;
     }
     if let Some(f) = spec.floor_ms {
-        let dashed = Stroke {
-            width: 2.0,
-            dash: StrokeDash::new(vec![5.0, 3.0], 0.0),
-            ..Stroke::default()
-        };
+        let dashed = dashed(5.0, 3.0);
         line(
             &mut pixmap,
             (lx + 6.0, ly - 6.0),

@@ -64,3 +64,28 @@ fn a_prepared_scene_draws_the_same_frame_every_time_whatever_is_prepared_between
     // Negative control: a's frame is not what b's preparation draws.
     assert!(gpu.draw(&prepared_b, bw, bh).unwrap() != fresh_a);
 }
+
+/// A custom shader's alpha is never written: its pipelines mask alpha, so the target keeps the
+/// clear's 1 and a browser canvas (premultiplied) stays opaque whatever the shader returns,
+/// while its colour is written as returned.
+#[test]
+fn a_custom_shaders_alpha_is_not_written_but_its_colour_is() {
+    let mut s = scene(
+        r#"{"image": {"width": 32, "height": 32},
+            "objects": [{"mesh": {"sphere": {"segments": 16, "rings": 8}}}]}"#,
+    );
+    let wgsl = shadelab::gpu::shader::FLOOR_WGSL.replace(
+        "vec4<f32>(1.0, 1.0, 1.0, 1.0)",
+        "vec4<f32>(0.5, 0.25, 0.125, 0.25)",
+    );
+    assert_ne!(wgsl, shadelab::gpu::shader::FLOOR_WGSL);
+    s.shader = Some(scene::CustomShader { wgsl });
+    let mut gpu = NativeRenderer::new(None).expect("software adapter");
+    let float = gpu.render_float(&s).unwrap();
+    let centre = float[16 * 32 + 16];
+    // The shader ran here (its colour, not the black background) ...
+    assert_eq!(&centre[..3], &[0.5, 0.25, 0.125], "{centre:?}");
+    // ... and its 0.25 alpha did not reach the target.
+    assert_eq!(centre[3], 1.0, "{centre:?}");
+    assert!(float.iter().all(|p| p[3] == 1.0));
+}

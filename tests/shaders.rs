@@ -9,7 +9,7 @@ use shadelab::gpu::uniforms::{FrameHeader, LightUniform, ObjectUniform};
 
 /// The shader files the specialiser knows how to instantiate. A file in `shaders/` that is not
 /// here has no variants and so is not validated: that fails below.
-const KNOWN_SHADERS: &[&str] = &["phong.wgsl"];
+const KNOWN_SHADERS: &[&str] = &["floor.wgsl", "phong.wgsl"];
 
 fn validate(source: &str, what: &str) -> (naga::Module, naga::valid::ModuleInfo) {
     let module = naga::front::wgsl::parse_str(source)
@@ -99,6 +99,22 @@ fn every_variant_validates_and_translates_to_gles300() {
         let what = format!("{key:?}");
         let (module, info) = validate(&source, &what);
         to_gles300(&module, &info, &what);
+    }
+}
+
+/// The floor's shader (`shaders/floor.wgsl`, drawn as a custom shader, so after any variant's
+/// header) validates and translates for WebGL2 under every header, as the renderer checks a
+/// custom shader.
+#[test]
+fn the_floor_shader_validates_under_every_header_and_translates_to_gles300() {
+    use shadelab::gpu::shader::FLOOR_WGSL;
+    let keys = ShaderKey::all();
+    for key in keys.iter().step_by(97).chain(keys.last()) {
+        let what = format!("floor under {key:?}");
+        let (module, info) = validate(&key.wgsl_with(FLOOR_WGSL), &what);
+        to_gles300(&module, &info, &what);
+        let errors = shadelab::gpu::custom::validate(FLOOR_WGSL, *key);
+        assert!(errors.is_ok(), "{what}: {errors:?}");
     }
 }
 

@@ -21,8 +21,8 @@ pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 pub const MSAA_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
 /// Mesh buffers and textures kept between renders; beyond this a cache starts again.
 const CACHE_ENTRIES: usize = 64;
-/// Pipelines kept; beyond this the least recently used one goes (never one the frame being
-/// recorded uses). A custom shader edited a hundred times leaves at most this many.
+/// Pipelines kept; beyond this the least recently used one goes (never one the scene being
+/// prepared uses). A custom shader edited a hundred times leaves at most this many.
 pub const MAX_PIPELINES: usize = 32;
 
 #[derive(Debug, thiserror::Error)]
@@ -124,6 +124,9 @@ struct PipelineSpec<'a> {
     depth: Option<(bool, wgpu::CompareFunction)>,
     samples: u32,
     format: wgpu::TextureFormat,
+    /// Whether the fragment shader's alpha is written. Not for a custom shader: the target's
+    /// alpha stays the clear's 1, so a browser canvas is opaque whatever the shader returns.
+    write_alpha: bool,
 }
 
 fn render_pipeline(device: &wgpu::Device, spec: PipelineSpec) -> wgpu::RenderPipeline {
@@ -155,7 +158,11 @@ fn render_pipeline(device: &wgpu::Device, spec: PipelineSpec) -> wgpu::RenderPip
             targets: &[Some(wgpu::ColorTargetState {
                 format: spec.format,
                 blend: None,
-                write_mask: wgpu::ColorWrites::ALL,
+                write_mask: if spec.write_alpha {
+                    wgpu::ColorWrites::ALL
+                } else {
+                    wgpu::ColorWrites::COLOR
+                },
             })],
         }),
         multiview_mask: None,
@@ -241,7 +248,7 @@ pub struct SceneRenderer {
     encode_pipeline_layout: wgpu::PipelineLayout,
     /// Each pipeline with the frame that last used it (for the least-recently-used bound).
     pipelines: HashMap<PipelineKey, (wgpu::RenderPipeline, u64)>,
-    /// Counts `encode` calls: the "time" of the pipeline cache.
+    /// Counts `prepare` calls: the "time" of the pipeline cache.
     frame: u64,
     backgrounds: HashMap<(ShaderKey, u32), wgpu::RenderPipeline>,
     encoders: HashMap<Output, wgpu::RenderPipeline>,
@@ -481,6 +488,7 @@ impl SceneRenderer {
                 depth: Some((true, wgpu::CompareFunction::Less)),
                 samples: pk.samples,
                 format: self.pass_format(pk.samples),
+                write_alpha: custom.is_none(),
             },
         );
         self.pipelines.insert(pk, (pipeline.clone(), frame));
@@ -511,6 +519,7 @@ impl SceneRenderer {
                 depth: Some((false, wgpu::CompareFunction::Always)),
                 samples,
                 format: self.pass_format(samples),
+                write_alpha: true,
             },
         );
         self.backgrounds.insert((key, samples), pipeline.clone());
@@ -543,6 +552,7 @@ impl SceneRenderer {
                 depth: None,
                 samples: 1,
                 format: self.color_format,
+                write_alpha: true,
             },
         );
         self.encoders.insert(output, pipeline.clone());
@@ -859,7 +869,8 @@ impl SceneRenderer {
         options: RenderOptions,
     ) -> Result<Prepared, GpuError> {
         let textures = &resolved.textures;
-        // Caches start again between scenes, never during one (a draw holds its mesh's key).
+        // Caches start again between scenes (a prepared scene holds its own meshes, pipelines
+        // and textures, so clearing never takes one from under it).
         if self.meshes.len() > CACHE_ENTRIES {
             self.meshes.clear();
         }

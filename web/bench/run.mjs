@@ -173,6 +173,19 @@ for (const c of configs.filter((c) => c.engine === 'shadelab')) {
   }
 }
 out();
+out('Where the first frame goes (1 light; ms from navigation start, medians: the glue or bundle imported, the wasm compiled, the device open, the scene loaded with its pipelines, the first frame drawn, and its pixel read back):');
+out();
+out('| renderer | script | wasm | device | scene | drawn | read back |');
+out('|---|---:|---:|---:|---:|---:|---:|');
+for (const c of configs) {
+  const results = samples[`${c.id}/1`] || [];
+  const mark = (name) => {
+    const xs = results.map((r) => r.marks?.[name]).filter((v) => Number.isFinite(v));
+    return xs.length ? `${median(xs).toFixed(0)}` : '—';
+  };
+  out(`| ${c.label} | ${mark('script')} | ${mark('wasm')} | ${mark('device')} | ${mark('scene')} | ${mark('drawn')} | ${ms(stat(c.id, '1', 'firstFrameMs'), 0).replace(' ms', '')} |`);
+}
+out();
 const raw = (p) => { try { return fs.statSync(path.join(statics, p)).size; } catch { return null; } };
 out(`The playground's files as this browser received them from ${real ? '`shadelab serve` (the release build)' : 'the bench\'s own server (no release build of shadelab found: precompressed copies only, the rest as is)'}, loading \`/\`; it sent \`Accept-Encoding: ${received.find((r) => r.url.endsWith('.wasm'))?.accept || '?'}\`:`);
 out();

@@ -377,6 +377,14 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front_facing: bool) -> @locatio
     return encode(color);
 }
 
+// The floor (docs/performance.md): the scene's own pass, vertices and varyings with nothing
+// shaded, a constant colour. `RenderOptions::floor` draws every object with it, to measure what
+// a frame of that geometry cannot go below.
+@fragment
+fn fs_floor() -> @location(0) vec4<f32> {
+    return vec4<f32>(1.0, 1.0, 1.0, 1.0);
+}
+
 struct BackgroundOut {
     @builtin(position) clip: vec4<f32>,
     @location(0) ndc: vec2<f32>,

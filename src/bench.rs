@@ -159,7 +159,7 @@ fn time_draw(
 /// Where a warm server render of the server bench's scene (512², 4 lights) goes, step by step,
 /// measured in this process on the adapter the workers use: parsing, preparing (meshes,
 /// textures, pipelines found in the cache, bind groups, uniforms), drawing (record, GPU,
-/// readback), the floor (the same draw with a constant fragment shader, `shaders/floor.wgsl`)
+/// readback), the floor (the same draw with the constant fragment shader `fs_floor`)
 /// and PNG encoding at the API's settings and the alternatives, with their sizes. The worker
 /// round trip is what `cargo bench --bench server` adds on top (docs/performance.md).
 pub fn server_path(gpu: &mut NativeRenderer, runs: usize) -> anyhow::Result<String> {
@@ -168,18 +168,18 @@ pub fn server_path(gpu: &mut NativeRenderer, runs: usize) -> anyhow::Result<Stri
     let size = 512;
     let s = scene(size, 4);
     let json = s.canonical_json();
-    let mut floor = s.clone();
-    floor.shader = Some(CustomShader {
-        wgsl: crate::gpu::shader::FLOOR_WGSL.into(),
-    });
+    let floor = RenderOptions {
+        floor: true,
+        ..RenderOptions::default()
+    };
     // Warm: pipelines compiled, meshes uploaded, as on a worker after its first request.
     gpu.render(&s)?;
-    gpu.render(&floor)?;
+    gpu.render_with(&s, floor)?;
     let parse = time(runs, || parse_scene(&json));
     let prepare = time(runs, || gpu.prepare(&s));
     let whole = time(runs, || gpu.render(&s));
     let prepared = gpu.prepare(&s)?;
-    let floor_prepared = gpu.prepare(&floor)?;
+    let floor_prepared = gpu.prepare_with(&s, floor)?;
     let (draw, gpu_ms) = time_draw(gpu, &prepared, size, runs);
     let (floor_draw, floor_gpu_ms) = time_draw(gpu, &floor_prepared, size, runs);
     let image = gpu.draw(&prepared, size, size)?;

@@ -74,11 +74,13 @@ fn a_custom_shaders_alpha_is_not_written_but_its_colour_is() {
         r#"{"image": {"width": 32, "height": 32},
             "objects": [{"mesh": {"sphere": {"segments": 16, "rings": 8}}}]}"#,
     );
-    let wgsl = shadelab::gpu::shader::FLOOR_WGSL.replace(
-        "vec4<f32>(1.0, 1.0, 1.0, 1.0)",
-        "vec4<f32>(0.5, 0.25, 0.125, 0.25)",
+    // The built-in shader with its output's colour and alpha replaced.
+    let wgsl = shadelab::gpu::shader::PHONG_WGSL.replacen(
+        "    return encode(color);",
+        "    return vec4<f32>(0.5, 0.25, 0.125, 0.25 + color.x * 0.0);",
+        1,
     );
-    assert_ne!(wgsl, shadelab::gpu::shader::FLOOR_WGSL);
+    assert_ne!(wgsl, shadelab::gpu::shader::PHONG_WGSL);
     s.shader = Some(scene::CustomShader { wgsl });
     let mut gpu = NativeRenderer::new(None).expect("software adapter");
     let float = gpu.render_float(&s).unwrap();
@@ -88,4 +90,43 @@ fn a_custom_shaders_alpha_is_not_written_but_its_colour_is() {
     // ... and its 0.25 alpha did not reach the target.
     assert_eq!(centre[3], 1.0, "{centre:?}");
     assert!(float.iter().all(|p| p[3] == 1.0));
+}
+
+/// The floor (`RenderOptions::floor`) draws every object, custom shader or not, with the
+/// constant fragment shader `fs_floor`: white where the scene draws an object, the background
+/// elsewhere, the same pixels covered.
+#[test]
+fn the_floor_draws_every_object_white_on_the_background() {
+    use shadelab::gpu::RenderOptions;
+    let mut s = scene(
+        r#"{"image": {"width": 40, "height": 40, "background": [0.2, 0.2, 0.2]},
+            "lights": [{"type": "point", "position": [2, 2, 3]}],
+            "objects": [{"mesh": {"sphere": {"segments": 16, "rings": 8}},
+                         "material": {"kd": [0.8, 0.3, 0.2]}}]}"#,
+    );
+    let mut gpu = NativeRenderer::new(None).expect("software adapter");
+    let floor = RenderOptions {
+        floor: true,
+        ..RenderOptions::default()
+    };
+    let shaded = gpu.render(&s).unwrap();
+    let background = shaded.get_pixel(0, 0).0;
+    let (floor_image, _) = gpu.render_with(&s, floor).unwrap();
+    let mut object = 0;
+    for (a, b) in shaded.pixels().zip(floor_image.pixels()) {
+        if a.0 == background {
+            assert_eq!(b.0, background);
+        } else {
+            object += 1;
+            assert_eq!(b.0, [255, 255, 255, 255]);
+        }
+    }
+    assert!(object > 200, "{object} object pixels");
+    // Negative control: the shaded frame is not the floor's.
+    assert!(shaded != floor_image);
+    // A custom shader is replaced too.
+    s.shader = Some(scene::CustomShader {
+        wgsl: shadelab::gpu::shader::PHONG_WGSL.to_string(),
+    });
+    assert!(gpu.render_with(&s, floor).unwrap().0 == floor_image);
 }

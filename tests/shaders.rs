@@ -9,7 +9,7 @@ use shadelab::gpu::uniforms::{FrameHeader, LightUniform, ObjectUniform};
 
 /// The shader files the specialiser knows how to instantiate. A file in `shaders/` that is not
 /// here has no variants and so is not validated: that fails below.
-const KNOWN_SHADERS: &[&str] = &["floor.wgsl", "phong.wgsl"];
+const KNOWN_SHADERS: &[&str] = &["phong.wgsl"];
 
 fn validate(source: &str, what: &str) -> (naga::Module, naga::valid::ModuleInfo) {
     let module = naga::front::wgsl::parse_str(source)
@@ -102,19 +102,23 @@ fn every_variant_validates_and_translates_to_gles300() {
     }
 }
 
-/// The floor's shader (`shaders/floor.wgsl`, drawn as a custom shader, so after any variant's
-/// header) validates and translates for WebGL2 under every header, as the renderer checks a
-/// custom shader.
+/// The floor's fragment entry (`fs_floor`, after `vs_main`) translates for WebGL2 too, in a
+/// spread of variants (its body is the same in all).
 #[test]
-fn the_floor_shader_validates_under_every_header_and_translates_to_gles300() {
-    use shadelab::gpu::shader::FLOOR_WGSL;
+fn the_floor_entry_translates_to_gles300() {
     let keys = ShaderKey::all();
     for key in keys.iter().step_by(97).chain(keys.last()) {
-        let what = format!("floor under {key:?}");
-        let (module, info) = validate(&key.wgsl_with(FLOOR_WGSL), &what);
-        to_gles300(&module, &info, &what);
-        let errors = shadelab::gpu::custom::validate(FLOOR_WGSL, *key);
-        assert!(errors.is_ok(), "{what}: {errors:?}");
+        let what = format!("fs_floor of {key:?}");
+        let (module, info) = validate(&key.wgsl(), &what);
+        to_gles300_entries(
+            &module,
+            &info,
+            &what,
+            &[
+                (naga::ShaderStage::Vertex, "vs_main"),
+                (naga::ShaderStage::Fragment, "fs_floor"),
+            ],
+        );
     }
 }
 

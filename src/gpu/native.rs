@@ -223,7 +223,16 @@ impl NativeRenderer {
     /// Makes `scene` ready to draw into the renderer's sRGB (`Rgba8Unorm`) target: what a
     /// frame of it needs is created once, and [`Self::draw`] then only records and reads back.
     pub fn prepare(&mut self, scene: &Scene) -> Result<Prepared, GpuError> {
-        self.prepare_for(scene, RenderOptions::default(), COLOR_FORMAT, &NoAssets)
+        self.prepare_with(scene, RenderOptions::default())
+    }
+
+    /// [`Self::prepare`] with `options` (say, the floor's).
+    pub fn prepare_with(
+        &mut self,
+        scene: &Scene,
+        options: RenderOptions,
+    ) -> Result<Prepared, GpuError> {
+        self.prepare_for(scene, options, COLOR_FORMAT, &NoAssets)
     }
 
     /// Draws a scene made ready by [`Self::prepare`] into a `width`×`height` image (the

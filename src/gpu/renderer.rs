@@ -96,6 +96,9 @@ pub struct RenderOptions {
     /// Write the linear result before the clamp (into a float target, to check it for NaN and
     /// Inf); single-sampled scenes only.
     pub unclamped: bool,
+    /// Draw every object with the built-in `fs_floor` (a constant colour) instead of its
+    /// shading, custom shaders included: the floor a frame of the scene cannot go below.
+    pub floor: bool,
 }
 
 /// The depth buffer and, when multisampled, the float colour target and its resolve, sized to
@@ -186,6 +189,8 @@ struct PipelineKey {
     samples: u32,
     source: u64,
     mirrored: bool,
+    /// `fs_floor` instead of `fs_main` (always the built-in source).
+    floor: bool,
 }
 
 fn source_hash(source: &str) -> u64 {
@@ -464,7 +469,7 @@ impl SceneRenderer {
                 layout: &self.pipeline_layout,
                 module: &module,
                 vertex_entry: "vs_main",
-                fragment_entry: "fs_main",
+                fragment_entry: if pk.floor { "fs_floor" } else { "fs_main" },
                 buffers: &[Some(wgpu::VertexBufferLayout {
                     array_stride: std::mem::size_of::<Vertex>() as u64,
                     step_mode: wgpu::VertexStepMode::Vertex,
@@ -933,7 +938,10 @@ impl SceneRenderer {
         let parts = resolved.parts.iter().map(Vec::len).sum::<usize>();
         let mut object_bytes = vec![0u8; (self.object_stride as usize) * parts.max(1)];
         let mut draws = Vec::with_capacity(parts);
-        let custom = scene.shader.as_ref().map(|s| s.wgsl.as_str());
+        // The floor is the built-in shader's `fs_floor`, whatever shader the scene has.
+        let custom = (!options.floor)
+            .then(|| scene.shader.as_ref().map(|s| s.wgsl.as_str()))
+            .flatten();
         for (object, parts) in scene.objects.iter().zip(&resolved.parts) {
             for part in parts {
                 let material = &part.material;
@@ -952,6 +960,7 @@ impl SceneRenderer {
                     samples,
                     source: custom.map_or(0, source_hash),
                     mirrored: object.transform.matrix().determinant() < 0.0,
+                    floor: options.floor,
                 };
                 let pipeline = self.pipeline(device, pk, custom);
                 let mesh = self.mesh(device, &part.geometry)?;

@@ -11,9 +11,6 @@ use crate::scene::{
 
 /// The one WGSL source, embedded for both targets.
 pub const PHONG_WGSL: &str = include_str!("../../shaders/phong.wgsl");
-/// The floor's shader (`shaders/floor.wgsl`): the same geometry, a constant fragment colour;
-/// drawn as a custom shader to measure what a frame cannot go below.
-pub const FLOOR_WGSL: &str = include_str!("../../shaders/floor.wgsl");
 
 /// Everything a pipeline is specialised on. Two objects with equal keys share a pipeline.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]

@@ -112,8 +112,8 @@ pub struct LabResults {
     pub bounds: Vec<BoundResult>,
     /// `"auto"` on the held-out scenes the fit never saw.
     pub auto: Vec<AutoEvaluation>,
-    /// Each scene's floor: its frame drawn with a constant fragment shader
-    /// (`shaders/floor.wgsl`), timed like the configurations; drawn on its chart.
+    /// Each scene's floor: its frame drawn with the constant fragment shader `fs_floor`
+    /// (`RenderOptions::floor`), timed like the configurations; drawn on its chart.
     #[serde(default)]
     pub floors: Vec<SceneFloor>,
 }

@@ -424,11 +424,11 @@ pub fn run(options: &Options, stop: &AtomicBool) -> anyhow::Result<LabResults> {
         save(&truth, out, &truth_path)?;
         if !floors.iter().any(|f: &SceneFloor| f.scene == group.scene) {
             progress.set_message(format!("{}: floor", group.scene));
-            let mut floor = group.truth.clone();
-            floor.shader = Some(crate::scene::CustomShader {
-                wgsl: crate::gpu::shader::FLOOR_WGSL.into(),
-            });
-            let (_, frame_ms, _) = time_frames(&mut gpu, &floor, RenderOptions::default(), runs)
+            let floor = RenderOptions {
+                floor: true,
+                ..RenderOptions::default()
+            };
+            let (_, frame_ms, _) = time_frames(&mut gpu, &group.truth, floor, runs)
                 .with_context(|| format!("the floor of {}", group.scene))?;
             floors.push(SceneFloor {
                 scene: group.scene.clone(),

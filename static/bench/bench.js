@@ -49,9 +49,9 @@ async function shadelab() {
     lights: Array.from({ length: lights }, (_, i) => ({ type: 'point', ...ring(i) })),
     objects: [{ mesh: { sphere: { radius: 1, segments: 64, rings: 32 } }, material: { ka: [1, 1, 1], kd: [0.8, 0.3, 0.2], ks: [0.5, 0.5, 0.5], shininess: 32 } }],
   };
-  // The floor: the same pass, sphere and readback with a fragment shader that only writes a
-  // constant (shaders/floor.wgsl), so a frame's time can be read as a multiple of it.
-  if (params.get('floor')) scene.shader = { wgsl: wasm.floor_wgsl() };
+  // The floor: the same pass, sphere, vertex shader and readback with a fragment shader that
+  // only writes a constant (fs_floor), so a frame's time can be read as a multiple of it.
+  if (params.get('floor')) pg.set_floor(true);
   if (params.get('wgsl')) scene.shader = { wgsl: await (await fetch(params.get('wgsl'))).text() };
   if (params.get('empty')) scene.objects = [];
   const r = JSON.parse(pg.set_scene(JSON.stringify(scene)));

@@ -5,7 +5,7 @@
 //! each call the page's event handler (see [`set_event_handler`]) with a kind and a message.
 
 use crate::document;
-use shadelab::gpu::shader::{FLOOR_WGSL, PHONG_WGSL};
+use shadelab::gpu::shader::PHONG_WGSL;
 use shadelab::gpu::timer::GpuTimer;
 use shadelab::gpu::{GpuError, Prepared, RenderOptions, SceneRenderer};
 use shadelab::mesh::parts::{self, Resolved};
@@ -71,12 +71,6 @@ pub fn debug_panic() {
 #[wasm_bindgen]
 pub fn phong_wgsl() -> String {
     PHONG_WGSL.to_string()
-}
-
-/// The floor's shader, `shaders/floor.wgsl` (a constant fragment colour), for the bench page.
-#[wasm_bindgen]
-pub fn floor_wgsl() -> String {
-    FLOOR_WGSL.to_string()
 }
 
 /// The version of the shadelab library compiled in.
@@ -208,6 +202,8 @@ pub struct Playground {
     /// The last scene's textures, by [`texture_key`].
     texture_cache: Option<(String, TextureSet)>,
     last_good_shader: Option<CustomShader>,
+    /// Draw the floor (`fs_floor`, a constant colour) instead of the shading: the bench's.
+    floor: bool,
 }
 
 fn js_error(message: impl std::fmt::Display) -> JsValue {
@@ -332,6 +328,7 @@ impl Playground {
             assets: BrowserAssets::default(),
             texture_cache: None,
             last_good_shader: None,
+            floor: false,
         })
     }
 
@@ -387,22 +384,24 @@ impl Playground {
             Ok(r) => r,
             Err(e) => return document::errors_json(&e),
         };
-        let prepared = match self.renderer.prepare(
-            &self.device,
-            &self.queue,
-            &scene,
-            &resolved,
-            RenderOptions::default(),
-        ) {
-            Ok(p) => p,
-            Err(GpuError::Texture(errors)) => return document::errors_json(&errors),
-            Err(e) => {
-                return document::errors_json(&[shadelab::scene::SceneError {
-                    path: "$".into(),
-                    message: e.to_string(),
-                }])
-            }
+        let options = RenderOptions {
+            floor: self.floor,
+            ..RenderOptions::default()
         };
+        let prepared =
+            match self
+                .renderer
+                .prepare(&self.device, &self.queue, &scene, &resolved, options)
+            {
+                Ok(p) => p,
+                Err(GpuError::Texture(errors)) => return document::errors_json(&errors),
+                Err(e) => {
+                    return document::errors_json(&[shadelab::scene::SceneError {
+                        path: "$".into(),
+                        message: e.to_string(),
+                    }])
+                }
+            };
         if diagnostics.is_empty() {
             if let Some(s) = &scene.shader {
                 self.last_good_shader = Some(s.clone());
@@ -475,6 +474,12 @@ impl Playground {
         let result = self.draw(&scene, &prepared);
         self.scene = Some((scene, prepared));
         result
+    }
+
+    /// From the next `set_scene` on, draws every object with the constant fragment shader
+    /// `fs_floor` instead of its shading (the bench page's floor, docs/performance.md).
+    pub fn set_floor(&mut self, floor: bool) {
+        self.floor = floor;
     }
 
     /// Makes an uploaded asset (`asset:ID` in a scene) available to the next `set_scene`.

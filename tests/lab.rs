@@ -158,11 +158,15 @@ fn check_charts(out: &Path, results: &LabResults) {
                 .iter()
                 .any(|&(u, v)| (u - x).hypot(v - y) < 14.0);
             if covered {
-                assert_ne!(
-                    px,
-                    shadelab::lab::chart::BACKGROUND,
-                    "{name}: marker {i} is not drawn"
-                );
+                // Something is drawn here: a later marker's fill, or (a marker is outlined in
+                // the background colour, 1 px) its outline with a fill beside it.
+                let drawn = (-1i64..=1)
+                    .flat_map(|dx| (-1i64..=1).map(move |dy| (dx, dy)))
+                    .any(|(dx, dy)| {
+                        let (u, v) = ((x as i64 + dx) as u32, (y as i64 + dy) as u32);
+                        png.get_pixel(u, v).0 != shadelab::lab::chart::BACKGROUND
+                    });
+                assert!(drawn, "{name}: marker {i} is not drawn");
             } else {
                 assert!(
                     close(px, method_colour(row.method)),

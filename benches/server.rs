@@ -97,28 +97,18 @@ macro_rules! emit {
 /// `SHADELAB_BENCH_WRITE_DOCS=1`: the latency table goes into the README between its
 /// server-bench markers, with the command and the date.
 fn write_docs(doc: &str) {
-    let readme = root().join("README.md");
-    let text = std::fs::read_to_string(&readme).expect("README.md");
-    let (begin, end) = ("<!-- server-bench:begin -->", "<!-- server-bench:end -->");
-    let (Some(a), Some(b)) = (text.find(begin), text.find(end)) else {
-        panic!("README.md has no {begin} … {end} section");
-    };
-    let date = Command::new("date")
-        .args(["-u", "+%Y-%m-%d"])
-        .output()
-        .ok()
-        .and_then(|o| String::from_utf8(o.stdout).ok())
-        .unwrap_or_default();
-    let section = format!(
-        "{begin}\n`SHADELAB_BENCH_WRITE_DOCS=1 cargo bench --bench server`, {}: the release server, \
-         the 4-light bench scene, cache bypassed.\n\n{doc}{end}",
-        date.trim()
+    let body = format!(
+        "`SHADELAB_BENCH_WRITE_DOCS=1 cargo bench --bench server`, {}: the release server, \
+         the 4-light bench scene, cache bypassed.\n\n{doc}",
+        jiff::Timestamp::now().strftime("%Y-%m-%d")
     );
-    std::fs::write(
-        &readme,
-        format!("{}{section}{}", &text[..a], &text[b + end.len()..]),
+    shadelab::lab::docs::write_marked(
+        &root().join("README.md"),
+        "<!-- server-bench:begin -->",
+        "<!-- server-bench:end -->",
+        &body,
     )
-    .expect("write README.md");
+    .expect("the README's server-bench section");
     eprintln!("wrote README.md");
 }
 

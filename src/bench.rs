@@ -134,26 +134,21 @@ fn time<T>(runs: usize, mut f: impl FnMut() -> T) -> Duration {
     )
 }
 
-/// A prepared `size`² scene's draw: its wall time and its pass's GPU time (timestamps, where
+/// A prepared scene's draw: its wall time and its pass's GPU time (timestamps, where
 /// the adapter has them), each the median over `runs`.
 fn time_draw(
     gpu: &mut NativeRenderer,
     prepared: &crate::gpu::Prepared,
-    size: u32,
     runs: usize,
 ) -> (Duration, Option<f64>) {
     let mut pass = Vec::with_capacity(runs);
     let wall = time(runs, || {
-        let image = gpu.draw(prepared, size, size);
+        let image = gpu.draw(prepared);
         pass.push(gpu.last_gpu_ms());
         image
     });
     let pass: Option<Vec<f64>> = pass.into_iter().collect();
-    let median = pass.map(|mut p| {
-        p.sort_by(f64::total_cmp);
-        p[p.len() / 2]
-    });
-    (wall, median)
+    (wall, pass.map(crate::lab::run::median_f64))
 }
 
 /// Where a warm server render of the server bench's scene (512², 4 lights) goes, step by step,
@@ -180,9 +175,9 @@ pub fn server_path(gpu: &mut NativeRenderer, runs: usize) -> anyhow::Result<Stri
     let whole = time(runs, || gpu.render(&s));
     let prepared = gpu.prepare(&s)?;
     let floor_prepared = gpu.prepare_with(&s, floor)?;
-    let (draw, gpu_ms) = time_draw(gpu, &prepared, size, runs);
-    let (floor_draw, floor_gpu_ms) = time_draw(gpu, &floor_prepared, size, runs);
-    let image = gpu.draw(&prepared, size, size)?;
+    let (draw, gpu_ms) = time_draw(gpu, &prepared, runs);
+    let (floor_draw, floor_gpu_ms) = time_draw(gpu, &floor_prepared, runs);
+    let image = gpu.draw(&prepared)?;
     let pass = |v: Option<f64>| v.map_or("—".to_string(), |v| format!("{v:.1}"));
     let mut out = format!(
         "| step (512², the server bench's scene, warm) | ms | notes |\n|---|---:|---|\n\
@@ -243,27 +238,18 @@ pub fn write_server_path_docs(
     runs: usize,
     adapter: &str,
 ) -> anyhow::Result<()> {
-    let file = root.join("docs/performance.md");
-    let doc = std::fs::read_to_string(&file)?;
-    let date = std::process::Command::new("date")
-        .args(["-u", "+%Y-%m-%d"])
-        .output()
-        .ok()
-        .and_then(|o| String::from_utf8(o.stdout).ok())
-        .map_or(String::new(), |d| format!(", {}", d.trim()));
-    let section = format!(
-        "<!-- server-path:begin -->\n`target/release/shadelab bench --path --runs {runs} \
-         --write-docs`{date}, {} cores, {adapter}; medians of {runs}:\n\n{table}<!-- server-path:end -->",
+    let body = format!(
+        "`target/release/shadelab bench --path --runs {runs} --write-docs`, {}, {} cores, \
+         {adapter}; medians of {runs}:\n\n{table}",
+        jiff::Timestamp::now().strftime("%Y-%m-%d"),
         std::thread::available_parallelism().map_or(0, |n| n.get()),
     );
-    let doc = crate::lab::docs::replace_marked(
-        &doc,
+    crate::lab::docs::write_marked(
+        &root.join("docs/performance.md"),
         "<!-- server-path:begin -->",
         "<!-- server-path:end -->",
-        &section,
-    )?;
-    std::fs::write(&file, doc)?;
-    Ok(())
+        &body,
+    )
 }
 
 /// Runs every measurement and returns a Markdown report. `exe` is the shadelab binary used

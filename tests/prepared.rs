@@ -38,31 +38,23 @@ fn a_prepared_scene_draws_the_same_frame_every_time_whatever_is_prepared_between
     assert!(fresh_a != fresh_b);
 
     let prepared_a = gpu.prepare(&a).unwrap();
-    let (aw, ah) = (a.image.width, a.image.height);
-    assert!(
-        gpu.draw(&prepared_a, aw, ah).unwrap() == fresh_a,
-        "first draw"
-    );
-    assert!(
-        gpu.draw(&prepared_a, aw, ah).unwrap() == fresh_a,
-        "second draw"
-    );
+    assert!(gpu.draw(&prepared_a).unwrap() == fresh_a, "first draw");
+    assert!(gpu.draw(&prepared_a).unwrap() == fresh_a, "second draw");
 
     let prepared_b = gpu.prepare(&b).unwrap();
-    let (bw, bh) = (b.image.width, b.image.height);
     assert!(
-        gpu.draw(&prepared_b, bw, bh).unwrap() == fresh_b,
+        gpu.draw(&prepared_b).unwrap() == fresh_b,
         "b, prepared after a"
     );
     // a after b was prepared (new attachments, new uniforms) and after a render of a third
     // scene through the same renderer.
     gpu.render(&b).unwrap();
     assert!(
-        gpu.draw(&prepared_a, aw, ah).unwrap() == fresh_a,
+        gpu.draw(&prepared_a).unwrap() == fresh_a,
         "a, drawn after b was prepared and rendered"
     );
     // Negative control: a's frame is not what b's preparation draws.
-    assert!(gpu.draw(&prepared_b, bw, bh).unwrap() != fresh_a);
+    assert!(gpu.draw(&prepared_b).unwrap() != fresh_a);
 }
 
 /// A custom shader's alpha is never written: its pipelines mask alpha, so the target keeps the

@@ -102,30 +102,11 @@ fn every_variant_validates_and_translates_to_gles300() {
     }
 }
 
-/// The floor's fragment entry (`fs_floor`, after `vs_main`) translates for WebGL2 too, in a
-/// spread of variants (its body is the same in all).
-#[test]
-fn the_floor_entry_translates_to_gles300() {
-    let keys = ShaderKey::all();
-    for key in keys.iter().step_by(97).chain(keys.last()) {
-        let what = format!("fs_floor of {key:?}");
-        let (module, info) = validate(&key.wgsl(), &what);
-        to_gles300_entries(
-            &module,
-            &info,
-            &what,
-            &[
-                (naga::ShaderStage::Vertex, "vs_main"),
-                (naga::ShaderStage::Fragment, "fs_floor"),
-            ],
-        );
-    }
-}
-
 /// The screen-covering passes (the environment background, and MSAA's encode pass that reads
-/// the resolved float target) translate for WebGL2 too, for both outputs.
+/// the resolved float target) and the floor's fragment entry (`fs_floor`, the same body in
+/// every variant) translate for WebGL2 too, for every output.
 #[test]
-fn the_background_and_encode_passes_translate_to_gles300() {
+fn the_background_encode_and_floor_entries_translate_to_gles300() {
     use shadelab::gpu::shader::Output;
     let base = ShaderKey::all()
         .into_iter()
@@ -143,6 +124,7 @@ fn the_background_and_encode_passes_translate_to_gles300() {
                 (naga::ShaderStage::Vertex, "vs_background"),
                 (naga::ShaderStage::Fragment, "fs_background"),
                 (naga::ShaderStage::Fragment, "fs_encode"),
+                (naga::ShaderStage::Fragment, "fs_floor"),
             ],
         );
     }

@@ -235,15 +235,10 @@ impl NativeRenderer {
         self.prepare_for(scene, options, COLOR_FORMAT, &NoAssets)
     }
 
-    /// Draws a scene made ready by [`Self::prepare`] into a `width`×`height` image (the
-    /// scene's own size).
-    pub fn draw(
-        &mut self,
-        prepared: &Prepared,
-        width: u32,
-        height: u32,
-    ) -> Result<RgbaImage, GpuError> {
-        let bytes = self.draw_raw(prepared, width, height, COLOR_FORMAT)?;
+    /// Draws a scene made ready by [`Self::prepare`], at its own size.
+    pub fn draw(&mut self, prepared: &Prepared) -> Result<RgbaImage, GpuError> {
+        let (bytes, _) = self.draw_timed(prepared, COLOR_FORMAT, Instant::now())?;
+        let (width, height) = prepared.size();
         opaque_image(width, height, bytes)
     }
 
@@ -254,6 +249,8 @@ impl NativeRenderer {
         format: wgpu::TextureFormat,
         assets: &dyn AssetLookup,
     ) -> Result<Prepared, GpuError> {
+        // `"auto"` becomes explicit methods and tessellations before anything is built.
+        let scene = &*crate::lab::auto::resolved(scene);
         let resolved =
             Resolved::new(scene, assets, &TextureLimits::default()).map_err(GpuError::Texture)?;
         let renderer = if format == COLOR_FORMAT {
@@ -278,35 +275,19 @@ impl NativeRenderer {
         assets: &dyn AssetLookup,
     ) -> Result<(Vec<u8>, RenderTimings), GpuError> {
         let start = Instant::now();
-        // `"auto"` becomes explicit methods and tessellations before anything is built.
-        let scene = &*crate::lab::auto::resolved(scene);
         let prepared = self.prepare_for(scene, options, format, assets)?;
-        let (w, h) = (scene.image.width, scene.image.height);
-        let bytes = self.draw_timed(&prepared, w, h, format, start)?;
-        Ok(bytes)
+        self.draw_timed(&prepared, format, start)
     }
 
-    fn draw_raw(
-        &mut self,
-        prepared: &Prepared,
-        width: u32,
-        height: u32,
-        format: wgpu::TextureFormat,
-    ) -> Result<Vec<u8>, GpuError> {
-        self.draw_timed(prepared, width, height, format, Instant::now())
-            .map(|(bytes, _)| bytes)
-    }
-
-    /// Records `prepared` into a `w`×`h` target of `format`, submits, reads back; `start` is
-    /// when the render began (for the timings).
+    /// Records `prepared` into a target of `format` at its size, submits, reads back; `start`
+    /// is when the render began (for the timings).
     fn draw_timed(
         &mut self,
         prepared: &Prepared,
-        w: u32,
-        h: u32,
         format: wgpu::TextureFormat,
         start: Instant,
     ) -> Result<(Vec<u8>, RenderTimings), GpuError> {
+        let (w, h) = prepared.size();
         let stale = self
             .targets
             .as_ref()

@@ -842,24 +842,6 @@ impl SceneRenderer {
         wgpu::Color { r, g, b, a: 1.0 }
     }
 
-    /// Prepares and records a scene in one step: [`Self::prepare`], then
-    /// [`Prepared::record`] into `encoder`, drawing into `target`.
-    #[allow(clippy::too_many_arguments)]
-    pub fn encode(
-        &mut self,
-        device: &wgpu::Device,
-        queue: &wgpu::Queue,
-        encoder: &mut wgpu::CommandEncoder,
-        target: &wgpu::TextureView,
-        scene: &Scene,
-        resolved: &Resolved,
-        options: RenderOptions,
-    ) -> Result<(), GpuError> {
-        self.prepare(device, queue, scene, resolved, options)?
-            .record(encoder, target);
-        Ok(())
-    }
-
     /// Makes `scene` ready to draw: compiles (or finds) its pipelines, uploads its meshes and
     /// textures, makes its bind groups and writes its uniforms into buffers of its own.
     /// `resolved` holds the scene's textures and parts ([`Resolved::new`]). Drawing the result
@@ -1005,6 +987,8 @@ impl SceneRenderer {
                 encode: self.encoder(device, scene),
             });
         Ok(Prepared {
+            width: scene.image.width,
+            height: scene.image.height,
             frame_group,
             object_group,
             background,
@@ -1054,6 +1038,9 @@ struct Msaa {
 /// It holds its own uniform buffers and attachments, so it stays valid after the renderer has
 /// prepared other scenes.
 pub struct Prepared {
+    /// The image size it draws at (its attachments' and its target's).
+    width: u32,
+    height: u32,
     frame_group: wgpu::BindGroup,
     object_group: wgpu::BindGroup,
     /// The environment background's pipeline and a maps group its layout needs.
@@ -1065,8 +1052,13 @@ pub struct Prepared {
 }
 
 impl Prepared {
+    /// The image size it draws at: the size `record`'s target must have.
+    pub fn size(&self) -> (u32, u32) {
+        (self.width, self.height)
+    }
+
     /// Records the scene's passes into `encoder`, drawing into `target` (a single-sampled view
-    /// of the renderer's colour format, the scene's image size): clears, draws the environment
+    /// of the renderer's colour format, [`Self::size`]): clears, draws the environment
     /// background if asked, then every object's parts. A multisampled scene is drawn into its
     /// float target, resolved in linear light, and encoded into `target` by a second pass.
     /// Creates nothing and writes no buffer: it only records.

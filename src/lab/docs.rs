@@ -162,6 +162,17 @@ pub fn replace_section(readme: &str, section: &str) -> anyhow::Result<String> {
     replace_marked(readme, BEGIN, END, section)
 }
 
+/// Rewrites the file at `path` with its section between the `begin` and `end` markers replaced
+/// by `body` (the markers kept, each on its own line): [`replace_marked`] on a file.
+pub fn write_marked(path: &Path, begin: &str, end: &str, body: &str) -> anyhow::Result<()> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let section = format!("{begin}\n{}\n{end}", body.trim_end());
+    let text = replace_marked(&text, begin, end, &section)
+        .with_context(|| format!("in {}", path.display()))?;
+    std::fs::write(path, text).with_context(|| format!("writing {}", path.display()))
+}
+
 /// `readme` with the text from the `begin` marker through the `end` marker replaced by
 /// `section` (which carries the markers again): how every generated README section is written.
 pub fn replace_marked(

@@ -153,7 +153,7 @@ fn expand(suite: &Suite, lab: &Path, only: Option<&regex::Regex>) -> anyhow::Res
     Ok(groups)
 }
 
-fn median_f64(mut v: Vec<f64>) -> f64 {
+pub(crate) fn median_f64(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
     v[v.len() / 2]
 }

@@ -197,7 +197,7 @@ pub struct Playground {
     /// The scene as drawn: the last one that loaded, with a shader that validated, made ready
     /// to draw once per scene (its textures, parts, pipelines, bind groups and uniforms), so
     /// that a frame only records it.
-    scene: Option<(Scene, Prepared)>,
+    scene: Option<Prepared>,
     assets: BrowserAssets,
     /// The last scene's textures, by [`texture_key`].
     texture_cache: Option<(String, TextureSet)>,
@@ -415,7 +415,7 @@ impl Playground {
         } else {
             scene.canonical_json()
         };
-        self.scene = Some((scene, prepared));
+        self.scene = Some(prepared);
         serde_json::json!({
             "ok": true,
             "canonical": loaded.canonical,
@@ -468,11 +468,11 @@ impl Playground {
         if DEVICE_LOST.with(Cell::get) {
             return Err(js_error("the GPU device was lost; reload the page"));
         }
-        let Some((scene, prepared)) = self.scene.take() else {
+        let Some(prepared) = self.scene.take() else {
             return Ok(f64::NAN);
         };
-        let result = self.draw(&scene, &prepared);
-        self.scene = Some((scene, prepared));
+        let result = self.draw(&prepared);
+        self.scene = Some(prepared);
         result
     }
 
@@ -492,9 +492,10 @@ impl Playground {
         self.assets.0.contains_key(id)
     }
 
-    fn draw(&mut self, scene: &Scene, prepared: &Prepared) -> Result<f64, JsValue> {
+    fn draw(&mut self, prepared: &Prepared) -> Result<f64, JsValue> {
         let start = now_ms();
-        self.ensure_size(scene.image.width, scene.image.height);
+        let (width, height) = prepared.size();
+        self.ensure_size(width, height);
         let frame = match self.surface.get_current_texture() {
             wgpu::CurrentSurfaceTexture::Success(t)
             | wgpu::CurrentSurfaceTexture::Suboptimal(t) => t,

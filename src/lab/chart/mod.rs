@@ -269,13 +269,19 @@ fn tick_label(m: u32, e: i32) -> String {
     }
 }
 
-fn check_positive(m: &Marker, what: &'static str, value: f64) -> Result<(), ChartError> {
+/// `Ok` for a finite positive `value`, else the error naming what it is and where.
+fn check_positive(
+    label: &str,
+    row: usize,
+    what: &'static str,
+    value: f64,
+) -> Result<(), ChartError> {
     if value.is_finite() && value > 0.0 {
         Ok(())
     } else {
         Err(ChartError::BadValue {
-            label: m.label.clone(),
-            row: m.row,
+            label: label.to_string(),
+            row,
             what,
             value,
         })
@@ -304,7 +310,7 @@ pub fn error_time_chart(spec: &ChartSpec) -> Result<Chart, ChartError> {
         return Err(ChartError::Empty("an error/time chart without markers"));
     }
     for m in spec.markers {
-        check_positive(m, "the time (ms)", m.x_ms)?;
+        check_positive(&m.label, m.row, "the time (ms)", m.x_ms)?;
         if !m.y_flip.is_finite() || m.y_flip < 0.0 {
             return Err(ChartError::BadValue {
                 label: m.label.clone(),
@@ -315,24 +321,10 @@ pub fn error_time_chart(spec: &ChartSpec) -> Result<Chart, ChartError> {
         }
     }
     if let Some(b) = spec.budget {
-        if !(b.is_finite() && b > 0.0) {
-            return Err(ChartError::BadValue {
-                label: "budget".into(),
-                row: 0,
-                what: "the budget",
-                value: b,
-            });
-        }
+        check_positive("budget", 0, "the budget", b)?;
     }
     if let Some(f) = spec.floor_ms {
-        if !(f.is_finite() && f > 0.0) {
-            return Err(ChartError::BadValue {
-                label: "floor".into(),
-                row: 0,
-                what: "the floor (ms)",
-                value: f,
-            });
-        }
+        check_positive("floor", 0, "the floor (ms)", f)?;
     }
     let fonts = Fonts::load()?;
     let flip = |m: &Marker| m.y_flip.max(FLIP_FLOOR);
@@ -741,16 +733,9 @@ pub fn feature_cost_chart(features: &[FeatureCost]) -> Result<Chart, ChartError>
         return Err(ChartError::Empty("a feature chart without features"));
     }
     for (i, f) in features.iter().enumerate() {
-        let marker = |what| Marker {
-            method: Shading::Phong,
-            x_ms: 1.0,
-            y_flip: 0.0,
-            label: format!("{} ×{} ({what})", f.feature, f.count),
-            pareto: false,
-            row: i,
-        };
         for (what, v) in [("specialised", f.specialised_ms), ("general", f.general_ms)] {
-            check_positive(&marker(what), "the time (ms)", v)?;
+            let label = format!("{} ×{} ({what})", f.feature, f.count);
+            check_positive(&label, i, "the time (ms)", v)?;
         }
     }
     let fonts = Fonts::load()?;

@@ -58,6 +58,17 @@ fn decode(chart: &Chart) -> image::RgbImage {
     image::load_from_memory(&chart.png).unwrap().to_rgb8()
 }
 
+/// The share of `pixels` of the chart's PNG that are `colour` (a line's run across the plot).
+fn colour_share(chart: &Chart, colour: [u8; 3], pixels: impl Iterator<Item = (u32, u32)>) -> f64 {
+    let image = decode(chart);
+    let (mut hits, mut all) = (0, 0);
+    for (x, y) in pixels {
+        all += 1;
+        hits += usize::from(close(image.get_pixel(x, y).0, colour));
+    }
+    hits as f64 / all as f64
+}
+
 #[test]
 fn the_png_decodes_at_the_stated_size() {
     let rows = rows();
@@ -134,16 +145,9 @@ fn the_budget_line_runs_across_the_plot_on_its_pixel_row() {
     let markers = markers_of(&rows, &(0..rows.len()).collect::<Vec<_>>());
     let budget = 0.005;
     let share = |chart: &Chart| {
-        let image = decode(chart);
         let y = chart.plot.y_px(budget).floor() as u32;
-        let (l, r) = (
-            chart.plot.left.ceil() as u32,
-            chart.plot.right.floor() as u32,
-        );
-        let hits = (l..r)
-            .filter(|&x| close(image.get_pixel(x, y).0, BUDGET_COLOUR))
-            .count();
-        hits as f64 / f64::from(r - l)
+        let row = (chart.plot.left.ceil() as u32..chart.plot.right.floor() as u32).map(|x| (x, y));
+        colour_share(chart, BUDGET_COLOUR, row)
     };
     let with = error_time_chart(&spec(&markers, Some(budget))).unwrap();
     let without = error_time_chart(&spec(&markers, None)).unwrap();
@@ -174,16 +178,9 @@ fn the_floor_line_runs_down_the_plot_on_its_pixel_column() {
         .unwrap()
     };
     let share = |chart: &Chart, x: f32| {
-        let image = decode(chart);
-        let x = x.floor() as u32;
-        let (t, b) = (
-            chart.plot.top.ceil() as u32,
-            chart.plot.bottom.floor() as u32,
-        );
-        let hits = (t..b)
-            .filter(|&y| close(image.get_pixel(x, y).0, FLOOR_COLOUR))
-            .count();
-        hits as f64 / f64::from(b - t)
+        let column = (chart.plot.top.ceil() as u32..chart.plot.bottom.floor() as u32)
+            .map(|y| (x.floor() as u32, y));
+        colour_share(chart, FLOOR_COLOUR, column)
     };
     let chart = with_floor(Some(floor));
     let x = chart.floor_x.expect("a floor line");
@@ -191,7 +188,6 @@ fn the_floor_line_runs_down_the_plot_on_its_pixel_column() {
     assert!(chart.plot.x.lo <= floor.log10(), "the axis holds the floor");
     // Measured: 0.696 (dashes of 9 on, 4 off: 9/13 = 0.69).
     let on = share(&chart, x);
-    eprintln!("floor colour on its column: {on:.3}");
     assert!(on > 0.65, "{on}");
     // Negative controls: without a floor, no floor colour in that column and no line; a floor
     // twice as slow sits elsewhere.

@@ -1201,18 +1201,18 @@ fn non_finite_values_hierarchy_cycles_and_images_are_refused() {
             json!({"uri": data_uri("image/jpeg", &jpeg)}),
             0,
         )),
-        &["images[0]", "only PNG images are supported"],
+        &["images[0]", "truncated or corrupt"],
     );
     assert_contains(
-        &err(&with_image(json!({"uri": data_uri("image/png", &jpeg)}), 0)),
-        &["only PNG images are supported (this one is image/jpeg)"],
+        &err(&with_image(json!({"uri": data_uri("image/webp", &jpeg)}), 0)),
+        &["only PNG and JPEG images are supported (this one is image/webp)"],
     );
     assert_contains(
         &err(&with_image(
             json!({"uri": data_uri("image/png", b"GIF89a....")}),
             0,
         )),
-        &["is not a PNG image"],
+        &["is neither a PNG nor a JPEG image"],
     );
     assert_contains(
         &err(&with_image(

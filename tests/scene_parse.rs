@@ -445,9 +445,14 @@ fn bad_texture_sources_are_explained() {
         &["8 to 64 base64url"],
     );
     assert_one_error(
+        &with_material(json!({"diffuse_map": "data:image/gif;base64,AAAA"})),
+        at,
+        &["unsupported data URI type `image/gif`"],
+    );
+    assert_one_error(
         &with_material(json!({"diffuse_map": "data:image/jpeg;base64,AAAA"})),
         at,
-        &["unsupported data URI type `image/jpeg`"],
+        &["does not hold a JPEG"],
     );
     assert_one_error(
         &with_material(json!({"diffuse_map": "data:image/png;base64,%%%%"})),

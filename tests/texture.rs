@@ -455,7 +455,8 @@ fn sources_load_from_builtins_assets_and_data_uris_only() {
     for (src, what) in [
         ("/etc/passwd", "a path"),
         ("https://example.invalid/a.png", "a URL"),
-        ("data:image/jpeg;base64,AAAA", "another type"),
+        ("data:image/gif;base64,AAAA", "another type"),
+        ("data:image/jpeg;base64,AAAA", "not a JPEG"),
         ("data:image/png;base64,!!!", "bad base64"),
         ("builtin:nope", "an unknown builtin"),
     ] {
@@ -903,4 +904,137 @@ fn sphere_map_on_the_six_axes() {
         [0.5, 0.5],
         "world +X points back at that camera",
     );
+}
+
+// ---------------------------------------------------------------------------------------------
+// JPEG
+
+#[path = "assets_support/mod.rs"]
+mod assets_support;
+use assets_support::{jpeg_baseline, jpeg_frame_markers, jpeg_progressive, picture};
+
+/// Mean and worst absolute difference per channel between decoded RGBA texels and RGB source.
+fn jpeg_error(level: &Level, rgb: &[u8]) -> (f64, u8) {
+    let mut sum = 0u64;
+    let mut worst = 0u8;
+    for (t, s) in level.texels.iter().zip(rgb.chunks_exact(3)) {
+        for c in 0..3 {
+            let d = t[c].abs_diff(s[c]);
+            sum += u64::from(d);
+            worst = worst.max(d);
+        }
+        assert_eq!(t[3], 255, "a JPEG is opaque");
+    }
+    (sum as f64 / (3 * level.texels.len()) as f64, worst)
+}
+
+#[test]
+fn baseline_and_progressive_jpegs_decode_to_their_pictures() {
+    let (w, h) = (72, 40);
+    let rgb = picture(w, h);
+    let limits = TextureLimits::default();
+    let baseline = jpeg_baseline(w, h, &rgb, 95);
+    let progressive = jpeg_progressive(w, h, &rgb, 95);
+    // The two files are what their names say (SOF0 vs SOF2), so both decoder paths run.
+    assert_eq!(jpeg_frame_markers(&baseline), vec![0xC0]);
+    assert_eq!(jpeg_frame_markers(&progressive), vec![0xC2]);
+    for (name, bytes) in [("baseline", &baseline), ("progressive", &progressive)] {
+        assert_eq!(image_size(bytes).unwrap(), (ImageFormat::Jpeg, w, h), "{name}");
+        let level = decode_image(bytes, &limits).unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert_eq!((level.width, level.height), (w, h), "{name}");
+        let (mean, worst) = jpeg_error(&level, &rgb);
+        // Measured (quality 95): baseline mean 0.655, worst 8; progressive mean 0.655, worst 6.
+        assert!(mean < 1.0 && worst <= 9, "{name}: mean {mean:.3}, worst {worst}");
+        // Control: the same comparison against the picture mirrored is far off.
+        let mirrored: Vec<u8> = rgb
+            .chunks_exact(3 * w as usize)
+            .rev()
+            .flatten()
+            .copied()
+            .collect();
+        let (mean, _) = jpeg_error(&level, &mirrored);
+        assert!(mean > 10.0, "{name}: the control is close ({mean:.2})");
+        // The same texels however the image arrives: as an upload or as a data URI.
+        let assets = MapAssets(Arc::new(bytes.to_vec()));
+        assert_eq!(load("asset:abcdefgh", &assets, &limits).unwrap(), level);
+        let uri = assets_support::data_uri("image/jpeg", bytes);
+        assert_eq!(load(&uri, &NoAssets, &limits).unwrap(), level);
+        // A data URI whose type disagrees with its bytes is refused, naming both.
+        let wrong = assets_support::data_uri("image/png", bytes);
+        let err = load(&wrong, &NoAssets, &limits).unwrap_err().to_string();
+        assert!(err.contains("image/png") && err.contains("JPEG"), "{err}");
+    }
+}
+
+struct MapAssets(Arc<Vec<u8>>);
+
+impl AssetLookup for MapAssets {
+    fn asset(&self, id: &str) -> Option<Arc<[u8]>> {
+        (id == "abcdefgh").then(|| Arc::from(self.0.as_slice()))
+    }
+}
+
+#[test]
+fn hostile_jpegs_are_refused_cleanly() {
+    let (w, h) = (48, 32);
+    let jpeg = jpeg_baseline(w, h, &picture(w, h), 90);
+    let limits = TextureLimits::default();
+    // Over a side limit: refused from the frame header, before any pixel.
+    let narrow = TextureLimits {
+        max_side: 40,
+        ..limits
+    };
+    assert!(matches!(
+        decode_jpeg(&jpeg, &narrow),
+        Err(TextureError::TooLarge {
+            width: 48,
+            height: 32,
+            ..
+        })
+    ));
+    let tight = TextureLimits {
+        max_pixels: 1000,
+        ..limits
+    };
+    assert!(matches!(
+        decode_jpeg(&jpeg, &tight),
+        Err(TextureError::TooLarge { .. })
+    ));
+    let small = TextureLimits {
+        max_bytes: 100,
+        ..limits
+    };
+    assert!(matches!(
+        decode_image(&jpeg, &small),
+        Err(TextureError::FileTooLarge { .. })
+    ));
+    // Truncated anywhere: an error, never a panic (the decoder may fill a cut scan with
+    // grey, which is what other decoders do too; a cut header is always an error).
+    for cut in [3, 20, 100, 160] {
+        assert!(
+            decode_jpeg(&jpeg[..cut], &limits).is_err(),
+            "cut at {cut} decoded"
+        );
+    }
+    for cut in (0..jpeg.len()).step_by(37) {
+        let _ = decode_image(&jpeg[..cut], &limits);
+    }
+    // Neither signature.
+    assert_eq!(
+        decode_image(b"GIF89a....", &limits),
+        Err(TextureError::NotAnImage)
+    );
+    assert_eq!(decode_jpeg(b"\x89PNG", &limits), Err(TextureError::NotAnImage));
+    // The frame header claims 30000 × 30000: refused at once.
+    let mut bomb = jpeg.clone();
+    let sof = bomb
+        .windows(2)
+        .position(|p| p == [0xFF, 0xC0])
+        .expect("SOF0");
+    bomb[sof + 5..sof + 7].copy_from_slice(&30000u16.to_be_bytes());
+    bomb[sof + 7..sof + 9].copy_from_slice(&30000u16.to_be_bytes());
+    let start = Instant::now();
+    let err = decode_jpeg(&bomb, &limits).expect_err("bomb");
+    assert!(err.to_string().contains("30000×30000"), "{err}");
+    assert!(start.elapsed() < Duration::from_millis(50), "{:?}", start.elapsed());
 }

@@ -8,7 +8,7 @@
 use super::gltf::{self, EmbeddedImage, GltfLimits, GltfMaterial};
 use super::MeshData;
 use crate::scene::{AssetSource, Material, Mesh, Scene, SceneError, Texture, MAX_TRIANGLES};
-use crate::texture::{decode_png, mip_chain, AssetLookup, ColorSpace, TextureLimits, TextureSet};
+use crate::texture::{decode_image, mip_chain, AssetLookup, ColorSpace, TextureLimits, TextureSet};
 use std::sync::Arc;
 
 /// A part's geometry: a primitive the renderer tessellates (or the reference intersects
@@ -78,7 +78,7 @@ fn embedded_texture(
 ) -> Result<Texture, String> {
     let tex = Texture::new(format!("gltf-image:{}", hash_hex(&image.bytes)));
     if textures.get(&tex, space).is_none() {
-        let level = decode_png(&image.bytes, limits).map_err(|e| e.to_string())?;
+        let level = decode_image(&image.bytes, limits).map_err(|e| e.to_string())?;
         textures.insert(&tex, mip_chain(level, space, tex.mipmaps));
     }
     Ok(tex)

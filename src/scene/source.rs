@@ -14,6 +14,7 @@ use base64::engine::DecodePaddingMode;
 use base64::Engine as _;
 
 pub const PNG_MIME: &str = "image/png";
+pub const JPEG_MIME: &str = "image/jpeg";
 pub const GLTF_JSON_MIME: &str = "model/gltf+json";
 pub const GLTF_BINARY_MIME: &str = "model/gltf-binary";
 
@@ -70,14 +71,14 @@ pub(crate) fn check_texture_src(src: &str) -> Result<(), String> {
         return check_asset_id(id);
     }
     if src.starts_with("data:") {
-        let (_, bytes) = decode_data_uri(src, &[PNG_MIME])?;
-        return check_png(&bytes);
+        let (mime, bytes) = decode_data_uri(src, &[PNG_MIME, JPEG_MIME])?;
+        return check_image(mime, &bytes);
     }
     Err(not_a_source(
         src,
         "texture",
-        "`builtin:NAME` (a built-in texture), `asset:ID` (an uploaded asset) or \
-         `data:image/png;base64,…`",
+        "`builtin:NAME` (a built-in texture), `asset:ID` (an uploaded asset), \
+         `data:image/png;base64,…` or `data:image/jpeg;base64,…`",
     ))
 }
 
@@ -183,21 +184,37 @@ fn decode_data_uri<'a>(src: &'a str, mimes: &[&str]) -> Result<(&'a str, Vec<u8>
     }
 }
 
-fn check_png(bytes: &[u8]) -> Result<(), String> {
-    const SIGNATURE: &[u8] = b"\x89PNG\r\n\x1a\n";
-    if bytes.get(..8) != Some(SIGNATURE) || bytes.get(12..16) != Some(b"IHDR".as_slice()) {
-        return Err("the data URI does not hold a PNG (no PNG signature and header)".into());
+/// A `data:` image: a PNG or JPEG (by its signature, agreeing with the URI's type) whose
+/// header's size is within the texture limit. Decoding is the texture loader's.
+fn check_image(mime: &str, bytes: &[u8]) -> Result<(), String> {
+    use crate::texture::{image_size, ImageFormat};
+    let claimed = if mime.eq_ignore_ascii_case(JPEG_MIME) {
+        ImageFormat::Jpeg
+    } else {
+        ImageFormat::Png
+    };
+    let (format, width, height) = match image_size(bytes) {
+        Ok(found) => found,
+        Err(crate::texture::TextureError::NotAnImage) => {
+            return Err(format!(
+                "the data URI does not hold a {} (no {} signature)",
+                claimed.name(),
+                claimed.name()
+            ))
+        }
+        Err(e) => return Err(format!("the embedded {}: {e}", claimed.name())),
+    };
+    if format != claimed {
+        return Err(format!(
+            "the data URI says {} but holds a {}",
+            claimed.mime(),
+            format.name()
+        ));
     }
-    let be_u32 = |at: usize| -> Option<u32> {
-        let b = bytes.get(at..at + 4)?;
-        Some(u32::from_be_bytes([b[0], b[1], b[2], b[3]]))
-    };
-    let (Some(width), Some(height)) = (be_u32(16), be_u32(20)) else {
-        return Err("the embedded PNG is truncated (its header is incomplete)".into());
-    };
+    let name = format.name();
     if width == 0 || height == 0 || width > MAX_TEXTURE_SIDE || height > MAX_TEXTURE_SIDE {
         return Err(format!(
-            "the embedded PNG is {width}×{height}; expected each side in 1..={MAX_TEXTURE_SIDE}"
+            "the embedded {name} is {width}×{height}; expected each side in 1..={MAX_TEXTURE_SIDE}"
         ));
     }
     Ok(())
@@ -255,9 +272,9 @@ mod tests {
         let mut png = b"\x89PNG\r\n\x1a\n\0\0\0\rIHDR".to_vec();
         png.extend_from_slice(&16u32.to_be_bytes());
         png.extend_from_slice(&9000u32.to_be_bytes());
-        let message = check_png(&png).err().unwrap_or_default();
+        let message = check_image("image/png", &png).err().unwrap_or_default();
         assert!(message.contains("16×9000"), "{message}");
-        assert!(check_png(b"GIF89a").is_err());
+        assert!(check_image("image/png", b"GIF89a").is_err());
     }
 
     #[test]

@@ -492,7 +492,7 @@ pub async fn scene_reference(
     stored_image(state, ImageKind::Reference, id, headers).await
 }
 
-/// Uploads a PNG or glTF asset (raw bytes, `Content-Type` naming which), stored by the hash
+/// Uploads a PNG, JPEG or glTF asset (raw bytes, `Content-Type` naming which), stored by the hash
 /// of its bytes: 201 when stored now, 200 when it was there already.
 pub async fn post_asset(
     State(state): AppRef,
@@ -505,7 +505,7 @@ pub async fn post_asset(
             StatusCode::UNSUPPORTED_MEDIA_TYPE,
             "unsupported media type",
             "$",
-            "expected Content-Type image/png, model/gltf+json or model/gltf-binary",
+            "expected Content-Type image/png, image/jpeg, model/gltf+json or model/gltf-binary",
         ));
     };
     let bytes = input::body(body, state.limits.max_asset_bytes)?;

@@ -71,15 +71,19 @@ impl Message {
 #[serde(rename_all = "snake_case")]
 pub enum AssetKind {
     Png,
+    Jpeg,
     GltfJson,
     GltfBinary,
 }
 
 impl AssetKind {
     pub fn from_mime(mime: &str) -> Option<Self> {
-        use crate::scene::source::{GLTF_BINARY_MIME, GLTF_JSON_MIME, PNG_MIME};
+        use crate::scene::source::{GLTF_BINARY_MIME, GLTF_JSON_MIME, JPEG_MIME, PNG_MIME};
         [
             (PNG_MIME, AssetKind::Png),
+            (JPEG_MIME, AssetKind::Jpeg),
+            // The type browsers and some tools still send for JPEG.
+            ("image/jpg", AssetKind::Jpeg),
             (GLTF_JSON_MIME, AssetKind::GltfJson),
             (GLTF_BINARY_MIME, AssetKind::GltfBinary),
         ]
@@ -89,9 +93,10 @@ impl AssetKind {
     }
 
     pub fn mime(self) -> &'static str {
-        use crate::scene::source::{GLTF_BINARY_MIME, GLTF_JSON_MIME, PNG_MIME};
+        use crate::scene::source::{GLTF_BINARY_MIME, GLTF_JSON_MIME, JPEG_MIME, PNG_MIME};
         match self {
             AssetKind::Png => PNG_MIME,
+            AssetKind::Jpeg => JPEG_MIME,
             AssetKind::GltfJson => GLTF_JSON_MIME,
             AssetKind::GltfBinary => GLTF_BINARY_MIME,
         }

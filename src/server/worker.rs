@@ -320,13 +320,18 @@ fn compare(
 }
 
 /// Fully checks an upload with the decoders rendering will use: a PNG decodes within the
-/// texture limits; a glTF imports (which refuses external URIs: nothing is read or fetched).
+/// texture limits, a JPEG too; a glTF imports (which refuses external URIs: nothing is read or fetched).
 pub fn check_asset(kind: AssetKind, bytes: &[u8]) -> Result<String, String> {
     match kind {
         AssetKind::Png => {
             let level = crate::texture::decode_png(bytes, &TextureLimits::default())
                 .map_err(|e| e.to_string())?;
             Ok(format!("PNG {}×{}", level.width, level.height))
+        }
+        AssetKind::Jpeg => {
+            let level = crate::texture::decode_jpeg(bytes, &TextureLimits::default())
+                .map_err(|e| e.to_string())?;
+            Ok(format!("JPEG {}×{}", level.width, level.height))
         }
         AssetKind::GltfJson | AssetKind::GltfBinary => {
             let binary = bytes.starts_with(b"glTF");

@@ -1,16 +1,83 @@
-//! PNG decoding under limits, and loading a texture source.
+//! PNG and JPEG decoding under limits, and loading a texture source.
 //!
-//! The header is read and checked before the decoder is even made, so a file that claims
-//! 30000×30000 is refused after reading 24 bytes; the decoder itself runs with the same limits
-//! (`image::Limits`) as a second fence. Colour-management chunks (gAMA, iCCP, sRGB) are
-//! ignored: the bytes are taken as sRGB colour or as linear data, as the map's use says.
+//! The header is read and checked before any pixel is allocated, so a file that claims
+//! 30000×30000 is refused after reading its header (24 bytes of a PNG; the markers up to the
+//! frame header of a JPEG); the decoder itself runs with the same limits (`image::Limits`) as a
+//! second fence. Colour management (PNG's gAMA, iCCP, sRGB chunks; a JPEG's ICC profile) and a
+//! JPEG's EXIF orientation are ignored: the bytes are taken as sRGB colour or as linear data,
+//! as the map's use says, row 0 at the top as stored. A JPEG (baseline or progressive; grey,
+//! YCbCr or CMYK) decodes through the `image` crate's decoder (`zune-jpeg`) on the server, in
+//! the browser's wasm and for the f64 reference alike, so all three sample the same texels.
 
 use super::{builtin, AssetLookup, Level, TextureError, TextureLimits};
-use crate::scene::source::PNG_MIME;
+use crate::scene::source::{JPEG_MIME, PNG_MIME};
 use crate::scene::AssetSource;
+use image::ImageDecoder as _;
 use std::io::Cursor;
 
 const PNG_SIGNATURE: &[u8; 8] = b"\x89PNG\r\n\x1a\n";
+/// SOI and the first byte of the next marker.
+const JPEG_SIGNATURE: &[u8; 3] = &[0xFF, 0xD8, 0xFF];
+
+/// The encodings a texture may come in.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ImageFormat {
+    Png,
+    Jpeg,
+}
+
+impl ImageFormat {
+    /// By signature: the first bytes of the file, never a name or a claimed type.
+    pub fn sniff(bytes: &[u8]) -> Option<Self> {
+        if bytes.starts_with(PNG_SIGNATURE) {
+            Some(ImageFormat::Png)
+        } else if bytes.starts_with(JPEG_SIGNATURE) {
+            Some(ImageFormat::Jpeg)
+        } else {
+            None
+        }
+    }
+
+    pub fn mime(self) -> &'static str {
+        match self {
+            ImageFormat::Png => PNG_MIME,
+            ImageFormat::Jpeg => JPEG_MIME,
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            ImageFormat::Png => "PNG",
+            ImageFormat::Jpeg => "JPEG",
+        }
+    }
+}
+
+/// The format and the width and height a PNG or JPEG declares in its header, read without
+/// decoding a pixel (the JPEG decoder reads markers up to the frame header and stops).
+pub fn image_size(bytes: &[u8]) -> Result<(ImageFormat, u32, u32), TextureError> {
+    match ImageFormat::sniff(bytes) {
+        Some(ImageFormat::Png) => {
+            png_header_size(bytes).map(|(w, h)| (ImageFormat::Png, w, h))
+        }
+        Some(ImageFormat::Jpeg) => {
+            let decoder = image::codecs::jpeg::JpegDecoder::new(Cursor::new(bytes))
+                .map_err(image_error)?;
+            let (w, h) = decoder.dimensions();
+            Ok((ImageFormat::Jpeg, w, h))
+        }
+        None => Err(TextureError::NotAnImage),
+    }
+}
+
+/// Decodes a PNG or a JPEG, told apart by signature, to 8-bit RGBA under `limits`.
+pub fn decode_image(bytes: &[u8], limits: &TextureLimits) -> Result<Level, TextureError> {
+    match ImageFormat::sniff(bytes) {
+        Some(ImageFormat::Png) => decode_png(bytes, limits),
+        Some(ImageFormat::Jpeg) => decode_jpeg(bytes, limits),
+        None => Err(TextureError::NotAnImage),
+    }
+}
 
 /// The width and height in a PNG's IHDR chunk (which the format requires to come first).
 fn png_header_size(bytes: &[u8]) -> Result<(u32, u32), TextureError> {
@@ -75,6 +142,38 @@ pub fn decode_png(bytes: &[u8], limits: &TextureLimits) -> Result<Level, Texture
     let decoder = image::codecs::png::PngDecoder::with_limits(Cursor::new(bytes), decoder_limits)
         .map_err(image_error)?;
     let image = image::DynamicImage::from_decoder(decoder).map_err(image_error)?;
+    level(image, width, height)
+}
+
+/// Decodes a JPEG (baseline or progressive, 8-bit; grey, YCbCr or CMYK) to 8-bit RGBA, alpha
+/// 255, under the same limits as a PNG: the frame header's size is checked before the decoder
+/// allocates its planes.
+pub fn decode_jpeg(bytes: &[u8], limits: &TextureLimits) -> Result<Level, TextureError> {
+    if bytes.len() > limits.max_bytes {
+        return Err(TextureError::FileTooLarge {
+            bytes: bytes.len(),
+            max: limits.max_bytes,
+        });
+    }
+    if !bytes.starts_with(JPEG_SIGNATURE) {
+        return Err(TextureError::NotAnImage);
+    }
+    let mut decoder =
+        image::codecs::jpeg::JpegDecoder::new(Cursor::new(bytes)).map_err(image_error)?;
+    let (width, height) = decoder.dimensions();
+    check_size(width, height, limits)?;
+    let mut decoder_limits = image::Limits::default();
+    decoder_limits.max_image_width = Some(limits.max_side);
+    decoder_limits.max_image_height = Some(limits.max_side);
+    // Four bytes a pixel out, and the decoder's component planes (at most CMYK) beside them.
+    let pixels = u64::from(width) * u64::from(height);
+    decoder_limits.max_alloc = Some(pixels.saturating_mul(16).saturating_add(1 << 20));
+    decoder.set_limits(decoder_limits).map_err(image_error)?;
+    let image = image::DynamicImage::from_decoder(decoder).map_err(image_error)?;
+    level(image, width, height)
+}
+
+fn level(image: image::DynamicImage, width: u32, height: u32) -> Result<Level, TextureError> {
     let rgba = image.into_rgba8();
     if rgba.width() != width || rgba.height() != height {
         return Err(TextureError::Corrupt(
@@ -104,7 +203,9 @@ fn image_error(e: image::ImageError) -> TextureError {
 }
 
 /// The level-0 image of a texture source: `builtin:NAME` (generated), `asset:ID` (from
-/// `assets`, decoded under `limits`) or `data:image/png;base64,…` (decoded under `limits`).
+/// `assets`, decoded under `limits`) or `data:image/png;base64,…` / `data:image/jpeg;base64,…`
+/// (decoded under `limits`; the bytes' signature decides the decoder, and must agree with the
+/// type the URI names).
 /// Anything else — a path, a URL — is refused: nothing is read from disk or fetched.
 pub fn load(
     src: &str,
@@ -119,15 +220,18 @@ pub fn load(
             let bytes = assets
                 .asset(id)
                 .ok_or_else(|| TextureError::UnknownAsset(shorten(id)))?;
-            decode_png(&bytes, limits)
+            decode_image(&bytes, limits)
         }
         Some(source @ AssetSource::Data { mime, base64 }) => {
-            if !mime.eq_ignore_ascii_case(PNG_MIME) {
+            let Some(format) = [ImageFormat::Png, ImageFormat::Jpeg]
+                .into_iter()
+                .find(|f| mime.eq_ignore_ascii_case(f.mime()))
+            else {
                 return Err(TextureError::BadDataUri(format!(
-                    "type `{}` is not {PNG_MIME}",
+                    "type `{}` is neither {PNG_MIME} nor {JPEG_MIME}",
                     shorten(mime)
                 )));
-            }
+            };
             // Refuse an oversized payload before decoding its base64.
             let decoded_at_least = base64.len() / 4 * 3;
             if decoded_at_least > limits.max_bytes.saturating_add(3) {
@@ -139,7 +243,15 @@ pub fn load(
             let bytes = source.decode().ok_or_else(|| {
                 TextureError::BadDataUri("the payload is not valid base64".into())
             })?;
-            decode_png(&bytes, limits)
+            match ImageFormat::sniff(&bytes) {
+                Some(found) if found != format => Err(TextureError::BadDataUri(format!(
+                    "the URI says {} but the bytes are a {}",
+                    format.mime(),
+                    found.name()
+                ))),
+                _ if format == ImageFormat::Png => decode_png(&bytes, limits),
+                _ => decode_jpeg(&bytes, limits),
+            }
         }
         None => Err(TextureError::NotASource(shorten(src))),
     }

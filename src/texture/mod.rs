@@ -1,4 +1,4 @@
-//! Textures: the built-in images (generated in code), PNG decoding under limits, mip chains, and
+//! Textures: the built-in images (generated in code), PNG and JPEG decoding under limits, mip chains, and
 //! the one Rust statement of how every map is sampled. The WGSL shaders are the other statement
 //! of the same rules (`docs/textures.md`); the f64 ground truth samples through [`sample`].
 //!
@@ -14,7 +14,7 @@ mod sample;
 mod set;
 
 pub use builtin::{builtin, builtin_ref, normal_map_from_height, sky_radiance, SUN_DIRECTION};
-pub use decode::{decode_png, load};
+pub use decode::{decode_image, decode_jpeg, decode_png, image_size, load, ImageFormat};
 pub use mip::mip_chain;
 pub use sample::{env_direction_to_uv, lod, sample, sample_level, texel_linear};
 pub use set::{material_maps, resolve_scene, TextureSet};
@@ -63,7 +63,7 @@ pub struct TextureLimits {
     pub max_side: u32,
     /// Largest width × height.
     pub max_pixels: u64,
-    /// Largest encoded (PNG) file, in bytes.
+    /// Largest encoded (PNG or JPEG) file, in bytes.
     pub max_bytes: usize,
 }
 
@@ -104,21 +104,23 @@ pub enum Address {
 pub enum TextureError {
     #[error("not a PNG image (the PNG signature is missing)")]
     NotPng,
-    #[error("the PNG is truncated or corrupt: {0}")]
+    #[error("not a PNG or JPEG image (neither signature is there)")]
+    NotAnImage,
+    #[error("the image is truncated or corrupt: {0}")]
     Corrupt(String),
-    #[error("the PNG is {width}×{height}: {why}")]
+    #[error("the image is {width}×{height}: {why}")]
     TooLarge {
         width: u32,
         height: u32,
         why: String,
     },
-    #[error("the PNG file is {bytes} bytes; at most {max} are allowed")]
+    #[error("the image file is {bytes} bytes; at most {max} are allowed")]
     FileTooLarge { bytes: usize, max: usize },
     #[error("unknown builtin texture `{0}`")]
     UnknownBuiltin(String),
     #[error("no uploaded asset has the id `{0}`")]
     UnknownAsset(String),
-    #[error("`{0}` is not a texture source (expected builtin:NAME, asset:ID or data:image/png;base64,…)")]
+    #[error("`{0}` is not a texture source (expected builtin:NAME, asset:ID, data:image/png;base64,… or data:image/jpeg;base64,…)")]
     NotASource(String),
     #[error("bad data URI: {0}")]
     BadDataUri(String),

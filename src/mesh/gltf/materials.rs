@@ -1,8 +1,9 @@
 //! Materials: the part of a glTF material the scene format maps, and the images of its textures
-//! (embedded PNGs only, checked by their header).
+//! (embedded PNGs and JPEGs, checked by their headers).
 
 use super::{count_of, invalid, unsupported, EmbeddedImage, GltfError, GltfMaterial, Importer};
 use crate::scene::source::AssetSource;
+use crate::texture::{image_size, ImageFormat, TextureError};
 use std::borrow::Cow;
 use std::sync::Arc;
 
@@ -134,50 +135,52 @@ impl Importer<'_> {
                 return Err(invalid(here, "has neither a uri nor a bufferView"));
             }
         };
-        let is_jpeg = bytes.starts_with(&[0xFF, 0xD8, 0xFF])
-            || mime.is_some_and(|m| m.eq_ignore_ascii_case("image/jpeg"));
-        if is_jpeg || mime.is_some_and(|m| !m.eq_ignore_ascii_case("image/png")) {
-            let what = if is_jpeg {
-                "image/jpeg"
-            } else {
-                mime.unwrap_or_default()
-            };
+        let claimed = mime.map(|m| {
+            [ImageFormat::Png, ImageFormat::Jpeg]
+                .into_iter()
+                .find(|f| m.eq_ignore_ascii_case(f.mime()))
+                .ok_or(m)
+        });
+        if let Some(Err(other)) = claimed {
             return Err(unsupported(
                 here,
-                format!("only PNG images are supported (this one is {what})"),
+                format!("only PNG and JPEG images are supported (this one is {other})"),
             ));
         }
-        let (width, height) = png_size(&bytes).ok_or_else(|| {
-            unsupported(
+        let (format, width, height) = image_size(&bytes).map_err(|e| match e {
+            TextureError::NotAnImage => unsupported(
                 &here,
-                "is not a PNG image (no PNG signature and header); only PNG images are supported",
-            )
+                "is neither a PNG nor a JPEG image (no signature of either); only PNG and JPEG \
+                 images are supported",
+            ),
+            other => invalid(&here, other.to_string()),
         })?;
+        let mismatch = claimed.and_then(Result::ok).filter(|c| *c != format);
         let max = self.limits.max_image_side;
         if width == 0 || height == 0 || width > max || height > max {
             return Err(invalid(
                 here,
-                format!("the PNG is {width}×{height}; each side must be in 1..={max}"),
+                format!(
+                    "the {} is {width}×{height}; each side must be in 1..={max}",
+                    format.name()
+                ),
             ));
         }
         let image = EmbeddedImage {
             bytes: Arc::from(bytes.into_owned()),
+            format,
             width,
             height,
         };
+        if let Some(claimed) = mismatch {
+            self.warn_once(format!(
+                "{here}: the mimeType says {} but the bytes are a {}; decoded as {}",
+                claimed.mime(),
+                format.name(),
+                format.name()
+            ));
+        }
         self.images.insert(index, image.clone());
         Ok(image)
     }
-}
-
-/// Width and height from a PNG's signature and IHDR chunk.
-fn png_size(bytes: &[u8]) -> Option<(u32, u32)> {
-    const SIGNATURE: &[u8] = b"\x89PNG\r\n\x1a\n";
-    if bytes.get(..8)? != SIGNATURE || bytes.get(12..16)? != b"IHDR" {
-        return None;
-    }
-    let be = |at: usize| -> Option<u32> {
-        Some(u32::from_be_bytes(bytes.get(at..at + 4)?.try_into().ok()?))
-    };
-    Some((be(16)?, be(20)?))
 }

@@ -90,12 +90,13 @@ impl Default for GltfMaterial {
     }
 }
 
-/// The undecoded bytes of a PNG image from the asset, shared by every material that uses it.
-/// Only the signature and header have been checked (`width`, `height` come from the header);
-/// decoding, with its own limits, is the texture loader's job.
+/// The undecoded bytes of a PNG or JPEG image from the asset, shared by every material that
+/// uses it. Only the signature and header have been checked (`format` from the signature,
+/// `width`, `height` from the header); decoding, with its own limits, is the texture loader's.
 #[derive(Clone, PartialEq, Eq)]
 pub struct EmbeddedImage {
     pub bytes: Arc<[u8]>,
+    pub format: crate::texture::ImageFormat,
     pub width: u32,
     pub height: u32,
 }
@@ -104,9 +105,10 @@ impl fmt::Debug for EmbeddedImage {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(
             f,
-            "EmbeddedImage({}×{} PNG, {} bytes)",
+            "EmbeddedImage({}×{} {}, {} bytes)",
             self.width,
             self.height,
+            self.format.name(),
             self.bytes.len()
         )
     }
@@ -129,7 +131,7 @@ pub struct GltfLimits {
     /// value can be some hundred times the size of its text (`{}` as a node is 224 bytes), so the
     /// count is checked in a pass that allocates nothing, before the real parse.
     pub max_json_values: usize,
-    /// An embedded image's width and height, from its PNG header.
+    /// An embedded image's width and height, from its PNG or JPEG header.
     pub max_image_side: u32,
 }
 

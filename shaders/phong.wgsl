@@ -13,11 +13,12 @@
 //   CLAMP_OUTPUT: bool        clamp to [0, 1] before the output (false only for the NaN/Inf
 //                             check's float target)
 //   HAS_DIFFUSE_MAP: bool     k_a and k_d multiplied by an sRGB texture per fragment
+//   HAS_EMISSION_MAP: bool    the emission k_e multiplied by an sRGB texture per fragment
 //   SURFACE_MAP: u32          SURFACE_NONE, SURFACE_BUMP or SURFACE_NORMAL (never in gouraud)
 //   REFLECTION: u32           REFLECT_NONE, REFLECT_EQUIRECT or REFLECT_SPHERE: k_r ⊙ E(R)
 //
-// Sampling rules (docs/textures.md; src/texture/ is the f64 statement): diffuse and normal
-// maps at λ = log2(max(|∂uv/∂x ⊙ size|, |∂uv/∂y ⊙ size|)), trilinear, repeat; normal maps
+// Sampling rules (docs/textures.md; src/texture/ is the f64 statement): diffuse, emission and
+// normal maps at λ = log2(max(|∂uv/∂x ⊙ size|, |∂uv/∂y ⊙ size|)), trilinear, repeat; normal maps
 // at level 0, bilinear (so that a normal map derived from a height field lights exactly like
 // the bump map); bump maps at level 0 with central differences one texel apart;
 // environments at level 0, bilinear.
@@ -89,6 +90,8 @@ struct Object {
     // x: bump_scale; y: the normal map's xy scale; z: the sign of det(model) (a mirroring
     // transform reverses the tangent frame's handedness).
     maps: vec4<f32>,
+    // rgb: k_e, the emission (added unlit, after the lights).
+    emission: vec4<f32>,
 }
 
 @group(0) @binding(0) var<uniform> frame: Frame;
@@ -101,6 +104,8 @@ struct Object {
 @group(2) @binding(3) var bump_sampler: sampler;
 @group(2) @binding(4) var normal_map: texture_2d<f32>;
 @group(2) @binding(5) var normal_sampler: sampler;
+@group(2) @binding(6) var emission_map: texture_2d<f32>;
+@group(2) @binding(7) var emission_sampler: sampler;
 
 struct VertexIn {
     @location(0) position: vec3<f32>,
@@ -372,8 +377,16 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front_facing: bool) -> @locatio
         lit = light_sum(in.world, n, v);
         reflected = reflection_term(n, v);
     }
+    // The emission, per fragment under every method (it is not lit, so there is nothing to
+    // interpolate): k_e, times its map's texel when there is one.
+    var emitted = object.emission.rgb;
+    if HAS_EMISSION_MAP {
+        let size = vec2<f32>(textureDimensions(emission_map, 0));
+        let lod = mip_level(uv_dx, uv_dy, size);
+        emitted *= textureSampleLevel(emission_map, emission_sampler, in.uv, lod).rgb;
+    }
     let color = texture * (object.ka.rgb * frame.ambient.rgb + object.kd.rgb * lit.diffuse)
-        + lit.specular + reflected;
+        + lit.specular + reflected + emitted;
     return encode(color);
 }
 

@@ -823,6 +823,146 @@ fn materials_map_base_color_normal_texture_and_double_sided() {
     }
 }
 
+#[test]
+fn extensions_texture_transform_emission_and_unlit() {
+    let m = cube(1.0);
+    let with_material = |material: Value, used: &[&str], required: &[&str]| {
+        let mut w = Writer::default();
+        let mut prim = write_primitive(&mut w, &m, FULL);
+        prim["material"] = json!(0);
+        let rest = json!({
+            "meshes": [{"primitives": [prim]}],
+            "nodes": [{"mesh": 0}],
+            "images": [{"uri": data_uri("image/png", &png(2, 2))}],
+            "textures": [{"source": 0}],
+            "materials": [material],
+            "extensionsUsed": used,
+            "extensionsRequired": required,
+        });
+        w.glb(rest)
+    };
+    // KHR_texture_transform, required: the UVs carry T · R · S (offset, rotation, scale).
+    let (offset, rotation, scale) = ([0.25, -0.5], std::f64::consts::FRAC_PI_2, [2.0, 3.0]);
+    let transform = json!({"offset": offset, "rotation": rotation, "scale": scale});
+    let t = "KHR_texture_transform";
+    let model = ok(&with_material(
+        json!({"pbrMetallicRoughness": {"baseColorTexture": {"index": 0, "extensions": {t: transform}}}}),
+        &[t],
+        &[t],
+    ));
+    assert!(model.warnings.is_empty(), "{:?}", model.warnings);
+    let got = &model.primitives[0].mesh;
+    let (sin, cos) = rotation.sin_cos();
+    for (i, uv) in m.uvs.iter().enumerate() {
+        let (u, v) = (f64::from(uv[0]) * scale[0], f64::from(uv[1]) * scale[1]);
+        let want = [
+            cos * u + sin * v + offset[0],
+            -sin * u + cos * v + offset[1],
+        ];
+        let uv = got.uvs[i];
+        assert!(
+            (f64::from(uv[0]) - want[0]).abs() < 1e-5 && (f64::from(uv[1]) - want[1]).abs() < 1e-5,
+            "vertex {i}: {uv:?} vs {want:?}"
+        );
+    }
+    // Control: without the extension the UVs pass through.
+    let plain = ok(&with_material(
+        json!({"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}}),
+        &[],
+        &[],
+    ));
+    assert_eq!(plain.primitives[0].mesh.uvs, m.uvs);
+    // Its texCoord override is held to TEXCOORD_0 like textureInfo's own.
+    assert_contains(
+        &err(&with_material(
+            json!({"pbrMetallicRoughness": {"baseColorTexture": {"index": 0, "extensions": {t: {"texCoord": 1}}}}}),
+            &[t],
+            &[],
+        )),
+        &[
+            "baseColorTexture.extensions.KHR_texture_transform.texCoord",
+            "only TEXCOORD_0",
+        ],
+    );
+    // Two textures with different transforms: the first's, and a warning naming both.
+    let two = ok(&with_material(
+        json!({"pbrMetallicRoughness": {"baseColorTexture": {"index": 0, "extensions": {t: {"scale": [2, 2]}}}},
+               "normalTexture": {"index": 0, "extensions": {t: {"scale": [4, 4]}}}}),
+        &[t],
+        &[],
+    ));
+    assert_eq!(two.primitives[0].mesh.uvs[1][0], m.uvs[1][0] * 2.0);
+    assert!(
+        two.warnings
+            .iter()
+            .any(|w| w.contains("normalTexture") && w.contains("baseColorTexture")),
+        "{:?}",
+        two.warnings
+    );
+
+    // Emission: factor × KHR_materials_emissive_strength, and its texture.
+    let s = "KHR_materials_emissive_strength";
+    let model = ok(&with_material(
+        json!({"emissiveFactor": [1.0, 0.5, 0.25], "emissiveTexture": {"index": 0},
+               "extensions": {s: {"emissiveStrength": 4.0}}}),
+        &[s],
+        &[s],
+    ));
+    let mat = &model.primitives[0].material;
+    assert_eq!(mat.emissive, [4.0, 2.0, 1.0]);
+    assert!(mat.emissive_texture.is_some() && !mat.unlit);
+    // A texture under a zero factor emits nothing and is not even kept.
+    let dark = ok(&with_material(
+        json!({"emissiveTexture": {"index": 0}}),
+        &[],
+        &[],
+    ));
+    assert_eq!(dark.primitives[0].material.emissive, [0.0; 3]);
+    assert!(dark.primitives[0].material.emissive_texture.is_none());
+    assert_contains(
+        &err(&with_material(
+            json!({"emissiveFactor": [1, 1, 1], "extensions": {s: {"emissiveStrength": -1}}}),
+            &[s],
+            &[],
+        )),
+        &["KHR_materials_emissive_strength.emissiveStrength", "≥ 0"],
+    );
+
+    // Unlit.
+    let u = "KHR_materials_unlit";
+    let model = ok(&with_material(
+        json!({"pbrMetallicRoughness": {"baseColorFactor": [0.2, 0.4, 0.6, 1.0]}, "extensions": {u: {}}}),
+        &[u],
+        &[u],
+    ));
+    assert!(model.primitives[0].material.unlit);
+
+    // Required and unsupported: refused by name (all of them); used only: a warning each.
+    let required = err(&with_material(
+        json!({}),
+        &["KHR_draco_mesh_compression", "EXT_meshopt_compression", t],
+        &["KHR_draco_mesh_compression", "EXT_meshopt_compression", t],
+    ));
+    assert_contains(
+        &required,
+        &[
+            "extensionsRequired",
+            "`KHR_draco_mesh_compression`, `EXT_meshopt_compression`",
+            "not supported",
+        ],
+    );
+    assert!(!required.contains(t), "{required}");
+    let used = ok(&with_material(
+        json!({}),
+        &["KHR_materials_clearcoat", u],
+        &[],
+    ));
+    assert_eq!(
+        used.warnings,
+        vec!["the extension `KHR_materials_clearcoat` is not supported and is ignored".to_string()]
+    );
+}
+
 // ---------------------------------------------------------------------------------------------
 // Hostile assets
 
@@ -849,8 +989,21 @@ fn non_gltf_bytes_are_refused() {
     assert_contains(&err(b"{}"), &["missing field `asset`"]);
     assert_contains(
         &err(br#"{"asset": {"version": "1.0"}}"#),
-        &["asset.version", "glTF 1.0 is not supported"],
+        &["glTF 1.0 is not supported; convert it to 2.0"],
     );
+    // A glTF 1.0 document as 1.0 writers wrote it: collections keyed by name, `scene` a
+    // string, shader programs; with and without its version.
+    let v1 = br#"{"asset": {"version": "1.1"}, "scene": "defaultScene",
+        "scenes": {"defaultScene": {"nodes": ["node_1"]}},
+        "meshes": {"mesh_1": {"primitives": []}}, "programs": {"p": {}}}"#;
+    assert_contains(&err(v1), &["glTF 1.0 is not supported; convert it to 2.0"]);
+    let unversioned = br#"{"scene": "defaultScene", "meshes": {"mesh_1": {}}}"#;
+    assert_contains(&err(unversioned), &["glTF 1.0 is not supported"]);
+    // Control: a broken 2.0 document is still named as a JSON error, not as 1.0.
+    let broken = br#"{"asset": {"version": "2.0"}, "meshes": {"mesh_1": {}}}"#;
+    let message = err(broken);
+    assert!(!message.contains("1.0"), "{message}");
+    assert_contains(&message, &["not a glTF 2.0 document"]);
     assert_contains(
         &err(br#"{"asset": {"version": "2.0"}, "extensionsRequired": ["KHR_draco_mesh_compression"]}"#),
         &["KHR_draco_mesh_compression", "not supported"],
@@ -885,7 +1038,9 @@ fn truncated_and_malformed_glb_is_refused_at_every_length() {
     assert_contains(&err(&lying), &["truncated", "JSON chunk claims"]);
     let mut v1 = bytes.clone();
     v1[4] = 1;
-    assert_contains(&err(&v1), &["version 1"]);
+    assert_contains(&err(&v1), &["glTF 1.0 is not supported; convert it to 2.0"]);
+    v1[4] = 3;
+    assert_contains(&err(&v1), &["version 3"]);
     let mut no_json = bytes.clone();
     no_json[16..20].copy_from_slice(b"BIN\0");
     assert_contains(&err(&no_json), &["first chunk must be the JSON chunk"]);
@@ -1204,7 +1359,10 @@ fn non_finite_values_hierarchy_cycles_and_images_are_refused() {
         &["images[0]", "truncated or corrupt"],
     );
     assert_contains(
-        &err(&with_image(json!({"uri": data_uri("image/webp", &jpeg)}), 0)),
+        &err(&with_image(
+            json!({"uri": data_uri("image/webp", &jpeg)}),
+            0,
+        )),
         &["only PNG and JPEG images are supported (this one is image/webp)"],
     );
     assert_contains(

@@ -939,12 +939,19 @@ fn baseline_and_progressive_jpegs_decode_to_their_pictures() {
     assert_eq!(jpeg_frame_markers(&baseline), vec![0xC0]);
     assert_eq!(jpeg_frame_markers(&progressive), vec![0xC2]);
     for (name, bytes) in [("baseline", &baseline), ("progressive", &progressive)] {
-        assert_eq!(image_size(bytes).unwrap(), (ImageFormat::Jpeg, w, h), "{name}");
+        assert_eq!(
+            image_size(bytes).unwrap(),
+            (ImageFormat::Jpeg, w, h),
+            "{name}"
+        );
         let level = decode_image(bytes, &limits).unwrap_or_else(|e| panic!("{name}: {e}"));
         assert_eq!((level.width, level.height), (w, h), "{name}");
         let (mean, worst) = jpeg_error(&level, &rgb);
         // Measured (quality 95): baseline mean 0.655, worst 8; progressive mean 0.655, worst 6.
-        assert!(mean < 1.0 && worst <= 9, "{name}: mean {mean:.3}, worst {worst}");
+        assert!(
+            mean < 1.0 && worst <= 9,
+            "{name}: mean {mean:.3}, worst {worst}"
+        );
         // Control: the same comparison against the picture mirrored is far off.
         let mirrored: Vec<u8> = rgb
             .chunks_exact(3 * w as usize)
@@ -1024,7 +1031,10 @@ fn hostile_jpegs_are_refused_cleanly() {
         decode_image(b"GIF89a....", &limits),
         Err(TextureError::NotAnImage)
     );
-    assert_eq!(decode_jpeg(b"\x89PNG", &limits), Err(TextureError::NotAnImage));
+    assert_eq!(
+        decode_jpeg(b"\x89PNG", &limits),
+        Err(TextureError::NotAnImage)
+    );
     // The frame header claims 30000 × 30000: refused at once.
     let mut bomb = jpeg.clone();
     let sof = bomb
@@ -1036,5 +1046,9 @@ fn hostile_jpegs_are_refused_cleanly() {
     let start = Instant::now();
     let err = decode_jpeg(&bomb, &limits).expect_err("bomb");
     assert!(err.to_string().contains("30000×30000"), "{err}");
-    assert!(start.elapsed() < Duration::from_millis(50), "{:?}", start.elapsed());
+    assert!(
+        start.elapsed() < Duration::from_millis(50),
+        "{:?}",
+        start.elapsed()
+    );
 }

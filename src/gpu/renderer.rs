@@ -339,6 +339,8 @@ impl SceneRenderer {
                 sampler_entry(3),
                 texture_entry(4),
                 sampler_entry(5),
+                texture_entry(6),
+                sampler_entry(7),
             ],
         });
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
@@ -795,6 +797,7 @@ impl SceneRenderer {
         textures: &TextureSet,
         material: &Material,
         surface: SurfaceMap,
+        emission_map: bool,
     ) -> Result<wgpu::BindGroup, GpuError> {
         let map = |t: &Texture| SamplerKind::Map(t.filter);
         let (diffuse, diffuse_s) = self.bound_texture(
@@ -817,6 +820,9 @@ impl SceneRenderer {
             .filter(|_| surface == SurfaceMap::Normal);
         let (normal, normal_s) =
             self.bound_texture(device, queue, textures, normal_tex, ColorSpace::Linear, map)?;
+        let emission_tex = material.emission_map.as_ref().filter(|_| emission_map);
+        let (emission, emission_s) =
+            self.bound_texture(device, queue, textures, emission_tex, ColorSpace::Srgb, map)?;
         Ok(device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("shadelab maps"),
             layout: &self.maps_layout,
@@ -827,6 +833,8 @@ impl SceneRenderer {
                 sampler_binding(3, &bump_s),
                 texture_binding(4, &normal),
                 sampler_binding(5, &normal_s),
+                texture_binding(6, &emission),
+                sampler_binding(7, &emission_s),
             ],
         }))
     }
@@ -946,7 +954,14 @@ impl SceneRenderer {
                 };
                 let pipeline = self.pipeline(device, pk, custom);
                 let mesh = self.mesh(device, &part.geometry)?;
-                let maps = self.maps_bind_group(device, queue, textures, material, key.surface)?;
+                let maps = self.maps_bind_group(
+                    device,
+                    queue,
+                    textures,
+                    material,
+                    key.surface,
+                    key.emission_map,
+                )?;
                 draws.push(Draw {
                     pipeline,
                     mesh,
@@ -967,8 +982,14 @@ impl SceneRenderer {
             (Some(pipeline), Some(first)) => Some((pipeline, first.maps.clone())),
             (Some(pipeline), None) => {
                 let default = Material::default();
-                let maps =
-                    self.maps_bind_group(device, queue, textures, &default, SurfaceMap::None)?;
+                let maps = self.maps_bind_group(
+                    device,
+                    queue,
+                    textures,
+                    &default,
+                    SurfaceMap::None,
+                    false,
+                )?;
                 Some((pipeline, maps))
             }
             (None, _) => None,

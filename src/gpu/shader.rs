@@ -24,6 +24,8 @@ pub struct ShaderKey {
     pub double_sided: bool,
     pub output: Output,
     pub diffuse_map: bool,
+    /// k_e multiplied by an sRGB map (the emission itself is a uniform, added always).
+    pub emission_map: bool,
     pub surface: SurfaceMap,
     /// The environment's projection when the material reflects it (k_r ≠ 0 and an
     /// environment exists).
@@ -131,6 +133,7 @@ impl ShaderKey {
             double_sided: material.double_sided,
             output: scene.render.encoding.into(),
             diffuse_map: material.diffuse_map.is_some(),
+            emission_map: material.emission_map.is_some() && material.emission != [0.0; 3],
             surface: SurfaceMap::of(material, shading),
             reflection: scene
                 .environment
@@ -153,6 +156,7 @@ impl ShaderKey {
             double_sided: false,
             output: scene.render.encoding.into(),
             diffuse_map: false,
+            emission_map: false,
             surface: SurfaceMap::None,
             reflection: Some(projection),
         }
@@ -192,6 +196,7 @@ impl ShaderKey {
              const ENCODE_SRGB: bool = {srgb};\n\
              const CLAMP_OUTPUT: bool = {clamp};\n\
              const HAS_DIFFUSE_MAP: bool = {diffuse};\n\
+             const HAS_EMISSION_MAP: bool = {emission};\n\
              const SURFACE_MAP: u32 = {surface};\n\
              const REFLECTION: u32 = {reflection};\n\n",
             count = self.light_count,
@@ -204,6 +209,7 @@ impl ShaderKey {
             srgb = self.output == Output::Srgb,
             clamp = self.output != Output::Unclamped,
             diffuse = self.diffuse_map,
+            emission = self.emission_map,
             surface = match self.surface {
                 SurfaceMap::None => "SURFACE_NONE",
                 SurfaceMap::Bump => "SURFACE_BUMP",
@@ -220,7 +226,7 @@ impl ShaderKey {
     /// Every key the specialiser can produce: light counts 0..=16, each non-empty subset of
     /// light types that the count can hold, both specular models, the three shading methods,
     /// both sidednesses, both encodings, with and without a diffuse map, each surface map
-    /// (none under gouraud) and each reflection.
+    /// (none under gouraud) and each reflection; with and without an emission map.
     pub fn all() -> Vec<ShaderKey> {
         let mut keys = Vec::new();
         for count in 0..=MAX_LIGHTS as u8 {
@@ -245,19 +251,22 @@ impl ShaderKey {
                                             Some(Projection::Equirect),
                                             Some(Projection::Sphere),
                                         ] {
-                                            keys.push(ShaderKey {
-                                                light_count: count,
-                                                has_directional: types & 1 != 0,
-                                                has_point: types & 2 != 0,
-                                                has_spot: types & 4 != 0,
-                                                specular,
-                                                shading,
-                                                double_sided,
-                                                output,
-                                                diffuse_map,
-                                                surface,
-                                                reflection,
-                                            });
+                                            for emission_map in [false, true] {
+                                                keys.push(ShaderKey {
+                                                    light_count: count,
+                                                    has_directional: types & 1 != 0,
+                                                    has_point: types & 2 != 0,
+                                                    has_spot: types & 4 != 0,
+                                                    specular,
+                                                    shading,
+                                                    double_sided,
+                                                    output,
+                                                    diffuse_map,
+                                                    emission_map,
+                                                    surface,
+                                                    reflection,
+                                                });
+                                            }
                                         }
                                     }
                                 }

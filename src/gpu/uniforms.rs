@@ -43,6 +43,8 @@ pub struct ObjectUniform {
     pub reflectivity: [f32; 4],
     /// x: bump_scale, y: normal-map xy scale, z: sign of det(model).
     pub maps: [f32; 4],
+    /// rgb: k_e, the emission.
+    pub emission: [f32; 4],
 }
 
 /// The frame buffer's size: the header and sixteen light slots, whatever the variant reads.
@@ -176,6 +178,7 @@ pub fn object_uniform(object: &Object, material: &Material, normal_scale: f64) -
         ks: v3(material.ks, material.shininess as f32),
         reflectivity: v3(material.reflectivity, 0.0),
         maps: [material.bump_scale as f32, normal_scale as f32, mirror, 0.0],
+        emission: v3(material.emission, 0.0),
     }
 }
 
@@ -186,10 +189,10 @@ mod tests {
     #[test]
     fn layouts_match_the_wgsl_structs() {
         // WGSL: Light is 5 × vec4 = 80 bytes; Frame's header 2 mat4 + mat3x3 + 3 vec4 = 224;
-        // Object: mat4 (64) + mat3x3 (3 × 16) + 5 × vec4 = 192.
+        // Object: mat4 (64) + mat3x3 (3 × 16) + 6 × vec4 = 208.
         assert_eq!(std::mem::size_of::<LightUniform>(), 80);
         assert_eq!(std::mem::size_of::<FrameHeader>(), 224);
-        assert_eq!(std::mem::size_of::<ObjectUniform>(), 192);
+        assert_eq!(std::mem::size_of::<ObjectUniform>(), 208);
         assert_eq!(FRAME_BUFFER_SIZE, 224 + 16 * 80);
     }
 }

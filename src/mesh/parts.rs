@@ -1,7 +1,9 @@
 //! What each object of a scene draws: its parts. A primitive mesh is one part with the
 //! object's material; a glTF asset is one part per primitive, each with the material the
 //! asset gives it (baseColorFactor → k_d, baseColorTexture → the diffuse map, normalTexture
-//! and its scale → the normal map; every other term from the object's material). A primitive
+//! and its scale → the normal map, emissiveFactor × emissiveStrength → k_e and
+//! emissiveTexture → the emission map; KHR_materials_unlit → the base colour as emission and
+//! nothing lit; every other term from the object's material). A primitive
 //! without a material keeps the object's k_d. The GPU
 //! renderer and the f64 reference both draw from this one resolution.
 
@@ -143,24 +145,48 @@ pub fn resolve(
                 Some(image) => embedded_texture(image, space, textures, limits).map(Some),
                 None => Ok(None),
             };
-            match (
-                texture(&g.base_color_texture, ColorSpace::Srgb),
-                texture(&g.normal_texture, ColorSpace::Linear),
-            ) {
-                (Ok(diffuse), Ok(normal)) => {
-                    if diffuse.is_some() {
-                        m.diffuse_map = diffuse;
-                    }
-                    if normal.is_some() {
-                        m.normal_map = normal;
-                    }
-                }
-                (Err(message), _) | (_, Err(message)) => {
+            let maps = (|| {
+                Ok::<_, String>((
+                    texture(&g.base_color_texture, ColorSpace::Srgb)?,
+                    texture(&g.normal_texture, ColorSpace::Linear)?,
+                    texture(&g.emissive_texture, ColorSpace::Srgb)?,
+                ))
+            })();
+            let (diffuse, normal, emission) = match maps {
+                Ok(maps) => maps,
+                Err(message) => {
                     errors.push(SceneError {
                         path: path.clone(),
                         message,
                     });
                     continue;
+                }
+            };
+            if g.unlit {
+                // KHR_materials_unlit: the base colour (times its texture) is the colour, with
+                // no light: the emission term alone (docs/gltf.md#extensions).
+                m = Material {
+                    ka: [0.0; 3],
+                    kd: [0.0; 3],
+                    ks: [0.0; 3],
+                    reflectivity: [0.0; 3],
+                    diffuse_map: None,
+                    bump_map: None,
+                    normal_map: None,
+                    emission: [g.base_color[0], g.base_color[1], g.base_color[2]],
+                    emission_map: diffuse,
+                    ..m
+                };
+            } else {
+                if diffuse.is_some() {
+                    m.diffuse_map = diffuse;
+                }
+                if normal.is_some() {
+                    m.normal_map = normal;
+                }
+                if g.emissive != [0.0; 3] {
+                    m.emission = g.emissive;
+                    m.emission_map = emission;
                 }
             }
             parts.push(Part {

@@ -7,8 +7,12 @@
 //! clamping and encoding belong to the output stage.
 //!
 //! ```text
-//! I = k_a ⊙ L_a + Σ_i f_att,i · f_spot,i · (k_d ⊙ L_d,i · max(0, n·l_i) + S_i)  +  k_r ⊙ E(R)
+//! I = k_e ⊙ M_e  +  k_a ⊙ L_a + Σ_i f_att,i · f_spot,i · (k_d ⊙ L_d,i · max(0, n·l_i) + S_i)  +  k_r ⊙ E(R)
 //! ```
+//!
+//! k_e ⊙ M_e is the emission ([`emitted`]: the material's `emission` times its emission map's
+//! colour, 1 without one), added unlit as OpenGL's GL_EMISSION is; it is 0 unless a material
+//! sets it (a glTF's emissive factor and texture, or `KHR_materials_unlit`'s base colour).
 //!
 //! [`shade_with`] is the local part, with k_a and k_d already multiplied by a diffuse map's
 //! colour; the reflection term adds k_r ⊙ E(R) with R = [`reflection_vector`] and E sampled by
@@ -192,6 +196,12 @@ pub fn shade(scene: &Scene, material: &Material, p: DVec3, n: DVec3, v: DVec3) -
 pub fn shade_with(scene: &Scene, c: &Coefficients, p: DVec3, n: DVec3, v: DVec3) -> DVec3 {
     let sum = light_sum(scene, c, p, n, v);
     c.ka * DVec3::from(scene.ambient) + c.kd * sum.diffuse + sum.specular
+}
+
+/// The emission term k_e ⊙ M_e: the light a surface gives off whatever lights it, `texel` its
+/// emission map's colour at the point (linear; 1 without a map).
+pub fn emitted(k_e: DVec3, texel: DVec3) -> DVec3 {
+    k_e * texel
 }
 
 /// The lights' part of the equation, split as Gouraud shading interpolates it: the light that

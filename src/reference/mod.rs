@@ -29,7 +29,8 @@ use crate::texture::{
 };
 use glam::{DMat3, DMat4, DVec3};
 use lighting::{
-    light_sum, normalize_or, reflection_vector, shade_with, shading_normal, Coefficients, LightSum,
+    emitted, light_sum, normalize_or, reflection_vector, shade_with, shading_normal, Coefficients,
+    LightSum,
 };
 use rayon::prelude::*;
 use std::sync::Arc;
@@ -341,6 +342,8 @@ impl EnvironmentLookup {
 #[derive(Default)]
 struct ObjectMaps {
     diffuse: Option<(Arc<MipChain>, Filter)>,
+    /// The emission map, when k_e ≠ 0 (a map times zero emits nothing).
+    emission: Option<(Arc<MipChain>, Filter)>,
     surface: SurfaceMap,
 }
 
@@ -385,20 +388,28 @@ impl ObjectMaps {
                 })
             })
         };
+        let emission = material
+            .emission_map
+            .as_ref()
+            .filter(|_| material.emission != [0.0; 3])
+            .and_then(|tex| chain(tex, ColorSpace::Srgb).map(|c| (c, tex.filter)));
         Self {
             diffuse,
+            emission,
             surface: normal.or_else(bump).unwrap_or_default(),
         }
     }
 
     fn any(&self) -> bool {
-        self.diffuse.is_some() || !matches!(self.surface, SurfaceMap::None)
+        self.diffuse.is_some()
+            || self.emission.is_some()
+            || !matches!(self.surface, SurfaceMap::None)
     }
 
-    /// Whether λ is needed: only the diffuse map has mip levels to choose from (bump and
-    /// normal maps are sampled at level 0).
+    /// Whether λ is needed: only the diffuse and emission maps have mip levels to choose from
+    /// (bump and normal maps are sampled at level 0).
     fn needs_lod(&self) -> bool {
-        self.diffuse.is_some()
+        self.diffuse.is_some() || self.emission.is_some()
     }
 }
 
@@ -578,16 +589,18 @@ impl<'a> Tracer<'a> {
             return Some((object.id, self.gouraud(object, &hit, px, py, n, back_face)));
         }
         let mut coefficients = Coefficients::of(material);
+        let mut emission_texel = DVec3::ONE;
         if object.maps.any() {
             if let Some(surface) = surface_point(object, &hit) {
-                let (colour, mapped) =
-                    self.apply_maps(object, &hit, &surface, px, py, n, back_face);
-                coefficients.ka *= colour;
-                coefficients.kd *= colour;
-                n = mapped;
+                let at = self.apply_maps(object, &hit, &surface, px, py, n, back_face);
+                coefficients.ka *= at.diffuse;
+                coefficients.kd *= at.diffuse;
+                n = at.normal;
+                emission_texel = at.emission;
             }
         }
-        let mut colour = shade_with(self.scene, &coefficients, p, n, v);
+        let mut colour = shade_with(self.scene, &coefficients, p, n, v)
+            + emitted(DVec3::from(material.emission), emission_texel);
         let kr = DVec3::from(material.reflectivity);
         if let Some(env) = &self.environment {
             if kr != DVec3::ZERO {
@@ -636,20 +649,21 @@ impl<'a> Tracer<'a> {
             lit.diffuse += w * vertex.diffuse;
             lit.specular += w * vertex.specular;
         }
-        let colour = match surface_point(object, hit) {
-            Some(surface) if object.maps.diffuse.is_some() => {
-                self.apply_maps(object, hit, &surface, px, py, n, back_face)
-                    .0
+        let (colour, emission_texel) = match surface_point(object, hit) {
+            Some(surface) if object.maps.diffuse.is_some() || object.maps.emission.is_some() => {
+                let at = self.apply_maps(object, hit, &surface, px, py, n, back_face);
+                (at.diffuse, at.emission)
             }
-            _ => DVec3::ONE,
+            _ => (DVec3::ONE, DVec3::ONE),
         };
         colour * (coefficients.ka * DVec3::from(self.scene.ambient) + coefficients.kd * lit.diffuse)
             + lit.specular
+            + emitted(DVec3::from(material.emission), emission_texel)
     }
 
-    /// The diffuse map's colour (1 without one) and the mapped shading normal (`n` without a
-    /// bump or normal map, or where the tangent frame degenerates) at a hit through image point
-    /// (px, py). `n` faces the viewer; a double-sided back face (`back_face`) is mapped with
+    /// The diffuse map's colour (1 without one), the emission map's (1 without one) and the
+    /// mapped shading normal (`n` without a bump or normal map, or where the tangent frame
+    /// degenerates) at a hit through image point (px, py). `n` faces the viewer; a double-sided back face (`back_face`) is mapped with
     /// the outward frame and the result turned round (the glTF sample viewer's rule: T, B and N
     /// all flip), so both sides show the same relief.
     #[allow(clippy::too_many_arguments)]
@@ -662,7 +676,7 @@ impl<'a> Tracer<'a> {
         py: f64,
         n: DVec3,
         back_face: bool,
-    ) -> (DVec3, DVec3) {
+    ) -> MapsAt {
         let maps = &object.maps;
         let uv = surface.uv;
         let steps = if maps.needs_lod() {
@@ -677,22 +691,29 @@ impl<'a> Tracer<'a> {
         } else {
             [[0.0; 2]; 2]
         };
-        let colour = match &maps.diffuse {
+        let texel = |map: &Option<(Arc<MipChain>, Filter)>| match map {
             Some((chain, filter)) => {
                 let [r, g, b, _] = sample(chain, *filter, REPEAT, uv, chain_lod(chain, steps));
                 DVec3::new(r, g, b)
             }
             None => DVec3::ONE,
         };
+        let colour = texel(&maps.diffuse);
+        let emission = texel(&maps.emission);
+        let at = |normal| MapsAt {
+            diffuse: colour,
+            emission,
+            normal,
+        };
         if matches!(maps.surface, SurfaceMap::None) {
-            return (colour, n);
+            return at(n);
         }
         let side = if back_face { -1.0 } else { 1.0 };
         let outward = side * n;
         let tangent = object.object_to_world.transform_vector3(surface.tangent);
         let up = object.object_to_world.transform_vector3(surface.up);
         let Some(frame) = maps::tangent_frame(outward, tangent, up) else {
-            return (colour, n);
+            return at(n);
         };
         let mapped = match &maps.surface {
             SurfaceMap::None => outward,
@@ -713,8 +734,18 @@ impl<'a> Tracer<'a> {
                 maps::normal_map_normal(&frame, [r, g, b], *xy_scale)
             }
         };
-        (colour, side * mapped)
+        at(side * mapped)
     }
+}
+
+/// What the maps give at one surface point.
+struct MapsAt {
+    /// The diffuse map's colour (multiplies k_a and k_d), 1 without one.
+    diffuse: DVec3,
+    /// The emission map's colour (multiplies k_e), 1 without one.
+    emission: DVec3,
+    /// The shading normal, perturbed by a bump or normal map.
+    normal: DVec3,
 }
 
 /// The hit's uv parametrisation (object space); `None` for a triangle whose attributes are

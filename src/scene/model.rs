@@ -349,6 +349,10 @@ format_struct! {
         pub bump_scale: f64,
         pub normal_map: Option<Texture>,
         pub double_sided: bool,
+        /// k_e: light the surface emits, added unlit (OpenGL's GL_EMISSION; docs/scene-format.md).
+        pub emission: Rgb,
+        /// An sRGB map multiplying k_e per fragment.
+        pub emission_map: Option<Texture>,
     }
 }
 
@@ -363,6 +367,8 @@ pub const DEFAULT_MATERIAL: Material = Material {
     bump_scale: 1.0,
     normal_map: None,
     double_sided: false,
+    emission: [0.0, 0.0, 0.0],
+    emission_map: None,
 };
 
 impl Default for Material {
@@ -788,7 +794,9 @@ pub(crate) mod tests {
         let material = Material {
             diffuse_map: texture.clone(),
             bump_map: texture.clone(),
-            normal_map: texture,
+            normal_map: texture.clone(),
+            emission: [0.5, 0.25, 0.0],
+            emission_map: texture,
             ..DEFAULT_MATERIAL
         };
         let light = |kind| Light {

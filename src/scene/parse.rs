@@ -495,6 +495,10 @@ fn read_material(r: &mut Reader, v: &Value, path: &Path) -> Material {
         }),
         normal_map: r.optional(m, path, "normal_map", read_texture),
         double_sided: r.field(m, path, "double_sided", d.double_sided, Reader::boolean),
+        emission: r.field(m, path, "emission", d.emission, |r, v, p| {
+            r.rgb(v, p, Bounds::Radiance)
+        }),
+        emission_map: r.optional(m, path, "emission_map", read_texture),
     }
 }
 

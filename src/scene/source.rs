@@ -229,6 +229,7 @@ fn check_glb(bytes: &[u8]) -> Result<(), String> {
     }
     match version {
         Some(2) => Ok(()),
+        Some(1) => Err("glTF 1.0 is not supported; convert it to 2.0".into()),
         Some(v) => Err(format!("expected binary glTF version 2, got version {v}")),
         None => Err("the binary glTF is truncated (its header is incomplete)".into()),
     }

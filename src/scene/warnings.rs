@@ -63,7 +63,14 @@ pub fn warnings(scene: &Scene) -> Vec<SceneError> {
         }
         let has_maps = material.diffuse_map.is_some()
             || material.bump_map.is_some()
-            || material.normal_map.is_some();
+            || material.normal_map.is_some()
+            || material.emission_map.is_some();
+        if material.emission_map.is_some() && material.emission == [0.0; 3] {
+            warn(
+                format!("objects[{i}]"),
+                "emission_map has no effect: the material's emission is [0, 0, 0]",
+            );
+        }
         if let Mesh::Triangles(mesh) = &object.mesh {
             if has_maps && mesh.uvs.is_none() {
                 warn(

@@ -57,12 +57,10 @@ impl ImageFormat {
 /// decoding a pixel (the JPEG decoder reads markers up to the frame header and stops).
 pub fn image_size(bytes: &[u8]) -> Result<(ImageFormat, u32, u32), TextureError> {
     match ImageFormat::sniff(bytes) {
-        Some(ImageFormat::Png) => {
-            png_header_size(bytes).map(|(w, h)| (ImageFormat::Png, w, h))
-        }
+        Some(ImageFormat::Png) => png_header_size(bytes).map(|(w, h)| (ImageFormat::Png, w, h)),
         Some(ImageFormat::Jpeg) => {
-            let decoder = image::codecs::jpeg::JpegDecoder::new(Cursor::new(bytes))
-                .map_err(image_error)?;
+            let decoder =
+                image::codecs::jpeg::JpegDecoder::new(Cursor::new(bytes)).map_err(image_error)?;
             let (w, h) = decoder.dimensions();
             Ok((ImageFormat::Jpeg, w, h))
         }

@@ -56,7 +56,7 @@ impl TextureSet {
 }
 
 /// The colour space each material map is read in.
-pub fn material_maps(material: &Material) -> [(&'static str, Option<&Texture>, ColorSpace); 3] {
+pub fn material_maps(material: &Material) -> [(&'static str, Option<&Texture>, ColorSpace); 4] {
     [
         (
             "diffuse_map",
@@ -68,6 +68,11 @@ pub fn material_maps(material: &Material) -> [(&'static str, Option<&Texture>, C
             "normal_map",
             material.normal_map.as_ref(),
             ColorSpace::Linear,
+        ),
+        (
+            "emission_map",
+            material.emission_map.as_ref(),
+            ColorSpace::Srgb,
         ),
     ]
 }

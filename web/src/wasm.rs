@@ -122,7 +122,10 @@ fn texture_key(scene: &Scene) -> Option<String> {
         }
         let m = scene.material_of(object);
         key.push('|');
-        key.push_str(&serde_json::to_string(&(&m.diffuse_map, &m.bump_map, &m.normal_map)).ok()?);
+        key.push_str(
+            &serde_json::to_string(&(&m.diffuse_map, &m.bump_map, &m.normal_map, &m.emission_map))
+                .ok()?,
+        );
     }
     Some(key)
 }

@@ -24,6 +24,9 @@ pub(super) fn split_glb(bytes: &[u8]) -> Result<(&[u8], Option<&[u8]>), GltfErro
             bytes.len()
         )));
     };
+    if version == 1 {
+        return Err(GltfError::Version1);
+    }
     if version != 2 {
         return Err(GltfError::Glb(format!(
             "version {version}; only binary glTF version 2 is supported"
@@ -170,6 +173,53 @@ impl<'de> Visitor<'de> for CountValues<'_> {
     }
 }
 
+/// The extensions the importer implements (`docs/gltf.md#extensions`): an asset may require
+/// these; any other required extension refuses the asset by name, any other used one is ignored
+/// with a warning.
+pub const SUPPORTED_EXTENSIONS: &[&str] = &[
+    "KHR_materials_emissive_strength",
+    "KHR_materials_unlit",
+    "KHR_texture_transform",
+];
+
+/// A glTF 1.0 document, told apart from 2.0 before the 2.0 model parses it (which would fail on
+/// 1.0's object-keyed collections with a type error): `asset.version` 1.x, or, without a
+/// version, 1.0's shader programs and techniques or a `scene` named by string.
+pub(super) fn is_gltf_1(json_bytes: &[u8]) -> bool {
+    #[derive(serde::Deserialize)]
+    struct Probe {
+        asset: Option<ProbeAsset>,
+        scene: Option<serde::de::IgnoredAny>,
+        programs: Option<serde::de::IgnoredAny>,
+        techniques: Option<serde::de::IgnoredAny>,
+    }
+    #[derive(serde::Deserialize)]
+    struct ProbeAsset {
+        version: Option<serde_json::Value>,
+    }
+    // A lenient second look: the scene field's type is checked separately below.
+    let Ok(probe) = serde_json::from_slice::<Probe>(json_bytes) else {
+        return false;
+    };
+    let version = probe.asset.and_then(|a| a.version);
+    match version {
+        Some(serde_json::Value::String(v)) => v.starts_with('1'),
+        Some(serde_json::Value::Number(n)) => n.as_f64().is_some_and(|v| v < 2.0),
+        _ => {
+            probe.programs.is_some()
+                || probe.techniques.is_some()
+                || (probe.scene.is_some()
+                    && serde_json::from_slice::<SceneName>(json_bytes).is_ok())
+        }
+    }
+}
+
+#[derive(serde::Deserialize)]
+struct SceneName {
+    #[allow(dead_code)]
+    scene: String,
+}
+
 impl<'a> Importer<'a> {
     pub(super) fn new(
         root: &'a json::Root,
@@ -177,21 +227,43 @@ impl<'a> Importer<'a> {
         limits: &'a GltfLimits,
     ) -> Result<Self, GltfError> {
         let version = root.asset.version.as_str();
+        if version.starts_with("1.") {
+            return Err(GltfError::Version1);
+        }
         if !version.starts_with("2.") {
             return Err(unsupported(
                 "asset.version",
                 format!("glTF {version} is not supported; only glTF 2.0 is"),
             ));
         }
-        if let Some(required) = root.extensions_required.first() {
-            return Err(unsupported(
-                "extensionsRequired",
-                format!("the asset requires the extension `{required}`, which is not supported"),
-            ));
+        let refused: Vec<&str> = root
+            .extensions_required
+            .iter()
+            .map(String::as_str)
+            .filter(|e| !SUPPORTED_EXTENSIONS.contains(e))
+            .collect();
+        match refused.as_slice() {
+            [] => {}
+            [one] => {
+                return Err(unsupported(
+                    "extensionsRequired",
+                    format!("the asset requires the extension `{one}`, which is not supported"),
+                ))
+            }
+            many => {
+                return Err(unsupported(
+                    "extensionsRequired",
+                    format!(
+                        "the asset requires the extensions `{}`, which are not supported",
+                        many.join("`, `")
+                    ),
+                ))
+            }
         }
         let mut warnings: Vec<String> = root
             .extensions_used
             .iter()
+            .filter(|e| !SUPPORTED_EXTENSIONS.contains(&e.as_str()))
             .map(|e| format!("the extension `{e}` is not supported and is ignored"))
             .collect();
         // Refuse every external reference up front, used or not: the importer reads nothing.

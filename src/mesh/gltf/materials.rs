@@ -4,6 +4,66 @@
 use super::{count_of, invalid, unsupported, EmbeddedImage, GltfError, GltfMaterial, Importer};
 use crate::scene::source::AssetSource;
 use crate::texture::{image_size, ImageFormat, TextureError};
+use gltf::json::extensions::texture::TextureTransform;
+
+const TRANSFORM: &str = "KHR_texture_transform";
+
+/// KHR_texture_transform as the affine map uv' = T · R · S · uv, rows of a 2 × 3 matrix:
+/// T translates by `offset`, R = [[cos r, sin r], [−sin r, cos r]] rotates by `rotation`,
+/// S scales by `scale` (the extension's own statement of it).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct UvTransform(pub [[f64; 3]; 2]);
+
+fn checked_transform(t: Option<&TextureTransform>, path: &str) -> Result<UvTransform, GltfError> {
+    let transform = UvTransform::of(t);
+    if transform.is_finite() {
+        Ok(transform)
+    } else {
+        Err(invalid(
+            format!("{path}.extensions.{TRANSFORM}"),
+            "offset, rotation and scale must be finite",
+        ))
+    }
+}
+
+impl UvTransform {
+    pub const IDENTITY: UvTransform = UvTransform([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]);
+
+    fn of(t: Option<&TextureTransform>) -> Self {
+        let Some(t) = t else {
+            return Self::IDENTITY;
+        };
+        let [ox, oy] = t.offset.0.map(f64::from);
+        let [sx, sy] = t.scale.0.map(f64::from);
+        let (sin, cos) = f64::from(t.rotation.0).sin_cos();
+        UvTransform([[cos * sx, sin * sy, ox], [-sin * sx, cos * sy, oy]])
+    }
+
+    pub fn apply(&self, uv: [f32; 2]) -> [f32; 2] {
+        let [u, v] = uv.map(f64::from);
+        let [a, b] = self.0;
+        [
+            (a[0] * u + a[1] * v + a[2]) as f32,
+            (b[0] * u + b[1] * v + b[2]) as f32,
+        ]
+    }
+
+    fn is_identity(&self) -> bool {
+        self.same_as(&Self::IDENTITY)
+    }
+
+    fn same_as(&self, other: &Self) -> bool {
+        self.0
+            .iter()
+            .flatten()
+            .zip(other.0.iter().flatten())
+            .all(|(a, b)| (a - b).abs() <= 1e-9)
+    }
+
+    fn is_finite(&self) -> bool {
+        self.0.iter().flatten().all(|x| x.is_finite())
+    }
+}
 use std::borrow::Cow;
 use std::sync::Arc;
 
@@ -31,12 +91,19 @@ impl Importer<'_> {
                 "{here}.pbrMetallicRoughness.baseColorFactor: {factor:?} is clamped to [0, 1]"
             ));
         }
+        // Each texture with its KHR_texture_transform, if any.
+        let mut transforms: Vec<(String, UvTransform)> = Vec::new();
         let base_color_texture = match &pbr.base_color_texture {
-            Some(info) => Some(self.texture(
-                info.index.value(),
-                info.tex_coord,
-                &format!("{here}.pbrMetallicRoughness.baseColorTexture"),
-            )?),
+            Some(info) => {
+                let at = format!("{here}.pbrMetallicRoughness.baseColorTexture");
+                let transform = info
+                    .extensions
+                    .as_ref()
+                    .and_then(|e| e.texture_transform.as_ref());
+                let tex_coord = self.transform_tex_coord(transform, info.tex_coord, &at)?;
+                transforms.push((at.clone(), checked_transform(transform, &at)?));
+                Some(self.texture(info.index.value(), tex_coord, &at)?)
+            }
             None => None,
         };
         let (normal_texture, normal_scale) = match &m.normal_texture {
@@ -48,24 +115,115 @@ impl Importer<'_> {
                         "is not finite",
                     ));
                 }
-                let image = self.texture(
-                    info.index.value(),
-                    info.tex_coord,
-                    &format!("{here}.normalTexture"),
-                )?;
+                let at = format!("{here}.normalTexture");
+                // gltf-json types this extension on textureInfo only; a normalTexture's is
+                // read from the raw extension object.
+                let raw = info
+                    .extensions
+                    .as_ref()
+                    .and_then(|e| e.others.get(TRANSFORM));
+                let transform = match raw {
+                    Some(value) => Some(
+                        serde_json::from_value::<TextureTransform>(value.clone()).map_err(|e| {
+                            invalid(format!("{at}.extensions.{TRANSFORM}"), e.to_string())
+                        })?,
+                    ),
+                    None => None,
+                };
+                let tex_coord =
+                    self.transform_tex_coord(transform.as_ref(), info.tex_coord, &at)?;
+                transforms.push((at.clone(), checked_transform(transform.as_ref(), &at)?));
+                let image = self.texture(info.index.value(), tex_coord, &at)?;
                 (Some(image), scale)
             }
             None => (None, 1.0),
         };
+        let strength = match m
+            .extensions
+            .as_ref()
+            .and_then(|e| e.emissive_strength.as_ref())
+        {
+            Some(s) => {
+                let s = f64::from(s.emissive_strength.0);
+                if !(s.is_finite() && s >= 0.0) {
+                    return Err(invalid(
+                        format!(
+                            "{here}.extensions.KHR_materials_emissive_strength.emissiveStrength"
+                        ),
+                        format!("is {s}; expected a finite number ≥ 0"),
+                    ));
+                }
+                s
+            }
+            None => 1.0,
+        };
+        let factor = m.emissive_factor.0.map(f64::from);
+        if factor.iter().any(|x| !(x.is_finite() && *x >= 0.0)) {
+            return Err(invalid(
+                format!("{here}.emissiveFactor"),
+                format!("is {factor:?}; expected three finite numbers ≥ 0"),
+            ));
+        }
+        let emissive = factor.map(|x| x * strength);
+        let emissive_texture = match &m.emissive_texture {
+            Some(info) if emissive != [0.0; 3] => {
+                let at = format!("{here}.emissiveTexture");
+                let transform = info
+                    .extensions
+                    .as_ref()
+                    .and_then(|e| e.texture_transform.as_ref());
+                let tex_coord = self.transform_tex_coord(transform, info.tex_coord, &at)?;
+                transforms.push((at.clone(), checked_transform(transform, &at)?));
+                Some(self.texture(info.index.value(), tex_coord, &at)?)
+            }
+            // A texture times a zero factor emits nothing: not decoded at all.
+            _ => None,
+        };
+        let unlit = m.extensions.as_ref().is_some_and(|e| e.unlit.is_some());
+        // One UV transform per primitive: the vertices' UVs carry it (an affine map of the UVs
+        // commutes with interpolation, so baking it is exact). Textures that disagree take the
+        // first one's, with a warning.
+        let uv_transform = transforms.first().map(|(_, t)| *t);
+        if let Some((first, t)) = transforms.first() {
+            for (other, u) in &transforms[1..] {
+                if !u.same_as(t) {
+                    self.warn_once(format!(
+                        "{other}: its KHR_texture_transform differs from {first}'s; every \
+                         texture of the material uses {first}'s"
+                    ));
+                }
+            }
+        }
         let material = GltfMaterial {
             base_color,
             base_color_texture,
             normal_texture,
             normal_scale,
             double_sided: m.double_sided,
+            emissive,
+            emissive_texture,
+            unlit,
+            uv_transform: uv_transform.filter(|t| !t.is_identity()),
         };
         self.materials.insert(index, material.clone());
         Ok(material)
+    }
+
+    /// The texCoord a texture reads: KHR_texture_transform's override if it has one, else the
+    /// textureInfo's; only TEXCOORD_0 is supported.
+    fn transform_tex_coord(
+        &self,
+        transform: Option<&TextureTransform>,
+        tex_coord: u32,
+        path: &str,
+    ) -> Result<u32, GltfError> {
+        match transform.and_then(|t| t.tex_coord) {
+            Some(0) | None => Ok(tex_coord),
+            Some(n) => Err(unsupported(
+                format!("{path}.extensions.{TRANSFORM}.texCoord"),
+                format!("is {n}; only TEXCOORD_0 is supported"),
+            )),
+        }
     }
 
     fn texture(

@@ -27,9 +27,11 @@ mod primitives;
 use super::MeshData;
 use crate::scene::model::{MAX_TEXTURE_SIDE, MAX_TRIANGLES};
 use crate::scene::source::{AssetSource, GLTF_BINARY_MIME, GLTF_JSON_MIME};
+pub use container::SUPPORTED_EXTENSIONS;
 use container::{count_json_values, split_glb};
 use glam::DMat3;
 use gltf::json;
+pub use materials::UvTransform;
 use std::borrow::Cow;
 use std::collections::HashMap;
 use std::fmt;
@@ -67,7 +69,11 @@ pub struct GltfPrimitive {
 
 /// The part of a glTF material the scene format maps: `base_color` (baseColorFactor, linear
 /// RGBA) → k_d, `base_color_texture` → the diffuse map (sRGB), `normal_texture` → the normal
-/// map (linear), with `normal_scale` (normalTexture.scale, which scales the map's X and Y).
+/// map (linear), with `normal_scale` (normalTexture.scale, which scales the map's X and Y);
+/// `emissive` (emissiveFactor × KHR_materials_emissive_strength) → the emission k_e,
+/// `emissive_texture` → the emission map (sRGB); `unlit` (KHR_materials_unlit): the base
+/// colour is emitted and nothing is lit. `uv_transform` (KHR_texture_transform) has already
+/// been applied to the primitive's UVs.
 #[derive(Clone, Debug, PartialEq)]
 pub struct GltfMaterial {
     pub base_color: [f64; 4],
@@ -75,6 +81,10 @@ pub struct GltfMaterial {
     pub normal_texture: Option<EmbeddedImage>,
     pub normal_scale: f64,
     pub double_sided: bool,
+    pub emissive: [f64; 3],
+    pub emissive_texture: Option<EmbeddedImage>,
+    pub unlit: bool,
+    pub uv_transform: Option<UvTransform>,
 }
 
 /// glTF's default material: white, untextured, single-sided.
@@ -86,6 +96,10 @@ impl Default for GltfMaterial {
             normal_texture: None,
             normal_scale: 1.0,
             double_sided: false,
+            emissive: [0.0; 3],
+            emissive_texture: None,
+            unlit: false,
+            uv_transform: None,
         }
     }
 }
@@ -164,6 +178,8 @@ pub enum GltfError {
     Glb(String),
     #[error("the glTF JSON is not a glTF 2.0 document: {0}")]
     Json(String),
+    #[error("glTF 1.0 is not supported; convert it to 2.0 (for example with the Khronos glTF-Pipeline or Blender's importer and exporter)")]
+    Version1,
     #[error("{what}[{index}]: external URIs are refused: the importer reads no file and fetches nothing (uri `{uri}`); embed the data as a base64 `data:` URI or use a .glb")]
     ExternalUri {
         what: &'static str,
@@ -210,8 +226,13 @@ pub fn import(bytes: &[u8], limits: &GltfLimits) -> Result<GltfModel, GltfError>
         (bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(bytes), None)
     };
     count_json_values(json_bytes, limits.max_json_values, bin.is_some())?;
-    let root: json::Root =
-        serde_json::from_slice(json_bytes).map_err(|e| GltfError::Json(e.to_string()))?;
+    let root: json::Root = serde_json::from_slice(json_bytes).map_err(|e| {
+        if container::is_gltf_1(json_bytes) {
+            GltfError::Version1
+        } else {
+            GltfError::Json(e.to_string())
+        }
+    })?;
     Importer::new(&root, bin, limits)?.run()
 }
 

@@ -96,10 +96,14 @@ impl Importer<'_> {
             return Err(self.vertex_limit());
         }
 
+        let material = match prim.material {
+            Some(m) => self.material(m.value(), &format!("{path}.material"))?,
+            None => GltfMaterial::default(),
+        };
         let object = match self.object_meshes.get(&(mesh, index)) {
             Some(m) => m.clone(),
             None => {
-                let m = Rc::new(self.decode(mesh, index, mode, &path)?);
+                let m = Rc::new(self.decode(mesh, index, mode, material.uv_transform, &path)?);
                 self.object_meshes.insert((mesh, index), m.clone());
                 m
             }
@@ -108,10 +112,6 @@ impl Importer<'_> {
         if self.vertices > self.limits.max_vertices {
             return Err(self.vertex_limit());
         }
-        let material = match prim.material {
-            Some(m) => self.material(m.value(), &format!("{path}.material"))?,
-            None => GltfMaterial::default(),
-        };
         Ok(Some(GltfPrimitive {
             mesh: bake(&object, world),
             material,
@@ -133,6 +133,7 @@ impl Importer<'_> {
         mesh: usize,
         index: usize,
         mode: Mode,
+        uv_transform: Option<super::UvTransform>,
         path: &str,
     ) -> Result<MeshData, GltfError> {
         let root = self.root;
@@ -178,7 +179,11 @@ impl Importer<'_> {
                     max,
                 )?;
                 per_vertex("TEXCOORD_0", uv.len())?;
-                Some(uv)
+                // KHR_texture_transform, baked in before the tangents are derived from them.
+                Some(match uv_transform {
+                    Some(t) => uv.into_iter().map(|uv| t.apply(uv)).collect(),
+                    None => uv,
+                })
             }
             None => None,
         };

@@ -179,6 +179,9 @@ fn run(command: Command) -> Result<(), Failure> {
                 }
             })?;
             save_png(&image, &output)?;
+            for w in &timings.warnings {
+                eprintln!("warning: {}: {}", w.path, w.message);
+            }
             eprintln!(
                 "timings: device {:.1} ms, encode {:.1} ms, gpu+readback {:.1} ms, total {:.1} ms",
                 ms(opened),

@@ -270,18 +270,20 @@ async function rebuildPanels() {
       else scheduleLoad();
     },
     rebuild: () => rebuildPanels(),
-    /** Stores a PNG on the server (`asset:ID`), or, with no server, inlines it as a data URI. */
+    /** Stores a PNG or JPEG on the server (`asset:ID`), or, with no server, inlines it as a data URI. */
     async upload(file) {
       const bytes = new Uint8Array(await file.arrayBuffer());
+      // By signature, as the decoders tell them apart: JPEG starts FF D8 FF.
+      const mime = bytes[0] === 0xff && bytes[1] === 0xd8 && bytes[2] === 0xff ? 'image/jpeg' : 'image/png';
       try {
-        const r = await fetch('/api/assets', { method: 'POST', headers: { 'content-type': 'image/png' }, body: bytes });
+        const r = await fetch('/api/assets', { method: 'POST', headers: { 'content-type': mime }, body: bytes });
         const body = await r.json();
         if (!r.ok) throw new Error(body.error ? `${body.error}${(body.details || []).map((d) => `; ${d.message}`).join('')}` : `HTTP ${r.status}`);
         state.pg.add_asset(body.id.replace(/^asset:/, ''), bytes);
         return body.id;
       } catch (e) {
         if (bytes.length > 1024 * 1024) throw e;
-        return `data:image/png;base64,${bytesToBase64(bytes)}`;
+        return `data:${mime};base64,${bytesToBase64(bytes)}`;
       }
     },
   });

@@ -136,12 +136,12 @@ export function buildPanels(root, ctx) {
       const v = JSON.parse(el.value);
       ctx.edit(path, v == null ? null : { ...(getAt(S(), path) || texture(v)), src: v }, { structural: true });
     });
-    const custom = h('input', { type: 'text', class: 'text', placeholder: 'asset id or data:image/png;base64,…' });
+    const custom = h('input', { type: 'text', class: 'text', placeholder: 'asset id or data:image/png;base64,… (or image/jpeg)' });
     custom.addEventListener('change', () => {
       const v = custom.value.trim();
       if (v) ctx.edit(path, { ...(getAt(S(), path) || texture(v)), src: v }, { structural: true });
     });
-    const upload = h('input', { type: 'file', accept: 'image/png', class: 'upload', title: 'upload a PNG' });
+    const upload = h('input', { type: 'file', accept: 'image/png,image/jpeg', class: 'upload', title: 'upload a PNG or JPEG' });
     upload.addEventListener('change', async () => {
       const file = upload.files?.[0];
       if (!file) return;
@@ -157,7 +157,7 @@ export function buildPanels(root, ctx) {
       select([...path, 'filter'], [['linear', 'linear'], ['nearest', 'nearest']]),
       h('label', { class: 'inline' }, check([...path, 'mipmaps']), 'mipmaps'),
     ] : [];
-    return h('span', { class: 'texture' }, el, extra, h('details', { class: 'more' }, h('summary', { text: 'other…' }), custom, h('label', { class: 'inline' }, 'PNG:', upload)));
+    return h('span', { class: 'texture' }, el, extra, h('details', { class: 'more' }, h('summary', { text: 'other…' }), custom, h('label', { class: 'inline' }, 'PNG or JPEG:', upload)));
   };
 
   const materialEditor = (path) => h('div', { class: 'material' },

@@ -26,11 +26,13 @@ struct Targets {
     padded_row: u32,
 }
 
-/// Wall-clock split of one render, for `--timings` and the server's headers.
-#[derive(Clone, Copy, Debug, Default)]
+/// Wall-clock split of one render, for `--timings` and the server's headers, and the warnings
+/// the render met on the way (a glTF's skipped primitives, ignored extensions).
+#[derive(Clone, Debug, Default)]
 pub struct RenderTimings {
     pub encode: Duration,
     pub gpu_and_readback: Duration,
+    pub warnings: Vec<crate::scene::SceneError>,
 }
 
 pub struct NativeRenderer {
@@ -276,7 +278,14 @@ impl NativeRenderer {
     ) -> Result<(Vec<u8>, RenderTimings), GpuError> {
         let start = Instant::now();
         let prepared = self.prepare_for(scene, options, format, assets)?;
-        self.draw_timed(&prepared, format, start)
+        let (bytes, timings) = self.draw_timed(&prepared, format, start)?;
+        Ok((
+            bytes,
+            RenderTimings {
+                warnings: prepared.warnings().to_vec(),
+                ..timings
+            },
+        ))
     }
 
     /// Records `prepared` into a target of `format` at its size, submits, reads back; `start`
@@ -340,6 +349,7 @@ impl NativeRenderer {
             RenderTimings {
                 encode: encoded,
                 gpu_and_readback: start.elapsed() - encoded,
+                warnings: Vec::new(),
             },
         ))
     }

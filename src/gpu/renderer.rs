@@ -1017,6 +1017,7 @@ impl SceneRenderer {
             clear: Self::clear_color(scene, output),
             depth,
             msaa,
+            warnings: resolved.warnings.clone(),
         })
     }
 
@@ -1070,9 +1071,16 @@ pub struct Prepared {
     clear: wgpu::Color,
     depth: wgpu::TextureView,
     msaa: Option<Msaa>,
+    /// What importing the scene's glTF assets skipped or ignored ([`Resolved::warnings`]).
+    warnings: Vec<SceneError>,
 }
 
 impl Prepared {
+    /// What the scene's glTF import skipped or ignored: drawn anyway, to be shown to the user.
+    pub fn warnings(&self) -> &[SceneError] {
+        &self.warnings
+    }
+
     /// The image size it draws at: the size `record`'s target must have.
     pub fn size(&self) -> (u32, u32) {
         (self.width, self.height)

@@ -93,6 +93,7 @@ pub fn resolve(
     assets: &dyn AssetLookup,
     textures: &mut TextureSet,
     limits: &TextureLimits,
+    warnings: &mut Vec<SceneError>,
 ) -> Result<Vec<Vec<Part>>, Vec<SceneError>> {
     let primitive_triangles: u64 = scene
         .objects
@@ -131,6 +132,10 @@ pub fn resolve(
             }
         };
         budget = budget.saturating_sub(model.triangle_count());
+        warnings.extend(model.warnings.iter().map(|message| SceneError {
+            path: path.clone(),
+            message: message.clone(),
+        }));
         let mut parts = Vec::with_capacity(model.primitives.len());
         for (p, primitive) in model.primitives.into_iter().enumerate() {
             let g = &primitive.material;
@@ -212,6 +217,10 @@ pub fn resolve(
 pub struct Resolved {
     pub textures: TextureSet,
     pub parts: Vec<Vec<Part>>,
+    /// What the glTF importer skipped or ignored (points and lines, skins, morph targets,
+    /// unsupported optional extensions), each at its object's `objects[i].mesh.gltf`: drawn
+    /// anyway, but a user must hear of it (the CLI's stderr, the API's answers, the playground).
+    pub warnings: Vec<SceneError>,
 }
 
 impl Resolved {
@@ -223,7 +232,12 @@ impl Resolved {
         limits: &TextureLimits,
     ) -> Result<Self, Vec<SceneError>> {
         let mut textures = crate::texture::resolve_scene(scene, assets, limits)?;
-        let parts = resolve(scene, assets, &mut textures, limits)?;
-        Ok(Self { textures, parts })
+        let mut warnings = Vec::new();
+        let parts = resolve(scene, assets, &mut textures, limits, &mut warnings)?;
+        Ok(Self {
+            textures,
+            parts,
+            warnings,
+        })
     }
 }

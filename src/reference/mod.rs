@@ -483,8 +483,9 @@ impl<'a> Tracer<'a> {
         limits: &TextureLimits,
         methods: Methods,
     ) -> Result<Self, ReferenceError> {
-        let Resolved { textures, parts } =
-            Resolved::new(scene, assets, limits).map_err(ReferenceError::Assets)?;
+        let Resolved {
+            textures, parts, ..
+        } = Resolved::new(scene, assets, limits).map_err(ReferenceError::Assets)?;
         let camera = PinholeCamera::new(&scene.camera, scene.image.width, scene.image.height);
         let mut objects = Vec::with_capacity(scene.objects.len());
         for (i, (object, parts)) in scene.objects.iter().zip(parts).enumerate() {

@@ -18,7 +18,7 @@ use std::sync::LazyLock;
 
 /// One problem with a scene, at a JSON path such as `lights[2].attenuation.linear` (`$` for the
 /// document as a whole). The message says what was expected and what was found.
-#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct SceneError {
     pub path: String,
     pub message: String,

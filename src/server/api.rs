@@ -63,6 +63,24 @@ fn not_modified(headers: &HeaderMap, etag: &str) -> bool {
         .any(|tag| tag == "*" || tag.strip_prefix("W/").unwrap_or(tag) == etag)
 }
 
+/// JSON with every character outside printable ASCII written as `\uXXXX` (surrogate pairs
+/// beyond the BMP), so that it is a valid header value whatever the messages hold
+/// (`x-warnings`: `JSON.parse` reads it back unchanged).
+pub(crate) fn ascii_json(value: &serde_json::Value) -> String {
+    let mut out = String::new();
+    for c in value.to_string().chars() {
+        if c.is_ascii() && !c.is_ascii_control() {
+            out.push(c);
+        } else {
+            let mut units = [0u16; 2];
+            for unit in c.encode_utf16(&mut units) {
+                out.push_str(&format!("\\u{unit:04x}"));
+            }
+        }
+    }
+    out
+}
+
 fn header_value(text: &str) -> HeaderValue {
     HeaderValue::from_str(text).unwrap_or_else(|_| HeaderValue::from_static("unknown"))
 }
@@ -201,8 +219,14 @@ impl AppState {
             },
         };
         let outcome = self.pool.submit(&request, blobs).await?;
-        let (render_ms, png) = match (outcome.reply, outcome.blobs.into_iter().next()) {
-            (Reply::Image { render_ms }, Some(png)) => (render_ms, png),
+        let (render_ms, warnings, png) = match (outcome.reply, outcome.blobs.into_iter().next()) {
+            (
+                Reply::Image {
+                    render_ms,
+                    warnings,
+                },
+                Some(png),
+            ) => (render_ms, warnings, png),
             (reply, _) => return Err(failure(reply)),
         };
         tracing::info!(
@@ -217,6 +241,7 @@ impl AppState {
             png,
             render_ms,
             adapter: self.pool.adapter().to_string(),
+            warnings: ascii_json(&serde_json::to_value(&warnings).unwrap_or_default()),
         };
         let store = self.store.clone();
         let cached = image.clone();
@@ -277,6 +302,9 @@ fn png_response(rendered: Rendered, id: &str, etag: &str, immutable: bool) -> Re
         HeaderValue::from_static(if cache_hit { "hit" } else { "miss" }),
     );
     h.insert("x-scene-id", header_value(id));
+    if image.warnings != "[]" && !image.warnings.is_empty() {
+        h.insert("x-warnings", header_value(&image.warnings));
+    }
     h.insert(header::ETAG, header_value(etag));
     if immutable {
         h.insert(header::CACHE_CONTROL, HeaderValue::from_static(IMMUTABLE));
@@ -524,15 +552,15 @@ pub async fn post_asset(
     let store = state.store.clone();
     let key = id.clone();
     let exists = blocking(move || store.has_asset(&key)).await??;
-    let summary = if exists {
-        None
+    let (summary, warnings) = if exists {
+        (None, Vec::new())
     } else {
         let outcome = state
             .pool
             .submit(&Request::CheckAsset { kind }, vec![bytes.to_vec()])
             .await?;
         match outcome.reply {
-            Reply::AssetChecked { summary } => Some(summary),
+            Reply::AssetChecked { summary, warnings } => (Some(summary), warnings),
             other => return Err(failure(other)),
         }
     };
@@ -556,6 +584,7 @@ pub async fn post_asset(
             "url": format!("/api/assets/{id}"),
             "mime": kind.mime(),
             "summary": summary,
+            "warnings": warnings,
         })),
     )
         .into_response())

@@ -159,12 +159,22 @@ impl Detail {
 pub enum Reply {
     /// Sent once at start-up, when the device is open.
     Ready { adapter: String, pid: u32 },
-    /// Blob 0: the PNG.
-    Image { render_ms: f64 },
+    /// Blob 0: the PNG. `warnings`: what the render met but drew anyway (a glTF's skipped
+    /// primitives, ignored extensions), each at its JSON path.
+    Image {
+        render_ms: f64,
+        #[serde(default)]
+        warnings: Vec<crate::scene::SceneError>,
+    },
     /// Blob 0: the server's render (PNG); blob 1: the diff heatmap (PNG).
     Compared { render_ms: f64, metrics: Metrics },
     /// The upload decoded; `summary` says what it is ("PNG 256×256").
-    AssetChecked { summary: String },
+    AssetChecked {
+        summary: String,
+        /// What importing a glTF upload skipped or ignored, one sentence each.
+        #[serde(default)]
+        warnings: Vec<String>,
+    },
     /// The request failed. `bad_input`: the input's fault (a 4xx), else the renderer's. `fatal`:
     /// the worker exits after this reply (its device may be unusable) and must be replaced.
     Failed {
@@ -312,7 +322,13 @@ mod tests {
         let err = read_message(&mut b"hello world!".as_slice(), 1 << 20).unwrap_err();
         assert!(matches!(err, ProtocolError::BadMagic(_)), "{err}");
         // A truncated blob is an error, not a short read.
-        let m = Message::new(&Reply::Image { render_ms: 1.0 }, vec![vec![7; 100]]);
+        let m = Message::new(
+            &Reply::Image {
+                render_ms: 1.0,
+                warnings: vec![],
+            },
+            vec![vec![7; 100]],
+        );
         let bytes = m.encode();
         let err = read_message(&mut &bytes[..bytes.len() - 1], 1 << 20).unwrap_err();
         assert!(matches!(err, ProtocolError::Io(_)), "{err}");
@@ -320,7 +336,13 @@ mod tests {
 
     #[test]
     fn the_async_reader_agrees() {
-        let m = Message::new(&Reply::Image { render_ms: 2.5 }, vec![vec![9; 5000]]);
+        let m = Message::new(
+            &Reply::Image {
+                render_ms: 2.5,
+                warnings: vec![],
+            },
+            vec![vec![9; 5000]],
+        );
         let bytes = m.encode();
         let rt = tokio::runtime::Builder::new_current_thread()
             .build()

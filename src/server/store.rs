@@ -30,6 +30,9 @@ pub struct CachedRender {
     pub png: Vec<u8>,
     pub render_ms: f64,
     pub adapter: String,
+    /// What the render met but drew anyway (a glTF's skipped primitives, ignored extensions):
+    /// a JSON array of `{"path", "message"}`.
+    pub warnings: String,
 }
 
 pub struct Store {
@@ -54,12 +57,16 @@ CREATE TABLE IF NOT EXISTS assets (
 PRAGMA user_version = 1;
 ";
 
+/// `renders_v2` adds each render's warnings; the first table (no warnings) is dropped, which
+/// costs only re-renders.
 const CACHE_SCHEMA: &str = "
-CREATE TABLE IF NOT EXISTS renders (
+DROP TABLE IF EXISTS renders;
+CREATE TABLE IF NOT EXISTS renders_v2 (
     key TEXT PRIMARY KEY,
     png BLOB NOT NULL,
     render_ms REAL NOT NULL,
     adapter TEXT NOT NULL,
+    warnings TEXT NOT NULL,
     created_at INTEGER NOT NULL
 );
 ";
@@ -90,7 +97,7 @@ impl Store {
         let cache = open(&dir.join("render-cache.sqlite3"), "NORMAL")?;
         cache.execute_batch(CACHE_SCHEMA)?;
         let used: i64 = cache.query_row(
-            "SELECT COALESCE(SUM(LENGTH(png)), 0) FROM renders",
+            "SELECT COALESCE(SUM(LENGTH(png)), 0) FROM renders_v2",
             [],
             |r| r.get(0),
         )?;
@@ -165,13 +172,14 @@ impl Store {
         Ok(self
             .cache()?
             .query_row(
-                "SELECT png, render_ms, adapter FROM renders WHERE key = ?1",
+                "SELECT png, render_ms, adapter, warnings FROM renders_v2 WHERE key = ?1",
                 [key],
                 |r| {
                     Ok(CachedRender {
                         png: r.get(0)?,
                         render_ms: r.get(1)?,
                         adapter: r.get(2)?,
+                        warnings: r.get(3)?,
                     })
                 },
             )
@@ -186,9 +194,16 @@ impl Store {
         }
         let cache = self.cache()?;
         let n = cache.execute(
-            "INSERT OR IGNORE INTO renders (key, png, render_ms, adapter, created_at)
-             VALUES (?1, ?2, ?3, ?4, ?5)",
-            params![key, render.png, render.render_ms, render.adapter, now()],
+            "INSERT OR IGNORE INTO renders_v2 (key, png, render_ms, adapter, warnings, created_at)
+             VALUES (?1, ?2, ?3, ?4, ?5, ?6)",
+            params![
+                key,
+                render.png,
+                render.render_ms,
+                render.adapter,
+                render.warnings,
+                now()
+            ],
         )?;
         if n == 1 {
             self.cache_used.fetch_add(size, Ordering::SeqCst);
@@ -196,7 +211,7 @@ impl Store {
         while self.cache_used.load(Ordering::SeqCst) > self.cache_budget {
             let oldest: Option<(String, i64)> = cache
                 .query_row(
-                    "SELECT key, LENGTH(png) FROM renders ORDER BY rowid LIMIT 1",
+                    "SELECT key, LENGTH(png) FROM renders_v2 ORDER BY rowid LIMIT 1",
                     [],
                     |r| Ok((r.get(0)?, r.get(1)?)),
                 )
@@ -205,7 +220,7 @@ impl Store {
                 self.cache_used.store(0, Ordering::SeqCst);
                 break;
             };
-            cache.execute("DELETE FROM renders WHERE key = ?1", [&key])?;
+            cache.execute("DELETE FROM renders_v2 WHERE key = ?1", [&key])?;
             self.cache_used.fetch_sub(
                 (len.max(0) as u64).min(self.cache_used.load(Ordering::SeqCst)),
                 Ordering::SeqCst,
@@ -252,6 +267,7 @@ mod tests {
             png: vec![n; 100],
             render_ms: 1.0,
             adapter: "test".into(),
+            warnings: "[]".into(),
         };
         for n in 0..5 {
             store.put_render(&format!("k{n}"), &render(n)).unwrap();

@@ -153,7 +153,7 @@ fn handle(renderer: &mut NativeRenderer, request: Request, mut blobs: Vec<Vec<u8
             let assets = RequestAssets::new(assets, blobs);
             match parse(&scene) {
                 Ok(scene) => match render(renderer, &scene, &assets) {
-                    Ok((image, ms)) => image_reply(&image, ms),
+                    Ok((image, ms, warnings)) => image_reply(&image, ms, warnings),
                     Err(e) => e,
                 },
                 Err(e) => e,
@@ -163,7 +163,7 @@ fn handle(renderer: &mut NativeRenderer, request: Request, mut blobs: Vec<Vec<u8
             Ok(scene) => {
                 let start = Instant::now();
                 match crate::reference::render(&scene) {
-                    Ok(image) => image_reply(&image, ms_since(start)),
+                    Ok(image) => image_reply(&image, ms_since(start), Vec::new()),
                     Err(e) => {
                         bad_input("the reference cannot render this scene", "$", e.to_string())
                     }
@@ -184,7 +184,9 @@ fn handle(renderer: &mut NativeRenderer, request: Request, mut blobs: Vec<Vec<u8
         Request::CheckAsset { kind } => {
             let bytes = blobs.first().map(Vec::as_slice).unwrap_or_default();
             match check_asset(kind, bytes) {
-                Ok(summary) => Message::new(&Reply::AssetChecked { summary }, vec![]),
+                Ok((summary, warnings)) => {
+                    Message::new(&Reply::AssetChecked { summary, warnings }, vec![])
+                }
                 Err(message) => bad_input("the asset is not usable", "$", message),
             }
         }
@@ -218,10 +220,10 @@ fn render(
     renderer: &mut NativeRenderer,
     scene: &Scene,
     assets: &RequestAssets,
-) -> Result<(RgbaImage, f64), Message> {
+) -> Result<(RgbaImage, f64, Vec<crate::scene::SceneError>), Message> {
     let start = Instant::now();
     match renderer.render_with_assets(scene, Default::default(), assets) {
-        Ok((image, _)) => Ok((image, ms_since(start))),
+        Ok((image, timings)) => Ok((image, ms_since(start), timings.warnings)),
         Err(GpuError::Texture(errors)) => Err(scene_errors("a texture cannot be used", errors)),
         Err(e @ (GpuError::Mesh(_) | GpuError::MeshTooLarge(_))) => Err(bad_input(
             "the scene's meshes cannot be built",
@@ -270,8 +272,18 @@ pub fn encode_png_with(
     out
 }
 
-fn image_reply(image: &RgbaImage, render_ms: f64) -> Message {
-    Message::new(&Reply::Image { render_ms }, vec![encode_png(image)])
+fn image_reply(
+    image: &RgbaImage,
+    render_ms: f64,
+    warnings: Vec<crate::scene::SceneError>,
+) -> Message {
+    Message::new(
+        &Reply::Image {
+            render_ms,
+            warnings,
+        },
+        vec![encode_png(image)],
+    )
 }
 
 /// Decodes an untrusted PNG of exactly `width`×`height` with the textures' decoder: the header
@@ -304,7 +316,7 @@ fn compare(
         Ok(t) => t,
         Err(e) => return bad_input("the image to compare is not usable", "png", e),
     };
-    let (server, render_ms) = match render(renderer, scene, assets) {
+    let (server, render_ms, _) = match render(renderer, scene, assets) {
         Ok(r) => r,
         Err(e) => return e,
     };
@@ -321,17 +333,17 @@ fn compare(
 
 /// Fully checks an upload with the decoders rendering will use: a PNG decodes within the
 /// texture limits, a JPEG too; a glTF imports (which refuses external URIs: nothing is read or fetched).
-pub fn check_asset(kind: AssetKind, bytes: &[u8]) -> Result<String, String> {
+pub fn check_asset(kind: AssetKind, bytes: &[u8]) -> Result<(String, Vec<String>), String> {
     match kind {
         AssetKind::Png => {
             let level = crate::texture::decode_png(bytes, &TextureLimits::default())
                 .map_err(|e| e.to_string())?;
-            Ok(format!("PNG {}×{}", level.width, level.height))
+            Ok((format!("PNG {}×{}", level.width, level.height), vec![]))
         }
         AssetKind::Jpeg => {
             let level = crate::texture::decode_jpeg(bytes, &TextureLimits::default())
                 .map_err(|e| e.to_string())?;
-            Ok(format!("JPEG {}×{}", level.width, level.height))
+            Ok((format!("JPEG {}×{}", level.width, level.height), vec![]))
         }
         AssetKind::GltfJson | AssetKind::GltfBinary => {
             let binary = bytes.starts_with(b"glTF");
@@ -348,10 +360,13 @@ pub fn check_asset(kind: AssetKind, bytes: &[u8]) -> Result<String, String> {
             }
             let model = crate::mesh::gltf::import(bytes, &GltfLimits::default())
                 .map_err(|e| e.to_string())?;
-            Ok(format!(
-                "glTF: {} primitives, {} triangles",
-                model.primitives.len(),
-                model.triangle_count()
+            Ok((
+                format!(
+                    "glTF: {} primitives, {} triangles",
+                    model.primitives.len(),
+                    model.triangle_count()
+                ),
+                model.warnings,
             ))
         }
     }

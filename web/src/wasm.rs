@@ -419,11 +419,14 @@ impl Playground {
             scene.canonical_json()
         };
         self.scene = Some(prepared);
+        // The scene's own warnings, then what importing its glTF assets met.
+        let mut warnings = loaded.warnings;
+        warnings.extend(resolved.warnings);
         serde_json::json!({
             "ok": true,
             "canonical": loaded.canonical,
             "drawn": drawn,
-            "warnings": loaded.warnings,
+            "warnings": warnings,
             "shader_errors": shader_errors,
             "auto": loaded.auto,
         })
@@ -440,11 +443,13 @@ impl Playground {
             Some((k, set)) if *k == key => set.clone(),
             _ => textures::resolve_scene(scene, &self.assets, &limits)?,
         };
-        let parts = parts::resolve(scene, &self.assets, &mut set, &limits)?;
+        let mut warnings = Vec::new();
+        let parts = parts::resolve(scene, &self.assets, &mut set, &limits, &mut warnings)?;
         self.texture_cache = Some((key, set.clone()));
         Ok(Resolved {
             textures: set,
             parts,
+            warnings,
         })
     }
 

@@ -134,7 +134,32 @@ impl<E: Into<anyhow::Error>> From<E> for Failure {
     }
 }
 
+/// libwayland, which the Vulkan loader probes for its window-system extensions when wgpu opens
+/// an instance, prints "error: XDG_RUNTIME_DIR is invalid or not set in the environment." to
+/// stderr whenever that variable is unset (every headless server, every CI machine): not an
+/// error for anyone rendering off-screen. Pointing it at a private directory of our own before
+/// any thread starts keeps the line off stderr; nothing of ours reads the directory.
+fn quiet_graphics_stack() {
+    if std::env::var_os("XDG_RUNTIME_DIR").is_some() {
+        return;
+    }
+    // One per user (not per process: nothing is left behind per run).
+    use std::os::unix::fs::MetadataExt as _;
+    let uid = std::fs::metadata("/proc/self").map_or(0, |m| m.uid());
+    let dir = std::env::temp_dir().join(format!("shadelab-runtime-{uid}"));
+    let dir = if std::fs::create_dir_all(&dir).is_ok() {
+        use std::os::unix::fs::PermissionsExt as _;
+        let _ = std::fs::set_permissions(&dir, std::fs::Permissions::from_mode(0o700));
+        dir
+    } else {
+        std::env::temp_dir()
+    };
+    // Single-threaded here: nothing else reads or writes the environment yet.
+    std::env::set_var("XDG_RUNTIME_DIR", &dir);
+}
+
 fn main() -> ExitCode {
+    quiet_graphics_stack();
     env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn")).init();
     let cli = Cli::parse();
     match run(cli.command) {

@@ -46,6 +46,8 @@ impl Suite {
     }
 }
 
+#[path = "assets_support/mod.rs"]
+mod assets_support;
 mod lab_support;
 mod server_support;
 
@@ -163,6 +165,11 @@ fn build_suite() -> Result<Suite, String> {
         "custom-wgsl".into(),
         custom_shader_scene(&texts["point-phong"])?,
     );
+    // The glTF conformance assets (JPEG, texture transforms, emission, unlit, an ignored
+    // extension), generated as tests/gltf_conformance.rs draws them on the server.
+    for (name, scene) in assets_support::conformance_scenes(96) {
+        texts.insert(name, scene.to_string());
+    }
     let names: Vec<String> = texts.keys().cloned().collect();
     for (name, text) in &texts {
         std::fs::write(scenes_dir.join(format!("{name}.json")), text).map_err(|e| e.to_string())?;
@@ -315,7 +322,12 @@ fn textured(scene: &Value) -> bool {
     scene.environment.is_some()
         || scene.objects.iter().any(|o| {
             let m = scene.material_of(o);
-            m.diffuse_map.is_some() || m.bump_map.is_some() || m.normal_map.is_some()
+            m.diffuse_map.is_some()
+                || m.bump_map.is_some()
+                || m.normal_map.is_some()
+                || m.emission_map.is_some()
+                // A glTF asset brings its own textures.
+                || matches!(o.mesh, shadelab::scene::Mesh::Gltf(_))
         })
 }
 

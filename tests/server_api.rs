@@ -804,3 +804,62 @@ fn hashed_copies_are_immutable_and_the_page_names_them() {
         "{page}"
     );
 }
+
+/// A client that writes its whole oversized body before reading anything (Python's `urllib`,
+/// many SDKs) reads the 413, for a declared length and for a chunked body alike: the server
+/// drains the body before answering (lingering close). A body within the limit still renders.
+#[test]
+fn an_oversized_body_sent_whole_before_reading_gets_the_413() {
+    use std::io::{Read as _, Write as _};
+    let server = Server::start("linger", &["--workers", "1", "--max-body", "64KiB"]);
+    let addr = server.base.trim_start_matches("http://").to_string();
+    // 8 MiB: far more than the socket buffers hold, so a server that stopped reading would
+    // make the write fail (EPIPE / ECONNRESET) before the client ever read.
+    let body = vec![b' '; 8 << 20];
+    for chunked in [false, true] {
+        let mut stream = std::net::TcpStream::connect(&addr).expect("connects");
+        stream
+            .set_read_timeout(Some(std::time::Duration::from_secs(60)))
+            .unwrap();
+        let framing = if chunked {
+            "Transfer-Encoding: chunked".to_string()
+        } else {
+            format!("Content-Length: {}", body.len())
+        };
+        let head = format!(
+            "POST /api/render HTTP/1.1\r\nHost: {addr}\r\nContent-Type: application/json\r\n{framing}\r\n\r\n"
+        );
+        stream.write_all(head.as_bytes()).unwrap();
+        let sent = if chunked {
+            body.chunks(64 * 1024)
+                .try_for_each(|c| {
+                    stream.write_all(format!("{:x}\r\n", c.len()).as_bytes())?;
+                    stream.write_all(c)?;
+                    stream.write_all(b"\r\n")
+                })
+                .and_then(|_| stream.write_all(b"0\r\n\r\n"))
+        } else {
+            stream.write_all(&body)
+        };
+        sent.unwrap_or_else(|e| panic!("chunked {chunked}: the body could not be sent: {e}"));
+        let mut answer = Vec::new();
+        let _ = stream.read_to_end(&mut answer);
+        let text = String::from_utf8_lossy(&answer);
+        assert!(
+            text.starts_with("HTTP/1.1 413"),
+            "chunked {chunked}: {text}"
+        );
+        assert!(
+            text.contains("the body exceeds the limit of 65536 bytes"),
+            "{text}"
+        );
+    }
+    // Within the limit: handed on whole, rendered.
+    let r = client()
+        .post(server.url("/api/render"))
+        .header("content-type", "application/json")
+        .body(scene(16, 16, 0.2).to_string())
+        .send()
+        .unwrap();
+    assert_eq!(r.status(), 200);
+}

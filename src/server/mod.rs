@@ -236,9 +236,109 @@ pub fn router(state: Arc<AppState>) -> Router {
                 .service(static_files),
         )
         .method_not_allowed_fallback(api::method_not_allowed)
+        .layer(middleware::from_fn_with_state(
+            state.clone(),
+            lingering_limit,
+        ))
         .layer(middleware::from_fn_with_state(state.clone(), guard))
         .layer(middleware::from_fn_with_state(state.clone(), observe))
         .with_state(state)
+}
+
+/// How much of an oversized body is read and thrown away before the 413 is sent, and for how
+/// long: nginx's lingering close. A client that writes its whole body before reading (Python's
+/// `urllib`, many SDKs) otherwise meets a closed socket mid-write and sees a broken pipe or a
+/// reset instead of the answer.
+const LINGER_BYTES: u64 = 64 * 1024 * 1024;
+const LINGER_TIME: std::time::Duration = std::time::Duration::from_secs(10);
+
+/// The body limit of every request that carries one (`/api/assets`'s for uploads, the API's
+/// for the rest), enforced here so that an oversized body can be drained before the answer: a
+/// body within its limit is read whole and handed on (the routes read it whole anyway); one over
+/// it is read on and discarded up to [`LINGER_BYTES`] more or [`LINGER_TIME`], then answered 413
+/// with `Connection: close` (docs/server.md#limits).
+async fn lingering_limit(
+    State(state): State<Arc<AppState>>,
+    request: Request,
+    next: Next,
+) -> Response {
+    use http_body_util::BodyExt as _;
+    if matches!(
+        *request.method(),
+        Method::GET | Method::HEAD | Method::OPTIONS
+    ) {
+        return next.run(request).await;
+    }
+    let limit = if request.uri().path() == "/api/assets" {
+        state.limits.max_asset_bytes
+    } else {
+        state.limits.max_body_bytes
+    };
+    let declared = request
+        .headers()
+        .get(header::CONTENT_LENGTH)
+        .and_then(|v| v.to_str().ok())
+        .and_then(|v| v.parse::<u64>().ok());
+    let (parts, mut body) = request.into_parts();
+    let mut kept: Vec<u8> = Vec::new();
+    let mut over = declared.is_some_and(|n| n > limit);
+    // The linger's clock starts when the body is known to be over its limit.
+    let mut deadline = over.then(|| tokio::time::Instant::now() + LINGER_TIME);
+    let mut drained = 0u64;
+    loop {
+        let next_frame = match deadline {
+            Some(at) => match tokio::time::timeout_at(at, body.frame()).await {
+                Ok(frame) => frame,
+                Err(_) => break,
+            },
+            None => body.frame().await,
+        };
+        let frame = match next_frame {
+            None => break,
+            Some(Err(_)) if over => break,
+            Some(Err(e)) => {
+                return ApiError::at(
+                    StatusCode::BAD_REQUEST,
+                    "unreadable body",
+                    "$",
+                    e.to_string(),
+                )
+                .into_response()
+            }
+            Some(Ok(frame)) => frame,
+        };
+        let Ok(data) = frame.into_data() else {
+            continue;
+        };
+        if !over && (kept.len() + data.len()) as u64 <= limit {
+            kept.extend_from_slice(&data);
+            continue;
+        }
+        if !over {
+            over = true;
+            kept = Vec::new();
+            deadline = Some(tokio::time::Instant::now() + LINGER_TIME);
+        }
+        drained += data.len() as u64;
+        if drained > LINGER_BYTES {
+            break;
+        }
+    }
+    if over {
+        let mut response = ApiError::at(
+            StatusCode::PAYLOAD_TOO_LARGE,
+            "payload too large",
+            "$",
+            format!("the body exceeds the limit of {limit} bytes"),
+        )
+        .into_response();
+        response
+            .headers_mut()
+            .insert(header::CONNECTION, HeaderValue::from_static("close"));
+        return response;
+    }
+    next.run(Request::from_parts(parts, axum::body::Body::from(kept)))
+        .await
 }
 
 /// A content-hashed copy `scripts/build-web` wrote (`name-<16 hex>.js|.wasm`): its bytes never

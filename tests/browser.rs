@@ -119,11 +119,15 @@ fn build_suite() -> Result<Suite, String> {
     // The Lab tab's report: a real `shadelab lab` run, served with --lab.
     let lab = lab_support::lab_output("browser")?.to_path_buf();
     let lab_arg = lab.to_str().ok_or("the lab directory is not UTF-8")?;
+    // The site as `scripts/build-web` just wrote it (the binary's embedded copy is as it was
+    // when the binary was compiled; tests/server_api.rs tests that one).
+    let statics = root().join("static");
+    let statics = statics.to_str().ok_or("the checkout's path is not UTF-8")?;
     let server = match std::env::var("SHADELAB_BROWSER_BASE") {
         Ok(base) => Target::External(base),
         Err(_) => Target::Own(server_support::Server::try_start_in(
             &out,
-            &["--lab", lab_arg],
+            &["--lab", lab_arg, "--static", statics],
             "shadelab=info,tower_http=warn",
         )?),
     };
@@ -131,7 +135,7 @@ fn build_suite() -> Result<Suite, String> {
     std::fs::create_dir_all(out.join("bare")).map_err(|e| e.to_string())?;
     let bare = server_support::Server::try_start_in(
         &out.join("bare"),
-        &["--no-lab", "--workers", "1"],
+        &["--no-lab", "--workers", "1", "--static", statics],
         "shadelab=info,tower_http=warn",
     )?;
 

@@ -217,3 +217,44 @@ fn an_unknown_adapter_is_a_clear_failure() {
         "{err}"
     );
 }
+
+#[path = "assets_support/mod.rs"]
+mod assets_support;
+
+/// What the glTF importer skipped or ignored is printed as a warning at its JSON path, and the
+/// graphics stack's chatter never reaches stderr as `error:` (libwayland's XDG_RUNTIME_DIR line,
+/// on a machine without the variable, as CI is). Control: a model without anything to skip
+/// prints no warning.
+#[test]
+fn render_prints_the_importers_warnings_and_no_stray_errors() {
+    let dir = out_dir("warnings");
+    let out = dir.join("out.png");
+    let scenes = assets_support::conformance_scenes(32);
+    for (name, scene) in &scenes {
+        let mut cmd = bin();
+        cmd.env_remove("XDG_RUNTIME_DIR")
+            .args(["render", "-", "-o", out.to_str().unwrap()])
+            .stdin(Stdio::piped())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped());
+        let mut child = cmd.spawn().unwrap();
+        child
+            .stdin
+            .take()
+            .unwrap()
+            .write_all(scene.to_string().as_bytes())
+            .unwrap();
+        let o = child.wait_with_output().unwrap();
+        assert!(o.status.success(), "{name}: {}", stderr(&o));
+        let err = stderr(&o);
+        assert!(
+            !err.lines().any(|l| l.starts_with("error")),
+            "{name}: an error line on stderr of a successful render: {err}"
+        );
+        let warned = err.lines().any(|l| {
+            l.starts_with("warning: objects[0].mesh.gltf: ")
+                && l.contains("KHR_materials_clearcoat")
+        });
+        assert_eq!(warned, name == "gltf-ignored-extension", "{name}: {err}");
+    }
+}

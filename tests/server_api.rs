@@ -863,3 +863,149 @@ fn an_oversized_body_sent_whole_before_reading_gets_the_413() {
         .unwrap();
     assert_eq!(r.status(), 200);
 }
+
+/// The binary carries the site: copied into an empty directory, far from the source tree, and
+/// started there, it serves the page (compressed), the wasm (its brotli copy when accepted, the
+/// bytes themselves otherwise) and the editor bundle the page names, byte for byte what
+/// `scripts/build-web` wrote. Control: a name the site lacks is the API's JSON 404.
+#[test]
+fn serve_from_an_empty_directory_answers_the_page_and_the_wasm() {
+    use std::io::Read as _;
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let Ok(manifest) = std::fs::read_to_string(root.join("static/pkg/manifest.json")) else {
+        panic!("static/pkg/manifest.json is missing: run scripts/build-web before the tests");
+    };
+    let manifest: Value = serde_json::from_str(&manifest).unwrap();
+    let dir = temp_dir("empty-cwd");
+    let empty = dir.join("empty");
+    std::fs::create_dir_all(&empty).unwrap();
+    let exe = empty.join("shadelab");
+    std::fs::copy(env!("CARGO_BIN_EXE_shadelab"), &exe).unwrap();
+    let server =
+        Server::try_start_exe(&exe, &empty, &dir, &["--workers", "1"], "shadelab=info").unwrap();
+    let get = |path: &str, accept: Option<&str>| {
+        let mut request = client().get(server.url(path));
+        if let Some(a) = accept {
+            request = request.header("accept-encoding", a);
+        }
+        let r = request.send().unwrap();
+        let status = r.status().as_u16();
+        let header = |name: &str| {
+            r.headers()
+                .get(name)
+                .map(|v| v.to_str().unwrap().to_string())
+        };
+        let (encoding, kind) = (header("content-encoding"), header("content-type"));
+        (status, encoding, kind, r.bytes().unwrap().to_vec())
+    };
+    // The page, gzip-compressed as sent, naming the hashed wasm.
+    let (status, encoding, kind, body) = get("/", Some("gzip"));
+    assert_eq!((status, encoding.as_deref()), (200, Some("gzip")));
+    assert!(kind.unwrap().starts_with("text/html"));
+    let mut page = String::new();
+    flate2::read::GzDecoder::new(&body[..])
+        .read_to_string(&mut page)
+        .unwrap();
+    let wasm = manifest["preload"]["wasm"].as_str().unwrap();
+    assert!(page.contains(wasm), "the page does not name {wasm}");
+    // The wasm: brotli copy when accepted, the file itself otherwise.
+    let on_disk =
+        |p: &str| std::fs::read(root.join("static").join(p.trim_start_matches('/'))).unwrap();
+    let (status, encoding, kind, body) = get(wasm, Some("br, gzip"));
+    assert_eq!((status, encoding.as_deref()), (200, Some("br")));
+    assert_eq!(kind.as_deref(), Some("application/wasm"));
+    assert_eq!(body, on_disk(&format!("{wasm}.br")));
+    let (status, encoding, _, body) = get(wasm, None);
+    assert_eq!((status, encoding), (200, None));
+    assert!(body.starts_with(b"\0asm"));
+    assert_eq!(body, on_disk(wasm));
+    let editor = manifest["imports"]["/editor.bundle.js"].as_str().unwrap();
+    let (status, _, kind, _) = get(editor, Some("gzip"));
+    assert_eq!(status, 200);
+    assert!(kind.unwrap().contains("javascript"));
+    // Control: not in the site.
+    let (status, _, kind, _) = get("/pkg/nothing-here.wasm", None);
+    assert_eq!(status, 404);
+    assert!(kind.unwrap().contains("json"));
+}
+
+#[path = "assets_support/mod.rs"]
+mod assets_support;
+
+/// A render's warnings (what the glTF importer skipped or ignored) come back in `x-warnings`,
+/// from the worker and from the render cache alike; a JPEG uploads as a texture; a glTF upload's
+/// answer lists its warnings. Controls: a model with nothing to skip has no `x-warnings`; a JPEG
+/// sent as PNG is refused.
+#[test]
+fn warnings_reach_the_api_and_jpegs_upload() {
+    let server = Server::start("warnings", &["--workers", "1"]);
+    let scenes = assets_support::conformance_scenes(32);
+    let render = |scene: &Value| {
+        client()
+            .post(server.url("/api/render"))
+            .header("content-type", "application/json")
+            .body(scene.to_string())
+            .send()
+            .unwrap()
+    };
+    for (name, scene) in &scenes {
+        for pass in ["miss", "hit"] {
+            let r = render(scene);
+            assert_eq!(r.status(), 200, "{name}");
+            assert_eq!(r.headers()["x-cache"], pass, "{name}");
+            let warnings = r
+                .headers()
+                .get("x-warnings")
+                .map(|v| serde_json::from_str::<Value>(v.to_str().unwrap()).unwrap());
+            if name == "gltf-ignored-extension" {
+                let w = warnings.unwrap_or_else(|| panic!("{name} ({pass}): no x-warnings"));
+                let all = w.as_array().unwrap();
+                assert!(
+                    all.iter().all(|w| w["path"] == "objects[0].mesh.gltf"),
+                    "{w}"
+                );
+                assert!(
+                    all.iter().any(|w| w["message"]
+                        .as_str()
+                        .unwrap()
+                        .contains("KHR_materials_clearcoat")),
+                    "{w}"
+                );
+            } else {
+                assert!(warnings.is_none(), "{name} ({pass}): {warnings:?}");
+            }
+        }
+    }
+    let rgb = assets_support::picture(40, 24);
+    let jpeg = assets_support::jpeg_baseline(40, 24, &rgb, 90);
+    let upload = |mime: &str, bytes: &[u8]| {
+        let r = client()
+            .post(server.url("/api/assets"))
+            .header("content-type", mime)
+            .body(bytes.to_vec())
+            .send()
+            .unwrap();
+        (r.status().as_u16(), r.json::<Value>().unwrap())
+    };
+    let (status, body) = upload("image/jpeg", &jpeg);
+    assert_eq!(status, 201, "{body}");
+    assert_eq!(body["summary"], "JPEG 40×24");
+    let (status, body) = upload("image/png", &jpeg);
+    assert_eq!(status, 422, "{body}");
+    assert!(
+        body["details"][0]["message"]
+            .as_str()
+            .unwrap()
+            .contains("not a PNG"),
+        "{body}"
+    );
+    let gltf = assets_support::quad_gltf(
+        json!({}),
+        &[],
+        json!({"extensionsUsed": ["KHR_materials_clearcoat"], "points": true}),
+    );
+    let (status, body) = upload("model/gltf+json", &gltf);
+    assert_eq!(status, 201, "{body}");
+    let warnings = body["warnings"].as_array().unwrap();
+    assert_eq!(warnings.len(), 2, "{body}");
+}

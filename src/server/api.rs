@@ -29,7 +29,8 @@ pub struct AppState {
     /// Names what produced a render: crate version, shader sources and adapter (see
     /// [`super::renderer_version`]). Part of every render cache key and ETag.
     pub renderer_version: String,
-    pub static_dir: PathBuf,
+    /// The playground's files: embedded, or `--static DIR`.
+    pub site: super::site::Site,
     /// The `shadelab lab` output directory served at `/lab/` (canonical path), if any.
     pub lab_dir: Option<PathBuf>,
 }
@@ -552,17 +553,16 @@ pub async fn post_asset(
     let store = state.store.clone();
     let key = id.clone();
     let exists = blocking(move || store.has_asset(&key)).await??;
-    let (summary, warnings) = if exists {
-        (None, Vec::new())
-    } else {
-        let outcome = state
-            .pool
-            .submit(&Request::CheckAsset { kind }, vec![bytes.to_vec()])
-            .await?;
-        match outcome.reply {
-            Reply::AssetChecked { summary, warnings } => (Some(summary), warnings),
-            other => return Err(failure(other)),
-        }
+    // Checked even when the bytes are stored already: the same bytes may be claimed as another
+    // type (a JPEG sent as image/png is refused however often it is sent), and the answer
+    // carries the summary and warnings either way.
+    let outcome = state
+        .pool
+        .submit(&Request::CheckAsset { kind }, vec![bytes.to_vec()])
+        .await?;
+    let (summary, warnings) = match outcome.reply {
+        Reply::AssetChecked { summary, warnings } => (Some(summary), warnings),
+        other => return Err(failure(other)),
     };
     let store = state.store.clone();
     let key = id.clone();
@@ -727,11 +727,11 @@ fn build_tags(manifest: &[u8]) -> String {
 }
 
 async fn index_html(state: &AppState) -> Response {
-    let mut page = match tokio::fs::read_to_string(state.static_dir.join("index.html")).await {
-        Ok(text) => text,
-        Err(_) => super::FALLBACK_INDEX.to_string(),
+    let mut page = match state.site.read("index.html").await {
+        Some(bytes) => String::from_utf8_lossy(&bytes).into_owned(),
+        None => super::FALLBACK_INDEX.to_string(),
     };
-    if let Ok(manifest) = tokio::fs::read(state.static_dir.join("pkg/manifest.json")).await {
+    if let Some(manifest) = state.site.read("pkg/manifest.json").await {
         if let Some(at) = page.find("</head>") {
             page.insert_str(at, &build_tags(&manifest));
         }

@@ -14,8 +14,8 @@ pub struct ServeArgs {
     /// Directory of the embedded database (created if missing).
     #[arg(long, default_value = "shadelab-data")]
     pub data: PathBuf,
-    /// Directory of the static site (index.html, the web build in pkg/). Default: ./static if
-    /// it exists, else the source tree's static/.
+    /// Directory of the static site (index.html, the web build in pkg/), read as it is on
+    /// every request (development). Default: the site embedded in this binary when it was built.
     #[arg(long = "static")]
     pub static_dir: Option<PathBuf>,
     /// Adapter the workers open (as `shadelab render --adapter`).
@@ -112,15 +112,10 @@ impl ServeArgs {
         }
     }
 
-    pub fn static_dir(&self) -> PathBuf {
-        if let Some(dir) = &self.static_dir {
-            return dir.clone();
-        }
-        let local = PathBuf::from("static");
-        if local.join("index.html").is_file() {
-            local
-        } else {
-            PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/static"))
+    pub fn site(&self) -> super::site::Site {
+        match &self.static_dir {
+            Some(dir) => super::site::Site::Dir(dir.clone()),
+            None => super::site::Site::Embedded,
         }
     }
 }

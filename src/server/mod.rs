@@ -19,6 +19,7 @@ pub mod lab_chart;
 pub mod pool;
 pub mod protocol;
 pub mod rate;
+pub mod site;
 pub mod store;
 pub mod telemetry;
 pub mod worker;
@@ -131,7 +132,7 @@ async fn run(args: ServeArgs) -> anyhow::Result<()> {
         rate: rate::RateLimiter::new(args.rate, args.burst),
         limits,
         telemetry,
-        static_dir: args.static_dir(),
+        site: args.site(),
         lab_dir: match args.lab_dir().map_err(anyhow::Error::msg)? {
             Some(dir) => Some(
                 dir.canonicalize()
@@ -145,10 +146,18 @@ async fn run(args: ServeArgs) -> anyhow::Result<()> {
         adapter = state.pool.adapter(),
         workers = state.limits.workers,
         data = %args.data.display(),
-        static_dir = %state.static_dir.display(),
+        site = %state.site.describe(),
         lab = %state.lab_dir.as_ref().map_or("none".into(), |d| d.display().to_string()),
         "shadelab serving"
     );
+    if !state.site.has(site::RENDERER_WASM) {
+        tracing::warn!(
+            "the site ({}) has no {}: the page will load but cannot render; run \
+             scripts/build-web (and rebuild, for the embedded site)",
+            state.site.describe(),
+            site::RENDERER_WASM
+        );
+    }
     // The readiness signal scripts and tests wait for: workers are up and the port is open.
     println!("shadelab: listening on http://{addr}");
     use std::io::Write as _;
@@ -193,24 +202,28 @@ async fn shutdown_signal() {
 pub fn router(state: Arc<AppState>) -> Router {
     let body_limit = DefaultBodyLimit::max(state.limits.max_body_bytes as usize);
     let asset_limit = DefaultBodyLimit::max(state.limits.max_asset_bytes as usize);
-    // The playground's files: the built ones (wasm, glue, editor bundle) as the brotli or
-    // gzip copies `scripts/build-web` writes beside them, when the client accepts them; the
+    // The playground's files (`site`): the built ones (wasm, glue, editor bundle) as the brotli
+    // or gzip copies `scripts/build-web` writes beside them, when the client accepts them; the
     // rest (the app scripts, the page, styles) compressed as they are sent. Either way with
     // `Content-Encoding` and `Vary: accept-encoding` (docs/server.md).
-    let static_files = tower_http::set_header::SetResponseHeader::if_not_present(
-        tower_http::compression::Compression::new(
-            tower_http::services::ServeDir::new(&state.static_dir)
-                .append_index_html_on_directories(false)
-                .precompressed_br()
-                .precompressed_gzip()
-                .not_found_service(get(api::not_found).post(api::not_found)),
-        ),
-        header::VARY,
-        HeaderValue::from_static("accept-encoding"),
-    );
-    Router::new()
-        .route("/", get(api::index))
-        .route("/s/{id}", get(api::shared_scene))
+    fn vary<S>(
+        service: S,
+    ) -> tower_http::set_header::SetResponseHeader<
+        tower_http::compression::Compression<S>,
+        HeaderValue,
+    > {
+        tower_http::set_header::SetResponseHeader::if_not_present(
+            tower_http::compression::Compression::new(service),
+            header::VARY,
+            HeaderValue::from_static("accept-encoding"),
+        )
+    }
+    let cache = || tower::ServiceBuilder::new().layer(middleware::from_fn(static_cache_control));
+    // The page itself (and a shared scene's page) is compressed as it is sent, like the files.
+    let page = || tower_http::compression::CompressionLayer::new();
+    let router = Router::new()
+        .route("/", get(api::index).layer(page()))
+        .route("/s/{id}", get(api::shared_scene).layer(page()))
         .route("/api/health", get(api::health))
         .route("/api/info", get(api::info))
         .route("/api/metrics", get(api::metrics))
@@ -230,12 +243,24 @@ pub fn router(state: Arc<AppState>) -> Router {
         )
         .route("/lab/{*path}", get(lab::lab_file))
         .route("/api/{*rest}", axum::routing::any(api::not_found))
-        .fallback_service(
-            tower::ServiceBuilder::new()
-                .layer(middleware::from_fn(static_cache_control))
-                .service(static_files),
-        )
-        .method_not_allowed_fallback(api::method_not_allowed)
+        .method_not_allowed_fallback(api::method_not_allowed);
+    let router = match &state.site {
+        site::Site::Dir(dir) => router.fallback_service(
+            cache().service(vary(
+                tower_http::services::ServeDir::new(dir)
+                    .append_index_html_on_directories(false)
+                    .precompressed_br()
+                    .precompressed_gzip()
+                    .not_found_service(get(api::not_found).post(api::not_found)),
+            )),
+        ),
+        site::Site::Embedded => router.fallback_service(cache().service(vary(tower::service_fn(
+            |request: Request| async move {
+                Ok::<_, std::convert::Infallible>(site::serve_embedded(request).await)
+            },
+        )))),
+    };
+    router
         .layer(middleware::from_fn_with_state(
             state.clone(),
             lingering_limit,

@@ -46,16 +46,34 @@ impl Server {
     /// [`Server::start_in`] with the log filter `log_filter` (`SHADELAB_LOG`), as an error
     /// rather than a panic when the server does not come up.
     pub fn try_start_in(dir: &Path, args: &[&str], log_filter: &str) -> Result<Server, String> {
+        Server::try_start_exe(
+            Path::new(env!("CARGO_BIN_EXE_shadelab")),
+            Path::new(env!("CARGO_MANIFEST_DIR")),
+            dir,
+            args,
+            log_filter,
+        )
+    }
+
+    /// Starts the binary `exe` (the built one, or a copy of it elsewhere) in the working
+    /// directory `cwd`, on `dir/data`, logging to `dir/server-N.log`.
+    pub fn try_start_exe(
+        exe: &Path,
+        cwd: &Path,
+        dir: &Path,
+        args: &[&str],
+        log_filter: &str,
+    ) -> Result<Server, String> {
         let data = dir.join("data");
         let n = DIRS.fetch_add(1, Ordering::SeqCst);
         let log = dir.join(format!("server-{n}.log"));
         let log_file = std::fs::File::create(&log)
             .map_err(|e| format!("create the server log {}: {e}", log.display()))?;
-        let mut child = Command::new(env!("CARGO_BIN_EXE_shadelab"))
+        let mut child = Command::new(exe)
             .args(["serve", "--addr", "127.0.0.1:0", "--data"])
             .arg(&data)
             .args(args)
-            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            .current_dir(cwd)
             .env("SHADELAB_LOG", log_filter)
             .stdin(Stdio::null())
             .stdout(Stdio::piped())

@@ -350,10 +350,18 @@ format_struct! {
         pub normal_map: Option<Texture>,
         pub double_sided: bool,
         /// k_e: light the surface emits, added unlit (OpenGL's GL_EMISSION; docs/scene-format.md).
+        /// Canonical JSON writes it (and its map) only when set, so that every scene without
+        /// emission keeps the content id it had before the field existed.
+        #[serde(skip_serializing_if = "is_black")]
         pub emission: Rgb,
         /// An sRGB map multiplying k_e per fragment.
+        #[serde(skip_serializing_if = "Option::is_none")]
         pub emission_map: Option<Texture>,
     }
+}
+
+fn is_black(rgb: &Rgb) -> bool {
+    *rgb == [0.0; 3]
 }
 
 pub const DEFAULT_MATERIAL: Material = Material {

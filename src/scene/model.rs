@@ -425,6 +425,9 @@ format_struct! {
     }
 }
 
+// An inline material is most of an object (272 bytes against a name's 24); a scene holds at most
+// 256 objects, so boxing it would buy nothing measurable and cost every constructor a `Box`.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Debug, PartialEq, Serialize)]
 #[serde(untagged)]
 pub enum MaterialRef {

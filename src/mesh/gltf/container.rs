@@ -317,6 +317,7 @@ impl<'a> Importer<'a> {
             images: HashMap::new(),
             materials: HashMap::new(),
             object_meshes: HashMap::new(),
+            normal_transforms: Vec::new(),
             triangles: 0,
             vertices: 0,
             visited_primitives: 0,

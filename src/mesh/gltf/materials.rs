@@ -14,6 +14,42 @@ const TRANSFORM: &str = "KHR_texture_transform";
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct UvTransform(pub [[f64; 3]; 2]);
 
+/// Each material's `normalTexture.extensions.KHR_texture_transform` (as JSON, for the typed
+/// `TextureTransform` to read), in material order: a second, narrow pass over the JSON that
+/// keeps nothing else (serde skips every other field), instead of gltf-json's `extensions`
+/// feature, which would carry every unknown extension of every object (and cost the browser's
+/// download some 30 KB of deserialisers).
+pub(super) fn normal_texture_transforms(
+    json_bytes: &[u8],
+) -> Result<Vec<Option<serde_json::Value>>, GltfError> {
+    #[derive(serde::Deserialize)]
+    struct Root {
+        #[serde(default)]
+        materials: Vec<Material>,
+    }
+    #[derive(serde::Deserialize)]
+    struct Material {
+        #[serde(rename = "normalTexture")]
+        normal_texture: Option<Normal>,
+    }
+    #[derive(serde::Deserialize)]
+    struct Normal {
+        extensions: Option<Extensions>,
+    }
+    #[derive(serde::Deserialize)]
+    struct Extensions {
+        #[serde(rename = "KHR_texture_transform")]
+        transform: Option<serde_json::Value>,
+    }
+    let root: Root =
+        serde_json::from_slice(json_bytes).map_err(|e| GltfError::Json(e.to_string()))?;
+    Ok(root
+        .materials
+        .into_iter()
+        .map(|m| m.normal_texture.and_then(|n| n.extensions?.transform))
+        .collect())
+}
+
 fn checked_transform(t: Option<&TextureTransform>, path: &str) -> Result<UvTransform, GltfError> {
     let transform = UvTransform::of(t);
     if transform.is_finite() {
@@ -116,12 +152,9 @@ impl Importer<'_> {
                     ));
                 }
                 let at = format!("{here}.normalTexture");
-                // gltf-json types this extension on textureInfo only; a normalTexture's is
-                // read from the raw extension object.
-                let raw = info
-                    .extensions
-                    .as_ref()
-                    .and_then(|e| e.others.get(TRANSFORM));
+                // gltf-json types this extension on textureInfo only; a normalTexture's was
+                // read apart from the JSON (`normal_texture_transforms`).
+                let raw = self.normal_transforms.get(index).and_then(Option::as_ref);
                 let transform = match raw {
                     Some(value) => Some(
                         serde_json::from_value::<TextureTransform>(value.clone()).map_err(|e| {

@@ -233,7 +233,15 @@ pub fn import(bytes: &[u8], limits: &GltfLimits) -> Result<GltfModel, GltfError>
             GltfError::Json(e.to_string())
         }
     })?;
-    Importer::new(&root, bin, limits)?.run()
+    let mut importer = Importer::new(&root, bin, limits)?;
+    if root
+        .extensions_used
+        .iter()
+        .any(|e| e == "KHR_texture_transform")
+    {
+        importer.normal_transforms = materials::normal_texture_transforms(json_bytes)?;
+    }
+    importer.run()
 }
 
 /// Imports a glTF given as a `data:model/gltf+json;base64,…` or `data:model/gltf-binary;base64,…`
@@ -279,6 +287,9 @@ struct Importer<'a> {
     images: HashMap<usize, EmbeddedImage>,
     materials: HashMap<usize, GltfMaterial>,
     object_meshes: HashMap<(usize, usize), ObjectMesh>,
+    /// Each material's `normalTexture.extensions.KHR_texture_transform` (read apart: gltf-json
+    /// types the extension on textureInfo only), when the asset uses the extension.
+    normal_transforms: Vec<Option<serde_json::Value>>,
     triangles: u64,
     vertices: u64,
     visited_primitives: usize,

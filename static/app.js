@@ -34,7 +34,18 @@ const state = {
   paused: false, // the Lab tab or the compare view is drawing its own variants of the scene
   lab: null,
   compare: null,
+  // Work is never lost (docs/playground.md#work-is-never-lost): every scene drawn is autosaved;
+  // `history` holds the canonical scenes for undo / redo; `pristine` is the canonical text of the
+  // last example or link opened (an edit makes the scene differ from it: `dirty()`).
+  history: [],
+  historyAt: -1,
+  historyStamp: 0,
+  pristine: null,
+  initialCamera: null,
 };
+
+const AUTOSAVE_KEY = 'shadelab.autosave';
+const dirty = () => state.canonical !== '' && state.pristine !== null && state.canonical !== state.pristine;
 
 // ---------------------------------------------------------------- failure is visible
 function showBanner(text, kind = 'error') {
@@ -101,6 +112,7 @@ function load(doc, { from = 'code' } = {}) {
   state.needsRender = true;
   document.body.dataset.scene = state.canonical.length;
   if (frameMode) return true;
+  remember(from);
   listErrors($('scene-warnings'), result.warnings);
   showShaderErrors(result.shader_errors || []);
   $('scene-title').textContent = state.doc.name ? `“${state.doc.name}” · ${state.doc.image.width}×${state.doc.image.height}` : `${state.doc.image.width}×${state.doc.image.height}`;
@@ -110,6 +122,47 @@ function load(doc, { from = 'code' } = {}) {
   else state.panels?.refresh();
   updateShareLinks();
   return true;
+}
+
+/**
+ * After a successful load: autosave the scene, and record it for undo (a burst of edits, such
+ * as an orbit drag, within 500 ms is one step); undo and redo themselves move in the history.
+ */
+function remember(from) {
+  try {
+    localStorage.setItem(AUTOSAVE_KEY, state.canonical);
+  } catch { /* storage full or refused: the history still holds the scene */ }
+  if (from === 'example' || from === 'link' || from === 'restore') {
+    // A restored scene is the person's own work: an example replacing it asks first.
+    state.pristine = from === 'restore' ? '' : state.canonical;
+    state.initialCamera = JSON.stringify(state.doc.camera);
+  }
+  if (from === 'history') return updateHistoryButtons();
+  const now = performance.now();
+  if (state.history[state.historyAt] === state.canonical) return updateHistoryButtons();
+  state.history.length = state.historyAt + 1;
+  const burst = from === 'panel' || from === 'orbit' || from === 'json' || from === 'shader';
+  if (burst && state.historyAt > 0 && now - state.historyStamp < 500) state.history[state.historyAt] = state.canonical;
+  else state.history.push(state.canonical);
+  state.historyAt = state.history.length - 1;
+  state.history.splice(0, Math.max(0, state.history.length - 200));
+  state.historyAt = state.history.length - 1;
+  state.historyStamp = now;
+  updateHistoryButtons();
+}
+
+function updateHistoryButtons() {
+  if (frameMode) return;
+  $('undo').disabled = state.historyAt <= 0;
+  $('redo').disabled = state.historyAt >= state.history.length - 1;
+  $('custom-mark').hidden = !state.doc?.shader;
+}
+
+function undo(step) {
+  const at = state.historyAt + step;
+  if (at < 0 || at >= state.history.length) return false;
+  state.historyAt = at;
+  return load(state.history[at], { from: 'history' });
 }
 
 // Uploaded assets (`asset:ID`) are fetched from the server before the scene is handed over.
@@ -388,14 +441,19 @@ function buildGallery() {
   $('example-next').addEventListener('click', () => step(1));
 }
 
-function openExample(id) {
+function openExample(id, { ask = true } = {}) {
   const ex = EXAMPLES.find((e) => e.id === id) || EXAMPLES[0];
+  // An example replaces the scene: ask first when the scene holds edits (undo brings them back
+  // too, and the autosave is the scene drawn).
+  if (ask && dirty() && !window.confirm(`Replace your edited scene with the example “${ex.title}”? (Undo, Ctrl+Z, brings your scene back.)`)) return false;
   state.example = ex.id;
   if (load(ex.scene, { from: 'example' }) && location.hash) history.replaceState(null, '', location.pathname + location.search);
   for (const b of document.querySelectorAll('.example')) b.classList.toggle('current', b.dataset.example === ex.id);
   const i = EXAMPLES.indexOf(ex);
   const where = $('example-where');
   if (where) where.textContent = `${i + 1} / ${EXAMPLES.length}: ${ex.topic}`;
+  if (!frameMode) $('view').scrollIntoView({ block: 'nearest' });
+  return true;
 }
 
 // ---------------------------------------------------------------- share
@@ -426,6 +484,65 @@ async function share() {
     status.textContent = `Could not store the scene (${e.message}); the self-contained link below still works.`;
   }
   await updateShareLinks();
+}
+
+// ---------------------------------------------------------------- everyday
+/** Downloads the frame as drawn, as a PNG named after the scene. */
+async function savePng() {
+  const blob = await captureFrame();
+  const a = document.createElement('a');
+  a.href = URL.createObjectURL(blob);
+  const name = (state.doc?.name || state.example || 'shadelab').replace(/[^A-Za-z0-9._-]+/g, '-').replace(/^-+|-+$/g, '') || 'shadelab';
+  a.download = `${name}.png`;
+  document.body.append(a);
+  a.click();
+  a.remove();
+  setTimeout(() => URL.revokeObjectURL(a.href), 10_000);
+}
+
+function toggleFullscreen() {
+  if (document.fullscreenElement) return document.exitFullscreen();
+  return $('canvas-slot').requestFullscreen?.().catch((e) => showBanner(`Fullscreen was refused: ${e.message}`, 'warn'));
+}
+
+async function copyLink(button) {
+  const input = $(button.dataset.copy);
+  if (!input.value) return;
+  try {
+    await navigator.clipboard.writeText(input.value);
+  } catch {
+    input.select();
+    document.execCommand('copy');
+  }
+  button.textContent = 'copied';
+  setTimeout(() => { button.textContent = 'copy'; }, 1500);
+}
+
+function resetCamera() {
+  if (!state.doc || !state.initialCamera) return;
+  state.doc.camera = JSON.parse(state.initialCamera);
+  load(state.doc, { from: 'orbit' });
+}
+
+/** ← / → examples, F fullscreen, R reset the camera, Ctrl+Z / Ctrl+Shift+Z (Ctrl+Y) undo / redo —
+ * not while typing in a field or an editor, whose own keys win. */
+function shortcut(e) {
+  const t = e.target;
+  if (t instanceof HTMLElement && (t.isContentEditable || /^(INPUT|TEXTAREA|SELECT)$/.test(t.tagName) || t.closest('.cm-editor'))) return;
+  const ctrl = e.ctrlKey || e.metaKey;
+  const key = e.key.toLowerCase();
+  let done = true;
+  if (ctrl && key === 'z') undo(e.shiftKey ? 1 : -1);
+  else if (ctrl && key === 'y') undo(1);
+  else if (ctrl || e.altKey) done = false;
+  else if (e.key === 'ArrowRight' || e.key === 'ArrowLeft') {
+    const i = EXAMPLES.findIndex((x) => x.id === state.example);
+    const d = e.key === 'ArrowRight' ? 1 : -1;
+    openExample(EXAMPLES[(i + d + EXAMPLES.length) % EXAMPLES.length].id);
+  } else if (key === 'f') toggleFullscreen();
+  else if (key === 'r') resetCamera();
+  else done = false;
+  if (done) e.preventDefault();
 }
 
 // ---------------------------------------------------------------- validate
@@ -519,15 +636,37 @@ async function describeWebGpuAdapter(fallback) {
   }
 }
 
+/**
+ * The first scene: a stored one (`/s/{id}`), a link's (`#scene=`), `?example=`, the autosaved
+ * scene, else the default example. A link that cannot be opened — an unknown id, a damaged
+ * fragment, an unknown example — opens the default scene with a warning saying why.
+ */
 async function initialScene() {
+  const fallback = (warning) => ({ example: DEFAULT_EXAMPLE, warning });
   if (storedId) {
-    const r = await fetch(`/api/scenes/${encodeURIComponent(storedId)}`);
-    if (!r.ok) throw new Error(`scene ${storedId} was not found (HTTP ${r.status})`);
-    return { text: await r.text() };
+    const r = await fetch(`/api/scenes/${encodeURIComponent(storedId)}`).catch(() => null);
+    if (r?.ok) return { text: await r.text(), from: 'link' };
+    return fallback(r?.status === 404 || r?.status === 400
+      ? `No stored scene has the id “${storedId}”; the default scene is shown instead.`
+      : `The stored scene “${storedId}” could not be fetched (${r ? `HTTP ${r.status}` : 'no answer'}); the default scene is shown instead.`);
   }
   const payload = payloadOf(location.hash);
-  if (payload) return { text: await decodeScene(payload) };
-  return { example: params.get('example') || DEFAULT_EXAMPLE };
+  if (payload) {
+    try {
+      return { text: await decodeScene(payload), from: 'link', damaged: 'The scene in the link is not a valid scene' };
+    } catch (e) {
+      return fallback(`The scene link is damaged (${e.message ?? e}); the default scene is shown instead.`);
+    }
+  }
+  const asked = params.get('example');
+  if (asked && !EXAMPLES.some((e) => e.id === asked)) return fallback(`There is no example “${asked}”; the default scene is shown instead.`);
+  if (asked) return { example: asked };
+  let saved = null;
+  try {
+    saved = frameMode ? null : localStorage.getItem(AUTOSAVE_KEY);
+  } catch { /* storage refused */ }
+  if (saved) return { text: saved, from: 'restore', restored: true };
+  return { example: DEFAULT_EXAMPLE };
 }
 
 async function main() {
@@ -556,6 +695,12 @@ async function main() {
     $('share-button').addEventListener('click', share);
     $('share-store').addEventListener('click', share);
     $('validate-button').addEventListener('click', validate);
+    $('undo').addEventListener('click', () => undo(-1));
+    $('redo').addEventListener('click', () => undo(1));
+    $('save-png').addEventListener('click', savePng);
+    $('fullscreen').addEventListener('click', toggleFullscreen);
+    for (const b of document.querySelectorAll('button.copy')) b.addEventListener('click', () => copyLink(b));
+    document.addEventListener('keydown', shortcut);
     $('validate-run').addEventListener('click', validate);
     setupOrbit(canvas);
     buildGallery();
@@ -570,8 +715,28 @@ async function main() {
     setInterval(updateStats, 500);
   }
   const first = await initialScene();
-  const ok = first.example ? (openExample(first.example), state.doc != null) : load(first.text, { from: 'link' });
-  if (!ok) throw new Error('the scene in the link is not valid (see the errors)');
+  let ok = first.example ? (openExample(first.example, { ask: false }), state.doc != null) : load(first.text, { from: first.from });
+  if (!ok && first.text) {
+    // A link that decodes but does not parse, or an autosave from another version: the
+    // errors are listed; the default scene is drawn.
+    first.warning = first.restored
+      ? 'The autosaved scene could not be opened (see the errors); the default scene is shown instead.'
+      : `${first.damaged} (see the errors); the default scene is shown instead.`;
+    openExample(DEFAULT_EXAMPLE, { ask: false });
+    ok = state.doc != null;
+  }
+  if (!ok) throw new Error('the default scene did not load');
+  if (first.warning) {
+    showBanner(first.warning, 'warn');
+    document.body.dataset.fallback = 'default';
+    if (frameMode) {
+      // Nothing of the asked scene to embed: the one line, no frame.
+      $('view').hidden = true;
+      document.body.dataset.state = 'error';
+      return;
+    }
+  }
+  if (first.restored) showBanner('Your last scene was restored (autosaved in this browser). Pick an example or press Ctrl+Z to go back from later edits.', 'warn');
   if (frameMode) {
     canvas.style.width = `${state.doc.image.width}px`;
     canvas.style.height = `${state.doc.image.height}px`;
@@ -625,6 +790,9 @@ const api = {
   frames: () => state.frames,
   load: (json) => load(json, { from: 'code' }),
   example: (id) => openExample(id),
+  undo: () => undo(-1),
+  redo: () => undo(1),
+  dirty: () => dirty(),
   setLive(on) { state.live = on; if (!frameMode) $('live').checked = on; },
   renderNow: () => drawNow(),
   shaderText: () => state.wgsl?.text() ?? wasm.phong_wgsl(),

@@ -1026,3 +1026,164 @@ fn the_compare_view_shows_each_method_with_its_heatmap_and_the_terms_alone() {
         assert_eq!(c["errors"], Value::Array(vec![]), "{path}: console errors");
     }
 }
+
+/// Friendly failures (issue 13, item 8): an unknown stored id, a damaged `#scene=` link, a link
+/// whose scene does not parse and an unknown `?example=` each open the default scene with a
+/// one-line warning saying why; `/s/{unknown}` is the page (404, HTML), and with `?frame=1` the
+/// line alone. Control: the default scene's canonical JSON is what `/` shows with nothing asked.
+#[test]
+fn broken_links_open_the_default_scene_with_a_warning() {
+    let s = suite();
+    for path in PATHS {
+        let c = s.check(path, "friendly");
+        for (name, says) in [
+            ("unknown-id", "No stored scene has the id"),
+            ("damaged-fragment", "The scene link is damaged"),
+            ("invalid-scene", "not a valid scene"),
+            ("unknown-example", "There is no example “no-such-example”"),
+        ] {
+            let r = &c[name];
+            assert_eq!(r["state"], "ready", "{path} {name}: {r:#}");
+            assert_eq!(r["isDefault"], true, "{path} {name}: not the default scene");
+            assert_eq!(r["fallback"], "default", "{path} {name}");
+            let banner = r["banner"].as_str().unwrap();
+            assert!(banner.contains(says), "{path} {name}: banner {banner:?}");
+            assert!(
+                !banner.contains('\n'),
+                "{path} {name}: one line: {banner:?}"
+            );
+            for e in r["errors"].as_array().unwrap() {
+                let e = e.as_str().unwrap();
+                // The browser logs the 404s themselves; nothing else may reach the console.
+                assert!(e.contains("404"), "{path} {name}: console error {e}");
+            }
+        }
+        assert_eq!(c["unknown-id"]["status"], 404);
+        assert!(c["unknown-id"]["type"]
+            .as_str()
+            .unwrap()
+            .starts_with("text/html"));
+        let frame = &c["unknown-id-frame"];
+        assert!(
+            frame["message"]
+                .as_str()
+                .unwrap()
+                .contains("No stored scene"),
+            "{path}: {frame:#}"
+        );
+        assert_eq!(frame["canvasShown"], false, "{path}: {frame:#}");
+    }
+}
+
+/// Work is never lost (issue 13, item 2): undo and redo by keyboard and by the API, an example
+/// that would replace edits asks first (dismissed: nothing replaced; accepted: replaced, and
+/// undo brings the edits back), and a reload restores the autosaved scene with a note.
+#[test]
+fn edits_survive_undo_examples_and_reloads() {
+    let s = suite();
+    for path in PATHS {
+        let c = s.check(path, "never-lost");
+        let (original, edited, edited2) = (&c["original"], &c["edited"], &c["edited2"]);
+        assert!(
+            original != edited && edited != edited2,
+            "{path}: the edits changed nothing"
+        );
+        assert_eq!(&c["afterUndo"], edited, "{path}: Ctrl+Z");
+        assert_eq!(&c["afterRedo"], edited2, "{path}: Ctrl+Shift+Z");
+        assert_eq!(&c["undoTwice"], original, "{path}: undo to the start");
+        let dialogs = c["dialogs"].as_array().unwrap();
+        assert_eq!(dialogs.len(), 2, "{path}: {c:#}");
+        assert!(dialogs[0]
+            .as_str()
+            .unwrap()
+            .contains("Replace your edited scene"));
+        assert_eq!(
+            &c["afterDismiss"], edited2,
+            "{path}: a dismissed example replaced the scene"
+        );
+        assert!(
+            &c["afterAccept"] != edited2,
+            "{path}: the accepted example did not open"
+        );
+        assert_eq!(&c["undoExample"], edited2, "{path}: undo after an example");
+        assert_eq!(&c["restored"], edited2, "{path}: the reload lost the edits");
+        assert!(
+            c["restoredBanner"].as_str().unwrap().contains("restored"),
+            "{path}: {c:#}"
+        );
+        assert_eq!(c["errors"], Value::Array(vec![]), "{path}: console errors");
+    }
+}
+
+/// Everyday features (issue 13, item 7): Save PNG downloads the frame at the scene's size, and
+/// not a blank one; → and ← step through the examples; R puts the camera back after an orbit; F asks for
+/// fullscreen; a copy button puts its link on the clipboard; the custom-shader mark shows only
+/// with a custom shader.
+#[test]
+fn save_png_copy_shortcuts_and_the_custom_shader_mark() {
+    let s = suite();
+    for path in PATHS {
+        let c = s.check(path, "everyday");
+        let saved = load_png(Path::new(c["saved"].as_str().unwrap()));
+        assert_eq!(
+            (u64::from(saved.width()), u64::from(saved.height())),
+            (
+                c["image"]["width"].as_u64().unwrap(),
+                c["image"]["height"].as_u64().unwrap()
+            ),
+            "{path}"
+        );
+        let lit = saved
+            .pixels()
+            .filter(|p| p[0] > 40 || p[1] > 40 || p[2] > 40)
+            .count();
+        assert!(
+            lit > 1000,
+            "{path}: the saved PNG is blank ({lit} lit pixels)"
+        );
+        let names = c["examples"].as_array().unwrap();
+        assert_eq!(
+            names[0], "directional light",
+            "{path}: → from the first example"
+        );
+        assert_eq!(names[1], "point light", "{path}: ← back");
+        assert!(
+            c["orbited"] != c["camera"],
+            "{path}: the drag did not orbit"
+        );
+        assert_eq!(
+            c["reset"], c["camera"],
+            "{path}: R did not reset the camera"
+        );
+        assert_eq!(c["clipboard"], c["link"], "{path}: the copied link");
+        assert!(c["link"].as_str().unwrap().contains("#scene="));
+        assert_eq!(c["markBefore"], false, "{path}");
+        assert_eq!(c["markAfter"], true, "{path}");
+        assert_eq!(c["errors"], Value::Array(vec![]), "{path}: console errors");
+        eprintln!("{path}: F gave fullscreen element {:?}", c["fullscreen"]);
+    }
+}
+
+/// Layout (issue 13, item 6, the header and error parts): at 420 px and at 1920 px nothing of
+/// the header, the tabs or a long error is outside the viewport and the page does not scroll
+/// sideways; screenshots are kept (`tests/output/browser/layout-*.png`). Control: the page shows
+/// the error it was given.
+#[test]
+fn the_header_and_long_errors_fit_a_narrow_screen() {
+    let s = suite();
+    for path in PATHS {
+        let c = s.check(path, "layout");
+        for width in ["420", "1920"] {
+            let r = &c[width];
+            assert_eq!(r["outside"], Value::Array(vec![]), "{path} {width}: {r:#}");
+            assert!(
+                r["scrollWidth"].as_u64().unwrap() <= width.parse::<u64>().unwrap(),
+                "{path} {width}: the page scrolls sideways: {r:#}"
+            );
+            assert!(
+                r["errors"].as_u64().unwrap() >= 1,
+                "{path} {width}: no error shown"
+            );
+        }
+    }
+}

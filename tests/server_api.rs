@@ -616,7 +616,17 @@ fn responses_carry_the_security_headers_and_refuse_other_origins() {
         .send()
         .unwrap();
     assert_eq!(r.status(), 404);
+    // The page itself (which says in one line that no such scene is stored), never raw JSON.
+    assert!(
+        r.headers()["content-type"]
+            .to_str()
+            .unwrap()
+            .starts_with("text/html"),
+        "{:?}",
+        r.headers()
+    );
     let text = r.text().unwrap();
+    assert!(text.contains("id=\"view\""), "not the page: {text}");
     assert!(
         !text.contains("<script>") && !text.contains("alert(1)"),
         "{text}"

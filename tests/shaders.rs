@@ -94,12 +94,14 @@ fn every_variant_validates_and_translates_to_gles300() {
         "the specialiser's variants: {}",
         keys.len()
     );
-    for key in keys {
+    // Every variant is independent: on every core (the emission map doubled their number).
+    use rayon::prelude::*;
+    keys.par_iter().for_each(|key| {
         let source = key.wgsl();
         let what = format!("{key:?}");
         let (module, info) = validate(&source, &what);
         to_gles300(&module, &info, &what);
-    }
+    });
 }
 
 /// The screen-covering passes (the environment background, and MSAA's encode pass that reads

@@ -756,8 +756,18 @@ pub async fn shared_scene(
     State(state): AppRef,
     Path(id): Path<String>,
 ) -> Result<Response, ApiError> {
-    stored_scene(&state, &id).await?;
-    Ok(index_html(&state).await)
+    // An unknown id still gets the page (with a 404 status): the page says in one line that
+    // no such scene is stored and opens the default scene (`?frame=1`: the line alone), rather
+    // than a person meeting raw JSON (docs/playground.md).
+    match stored_scene(&state, &id).await {
+        Ok(_) => Ok(index_html(&state).await),
+        Err(e) if e.status == StatusCode::NOT_FOUND => {
+            let mut page = index_html(&state).await;
+            *page.status_mut() = StatusCode::NOT_FOUND;
+            Ok(page)
+        }
+        Err(e) => Err(e),
+    }
 }
 
 pub async fn not_found() -> ApiError {

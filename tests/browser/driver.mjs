@@ -45,9 +45,15 @@ const context = await chromium.launchPersistentContext(userDataDir, {
   deviceScaleFactor: 1,
 });
 
-/** A page that records its console errors and uncaught exceptions. */
-async function open(url, { waitReady = true } = {}) {
+/** A page that records its console errors and uncaught exceptions. The playground autosaves
+ * to localStorage, which this persistent context keeps: every page starts with it cleared
+ * (so `/` shows the default scene) unless `keepStorage`. */
+async function open(url, { waitReady = true, keepStorage = false } = {}) {
   const page = await context.newPage();
+  if (!keepStorage) {
+    await page.goto(`${base}/tolerance.json`);
+    await page.evaluate(() => localStorage.clear());
+  }
   const errors = [];
   const warnings = [];
   page.on('console', (m) => {
@@ -413,6 +419,154 @@ await check('compare', async () => {
   await page.screenshot({ path: path.join(out, `compare-${which}.png`), fullPage: true });
   await page.close();
   return { state, status, panels, terms, errors };
+});
+
+// 13. Friendly failures: an unknown stored id (page and frame), a damaged link, an unknown
+// example: the default scene with a one-line warning, never raw JSON or a stopped page.
+await check('friendly', async () => {
+  const result = {};
+  const defaultScene = await (async () => {
+    const { page } = await open(`${base}/?live=0`);
+    const c = await page.evaluate(() => window.shadelab.canonical());
+    await page.close();
+    return c;
+  })();
+  for (const [name, url] of [
+    ['unknown-id', `${base}/s/AAAAAAAAAAAAAAAA`],
+    ['damaged-fragment', `${base}/?live=0#scene=%%%not-deflate`],
+    ['invalid-scene', `${base}/?live=0#scene=${fragment('{"lights": 3}')}`],
+    ['unknown-example', `${base}/?live=0&example=no-such-example`],
+  ]) {
+    const response = await fetch(url.split('#')[0]);
+    const { page, errors, state } = await open(url);
+    result[name] = {
+      status: response.status,
+      type: response.headers.get('content-type'),
+      state,
+      banner: await banner(page),
+      fallback: await page.evaluate(() => document.body.dataset.fallback || ''),
+      isDefault: (await page.evaluate(() => window.shadelab.canonical())) === defaultScene,
+      errors,
+    };
+    await page.close();
+  }
+  const { page, state } = await open(`${base}/s/AAAAAAAAAAAAAAAA?frame=1`);
+  result['unknown-id-frame'] = {
+    state,
+    message: await page.evaluate(() => { const m = document.getElementById('frame-message'); return m.hidden ? '' : m.textContent; }),
+    canvasShown: await page.evaluate(() => !document.getElementById('view').hidden),
+  };
+  await page.close();
+  return result;
+});
+
+// 14. Work is never lost: autosave and restore after a reload, undo / redo, the confirmation
+// before an example replaces edits (dismissed: nothing replaced; accepted: the example).
+await check('never-lost', async () => {
+  const { page, errors } = await open(`${base}/?live=0&example=point`);
+  const original = await page.evaluate(() => window.shadelab.canonical());
+  const edit = async (f) => page.evaluate((k) => {
+    const doc = JSON.parse(window.shadelab.canonical());
+    doc.ambient = [k, k, k];
+    return window.shadelab.load(JSON.stringify(doc));
+  }, f);
+  await edit(0.31);
+  const edited = await page.evaluate(() => window.shadelab.canonical());
+  await edit(0.47);
+  const edited2 = await page.evaluate(() => window.shadelab.canonical());
+  await page.keyboard.press('Control+z');
+  const afterUndo = await page.evaluate(() => window.shadelab.canonical());
+  await page.keyboard.press('Control+Shift+z');
+  const afterRedo = await page.evaluate(() => window.shadelab.canonical());
+  const undoTwice = await page.evaluate(() => { window.shadelab.undo(); window.shadelab.undo(); return window.shadelab.canonical(); });
+  await page.evaluate(() => { window.shadelab.redo(); window.shadelab.redo(); });
+  // The confirmation: dismissed first, then accepted.
+  const dialogs = [];
+  let answer = false;
+  page.on('dialog', (d) => { dialogs.push(d.message()); (answer ? d.accept() : d.dismiss()); });
+  await page.click('#tabs [data-tab="examples"]');
+  await page.click('.example[data-example="spot"]');
+  const afterDismiss = await page.evaluate(() => window.shadelab.canonical());
+  answer = true;
+  await page.click('.example[data-example="spot"]');
+  const afterAccept = await page.evaluate(() => window.shadelab.canonical());
+  const undoExample = await page.evaluate(() => { window.shadelab.undo(); return window.shadelab.canonical(); });
+  // Reload: the autosaved scene (the edited one, after the undo) comes back.
+  await page.reload();
+  await page.waitForFunction(() => document.body.dataset.state !== 'loading', null, { timeout: 60_000 });
+  const restored = await page.evaluate(() => window.shadelab.canonical());
+  const restoredBanner = await banner(page);
+  await page.close();
+  return { original, edited, edited2, afterUndo, afterRedo, undoTwice, dialogs, afterDismiss, afterAccept, undoExample, restored, restoredBanner, errors };
+});
+
+// 15. Everyday features: Save PNG, copy buttons, shortcuts (← / →, R, F), the custom-shader mark.
+await check('everyday', async () => {
+  const { page, errors } = await open(`${base}/?live=0&example=point`);
+  await context.grantPermissions(['clipboard-read', 'clipboard-write'], { origin: base });
+  const [download] = await Promise.all([page.waitForEvent('download'), page.click('#save-png')]);
+  const saved = path.join(out, `saved-${which}.png`);
+  await download.saveAs(saved);
+  const image = await page.evaluate(() => JSON.parse(window.shadelab.canonical()).image);
+  const examples = [];
+  await page.click('#view');
+  await page.keyboard.press('ArrowRight');
+  examples.push(await page.evaluate(() => JSON.parse(window.shadelab.canonical()).name));
+  await page.keyboard.press('ArrowLeft');
+  examples.push(await page.evaluate(() => JSON.parse(window.shadelab.canonical()).name));
+  const camera = await page.evaluate(() => JSON.stringify(JSON.parse(window.shadelab.canonical()).camera));
+  const box = await page.locator('#view').boundingBox();
+  await page.mouse.move(box.x + box.width / 2, box.y + box.height / 2);
+  await page.mouse.down();
+  await page.mouse.move(box.x + box.width / 2 + 80, box.y + box.height / 2 + 20, { steps: 5 });
+  await page.mouse.up();
+  // The drag's loads are scheduled: wait for the camera to have moved.
+  await page.waitForFunction((c) => JSON.stringify(JSON.parse(window.shadelab.canonical()).camera) !== c, camera, { timeout: 10_000 });
+  const orbited = await page.evaluate(() => JSON.stringify(JSON.parse(window.shadelab.canonical()).camera));
+  await page.keyboard.press('r');
+  const reset = await page.evaluate(() => JSON.stringify(JSON.parse(window.shadelab.canonical()).camera));
+  await page.keyboard.press('f');
+  await page.waitForTimeout(300);
+  const fullscreen = await page.evaluate(() => document.fullscreenElement?.id || '');
+  if (fullscreen) await page.keyboard.press('f');
+  // Copy: the self-contained link, read back from the clipboard.
+  await page.click('#tabs [data-tab="share"]');
+  await page.waitForFunction(() => document.getElementById('share-fragment').value.length > 0);
+  await page.click('button.copy[data-copy="share-fragment"]');
+  const link = await page.inputValue('#share-fragment');
+  const clipboard = await page.evaluate(() => navigator.clipboard.readText()).catch((e) => `unreadable: ${e}`);
+  // The mark: hidden for the built-in shader, shown with a custom one.
+  const markBefore = await page.isVisible('#custom-mark');
+  await page.evaluate(() => {
+    const doc = JSON.parse(window.shadelab.canonical());
+    doc.shader = { wgsl: window.shadelab.shaderText() };
+    return window.shadelab.load(JSON.stringify(doc));
+  });
+  const markAfter = await page.isVisible('#custom-mark');
+  await page.close();
+  return { saved, image, examples, camera, orbited, reset, fullscreen, link, clipboard, markBefore, markAfter, errors };
+});
+
+// 16. Layout: at 420 px nothing of the header is outside the viewport, long errors wrap
+// (screenshots kept as artefacts).
+await check('layout', async () => {
+  const { page, errors } = await open(`${base}/?live=0`);
+  const result = {};
+  for (const width of [420, 1920]) {
+    await page.setViewportSize({ width, height: 900 });
+    await page.evaluate(() => window.shadelab.load('{"lights": [{"type": "point", "position": [1, 2, 3], "attenuation": {"constant": 0, "linear": 0, "quadratic": 0}}], "objects": [{"mesh": {"gltf": "data:model/gltf+json;base64,bm90LWEtZ2x0Zi1hdC1hbGwtYnV0LWEtdmVyeS1sb25nLXN0cmluZy10aGF0LWRvZXMtbm90LWJyZWFr"}}]}'));
+    await settle(page);
+    result[width] = await page.evaluate((w) => {
+      const outside = [...document.querySelectorAll('header *, #tabs button, #scene-errors li')]
+        .filter((e) => e.offsetParent !== null)
+        .filter((e) => { const r = e.getBoundingClientRect(); return r.right > w + 0.5 || r.left < -0.5; })
+        .map((e) => e.id || e.textContent.slice(0, 30));
+      return { outside, scrollWidth: document.documentElement.scrollWidth, errors: document.querySelectorAll('#scene-errors li').length };
+    }, width);
+    await page.screenshot({ path: path.join(out, `layout-${width}-${which}.png`), fullPage: true });
+  }
+  await page.close();
+  return { ...result, errors };
 });
 
 report.ms = Date.now() - started;

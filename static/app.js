@@ -137,6 +137,7 @@ function remember(from) {
     state.pristine = from === 'restore' ? '' : state.canonical;
     state.initialCamera = JSON.stringify(state.doc.camera);
   }
+  markValidation();
   if (from === 'history') return updateHistoryButtons();
   const now = performance.now();
   if (state.history[state.historyAt] === state.canonical) return updateHistoryButtons();
@@ -564,11 +565,41 @@ const METRICS = [
 
 const asImageSrc = (v) => (v == null ? null : v.startsWith('data:') ? v : `data:image/png;base64,${v}`);
 
+/** The heatmap's legend, its colours from the renderer's own `heatmap_color`. */
+function buildLegend() {
+  const root = $('heatmap-legend');
+  const stops = JSON.parse(wasm.heatmap_legend());
+  root.replaceChildren(...stops.map(([d, r, g, b], i) => {
+    const item = document.createElement('span');
+    item.className = 'swatch';
+    item.dataset.d = d;
+    item.dataset.rgb = `${r},${g},${b}`;
+    const chip = document.createElement('i');
+    chip.style.background = `rgb(${r}, ${g}, ${b})`;
+    item.append(chip, i === stops.length - 1 ? `≥ ${d}` : `${d}`);
+    return item;
+  }), ' difference (8-bit units)');
+}
+
+/** A validation describes the scene it checked: any change after it marks it out of date. */
+function markValidation() {
+  const verdict = $('verdict');
+  if (!state.validated || !verdict.dataset.verdict) return;
+  const stale = state.canonical !== state.validated;
+  verdict.dataset.stale = stale ? '1' : '';
+  verdict.classList.toggle('stale', stale);
+  $('verdict-stale').hidden = !stale;
+}
+
 async function validate() {
   selectTab('validate');
   const verdict = $('verdict');
+  const against = $('validate-against').value;
   verdict.className = '';
+  verdict.dataset.stale = '';
+  verdict.dataset.against = against;
   verdict.textContent = 'rendering and comparing…';
+  state.validated = state.canonical;
   try {
     for (const id of ['img-browser', 'img-server', 'img-diff']) $(id).removeAttribute('src');
     $('metrics').replaceChildren();
@@ -577,13 +608,14 @@ async function validate() {
     $('img-browser').src = URL.createObjectURL(blob);
     // The scene as drawn (a custom shader that did not validate is not what is on screen).
     const scene = JSON.parse(state.drawn);
-    const r = await fetch('/api/compare', { method: 'POST', headers: { 'content-type': 'application/json' }, body: JSON.stringify({ scene, png: bytesToBase64(bytes) }) });
+    const r = await fetch('/api/compare', { method: 'POST', headers: { 'content-type': 'application/json' }, body: JSON.stringify({ scene, png: bytesToBase64(bytes), against }) });
     const body = await r.json().catch(() => ({}));
     if (!r.ok) throw new Error(body.error ? `${body.error}${(body.details || []).map((d) => `; ${d.path}: ${d.message}`).join('')}` : `HTTP ${r.status}`);
     const m = body.metrics || body;
     const diff = asImageSrc(body.diff_png ?? body.diff ?? body.heatmap_png ?? body.heatmap);
     const reference = asImageSrc(body.reference_png ?? body.server_png ?? body.render_png ?? body.reference);
     if (diff) $('img-diff').src = diff;
+    $('img-server').closest('figure').querySelector('figcaption').textContent = against === 'reference' ? 'exact ground truth' : 'server reference';
     if (reference) $('img-server').src = reference;
     else {
       const ref = await fetch('/api/render', { method: 'POST', headers: { 'content-type': 'application/json' }, body: state.drawn });
@@ -591,7 +623,7 @@ async function validate() {
     }
     const textured = scene.environment != null || scene.objects.some((o) => {
       const mat = typeof o.material === 'string' ? scene.materials[o.material] : o.material;
-      return mat && (mat.diffuse_map || mat.bump_map || mat.normal_map);
+      return mat && (mat.diffuse_map || mat.bump_map || mat.normal_map || mat.emission_map);
     });
     const tol = (textured ? state.tolerance?.textured : state.tolerance?.tolerance) || {};
     const failures = [];
@@ -603,11 +635,25 @@ async function validate() {
       return `<tr><td>${label}</td><td class="${bad ? 'bad' : ''}" data-metric="${k}">${fmt(v)}</td><td>${bound != null ? `≤ ${bound}` : ''}</td></tr>`;
     });
     $('metrics').innerHTML = rows.join('');
-    verdict.className = failures.length ? 'fail' : 'pass';
-    verdict.dataset.verdict = failures.length ? 'fail' : 'pass';
-    verdict.textContent = failures.length
-      ? `FAIL: ${failures.join('; ')} — the browser's frame differs from the server's beyond the tolerance.`
-      : `PASS: within the ${textured ? 'textured-scene ' : ''}tolerance (FLIP mean ≤ ${tol.flip_mean}, mean difference ≤ ${tol.mean_abs}, ≤ ${tol.pct_over_2}% of pixels off by more than 2/255).`;
+    if (against === 'reference') {
+      // Against the truth there is no pass or fail: flat and Gouraud shading and a coarse
+      // tessellation differ from it by design. The numbers say by how much.
+      $('metrics').innerHTML = METRICS.map(([k, label]) => `<tr><td>${label}</td><td data-metric="${k}">${fmt(m[k])}</td><td></td></tr>`).join('');
+      verdict.className = 'measured';
+      verdict.dataset.verdict = 'measured';
+      verdict.textContent = `Against the exact ground truth (the f64 reference: exact geometry, the equation per pixel): largest difference ${fmt(m.max_abs)}, mean ${fmt(m.mean_abs)}, FLIP mean ${fmt(m.flip_mean)}. How close a method should be is what the Lab measures; flat and Gouraud shading and coarse meshes differ by design.`;
+    } else {
+      verdict.className = failures.length ? 'fail' : 'pass';
+      verdict.dataset.verdict = failures.length ? 'fail' : 'pass';
+      verdict.textContent = failures.length
+        ? `FAIL: ${failures.join('; ')} — the browser's frame differs from the server's beyond the tolerance.`
+        : `PASS: within the ${textured ? 'textured-scene ' : ''}tolerance (FLIP mean ≤ ${tol.flip_mean}, mean difference ≤ ${tol.mean_abs}, ≤ ${tol.pct_over_2}% of pixels off by more than 2/255).`;
+    }
+    const stale = document.createElement('strong');
+    stale.id = 'verdict-stale';
+    stale.hidden = true;
+    stale.textContent = ' Out of date: the scene has changed since this check; validate again.';
+    verdict.append(stale);
   } catch (e) {
     verdict.className = 'fail';
     verdict.dataset.verdict = 'error';
@@ -661,12 +707,19 @@ async function initialScene() {
   const asked = params.get('example');
   if (asked && !EXAMPLES.some((e) => e.id === asked)) return fallback(`There is no example “${asked}”; the default scene is shown instead.`);
   if (asked) return { example: asked };
-  let saved = null;
-  try {
-    saved = frameMode ? null : localStorage.getItem(AUTOSAVE_KEY);
-  } catch { /* storage refused */ }
+  const saved = autosaved();
   if (saved) return { text: saved, from: 'restore', restored: true };
   return { example: DEFAULT_EXAMPLE };
+}
+
+/** The autosaved scene, if any: when a link or an example opens instead of it, it is put one
+ * undo behind the scene opened, so that following a link never loses the work. */
+function autosaved() {
+  try {
+    return frameMode ? null : localStorage.getItem(AUTOSAVE_KEY);
+  } catch {
+    return null;
+  }
 }
 
 async function main() {
@@ -704,6 +757,7 @@ async function main() {
     $('validate-run').addEventListener('click', validate);
     setupOrbit(canvas);
     buildGallery();
+    buildLegend();
     fetch('/tolerance.json').then((r) => r.json()).then((t) => {
       state.tolerance = t;
       $('tolerance').textContent = `Tolerance: FLIP mean ≤ ${t.tolerance.flip_mean}, mean difference ≤ ${t.tolerance.mean_abs} and at most ${t.tolerance.pct_over_2}% of pixels off by more than 2/255 — ${t.why}. With maps or an environment: FLIP mean ≤ ${t.textured.flip_mean}, mean difference ≤ ${t.textured.mean_abs}, at most ${t.textured.pct_over_2}% — ${t.textured_why}.`;
@@ -715,6 +769,11 @@ async function main() {
     setInterval(updateStats, 500);
   }
   const first = await initialScene();
+  const saved = first.restored ? null : autosaved();
+  if (saved) {
+    state.history = [saved];
+    state.historyAt = 0;
+  }
   let ok = first.example ? (openExample(first.example, { ask: false }), state.doc != null) : load(first.text, { from: first.from });
   if (!ok && first.text) {
     // A link that decodes but does not parse, or an autosave from another version: the

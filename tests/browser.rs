@@ -1111,6 +1111,11 @@ fn edits_survive_undo_examples_and_reloads() {
             c["restoredBanner"].as_str().unwrap().contains("restored"),
             "{path}: {c:#}"
         );
+        assert_eq!(c["linked"], c["afterAccept"], "{path}: the example link");
+        assert_eq!(
+            &c["behindLink"], edited2,
+            "{path}: the autosave is not one undo behind"
+        );
         assert_eq!(c["errors"], Value::Array(vec![]), "{path}: console errors");
     }
 }
@@ -1185,5 +1190,57 @@ fn the_header_and_long_errors_fit_a_narrow_screen() {
                 "{path} {width}: no error shown"
             );
         }
+    }
+}
+
+/// Validate tells the truth (issue 13, item 3): a result is marked out of date by any change to
+/// the scene; against the exact ground truth it shows the numbers (no pass or fail: methods
+/// differ from the truth by design) with the truth's image and heatmap; the legend's colours are
+/// the server's `heatmap_color` for each of its stops. Control: a fresh result is not stale, and
+/// the stops' colours are all different.
+#[test]
+fn validate_is_marked_stale_and_measures_against_the_ground_truth() {
+    let s = suite();
+    for path in PATHS {
+        let c = s.check(path, "validate-modes");
+        assert_eq!(c["first"]["verdict"], "pass", "{path}: {c:#}");
+        assert_eq!(c["first"]["stale"], "", "{path}: a fresh result is stale");
+        assert_eq!(
+            c["changed"]["stale"], "1",
+            "{path}: a change did not mark it: {c:#}"
+        );
+        assert_eq!(c["changed"]["staleShown"], true, "{path}");
+        let t = &c["truth"];
+        assert_eq!(t["verdict"], "measured", "{path}: {t:#}");
+        assert_eq!(t["against"], "reference");
+        assert_eq!(t["stale"], "");
+        assert_eq!(t["caption"], "exact ground truth");
+        let max = t["maxAbs"].as_f64().unwrap();
+        assert!(
+            max.is_finite() && (0.0..=255.0).contains(&max),
+            "{path}: {t:#}"
+        );
+        assert!(t["flip"].as_f64().unwrap().is_finite());
+        for w in t["images"].as_array().unwrap() {
+            assert!(
+                w.as_u64().unwrap() > 0,
+                "{path}: an image did not load: {t:#}"
+            );
+        }
+        let legend = c["legend"].as_array().unwrap();
+        assert_eq!(legend.len(), 7, "{path}");
+        let mut seen = std::collections::BTreeSet::new();
+        for stop in legend {
+            let d = stop["d"].as_u64().unwrap() as u8;
+            let rgb: Vec<u8> = stop["rgb"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|v| v.as_u64().unwrap() as u8)
+                .collect();
+            assert_eq!(rgb, metrics::heatmap_color(d).to_vec(), "{path}: stop {d}");
+            assert!(seen.insert(rgb), "{path}: two stops share a colour");
+        }
+        assert_eq!(c["errors"], Value::Array(vec![]), "{path}: console errors");
     }
 }

@@ -491,13 +491,18 @@ await check('never-lost', async () => {
   await page.click('.example[data-example="spot"]');
   const afterAccept = await page.evaluate(() => window.shadelab.canonical());
   const undoExample = await page.evaluate(() => { window.shadelab.undo(); return window.shadelab.canonical(); });
-  // Reload: the autosaved scene (the edited one, after the undo) comes back.
-  await page.reload();
+  // Coming back to the playground: the autosaved scene (the edited one, after the undo).
+  await page.goto(`${base}/?live=0`);
   await page.waitForFunction(() => document.body.dataset.state !== 'loading', null, { timeout: 60_000 });
   const restored = await page.evaluate(() => window.shadelab.canonical());
   const restoredBanner = await banner(page);
+  // A link to an example opens it, with the autosaved scene one undo behind.
+  await page.goto(`${base}/?live=0&example=spot`);
+  await page.waitForFunction(() => document.body.dataset.state !== 'loading', null, { timeout: 60_000 });
+  const linked = await page.evaluate(() => window.shadelab.canonical());
+  const behindLink = await page.evaluate(() => { window.shadelab.undo(); return window.shadelab.canonical(); });
   await page.close();
-  return { original, edited, edited2, afterUndo, afterRedo, undoTwice, dialogs, afterDismiss, afterAccept, undoExample, restored, restoredBanner, errors };
+  return { original, edited, edited2, afterUndo, afterRedo, undoTwice, dialogs, afterDismiss, afterAccept, undoExample, restored, restoredBanner, linked, behindLink, errors };
 });
 
 // 15. Everyday features: Save PNG, copy buttons, shortcuts (← / →, R, F), the custom-shader mark.
@@ -567,6 +572,44 @@ await check('layout', async () => {
   }
   await page.close();
   return { ...result, errors };
+});
+
+// 17. Validate tells the truth: any change marks a result out of date; a second mode compares
+// with the exact f64 ground truth; the heatmap has a legend.
+await check('validate-modes', async () => {
+  const { page, errors } = await open(`${base}/?live=0`);
+  const verdict = () => page.evaluate(() => {
+    const v = document.getElementById('verdict');
+    const stale = document.getElementById('verdict-stale');
+    return { verdict: v.dataset.verdict || '', stale: v.dataset.stale || '', against: v.dataset.against || '', staleShown: !!stale && !stale.hidden, text: v.textContent };
+  });
+  const done = () => page.waitForFunction(() => ['pass', 'fail', 'error', 'measured'].includes(document.getElementById('verdict').dataset.verdict), null, { timeout: 120_000 });
+  await page.click('#validate-button');
+  await done();
+  const first = await verdict();
+  await page.evaluate(() => {
+    const d = JSON.parse(window.shadelab.canonical());
+    d.ambient = [0.3, 0.3, 0.3];
+    window.shadelab.load(JSON.stringify(d));
+  });
+  const changed = await verdict();
+  await page.selectOption('#validate-against', 'reference');
+  await page.evaluate(() => { document.getElementById('verdict').dataset.verdict = ''; });
+  await page.click('#validate-run');
+  await done();
+  const truth = await verdict();
+  truth.maxAbs = Number(await page.textContent('#metrics [data-metric="max_abs"]'));
+  truth.flip = Number(await page.textContent('#metrics [data-metric="flip_mean"]'));
+  truth.caption = await page.evaluate(() => document.getElementById('img-server').closest('figure').querySelector('figcaption').textContent);
+  truth.images = await page.evaluate(async () => Promise.all(['img-server', 'img-diff'].map(async (id) => {
+    const img = document.getElementById(id);
+    try { await img.decode(); } catch { /* not loaded */ }
+    return img.naturalWidth;
+  })));
+  const legend = await page.$$eval('#heatmap-legend .swatch', (s) => s.map((e) => ({ d: Number(e.dataset.d), rgb: e.dataset.rgb.split(',').map(Number) })));
+  await page.screenshot({ path: path.join(out, `validate-truth-${which}.png`), fullPage: true });
+  await page.close();
+  return { first, changed, truth, legend, errors };
 });
 
 report.ms = Date.now() - started;

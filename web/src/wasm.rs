@@ -74,6 +74,20 @@ pub fn phong_wgsl() -> String {
 }
 
 /// The version of the shadelab library compiled in.
+/// The diff heatmap's legend: `[[d, r, g, b], …]` for d = 0, 1, 2, 4, 8, 16 and 32 (the
+/// saturation), from the one `heatmap_color` the server draws the heatmap with.
+#[wasm_bindgen]
+pub fn heatmap_legend() -> String {
+    let stops: Vec<[u32; 4]> = [0u8, 1, 2, 4, 8, 16, shadelab::metrics::HEATMAP_SATURATION]
+        .into_iter()
+        .map(|d| {
+            let [r, g, b] = shadelab::metrics::heatmap_color(d);
+            [d.into(), r.into(), g.into(), b.into()]
+        })
+        .collect();
+    serde_json::to_string(&stops).unwrap_or_default()
+}
+
 #[wasm_bindgen]
 pub fn version() -> String {
     env!("CARGO_PKG_VERSION").to_string()

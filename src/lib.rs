@@ -9,6 +9,7 @@ pub mod color;
 pub mod gpu;
 pub mod lab;
 pub mod mesh;
+pub mod ramp;
 pub mod scene;
 pub mod texture;
 

@@ -131,14 +131,11 @@ pub fn decode_png(bytes: &[u8], limits: &TextureLimits) -> Result<Level, Texture
     let (width, height) = png_header_size(bytes)?;
     check_size(width, height, limits)?;
 
-    let mut decoder_limits = image::Limits::default();
-    decoder_limits.max_image_width = Some(limits.max_side);
-    decoder_limits.max_image_height = Some(limits.max_side);
-    // 16-bit RGBA is 8 bytes a pixel; the decoder also needs a row or two of scratch.
-    let pixels = u64::from(width) * u64::from(height);
-    decoder_limits.max_alloc = Some(pixels.saturating_mul(16).saturating_add(1 << 20));
-    let decoder = image::codecs::png::PngDecoder::with_limits(Cursor::new(bytes), decoder_limits)
-        .map_err(image_error)?;
+    let decoder = image::codecs::png::PngDecoder::with_limits(
+        Cursor::new(bytes),
+        decoder_limits(width, height, limits),
+    )
+    .map_err(image_error)?;
     let image = image::DynamicImage::from_decoder(decoder).map_err(image_error)?;
     level(image, width, height)
 }
@@ -160,15 +157,23 @@ pub fn decode_jpeg(bytes: &[u8], limits: &TextureLimits) -> Result<Level, Textur
         image::codecs::jpeg::JpegDecoder::new(Cursor::new(bytes)).map_err(image_error)?;
     let (width, height) = decoder.dimensions();
     check_size(width, height, limits)?;
+    decoder
+        .set_limits(decoder_limits(width, height, limits))
+        .map_err(image_error)?;
+    let image = image::DynamicImage::from_decoder(decoder).map_err(image_error)?;
+    level(image, width, height)
+}
+
+/// The decoder's own fence, behind the header check: the same sides, and 16 bytes a pixel plus
+/// 1 MiB of allocation (16-bit RGBA is 8 bytes a pixel with rows of scratch; a JPEG's component
+/// planes, at most CMYK, sit beside its 4-byte output).
+fn decoder_limits(width: u32, height: u32, limits: &TextureLimits) -> image::Limits {
     let mut decoder_limits = image::Limits::default();
     decoder_limits.max_image_width = Some(limits.max_side);
     decoder_limits.max_image_height = Some(limits.max_side);
-    // Four bytes a pixel out, and the decoder's component planes (at most CMYK) beside them.
     let pixels = u64::from(width) * u64::from(height);
     decoder_limits.max_alloc = Some(pixels.saturating_mul(16).saturating_add(1 << 20));
-    decoder.set_limits(decoder_limits).map_err(image_error)?;
-    let image = image::DynamicImage::from_decoder(decoder).map_err(image_error)?;
-    level(image, width, height)
+    decoder_limits
 }
 
 fn level(image: image::DynamicImage, width: u32, height: u32) -> Result<Level, TextureError> {

@@ -78,10 +78,10 @@ pub fn phong_wgsl() -> String {
 /// saturation), from the one `heatmap_color` the server draws the heatmap with.
 #[wasm_bindgen]
 pub fn heatmap_legend() -> String {
-    let stops: Vec<[u32; 4]> = [0u8, 1, 2, 4, 8, 16, shadelab::metrics::HEATMAP_SATURATION]
+    let stops: Vec<[u32; 4]> = [0u8, 1, 2, 4, 8, 16, shadelab::ramp::HEATMAP_SATURATION]
         .into_iter()
         .map(|d| {
-            let [r, g, b] = shadelab::metrics::heatmap_color(d);
+            let [r, g, b] = shadelab::ramp::heatmap_color(d);
             [d.into(), r.into(), g.into(), b.into()]
         })
         .collect();

@@ -130,16 +130,11 @@ impl Importer<'_> {
         // Each texture with its KHR_texture_transform, if any.
         let mut transforms: Vec<(String, UvTransform)> = Vec::new();
         let base_color_texture = match &pbr.base_color_texture {
-            Some(info) => {
-                let at = format!("{here}.pbrMetallicRoughness.baseColorTexture");
-                let transform = info
-                    .extensions
-                    .as_ref()
-                    .and_then(|e| e.texture_transform.as_ref());
-                let tex_coord = self.transform_tex_coord(transform, info.tex_coord, &at)?;
-                transforms.push((at.clone(), checked_transform(transform, &at)?));
-                Some(self.texture(info.index.value(), tex_coord, &at)?)
-            }
+            Some(info) => Some(self.texture_info(
+                info,
+                &format!("{here}.pbrMetallicRoughness.baseColorTexture"),
+                &mut transforms,
+            )?),
             None => None,
         };
         let (normal_texture, normal_scale) = match &m.normal_texture {
@@ -199,16 +194,11 @@ impl Importer<'_> {
         }
         let emissive = factor.map(|x| x * strength);
         let emissive_texture = match &m.emissive_texture {
-            Some(info) if emissive != [0.0; 3] => {
-                let at = format!("{here}.emissiveTexture");
-                let transform = info
-                    .extensions
-                    .as_ref()
-                    .and_then(|e| e.texture_transform.as_ref());
-                let tex_coord = self.transform_tex_coord(transform, info.tex_coord, &at)?;
-                transforms.push((at.clone(), checked_transform(transform, &at)?));
-                Some(self.texture(info.index.value(), tex_coord, &at)?)
-            }
+            Some(info) if emissive != [0.0; 3] => Some(self.texture_info(
+                info,
+                &format!("{here}.emissiveTexture"),
+                &mut transforms,
+            )?),
             // A texture times a zero factor emits nothing: not decoded at all.
             _ => None,
         };
@@ -240,6 +230,22 @@ impl Importer<'_> {
         };
         self.materials.insert(index, material.clone());
         Ok(material)
+    }
+
+    /// A textureInfo's image, with its KHR_texture_transform pushed onto `transforms`.
+    fn texture_info(
+        &mut self,
+        info: &gltf::json::texture::Info,
+        at: &str,
+        transforms: &mut Vec<(String, UvTransform)>,
+    ) -> Result<EmbeddedImage, GltfError> {
+        let transform = info
+            .extensions
+            .as_ref()
+            .and_then(|e| e.texture_transform.as_ref());
+        let tex_coord = self.transform_tex_coord(transform, info.tex_coord, at)?;
+        transforms.push((at.to_string(), checked_transform(transform, at)?));
+        self.texture(info.index.value(), tex_coord, at)
     }
 
     /// The texCoord a texture reads: KHR_texture_transform's override if it has one, else the

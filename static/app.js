@@ -156,7 +156,9 @@ function updateHistoryButtons() {
   if (frameMode) return;
   $('undo').disabled = state.historyAt <= 0;
   $('redo').disabled = state.historyAt >= state.history.length - 1;
-  $('custom-mark').hidden = !state.doc?.shader;
+  // visibility, not display: the header keeps its layout (the frame must not move when a
+  // shader is edited).
+  $('custom-mark').classList.toggle('on', !!state.doc?.shader);
 }
 
 function undo(step) {

@@ -40,6 +40,7 @@ const state = {
   history: [],
   historyAt: -1,
   historyStamp: 0,
+  historyBurst: false,
   pristine: null,
   initialCamera: null,
 };
@@ -143,8 +144,10 @@ function remember(from) {
   if (state.history[state.historyAt] === state.canonical) return updateHistoryButtons();
   state.history.length = state.historyAt + 1;
   const burst = from === 'panel' || from === 'orbit' || from === 'json' || from === 'shader';
-  if (burst && state.historyAt > 0 && now - state.historyStamp < 500) state.history[state.historyAt] = state.canonical;
+  // Only a burst continues a burst: an example or a link stays its own step.
+  if (burst && state.historyBurst && state.historyAt > 0 && now - state.historyStamp < 500) state.history[state.historyAt] = state.canonical;
   else state.history.push(state.canonical);
+  state.historyBurst = burst;
   state.historyAt = state.history.length - 1;
   state.history.splice(0, Math.max(0, state.history.length - 200));
   state.historyAt = state.history.length - 1;

@@ -49,11 +49,15 @@ const context = await chromium.launchPersistentContext(userDataDir, {
  * to localStorage, which this persistent context keeps: every page starts with it cleared
  * (so `/` shows the default scene) unless `keepStorage`. */
 async function open(url, { waitReady = true, keepStorage = false } = {}) {
-  const page = await context.newPage();
   if (!keepStorage) {
-    await page.goto(`${base}/tolerance.json`);
-    await page.evaluate(() => localStorage.clear());
+    // On a page of its own: its navigation (and Chromium's favicon request for a JSON
+    // document) is not the checked page's.
+    const scratch = await context.newPage();
+    await scratch.goto(`${base}/tolerance.json`);
+    await scratch.evaluate(() => localStorage.clear());
+    await scratch.close();
   }
+  const page = await context.newPage();
   const errors = [];
   const warnings = [];
   page.on('console', (m) => {

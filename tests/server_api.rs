@@ -929,6 +929,14 @@ fn serve_from_an_empty_directory_answers_the_page_and_the_wasm() {
     assert_eq!((status, encoding), (200, None));
     assert!(body.starts_with(b"\0asm"));
     assert_eq!(body, on_disk(wasm));
+    // HEAD: no body, the length GET sends.
+    let head = client().head(server.url(wasm)).send().unwrap();
+    assert_eq!(head.status(), 200);
+    assert_eq!(
+        head.headers()["content-length"].to_str().unwrap(),
+        body.len().to_string()
+    );
+    assert!(head.bytes().unwrap().is_empty());
     let editor = manifest["imports"]["/editor.bundle.js"].as_str().unwrap();
     let (status, _, kind, _) = get(editor, Some("gzip"));
     assert_eq!(status, 200);

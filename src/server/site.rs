@@ -110,12 +110,17 @@ pub async fn serve_embedded(request: Request) -> Response {
                 Embedded::get(&format!("{path}{ext}")).map(|f| (Some(encoding), f.data))
             });
         let (encoding, data) = copy.unwrap_or((None, file.data));
+        let length = HeaderValue::from(data.len());
         let body = if *request.method() == Method::HEAD {
             axum::body::Body::empty()
         } else {
             axum::body::Body::from(data)
         };
         let mut response = (StatusCode::OK, body).into_response();
+        // HEAD too: the length of what GET would send.
+        response
+            .headers_mut()
+            .insert(header::CONTENT_LENGTH, length);
         if let Some(encoding) = encoding {
             response
                 .headers_mut()

@@ -1244,3 +1244,44 @@ fn validate_is_marked_stale_and_measures_against_the_ground_truth() {
         assert_eq!(c["errors"], Value::Array(vec![]), "{path}: console errors");
     }
 }
+
+/// The glTF importer's warnings reach the playground (issue 12, item 3): a model with an
+/// ignored extension and a points primitive lists both at `objects[0].mesh.gltf`; control: a
+/// model with nothing to skip lists no import warning.
+#[test]
+fn the_importers_warnings_are_listed_in_the_playground() {
+    let s = suite();
+    for path in PATHS {
+        let c = s.check(path, "gltf-warnings");
+        let warned = &c["gltf-ignored-extension"];
+        assert_eq!(warned["ok"], true, "{path}: {c:#}");
+        let at_gltf: Vec<&str> = warned["warnings"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|w| w["path"] == "objects[0].mesh.gltf")
+            .map(|w| w["text"].as_str().unwrap())
+            .collect();
+        assert!(
+            at_gltf
+                .iter()
+                .any(|t| t.contains("KHR_materials_clearcoat")),
+            "{path}: {c:#}"
+        );
+        assert!(
+            at_gltf.iter().any(|t| t.contains("skipped")),
+            "{path}: {c:#}"
+        );
+        let clean = &c["gltf-jpeg-baseline"];
+        assert_eq!(clean["ok"], true, "{path}: {c:#}");
+        assert!(
+            !clean["warnings"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .any(|w| w["path"] == "objects[0].mesh.gltf"),
+            "{path}: {c:#}"
+        );
+        assert_eq!(c["errors"], Value::Array(vec![]), "{path}: console errors");
+    }
+}

@@ -616,6 +616,19 @@ await check('validate-modes', async () => {
   return { first, changed, truth, legend, errors };
 });
 
+// 18. The glTF importer's warnings reach the playground's warnings list (issue 12).
+await check('gltf-warnings', async () => {
+  const { page, errors } = await open(`${base}/?live=0`);
+  const listed = async () => page.$$eval('#scene-warnings li', (lis) => lis.map((li) => ({ path: li.dataset.path, text: li.textContent })));
+  const result = {};
+  for (const name of ['gltf-ignored-extension', 'gltf-jpeg-baseline']) {
+    const ok = await page.evaluate((json) => window.shadelab.load(json), sceneText(name));
+    result[name] = { ok, warnings: await listed() };
+  }
+  await page.close();
+  return { ...result, errors };
+});
+
 report.ms = Date.now() - started;
 await context.close();
 fs.rmSync(userDataDir, { recursive: true, force: true });

@@ -139,23 +139,22 @@ function remember(from) {
     state.initialCamera = JSON.stringify(state.doc.camera);
   }
   markValidation();
-  if (from === 'history') return updateHistoryButtons();
+  if (from === 'history') return updateHeader();
   const now = performance.now();
-  if (state.history[state.historyAt] === state.canonical) return updateHistoryButtons();
+  if (state.history[state.historyAt] === state.canonical) return updateHeader();
   state.history.length = state.historyAt + 1;
   const burst = from === 'panel' || from === 'orbit' || from === 'json' || from === 'shader';
   // Only a burst continues a burst: an example or a link stays its own step.
   if (burst && state.historyBurst && state.historyAt > 0 && now - state.historyStamp < 500) state.history[state.historyAt] = state.canonical;
   else state.history.push(state.canonical);
   state.historyBurst = burst;
-  state.historyAt = state.history.length - 1;
   state.history.splice(0, Math.max(0, state.history.length - 200));
   state.historyAt = state.history.length - 1;
   state.historyStamp = now;
-  updateHistoryButtons();
+  updateHeader();
 }
 
-function updateHistoryButtons() {
+function updateHeader() {
   if (frameMode) return;
   $('undo').disabled = state.historyAt <= 0;
   $('redo').disabled = state.historyAt >= state.history.length - 1;

@@ -675,59 +675,26 @@ fn base64(bytes: &[u8]) -> String {
     base64::engine::general_purpose::STANDARD.encode(bytes)
 }
 
-const QUAD_POSITIONS: [[f32; 3]; 4] = [
-    [-1.0, 0.0, -1.0],
-    [1.0, 0.0, -1.0],
-    [-1.0, 0.0, 1.0],
-    [1.0, 0.0, 1.0],
-];
-const QUAD_UVS: [[f32; 2]; 4] = [[0.0, 0.0], [1.0, 0.0], [0.0, 1.0], [1.0, 1.0]];
-const QUAD_INDICES: [u16; 6] = [0, 2, 1, 1, 2, 3];
+#[path = "assets_support/mod.rs"]
+mod assets_support;
+use assets_support::{QUAD_INDICES, QUAD_POSITIONS, QUAD_UVS};
 
 /// A `.gltf` (JSON, everything in data URIs) of the 2×2 quad at y = 0 facing +Y, with a base
 /// colour factor and texture and, if `normal_scale` is given, the bricks normal map at that
 /// scale.
 fn quad_gltf(base_color: [f64; 3], normal_scale: Option<f64>) -> String {
-    let mut buffer = Vec::new();
-    for p in QUAD_POSITIONS {
-        p.iter()
-            .for_each(|x| buffer.extend_from_slice(&x.to_le_bytes()));
-    }
-    for _ in 0..4 {
-        [0f32, 1.0, 0.0]
-            .iter()
-            .for_each(|x| buffer.extend_from_slice(&x.to_le_bytes()));
-    }
-    for uv in QUAD_UVS {
-        uv.iter()
-            .for_each(|x| buffer.extend_from_slice(&x.to_le_bytes()));
-    }
-    QUAD_INDICES
-        .iter()
-        .for_each(|i| buffer.extend_from_slice(&i.to_le_bytes()));
-    let checker = base64(&png_of(builtin_ref("checker").unwrap()));
-    let normal = base64(&png_of(builtin_ref("bricks-normal").unwrap()));
-    let normal_texture = match normal_scale {
-        Some(s) => format!(r#","normalTexture":{{"index":1,"scale":{s}}}"#),
-        None => String::new(),
-    };
+    let checker = png_of(builtin_ref("checker").unwrap());
+    let normal = png_of(builtin_ref("bricks-normal").unwrap());
     let [r, g, b] = base_color;
-    format!(
-        r#"{{"asset":{{"version":"2.0"}},"scene":0,"scenes":[{{"nodes":[0]}}],"nodes":[{{"mesh":0}}],
-"meshes":[{{"primitives":[{{"attributes":{{"POSITION":0,"NORMAL":1,"TEXCOORD_0":2}},"indices":3,"material":0}}]}}],
-"materials":[{{"pbrMetallicRoughness":{{"baseColorFactor":[{r},{g},{b},1],"baseColorTexture":{{"index":0}}}}{normal_texture}}}],
-"textures":[{{"source":0}},{{"source":1}}],
-"images":[{{"uri":"data:image/png;base64,{checker}"}},{{"uri":"data:image/png;base64,{normal}"}}],
-"buffers":[{{"byteLength":{len},"uri":"data:application/octet-stream;base64,{data}"}}],
-"bufferViews":[{{"buffer":0,"byteOffset":0,"byteLength":48}},{{"buffer":0,"byteOffset":48,"byteLength":48}},
-{{"buffer":0,"byteOffset":96,"byteLength":32}},{{"buffer":0,"byteOffset":128,"byteLength":12}}],
-"accessors":[{{"bufferView":0,"componentType":5126,"count":4,"type":"VEC3","min":[-1,0,-1],"max":[1,0,1]}},
-{{"bufferView":1,"componentType":5126,"count":4,"type":"VEC3"}},
-{{"bufferView":2,"componentType":5126,"count":4,"type":"VEC2"}},
-{{"bufferView":3,"componentType":5123,"count":6,"type":"SCALAR"}}]}}"#,
-        len = buffer.len(),
-        data = base64(&buffer),
-    )
+    let mut material = serde_json::json!({
+        "pbrMetallicRoughness": {"baseColorFactor": [r, g, b, 1], "baseColorTexture": {"index": 0}}
+    });
+    if let Some(scale) = normal_scale {
+        material["normalTexture"] = serde_json::json!({"index": 1, "scale": scale});
+    }
+    let images = [("image/png", checker), ("image/png", normal)];
+    let gltf = assets_support::quad_gltf(material, &images, serde_json::json!({}));
+    String::from_utf8(gltf).expect("JSON is UTF-8")
 }
 
 fn gltf_object(gltf: &str, material: Material) -> Object {

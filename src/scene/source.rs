@@ -188,11 +188,8 @@ fn decode_data_uri<'a>(src: &'a str, mimes: &[&str]) -> Result<(&'a str, Vec<u8>
 /// header's size is within the texture limit. Decoding is the texture loader's.
 fn check_image(mime: &str, bytes: &[u8]) -> Result<(), String> {
     use crate::texture::{image_size, ImageFormat};
-    let claimed = if mime.eq_ignore_ascii_case(JPEG_MIME) {
-        ImageFormat::Jpeg
-    } else {
-        ImageFormat::Png
-    };
+    // `decode_data_uri` let only these two types through.
+    let claimed = ImageFormat::from_mime(mime).unwrap_or(ImageFormat::Png);
     let (format, width, height) = match image_size(bytes) {
         Ok(found) => found,
         Err(crate::texture::TextureError::NotAnImage) => {

@@ -63,17 +63,22 @@ pub fn require_json(headers: &HeaderMap) -> Result<(), ApiError> {
     }
 }
 
+/// The 413 of a body over `limit` bytes (the router's lingering limit and the extractor's).
+pub fn too_large(limit: u64) -> ApiError {
+    ApiError::at(
+        StatusCode::PAYLOAD_TOO_LARGE,
+        "payload too large",
+        "$",
+        format!("the body exceeds the limit of {limit} bytes"),
+    )
+}
+
 /// The body, or the size (413) or transport (400) fault that kept it from arriving.
 pub fn body(body: Result<Bytes, BytesRejection>, limit: u64) -> Result<Bytes, ApiError> {
     body.map_err(|rejection| {
         let status = rejection.status();
         if status == StatusCode::PAYLOAD_TOO_LARGE {
-            ApiError::at(
-                status,
-                "payload too large",
-                "$",
-                format!("the body exceeds the limit of {limit} bytes"),
-            )
+            too_large(limit)
         } else {
             ApiError::at(status, "unreadable body", "$", rejection.body_text())
         }

@@ -350,13 +350,7 @@ async fn lingering_limit(
         }
     }
     if over {
-        let mut response = ApiError::at(
-            StatusCode::PAYLOAD_TOO_LARGE,
-            "payload too large",
-            "$",
-            format!("the body exceeds the limit of {limit} bytes"),
-        )
-        .into_response();
+        let mut response = input::too_large(limit).into_response();
         response
             .headers_mut()
             .insert(header::CONNECTION, HeaderValue::from_static("close"));

@@ -13,7 +13,7 @@ use crate::gpu::native::{describe, NativeRenderer};
 use crate::gpu::GpuError;
 use crate::mesh::gltf::GltfLimits;
 use crate::scene::{parse_scene, Scene};
-use crate::texture::{AssetLookup, TextureLimits};
+use crate::texture::{AssetLookup, ImageFormat, TextureLimits};
 use image::RgbaImage;
 use std::collections::HashMap;
 use std::io::{BufReader, BufWriter};
@@ -335,15 +335,15 @@ fn compare(
 /// texture limits, a JPEG too; a glTF imports (which refuses external URIs: nothing is read or fetched).
 pub fn check_asset(kind: AssetKind, bytes: &[u8]) -> Result<(String, Vec<String>), String> {
     match kind {
-        AssetKind::Png => {
-            let level = crate::texture::decode_png(bytes, &TextureLimits::default())
+        AssetKind::Png | AssetKind::Jpeg => {
+            let format = ImageFormat::from_mime(kind.mime()).unwrap_or(ImageFormat::Png);
+            let level = format
+                .decode(bytes, &TextureLimits::default())
                 .map_err(|e| e.to_string())?;
-            Ok((format!("PNG {}×{}", level.width, level.height), vec![]))
-        }
-        AssetKind::Jpeg => {
-            let level = crate::texture::decode_jpeg(bytes, &TextureLimits::default())
-                .map_err(|e| e.to_string())?;
-            Ok((format!("JPEG {}×{}", level.width, level.height), vec![]))
+            Ok((
+                format!("{} {}×{}", format.name(), level.width, level.height),
+                vec![],
+            ))
         }
         AssetKind::GltfJson | AssetKind::GltfBinary => {
             let binary = bytes.starts_with(b"glTF");

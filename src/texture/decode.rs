@@ -38,6 +38,21 @@ impl ImageFormat {
         }
     }
 
+    /// By a claimed type (`image/png`, `image/jpeg`, any case); `None` for any other.
+    pub fn from_mime(mime: &str) -> Option<Self> {
+        [ImageFormat::Png, ImageFormat::Jpeg]
+            .into_iter()
+            .find(|f| mime.eq_ignore_ascii_case(f.mime()))
+    }
+
+    /// Decodes `bytes` as this format, under `limits` ([`decode_png`], [`decode_jpeg`]).
+    pub fn decode(self, bytes: &[u8], limits: &TextureLimits) -> Result<Level, TextureError> {
+        match self {
+            ImageFormat::Png => decode_png(bytes, limits),
+            ImageFormat::Jpeg => decode_jpeg(bytes, limits),
+        }
+    }
+
     pub fn mime(self) -> &'static str {
         match self {
             ImageFormat::Png => PNG_MIME,
@@ -71,8 +86,7 @@ pub fn image_size(bytes: &[u8]) -> Result<(ImageFormat, u32, u32), TextureError>
 /// Decodes a PNG or a JPEG, told apart by signature, to 8-bit RGBA under `limits`.
 pub fn decode_image(bytes: &[u8], limits: &TextureLimits) -> Result<Level, TextureError> {
     match ImageFormat::sniff(bytes) {
-        Some(ImageFormat::Png) => decode_png(bytes, limits),
-        Some(ImageFormat::Jpeg) => decode_jpeg(bytes, limits),
+        Some(format) => format.decode(bytes, limits),
         None => Err(TextureError::NotAnImage),
     }
 }
@@ -226,10 +240,7 @@ pub fn load(
             decode_image(&bytes, limits)
         }
         Some(source @ AssetSource::Data { mime, base64 }) => {
-            let Some(format) = [ImageFormat::Png, ImageFormat::Jpeg]
-                .into_iter()
-                .find(|f| mime.eq_ignore_ascii_case(f.mime()))
-            else {
+            let Some(format) = ImageFormat::from_mime(mime) else {
                 return Err(TextureError::BadDataUri(format!(
                     "type `{}` is neither {PNG_MIME} nor {JPEG_MIME}",
                     shorten(mime)
@@ -252,8 +263,7 @@ pub fn load(
                     format.mime(),
                     found.name()
                 ))),
-                _ if format == ImageFormat::Png => decode_png(&bytes, limits),
-                _ => decode_jpeg(&bytes, limits),
+                _ => format.decode(&bytes, limits),
             }
         }
         None => Err(TextureError::NotASource(shorten(src))),

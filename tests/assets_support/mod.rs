@@ -88,20 +88,24 @@ pub fn data_uri(mime: &str, bytes: &[u8]) -> String {
 // ---------------------------------------------------------------------------------------------
 // glTF conformance assets
 
-/// A `.gltf` (JSON, buffers and images as `data:` URIs) of a 2 × 2 quad at y = 0 facing +Y,
-/// UVs (0, 0) at (−1, −1) to (1, 1) at (1, 1); `material` is the glTF material JSON, `images`
-/// its images as (MIME type, bytes), textures one per image in order. `extra` is merged into
-/// the root (extensionsUsed, extensionsRequired, more meshes). Returns the JSON text.
+/// The 2 × 2 quad at y = 0 facing +Y (counter-clockwise seen from above), UVs (0, 0) at
+/// (−1, −1) to (1, 1) at (1, 1).
+pub const QUAD_POSITIONS: [[f32; 3]; 4] = [
+    [-1.0, 0.0, -1.0],
+    [1.0, 0.0, -1.0],
+    [-1.0, 0.0, 1.0],
+    [1.0, 0.0, 1.0],
+];
+pub const QUAD_UVS: [[f32; 2]; 4] = [[0.0, 0.0], [1.0, 0.0], [0.0, 1.0], [1.0, 1.0]];
+pub const QUAD_INDICES: [u16; 6] = [0, 2, 1, 1, 2, 3];
+
+/// A `.gltf` (JSON, buffers and images as `data:` URIs) of the quad above; `material` is the
+/// glTF material JSON, `images` its images as (MIME type, bytes), textures one per image in
+/// order. `extra` is merged into the root (extensionsUsed, extensionsRequired; `"points": true`
+/// adds a POINTS primitive). Returns the JSON text.
 pub fn quad_gltf(material: Value, images: &[(&str, Vec<u8>)], extra: Value) -> Vec<u8> {
     let mut buffer = Vec::new();
-    let positions: [[f32; 3]; 4] = [
-        [-1.0, 0.0, -1.0],
-        [1.0, 0.0, -1.0],
-        [1.0, 0.0, 1.0],
-        [-1.0, 0.0, 1.0],
-    ];
-    let uvs: [[f32; 2]; 4] = [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]];
-    for p in positions {
+    for p in QUAD_POSITIONS {
         p.iter()
             .for_each(|x| buffer.extend_from_slice(&x.to_le_bytes()));
     }
@@ -110,11 +114,11 @@ pub fn quad_gltf(material: Value, images: &[(&str, Vec<u8>)], extra: Value) -> V
             .iter()
             .for_each(|x| buffer.extend_from_slice(&x.to_le_bytes()));
     }
-    for uv in uvs {
+    for uv in QUAD_UVS {
         uv.iter()
             .for_each(|x| buffer.extend_from_slice(&x.to_le_bytes()));
     }
-    for i in [0u16, 2, 1, 0, 3, 2] {
+    for i in QUAD_INDICES {
         buffer.extend_from_slice(&i.to_le_bytes());
     }
     let mut root = json!({

@@ -189,7 +189,7 @@ pub(super) fn is_gltf_1(json_bytes: &[u8]) -> bool {
     #[derive(serde::Deserialize)]
     struct Probe {
         asset: Option<ProbeAsset>,
-        scene: Option<serde::de::IgnoredAny>,
+        scene: Option<serde_json::Value>,
         programs: Option<serde::de::IgnoredAny>,
         techniques: Option<serde::de::IgnoredAny>,
     }
@@ -197,7 +197,7 @@ pub(super) fn is_gltf_1(json_bytes: &[u8]) -> bool {
     struct ProbeAsset {
         version: Option<serde_json::Value>,
     }
-    // A lenient second look: the scene field's type is checked separately below.
+    // A lenient second look at a document the 2.0 model refused: only these fields, any types.
     let Ok(probe) = serde_json::from_slice::<Probe>(json_bytes) else {
         return false;
     };
@@ -208,16 +208,9 @@ pub(super) fn is_gltf_1(json_bytes: &[u8]) -> bool {
         _ => {
             probe.programs.is_some()
                 || probe.techniques.is_some()
-                || (probe.scene.is_some()
-                    && serde_json::from_slice::<SceneName>(json_bytes).is_ok())
+                || matches!(probe.scene, Some(serde_json::Value::String(_)))
         }
     }
-}
-
-#[derive(serde::Deserialize)]
-struct SceneName {
-    #[allow(dead_code)]
-    scene: String,
 }
 
 impl<'a> Importer<'a> {

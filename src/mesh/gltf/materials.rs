@@ -332,12 +332,7 @@ impl Importer<'_> {
                 return Err(invalid(here, "has neither a uri nor a bufferView"));
             }
         };
-        let claimed = mime.map(|m| {
-            [ImageFormat::Png, ImageFormat::Jpeg]
-                .into_iter()
-                .find(|f| m.eq_ignore_ascii_case(f.mime()))
-                .ok_or(m)
-        });
+        let claimed = mime.map(|m| ImageFormat::from_mime(m).ok_or(m));
         if let Some(Err(other)) = claimed {
             return Err(unsupported(
                 here,

@@ -43,6 +43,12 @@ const state = {
   historyBurst: false,
   pristine: null,
   initialCamera: null,
+  // The canvas fits its column at the device pixel ratio (docs/playground.md#the-frame-on-screen):
+  // `displayScale` canvas pixels per scene pixel; `loaded` is the text of the last scene that
+  // loaded, handed to the renderer again when the scale changes.
+  displayScale: 1,
+  loaded: null,
+  labels: null,
 };
 
 const AUTOSAVE_KEY = 'shadelab.autosave';
@@ -77,15 +83,63 @@ window.addEventListener('error', (e) => showBanner(`Error: ${e.message}`));
 window.addEventListener('unhandledrejection', (e) => showBanner(`Error: ${e.reason?.message ?? e.reason}`));
 
 // ---------------------------------------------------------------- loading scenes
-function listErrors(ul, errors) {
+/** Lists errors (or warnings): the field's label as the Scene tab words it, beside the JSON
+ * path and the message; clicking one shows its field (in the panels, or in the JSON editor). */
+function listErrors(ul, errors, { editor = null } = {}) {
   ul.replaceChildren(...errors.map((e) => {
     const li = document.createElement('li');
+    const label = state.panels?.labelOf(e.path);
+    if (label) {
+      const words = document.createElement('span');
+      words.className = 'label';
+      words.textContent = `${label} · `;
+      li.append(words);
+    }
     const code = document.createElement('code');
     code.textContent = e.path;
     li.append(code, `: ${e.message}`);
     li.dataset.path = e.path;
+    if (label) li.dataset.label = label;
+    li.title = editor ? 'show in the editor' : 'show the field';
+    li.addEventListener('click', () => {
+      if (editor) {
+        const at = editor.locate(parsePath(e.path), e.message);
+        if (at) editor.goto(at.from);
+      } else if (state.panels?.focus(e.path)) {
+        selectTab('panels');
+        state.panels.focus(e.path);
+      } else if (state.json) {
+        selectTab('json');
+        const at = state.json.locate(parsePath(e.path), e.message);
+        if (at) state.json.goto(at.from);
+      }
+    });
     return li;
   }));
+}
+
+/** ['lights', 0, 'attenuation'] from `lights[0].attenuation` (the parser's path syntax; `$` is
+ * the document). */
+function parsePath(text) {
+  const out = [];
+  const re = /(?:^|\.)([A-Za-z0-9_-]+)|\[(\d+)\]|\[("(?:[^"\\]|\\.)*")\]/g;
+  if (text === '$') return out;
+  for (const m of text.matchAll(re)) {
+    if (m[1] != null) out.push(m[1]);
+    else if (m[2] != null) out.push(Number(m[2]));
+    else out.push(JSON.parse(m[3]));
+  }
+  return out;
+}
+
+/** Marks the JSON editor's text where each error's path points. */
+function markJson(errors) {
+  if (!state.json) return;
+  state.jsonMarks = errors.map((e) => {
+    const at = state.json.locate(parsePath(e.path), e.message);
+    return at && { path: e.path, from: at.from, to: at.to, line: state.json.lineAt(at.from), message: `${e.path}: ${e.message}` };
+  }).filter(Boolean);
+  state.json.setDiagnostics(state.jsonMarks);
 }
 
 /**
@@ -98,14 +152,18 @@ function load(doc, { from = 'code' } = {}) {
   const result = JSON.parse(state.pg ? state.pg.set_scene(text) : wasm.load_scene(text));
   state.sent = text;
   const errors = result.ok ? [] : result.errors;
+  state.errors = errors;
   if (!frameMode) {
     listErrors($('scene-errors'), errors);
-    listErrors($('json-errors'), from === 'json' ? errors : []);
+    listErrors($('json-errors'), from === 'json' ? errors : [], { editor: state.json });
+    if (from === 'json' || result.ok) markJson(from === 'json' ? errors : []);
     state.panels?.markErrors(errors);
   } else if (!result.ok) {
     showBanner(errors.map((e) => `${e.path}: ${e.message}`).join('\n'));
   }
   if (!result.ok) return false;
+  state.loaded = text;
+  if (from === 'link' || from === 'restore' || from === 'code') forgetExample();
   const structuralChange = !state.doc || (from !== 'panel' && from !== 'shader');
   state.doc = JSON.parse(result.canonical);
   state.canonical = result.canonical;
@@ -122,6 +180,9 @@ function load(doc, { from = 'code' } = {}) {
   if (structuralChange) rebuildPanels();
   else state.panels?.refresh();
   updateShareLinks();
+  fitCanvas();
+  showLabels();
+  if (state.variants) showVariants();
   return true;
 }
 
@@ -140,6 +201,11 @@ function remember(from) {
   }
   markValidation();
   if (from === 'history') return updateHeader();
+  // Framing a dropped model is part of the drop: one undo step.
+  if (from === 'drop-frame') {
+    state.history[state.historyAt] = state.canonical;
+    return updateHeader();
+  }
   const now = performance.now();
   if (state.history[state.historyAt] === state.canonical) return updateHeader();
   state.history.length = state.historyAt + 1;
@@ -247,6 +313,53 @@ function updateStats() {
   $('stats').dataset.gpuMs = Number.isFinite(gpu) ? gpu : '';
 }
 
+// ---------------------------------------------------------------- the frame on screen
+// The canvas fills its column (and at most the window's height) and has a pixel for every
+// device pixel there: the renderer draws the scene's view at `displayScale` canvas pixels per
+// scene pixel (docs/playground.md#the-frame-on-screen). What is read from the frame — Validate,
+// Save PNG, the Lab — is drawn at the scene's own size (`atSceneSize`).
+const MAX_CANVAS_SIDE = 2048; // the wasm's MAX_CANVAS_SIDE
+function fitCanvas() {
+  if (frameMode || !state.pg || !state.doc || state.paused) return;
+  const slot = $('canvas-slot');
+  const { width, height } = state.doc.image;
+  const full = document.fullscreenElement === slot;
+  const top = full ? 0 : Math.max(0, slot.getBoundingClientRect().top + window.scrollY);
+  const availW = full ? window.innerWidth : slot.clientWidth;
+  // The whole frame stays in view below the header (never smaller than 160 px high).
+  const availH = full ? window.innerHeight : Math.max(160, window.innerHeight - Math.min(top, 120) - 40);
+  if (!(availW > 0)) return;
+  const dpr = window.devicePixelRatio || 1;
+  const css = Math.min(availW / width, availH / height);
+  const scale = Math.min(css * dpr, MAX_CANVAS_SIDE / Math.max(width, height));
+  const w = Math.max(1, Math.round(width * scale));
+  const h = Math.max(1, Math.round(height * scale));
+  const canvas = $('view');
+  canvas.style.width = `${w / dpr}px`;
+  canvas.style.height = `${h / dpr}px`;
+  canvas.dataset.dpr = dpr;
+  if (Math.abs(scale - state.displayScale) < 1e-9) return;
+  state.displayScale = scale;
+  state.pg.set_display_scale(scale);
+  if (state.loaded) state.pg.set_scene(state.loaded);
+  state.needsRender = true;
+}
+
+/** Runs `fn` with the frame drawn at the scene's own size (one canvas pixel per scene pixel),
+ * then goes back to the display's scale. */
+function atSceneSize(fn) {
+  if (state.displayScale === 1 || !state.loaded) return fn();
+  state.pg.set_display_scale(1);
+  state.pg.set_scene(state.loaded);
+  try {
+    return fn();
+  } finally {
+    state.pg.set_display_scale(state.displayScale);
+    state.pg.set_scene(state.loaded);
+    state.needsRender = true;
+  }
+}
+
 // ---------------------------------------------------------------- orbit, pan, zoom
 const sub = (a, b) => a.map((v, i) => v - b[i]);
 const add = (a, b) => a.map((v, i) => v + b[i]);
@@ -324,26 +437,13 @@ async function rebuildPanels() {
         for (let i = 0; i < path.length - 1; i++) o = o[path[i]];
         o[path[path.length - 1]] = value;
       }
-      if (structural) load(state.doc, { from: 'structure' });
-      else scheduleLoad();
+      if (!structural) return scheduleLoad();
+      // A new mesh kind or texture must show its fields even while the scene does not load
+      // yet (a glTF object before its source is set): the panels follow the edited document.
+      if (!load(state.doc, { from: 'structure' })) rebuildPanels().then(() => state.panels?.markErrors(state.errors || []));
     },
     rebuild: () => rebuildPanels(),
-    /** Stores a PNG or JPEG on the server (`asset:ID`), or, with no server, inlines it as a data URI. */
-    async upload(file) {
-      const bytes = new Uint8Array(await file.arrayBuffer());
-      // By signature, as the decoders tell them apart: JPEG starts FF D8 FF.
-      const mime = bytes[0] === 0xff && bytes[1] === 0xd8 && bytes[2] === 0xff ? 'image/jpeg' : 'image/png';
-      try {
-        const r = await fetch('/api/assets', { method: 'POST', headers: { 'content-type': mime }, body: bytes });
-        const body = await r.json();
-        if (!r.ok) throw new Error(body.error ? `${body.error}${(body.details || []).map((d) => `; ${d.message}`).join('')}` : `HTTP ${r.status}`);
-        state.pg.add_asset(body.id.replace(/^asset:/, ''), bytes);
-        return body.id;
-      } catch (e) {
-        if (bytes.length > 1024 * 1024) throw e;
-        return `data:${mime};base64,${bytesToBase64(bytes)}`;
-      }
-    },
+    upload: uploadAsset,
   });
   for (const d of root.querySelectorAll('details.panel')) {
     const key = d.dataset.section?.replace(/ \(.*/, '');
@@ -388,7 +488,17 @@ async function setupEditors() {
     }, 250);
   });
   state.json.view.contentDOM.addEventListener('blur', () => {
-    if (state.doc) state.json.setText(JSON.stringify(state.doc, null, 2));
+    if (!state.doc) return;
+    // The editor goes back to the scene drawn: its errors described text that is gone.
+    clearTimeout(jsonTimer);
+    state.json.setText(JSON.stringify(state.doc, null, 2));
+    if (state.sent !== state.loaded) {
+      listErrors($('json-errors'), []);
+      listErrors($('scene-errors'), []);
+      state.panels?.markErrors([]);
+      state.sent = state.loaded;
+    }
+    markJson([]);
   });
   let shaderTimer = 0;
   state.shaderText = wasm.phong_wgsl();
@@ -413,6 +523,289 @@ async function setupEditors() {
   showShaderErrors([]);
 }
 
+// ---------------------------------------------------------------- models and textures in
+/** What a file is, by its first bytes (as the decoders tell them apart), not its name. */
+function sniff(bytes) {
+  const at = (i, ...b) => b.every((v, k) => bytes[i + k] === v);
+  if (at(0, 0x89, 0x50, 0x4e, 0x47)) return { mime: 'image/png', model: false };
+  if (at(0, 0xff, 0xd8, 0xff)) return { mime: 'image/jpeg', model: false };
+  if (at(0, 0x67, 0x6c, 0x54, 0x46)) return { mime: 'model/gltf-binary', model: true };
+  let i = 0;
+  while (i < bytes.length && [0x20, 0x09, 0x0a, 0x0d, 0xef, 0xbb, 0xbf].includes(bytes[i])) i++;
+  if (bytes[i] === 0x7b) return { mime: 'model/gltf+json', model: true };
+  return null;
+}
+
+/** Stores a PNG, JPEG, .glb or .gltf on the server (`asset:ID`), or, when the server refuses a
+ * small one, inlines it as a data URI. Resolves to the source to put in the scene. */
+async function uploadAsset(file) {
+  const bytes = new Uint8Array(await file.arrayBuffer());
+  const kind = sniff(bytes);
+  if (!kind) throw new Error(`${file.name || 'the file'} is not a PNG, a JPEG, a .glb or a .gltf`);
+  try {
+    const r = await fetch('/api/assets', { method: 'POST', headers: { 'content-type': kind.mime }, body: bytes });
+    const body = await r.json();
+    if (!r.ok) throw new Error(body.error ? `${body.error}${(body.details || []).map((d) => `; ${d.message}`).join('')}` : `HTTP ${r.status}`);
+    state.pg.add_asset(body.id.replace(/^asset:/, ''), bytes);
+    return body.id;
+  } catch (e) {
+    if (bytes.length > 1024 * 1024) throw e;
+    return `data:${kind.mime};base64,${bytesToBase64(bytes)}`;
+  }
+}
+
+const clone = (v) => JSON.parse(JSON.stringify(v));
+const NEW_MATERIAL = { ka: [1, 1, 1], kd: [0.8, 0.8, 0.8], ks: [0.5, 0.5, 0.5], shininess: 32 };
+
+/** The camera looking at `box` ([min, max]) from the current direction, the box's bounding
+ * sphere filling the view. */
+function framed(camera, [lo, hi], aspect) {
+  const c = scale(add(lo, hi), 0.5);
+  const r = Math.max(1e-3, len(sub(hi, lo)) / 2);
+  const dir = norm(sub(camera.eye, camera.target));
+  const half = (camera.fov_y_deg * Math.PI) / 360;
+  const fit = Math.min(Math.tan(half), Math.tan(half) * aspect);
+  const dist = (r / Math.sin(Math.atan(fit))) * 1.1;
+  const eye = add(c, scale(dir, dist));
+  return { ...camera, eye: tidy(eye), target: tidy(c), near: Math.max(1e-3, Math.min(camera.near, (dist - r) / 2)), far: Math.max(camera.far, (dist + r) * 2) };
+}
+
+/** The object whose bounds a ray through the canvas point (CSS pixels) meets first. */
+function objectAt(x, y) {
+  const canvas = $('view');
+  const w = canvas.clientWidth;
+  const h = canvas.clientHeight;
+  const cam = state.doc.camera;
+  const f = norm(sub(cam.target, cam.eye));
+  const r = norm(cross(f, cam.up));
+  const u = cross(r, f);
+  const t = Math.tan((cam.fov_y_deg * Math.PI) / 360);
+  const nx = ((x / w) * 2 - 1) * t * (w / h);
+  const ny = (1 - (y / h) * 2) * t;
+  const d = norm(add(f, add(scale(r, nx), scale(u, ny))));
+  let best = null;
+  JSON.parse(state.pg.bounds()).forEach((b, i) => {
+    if (!b) return;
+    let near = 0;
+    let far = Infinity;
+    for (let k = 0; k < 3; k++) {
+      const lo = (b[0][k] - cam.eye[k]) / d[k];
+      const hi = (b[1][k] - cam.eye[k]) / d[k];
+      near = Math.max(near, Math.min(lo, hi));
+      far = Math.min(far, Math.max(lo, hi));
+    }
+    if (near <= far && (!best || near < best.t)) best = { i, t: near };
+  });
+  return best?.i ?? null;
+}
+
+/**
+ * A file dropped on the frame (or chosen with "add a model…"): a model becomes a new object,
+ * the camera framing it; an image becomes the diffuse map of the object under the pointer (the
+ * first object when none is). One undo step either way.
+ */
+async function dropFile(file, at = null) {
+  const note = $('drop-note');
+  note.hidden = false;
+  note.className = 'drop-note';
+  note.textContent = `uploading ${file.name}…`;
+  delete note.dataset.path;
+  document.body.dataset.drop = 'uploading';
+  try {
+    const bytes = new Uint8Array(await file.slice(0, 16).arrayBuffer());
+    const kind = sniff(bytes);
+    if (!kind) throw new Error(`${file.name} is not a PNG, a JPEG, a .glb or a .gltf`);
+    const src = await uploadAsset(file);
+    const doc = clone(state.doc);
+    let what;
+    if (kind.model) {
+      doc.objects.push({ mesh: { gltf: src }, material: clone(NEW_MATERIAL), transform: { translate: [0, 0, 0], rotate_deg: [0, 0, 0], scale: [1, 1, 1] }, shading: null });
+      what = `objects[${doc.objects.length - 1}]`;
+      if (!load(doc, { from: 'drop' })) throw new Error((state.errors || []).map((e) => `${e.path}: ${e.message}`).join('; ') || 'the model did not load');
+      const all = JSON.parse(state.pg.bounds());
+      let box = all[all.length - 1];
+      if (box) {
+        // Beside what is there, not inside it: right of every object that is not flat (a
+        // floor), with a gap of a tenth of the model's size.
+        const solid = all.slice(0, -1).filter((b) => b && b[1][1] - b[0][1] > 1e-6);
+        if (solid.length) {
+          const right = Math.max(...solid.map((b) => b[1][0]));
+          const dx = right - box[0][0] + 0.1 * len(sub(box[1], box[0]));
+          const o = state.doc.objects[state.doc.objects.length - 1];
+          o.transform.translate = tidy([dx, 0, 0]);
+          box = [add(box[0], [dx, 0, 0]), add(box[1], [dx, 0, 0])];
+        }
+        const { width, height } = state.doc.image;
+        state.doc.camera = framed(state.doc.camera, box, width / height);
+        load(state.doc, { from: 'drop-frame' });
+      }
+      note.textContent = `${file.name} added as ${what} (${src.startsWith('data:') ? 'inline' : src}); the camera frames it.`;
+    } else {
+      const i = (at && objectAt(at.x, at.y)) ?? 0;
+      const o = doc.objects[i];
+      if (!o) throw new Error('the scene has no object to put the texture on');
+      const tex = { src, filter: 'linear', mipmaps: true };
+      if (typeof o.material === 'string') {
+        doc.materials[o.material].diffuse_map = tex;
+        what = `materials["${o.material}"].diffuse_map (objects[${i}])`;
+      } else {
+        o.material.diffuse_map = tex;
+        what = `objects[${i}].material.diffuse_map`;
+      }
+      if (!load(doc, { from: 'drop' })) throw new Error((state.errors || []).map((e) => `${e.path}: ${e.message}`).join('; ') || 'the texture did not load');
+      note.textContent = `${file.name} is now ${what}.`;
+    }
+    note.dataset.path = what;
+    document.body.dataset.drop = 'done';
+  } catch (e) {
+    note.className = 'drop-note bad';
+    note.textContent = `Could not use ${file.name}: ${e.message ?? e}`;
+    document.body.dataset.drop = 'error';
+  }
+}
+
+function setupDrop() {
+  const slot = $('canvas-slot');
+  const hasFiles = (e) => [...(e.dataTransfer?.types || [])].includes('Files');
+  slot.addEventListener('dragover', (e) => {
+    if (!hasFiles(e)) return;
+    e.preventDefault();
+    e.dataTransfer.dropEffect = 'copy';
+    slot.classList.add('dropping');
+  });
+  slot.addEventListener('dragleave', () => slot.classList.remove('dropping'));
+  slot.addEventListener('drop', (e) => {
+    if (!hasFiles(e)) return;
+    e.preventDefault();
+    slot.classList.remove('dropping');
+    const file = e.dataTransfer.files[0];
+    const r = $('view').getBoundingClientRect();
+    if (file) dropFile(file, { x: e.clientX - r.left, y: e.clientY - r.top });
+  });
+  const pick = $('add-model');
+  pick.addEventListener('change', () => {
+    const file = pick.files?.[0];
+    if (file) dropFile(file);
+    pick.value = '';
+  });
+}
+
+// ---------------------------------------------------------------- labels and variants
+/** Forgets the example's labels and variants (another scene was opened). */
+function forgetExample() {
+  state.labels = null;
+  state.variants = null;
+  showLabels();
+  showVariants();
+  if (!frameMode) $('example-note').hidden = true;
+}
+
+/** The example's labels, each under its object (the bottom of its bounds, projected with the
+ * scene's camera), while the scene still has the example's objects. */
+function showLabels() {
+  if (frameMode) return;
+  const root = $('frame-labels');
+  const labels = state.labels;
+  if (!labels || !state.doc || labels.length !== state.doc.objects.length) {
+    root.replaceChildren();
+    return;
+  }
+  const canvas = $('view');
+  const w = canvas.clientWidth;
+  const h = canvas.clientHeight;
+  const cam = state.doc.camera;
+  const f = norm(sub(cam.target, cam.eye));
+  const r = norm(cross(f, cam.up));
+  const u = cross(r, f);
+  const t = Math.tan((cam.fov_y_deg * Math.PI) / 360);
+  const bounds = JSON.parse(state.pg.bounds());
+  root.replaceChildren(...labels.map((text, i) => {
+    const b = bounds[i];
+    if (!text || !b) return null;
+    const d = sub([(b[0][0] + b[1][0]) / 2, b[0][1], (b[0][2] + b[1][2]) / 2], cam.eye);
+    const z = dot(d, f);
+    if (z <= cam.near) return null;
+    const x = (dot(d, r) / (z * t * (w / h)) + 1) / 2;
+    const y = (1 - dot(d, u) / (z * t)) / 2;
+    if (x < 0 || x > 1 || y < 0 || y > 1) return null;
+    const el = document.createElement('span');
+    el.className = 'frame-label';
+    el.textContent = text;
+    el.dataset.object = i;
+    el.style.left = `${x * w}px`;
+    el.style.top = `${Math.min(y * h, h - 18)}px`;
+    return el;
+  }).filter(Boolean));
+}
+
+let variantsTimer = 0;
+/** An example that compares scene-wide settings (Phong against Blinn–Phong) shows the scene
+ * under each, labelled, below the frame: each drawn here at the scene's size, again after
+ * every change. */
+function showVariants() {
+  if (frameMode) return;
+  const root = $('variants');
+  const variants = state.variants;
+  clearTimeout(variantsTimer);
+  if (!variants) {
+    root.replaceChildren();
+    root.hidden = true;
+    delete root.dataset.state;
+    return;
+  }
+  root.hidden = false;
+  if (root.children.length !== variants.length) {
+    root.replaceChildren(...variants.map((v) => {
+      const fig = document.createElement('figure');
+      fig.dataset.variant = v.id;
+      const img = document.createElement('img');
+      img.alt = v.label;
+      const cap = document.createElement('figcaption');
+      cap.textContent = v.label;
+      fig.append(img, cap);
+      return fig;
+    }));
+  }
+  root.dataset.state = 'drawing';
+  variantsTimer = setTimeout(async () => {
+    // The Lab and the compare view have the renderer: after them.
+    if (state.paused) return showVariants();
+    const base = state.loaded;
+    for (const [k, v] of variants.entries()) {
+      const scene = JSON.parse(base);
+      for (const [path, value] of v.set) {
+        let o = scene;
+        for (const key of path.slice(0, -1)) o = o[key] ??= {};
+        o[path[path.length - 1]] = value;
+      }
+      const blob = await drawVariant(JSON.stringify(scene));
+      const img = root.children[k]?.querySelector('img');
+      if (!img || state.loaded !== base) return;
+      if (img.src) URL.revokeObjectURL(img.src);
+      img.src = URL.createObjectURL(blob);
+      (state.variantBlobs ??= [])[k] = blob;
+      root.children[k].dataset.scene = JSON.stringify(scene);
+    }
+    root.dataset.state = 'done';
+  }, 250);
+}
+
+/** One frame of another scene, at its own size, read as PNG; the page's scene is drawn again
+ * after. */
+function drawVariant(text) {
+  state.pg.set_display_scale(1);
+  const result = JSON.parse(state.pg.set_scene(text));
+  try {
+    if (!result.ok) return Promise.reject(new Error(result.errors.map((e) => `${e.path}: ${e.message}`).join('; ')));
+    drawNow();
+    return new Promise((resolve, reject) => $('view').toBlob((b) => (b ? resolve(b) : reject(new Error('the canvas could not be read'))), 'image/png'));
+  } finally {
+    state.pg.set_display_scale(state.displayScale);
+    state.pg.set_scene(state.loaded);
+    state.needsRender = true;
+  }
+}
+
 // ---------------------------------------------------------------- examples
 function buildGallery() {
   const root = $('examples');
@@ -434,6 +827,12 @@ function buildGallery() {
     const small = document.createElement('small');
     small.textContent = ex.text;
     b.append(small);
+    if (ex.note) {
+      const note = document.createElement('small');
+      note.className = 'note';
+      note.textContent = ex.note;
+      b.append(note);
+    }
     b.addEventListener('click', () => openExample(ex.id));
     nodes.push(b);
   });
@@ -452,6 +851,13 @@ function openExample(id, { ask = true } = {}) {
   // too, and the autosave is the scene drawn).
   if (ask && dirty() && !window.confirm(`Replace your edited scene with the example “${ex.title}”? (Undo, Ctrl+Z, brings your scene back.)`)) return false;
   state.example = ex.id;
+  state.labels = ex.labels || null;
+  state.variants = ex.variants || null;
+  if (!state.variants) showVariants();
+  if (!frameMode) {
+    $('example-note').textContent = ex.note || '';
+    $('example-note').hidden = !ex.note;
+  }
   if (load(ex.scene, { from: 'example' }) && location.hash) history.replaceState(null, '', location.pathname + location.search);
   for (const b of document.querySelectorAll('.example')) b.classList.toggle('current', b.dataset.example === ex.id);
   const i = EXAMPLES.indexOf(ex);
@@ -553,8 +959,11 @@ function shortcut(e) {
 // ---------------------------------------------------------------- validate
 /** Draws a frame and reads the canvas as PNG in the same task (before it is composited). */
 function captureFrame() {
-  drawNow();
-  return new Promise((resolve, reject) => $('view').toBlob((b) => (b ? resolve(b) : reject(new Error('the canvas could not be read'))), 'image/png'));
+  // At the scene's size; toBlob copies the canvas's pixels when called, before the next draw.
+  return atSceneSize(() => {
+    drawNow();
+    return new Promise((resolve, reject) => $('view').toBlob((b) => (b ? resolve(b) : reject(new Error('the canvas could not be read'))), 'image/png'));
+  });
 }
 
 const METRICS = [
@@ -760,6 +1169,12 @@ async function main() {
     document.addEventListener('keydown', shortcut);
     $('validate-run').addEventListener('click', validate);
     setupOrbit(canvas);
+    setupDrop();
+    let fitting = 0;
+    const refit = () => { cancelAnimationFrame(fitting); fitting = requestAnimationFrame(() => { fitCanvas(); showLabels(); }); };
+    new ResizeObserver(refit).observe($('canvas-slot'));
+    window.addEventListener('resize', refit);
+    document.addEventListener('fullscreenchange', refit);
     buildGallery();
     buildLegend();
     fetch('/tolerance.json').then((r) => r.json()).then((t) => {
@@ -833,9 +1248,14 @@ async function setupLabTabs() {
     scene: () => (state.drawn ? JSON.parse(state.drawn) : null),
     backend: () => state.pg.backend(),
     timing: timingSource,
-    pause(on) { state.paused = on; },
+    /** The Lab and the compare view draw their variants at the scene's size. */
+    pause(on) {
+      state.paused = on;
+      state.pg.set_display_scale(on ? 1 : state.displayScale);
+    },
     /** Hands the page's own scene back to the renderer and draws it. */
     restore() {
+      state.pg.set_display_scale(state.paused ? 1 : state.displayScale);
       if (state.drawn) state.pg.set_scene(state.drawn);
       state.needsRender = true;
       drawNow();
@@ -862,6 +1282,23 @@ const api = {
   setShaderText: (text) => state.wgsl.replaceAsUser(text),
   setJsonText: (text) => state.json.replaceAsUser(text),
   shaderLintCount: () => state.wgsl.diagnosticCount(),
+  /** The JSON editor's marks (path, line) and how many the editor shows. */
+  jsonMarks: () => ({ marks: state.jsonMarks || [], shown: state.json.diagnosticCount(), text: state.json.text() }),
+  /** The canvas's size, its CSS size and the device pixel ratio. */
+  canvasSize() {
+    const c = $('view');
+    const r = c.getBoundingClientRect();
+    return { width: c.width, height: c.height, cssWidth: r.width, cssHeight: r.height, left: r.left, top: r.top, right: r.right, bottom: r.bottom, dpr: window.devicePixelRatio, viewport: [window.innerWidth, window.innerHeight], scale: state.displayScale };
+  },
+  /** The frame as Validate and Save PNG read it: its PNG's width and height. */
+  async capturedSize() {
+    const bitmap = await createImageBitmap(await captureFrame());
+    return [bitmap.width, bitmap.height];
+  },
+  bounds: () => JSON.parse(state.pg.bounds()),
+  focusJson: () => state.json.view.focus(),
+  /** The variants' frames as drawn below the frame, as base64 PNG. */
+  variantPngs: () => Promise.all((state.variantBlobs || []).map(async (b) => bytesToBase64(new Uint8Array(await b.arrayBuffer())))),
   /** The shader diagnostics, with where the editor puts them (line, UTF-16 column). */
   shaderDiagnostics: () => (state.shaderErrors || []).map((d) => ({
     ...d,

@@ -1,5 +1,8 @@
 // The example gallery: the seed's topics, one small scene each. Every scene is ordinary scene
-// JSON (docs/scene-format.md); the page canonicalises it on load.
+// JSON (docs/scene-format.md); the page canonicalises it on load. Beside the scene, an example
+// may carry `labels` (one per object, shown under it on the frame; null for a floor), a
+// `note` (shown under the frame) and `variants`: the same scene with scene-wide fields set
+// (`set`: [[path, value], …]), each drawn below the frame with its label (docs/playground.md).
 
 const sphere = (x = 0, material = undefined, extra = {}) => ({
   mesh: { sphere: {} },
@@ -30,6 +33,8 @@ const row = (name, field, values, base = {}) => ({
     transform: { translate: [(i - 2) * 2.3, 0, 0] },
   })),
 });
+const rowLabels = (symbol, values, show = (v) => v) => values.map((v) => `${symbol} = ${show(v)}`);
+const NO_SHADOWS = 'No shadows: nothing here (nor in the Phong model) blocks light, so the spot lights the floor under the sphere as if the sphere were not there.';
 
 export const EXAMPLES = [
   {
@@ -56,6 +61,7 @@ export const EXAMPLES = [
       lights: [{ type: 'spot', position: [0, 4, 0], direction: [0, -1, 0], cutoff_deg: 25, exponent: 0 }],
       objects: [sphere(0, { kd: [0.8, 0.8, 0.8], ks: [0.4, 0.4, 0.4], shininess: 30 }), floor()],
     },
+    note: NO_SHADOWS,
   },
   {
     id: 'spot-exponent', topic: 'Lights', title: 'Spot light, soft falloff',
@@ -65,6 +71,7 @@ export const EXAMPLES = [
       lights: [{ type: 'spot', position: [0, 4, 0], direction: [0, -1, 0], cutoff_deg: 40, exponent: 20, color: [1.5, 1.4, 1.2] }],
       objects: [sphere(0, { kd: [0.8, 0.8, 0.8], ks: [0.4, 0.4, 0.4], shininess: 30 }), floor()],
     },
+    note: NO_SHADOWS,
   },
   {
     id: 'three-lights', topic: 'Lights', title: 'All three types',
@@ -78,6 +85,8 @@ export const EXAMPLES = [
       ],
       objects: [sphere(-1.2, { kd: [0.9, 0.9, 0.9] }), { mesh: { cube: { size: 1.4 } }, material: { kd: [0.9, 0.9, 0.9] }, transform: { translate: [1.3, 0, 0], rotate_deg: [20, 35, 0] } }, floor()],
     },
+    labels: ['sphere', 'cube', null],
+    note: 'No shadows: the spot’s cone reaches the floor through the objects.',
   },
   ...[
     ['ambient', 'Ambient term only', 'k_a ⊙ L_a: a flat disc, no sense of shape.', { ka: [1, 1, 1], kd: [0, 0, 0], ks: [0, 0, 0] }, [0.3, 0.3, 0.3]],
@@ -88,14 +97,23 @@ export const EXAMPLES = [
     id: `terms-${id}`, topic: 'Phong terms', title, text,
     scene: { name: title, camera: camera([0, 0, 4.5]), ambient, lights: [key], objects: [sphere(0, material)] },
   })),
-  { id: 'shininess', topic: 'Specular', title: 'Shininess 1, 5, 20, 100, 500', text: 'The exponent α narrows the highlight.', scene: row('shininess 1 5 20 100 500', 'shininess', [1, 5, 20, 100, 500]) },
   {
-    id: 'ks', topic: 'Specular', title: 'k_s from 0.2 to 1', text: 'The specular coefficient scales the highlight’s strength.',
-    scene: row('ks 0.2 to 1', 'ks', [0.2, 0.4, 0.6, 0.8, 1].map((k) => [k, k, k]), { shininess: 40 }),
+    id: 'shininess', topic: 'Specular', title: 'Shininess 1, 5, 20, 100, 500', text: 'The exponent α narrows the highlight.',
+    scene: row('shininess 1 5 20 100 500', 'shininess', [1, 5, 20, 100, 500]), labels: rowLabels('α', [1, 5, 20, 100, 500]),
   },
   {
-    id: 'blinn', topic: 'Specular', title: 'Phong vs Blinn–Phong', text: 'render.specular "blinn" uses the half vector: a wider highlight for the same α.',
+    id: 'ks', topic: 'Specular', title: 'k_s from 0.2 to 1', text: 'The specular coefficient scales the highlight’s strength.',
+    scene: row('ks 0.2 to 1', 'ks', [0.2, 0.4, 0.6, 0.8, 1].map((k) => [k, k, k]), { shininess: 40 }), labels: rowLabels('k_s', [0.2, 0.4, 0.6, 0.8, 1]),
+  },
+  {
+    id: 'blinn', topic: 'Specular', title: 'Phong vs Blinn–Phong',
+    text: 'render.specular is scene-wide: below the frame, the same spheres under each model. Blinn–Phong’s half vector gives a wider highlight for the same α.',
     scene: { ...row('blinn', 'shininess', [10, 40, 160, 640, 2560]), render: { specular: 'blinn' } },
+    labels: rowLabels('α', [10, 40, 160, 640, 2560]),
+    variants: [
+      { id: 'phong', label: 'Phong: k_s (r·v)^α', set: [[['render', 'specular'], 'phong']] },
+      { id: 'blinn', label: 'Blinn–Phong: k_s (n·h)^α', set: [[['render', 'specular'], 'blinn']] },
+    ],
   },
   {
     id: 'flat-smooth', topic: 'Shading', title: 'Flat, Gouraud, Phong',
@@ -109,6 +127,7 @@ export const EXAMPLES = [
         transform: { translate: [(i - 1) * 2.5, 0, 0] }, shading,
       })),
     },
+    labels: ['flat', 'Gouraud', 'Phong'],
   },
   {
     id: 'shapes', topic: 'Shading', title: 'Cube, torus, plane',
@@ -121,6 +140,7 @@ export const EXAMPLES = [
         floor(),
       ],
     },
+    labels: ['cube (flat)', 'torus (Phong)', null],
   },
   {
     id: 'sixteen', topic: 'Lights', title: 'Sixteen lights', text: 'The most a scene may have: sixteen coloured point lights in a ring.',

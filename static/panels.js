@@ -83,13 +83,72 @@ export function buildPanels(root, ctx) {
     return el;
   };
 
+  // A number field: an edit that is not a number (emptied, or text the browser cannot read)
+  // is marked and changes nothing; leaving the field puts the scene's value back, visibly.
   const num = (path, opts = {}) => {
     const el = h('input', { type: 'number', step: opts.step ?? 'any', min: opts.min, max: opts.max, class: 'num', title: opts.title });
+    const readable = () => el.value.trim() !== '' && !el.validity.badInput && Number.isFinite(Number(el.value));
     el.addEventListener('input', () => {
+      el.classList.remove('reverted');
+      if (!readable()) {
+        el.classList.add('invalid');
+        el.title = `${pathText(path)}: enter a number (leaving the field keeps ${JSON.stringify(getAt(S(), path))})`;
+        return;
+      }
+      el.classList.remove('invalid');
+      el.title = opts.title || '';
       const v = Number(el.value);
-      if (el.value.trim() !== '' && Number.isFinite(v)) ctx.edit(path, opts.integer ? Math.round(v) : v);
+      ctx.edit(path, opts.integer ? Math.round(v) : v);
+    });
+    el.addEventListener('change', () => {
+      if (readable()) return;
+      el.value = getAt(S(), path) ?? '';
+      el.classList.remove('invalid');
+      el.classList.add('reverted');
+      el.title = `${pathText(path)}: not a number; back to ${el.value}`;
+      setTimeout(() => el.classList.remove('reverted'), 1500);
     });
     return bind(el, path, () => Number(el.value), (v) => { el.value = v ?? ''; });
+  };
+  // A slider beside a number field, for the values a learner sweeps: linear for 0–1 and
+  // angles, logarithmic for exponents (shininess, the spot exponent).
+  const slider = (path, { min, max, log = false, step = 0.01 }) => {
+    const lo = log ? Math.log10(min) : min;
+    const hi = log ? Math.log10(max) : max;
+    const el = h('input', { type: 'range', class: 'slider', min: lo, max: hi, step: log ? 0.01 : step, title: `${pathText(path)}${log ? ' (logarithmic)' : ''}` });
+    el.dataset.slider = pathText(path);
+    el.addEventListener('input', () => {
+      const t = Number(el.value);
+      const v = log ? Math.round(10 ** t * 100) / 100 : Math.round(t * 1000) / 1000;
+      ctx.edit(path, v);
+      const field = root.querySelector(`input.num[data-path="${CSS.escape(pathText(path))}"]`);
+      if (field && document.activeElement !== field) field.value = v;
+    });
+    bound.push({ el, path, write: (v) => { if (typeof v === 'number') el.value = log ? Math.log10(Math.max(min, v)) : v; } });
+    bound[bound.length - 1].write(getAt(S(), path));
+    return el;
+  };
+  // A number field with its slider.
+  const ranged = (path, opts, range) => h('span', { class: 'vec' }, num(path, opts), slider(path, range));
+  // An RGB colour's strength: one slider scaling all three channels (0–1 coefficients), its
+  // hue kept.
+  const strength = (path) => {
+    const el = h('input', { type: 'range', class: 'slider', min: 0, max: 1, step: 0.01, title: `${pathText(path)}: strength (scales the three channels)` });
+    el.dataset.slider = pathText(path);
+    el.addEventListener('input', () => {
+      const c = getAt(S(), path) || [0, 0, 0];
+      const m = Math.max(...c);
+      const t = Number(el.value);
+      const next = m > 0 ? c.map((v) => Math.round((v / m) * t * 1e4) / 1e4) : [t, t, t];
+      ctx.edit(path, next);
+      for (let i = 0; i < 3; i++) {
+        const f = root.querySelector(`input.num[data-path="${CSS.escape(pathText([...path, i]))}"]`);
+        if (f) f.value = next[i];
+      }
+    });
+    bound.push({ el, path, write: (v) => { if (Array.isArray(v)) el.value = Math.max(...v); } });
+    bound[bound.length - 1].write(getAt(S(), path));
+    return el;
   };
   const vec = (path, n = 3, opts = {}) => h('span', { class: 'vec' }, Array.from({ length: n }, (_, i) => num([...path, i], opts)));
   const rgb = (path, opts = {}) => {
@@ -102,7 +161,7 @@ export function buildPanels(root, ctx) {
     });
     bind(picker, path, () => hexToLinear(picker.value), (v) => { if (Array.isArray(v)) picker.value = linearToHex(v); });
     delete picker.dataset.path; // the number fields carry the path
-    return h('span', { class: 'rgb' }, picker, fields);
+    return h('span', { class: 'rgb' }, picker, fields, opts.max === 1 ? strength(path) : null);
   };
   const select = (path, options, opts = {}) => {
     const el = h('select', {}, options.map(([value, label]) => h('option', { value: JSON.stringify(value), text: label })));
@@ -164,7 +223,7 @@ export function buildPanels(root, ctx) {
     row('k_a', rgb([...path, 'ka'], { max: 1 })),
     row('k_d', rgb([...path, 'kd'], { max: 1 })),
     row('k_s', rgb([...path, 'ks'], { max: 1 })),
-    row('shininess α', num([...path, 'shininess'], { min: 0, max: 10000, step: 1 })),
+    row('shininess α', ranged([...path, 'shininess'], { min: 0, max: 10000, step: 1 }, { min: 1, max: 10000, log: true })),
     row('k_r (reflect)', rgb([...path, 'reflectivity'], { max: 1 })),
     row('diffuse map', textureSelect([...path, 'diffuse_map'])),
     row('bump map', textureSelect([...path, 'bump_map'])),
@@ -180,7 +239,7 @@ export function buildPanels(root, ctx) {
     row('background', rgb(['image', 'background'], { max: 1 })),
     row('ambient L_a', rgb(['ambient'])),
     row('shading', select(['render', 'shading'], [['phong', 'Phong (per fragment)'], ['gouraud', 'Gouraud (per vertex)'], ['flat', 'flat (face normals)'], ['auto', 'auto (cheapest within the budget)']])),
-    row('error budget', num(['render', 'error_budget'], { min: 0, max: 1, step: 0.001, title: 'mean FLIP of the frame that "auto" must stay within' })),
+    row('error budget', ranged(['render', 'error_budget'], { min: 0, max: 1, step: 0.001, title: 'mean FLIP of the frame that "auto" must stay within' }, { min: 0, max: 0.2, step: 0.001 })),
     row('specular', select(['render', 'specular'], [['phong', 'Phong (r·v)'], ['blinn', 'Blinn (n·h)']])),
     row('MSAA', select(['render', 'msaa'], [[1, '1 (off)'], [4, '4×']])),
     row('encoding', select(['render', 'encoding'], [['srgb', 'sRGB'], ['linear', 'linear (no encoding)']])),
@@ -227,8 +286,8 @@ export function buildPanels(root, ctx) {
       row('specular L_s', rgb([...p, 'specular'])),
       light.type !== 'directional' ? row('position', vec([...p, 'position'], 3, { step: 0.1 })) : null,
       light.type !== 'point' ? row('direction', vec([...p, 'direction'], 3, { step: 0.1 })) : null,
-      light.type === 'spot' ? row('cutoff (deg)', num([...p, 'cutoff_deg'], { min: 0, max: 90, step: 1 })) : null,
-      light.type === 'spot' ? row('exponent', num([...p, 'exponent'], { min: 0, step: 1 })) : null,
+      light.type === 'spot' ? row('cutoff (deg)', ranged([...p, 'cutoff_deg'], { min: 0, max: 90, step: 1 }, { min: 0, max: 90, step: 0.5 })) : null,
+      light.type === 'spot' ? row('exponent', ranged([...p, 'exponent'], { min: 0, step: 1 }, { min: 0.1, max: 1000, log: true })) : null,
       light.type !== 'directional' ? att([...p, 'attenuation']) : null,
     );
   };
@@ -282,7 +341,24 @@ export function buildPanels(root, ctx) {
       plane: () => [row('size x / z', num([...mp, 'size', 0], { step: 0.5 }), num([...mp, 'size', 1], { step: 0.5 })), row('subdivisions', num([...mp, 'subdivisions'], { step: 1, integer: true }))],
       cube: () => [row('size', num([...mp, 'size'], { step: 0.1 }))],
       torus: () => [row('major / minor', num([...mp, 'major'], { step: 0.1 }), num([...mp, 'minor'], { step: 0.05 })), row('segments / rings', num([...mp, 'segments'], { step: 1, integer: true }), num([...mp, 'rings'], { step: 1, integer: true }))],
-      gltf: () => [row('asset', text([...mp], { placeholder: 'builtin:NAME, asset id or data:model/gltf…' }))],
+      gltf: () => {
+        const pick = h('input', { type: 'file', accept: '.glb,.gltf,model/gltf-binary,model/gltf+json', class: 'upload', title: 'upload a .glb or a .gltf (its buffers and images embedded)' });
+        pick.dataset.upload = pathText(mp);
+        pick.addEventListener('change', async () => {
+          const file = pick.files?.[0];
+          if (!file) return;
+          try {
+            ctx.edit(mp, await ctx.upload(file), { structural: true });
+          } catch (e) {
+            pick.title = `upload failed: ${e.message}`;
+            pick.classList.add('invalid');
+          }
+        });
+        return [
+          row('source', text([...mp], { placeholder: 'builtin:NAME, asset:ID or data:model/gltf…', onCommit: (v) => ctx.edit(mp, v.trim(), { structural: true }) })),
+          row('file', h('label', { class: 'inline' }, pick)),
+        ];
+      },
     }[kind] || (() => [h('p', { class: 'hint', text: `${kind} mesh: edit it in the JSON view.` })]);
     const inline = typeof object.material !== 'string';
     const matSel = h('select', { 'data-path': pathText([...p, 'material']) },
@@ -352,11 +428,50 @@ export function buildPanels(root, ctx) {
     }
   };
   showAuto();
+  /** The field of a path: the input at it, else the nearest one above it (a whole vector's
+   * error lands on its first field; a missing field's on its object's first). */
+  const fieldOf = (path) => {
+    const all = [...root.querySelectorAll('[data-path]')];
+    const exact = all.find((el) => el.dataset.path === path);
+    if (exact) return exact;
+    const under = all.find((el) => el.dataset.path.startsWith(path + '.') || el.dataset.path.startsWith(path + '['));
+    if (under) return under;
+    let p = path;
+    while (p) {
+      p = p.replace(/(\.[^.[\]]+|\[[^\]]*\])$/, '');
+      const at = all.find((el) => el.dataset.path === p);
+      if (at) return at;
+      if (!/[.[]/.test(p)) break;
+    }
+    return null;
+  };
   return {
     /** Writes current values into every input that does not have focus. */
     refresh() {
       for (const b of bound) if (document.activeElement !== b.el) b.write(getAt(S(), b.path));
       showAuto();
+    },
+    /** The words the panels label a path's field with ("light 0 · position"), or null. */
+    labelOf(path) {
+      const el = fieldOf(path);
+      if (!el) return null;
+      const row = el.closest('.row');
+      const card = el.closest('.card');
+      const words = row?.querySelector(':scope > label')?.textContent
+        ?? (card && el.closest('.card-head') ? 'type' : null);
+      const where = card?.querySelector('.card-head strong')?.textContent
+        ?? (card?.dataset.material != null ? `material “${card.dataset.material}”` : null)
+        ?? el.closest('details.panel')?.querySelector('summary')?.textContent.replace(/ \(.*/, '');
+      return [where, words].filter(Boolean).join(' · ') || null;
+    },
+    /** Shows and focuses a path's field (its section opened); false when no field has it. */
+    focus(path) {
+      const el = fieldOf(path);
+      if (!el) return false;
+      for (let d = el.closest('details'); d; d = d.parentElement?.closest('details')) d.open = true;
+      el.scrollIntoView({ block: 'center' });
+      el.focus();
+      return true;
     },
     /** Marks the inputs an error path points at (or lies under). */
     markErrors(errors) {

@@ -1285,3 +1285,384 @@ fn the_importers_warnings_are_listed_in_the_playground() {
         assert_eq!(c["errors"], Value::Array(vec![]), "{path}: console errors");
     }
 }
+
+fn vec3(v: &Value) -> [f64; 3] {
+    let a = v.as_array().unwrap_or_else(|| panic!("not a vector: {v}"));
+    [0, 1, 2].map(|i| a[i].as_f64().unwrap())
+}
+
+/// Where a world point lands in normalised device coordinates (x, y in −1..1 inside the view)
+/// for a scene camera, and its depth along the view direction.
+fn project(camera: &Value, aspect: f64, p: [f64; 3]) -> (f64, f64, f64) {
+    use glam::DVec3;
+    let eye = DVec3::from(vec3(&camera["eye"]));
+    let f = (DVec3::from(vec3(&camera["target"])) - eye).normalize();
+    let r = f.cross(DVec3::from(vec3(&camera["up"]))).normalize();
+    let u = r.cross(f);
+    let t = (camera["fov_y_deg"].as_f64().unwrap().to_radians() / 2.0).tan();
+    let d = DVec3::from(p) - eye;
+    let z = d.dot(f);
+    (d.dot(r) / (z * t * aspect), d.dot(u) / (z * t), z)
+}
+
+/// Drag and drop (issue 13, item 1): a model dropped on the frame is uploaded as an asset (its
+/// id is the SHA-256 of the very bytes dropped), added as a new object beside the scene's
+/// solid objects (not inside them), and the camera frames it — every corner of its bounds in
+/// view — in one undo step; a texture lands on the object under the pointer (the sphere at the
+/// centre, the floor at a corner: the control that the pick is by position); a file that is
+/// neither is refused by name; the file picker adds the model too.
+#[test]
+fn a_model_or_texture_dropped_on_the_frame_is_uploaded_placed_and_framed() {
+    use base64::Engine as _;
+    use sha2::Digest as _;
+    let s = suite();
+    let src = s.scenes["gltf-jpeg-baseline"]["objects"][0]["mesh"]["gltf"]
+        .as_str()
+        .unwrap()
+        .to_string();
+    let bytes = base64::engine::general_purpose::STANDARD
+        .decode(&src[src.find(',').unwrap() + 1..])
+        .unwrap();
+    let id = format!(
+        "asset:{}",
+        base64::engine::general_purpose::URL_SAFE_NO_PAD.encode(sha2::Sha256::digest(&bytes))
+    );
+    for path in PATHS {
+        let c = s.check(path, "drop");
+        assert_eq!(c["model"]["drop"], "done", "{path}: {:#}", c["model"]);
+        let before = c["before"]["objects"].as_u64().unwrap();
+        let m = &c["withModel"];
+        assert_eq!(m["objects"].as_u64().unwrap(), before + 1, "{path}: {m:#}");
+        assert_eq!(
+            m["last"]["mesh"]["gltf"],
+            id.as_str(),
+            "{path}: not the dropped bytes"
+        );
+        let bounds = c["bounds"].as_array().unwrap();
+        let (sphere, model) = (&bounds[0], bounds.last().unwrap());
+        let (lo, hi) = (vec3(&model[0]), vec3(&model[1]));
+        assert!(
+            lo[0] >= vec3(&sphere[1])[0],
+            "{path}: the model overlaps the sphere: {bounds:?}"
+        );
+        let centre = [0, 1, 2].map(|i| (lo[i] + hi[i]) / 2.0);
+        let target = vec3(&m["camera"]["target"]);
+        for i in 0..3 {
+            assert!(
+                (target[i] - centre[i]).abs() < 1e-3,
+                "{path}: {target:?} vs {centre:?}"
+            );
+        }
+        let aspect = m["image"]["width"].as_f64().unwrap() / m["image"]["height"].as_f64().unwrap();
+        for k in 0..8 {
+            let corner = [0, 1, 2].map(|i| if k >> i & 1 == 0 { lo[i] } else { hi[i] });
+            let (x, y, z) = project(&m["camera"], aspect, corner);
+            assert!(
+                x.abs() <= 1.0 && y.abs() <= 1.0 && z > m["camera"]["near"].as_f64().unwrap(),
+                "{path}: corner {corner:?} is out of view: ({x}, {y}, {z})"
+            );
+        }
+        let (a, b) = (
+            load_png(Path::new(c["frameBefore"].as_str().unwrap())),
+            load_png(Path::new(c["frameModel"].as_str().unwrap())),
+        );
+        let changed = metrics::compare(&a, &b).unwrap().mean_abs;
+        assert!(
+            changed > 2.0,
+            "{path}: the frame did not change ({changed})"
+        );
+        assert_eq!(c["undone"]["objects"].as_u64().unwrap(), before, "{path}");
+        assert_eq!(
+            c["undone"]["camera"], c["before"]["camera"],
+            "{path}: two undo steps"
+        );
+        assert_eq!(
+            c["onSphere"]["path"], "objects[0].material.diffuse_map",
+            "{path}: {c:#}"
+        );
+        assert_eq!(
+            c["onFloor"]["path"], "objects[1].material.diffuse_map",
+            "{path}: {c:#}"
+        );
+        let maps = c["maps"].as_array().unwrap();
+        assert!(
+            maps[..2]
+                .iter()
+                .all(|m| m.as_str().is_some_and(|m| m.starts_with("asset:"))),
+            "{path}: {maps:?}"
+        );
+        assert_eq!(c["notAFile"]["drop"], "error", "{path}");
+        assert!(
+            c["notAFile"]["note"]
+                .as_str()
+                .unwrap()
+                .contains("notes.txt is not a PNG, a JPEG, a .glb or a .gltf"),
+            "{path}: {c:#}"
+        );
+        assert_eq!(c["picked"]["last"]["gltf"], id.as_str(), "{path}: {c:#}");
+        assert_eq!(c["errors"], Value::Array(vec![]), "{path}: console errors");
+    }
+}
+
+/// Forms and JSON (issue 13, item 5): an emptied number field is marked and changes nothing,
+/// and leaving it puts the scene's value back (visibly); an invalid value's error carries the
+/// panel's words beside the path and clicking it focuses that field; the sliders set what they
+/// say (the shininess slider is logarithmic: 2 → 100; the k_s strength scales all three
+/// channels); choosing mesh "gltf" shows its source field and file picker; a JSON error is
+/// marked in the editor on the line of its path, a syntax error on the line the parser names
+/// (the control: the two lines differ, so the marks follow the errors), and neither is left
+/// once the editor goes back to the scene.
+#[test]
+fn forms_revert_name_their_fields_and_json_errors_are_marked_in_the_editor() {
+    let s = suite();
+    for path in PATHS {
+        let c = s.check(path, "forms");
+        assert_eq!(c["emptied"]["invalid"], true, "{path}: {c:#}");
+        assert_eq!(
+            c["unchanged"], true,
+            "{path}: an empty field changed the scene"
+        );
+        assert_eq!(c["left"]["invalid"], false, "{path}");
+        assert_eq!(c["left"]["reverted"], true, "{path}");
+        assert_eq!(c["left"]["value"], "1", "{path}: not the scene's value");
+        let listed = c["listed"].as_array().unwrap();
+        assert_eq!(listed.len(), 1, "{path}: {listed:?}");
+        assert_eq!(listed[0]["path"], "lights[0].attenuation.constant");
+        assert_eq!(listed[0]["label"], "light 0 · attenuation c", "{path}");
+        assert!(listed[0]["text"]
+            .as_str()
+            .unwrap()
+            .starts_with("light 0 · attenuation c · lights[0].attenuation.constant: "));
+        assert_eq!(
+            c["focused"]["path"], "lights[0].attenuation.constant",
+            "{path}: {c:#}"
+        );
+        assert_eq!(c["focused"]["tab"], "panels");
+        let sliders: Vec<&str> = c["sliders"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_str().unwrap())
+            .collect();
+        for want in [
+            "objects[0].material.shininess",
+            "objects[0].material.ks",
+            "render.error_budget",
+        ] {
+            assert!(
+                sliders.contains(&want),
+                "{path}: no slider for {want}: {sliders:?}"
+            );
+        }
+        assert_eq!(
+            c["slid"]["shininess"].as_f64(),
+            Some(100.0),
+            "{path}: {c:#}"
+        );
+        assert_eq!(vec3(&c["slid"]["ks"]), [0.25; 3], "{path}");
+        assert_eq!(c["shownShininess"], "100", "{path}");
+        assert_eq!(c["gltfRow"]["source"], true, "{path}: {c:#}");
+        assert_eq!(c["gltfRow"]["file"], true, "{path}");
+        assert!(
+            c["gltfRow"]["errors"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .any(|p| p == "objects[0].mesh.gltf"),
+            "{path}: {c:#}"
+        );
+        let value = &c["valueMarks"][0];
+        assert_eq!(
+            value["path"], "objects[0].material.shininess",
+            "{path}: {c:#}"
+        );
+        assert_eq!(value["line"], c["expectedValueLine"], "{path}: {c:#}");
+        assert!(
+            c["valueShown"].as_u64().unwrap() >= 1,
+            "{path}: the editor shows no mark"
+        );
+        let syntax = c["syntaxMarks"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|m| m["path"] == "$")
+            .expect("a syntax mark");
+        assert_eq!(syntax["line"], c["expectedSyntaxLine"], "{path}: {c:#}");
+        assert_ne!(
+            c["expectedValueLine"], c["expectedSyntaxLine"],
+            "the control needs two lines"
+        );
+        assert!(c["jsonListed"].as_u64().unwrap() >= 1, "{path}");
+        let after = &c["afterRevert"];
+        assert_eq!(
+            (after["marks"].as_u64(), after["shown"].as_u64()),
+            (Some(0), Some(0)),
+            "{path}: {after:#}"
+        );
+        assert_eq!(
+            (after["json"].as_u64(), after["scene"].as_u64()),
+            (Some(0), Some(0)),
+            "{path}: stale errors: {after:#}"
+        );
+        assert_eq!(
+            after["same"], true,
+            "{path}: the editor did not go back to the scene"
+        );
+        assert_eq!(c["errors"], Value::Array(vec![]), "{path}: console errors");
+    }
+}
+
+/// Every screen (issue 13, item 6): at 420 px, 1920 px and on a 2× display nothing of the
+/// header or the frame is outside the viewport, the frame fits the window's height, grows past
+/// the scene's 512 px where there is room, and is sharp: one canvas pixel per device pixel
+/// (measured on the 2× display: 1248 canvas pixels for 624 CSS px; a frame drawn at the
+/// scene's size, 512, stretched over them would fail); what Validate and Save PNG read is
+/// still the scene's own size. Screenshots: tests/output/browser/screen-*.png.
+#[test]
+fn the_frame_fits_every_screen_sharply_and_reads_at_the_scenes_size() {
+    let s = suite();
+    for path in PATHS {
+        let c = s.check(path, "screens");
+        for name in ["narrow", "wide", "retina"] {
+            let r = &c[name];
+            let z = &r["size"];
+            let dpr = r["dpr"].as_f64().unwrap();
+            assert_eq!(r["outside"], Value::Array(vec![]), "{path} {name}: {r:#}");
+            let (w, h) = (z["width"].as_f64().unwrap(), z["height"].as_f64().unwrap());
+            let (cw, ch) = (
+                z["cssWidth"].as_f64().unwrap(),
+                z["cssHeight"].as_f64().unwrap(),
+            );
+            assert!(
+                (w - cw * dpr).abs() <= 1.0 && (h - ch * dpr).abs() <= 1.0,
+                "{path} {name}: not sharp: {z:#}"
+            );
+            assert!(
+                z["right"].as_f64().unwrap() <= r["width"].as_f64().unwrap(),
+                "{path} {name}: {z:#}"
+            );
+            assert!(
+                z["bottom"].as_f64().unwrap() <= r["height"].as_f64().unwrap(),
+                "{path} {name}: taller than the window: {z:#}"
+            );
+            let image = [
+                r["image"]["width"].as_u64().unwrap(),
+                r["image"]["height"].as_u64().unwrap(),
+            ];
+            let captured = [
+                r["captured"][0].as_u64().unwrap(),
+                r["captured"][1].as_u64().unwrap(),
+            ];
+            assert_eq!(
+                captured, image,
+                "{path} {name}: Validate reads another size"
+            );
+        }
+        assert!(
+            c["wide"]["size"]["cssWidth"].as_f64().unwrap() > 512.0,
+            "{path}: the frame does not grow: {c:#}"
+        );
+        assert!(
+            c["narrow"]["size"]["cssWidth"].as_f64().unwrap() <= 420.0 - 24.0,
+            "{path}: {c:#}"
+        );
+        assert!(
+            c["retina"]["size"]["width"].as_f64().unwrap()
+                > 1.9 * c["retina"]["size"]["cssWidth"].as_f64().unwrap(),
+            "{path}: {c:#}"
+        );
+        assert_eq!(c["errors"], Value::Array(vec![]), "{path}: console errors");
+    }
+}
+
+/// Examples (issue 13, item 9): every example that compares objects (more than one that is not
+/// a floor) labels each of them on the frame, inside it; an example of one object (and a floor)
+/// shows none (the control); the spot examples say there are no shadows; "Phong vs
+/// Blinn–Phong" shows the scene under both models, labelled, each frame matching the server's
+/// render of its model within Validate's tolerance — and not the other model's (the control);
+/// an edit draws them again, another scene takes them away.
+#[test]
+fn examples_label_their_objects_and_phong_vs_blinn_shows_both() {
+    let s = suite();
+    for path in PATHS {
+        let c = s.check(path, "examples");
+        for (id, ex) in c["examples"].as_object().unwrap() {
+            let solid = ex["objects"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .filter(|k| *k != "plane")
+                .count();
+            let shown = ex["shown"]["labels"].as_array().unwrap();
+            if solid > 1 {
+                let labels = ex["labels"]
+                    .as_array()
+                    .unwrap_or_else(|| panic!("{path}: {id} has no labels"));
+                assert_eq!(
+                    labels.len(),
+                    ex["objects"].as_array().unwrap().len(),
+                    "{path}: {id}"
+                );
+                let want: Vec<(usize, &str)> = labels
+                    .iter()
+                    .enumerate()
+                    .filter_map(|(i, l)| l.as_str().map(|l| (i, l)))
+                    .collect();
+                assert_eq!(
+                    want.len(),
+                    solid,
+                    "{path}: {id}: a solid object has no label"
+                );
+                let got: Vec<(usize, &str)> = shown
+                    .iter()
+                    .map(|l| {
+                        (
+                            l["object"].as_u64().unwrap() as usize,
+                            l["text"].as_str().unwrap(),
+                        )
+                    })
+                    .collect();
+                assert_eq!(got, want, "{path}: {id}");
+                assert!(
+                    shown.iter().all(|l| l["inside"] == true),
+                    "{path}: {id}: a label outside the frame: {shown:?}"
+                );
+            } else {
+                assert!(shown.is_empty(), "{path}: {id} shows labels: {shown:?}");
+            }
+            if id.starts_with("spot") {
+                assert!(
+                    ex["shown"]["note"].as_str().unwrap().contains("No shadows"),
+                    "{path}: {id}: {ex:#}"
+                );
+            }
+        }
+        let variants = c["variants"].as_array().unwrap();
+        assert_eq!(variants.len(), 2, "{path}: {c:#}");
+        let image = |v: &Value, key: &str| load_png(Path::new(v[key].as_str().unwrap()));
+        for (v, other) in [(&variants[0], &variants[1]), (&variants[1], &variants[0])] {
+            let model = v["specular"].as_str().unwrap();
+            let word = if model == "phong" {
+                "Phong: "
+            } else {
+                "Blinn–Phong: "
+            };
+            assert!(
+                v["caption"].as_str().unwrap().starts_with(word),
+                "{path}: {v:#}"
+            );
+            let (_, _, verdict) = judge(&v["scene"], &image(v, "server"), &image(v, "file"));
+            verdict.unwrap_or_else(|e| panic!("{path}: the {model} variant: {e}"));
+            let (_, _, control) = judge(&v["scene"], &image(other, "server"), &image(v, "file"));
+            assert!(
+                control.is_err(),
+                "{path}: the {model} variant also matches the other model"
+            );
+        }
+        assert_eq!(c["redrawn"]["changed"], true, "{path}: {c:#}");
+        assert_eq!(vec3(&c["redrawn"]["kd"]), [0.6, 0.6, 0.1], "{path}");
+        assert_eq!(c["afterCode"]["hidden"], true, "{path}");
+        assert_eq!(c["afterCode"]["labels"], 0, "{path}");
+        assert_eq!(c["errors"], Value::Array(vec![]), "{path}: console errors");
+    }
+}

@@ -241,3 +241,120 @@ impl Resolved {
         })
     }
 }
+
+impl Part {
+    /// The part's axis-aligned bounds in its object's space: exact for the primitives (their
+    /// shapes' extents), the vertices' for imported and inline triangles. `None` for a part
+    /// with no vertices.
+    pub fn local_bounds(&self) -> Option<[glam::DVec3; 2]> {
+        use glam::DVec3;
+        let points: Box<dyn Iterator<Item = DVec3> + '_> = match &self.geometry {
+            Geometry::Primitive { mesh, .. } => match mesh {
+                Mesh::Sphere { radius, .. } => {
+                    return Some([DVec3::splat(-radius), DVec3::splat(*radius)])
+                }
+                Mesh::Plane { size, .. } => {
+                    let h = DVec3::new(size[0] / 2.0, 0.0, size[1] / 2.0);
+                    return Some([-h, h]);
+                }
+                Mesh::Cube { size } => {
+                    return Some([DVec3::splat(-size / 2.0), DVec3::splat(size / 2.0)])
+                }
+                Mesh::Torus { major, minor, .. } => {
+                    let h = DVec3::new(major + minor, *minor, major + minor);
+                    return Some([-h, h]);
+                }
+                Mesh::Triangles(t) => Box::new(t.positions.iter().map(|p| DVec3::from(*p))),
+                Mesh::Gltf(_) => return None,
+            },
+            Geometry::Imported { data, .. } => Box::new(
+                data.positions
+                    .iter()
+                    .map(|p| glam::Vec3::from(*p).as_dvec3()),
+            ),
+        };
+        points.fold(None, |b, p| match b {
+            None => Some([p, p]),
+            Some([lo, hi]) => Some([lo.min(p), hi.max(p)]),
+        })
+    }
+}
+
+/// Each object's axis-aligned bounds in world space (its parts' bounds, transformed), in scene
+/// order; `None` for an object with nothing to draw. The playground frames a dropped model and
+/// finds the object under the pointer with these.
+pub fn world_bounds(scene: &Scene, parts: &[Vec<Part>]) -> Vec<Option<[glam::DVec3; 2]>> {
+    scene
+        .objects
+        .iter()
+        .zip(parts)
+        .map(|(object, parts)| {
+            let m = object.transform.matrix();
+            let mut out: Option<[glam::DVec3; 2]> = None;
+            for [lo, hi] in parts.iter().filter_map(Part::local_bounds) {
+                for i in 0..8 {
+                    let corner = glam::DVec3::new(
+                        if i & 1 == 0 { lo.x } else { hi.x },
+                        if i & 2 == 0 { lo.y } else { hi.y },
+                        if i & 4 == 0 { lo.z } else { hi.z },
+                    );
+                    let p = m.transform_point3(corner);
+                    out = Some(match out {
+                        None => [p, p],
+                        Some([a, b]) => [a.min(p), b.max(p)],
+                    });
+                }
+            }
+            out
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::DVec3;
+
+    /// The primitives' exact bounds equal their tessellations' extremes (every tessellation
+    /// here reaches its shape's extremes: segments divisible by 4), so they are neither loose
+    /// nor too tight; an object's world bounds hold every vertex, transformed.
+    #[test]
+    fn bounds_are_the_shapes_extents_and_hold_every_transformed_vertex() {
+        let scene = crate::scene::parse_value(&serde_json::json!({
+            "objects": [
+                {"mesh": {"sphere": {"radius": 0.7, "segments": 16, "rings": 8}},
+                 "transform": {"translate": [1, 2, 3], "rotate_deg": [10, 20, 30], "scale": [1, 2, 0.5]}},
+                {"mesh": {"plane": {"size": [3, 1]}}},
+                {"mesh": {"cube": {"size": 1.5}}, "transform": {"rotate_deg": [0, 45, 0]}},
+                {"mesh": {"torus": {"major": 1, "minor": 0.25, "segments": 16, "rings": 8}}},
+            ]
+        }))
+        .unwrap();
+        let resolved =
+            Resolved::new(&scene, &crate::texture::NoAssets, &TextureLimits::default()).unwrap();
+        let world = world_bounds(&scene, &resolved.parts);
+        for (i, (object, parts)) in scene.objects.iter().zip(&resolved.parts).enumerate() {
+            let data = crate::mesh::build(&object.mesh).unwrap();
+            let [lo, hi] = parts[0].local_bounds().unwrap();
+            let (mut tlo, mut thi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
+            for p in &data.positions {
+                let p = glam::Vec3::from(*p).as_dvec3();
+                tlo = tlo.min(p);
+                thi = thi.max(p);
+            }
+            assert!(
+                lo.abs_diff_eq(tlo, 1e-6) && hi.abs_diff_eq(thi, 1e-6),
+                "object {i}: {lo} {hi} vs {tlo} {thi}"
+            );
+            let [wlo, whi] = world[i].unwrap();
+            let m = object.transform.matrix();
+            for p in &data.positions {
+                let p = m.transform_point3(glam::Vec3::from(*p).as_dvec3());
+                assert!(
+                    p.cmpge(wlo - 1e-9).all() && p.cmple(whi + 1e-9).all(),
+                    "object {i}: {p} outside {wlo} {whi}"
+                );
+            }
+        }
+    }
+}

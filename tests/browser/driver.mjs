@@ -629,6 +629,224 @@ await check('gltf-warnings', async () => {
   return { ...result, errors };
 });
 
+// 19. Models and textures by drag and drop (and the file picker): a model becomes a new
+// object framed by the camera, one undo step; a texture lands on the object under the pointer.
+await check('drop', async () => {
+  const { page, errors } = await open(`${base}/?live=0&example=point`);
+  // Opening an example over edits asks first: yes.
+  page.on('dialog', (d) => d.accept());
+  await settle(page);
+  const gltfSrc = JSON.parse(sceneText('gltf-jpeg-baseline')).objects[0].mesh.gltf;
+  const gltf = Buffer.from(gltfSrc.slice(gltfSrc.indexOf(',') + 1), 'base64');
+  const canonical = () => page.evaluate(() => JSON.parse(window.shadelab.canonical()));
+  // A drop of `bytes` named `name` at (fx, fy) of the canvas's box.
+  const drop = async (name, bytes, fx, fy) => {
+    const box = await page.locator('#view').boundingBox();
+    const n = await page.evaluate(() => Number(document.body.dataset.frames || 0));
+    await page.evaluate(async ({ name, data, x, y }) => {
+      const dt = new DataTransfer();
+      dt.items.add(new File([Uint8Array.from(atob(data), (c) => c.charCodeAt(0))], name));
+      const slot = document.getElementById('canvas-slot');
+      delete document.body.dataset.drop;
+      for (const type of ['dragenter', 'dragover', 'drop']) slot.dispatchEvent(new DragEvent(type, { dataTransfer: dt, clientX: x, clientY: y, bubbles: true, cancelable: true }));
+    }, { name, data: bytes.toString('base64'), x: box.x + box.width * fx, y: box.y + box.height * fy });
+    await page.waitForFunction(() => ['done', 'error'].includes(document.body.dataset.drop), null, { timeout: 30_000 });
+    if (await page.evaluate(() => document.body.dataset.drop === 'done')) await afterFrames(page, n + 1);
+    return page.evaluate(() => ({ drop: document.body.dataset.drop, note: document.getElementById('drop-note').textContent, path: document.getElementById('drop-note').dataset.path || '' }));
+  };
+  const before = await canonical();
+  const frameBefore = path.join(out, `drop-before-${which}.png`);
+  await page.locator('#view').screenshot({ path: frameBefore });
+  const model = await drop('quad.gltf', gltf, 0.5, 0.5);
+  const withModel = await canonical();
+  const bounds = await page.evaluate(() => window.shadelab.bounds());
+  await settle(page);
+  const frameModel = path.join(out, `drop-model-${which}.png`);
+  await page.locator('#view').screenshot({ path: frameModel });
+  const undone = await page.evaluate(() => { window.shadelab.undo(); return JSON.parse(window.shadelab.canonical()); });
+  await page.evaluate(() => window.shadelab.redo());
+  // A texture: a 4×4 two-colour PNG made by the page, dropped on the sphere (the centre) and
+  // on the floor (near the bottom-left corner) of the default scene.
+  await page.evaluate(() => window.shadelab.example('point'));
+  const png = Buffer.from(await page.evaluate(async () => {
+    const c = new OffscreenCanvas(4, 4);
+    const g = c.getContext('2d');
+    g.fillStyle = '#ff0000'; g.fillRect(0, 0, 4, 4);
+    g.fillStyle = '#0000ff'; g.fillRect(0, 0, 2, 2); g.fillRect(2, 2, 2, 2);
+    const bytes = new Uint8Array(await (await c.convertToBlob({ type: 'image/png' })).arrayBuffer());
+    return btoa(String.fromCharCode(...bytes));
+  }), 'base64');
+  const onSphere = await drop('checker.png', png, 0.5, 0.5);
+  const onFloor = await drop('checker.png', png, 0.05, 0.95);
+  const textured = await canonical();
+  const notAFile = await drop('notes.txt', Buffer.from('hello'), 0.5, 0.5);
+  // The file picker under the frame, with the same model.
+  await page.evaluate(() => window.shadelab.example('point'));
+  const objectsBefore = (await canonical()).objects.length;
+  await page.setInputFiles('#add-model', { name: 'quad.gltf', mimeType: 'model/gltf+json', buffer: gltf });
+  await page.waitForFunction((n) => JSON.parse(window.shadelab.canonical()).objects.length === n + 1, objectsBefore, { timeout: 30_000 });
+  const picked = await canonical();
+  await page.close();
+  return {
+    before: { objects: before.objects.length, camera: before.camera }, model, withModel: { objects: withModel.objects.length, last: withModel.objects[withModel.objects.length - 1], camera: withModel.camera, image: withModel.image }, bounds,
+    undone: { objects: undone.objects.length, camera: undone.camera }, frameBefore, frameModel,
+    onSphere, onFloor, maps: textured.objects.map((o) => o.material.diffuse_map?.src ?? null), notAFile,
+    picked: { objects: picked.objects.length, last: picked.objects[picked.objects.length - 1].mesh }, errors,
+  };
+});
+
+// 20. Forms and JSON: an emptied field is marked and reverts; errors carry the label's words
+// and focus their field; sliders; the gltf source field; JSON errors marked in the editor and
+// gone once the editor goes back to the scene.
+await check('forms', async () => {
+  const { page, errors } = await open(`${base}/?live=0&example=point`);
+  page.on('dialog', (d) => d.accept());
+  await settle(page);
+  const canonical = () => page.evaluate(() => window.shadelab.canonical());
+  const original = await canonical();
+  const field = page.locator('input.num[data-path="lights[0].attenuation.constant"]');
+  await field.fill('');
+  const emptied = await field.evaluate((el) => ({ invalid: el.classList.contains('invalid'), title: el.title, value: el.value }));
+  const unchanged = (await canonical()) === original;
+  await field.press('Tab');
+  const left = await field.evaluate((el) => ({ invalid: el.classList.contains('invalid'), reverted: el.classList.contains('reverted'), value: el.value }));
+  // An out-of-range value: the parser's error, with the label's words; clicking it focuses the field.
+  await field.fill('-1');
+  await page.waitForSelector('#scene-errors li', { timeout: 10_000 });
+  const listed = await page.$$eval('#scene-errors li', (lis) => lis.map((li) => ({ path: li.dataset.path, label: li.dataset.label || '', text: li.textContent })));
+  await page.click('#tabs [data-tab="json"]');
+  await page.click('#scene-errors li');
+  const focused = await page.evaluate(() => ({ path: document.activeElement?.dataset?.path || '', tab: document.querySelector('#tabs [aria-selected="true"]').dataset.tab }));
+  await field.fill('1');
+  await page.waitForFunction(() => document.querySelectorAll('#scene-errors li').length === 0, null, { timeout: 10_000 });
+  // Sliders: the shininess slider is logarithmic; the k_s strength scales the three channels.
+  const sliders = await page.evaluate(() => [...document.querySelectorAll('[data-slider]')].map((e) => e.dataset.slider));
+  const setSlider = (p, v) => page.evaluate(({ p, v }) => {
+    const el = document.querySelector(`[data-slider="${p}"]`);
+    el.value = String(v);
+    el.dispatchEvent(new Event('input', { bubbles: true }));
+  }, { p, v });
+  await setSlider('objects[0].material.shininess', 2);
+  await setSlider('objects[0].material.ks', 0.25);
+  await page.waitForFunction(() => JSON.parse(window.shadelab.canonical()).objects[0].material.shininess === 100, null, { timeout: 10_000 }).catch(() => {});
+  const slid = JSON.parse(await canonical()).objects[0].material;
+  const shownShininess = await page.inputValue('input.num[data-path="objects[0].material.shininess"]');
+  // Choosing mesh "gltf" shows its source field (and the error of its empty source).
+  await page.click('#tabs [data-tab="panels"]');
+  await page.selectOption('[data-object="0"] .card-head select', 'gltf');
+  await page.waitForSelector('[data-path="objects[0].mesh.gltf"]', { timeout: 10_000 });
+  const gltfRow = await page.evaluate(() => ({
+    source: !!document.querySelector('input.text[data-path="objects[0].mesh.gltf"]'),
+    file: !!document.querySelector('input[type="file"][data-upload="objects[0].mesh.gltf"]'),
+    errors: [...document.querySelectorAll('#scene-errors li')].map((li) => li.dataset.path),
+  }));
+  await page.evaluate(() => window.shadelab.example('point'));
+  // JSON: a wrong value, marked at its line in the editor; malformed JSON at its line; after
+  // the editor loses focus (and goes back to the scene) no error is left.
+  await page.click('#tabs [data-tab="json"]');
+  const good = JSON.stringify(JSON.parse(await canonical()), null, 2);
+  const wrongValue = good.replace('"shininess": 40', '"shininess": "shiny"');
+  await page.evaluate((t) => window.shadelab.setJsonText(t), wrongValue);
+  await page.waitForFunction(() => window.shadelab.jsonMarks().marks.length > 0, null, { timeout: 10_000 });
+  const valueMarks = await page.evaluate(() => window.shadelab.jsonMarks());
+  const expectedValueLine = wrongValue.split('\n').findIndex((l) => l.includes('"shiny"')) + 1;
+  const malformed = good.replace('"lights": [', '"lights": [,');
+  await page.evaluate((t) => window.shadelab.setJsonText(t), malformed);
+  await page.waitForFunction(() => window.shadelab.jsonMarks().marks.some((m) => m.path === '$'), null, { timeout: 10_000 });
+  const syntaxMarks = await page.evaluate(() => window.shadelab.jsonMarks());
+  const expectedSyntaxLine = malformed.split('\n').findIndex((l) => l.includes('[,')) + 1;
+  const jsonListed = await page.$$eval('#json-errors li', (lis) => lis.length);
+  // Focus in the editor, then a click elsewhere (as a person leaves it).
+  await page.evaluate(() => window.shadelab.focusJson());
+  await page.click('#scene-title');
+  await page.waitForTimeout(300);
+  const afterRevert = await page.evaluate(() => ({ ...window.shadelab.jsonMarks(), json: document.querySelectorAll('#json-errors li').length, scene: document.querySelectorAll('#scene-errors li').length }));
+  await page.close();
+  return { emptied, unchanged, left, listed, focused, sliders, slid, shownShininess, gltfRow, valueMarks: valueMarks.marks, valueShown: valueMarks.shown, expectedValueLine, syntaxMarks: syntaxMarks.marks, expectedSyntaxLine, jsonListed, afterRevert: { marks: afterRevert.marks.length, shown: afterRevert.shown, json: afterRevert.json, scene: afterRevert.scene, same: afterRevert.text === good }, errors };
+});
+
+// 21. Every screen: 420 px, 1920 px and a 2× display. The canvas fits its column and the
+// window, has a pixel per device pixel (sharp), and what Validate and Save PNG read stays the
+// scene's size (screenshots kept as artefacts).
+await check('screens', async () => {
+  const { page, errors } = await open(`${base}/?live=0&example=point`);
+  const cdp = await context.newCDPSession(page);
+  const result = {};
+  for (const [name, width, height, dpr] of [['narrow', 420, 860, 1], ['wide', 1920, 1080, 1], ['retina', 1280, 900, 2]]) {
+    await page.setViewportSize({ width, height });
+    await cdp.send('Emulation.setDeviceMetricsOverride', { width, height, deviceScaleFactor: dpr, mobile: false });
+    await page.waitForFunction((d) => window.devicePixelRatio === d, dpr, { timeout: 10_000 });
+    await page.waitForTimeout(400);
+    const n = await frames(page);
+    await page.evaluate(() => window.shadelab.renderNow());
+    await afterFrames(page, n + 1);
+    await settle(page);
+    const size = await page.evaluate(() => window.shadelab.canvasSize());
+    const outside = await page.evaluate((w) => [...document.querySelectorAll('header *, #tabs button, #canvas-slot, #view')]
+      .filter((e) => e.offsetParent !== null || e.id === 'view')
+      .filter((e) => { const r = e.getBoundingClientRect(); return r.right > w + 0.5 || r.left < -0.5; })
+      .map((e) => e.id || e.textContent.slice(0, 30)), width);
+    const captured = await page.evaluate(() => window.shadelab.capturedSize());
+    const image = await page.evaluate(() => JSON.parse(window.shadelab.canonical()).image);
+    await page.screenshot({ path: path.join(out, `screen-${name}-${which}.png`) });
+    result[name] = { width, height, dpr, size, outside, captured, image };
+  }
+  await cdp.send('Emulation.clearDeviceMetricsOverride');
+  await page.close();
+  return { ...result, errors };
+});
+
+// 22. Examples: every example comparing objects labels them on the frame; Phong vs Blinn–Phong
+// shows the scene under both models, labelled; the spot examples say there are no shadows.
+await check('examples', async () => {
+  const { page, errors } = await open(`${base}/?live=0`);
+  const list = await page.evaluate(async () => (await import('/examples.js')).EXAMPLES.map((e) => ({ id: e.id, objects: e.scene.objects.map((o) => Object.keys(o.mesh)[0]), labels: e.labels || null, note: e.note || '', variants: (e.variants || []).map((v) => v.label) })));
+  const result = {};
+  for (const ex of list) {
+    await page.evaluate((id) => window.shadelab.example(id), ex.id);
+    await settle(page);
+    const shown = await page.evaluate(() => {
+      const c = document.getElementById('view').getBoundingClientRect();
+      return {
+        labels: [...document.querySelectorAll('.frame-label')].map((l) => {
+          const r = l.getBoundingClientRect();
+          return { object: Number(l.dataset.object), text: l.textContent, inside: r.left >= c.left - 1 && r.right <= c.right + 1 && r.top >= c.top - 1 && r.bottom <= c.bottom + 1 };
+        }),
+        note: document.getElementById('example-note').hidden ? '' : document.getElementById('example-note').textContent,
+      };
+    });
+    result[ex.id] = { ...ex, shown };
+  }
+  // The variants of Phong vs Blinn–Phong: each drawn here, saved, and rendered by the server.
+  await page.evaluate(() => window.shadelab.example('blinn'));
+  await page.waitForFunction(() => document.getElementById('variants').dataset.state === 'done', null, { timeout: 60_000 });
+  const variants = await page.$$eval('#variants figure', (figs) => figs.map((f) => ({ id: f.dataset.variant, caption: f.querySelector('figcaption').textContent, src: f.querySelector('img').src, scene: f.dataset.scene })));
+  const pngs = await page.evaluate(() => window.shadelab.variantPngs());
+  for (const [k, v] of variants.entries()) {
+    const bytes = pngs[k];
+    v.file = path.join(out, `variant-${v.id}-${which}.png`);
+    fs.writeFileSync(v.file, Buffer.from(bytes, 'base64'));
+    const r = await fetch(new URL('/api/render', base), { method: 'POST', headers: { 'content-type': 'application/json' }, body: v.scene });
+    v.server = path.join(out, `variant-${v.id}-server-${which}.png`);
+    fs.writeFileSync(v.server, Buffer.from(await r.arrayBuffer()));
+    v.scene = JSON.parse(v.scene);
+    v.specular = v.scene.render.specular;
+    delete v.src;
+  }
+  // After an edit in the panels the variants are drawn again, with the edit; another scene
+  // opened (here by code) takes them and the labels away.
+  const firstSrc = await page.$eval('#variants figure img', (img) => img.src);
+  await page.evaluate(() => { delete document.getElementById('variants').dataset.state; });
+  await page.locator('input.num[data-path="objects[0].material.kd[1]"]').fill('0.6');
+  await page.waitForFunction(() => document.getElementById('variants').dataset.state === 'done', null, { timeout: 60_000 });
+  const redrawn = await page.evaluate((src) => ({ changed: document.querySelector('#variants figure img').src !== src, kd: JSON.parse(document.querySelector('#variants figure').dataset.scene).objects[0].material.kd }), firstSrc);
+  await page.evaluate(() => window.shadelab.load(window.shadelab.canonical()));
+  const afterCode = await page.evaluate(() => ({ hidden: document.getElementById('variants').hidden, labels: document.querySelectorAll('.frame-label').length }));
+  await page.screenshot({ path: path.join(out, `examples-blinn-${which}.png`), fullPage: true });
+  await page.close();
+  return { examples: result, variants, redrawn, afterCode, errors };
+});
+
 report.ms = Date.now() - started;
 await context.close();
 fs.rmSync(userDataDir, { recursive: true, force: true });

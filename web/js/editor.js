@@ -2,7 +2,7 @@
 // JSON, with diagnostics pushed in from the page (naga's, placed by the wasm module).
 import { EditorView, basicSetup } from 'codemirror';
 import { EditorState } from '@codemirror/state';
-import { StreamLanguage, HighlightStyle, syntaxHighlighting } from '@codemirror/language';
+import { StreamLanguage, HighlightStyle, syntaxHighlighting, ensureSyntaxTree } from '@codemirror/language';
 import { json } from '@codemirror/lang-json';
 import { setDiagnostics, lintGutter, diagnosticCount } from '@codemirror/lint';
 import { tags } from '@lezer/highlight';
@@ -108,6 +108,43 @@ function makeEditor(host, doc, language, onChange) {
     lineStart: (offset) => view.state.doc.lineAt(Math.min(offset, view.state.doc.length)).from,
     hasFocus: () => view.hasFocus,
     diagnosticCount: () => diagnosticCount(view.state),
+    // The UTF-16 range of the value at a JSON path (['lights', 0, 'position']) in a JSON
+    // editor's text, from its syntax tree; where the path goes further than the text, the
+    // deepest value it reaches (a missing field is marked on its object). A parser message's
+    // "line L column C" places a syntax error. null when nothing can be placed.
+    locate(path, message = '') {
+      const state = view.state;
+      const at = /line (\d+) column (\d+)/.exec(message);
+      if (at && (path.length === 0)) {
+        const line = state.doc.line(Math.max(1, Math.min(Number(at[1]), state.doc.lines)));
+        const from = Math.min(line.to, line.from + Math.max(0, Number(at[2]) - 1));
+        return { from, to: Math.min(line.to, from + 1) };
+      }
+      const tree = ensureSyntaxTree(state, state.doc.length, 200);
+      if (!tree) return null;
+      const VALUES = new Set(['Object', 'Array', 'String', 'Number', 'True', 'False', 'Null']);
+      let node = tree.topNode.firstChild;
+      while (node && !VALUES.has(node.name)) node = node.nextSibling;
+      for (const seg of path) {
+        if (!node) break;
+        let next = null;
+        for (let c = node.firstChild; c && !next; c = c.nextSibling) {
+          if (node.name === 'Object' && c.name === 'Property' && typeof seg === 'string') {
+            const key = c.firstChild;
+            let name = null;
+            try { name = JSON.parse(state.sliceDoc(key.from, key.to)); } catch { /* a broken key */ }
+            if (name === seg) next = c.lastChild && VALUES.has(c.lastChild.name) ? c.lastChild : c;
+          }
+        }
+        if (!next && node.name === 'Array' && typeof seg === 'number') {
+          let i = 0;
+          for (let c = node.firstChild; c && !next; c = c.nextSibling) if (VALUES.has(c.name) && i++ === seg) next = c;
+        }
+        if (!next) break;
+        node = next;
+      }
+      return node ? { from: node.from, to: node.to } : null;
+    },
     // Puts the cursor at a UTF-16 offset and scrolls it into view.
     goto(offset) {
       const at = Math.min(offset, view.state.doc.length);

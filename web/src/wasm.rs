@@ -221,6 +221,10 @@ pub struct Playground {
     last_good_shader: Option<CustomShader>,
     /// Draw the floor (`fs_floor`, a constant colour) instead of the shading: the bench's.
     floor: bool,
+    /// The canvas's pixels per scene pixel ([`Playground::set_display_scale`]).
+    display_scale: f64,
+    /// The last scene's objects' world-space bounds ([`Playground::bounds`]).
+    bounds: Vec<Option<[[f64; 3]; 2]>>,
 }
 
 fn js_error(message: impl std::fmt::Display) -> JsValue {
@@ -346,6 +350,8 @@ impl Playground {
             texture_cache: None,
             last_good_shader: None,
             floor: false,
+            display_scale: 1.0,
+            bounds: Vec::new(),
         })
     }
 
@@ -393,14 +399,27 @@ impl Playground {
             Err(e) => return document::errors_json(&e),
         };
         let user_wgsl = loaded.scene.shader.as_ref().map(|s| s.wgsl.clone());
-        let (scene, diagnostics) =
+        let (mut scene, diagnostics) =
             document::with_good_shader(loaded.scene, self.last_good_shader.as_ref());
+        // What is drawn differs from what was asked only by a shader that did not validate.
+        let drawn = if diagnostics.is_empty() {
+            loaded.canonical.clone()
+        } else {
+            scene.canonical_json()
+        };
         // Textures and glTF assets: decoded (or generated, for `builtin:`) here, once per
         // change of the scene's maps, never per frame.
         let resolved = match self.resolve(&scene) {
             Ok(r) => r,
             Err(e) => return document::errors_json(&e),
         };
+        // The canvas may have more (or fewer) pixels than the scene's image: the same view,
+        // the same aspect, drawn at the display's resolution. `auto` was resolved above on
+        // the scene as asked, so the methods drawn do not depend on the display.
+        let (width, height) =
+            scaled_size(scene.image.width, scene.image.height, self.display_scale);
+        scene.image.width = width;
+        scene.image.height = height;
         let options = RenderOptions {
             floor: self.floor,
             ..RenderOptions::default()
@@ -426,13 +445,11 @@ impl Playground {
         }
         let shader_errors =
             document::editor_diagnostics(user_wgsl.as_deref().unwrap_or(""), &diagnostics);
-        // What is drawn differs from what was asked only by a shader that did not validate.
-        let drawn = if diagnostics.is_empty() {
-            loaded.canonical.clone()
-        } else {
-            scene.canonical_json()
-        };
         self.scene = Some(prepared);
+        self.bounds = parts::world_bounds(&scene, &resolved.parts)
+            .into_iter()
+            .map(|b| b.map(|[lo, hi]| [lo.to_array(), hi.to_array()]))
+            .collect();
         // The scene's own warnings, then what importing its glTF assets met.
         let mut warnings = loaded.warnings;
         warnings.extend(resolved.warnings);
@@ -502,6 +519,24 @@ impl Playground {
     /// `fs_floor` instead of its shading (the bench page's floor, docs/performance.md).
     pub fn set_floor(&mut self, floor: bool) {
         self.floor = floor;
+    }
+
+    /// From the next `set_scene` on, draws `scale` canvas pixels per scene pixel (the page
+    /// fits the canvas to its column at the device pixel ratio; 1 draws the scene's own
+    /// size, what Validate, Save PNG and the Lab read). Clamped so that no side exceeds
+    /// [`MAX_CANVAS_SIDE`].
+    pub fn set_display_scale(&mut self, scale: f64) {
+        self.display_scale = if scale.is_finite() && scale > 0.0 {
+            scale
+        } else {
+            1.0
+        };
+    }
+
+    /// The current scene's objects' world-space bounds, as JSON: one `[[x, y, z], [x, y, z]]`
+    /// (min, max) or `null` per object, in scene order.
+    pub fn bounds(&self) -> String {
+        serde_json::to_string(&self.bounds).unwrap_or_else(|_| "[]".into())
     }
 
     /// Makes an uploaded asset (`asset:ID` in a scene) available to the next `set_scene`.
@@ -581,4 +616,20 @@ impl Playground {
     pub fn debug_lose_device(&self) {
         self.device.destroy();
     }
+}
+
+/// The longest canvas side the page draws (WebGL2's guaranteed texture size, 2048, keeps the
+/// two backends alike).
+pub const MAX_CANVAS_SIDE: u32 = 2048;
+
+/// A `width` × `height` image drawn at `scale` canvas pixels per pixel: both sides scaled by
+/// one factor (reduced so neither exceeds [`MAX_CANVAS_SIDE`]), at least 1.
+fn scaled_size(width: u32, height: u32, scale: f64) -> (u32, u32) {
+    if scale == 1.0 {
+        return (width, height);
+    }
+    let longest = f64::from(width.max(height));
+    let scale = scale.min(f64::from(MAX_CANVAS_SIDE) / longest);
+    let side = |v: u32| ((f64::from(v) * scale).round() as u32).clamp(1, MAX_CANVAS_SIDE);
+    (side(width), side(height))
 }

@@ -7,7 +7,7 @@
 
 import { EXAMPLES, DEFAULT_EXAMPLE } from '/examples.js';
 import { fragmentLink, decodeScene, payloadOf, bytesToBase64 } from '/share.js';
-import { wasm, init, editorBundle } from '/renderer.js';
+import { wasm, init, editorBundle, build } from '/renderer.js';
 
 const $ = (id) => document.getElementById(id);
 const params = new URLSearchParams(location.search);
@@ -1144,7 +1144,19 @@ async function main() {
   // WebGL reports a lost context on the canvas, not through wgpu's device-lost callback.
   canvas.addEventListener('webglcontextlost', (e) => { e.preventDefault(); crash('The WebGL context was lost (the GPU was reset or the tab used too much GPU memory).'); });
   const allowWebGpu = params.get('backend') !== 'webgl';
-  state.pg = await wasm.Playground.create(canvas, allowWebGpu);
+  try {
+    state.pg = await wasm.Playground.create(canvas, allowWebGpu);
+  } catch (e) {
+    // The browser offered a WebGPU adapter but no device: the WebGL2 build instead (one reload).
+    if (build === 'webgpu' && !params.has('backend')) {
+      console.warn('WebGPU failed; reloading with the WebGL2 build:', e);
+      const url = new URL(location.href);
+      url.searchParams.set('backend', 'webgl');
+      location.replace(url);
+      return;
+    }
+    throw e;
+  }
   const backend = state.pg.backend();
   document.body.dataset.backend = backend;
   window.shadelab = api;
@@ -1152,7 +1164,8 @@ async function main() {
     const badge = $('backend');
     const adapter = backend === 'WebGPU' ? await describeWebGpuAdapter(state.pg.adapter()) : state.pg.adapter();
     badge.textContent = `${backend} · ${adapter}`;
-    badge.title = `${backend}; adapter: ${adapter}; canvas format ${state.pg.format()}; ${state.pg.timestamps() ? 'GPU timestamps' : 'no GPU timestamps (CPU-side timing)'}`;
+    badge.title = `${backend}; adapter: ${adapter}; canvas format ${state.pg.format()}; ${state.pg.timestamps() ? 'GPU timestamps' : 'no GPU timestamps (CPU-side timing)'}; the ${build === 'webgpu' ? 'WebGPU' : 'WebGL2'} build of the renderer`;
+    document.body.dataset.build = build;
     badge.classList.toggle('webgl', backend !== 'WebGPU');
     $('version').textContent = `shadelab ${wasm.version()}`;
     $('live').checked = state.live;

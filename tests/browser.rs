@@ -449,6 +449,23 @@ fn page_loads(path: &str, backend: &str) {
         load["errors"]
     );
     assert_eq!(load["backend"], backend, "{path}: {load:#}");
+    // The page fetches the one renderer build its path runs, and not the other.
+    let (build, stem) = if backend == "WebGPU" {
+        ("webgpu", "/pkg/shadelab_webgpu_bg")
+    } else {
+        ("webgl", "/pkg/shadelab_web_bg")
+    };
+    assert_eq!(load["build"], build, "{path}: {load:#}");
+    let wasm: Vec<&str> = load["wasm"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_str().unwrap())
+        .collect();
+    assert!(
+        wasm.len() == 1 && wasm[0].starts_with(stem),
+        "{path}: fetched {wasm:?}, not one {stem}"
+    );
     let badge = load["badge"].as_str().unwrap_or_default();
     assert!(
         badge.starts_with(backend),

@@ -737,8 +737,9 @@ fn static_files_are_sent_precompressed_or_compressed_with_vary() {
 
 /// The built files' content-hashed copies are cached for a year and never revalidated; every
 /// other file and the page are revalidated on each use (`no-cache`). The page names the copies
-/// that `pkg/manifest.json` lists (a module preload of the glue, a preload of the wasm, the
-/// editor bundle's name), so a new build is seen on the next load.
+/// that `pkg/manifest.json` lists (each renderer build's glue and wasm, the editor bundle), so a
+/// new build is seen on the next load, and preloads neither build (the page fetches the one the
+/// browser can run).
 #[test]
 fn hashed_copies_are_immutable_and_the_page_names_them() {
     let dir = temp_dir("hashed-static");
@@ -751,13 +752,23 @@ fn hashed_copies_are_immutable_and_the_page_names_them() {
     .unwrap();
     let glue = "/pkg/shadelab_web-0123456789abcdef.js";
     let wasm = "/pkg/shadelab_web_bg-fedcba9876543210.wasm";
+    let gpu_glue = "/pkg/shadelab_webgpu-1123456789abcdef.js";
+    let gpu_wasm = "/pkg/shadelab_webgpu_bg-fedcba9876543211.wasm";
     let editor = "/editor.bundle-00112233aabbccdd.js";
-    for f in [glue, wasm, editor, "/app.js", "/pkg/shadelab_web.js"] {
+    for f in [
+        glue,
+        wasm,
+        gpu_glue,
+        gpu_wasm,
+        editor,
+        "/app.js",
+        "/pkg/shadelab_web.js",
+    ] {
         std::fs::write(site.join(&f[1..]), "export {};").unwrap();
     }
     let manifest = serde_json::json!({
-        "imports": {"/pkg/shadelab_web.js": glue, "/editor.bundle.js": editor},
-        "preload": {"wasm": wasm, "module": glue},
+        "imports": {"/pkg/shadelab_web.js": glue, "/pkg/shadelab_webgpu.js": gpu_glue, "/editor.bundle.js": editor},
+        "renderers": {"webgl": {"wasm": wasm, "module": glue}, "webgpu": {"wasm": gpu_wasm, "module": gpu_glue}},
     });
     std::fs::write(site.join("pkg/manifest.json"), manifest.to_string()).unwrap();
     let server = Server::start_in(&dir, &["--static", site.to_str().unwrap()]);
@@ -771,7 +782,7 @@ fn hashed_copies_are_immutable_and_the_page_names_them() {
             .unwrap_or_default();
         (cache, response.text().unwrap())
     };
-    for hashed in [glue, wasm, editor] {
+    for hashed in [glue, wasm, gpu_glue, gpu_wasm, editor] {
         assert_eq!(
             get(hashed).0,
             "public, max-age=31536000, immutable",
@@ -784,35 +795,40 @@ fn hashed_copies_are_immutable_and_the_page_names_them() {
     }
     let (cache, page) = get("/");
     assert_eq!(cache, "no-cache");
-    assert!(
-        page.contains(&format!(
-            r#"<link rel="modulepreload" id="renderer-glue" href="{glue}">"#
-        )),
-        "{page}"
-    );
-    assert!(
-        page.contains(&format!(r#"<link rel="preload" href="{wasm}" as="fetch""#)),
-        "{page}"
-    );
+    for (backend, module, wasm) in [("webgl", glue, wasm), ("webgpu", gpu_glue, gpu_wasm)] {
+        let tag = format!(
+            r#"<meta name="shadelab-renderer" data-backend="{backend}" data-module="{module}" data-wasm="{wasm}">"#
+        );
+        assert!(page.contains(&tag), "{tag} in {page}");
+    }
+    assert!(!page.contains("preload"), "a build is preloaded: {page}");
     assert!(
         page.contains(&format!(
             r#"<meta name="shadelab-editor" content="{editor}">"#
         )),
         "{page}"
     );
-    assert!(page.find("renderer-glue").unwrap() < page.find("</head>").unwrap());
+    assert!(page.find("shadelab-renderer").unwrap() < page.find("</head>").unwrap());
 
-    // A manifest whose paths are not plain is ignored: nothing from it reaches the page.
-    let hostile = serde_json::json!({
-        "imports": {},
-        "preload": {"wasm": wasm, "module": "/x.js\"><script>alert(1)</script>"},
-    });
-    std::fs::write(site.join("pkg/manifest.json"), hostile.to_string()).unwrap();
-    let (_, page) = get("/");
-    assert!(
-        !page.contains("renderer-glue") && !page.contains("alert"),
-        "{page}"
-    );
+    // A manifest whose paths, or build names, are not plain is ignored: nothing from it reaches
+    // the page.
+    for hostile in [
+        serde_json::json!({
+            "imports": {},
+            "renderers": {"webgl": {"wasm": wasm, "module": "/x.js\"><script>alert(1)</script>"}},
+        }),
+        serde_json::json!({
+            "imports": {},
+            "renderers": {"x\"><script>alert(1)</script>": {"wasm": wasm, "module": glue}},
+        }),
+    ] {
+        std::fs::write(site.join("pkg/manifest.json"), hostile.to_string()).unwrap();
+        let (_, page) = get("/");
+        assert!(
+            !page.contains("shadelab-renderer") && !page.contains("alert"),
+            "{page}"
+        );
+    }
 }
 
 /// A client that writes its whole oversized body before reading anything (Python's `urllib`,
@@ -916,8 +932,10 @@ fn serve_from_an_empty_directory_answers_the_page_and_the_wasm() {
     flate2::read::GzDecoder::new(&body[..])
         .read_to_string(&mut page)
         .unwrap();
-    let wasm = manifest["preload"]["wasm"].as_str().unwrap();
+    let wasm = manifest["renderers"]["webgpu"]["wasm"].as_str().unwrap();
     assert!(page.contains(wasm), "the page does not name {wasm}");
+    let webgl = manifest["renderers"]["webgl"]["wasm"].as_str().unwrap();
+    assert!(page.contains(webgl), "the page does not name {webgl}");
     // The wasm: brotli copy when accepted, the file itself otherwise.
     let on_disk =
         |p: &str| std::fs::read(root.join("static").join(p.trim_start_matches('/'))).unwrap();

@@ -681,15 +681,15 @@ pub async fn metrics(State(state): AppRef) -> Response {
 }
 
 /// What `scripts/build-web` wrote into `pkg/manifest.json`: the content-hashed copies of the
-/// built files (docs/server.md#caching).
+/// built files (docs/server.md#caching), the renderer's per browser path.
 #[derive(serde::Deserialize)]
 struct Manifest {
     imports: std::collections::BTreeMap<String, String>,
-    preload: ManifestPreload,
+    renderers: std::collections::BTreeMap<String, ManifestRenderer>,
 }
 
 #[derive(serde::Deserialize)]
-struct ManifestPreload {
+struct ManifestRenderer {
     wasm: String,
     module: String,
 }
@@ -701,23 +701,35 @@ fn plain_path(p: &str) -> bool {
             .all(|b| b.is_ascii_alphanumeric() || b"/_.-".contains(&b))
 }
 
-/// The tags that point the page at the hashed copies the manifest names: the glue as a module
-/// preload (app.js imports whatever it names), the wasm fetched while the page loads, and the
-/// editor bundle's name. Empty without a manifest, or with one that is not plain paths.
+/// The tags that point the page at the hashed copies the manifest names: one `meta` per
+/// renderer build (its glue and its wasm; static/renderer.js fetches the one the browser can
+/// run, so nothing is preloaded that is not used) and the editor bundle's name. Empty without
+/// a manifest, or with one that is not plain paths and plain build names.
 fn build_tags(manifest: &[u8]) -> String {
     let Ok(m) = serde_json::from_slice::<Manifest>(manifest) else {
         return String::new();
     };
     let editor = m.imports.get("/editor.bundle.js");
-    let paths = [Some(&m.preload.module), Some(&m.preload.wasm), editor];
-    if !paths.iter().flatten().all(|p| plain_path(p)) {
+    let paths = m
+        .renderers
+        .values()
+        .flat_map(|r| [&r.module, &r.wasm])
+        .chain(editor);
+    let names = m.renderers.keys().all(|k| {
+        !k.is_empty()
+            && k.bytes()
+                .all(|b| b.is_ascii_lowercase() || b.is_ascii_digit())
+    });
+    if !names || !paths.into_iter().all(|p| plain_path(p)) {
         return String::new();
     }
-    let mut tags = format!(
-        "<link rel=\"modulepreload\" id=\"renderer-glue\" href=\"{}\">\n\
-         <link rel=\"preload\" href=\"{}\" as=\"fetch\" type=\"application/wasm\" crossorigin>\n",
-        m.preload.module, m.preload.wasm
-    );
+    let mut tags = String::new();
+    for (backend, r) in &m.renderers {
+        tags.push_str(&format!(
+            "<meta name=\"shadelab-renderer\" data-backend=\"{backend}\" data-module=\"{}\" data-wasm=\"{}\">\n",
+            r.module, r.wasm
+        ));
+    }
     if let Some(editor) = editor {
         tags.push_str(&format!(
             "<meta name=\"shadelab-editor\" content=\"{editor}\">\n"

@@ -33,10 +33,12 @@ const mark = (name) => { marks[name] = performance.now(); };
 
 // Started before anything else, as the playground's page does (static/renderer.js): the wasm's
 // download and streaming compile overlap the glue's import.
-const compiled = engine === 'shadelab' ? WebAssembly.compileStreaming(fetch('/pkg/shadelab_web_bg.wasm')) : null;
+// The build the path runs (scripts/build-web): WebGPU alone, or the WebGL2 fallback.
+const build = params.get('backend') === 'webgl' ? '/pkg/shadelab_web' : '/pkg/shadelab_webgpu';
+const compiled = engine === 'shadelab' ? WebAssembly.compileStreaming(fetch(`${build}_bg.wasm`)) : null;
 
 async function shadelab() {
-  const wasm = await import('/pkg/shadelab_web.js');
+  const wasm = await import(`${build}.js`);
   mark('script');
   await wasm.default({ module_or_path: compiled });
   mark('wasm');

@@ -107,6 +107,9 @@ await check('load', async () => {
   const { page, errors, warnings, state } = await open(`${base}/?live=0`);
   const info = await page.evaluate(() => ({
     backend: document.body.dataset.backend,
+    build: document.body.dataset.build,
+    // Which renderer builds the page fetched (docs/performance.md#two-builds).
+    wasm: performance.getEntriesByType('resource').map((e) => new URL(e.name).pathname).filter((p) => p.endsWith('.wasm')),
     badge: document.getElementById('backend').textContent,
     stats: document.getElementById('stats').textContent,
     frames: Number(document.body.dataset.frames || 0),

@@ -24,7 +24,7 @@ const argAfter = (name) => { const i = process.argv.indexOf(name); return i > 0 
 const runs = Number(argAfter('--runs') || 3) || 3;
 const writeDocs = process.argv.includes('--write-docs');
 
-for (const f of ['pkg/shadelab_web_bg.wasm', 'bench/three.bundle.js', 'bench/three-webgpu.bundle.js']) {
+for (const f of ['pkg/shadelab_webgpu_bg.wasm', 'pkg/shadelab_web_bg.wasm', 'bench/three.bundle.js', 'bench/three-webgpu.bundle.js']) {
   if (!fs.existsSync(path.join(statics, f))) {
     console.error(`static/${f} is missing: run scripts/build-web --bench first`);
     process.exit(1);

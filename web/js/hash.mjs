@@ -21,18 +21,25 @@ function hashed(rel, bytes) {
   return { url: `/${copy}`, file, pattern: new RegExp(`^${name.replace(/\./g, '\\.')}-[0-9a-f]{16}\\${ext}(\\.br|\\.gz)?$`), dir: path.join(statics, dir) };
 }
 
-const wasmName = 'shadelab_web_bg.wasm';
-const wasm = hashed(`pkg/${wasmName}`, fs.readFileSync(path.join(statics, 'pkg', wasmName)));
-const glueText = fs.readFileSync(path.join(statics, 'pkg/shadelab_web.js'), 'utf8');
-const reference = `new URL('${wasmName}', import.meta.url)`;
-if (!glueText.includes(reference)) {
-  console.error(`hash.mjs: the wasm-bindgen glue no longer contains ${reference}; update web/js/hash.mjs`);
-  process.exit(1);
+/** The hashed copies of one renderer build: its wasm, and its glue rewritten to name that copy. */
+function renderer(name) {
+  const wasmName = `${name}_bg.wasm`;
+  const wasm = hashed(`pkg/${wasmName}`, fs.readFileSync(path.join(statics, 'pkg', wasmName)));
+  const glueText = fs.readFileSync(path.join(statics, `pkg/${name}.js`), 'utf8');
+  const reference = `new URL('${wasmName}', import.meta.url)`;
+  if (!glueText.includes(reference)) {
+    console.error(`hash.mjs: the wasm-bindgen glue ${name}.js no longer contains ${reference}; update web/js/hash.mjs`);
+    process.exit(1);
+  }
+  const glue = hashed(`pkg/${name}.js`, Buffer.from(glueText.replace(reference, `new URL('${path.basename(wasm.file)}', import.meta.url)`)));
+  return { wasm, glue };
 }
-const glue = hashed('pkg/shadelab_web.js', Buffer.from(glueText.replace(reference, `new URL('${path.basename(wasm.file)}', import.meta.url)`)));
+// The two builds (scripts/build-web): WebGPU alone, and the WebGL2 fallback.
+const builds = { webgpu: renderer('shadelab_webgpu'), webgl: renderer('shadelab_web') };
 const editor = hashed('editor.bundle.js', fs.readFileSync(path.join(statics, 'editor.bundle.js')));
 
-for (const copy of [wasm, glue, editor]) {
+const copies = [...Object.values(builds).flatMap((b) => [b.wasm, b.glue]), editor];
+for (const copy of copies) {
   for (const f of fs.readdirSync(copy.dir)) {
     const full = path.join(copy.dir, f);
     if (copy.pattern.test(f) && !full.startsWith(copy.file)) fs.rmSync(full);
@@ -40,10 +47,14 @@ for (const copy of [wasm, glue, editor]) {
 }
 const manifest = {
   // The stable names to the hashed copies (the server names the editor bundle's in the page).
-  imports: { '/pkg/shadelab_web.js': glue.url, '/editor.bundle.js': editor.url },
-  // Fetched from the page's <head>, before any script runs.
-  preload: { wasm: wasm.url, module: glue.url },
-  files: [wasm.file, glue.file, editor.file].map((f) => path.relative(statics, f)),
+  imports: {
+    '/pkg/shadelab_webgpu.js': builds.webgpu.glue.url,
+    '/pkg/shadelab_web.js': builds.webgl.glue.url,
+    '/editor.bundle.js': editor.url,
+  },
+  // Each build's glue and wasm: the page (static/renderer.js) fetches the one it can run.
+  renderers: Object.fromEntries(Object.entries(builds).map(([k, b]) => [k, { module: b.glue.url, wasm: b.wasm.url }])),
+  files: copies.map((c) => path.relative(statics, c.file)),
 };
 fs.writeFileSync(path.join(statics, 'pkg/manifest.json'), `${JSON.stringify(manifest, null, 2)}\n`);
 console.log(JSON.stringify(manifest));

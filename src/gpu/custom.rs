@@ -59,6 +59,203 @@ fn diagnostic(
     }
 }
 
+/// naga's "expected `;`, found …" points at the token after the gap: the diagnostic goes to
+/// the end of the code before it (the end of the line lacking the `;` when the next token is on
+/// a later line), where the `;` belongs.
+fn missing_semicolon(
+    user: &str,
+    header_len: usize,
+    message: &str,
+    span: naga::Span,
+) -> Option<ShaderDiagnostic> {
+    let found = message.strip_prefix("expected `;`, found ")?;
+    let next = span
+        .to_range()?
+        .start
+        .checked_sub(header_len)?
+        .min(user.len());
+    // The last code before the next token: trailing spaces and `//` comments skipped (WGSL
+    // has no strings, so `//` always starts a comment).
+    let mut end = 0;
+    let mut start = 0;
+    for line in user[..next].split_inclusive('\n') {
+        let code = line.split("//").next().unwrap_or("").trim_end();
+        if !code.is_empty() {
+            end = start + code.len();
+        }
+        start += line.len();
+    }
+    let (line, column) = locate(user, 0, end);
+    let (next_line, _) = locate(user, 0, next);
+    let message = if next_line == line {
+        format!("expected `;` here, before {found}")
+    } else {
+        format!("expected `;` at the end of this line, found {found} on line {next_line}")
+    };
+    Some(ShaderDiagnostic {
+        line,
+        column,
+        message,
+    })
+}
+
+/// naga's validation message (the error and its sources, `: `-joined) with the handles it
+/// prints (`[106]`, the index of an expression or a type in the module's arenas) spelled out:
+/// a type as WGSL writes it, an expression as its source text and its type, a named item
+/// (naga quotes the name after the handle) as that name. The kind of a handle is what naga
+/// calls it: a span label (`naga::ir::Expression [106]`), the word `type` before it, `Argument`
+/// for an argument's index; any other handle inside a function is one of its expressions.
+fn readable(
+    e: &naga::WithSpan<naga::valid::ValidationError>,
+    module: &naga::Module,
+    source: &str,
+) -> String {
+    use naga::common::wgsl::TypeContext;
+    use naga::valid::ValidationError;
+    let mut message = e.as_inner().to_string();
+    let mut source_err: Option<&dyn std::error::Error> = std::error::Error::source(e.as_inner());
+    while let Some(s) = source_err {
+        message = format!("{message}: {s}");
+        source_err = s.source();
+    }
+    let function = match e.as_inner() {
+        ValidationError::Function { handle, .. } => Some(&module.functions[*handle]),
+        ValidationError::EntryPoint { name, stage, .. } => module
+            .entry_points
+            .iter()
+            .find(|ep| ep.name == *name && ep.stage == *stage)
+            .map(|ep| &ep.function),
+        _ => None,
+    };
+    // The kinds naga's labels give a handle ("naga::ir::Expression [106]"); the numbers of
+    // different arenas overlap, so a handle can have several.
+    let labelled = |index: usize, kind: &str| {
+        let handle = format!("[{index}]");
+        e.spans().any(|(_, label)| {
+            label
+                .rsplit_once(' ')
+                .is_some_and(|(path, h)| h == handle && path.rsplit("::").next() == Some(kind))
+        })
+    };
+    let is_labelled = |index: usize| {
+        let handle = format!(" [{index}]");
+        e.spans().any(|(_, label)| label.ends_with(&handle))
+    };
+    let ctx = module.to_ctx();
+    let type_of = |index: usize| {
+        module
+            .types
+            .iter()
+            .nth(index)
+            .map(|(h, _)| ctx.type_to_string(h))
+    };
+    let mut typifier = naga::front::Typifier::new();
+    let mut expression = |index: usize| {
+        let f = function?;
+        let (h, _) = f.expressions.iter().nth(index)?;
+        let resolve =
+            naga::proc::ResolveContext::with_locals(module, &f.local_variables, &f.arguments);
+        let ty = typifier
+            .grow(h, &f.expressions, &resolve)
+            .ok()
+            .map(|()| ctx.type_resolution_to_string(&typifier[h]));
+        // A `let`'s name, a variable's or an argument's, else the source text.
+        let name = f.named_expressions.get(&h).map(String::as_str);
+        let name = name.or(match f.expressions[h] {
+            naga::Expression::LocalVariable(v) => f.local_variables[v].name.as_deref(),
+            naga::Expression::GlobalVariable(v) => module.global_variables[v].name.as_deref(),
+            naga::Expression::FunctionArgument(i) => f.arguments.get(i as usize)?.name.as_deref(),
+            _ => None,
+        });
+        let text = name.map(str::to_string).or_else(|| {
+            let span = f.expressions.get_span(h).to_range()?;
+            Some(
+                source
+                    .get(span)?
+                    .split_whitespace()
+                    .collect::<Vec<_>>()
+                    .join(" "),
+            )
+        });
+        Some(match (text, ty) {
+            (Some(t), Some(ty)) => format!("`{t}` of type {ty}"),
+            (Some(t), None) => format!("`{t}`"),
+            (None, Some(ty)) => format!("of type {ty}"),
+            (None, None) => return None,
+        })
+    };
+    let mut out = String::with_capacity(message.len());
+    let mut rest = message.as_str();
+    while let Some(open) = rest.find('[') {
+        let (before, from) = rest.split_at(open);
+        out.push_str(before);
+        let digits = from[1..]
+            .find(|c: char| !c.is_ascii_digit())
+            .unwrap_or(from.len() - 1);
+        let index = from[1..1 + digits].parse::<usize>().ok();
+        let closed = from[1 + digits..].starts_with(']');
+        let (Some(index), true, true) =
+            (index, closed, out.ends_with(' ') || out.ends_with("Some("))
+        else {
+            out.push('[');
+            rest = &from[1..];
+            continue;
+        };
+        rest = &from[2 + digits..];
+        // `Some([12])`: an optional handle, named the same.
+        let optional = out.ends_with("Some(") && rest.starts_with(')');
+        if optional {
+            out.truncate(out.len() - "Some(".len());
+            rest = &rest[1..];
+        }
+        let word = out
+            .split_whitespace()
+            .next_back()
+            .unwrap_or("")
+            .to_ascii_lowercase();
+        let named = if rest.starts_with(" '") {
+            // "Function [3] 'power'": the name follows.
+            out.truncate(out.trim_end().len());
+            Some(String::new())
+        } else if word == "argument" {
+            Some(index.to_string())
+        } else if word == "type" {
+            type_of(index)
+        } else if labelled(index, "Expression") || !is_labelled(index) {
+            expression(index)
+        } else if labelled(index, "Type") {
+            type_of(index)
+        } else {
+            None
+        };
+        // Some messages follow an expression with its type in Rust's notation,
+        // "[3] (of type Vector { size: Tri, … })": the name said it in WGSL's.
+        if named.as_deref().is_some_and(|n| n.contains(" of type ")) {
+            if let Some(after) = rest.strip_prefix(" (of type ") {
+                let mut depth = 1;
+                let close = after.find(|c| {
+                    depth += match c {
+                        '(' => 1,
+                        ')' => -1,
+                        _ => 0,
+                    };
+                    depth == 0
+                });
+                if let Some(close) = close {
+                    rest = &after[close + 1..];
+                }
+            }
+        }
+        match named {
+            Some(n) => out.push_str(&n),
+            None if optional => out.push_str(&format!("Some([{index}])")),
+            None => out.push_str(&format!("[{index}]")),
+        }
+    }
+    out.push_str(rest);
+    out
+}
+
 /// Parses and validates the user's WGSL as the variant `key` would compile it, and checks the
 /// entry points the pipeline needs.
 pub fn validate(user: &str, key: ShaderKey) -> Result<(), Vec<ShaderDiagnostic>> {
@@ -68,6 +265,9 @@ pub fn validate(user: &str, key: ShaderKey) -> Result<(), Vec<ShaderDiagnostic>>
         let mut out: Vec<ShaderDiagnostic> = e
             .labels()
             .map(|(span, label)| {
+                if let Some(d) = missing_semicolon(user, header.len(), e.message(), span) {
+                    return d;
+                }
                 let msg = if label.is_empty() {
                     e.message().to_string()
                 } else {
@@ -92,14 +292,13 @@ pub fn validate(user: &str, key: ShaderKey) -> Result<(), Vec<ShaderDiagnostic>>
     )
     .validate(&module)
     .map_err(|e| {
-        let mut message = e.as_inner().to_string();
-        let mut source_err: Option<&dyn std::error::Error> =
-            std::error::Error::source(e.as_inner());
-        while let Some(s) = source_err {
-            message = format!("{message}: {s}");
-            source_err = s.source();
-        }
-        let span = e.spans().next().map(|(s, _)| *s);
+        // The narrowest of naga's spans: the expression at fault rather than its function.
+        let span = e
+            .spans()
+            .filter_map(|(s, _)| s.to_range().map(|r| (r.len(), *s)))
+            .min_by_key(|&(len, _)| len)
+            .map(|(_, s)| s);
+        let message = readable(&e, &module, &source);
         vec![diagnostic(user, header.len(), span, message)]
     })?;
     let mut missing = Vec::new();
@@ -172,7 +371,8 @@ mod tests {
 
     #[test]
     fn a_validation_error_has_its_location() {
-        // A type error the parser accepts and the validator refuses, inside `power`.
+        // A type error inside `power` (naga 30's front end refuses it already: its message names
+        // the argument and the types).
         let broken = PHONG_WGSL.replace("pow(base, a), 0.0", "pow(base, vec3<f32>(a)).x, 0.0");
         assert_ne!(broken, PHONG_WGSL, "the line to break is in the shader");
         let line = PHONG_WGSL
@@ -184,6 +384,145 @@ mod tests {
             errs.iter().any(|e| e.line == line),
             "expected line {line}: {errs:?}"
         );
+    }
+
+    /// `PHONG_WGSL` with `from` replaced by `to`, and the 1-based line `from` was on.
+    fn broken(from: &str, to: &str) -> (String, u32) {
+        let line = PHONG_WGSL.lines().position(|l| l.contains(from));
+        let line = line.expect("the text to break is in the shader") as u32 + 1;
+        (PHONG_WGSL.replacen(from, to, 1), line)
+    }
+
+    /// naga's own message for `user`: the unrewritten chain `validate` starts from.
+    fn raw_validation_message(user: &str) -> String {
+        let module = naga::front::wgsl::parse_str(&format!("{}{user}", key().header())).unwrap();
+        let e = naga::valid::Validator::new(
+            naga::valid::ValidationFlags::all(),
+            naga::valid::Capabilities::empty(),
+        )
+        .validate(&module)
+        .unwrap_err();
+        let mut message = e.as_inner().to_string();
+        let mut source: Option<&dyn std::error::Error> = std::error::Error::source(e.as_inner());
+        while let Some(s) = source {
+            message = format!("{message}: {s}");
+            source = s.source();
+        }
+        message
+    }
+
+    fn has_handle(message: &str) -> bool {
+        message.split('[').skip(1).any(|s| {
+            let digits = s.find(|c: char| !c.is_ascii_digit()).unwrap_or(s.len());
+            digits > 0 && s[digits..].starts_with(']')
+        })
+    }
+
+    #[test]
+    fn validation_errors_name_expressions_and_types_instead_of_handles() {
+        // (the edit, and what the message must then say)
+        let cases = [
+            (
+                // A `return` of the wrong type: both handles are named.
+                (
+                    "return 1.0 / max(denominator, MIN_ATTENUATION_DENOMINATOR);",
+                    "return vec2<f32>(denominator);",
+                ),
+                "return vec2<f32>(denominator);",
+                &[
+                    "'attenuation_factor'",
+                    "`vec2<f32>(denominator)` of type vec2<f32>",
+                    "declared return type f32",
+                ][..],
+            ),
+            (
+                // A binary operator on mismatched vectors.
+                (
+                    "let len_sq = dot(v, v);",
+                    "let len_sq = vec3<f32>(1.0) + vec2<f32>(1.0);",
+                ),
+                "let len_sq = vec3<f32>(1.0) + vec2<f32>(1.0);",
+                &[
+                    "Add can't work with `vec3<f32>(1.0)` of type vec3<f32> and `vec2<f32>(1.0)` of type vec2<f32>",
+                ][..],
+            ),
+            (
+                // An `if` on a float: the `let` is named.
+                // It is placed at the `let`'s value, naga's span of it.
+                ("if len_sq < MIN_VECTOR_LENGTH_SQ {", "if len_sq {"),
+                "let len_sq = dot(v, v);",
+                &["The `if` condition `len_sq` of type f32 is not a boolean scalar"][..],
+            ),
+            (
+                // A store of the wrong type: the value and the variable (placed at the
+                // argument `v`, naga's span of it).
+                ("let len_sq = dot(v, v);", "var q = 1.0;\n    q = v;\n    let len_sq = dot(v, v);"),
+                "fn safe_normalize(v: vec3<f32>",
+                &["The type of `v` of type vec3<f32> doesn't match the type stored in `q` of type ptr<function, f32>"][..],
+            ),
+        ];
+        for ((from, to), at, expected) in cases {
+            let (user, _) = broken(from, to);
+            let line = user.lines().position(|l| l.contains(at)).unwrap() as u32 + 1;
+            let raw = raw_validation_message(&user);
+            // The control: naga itself names them by handle; the rewriting removes those.
+            assert!(has_handle(&raw), "naga's message has a handle: {raw}");
+            let errs = validate(&user, key()).unwrap_err();
+            assert_eq!(errs.len(), 1, "{errs:?}");
+            let e = &errs[0];
+            assert!(
+                !has_handle(&e.message),
+                "no handle left: {e:?}\nnaga: {raw}"
+            );
+            for want in expected {
+                assert!(e.message.contains(want), "{want:?} in {e:?}\nnaga: {raw}");
+            }
+            assert_eq!(e.line, line, "at {at:?}: {e:?}");
+        }
+    }
+
+    #[test]
+    fn a_missing_semicolon_is_placed_at_the_end_of_its_line() {
+        let line_text = "    let len_sq = dot(v, v);";
+        let (user, line) = broken(line_text, "    let len_sq = dot(v, v)  // no semicolon");
+        // naga points at the next token, on the next line.
+        let module = naga::front::wgsl::parse_str(&format!("{}{user}", key().header()));
+        let naga_err = module.unwrap_err();
+        assert!(
+            naga_err.message().starts_with("expected `;`"),
+            "{}",
+            naga_err.message()
+        );
+        let errs = validate(&user, key()).unwrap_err();
+        assert_eq!(errs.len(), 1, "{errs:?}");
+        let e = &errs[0];
+        assert_eq!(e.line, line, "{e:?}");
+        assert_eq!(
+            e.column as usize,
+            "    let len_sq = dot(v, v)".len() + 1,
+            "{e:?}"
+        );
+        assert!(
+            e.message.contains("expected `;` at the end of this line"),
+            "{e:?}"
+        );
+        // On one line, it goes just after the code before the next token.
+        let (user, line) = broken(line_text, "    let len_sq = dot(v, v) let w = 1;");
+        let e = &validate(&user, key()).unwrap_err()[0];
+        assert_eq!(
+            (e.line, e.column as usize),
+            (line, "    let len_sq = dot(v, v)".len() + 1),
+            "{e:?}"
+        );
+        // Other parse errors stay where naga puts them.
+        let (user, line) = broken(line_text, "    let len_sq = dot(v, v) +;");
+        let e = &validate(&user, key()).unwrap_err()[0];
+        assert_eq!(e.line, line, "{e:?}");
+        assert!(
+            e.column as usize > "    let len_sq = dot(v, v)".len(),
+            "{e:?}"
+        );
+        assert!(!e.message.contains("end of this line"), "{e:?}");
     }
 
     #[test]

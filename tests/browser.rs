@@ -1285,3 +1285,77 @@ fn the_importers_warnings_are_listed_in_the_playground() {
         assert_eq!(c["errors"], Value::Array(vec![]), "{path}: console errors");
     }
 }
+
+/// Whether `text` holds a naga arena handle, `[` digits `]` (as in "value [106]").
+fn has_handle(text: &str) -> bool {
+    text.split('[').skip(1).any(|s| {
+        let digits = s.find(|c: char| !c.is_ascii_digit()).unwrap_or(s.len());
+        digits > 0 && s[digits..].starts_with(']')
+    })
+}
+
+/// Issue 13, readable shader errors: in the Shader tab, a validation error names the
+/// expressions and types (naga's own message would hold `[N]` handles) at the line of the
+/// expression, and a missing `;` is shown at the end of the line lacking it, not at the next.
+#[test]
+fn shader_errors_name_expressions_and_types_and_a_missing_semicolon_is_placed_on_its_line() {
+    // The control for the handle check: naga's wording for a wrong return type.
+    assert!(has_handle(
+        "The `return` expression Some([11]) does not match the declared return type Some([2])"
+    ));
+    assert!(!has_handle("Argument 1 to Pow, member[x]"));
+    let s = suite();
+    for path in PATHS {
+        let c = s.check(path, "readable-errors");
+        assert_eq!(c["errors"], Value::Array(vec![]), "{path}: console errors");
+        for (edit, wanted) in [
+            (
+                "returnType",
+                &[
+                    "`vec2<f32>(denominator)` of type vec2<f32>",
+                    "declared return type f32",
+                    "'attenuation_factor'",
+                ][..],
+            ),
+            (
+                "binary",
+                &["Add can't work with `vec3<f32>(1.0)` of type vec3<f32> and `vec2<f32>(1.0)` of type vec2<f32>"][..],
+            ),
+        ] {
+            let e = &c[edit];
+            assert_eq!(e["found"], true, "{path} {edit}: the line to edit: {e:#}");
+            let d = &e["diagnostics"][0];
+            let message = d["message"].as_str().unwrap_or_default();
+            assert!(!has_handle(message), "{path} {edit}: a handle: {e:#}");
+            for w in wanted {
+                assert!(message.contains(w), "{path} {edit}: {w:?} in {e:#}");
+            }
+            assert_eq!(d["line"], e["expectedLine"], "{path} {edit}: {e:#}");
+            assert_eq!(d["editorLine"], e["expectedLine"], "{path} {edit}: {e:#}");
+            let listed = e["listed"][0]["text"].as_str().unwrap_or_default();
+            assert!(listed.contains(message), "{path} {edit}: the list shows it: {e:#}");
+        }
+        let e = &c["semicolon"];
+        assert_eq!(e["found"], true, "{path}: the line to edit: {e:#}");
+        let d = &e["diagnostics"][0];
+        assert_eq!(
+            e["diagnostics"].as_array().map(Vec::len),
+            Some(1),
+            "{path}: {e:#}"
+        );
+        assert!(
+            d["message"]
+                .as_str()
+                .unwrap_or_default()
+                .contains("expected `;` at the end of this line"),
+            "{path}: {e:#}"
+        );
+        // The edited line, just after its last character; naga's own place was the next line.
+        assert_ne!(e["expectedLine"], e["nextLine"]);
+        assert_eq!(d["line"], e["expectedLine"], "{path}: {e:#}");
+        assert_eq!(d["editorLine"], e["expectedLine"], "{path}: {e:#}");
+        assert_eq!(d["column"], e["endColumn"], "{path}: {e:#}");
+        assert_eq!(d["editorColumn"], e["endColumn"], "{path}: {e:#}");
+        assert_eq!(e["listed"][0]["line"], e["expectedLine"], "{path}: {e:#}");
+    }
+}

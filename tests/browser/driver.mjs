@@ -629,6 +629,50 @@ await check('gltf-warnings', async () => {
   return { ...result, errors };
 });
 
+// 19. Readable shader errors (issue 13): naga's validation messages name expressions and types,
+// not arena handles, and a missing `;` is placed at the end of the line lacking it. Each edit
+// of the built-in source (from the Shader tab's editor), with the line it is on.
+await check('readable-errors', async () => {
+  const { page, errors } = await open(`${base}/?live=0#scene=${fragment(sceneText('point-phong'))}`);
+  await settle(page);
+  await page.click('#tabs [data-tab="shader"]');
+  await page.waitForFunction(() => window.shadelab.shaderText(), null, { timeout: 10_000 });
+  const original = await page.evaluate(() => window.shadelab.shaderText());
+  const edits = {
+    // A `return` of the wrong type (a validation error: naga names both by handle).
+    returnType: ['return 1.0 / max(denominator, MIN_ATTENUATION_DENOMINATOR);', 'return vec2<f32>(denominator);'],
+    // A binary operator on vectors of different sizes.
+    binary: ['let len_sq = dot(v, v);', 'let len_sq = vec3<f32>(1.0) + vec2<f32>(1.0);'],
+    // The `;` missing: naga points at the next line's first token.
+    semicolon: ['let len_sq = dot(v, v);', 'let len_sq = dot(v, v)'],
+  };
+  const result = {};
+  for (const [name, [from, to]] of Object.entries(edits)) {
+    const lines = original.split('\n');
+    const at = lines.findIndex((l) => l.includes(from));
+    if (at < 0) { result[name] = { found: false }; continue; }
+    lines[at] = lines[at].replace(from, to);
+    await page.evaluate((text) => window.shadelab.setShaderText(text), lines.join('\n'));
+    await page.waitForSelector('#shader-errors li', { timeout: 20_000 });
+    const diagnostics = await page.evaluate(() => window.shadelab.shaderDiagnostics());
+    const listed = await page.$$eval('#shader-errors li', (lis) => lis.map((li) => ({ line: Number(li.dataset.line), column: Number(li.dataset.column), text: li.textContent })));
+    result[name] = {
+      found: true,
+      // 1-based, and the column just after the edited line's last character.
+      expectedLine: at + 1,
+      endColumn: lines[at].trimEnd().length + 1,
+      nextLine: at + 2,
+      diagnostics,
+      listed,
+    };
+    // Back to the built-in source, and no errors listed, before the next edit.
+    await page.evaluate((text) => window.shadelab.setShaderText(text), original);
+    await page.waitForFunction(() => !document.querySelector('#shader-errors li'), null, { timeout: 20_000 });
+  }
+  await page.close();
+  return { ...result, errors };
+});
+
 report.ms = Date.now() - started;
 await context.close();
 fs.rmSync(userDataDir, { recursive: true, force: true });

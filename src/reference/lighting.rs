@@ -93,43 +93,101 @@ pub fn spot_factor(direction: DVec3, cutoff_deg: f64, exponent: f64, l: DVec3) -
 /// Phong max(0, r·v)^α with r = 2(n·l)n − l, or Blinn max(0, n·h)^α with h = normalize(l + v)
 /// (0 when l + v has no direction). α = 0 is a factor of 1. `n`, `l`, `v` are unit vectors.
 pub fn specular_factor(model: SpecularModel, n: DVec3, l: DVec3, v: DVec3, shininess: f64) -> f64 {
+    specular(model, n, l, v, shininess).factor
+}
+
+/// What [`specular_factor`] computes, with its parts: the vector the cosine is taken with
+/// (Phong's r, Blinn's h; `None` where n·l ≤ 0, or Blinn's l + v has no direction) and the
+/// cosine (r·v or n·h) before the clamp and the power.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Specular {
+    pub vector: Option<DVec3>,
+    pub cosine: f64,
+    pub factor: f64,
+}
+
+/// [`specular_factor`] and its parts: the one statement of the specular term's cosine.
+pub fn specular(model: SpecularModel, n: DVec3, l: DVec3, v: DVec3, shininess: f64) -> Specular {
+    let none = Specular {
+        vector: None,
+        cosine: 0.0,
+        factor: 0.0,
+    };
     let n_dot_l = n.dot(l);
     if n_dot_l <= 0.0 {
-        return 0.0;
+        return none;
     }
-    let cosine = match model {
+    let (vector, cosine) = match model {
         SpecularModel::Phong => {
             let r = 2.0 * n_dot_l * n - l;
-            r.dot(v)
+            (r, r.dot(v))
         }
         SpecularModel::Blinn => {
             let h = l + v;
             if h.length() < MIN_VECTOR_LENGTH {
-                return 0.0;
+                return none;
             }
-            n.dot(h.normalize())
+            let h = h.normalize();
+            (h, n.dot(h))
         }
     };
-    guarded_pow(cosine.max(0.0), shininess)
+    Specular {
+        vector: Some(vector),
+        cosine,
+        factor: guarded_pow(cosine.max(0.0), shininess),
+    }
 }
 
 /// The light vector `l` (unit, surface → light) and the scalar f_att · f_spot of one light at
 /// surface point `p` with unit normal `n`. A point or spot light closer than
 /// [`MIN_LIGHT_DISTANCE`] lights the surface head-on: l = n.
 pub fn light_vector_and_factor(light: &Light, p: DVec3, n: DVec3) -> (DVec3, f64) {
+    let at = light_at(light, p, n);
+    (at.l, at.factor())
+}
+
+/// One light as seen from a surface point: the unit light vector, the distance (`None` for a
+/// directional light), f_att and f_spot (1 where the light has none).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LightAt {
+    pub l: DVec3,
+    pub distance: Option<f64>,
+    pub attenuation: f64,
+    pub spot: f64,
+}
+
+impl LightAt {
+    /// f_att · f_spot.
+    pub fn factor(&self) -> f64 {
+        self.attenuation * self.spot
+    }
+}
+
+/// [`light_vector_and_factor`] with the factor's parts: the one statement of l, f_att and f_spot.
+pub fn light_at(light: &Light, p: DVec3, n: DVec3) -> LightAt {
     match &light.kind {
         LightKind::Directional { direction } => {
             let l = normalize_or(-DVec3::from(*direction), DVec3::ZERO);
             // A directionless sun lights nothing (the parser rejects it; this keeps the guard).
-            let factor = if l == DVec3::ZERO { 0.0 } else { 1.0 };
-            (l, factor)
+            let attenuation = if l == DVec3::ZERO { 0.0 } else { 1.0 };
+            LightAt {
+                l,
+                distance: None,
+                attenuation,
+                spot: 1.0,
+            }
         }
         LightKind::Point {
             position,
             attenuation,
         } => {
             let (l, d) = towards(DVec3::from(*position), p, n);
-            (l, attenuation_factor(attenuation, d))
+            LightAt {
+                l,
+                distance: Some(d),
+                attenuation: attenuation_factor(attenuation, d),
+                spot: 1.0,
+            }
         }
         LightKind::Spot {
             position,
@@ -139,8 +197,12 @@ pub fn light_vector_and_factor(light: &Light, p: DVec3, n: DVec3) -> (DVec3, f64
             attenuation,
         } => {
             let (l, d) = towards(DVec3::from(*position), p, n);
-            let f_spot = spot_factor(DVec3::from(*direction), *cutoff_deg, *exponent, l);
-            (l, attenuation_factor(attenuation, d) * f_spot)
+            LightAt {
+                l,
+                distance: Some(d),
+                attenuation: attenuation_factor(attenuation, d),
+                spot: spot_factor(DVec3::from(*direction), *cutoff_deg, *exponent, l),
+            }
         }
     }
 }
@@ -194,8 +256,43 @@ pub fn shade(scene: &Scene, material: &Material, p: DVec3, n: DVec3, v: DVec3) -
 /// [`shade`] with the coefficients given directly (a diffuse map's colour already applied):
 /// k_a ⊙ L_a + k_d ⊙ D + S with D and S the [`light_sum`].
 pub fn shade_with(scene: &Scene, c: &Coefficients, p: DVec3, n: DVec3, v: DVec3) -> DVec3 {
-    let sum = light_sum(scene, c, p, n, v);
-    c.ka * DVec3::from(scene.ambient) + c.kd * sum.diffuse + sum.specular
+    local_terms(scene, c, p, n, v, |_, _| {}).total()
+}
+
+/// The local equation's three terms at one surface point (linear RGB, unclamped).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct LocalTerms {
+    /// k_a ⊙ L_a.
+    pub ambient: DVec3,
+    /// k_d ⊙ D, D the lights' [`LightSum::diffuse`].
+    pub diffuse: DVec3,
+    /// The lights' [`LightSum::specular`].
+    pub specular: DVec3,
+}
+
+impl LocalTerms {
+    /// ambient + diffuse + specular: [`shade_with`]'s value.
+    pub fn total(&self) -> DVec3 {
+        self.ambient + self.diffuse + self.specular
+    }
+}
+
+/// [`shade_with`]'s terms, calling `each` with every light's index and [`LightTerm`] in order
+/// (what "explain a pixel" lists: the terms are computed once, here, for both).
+pub fn local_terms(
+    scene: &Scene,
+    c: &Coefficients,
+    p: DVec3,
+    n: DVec3,
+    v: DVec3,
+    each: impl FnMut(usize, &LightTerm),
+) -> LocalTerms {
+    let sum = light_sum_with(scene, c, p, n, v, each);
+    LocalTerms {
+        ambient: c.ka * DVec3::from(scene.ambient),
+        diffuse: c.kd * sum.diffuse,
+        specular: sum.specular,
+    }
 }
 
 /// The emission term k_e ⊙ M_e: the light a surface gives off whatever lights it, `texel` its
@@ -217,20 +314,77 @@ pub struct LightSum {
 /// Every light of the scene at surface point `p` with normal `n` and view vector `v`, with the
 /// guards of [`shade`].
 pub fn light_sum(scene: &Scene, c: &Coefficients, p: DVec3, n: DVec3, v: DVec3) -> LightSum {
-    let v_unit = normalize_or(v, normalize_or(n, DVec3::Z));
-    let n = normalize_or(n, v_unit);
-    let v = v_unit;
+    light_sum_with(scene, c, p, n, v, |_, _| {})
+}
+
+/// One light's part of the equation at a surface point: the vectors and factors it is made of
+/// and the light it adds (`diffuse` before k_d, `specular` with k_s), which [`light_sum`] sums.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LightTerm {
+    /// l, f_att, f_spot and the distance.
+    pub at: LightAt,
+    /// n·l (unclamped).
+    pub n_dot_l: f64,
+    /// r (Phong) or h (Blinn), the cosine and the specular factor.
+    pub specular_part: Specular,
+    /// f_att · f_spot · L_d · max(0, n·l) (0 where f_att · f_spot = 0).
+    pub diffuse: DVec3,
+    /// f_att · f_spot · k_s ⊙ L_s · the specular factor (0 where f_att · f_spot = 0).
+    pub specular: DVec3,
+}
+
+/// One light at `p` with unit `n` and `v` (already guarded, as [`light_sum_with`] passes them).
+pub fn light_term(
+    light: &Light,
+    model: SpecularModel,
+    c: &Coefficients,
+    p: DVec3,
+    n: DVec3,
+    v: DVec3,
+) -> LightTerm {
+    let at = light_at(light, p, n);
+    let factor = at.factor();
+    let specular_part = specular(model, n, at.l, v, c.shininess);
+    let (diffuse, specular) = if factor == 0.0 {
+        (DVec3::ZERO, DVec3::ZERO)
+    } else {
+        (
+            factor * DVec3::from(light.diffuse) * n.dot(at.l).max(0.0),
+            factor * c.ks * DVec3::from(light.specular) * specular_part.factor,
+        )
+    };
+    LightTerm {
+        at,
+        n_dot_l: n.dot(at.l),
+        specular_part,
+        diffuse,
+        specular,
+    }
+}
+
+/// The unit normal and view vector the equation uses for the given ones (degenerate ones
+/// guarded: v → n, n → v, both → +Z).
+pub fn guarded_normal_and_view(n: DVec3, v: DVec3) -> (DVec3, DVec3) {
+    let v = normalize_or(v, normalize_or(n, DVec3::Z));
+    (normalize_or(n, v), v)
+}
+
+/// [`light_sum`], calling `each` with every light's index and term, in the scene's order.
+pub fn light_sum_with(
+    scene: &Scene,
+    c: &Coefficients,
+    p: DVec3,
+    n: DVec3,
+    v: DVec3,
+    mut each: impl FnMut(usize, &LightTerm),
+) -> LightSum {
+    let (n, v) = guarded_normal_and_view(n, v);
     let mut sum = LightSum::default();
-    for light in &scene.lights {
-        let (l, factor) = light_vector_and_factor(light, p, n);
-        if factor == 0.0 {
-            continue;
-        }
-        sum.diffuse += factor * DVec3::from(light.diffuse) * n.dot(l).max(0.0);
-        sum.specular += factor
-            * c.ks
-            * DVec3::from(light.specular)
-            * specular_factor(scene.render.specular, n, l, v, c.shininess);
+    for (i, light) in scene.lights.iter().enumerate() {
+        let term = light_term(light, scene.render.specular, c, p, n, v);
+        sum.diffuse += term.diffuse;
+        sum.specular += term.specular;
+        each(i, &term);
     }
     sum
 }

@@ -12,6 +12,7 @@
 //! See `docs/reference.md`.
 
 mod bvh;
+pub mod explain;
 pub mod lighting;
 pub mod maps;
 mod roots;
@@ -29,8 +30,8 @@ use crate::texture::{
 };
 use glam::{DMat3, DMat4, DVec3};
 use lighting::{
-    emitted, light_sum, normalize_or, reflection_vector, shade_with, shading_normal, Coefficients,
-    LightSum,
+    emitted, light_sum, local_terms, normalize_or, reflection_vector, shading_normal, Coefficients,
+    LightSum, LightTerm, LocalTerms,
 };
 use rayon::prelude::*;
 use std::sync::Arc;
@@ -41,6 +42,14 @@ pub enum ReferenceError {
     /// A texture or a glTF asset could not be loaded; each error names its JSON path.
     #[error("{}", .0.iter().map(|e| format!("{}: {}", e.path, e.message)).collect::<Vec<_>>().join("; "))]
     Assets(Vec<SceneError>),
+    /// [`explain::explain`] was asked for a pixel the image does not have.
+    #[error("pixel ({x}, {y}) is outside the {width}×{height} image")]
+    OutsideImage {
+        x: u32,
+        y: u32,
+        width: u32,
+        height: u32,
+    },
 }
 
 /// The 4× MSAA sample positions (the standard D3D/Vulkan/WebGPU pattern), as offsets from the
@@ -51,6 +60,33 @@ pub const MSAA4_SAMPLE_POSITIONS: [[f64; 2]; 4] = [
     [0.125, 0.625],
     [0.625, 0.875],
 ];
+
+/// Where the reference samples each pixel, as offsets from its top-left corner: the centre, or
+/// with `render.msaa` 4 the [`MSAA4_SAMPLE_POSITIONS`].
+pub fn sample_offsets(msaa: u32) -> &'static [[f64; 2]] {
+    if msaa == 4 {
+        &MSAA4_SAMPLE_POSITIONS
+    } else {
+        &[[0.5, 0.5]]
+    }
+}
+
+/// The contract's resolve of a pixel's samples (linear RGB, each clamped to [0, 1]): their
+/// average, as an sRGB or float target resolves; only the average is encoded. One sample is
+/// itself.
+pub fn resolve(samples: impl ExactSizeIterator<Item = [f64; 3]>) -> [f64; 3] {
+    let count = samples.len().max(1) as f64;
+    let mut sum = DVec3::ZERO;
+    for rgb in samples {
+        sum += DVec3::from(rgb).clamp(DVec3::ZERO, DVec3::ONE);
+    }
+    (sum / count).to_array()
+}
+
+/// A resolved linear pixel as the reference image's 8-bit RGB.
+pub fn encode_pixel(linear: [f64; 3], encoding: Encoding) -> [u8; 3] {
+    linear.map(|c| to_unorm8(encode_channel(c, encoding)))
+}
 
 /// The reference before encoding: per pixel (row-major, row 0 the top) the linear RGB of the
 /// equation at the pixel centre, clamped to [0, 1], and the index (into `scene.objects`) of the
@@ -141,11 +177,6 @@ fn render_methods(
     limits: &TextureLimits,
     methods: Methods,
 ) -> Result<image::RgbaImage, ReferenceError> {
-    if scene.render.msaa != 4 {
-        return Ok(
-            render_linear_methods(scene, assets, limits, methods)?.encode(scene.render.encoding)
-        );
-    }
     let tracer = Tracer::new(scene, assets, limits, methods)?;
     let (width, height) = (scene.image.width, scene.image.height);
     let mut out = image::RgbaImage::new(width, height);
@@ -153,20 +184,12 @@ fn render_methods(
         return Ok(out);
     }
     let encoding = scene.render.encoding;
+    let offsets = sample_offsets(scene.render.msaa);
     out.par_chunks_mut(4 * width as usize)
         .enumerate()
         .for_each(|(y, row)| {
             for (x, pixel) in row.chunks_exact_mut(4).enumerate() {
-                // The contract's resolve: the samples' clamped linear values averaged (as an
-                // sRGB or float target resolves), and only the average encoded.
-                let mut sum = DVec3::ZERO;
-                for [dx, dy] in MSAA4_SAMPLE_POSITIONS {
-                    let (rgb, _) = tracer.sample(x as f64 + dx, y as f64 + dy);
-                    sum += DVec3::from(rgb).clamp(DVec3::ZERO, DVec3::ONE);
-                }
-                let [r, g, b] = (sum / 4.0)
-                    .to_array()
-                    .map(|c| to_unorm8(encode_channel(c, encoding)));
+                let [r, g, b] = encode_pixel(tracer.pixel(x as u32, y as u32, offsets), encoding);
                 pixel.copy_from_slice(&[r, g, b, 255]);
             }
         });
@@ -515,21 +538,40 @@ impl<'a> Tracer<'a> {
         })
     }
 
+    /// Pixel (x, y) resolved from its samples at `offsets` (linear, clamped, not encoded).
+    fn pixel(&self, x: u32, y: u32, offsets: &[[f64; 2]]) -> [f64; 3] {
+        resolve(offsets.iter().map(|[dx, dy]| {
+            self.sample(f64::from(x) + dx, f64::from(y) + dy).0
+        }))
+    }
+
     /// The clamped linear colour and object id seen through image point (px, py).
     fn sample(&self, px: f64, py: f64) -> ([f64; 3], Option<u32>) {
-        let clamp = |c: DVec3| c.to_array().map(|c| c.clamp(0.0, 1.0));
-        match self.trace(px, py) {
-            Some((id, colour)) => (clamp(colour), Some(id)),
+        let seen = self.sample_with(px, py, |_, _| {});
+        (seen.clamped(), seen.id())
+    }
+
+    /// What is seen through image point (px, py), with every light's term at a surface point
+    /// passed to `each` (see [`lighting::local_terms`]).
+    fn sample_with(&self, px: f64, py: f64, each: impl FnMut(usize, &LightTerm)) -> Seen {
+        match self.trace_with(px, py, each) {
+            Some(surface) => Seen::Surface(surface),
             None => match &self.environment {
                 Some(env) if env.background => {
-                    (clamp(env.radiance(self.camera.ray_through(px, py))), None)
+                    let direction = self.camera.ray_through(px, py);
+                    Seen::Environment {
+                        direction,
+                        radiance: env.radiance(direction),
+                    }
                 }
-                _ => (self.scene.image.background.map(|c| c.clamp(0.0, 1.0)), None),
+                _ => Seen::Background(DVec3::from(self.scene.image.background)),
             },
         }
     }
 
-    fn trace(&self, px: f64, py: f64) -> Option<(u32, DVec3)> {
+    /// The nearest accepted hit along the ray through image point (px, py), and the ray's
+    /// world direction.
+    fn intersect(&self, px: f64, py: f64) -> Option<(Candidate, DVec3)> {
         let dir = self.camera.ray_through(px, py);
         let near = self.scene.camera.near;
         let mut best: Option<Candidate> = None;
@@ -568,7 +610,18 @@ impl<'a> Tracer<'a> {
                 });
             }
         }
-        let hit = best?;
+        best.map(|hit| (hit, dir))
+    }
+
+    /// The colour at the surface seen through image point (px, py), if any: with its terms for
+    /// an exactly shaded (Phong) point, whose colour is their sum.
+    fn trace_with(
+        &self,
+        px: f64,
+        py: f64,
+        each: impl FnMut(usize, &LightTerm),
+    ) -> Option<Surface> {
+        let (hit, dir) = self.intersect(px, py)?;
         let object = &self.objects[hit.object];
         let p = self.camera.eye + hit.t * dir;
         let v = normalize_or(self.camera.eye - p, -dir.normalize());
@@ -587,9 +640,16 @@ impl<'a> Tracer<'a> {
         let mut n = shading_normal(shading, geometric, v);
         let material = &object.material;
         if object.method == Shading::Gouraud {
-            return Some((object.id, self.gouraud(object, &hit, px, py, n, back_face)));
+            let colour = self.gouraud(object, &hit, px, py, n, back_face);
+            return Some(Surface {
+                id: object.id,
+                colour,
+                terms: None,
+            });
         }
+        let interpolated = n;
         let mut coefficients = Coefficients::of(material);
+        let mut diffuse_texel = DVec3::ONE;
         let mut emission_texel = DVec3::ONE;
         if object.maps.any() {
             if let Some(surface) = surface_point(object, &hit) {
@@ -597,18 +657,49 @@ impl<'a> Tracer<'a> {
                 coefficients.ka *= at.diffuse;
                 coefficients.kd *= at.diffuse;
                 n = at.normal;
+                diffuse_texel = at.diffuse;
                 emission_texel = at.emission;
             }
         }
-        let mut colour = shade_with(self.scene, &coefficients, p, n, v)
-            + emitted(DVec3::from(material.emission), emission_texel);
+        let local = local_terms(self.scene, &coefficients, p, n, v, each);
+        let emission = emitted(DVec3::from(material.emission), emission_texel);
+        let mut colour = local.total() + emission;
         let kr = DVec3::from(material.reflectivity);
+        let mut reflection = None;
         if let Some(env) = &self.environment {
             if kr != DVec3::ZERO {
-                colour += kr * env.radiance(reflection_vector(n, v));
+                let r = reflection_vector(n, v);
+                let radiance = env.radiance(r);
+                let term = kr * radiance;
+                colour += term;
+                reflection = Some(ReflectionTerm {
+                    kr,
+                    r,
+                    radiance,
+                    term,
+                });
             }
         }
-        Some((object.id, colour))
+        Some(Surface {
+            id: object.id,
+            colour,
+            terms: Some(SurfaceTerms {
+                object: object.id,
+                t: hit.t,
+                p,
+                geometric_normal: normalize_or(geometric, interpolated),
+                interpolated_normal: interpolated,
+                n,
+                v,
+                back_face,
+                coefficients,
+                diffuse_texel,
+                emission_texel,
+                local,
+                emission,
+                reflection,
+            }),
+        })
     }
 
     /// Gouraud at a hit on a triangle mesh: the equation's light at each of the triangle's
@@ -747,6 +838,95 @@ struct MapsAt {
     emission: DVec3,
     /// The shading normal, perturbed by a bump or normal map.
     normal: DVec3,
+}
+
+/// What one sample sees: a surface, the environment (as the background) or the background colour.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Seen {
+    Surface(Surface),
+    /// The environment map seen along `direction` (the ray's, unnormalised): intensity · E.
+    Environment { direction: DVec3, radiance: DVec3 },
+    /// `image.background`.
+    Background(DVec3),
+}
+
+impl Seen {
+    /// The sample's linear colour before the clamp.
+    pub fn colour(&self) -> DVec3 {
+        match self {
+            Seen::Surface(surface) => surface.colour,
+            Seen::Environment { radiance, .. } => *radiance,
+            Seen::Background(colour) => *colour,
+        }
+    }
+
+    /// The colour clamped to [0, 1]: the sample's value in the image before the resolve.
+    pub fn clamped(&self) -> [f64; 3] {
+        self.colour().to_array().map(|c| c.clamp(0.0, 1.0))
+    }
+
+    /// The index (into `scene.objects`) of the object seen, `None` for the background.
+    pub fn id(&self) -> Option<u32> {
+        match self {
+            Seen::Surface(surface) => Some(surface.id),
+            _ => None,
+        }
+    }
+}
+
+/// A surface point's colour (linear, unclamped) and, where the exact equation shaded it (every
+/// object of the ground truth), the terms it is the sum of.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Surface {
+    pub id: u32,
+    pub colour: DVec3,
+    /// `None` for a Gouraud object drawn as such ([`Methods::AsDrawn`]).
+    pub terms: Option<SurfaceTerms>,
+}
+
+/// Everything the equation used and gave at one surface point. The colour is
+/// `local.total() + emission (+ reflection.term)`, in that order.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SurfaceTerms {
+    /// The index of the object in `scene.objects`.
+    pub object: u32,
+    /// The ray's parameter at the hit, which is the view depth (the ray's forward component is 1).
+    pub t: f64,
+    /// The world position.
+    pub p: DVec3,
+    /// The surface's own (face) normal, unit, turned to the viewer.
+    pub geometric_normal: DVec3,
+    /// The shading normal before any bump or normal map (the exact surface normal, or a mesh's
+    /// interpolated vertex normal), unit.
+    pub interpolated_normal: DVec3,
+    /// The normal the equation used: [`Self::interpolated_normal`] perturbed by the maps.
+    pub n: DVec3,
+    /// The unit view vector (surface → eye).
+    pub v: DVec3,
+    /// A double-sided object's back face (its normals were turned round).
+    pub back_face: bool,
+    /// k_a, k_d (times the diffuse map's colour), k_s and α.
+    pub coefficients: Coefficients,
+    /// The diffuse map's colour there (1 without one).
+    pub diffuse_texel: DVec3,
+    /// The emission map's colour there (1 without one).
+    pub emission_texel: DVec3,
+    pub local: LocalTerms,
+    /// k_e ⊙ M_e.
+    pub emission: DVec3,
+    /// k_r ⊙ E(R), with an environment and a reflectivity.
+    pub reflection: Option<ReflectionTerm>,
+}
+
+/// The reflection term k_r ⊙ E(R).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ReflectionTerm {
+    pub kr: DVec3,
+    /// R = 2(n·v)n − v.
+    pub r: DVec3,
+    /// intensity · E(R).
+    pub radiance: DVec3,
+    pub term: DVec3,
 }
 
 /// The hit's uv parametrisation (object space); `None` for a triangle whose attributes are

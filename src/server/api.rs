@@ -417,6 +417,40 @@ pub async fn compare(
     .into_response())
 }
 
+/// `POST /api/explain`, `{"scene": {...}, "x": column, "y": row}`: the f64 ground truth at that
+/// pixel, term by term (docs/server.md#explain), computed by a worker like `/api/reference`.
+pub async fn explain(
+    State(state): AppRef,
+    headers: HeaderMap,
+    body: Result<Bytes, BytesRejection>,
+) -> Result<Response, ApiError> {
+    input::require_json(&headers)?;
+    let bytes = input::body(body, state.limits.max_body_bytes)?;
+    let limits = state.limits.clone();
+    let (v, x, y) = blocking(move || input::explain_request(&bytes, &limits)).await??;
+    let (assets, blobs) = state.load_assets(&v).await?;
+    let request = Request::Explain {
+        scene: v.canonical.clone(),
+        assets,
+        x,
+        y,
+    };
+    let outcome = state.pool.submit(&request, blobs).await?;
+    let Reply::Explained {
+        render_ms,
+        mut explanation,
+    } = outcome.reply
+    else {
+        return Err(failure(outcome.reply));
+    };
+    tracing::info!(id = %v.id, x, y, render_ms = format_args!("{render_ms:.1}"), "explained");
+    if let Some(object) = explanation.as_object_mut() {
+        object.insert("id".into(), json!(v.id));
+        object.insert("render_ms".into(), json!(render_ms));
+    }
+    Ok(Json(explanation).into_response())
+}
+
 /// Stores a scene: 201 when this request stored it, 200 when it was stored already.
 pub async fn post_scene(
     State(state): AppRef,

@@ -347,6 +347,87 @@ pub fn compare_request(bytes: &[u8], limits: &Limits) -> Result<(Validated, Vec<
     }
 }
 
+/// `POST /api/explain`'s body, `{"scene": {...}, "x": column, "y": row}` (row 0 the top): the
+/// validated scene and the pixel. A field missing or not an integer is 422 (with the scene's
+/// errors under `scene.`, all listed at once); a pixel the image does not have is 400 at `x`
+/// and/or `y`.
+pub fn explain_request(bytes: &[u8], limits: &Limits) -> Result<(Validated, u32, u32), ApiError> {
+    let invalid = |details| ApiError::invalid("invalid explain request", details);
+    let value = json_value(bytes)?;
+    let Some(object) = value.as_object() else {
+        return Err(invalid(vec![Detail::new(
+            "$",
+            "expected an object {\"scene\": {...}, \"x\": column, \"y\": row}",
+        )]));
+    };
+    let mut details: Vec<Detail> = object
+        .keys()
+        .filter(|k| !matches!(k.as_str(), "scene" | "x" | "y"))
+        .map(|k| {
+            Detail::new(
+                prefixed("", k),
+                "unknown field; expected `scene`, `x` and `y`",
+            )
+        })
+        .collect();
+    // Integers only (a negative one is a pixel outside the image, judged below).
+    let mut coordinate = |name: &str, what: &str| match object.get(name) {
+        Some(v) if v.is_i64() || v.is_u64() => v.as_i64().or(Some(i64::MAX)),
+        Some(_) => {
+            details.push(Detail::new(
+                name,
+                format!("expected an integer: the pixel's {what}"),
+            ));
+            None
+        }
+        None => {
+            details.push(Detail::new(
+                name,
+                format!("missing: the pixel's {what}"),
+            ));
+            None
+        }
+    };
+    let x = coordinate("x", "column (0 = left)");
+    let y = coordinate("y", "row (0 = top)");
+    let scene = match object.get("scene") {
+        Some(scene) => parse_value(scene, "scene")
+            .map_err(|e| details.extend(e.details))
+            .ok(),
+        None => {
+            details.push(Detail::new("scene", "missing: the scene to explain"));
+            None
+        }
+    };
+    let (Some(scene), Some(x), Some(y), true) = (scene, x, y, details.is_empty()) else {
+        return Err(invalid(details));
+    };
+    let (w, h) = (scene.image.width, scene.image.height);
+    let mut outside = Vec::new();
+    let within = |c: i64, size: u32| u32::try_from(c).ok().filter(|&c| c < size);
+    let (px, py) = (within(x, w), within(y, h));
+    if px.is_none() {
+        outside.push(Detail::new(
+            "x",
+            format!("column {x} is outside the image: 0 ≤ x < {w} (image.width)"),
+        ));
+    }
+    if py.is_none() {
+        outside.push(Detail::new(
+            "y",
+            format!("row {y} is outside the image: 0 ≤ y < {h} (image.height)"),
+        ));
+    }
+    let (Some(px), Some(py)) = (px, py) else {
+        return Err(ApiError::new(
+            StatusCode::BAD_REQUEST,
+            "pixel outside the image",
+            outside,
+        ));
+    };
+    Ok((validate(scene, Some(limits), "scene")?, px, py))
+}
+
 /// A 16-character base64url content id.
 pub fn is_scene_id(id: &str) -> bool {
     id.len() == 16 && id.bytes().all(is_base64url)

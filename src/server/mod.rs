@@ -229,6 +229,7 @@ pub fn router(state: Arc<AppState>) -> Router {
         .route("/api/metrics", get(api::metrics))
         .route("/api/render", post(api::render).layer(body_limit))
         .route("/api/reference", post(api::reference).layer(body_limit))
+        .route("/api/explain", post(api::explain).layer(body_limit))
         .route("/api/compare", post(lab::compare).layer(body_limit))
         .route("/api/scenes", post(api::post_scene).layer(body_limit))
         .route("/api/scenes/{id}", get(api::get_scene))

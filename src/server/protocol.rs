@@ -117,6 +117,14 @@ pub enum Request {
     Compare { scene: String, assets: Vec<String> },
     /// Decodes an upload fully, under the worker's limits. Blob 0: the bytes.
     CheckAsset { kind: AssetKind },
+    /// The f64 ground truth at one pixel, term by term (`crate::reference::explain`). Blobs:
+    /// the assets. Reply: [`Reply::Explained`].
+    Explain {
+        scene: String,
+        assets: Vec<String>,
+        x: u32,
+        y: u32,
+    },
 }
 
 impl Request {
@@ -127,6 +135,7 @@ impl Request {
             Request::Reference { .. } => "reference",
             Request::Compare { .. } => "compare",
             Request::CheckAsset { .. } => "check_asset",
+            Request::Explain { .. } => "explain",
         }
     }
 }
@@ -174,6 +183,11 @@ pub enum Reply {
         /// What importing a glTF upload skipped or ignored, one sentence each.
         #[serde(default)]
         warnings: Vec<String>,
+    },
+    /// The pixel's explanation, as `POST /api/explain` answers it.
+    Explained {
+        render_ms: f64,
+        explanation: serde_json::Value,
     },
     /// The request failed. `bad_input`: the input's fault (a 4xx), else the renderer's. `fatal`:
     /// the worker exits after this reply (its device may be unusable) and must be replaced.

@@ -181,6 +181,18 @@ fn handle(renderer: &mut NativeRenderer, request: Request, mut blobs: Vec<Vec<u8
                 Err(e) => e,
             }
         }
+        Request::Explain {
+            scene,
+            assets,
+            x,
+            y,
+        } => {
+            let assets = RequestAssets::new(assets, blobs);
+            match parse(&scene) {
+                Ok(scene) => explain(&scene, &assets, x, y),
+                Err(e) => e,
+            }
+        }
         Request::CheckAsset { kind } => {
             let bytes = blobs.first().map(Vec::as_slice).unwrap_or_default();
             match check_asset(kind, bytes) {
@@ -190,6 +202,24 @@ fn handle(renderer: &mut NativeRenderer, request: Request, mut blobs: Vec<Vec<u8
                 Err(message) => bad_input("the asset is not usable", "$", message),
             }
         }
+    }
+}
+
+/// `POST /api/explain`: the reference's pixel (x, y), term by term.
+fn explain(scene: &Scene, assets: &RequestAssets, x: u32, y: u32) -> Message {
+    let start = Instant::now();
+    match crate::reference::explain::explain(scene, assets, &TextureLimits::default(), x, y) {
+        Ok(explained) => Message::new(
+            &Reply::Explained {
+                render_ms: ms_since(start),
+                explanation: explained.to_json(scene),
+            },
+            vec![],
+        ),
+        Err(e @ crate::reference::ReferenceError::OutsideImage { .. }) => {
+            bad_input("the pixel is outside the image", "x", e.to_string())
+        }
+        Err(e) => bad_input("the reference cannot render this scene", "$", e.to_string()),
     }
 }
 

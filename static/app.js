@@ -8,6 +8,7 @@
 import { EXAMPLES, DEFAULT_EXAMPLE } from '/examples.js';
 import { fragmentLink, decodeScene, payloadOf, bytesToBase64 } from '/share.js';
 import { wasm, init, editorBundle } from '/renderer.js';
+import { setupExplain } from '/explain.js';
 
 const $ = (id) => document.getElementById(id);
 const params = new URLSearchParams(location.search);
@@ -760,6 +761,7 @@ async function main() {
     document.addEventListener('keydown', shortcut);
     $('validate-run').addEventListener('click', validate);
     setupOrbit(canvas);
+    setupExplain({ canvas, scene: () => state.drawn || state.canonical, draw: drawNow });
     buildGallery();
     buildLegend();
     fetch('/tolerance.json').then((r) => r.json()).then((t) => {

@@ -1285,3 +1285,244 @@ fn the_importers_warnings_are_listed_in_the_playground() {
         assert_eq!(c["errors"], Value::Array(vec![]), "{path}: console errors");
     }
 }
+
+/// The numbers in a shown value, in order (`(0.123, -0.456, 1.000)`, `rgb(1, 2, 3)`, `0.5`).
+fn numbers_in(text: &str) -> Vec<f64> {
+    text.split(|c: char| !(c.is_ascii_digit() || c == '.' || c == '-'))
+        .filter_map(|t| t.parse().ok())
+        .collect()
+}
+
+/// Every number in a JSON value, in order (an object's keys sorted, as serde_json keeps them).
+fn numbers_of(v: &Value, out: &mut Vec<f64>) {
+    match v {
+        Value::Number(n) => out.push(n.as_f64().unwrap()),
+        Value::Array(a) => a.iter().for_each(|v| numbers_of(v, out)),
+        Value::Object(o) => o.values().for_each(|v| numbers_of(v, out)),
+        _ => {}
+    }
+}
+
+/// Checks every term the panel showed (`s0.lights[0].l` → its text) against the f64
+/// explanation (as `POST /api/explain` answers it) of the same scene and pixel: names equal,
+/// numbers within the 3 decimals shown. Returns how many numbers were compared.
+fn shown_terms_match(
+    shown: &serde_json::Map<String, Value>,
+    truth: &Value,
+) -> Result<usize, String> {
+    let mut compared = 0;
+    for (term, text) in shown {
+        let text = text.as_str().unwrap_or_default();
+        if matches!(term.as_str(), "gpu" | "diff") {
+            continue;
+        }
+        // `s0.lights[1].l` → samples[0] → lights[1] → l.
+        let mut at = truth;
+        for (k, part) in term.split('.').enumerate() {
+            let (key, index) = match part.split_once('[') {
+                Some((key, i)) => (key, i.trim_end_matches(']').parse::<usize>().ok()),
+                None => (part, None),
+            };
+            at = if k == 0
+                && key.starts_with('s')
+                && key[1..].parse::<usize>().is_ok()
+                && term.contains('.')
+            {
+                &at["samples"][key[1..].parse::<usize>().unwrap()]
+            } else {
+                &at[key]
+            };
+            if let Some(i) = index {
+                at = &at[i];
+            }
+        }
+        if term.ends_with(".reflection") {
+            at = &at["term"];
+        }
+        if term.ends_with(".object") {
+            at = &at["path"];
+        }
+        if let Value::String(s) = at {
+            if s != text {
+                return Err(format!("{term}: shown {text:?}, the truth {s:?}"));
+            }
+            continue;
+        }
+        let mut expected = Vec::new();
+        numbers_of(at, &mut expected);
+        let got = if text == "∞" {
+            vec![]
+        } else {
+            numbers_in(text)
+        };
+        if expected.len() != got.len() {
+            return Err(format!("{term}: shown {text:?}, the truth {at}"));
+        }
+        for (g, e) in got.iter().zip(&expected) {
+            if (g - e).abs() > 5e-4 + 1e-9 {
+                return Err(format!("{term}: shown {text:?}, the truth {at}"));
+            }
+            compared += 1;
+        }
+    }
+    Ok(compared)
+}
+
+/// Explain a pixel (issue 13, item 10): a click on the default sphere and one on the background
+/// open the equation at that pixel. Every number shown is the f64 explanation's (computed here
+/// by the library for the page's scene and pixel, to the 3 decimals shown); its encoded value is
+/// the reference image's pixel; the GPU value the page read is the server's render there within
+/// the interior bound. Controls: the same shown numbers against a pixel 6 to the right do not
+/// match; a drag orbits and explains nothing; the panel closes.
+#[test]
+fn a_clicked_pixel_is_explained_by_the_ground_truth_beside_what_the_gpu_drew() {
+    use shadelab::reference::explain::explain;
+    use shadelab::texture::{NoAssets, TextureLimits};
+    let s = suite();
+    for path in PATHS {
+        let c = s.check(path, "explain");
+        assert_eq!(c["errors"], Value::Array(vec![]), "{path}: console errors");
+        let scene = shadelab::scene::parse_scene(c["canonical"].as_str().unwrap()).unwrap();
+        let reference = shadelab::reference::render(&scene).unwrap();
+        let server = load_png(Path::new(c["serverPng"].as_str().unwrap()));
+        let mask = interior_mask(
+            &serde_json::from_str(c["canonical"].as_str().unwrap()).unwrap(),
+            interior_bound().mask_radius,
+        );
+        for name in ["sphere", "background", "scaled"] {
+            let r = &c[name];
+            assert!(
+                r["scrollWidth"].as_f64().unwrap() <= r["viewport"].as_f64().unwrap(),
+                "{path} {name}: the open panel makes the page scroll sideways"
+            );
+            assert_eq!(r["state"], "done", "{path} {name}: {r:#}");
+            assert_eq!(r["hidden"], false);
+            let (x, y): (u32, u32) = (
+                r["x"].as_str().unwrap().parse().unwrap(),
+                r["y"].as_str().unwrap().parse().unwrap(),
+            );
+            assert_eq!(
+                serde_json::json!([x, y]),
+                r["target"],
+                "{path} {name}: the click's CSS point mapped to another pixel ({:#})",
+                c["box"]
+            );
+            let e = explain(&scene, &NoAssets, &TextureLimits::default(), x, y).unwrap();
+            let truth = e.to_json(&scene);
+            let terms = r["terms"].as_object().unwrap();
+            let compared = shown_terms_match(terms, &truth)
+                .unwrap_or_else(|m| panic!("{path} {name} ({x}, {y}): {m}"));
+            let px = reference.get_pixel(x, y).0;
+            assert_eq!(
+                e.encoded,
+                [px[0], px[1], px[2]],
+                "{path} {name}: not the reference's pixel"
+            );
+            assert_eq!(r["truth"], e.encoded.map(|c| c.to_string()).join(","));
+            let seen = truth["samples"][0]["seen"].as_str().unwrap();
+            let mut must = vec!["encoded", "linear", "s0.linear"];
+            if name != "background" {
+                assert_eq!(seen, "object", "{path}: the sphere pixel missed the sphere");
+                must.extend([
+                    "s0.object",
+                    "s0.p",
+                    "s0.n",
+                    "s0.n_geometric",
+                    "s0.v",
+                    "s0.ambient",
+                    "s0.diffuse",
+                    "s0.specular",
+                    "s0.emission",
+                    "s0.lights[0].l",
+                    "s0.lights[0].distance",
+                    "s0.lights[0].attenuation",
+                    "s0.lights[0].spot",
+                    "s0.lights[0].n_dot_l",
+                    "s0.lights[0].r",
+                    "s0.lights[0].diffuse",
+                    "s0.lights[0].specular",
+                ]);
+                // Lit: the light's terms are not zero (the check is not vacuous).
+                assert!(
+                    truth["samples"][0]["lights"][0]["n_dot_l"]
+                        .as_f64()
+                        .unwrap()
+                        > 0.1
+                );
+                assert!(
+                    truth["samples"][0]["lights"][0]["specular_factor"]
+                        .as_f64()
+                        .unwrap()
+                        > 0.0
+                );
+            } else {
+                assert_eq!(seen, "background", "{path}: {truth:#}");
+                must.push("s0.background");
+                assert!(
+                    !terms.keys().any(|k| k.contains("lights")),
+                    "{path}: lights on the background"
+                );
+            }
+            for m in must {
+                assert!(
+                    terms.contains_key(m),
+                    "{path} {name}: `{m}` is not shown: {terms:#?}"
+                );
+            }
+            // The GPU value the page read, against the server's render of the same scene.
+            let gpu: Vec<u8> = r["gpu"]
+                .as_str()
+                .unwrap()
+                .split(',')
+                .map(|v| v.parse().unwrap())
+                .collect();
+            let sp = server.get_pixel(x, y).0;
+            let worst = (0..3).map(|i| gpu[i].abs_diff(sp[i])).max().unwrap();
+            assert!(
+                mask[(y * scene.image.width + x) as usize],
+                "{path} {name}: pick a pixel away from the silhouette"
+            );
+            let bound = interior_bound().max_abs(false);
+            assert!(
+                worst <= bound,
+                "{path} {name}: the GPU drew {gpu:?}, the server {sp:?} (bound {bound})"
+            );
+            eprintln!(
+                "{path} {name} ({x}, {y}): {compared} shown numbers match the f64 explanation; truth {:?}, GPU {gpu:?}, server {:?}",
+                e.encoded,
+                &sp[..3]
+            );
+            // Control: the same shown numbers are not a neighbour's explanation.
+            if name == "sphere" {
+                let other =
+                    explain(&scene, &NoAssets, &TextureLimits::default(), x + 6, y).unwrap();
+                assert!(
+                    shown_terms_match(terms, &other.to_json(&scene)).is_err(),
+                    "{path}: the shown numbers also match pixel ({}, {y})",
+                    x + 6
+                );
+            }
+        }
+        // The narrow screen shows the canvas smaller than its pixels: the mapping was exercised.
+        let scaled = &c["scaled"]["box"];
+        assert!(
+            scaled["width"].as_f64().unwrap() < 0.9 * scaled["w"].as_f64().unwrap(),
+            "{path}: the canvas was not scaled on the narrow screen: {scaled:#}"
+        );
+        assert_eq!(
+            c["scaled"]["terms"], c["sphere"]["terms"],
+            "{path}: the same pixel, explained alike"
+        );
+        assert_eq!(c["closed"]["hidden"], true, "{path}: {:#}", c["closed"]);
+        assert_eq!(c["closed"]["state"], "closed");
+        assert_eq!(
+            c["dragged"]["moved"], true,
+            "{path}: the drag did not orbit"
+        );
+        assert_eq!(
+            c["dragged"]["hidden"], true,
+            "{path}: a drag opened the explanation"
+        );
+        assert_eq!(c["dragged"]["state"], "closed");
+    }
+}

@@ -66,7 +66,10 @@ fn check_sample(scene: &Scene, s: &SampleExplanation) -> DVec3 {
         }
         return colour;
     };
-    let t = surface.terms.as_ref().expect("the ground truth is exact everywhere");
+    let t = surface
+        .terms
+        .as_ref()
+        .expect("the ground truth is exact everywhere");
     let eye = DVec3::from(scene.camera.eye);
     // p on the ray, at view depth t (the ray's forward component is 1).
     close3("p on the ray", (t.p - eye).normalize(), s.ray);
@@ -82,23 +85,49 @@ fn check_sample(scene: &Scene, s: &SampleExplanation) -> DVec3 {
     for (j, (term, light)) in s.lights.iter().zip(&scene.lights).enumerate() {
         let at = |what: &str| format!("lights[{j}] {what}");
         let (l, distance, attenuation) = match &light.kind {
-            LightKind::Directional { direction } => (-DVec3::from(*direction).normalize(), None, None),
-            LightKind::Point { position, attenuation }
-            | LightKind::Spot { position, attenuation, .. } => {
+            LightKind::Directional { direction } => {
+                (-DVec3::from(*direction).normalize(), None, None)
+            }
+            LightKind::Point {
+                position,
+                attenuation,
+            }
+            | LightKind::Spot {
+                position,
+                attenuation,
+                ..
+            } => {
                 let to = DVec3::from(*position) - p;
                 let d = to.length();
-                let f = 1.0 / (attenuation.constant + attenuation.linear * d + attenuation.quadratic * d * d);
+                let f = 1.0
+                    / (attenuation.constant
+                        + attenuation.linear * d
+                        + attenuation.quadratic * d * d);
                 (to / d, Some(d), Some(f))
             }
         };
         close3(&at("l"), term.at.l, l);
-        assert_eq!(term.at.distance.is_some(), distance.is_some(), "{}", at("distance"));
+        assert_eq!(
+            term.at.distance.is_some(),
+            distance.is_some(),
+            "{}",
+            at("distance")
+        );
         if let (Some(a), Some(b)) = (term.at.distance, distance) {
             close(&at("distance"), a, b);
         }
-        close(&at("f_att"), term.at.attenuation, attenuation.unwrap_or(1.0));
+        close(
+            &at("f_att"),
+            term.at.attenuation,
+            attenuation.unwrap_or(1.0),
+        );
         let spot = match &light.kind {
-            LightKind::Spot { direction, cutoff_deg, exponent, .. } => {
+            LightKind::Spot {
+                direction,
+                cutoff_deg,
+                exponent,
+                ..
+            } => {
                 let cos = DVec3::from(*direction).normalize().dot(-l);
                 if cos >= cutoff_deg.to_radians().cos() {
                     cos.powf(*exponent)
@@ -125,7 +154,11 @@ fn check_sample(scene: &Scene, s: &SampleExplanation) -> DVec3 {
             assert!(term.specular_part.vector.is_some(), "{}", at("r/h"));
             close3(&at("r/h"), term.specular_part.vector.unwrap(), vector);
             close(&at("cosine"), term.specular_part.cosine, cosine);
-            if c.shininess == 0.0 { 1.0 } else { cosine.max(0.0).powf(c.shininess) }
+            if c.shininess == 0.0 {
+                1.0
+            } else {
+                cosine.max(0.0).powf(c.shininess)
+            }
         } else {
             0.0
         };
@@ -138,7 +171,11 @@ fn check_sample(scene: &Scene, s: &SampleExplanation) -> DVec3 {
         diffuse_light += d;
         specular += sp;
     }
-    close3("ambient", t.local.ambient, c.ka * DVec3::from(scene.ambient));
+    close3(
+        "ambient",
+        t.local.ambient,
+        c.ka * DVec3::from(scene.ambient),
+    );
     close3("diffuse", t.local.diffuse, c.kd * diffuse_light);
     close3("specular", t.local.specular, specular);
     let reflection = t.reflection.map_or(DVec3::ZERO, |r| {
@@ -146,7 +183,11 @@ fn check_sample(scene: &Scene, s: &SampleExplanation) -> DVec3 {
         close3("k_r ⊙ E", r.term, r.kr * r.radiance);
         r.term
     });
-    let sum = c.ka * DVec3::from(scene.ambient) + c.kd * diffuse_light + specular + t.emission + reflection;
+    let sum = c.ka * DVec3::from(scene.ambient)
+        + c.kd * diffuse_light
+        + specular
+        + t.emission
+        + reflection;
     close3("the sum of the terms", colour, sum);
     colour
 }
@@ -161,7 +202,11 @@ fn check_pixel(scene: &Scene, image: &image::RgbaImage, x: u32, y: u32) -> Pixel
         let c = check_sample(scene, s);
         sum += c.clamp(DVec3::ZERO, DVec3::ONE);
     }
-    close3("resolve", DVec3::from(e.linear), sum / expected_samples as f64);
+    close3(
+        "resolve",
+        DVec3::from(e.linear),
+        sum / expected_samples as f64,
+    );
     let encoded = e.linear.map(|c| {
         to_unorm8(match scene.render.encoding {
             Encoding::Srgb => srgb_encode(c),
@@ -215,7 +260,9 @@ fn the_explanation_is_the_reference_pixel_and_the_equation_term_by_term() {
                     Seen::Surface(surface) => {
                         objects += 1;
                         let t = surface.terms.as_ref().unwrap();
-                        textured += usize::from(t.diffuse_texel != DVec3::ONE || t.n != t.interpolated_normal);
+                        textured += usize::from(
+                            t.diffuse_texel != DVec3::ONE || t.n != t.interpolated_normal,
+                        );
                         reflected += usize::from(t.reflection.is_some());
                         for (term, light) in s.lights.iter().zip(&scene.lights) {
                             if term.diffuse != DVec3::ZERO {
@@ -267,9 +314,17 @@ fn a_neighbour_or_a_changed_light_does_not_match() {
                 && rgb_at(&image, x, y) != rgb_at(&image, x + 1, y)
         })
         .expect("a row crossing the sphere varies");
-    eprintln!("control pixel ({x}, {y}): {:?}, its neighbour {:?}", rgb_at(&image, x, y), rgb_at(&image, x + 1, y));
+    eprintln!(
+        "control pixel ({x}, {y}): {:?}, its neighbour {:?}",
+        rgb_at(&image, x, y),
+        rgb_at(&image, x + 1, y)
+    );
     let neighbour = explained(&scene, x + 1, y);
-    assert_ne!(neighbour.encoded, rgb_at(&image, x, y), "the neighbour matched");
+    assert_ne!(
+        neighbour.encoded,
+        rgb_at(&image, x, y),
+        "the neighbour matched"
+    );
     assert_eq!(neighbour.encoded, rgb_at(&image, x + 1, y));
 
     let mut dimmer = scene.clone();
@@ -278,8 +333,15 @@ fn a_neighbour_or_a_changed_light_does_not_match() {
     }
     let changed = explained(&dimmer, x, y);
     eprintln!("with the light halved: {:?}", changed.encoded);
-    assert_ne!(changed.encoded, rgb_at(&image, x, y), "a halved light matched");
-    assert_eq!(changed.encoded, rgb_at(&reference::render(&dimmer).unwrap(), x, y));
+    assert_ne!(
+        changed.encoded,
+        rgb_at(&image, x, y),
+        "a halved light matched"
+    );
+    assert_eq!(
+        changed.encoded,
+        rgb_at(&reference::render(&dimmer).unwrap(), x, y)
+    );
 }
 
 #[test]
@@ -305,7 +367,10 @@ fn the_json_names_every_term() {
     assert_eq!(j["encoded"], serde_json::json!(e.encoded));
     let s = &j["samples"][0];
     assert_eq!(s["seen"], "object");
-    assert!(s["object"]["path"].as_str().unwrap().starts_with("objects["));
+    assert!(s["object"]["path"]
+        .as_str()
+        .unwrap()
+        .starts_with("objects["));
     let light = &s["lights"][0];
     assert_eq!(light["path"], "lights[0]");
     assert_eq!(light["type"], "spot");
@@ -318,8 +383,20 @@ fn the_json_names_every_term() {
     assert_eq!(light["attenuation"].as_f64().unwrap(), term.at.attenuation);
     assert!(light["r"].is_array(), "Phong names r");
     let kd_d = t.coefficients.kd * term.diffuse;
-    assert_eq!(light["diffuse"], serde_json::json!([kd_d.x, kd_d.y, kd_d.z]));
-    for key in ["p", "n", "n_geometric", "v", "ambient", "diffuse", "specular", "emission"] {
+    assert_eq!(
+        light["diffuse"],
+        serde_json::json!([kd_d.x, kd_d.y, kd_d.z])
+    );
+    for key in [
+        "p",
+        "n",
+        "n_geometric",
+        "v",
+        "ambient",
+        "diffuse",
+        "specular",
+        "emission",
+    ] {
         assert_eq!(s[key].as_array().map(Vec::len), Some(3), "{key}: {s:#}");
     }
 }
@@ -340,7 +417,11 @@ fn the_server_explains_a_pixel_and_names_bad_coordinates() {
         let r = post_json(&server, "/api/explain", &body.to_string());
         assert_eq!(r.status(), 200, "{}", server.log_tail());
         let answer: Value = r.json().unwrap();
-        assert_eq!(answer["encoded"], json!(rgb_at(&image, x, y)), "({x}, {y}): {answer:#}");
+        assert_eq!(
+            answer["encoded"],
+            json!(rgb_at(&image, x, y)),
+            "({x}, {y}): {answer:#}"
+        );
         let library = explained(&parsed, x, y).to_json(&parsed);
         assert_eq!(answer["samples"], library["samples"], "({x}, {y})");
         assert_eq!(answer["linear"], library["linear"]);
@@ -351,24 +432,53 @@ fn the_server_explains_a_pixel_and_names_bad_coordinates() {
 
     let refused = |body: Value| error_body(post_json(&server, "/api/explain", &body.to_string()));
     let paths = |b: &Value| -> Vec<String> {
-        b["details"].as_array().unwrap().iter().map(|d| d["path"].as_str().unwrap().to_string()).collect()
+        b["details"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|d| d["path"].as_str().unwrap().to_string())
+            .collect()
     };
     for (body, status, want) in [
         (json!({"scene": scene, "x": 64, "y": 0}), 400, vec!["x"]),
         (json!({"scene": scene, "x": 0, "y": 48}), 400, vec!["y"]),
-        (json!({"scene": scene, "x": -1, "y": -5}), 400, vec!["x", "y"]),
+        (
+            json!({"scene": scene, "x": -1, "y": -5}),
+            400,
+            vec!["x", "y"],
+        ),
         (json!({"scene": scene, "y": 0}), 422, vec!["x"]),
-        (json!({"scene": scene, "x": 1.5, "y": "2"}), 422, vec!["x", "y"]),
-        (json!({"scene": scene, "x": 1, "y": 2, "z": 3}), 422, vec!["z"]),
-        (json!({"scene": {"lights": [{"type": "lamp"}]}, "x": 1, "y": 2}), 422, vec!["scene.lights[0].type"]),
+        (
+            json!({"scene": scene, "x": 1.5, "y": "2"}),
+            422,
+            vec!["x", "y"],
+        ),
+        (
+            json!({"scene": scene, "x": 1, "y": 2, "z": 3}),
+            422,
+            vec!["z"],
+        ),
+        (
+            json!({"scene": {"lights": [{"type": "lamp"}]}, "x": 1, "y": 2}),
+            422,
+            vec!["scene.lights[0].type"],
+        ),
         (json!({"x": 1, "y": 2}), 422, vec!["scene"]),
         (json!([1, 2]), 422, vec!["$"]),
     ] {
         let (got, b) = refused(body.clone());
-        assert_eq!((got, paths(&b)), (status, want.iter().map(|s| s.to_string()).collect()), "{body}: {b:#}");
+        assert_eq!(
+            (got, paths(&b)),
+            (status, want.iter().map(|s| s.to_string()).collect()),
+            "{body}: {b:#}"
+        );
     }
     // Control: a pixel inside is accepted at the edge.
-    let r = post_json(&server, "/api/explain", &json!({"scene": scene, "x": 63, "y": 0}).to_string());
+    let r = post_json(
+        &server,
+        "/api/explain",
+        &json!({"scene": scene, "x": 63, "y": 0}).to_string(),
+    );
     assert_eq!(r.status(), 200);
     server.assert_healthy();
 }

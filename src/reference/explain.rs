@@ -149,14 +149,14 @@ fn sample_json(s: &SampleExplanation, scene: &Scene, specular_vector: &str) -> V
             "direction": v3(direction.normalize()),
             "radiance": v3(*radiance),
         }),
-        Seen::Surface(Surface { id, terms: None, .. }) => json!({
+        Seen::Surface(Surface {
+            id, terms: None, ..
+        }) => json!({
             "seen": "object",
             "object": { "index": id, "path": format!("objects[{id}]") },
         }),
         Seen::Surface(Surface {
-            id,
-            terms: Some(t),
-            ..
+            id, terms: Some(t), ..
         }) => {
             let kd = t.coefficients.kd;
             let lights: Vec<Value> = s

@@ -540,9 +540,11 @@ impl<'a> Tracer<'a> {
 
     /// Pixel (x, y) resolved from its samples at `offsets` (linear, clamped, not encoded).
     fn pixel(&self, x: u32, y: u32, offsets: &[[f64; 2]]) -> [f64; 3] {
-        resolve(offsets.iter().map(|[dx, dy]| {
-            self.sample(f64::from(x) + dx, f64::from(y) + dy).0
-        }))
+        resolve(
+            offsets
+                .iter()
+                .map(|[dx, dy]| self.sample(f64::from(x) + dx, f64::from(y) + dy).0),
+        )
     }
 
     /// The clamped linear colour and object id seen through image point (px, py).
@@ -615,12 +617,7 @@ impl<'a> Tracer<'a> {
 
     /// The colour at the surface seen through image point (px, py), if any: with its terms for
     /// an exactly shaded (Phong) point, whose colour is their sum.
-    fn trace_with(
-        &self,
-        px: f64,
-        py: f64,
-        each: impl FnMut(usize, &LightTerm),
-    ) -> Option<Surface> {
+    fn trace_with(&self, px: f64, py: f64, each: impl FnMut(usize, &LightTerm)) -> Option<Surface> {
         let (hit, dir) = self.intersect(px, py)?;
         let object = &self.objects[hit.object];
         let p = self.camera.eye + hit.t * dir;
@@ -845,7 +842,10 @@ struct MapsAt {
 pub enum Seen {
     Surface(Surface),
     /// The environment map seen along `direction` (the ray's, unnormalised): intensity · E.
-    Environment { direction: DVec3, radiance: DVec3 },
+    Environment {
+        direction: DVec3,
+        radiance: DVec3,
+    },
     /// `image.background`.
     Background(DVec3),
 }

@@ -381,10 +381,7 @@ pub fn explain_request(bytes: &[u8], limits: &Limits) -> Result<(Validated, u32,
             None
         }
         None => {
-            details.push(Detail::new(
-                name,
-                format!("missing: the pixel's {what}"),
-            ));
+            details.push(Detail::new(name, format!("missing: the pixel's {what}")));
             None
         }
     };

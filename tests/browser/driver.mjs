@@ -629,6 +629,68 @@ await check('gltf-warnings', async () => {
   return { ...result, errors };
 });
 
+// 19. Explain a pixel (issue 13, item 10): a click on the sphere and one on the background
+// open the f64 ground truth's equation at that pixel beside what the GPU drew; a drag does not
+// (it orbits); the panel closes. The server's render of the same scene is saved for the GPU value.
+await check('explain', async () => {
+  const { page, errors } = await open(`${base}/?live=0`);
+  await settle(page);
+  const canonical = await page.evaluate(() => window.shadelab.canonical());
+  const geometry = () => page.evaluate(() => {
+    const c = document.getElementById('view');
+    const r = c.getBoundingClientRect();
+    return { left: r.left, top: r.top, width: r.width, height: r.height, w: c.width, h: c.height };
+  });
+  const panel = () => page.evaluate(() => {
+    const p = document.getElementById('explain');
+    return {
+      hidden: p.hidden, state: p.dataset.state || '', x: p.dataset.x, y: p.dataset.y, truth: p.dataset.truth || '', gpu: p.dataset.gpu || '',
+      terms: Object.fromEntries([...p.querySelectorAll('[data-term]')].map((e) => [e.dataset.term, e.textContent])),
+      text: p.textContent.slice(0, 300),
+    };
+  });
+  const box = await geometry();
+  // Image pixels to click: near the default sphere's highlight, near a corner, and the first
+  // again on a narrow screen, where the canvas is shown smaller than its pixel size.
+  const sphere = [Math.floor(box.w * 0.58), Math.floor(box.h * 0.42)];
+  const targets = [['sphere', sphere, null], ['background', [Math.floor(box.w * 0.06), Math.floor(box.h * 0.08)], null], ['scaled', sphere, 420]];
+  const result = { canonical, box };
+  for (const [name, [x, y], width] of targets) {
+    if (width) {
+      await page.setViewportSize({ width, height: 900 });
+      await settle(page);
+    }
+    const b = await geometry();
+    const cx = b.left + ((x + 0.5) / b.w) * b.width;
+    const cy = b.top + ((y + 0.5) / b.h) * b.height;
+    await page.evaluate(() => { document.getElementById('explain').dataset.state = ''; });
+    await page.mouse.click(cx, cy);
+    await page.waitForFunction(() => ['done', 'error'].includes(document.getElementById('explain').dataset.state), null, { timeout: 60_000 });
+    result[name] = { target: [x, y], box: b, ...(await panel()), scrollWidth: await page.evaluate(() => document.documentElement.scrollWidth), viewport: width ?? 1280 };
+  }
+  await page.screenshot({ path: path.join(out, `explain-${which}.png`), fullPage: true });
+  await page.click('#explain .explain-close');
+  result.closed = await panel();
+  await page.setViewportSize({ width: 1280, height: 900 });
+  await settle(page);
+  // A drag (40 px) orbits and explains nothing.
+  const cx = box.left + box.width / 2;
+  const cy = box.top + box.height / 2;
+  await page.mouse.move(cx, cy);
+  await page.mouse.down();
+  await page.mouse.move(cx + 20, cy, { steps: 4 });
+  await page.mouse.move(cx + 40, cy, { steps: 4 });
+  await page.mouse.up();
+  await settle(page);
+  result.dragged = { ...(await panel()), moved: (await page.evaluate(() => window.shadelab.canonical())) !== canonical };
+  await page.close();
+  const r = await fetch(new URL('/api/render', base), { method: 'POST', headers: { 'content-type': 'application/json' }, body: canonical });
+  if (!r.ok) throw new Error(`POST /api/render: HTTP ${r.status}`);
+  result.serverPng = path.join(out, `explain-server-${which}.png`);
+  fs.writeFileSync(result.serverPng, Buffer.from(await r.arrayBuffer()));
+  return { ...result, errors };
+});
+
 report.ms = Date.now() - started;
 await context.close();
 fs.rmSync(userDataDir, { recursive: true, force: true });

@@ -82,8 +82,9 @@ export function setupExplain(ctx) {
   }
 
   async function explain(x, y) {
-    const mine = ++ticket;
     const text = ctx.scene();
+    if (!text) return;
+    const mine = ++ticket;
     const gpu = gpuPixel(x, y);
     Object.assign(panel.dataset, { state: 'loading', x, y, gpu: gpu.join(','), truth: '' });
     panel.replaceChildren(header(x, y), $el('p', { className: 'hint', textContent: `Tracing pixel (${x}, ${y}) in the f64 ground truth…` }));

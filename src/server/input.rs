@@ -406,13 +406,19 @@ pub fn explain_request(bytes: &[u8], limits: &Limits) -> Result<(Validated, u32,
     if px.is_none() {
         outside.push(Detail::new(
             "x",
-            format!("column {x} is outside the image: 0 ≤ x < {w} (image.width)"),
+            format!(
+                "column {} is outside the image: 0 ≤ x < {w} (image.width)",
+                object["x"]
+            ),
         ));
     }
     if py.is_none() {
         outside.push(Detail::new(
             "y",
-            format!("row {y} is outside the image: 0 ≤ y < {h} (image.height)"),
+            format!(
+                "row {} is outside the image: 0 ≤ y < {h} (image.height)",
+                object["y"]
+            ),
         ));
     }
     let (Some(px), Some(py)) = (px, py) else {

@@ -838,6 +838,9 @@ struct MapsAt {
 }
 
 /// What one sample sees: a surface, the environment (as the background) or the background colour.
+// A surface's terms are most of a sample (496 bytes against 48): it lives on the stack for one
+// sample at a time and is never stored in bulk, and boxing it would allocate for every pixel.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Debug, PartialEq)]
 pub enum Seen {
     Surface(Surface),

@@ -8,6 +8,7 @@
 import { EXAMPLES, DEFAULT_EXAMPLE } from '/examples.js';
 import { fragmentLink, decodeScene, payloadOf, bytesToBase64 } from '/share.js';
 import { wasm, init, editorBundle, build } from '/renderer.js';
+import { setupExplain } from '/explain.js';
 
 const $ = (id) => document.getElementById(id);
 const params = new URLSearchParams(location.search);
@@ -1183,6 +1184,9 @@ async function main() {
     $('validate-run').addEventListener('click', validate);
     setupOrbit(canvas);
     setupDrop();
+    // The canvas has the display's pixels, not the scene's (fitCanvas): the explanation maps a
+    // click to the scene's pixel and reads the GPU's value from a frame at the scene's size.
+    setupExplain({ canvas, scene: () => state.drawn || state.canonical, size: () => state.doc.image, atSceneSize: (fn) => atSceneSize(fn), draw: drawNow });
     let fitting = 0;
     const refit = () => { cancelAnimationFrame(fitting); fitting = requestAnimationFrame(() => { fitCanvas(); showLabels(); }); };
     new ResizeObserver(refit).observe($('canvas-slot'));

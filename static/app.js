@@ -571,16 +571,19 @@ function framed(camera, [lo, hi], aspect) {
   return { ...camera, eye: tidy(eye), target: tidy(c), near: Math.max(1e-3, Math.min(camera.near, (dist - r) / 2)), far: Math.max(camera.far, (dist + r) * 2) };
 }
 
-/** The object whose bounds a ray through the canvas point (CSS pixels) meets first. */
-function objectAt(x, y) {
+/** The scene camera's view on the canvas as shown: its forward, right and up vectors, the
+ * tangent of half its vertical field of view, and the canvas's CSS size. */
+function view() {
   const canvas = $('view');
-  const w = canvas.clientWidth;
-  const h = canvas.clientHeight;
   const cam = state.doc.camera;
   const f = norm(sub(cam.target, cam.eye));
   const r = norm(cross(f, cam.up));
-  const u = cross(r, f);
-  const t = Math.tan((cam.fov_y_deg * Math.PI) / 360);
+  return { cam, f, r, u: cross(r, f), t: Math.tan((cam.fov_y_deg * Math.PI) / 360), w: canvas.clientWidth, h: canvas.clientHeight };
+}
+
+/** The object whose bounds a ray through the canvas point (CSS pixels) meets first. */
+function objectAt(x, y) {
+  const { cam, f, r, u, t, w, h } = view();
   const nx = ((x / w) * 2 - 1) * t * (w / h);
   const ny = (1 - (y / h) * 2) * t;
   const d = norm(add(f, add(scale(r, nx), scale(u, ny))));
@@ -711,14 +714,7 @@ function showLabels() {
     root.replaceChildren();
     return;
   }
-  const canvas = $('view');
-  const w = canvas.clientWidth;
-  const h = canvas.clientHeight;
-  const cam = state.doc.camera;
-  const f = norm(sub(cam.target, cam.eye));
-  const r = norm(cross(f, cam.up));
-  const u = cross(r, f);
-  const t = Math.tan((cam.fov_y_deg * Math.PI) / 360);
+  const { cam, f, r, u, t, w, h } = view();
   const bounds = JSON.parse(state.pg.bounds());
   root.replaceChildren(...labels.map((text, i) => {
     const b = bounds[i];

@@ -1045,3 +1045,66 @@ fn warnings_reach_the_api_and_jpegs_upload() {
     let warnings = body["warnings"].as_array().unwrap();
     assert_eq!(warnings.len(), 2, "{body}");
 }
+
+/// The f64 reference reads a scene's uploaded assets as the GPU render does (a texture dropped
+/// in the playground, then Validate against the exact ground truth): `/api/reference` and
+/// `/api/compare` with `"against": "reference"` answer for an `asset:` diffuse map, and the
+/// texture is in the picture (the control: the same scene without it differs by a mean of
+/// 54.8 in 8-bit units, measured; the check asks for more than 5).
+#[test]
+fn the_reference_reads_uploaded_textures() {
+    let server = Server::start("reference-assets", &["--workers", "1"]);
+    let rgb = assets_support::picture(40, 24);
+    let jpeg = assets_support::jpeg_baseline(40, 24, &rgb, 90);
+    let r = client()
+        .post(server.url("/api/assets"))
+        .header("content-type", "image/jpeg")
+        .body(jpeg)
+        .send()
+        .unwrap();
+    assert_eq!(r.status(), 201);
+    let id = r.json::<Value>().unwrap()["id"]
+        .as_str()
+        .unwrap()
+        .to_string();
+    let scene = |map: Value| {
+        json!({
+            "image": {"width": 48, "height": 48},
+            "camera": {"eye": [0, 0, 3]},
+            "lights": [{"type": "directional", "direction": [0, 0, -1]}],
+            "objects": [{"mesh": {"plane": {"size": [2, 2]}}, "transform": {"rotate_deg": [90, 0, 0]},
+                         "material": {"kd": [1, 1, 1], "diffuse_map": map}}],
+        })
+    };
+    let post = |route: &str, body: &Value| {
+        let r = client()
+            .post(server.url(route))
+            .header("content-type", "application/json")
+            .body(body.to_string())
+            .send()
+            .unwrap();
+        (r.status().as_u16(), r.bytes().unwrap().to_vec())
+    };
+    let (status, textured) = post("/api/reference", &scene(json!(id)));
+    assert_eq!(status, 200, "{}", String::from_utf8_lossy(&textured));
+    let (status, plain) = post("/api/reference", &scene(Value::Null));
+    assert_eq!(status, 200);
+    let decode = |png: &[u8]| image::load_from_memory(png).unwrap().to_rgba8();
+    let differ = shadelab::metrics::compare(&decode(&plain), &decode(&textured))
+        .unwrap()
+        .mean_abs;
+    eprintln!("textured vs plain reference: mean difference {differ:.2}");
+    assert!(
+        differ > 5.0,
+        "the texture is not in the reference: {differ}"
+    );
+    let (status, gpu) = post("/api/render", &scene(json!(id)));
+    assert_eq!(status, 200);
+    let (status, answer) = post(
+        "/api/compare",
+        &json!({"scene": scene(json!(id)), "png": B64.encode(&gpu), "against": "reference"}),
+    );
+    assert_eq!(status, 200, "{}", String::from_utf8_lossy(&answer));
+    let answer: Value = serde_json::from_slice(&answer).unwrap();
+    assert!(answer["metrics"]["mean_abs"].as_f64().is_some(), "{answer}");
+}

@@ -159,18 +159,24 @@ fn handle(renderer: &mut NativeRenderer, request: Request, mut blobs: Vec<Vec<u8
                 Err(e) => e,
             }
         }
-        Request::Reference { scene, .. } => match parse(&scene) {
-            Ok(scene) => {
-                let start = Instant::now();
-                match crate::reference::render(&scene) {
-                    Ok(image) => image_reply(&image, ms_since(start), Vec::new()),
-                    Err(e) => {
-                        bad_input("the reference cannot render this scene", "$", e.to_string())
+        Request::Reference { scene, assets } => {
+            // The scene's uploaded assets too (`asset:ID` textures and models), as the GPU
+            // render and the explanation read them.
+            let assets = RequestAssets::new(assets, blobs);
+            match parse(&scene) {
+                Ok(scene) => {
+                    let start = Instant::now();
+                    match crate::reference::render_with(&scene, &assets, &TextureLimits::default())
+                    {
+                        Ok(image) => image_reply(&image, ms_since(start), Vec::new()),
+                        Err(e) => {
+                            bad_input("the reference cannot render this scene", "$", e.to_string())
+                        }
                     }
                 }
+                Err(e) => e,
             }
-            Err(e) => e,
-        },
+        }
         Request::Compare { scene, assets } => {
             let Some(png) = blobs.pop() else {
                 return bad_input("no image to compare", "png", "the request carried no PNG");

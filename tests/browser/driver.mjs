@@ -737,7 +737,8 @@ await check('forms', async () => {
   // Choosing mesh "gltf" shows its source field (and the error of its empty source).
   await page.click('#tabs [data-tab="panels"]');
   await page.selectOption('[data-object="0"] .card-head select', 'gltf');
-  await page.waitForSelector('[data-path="objects[0].mesh.gltf"]', { timeout: 10_000 });
+  // The field itself (the error list's item carries the same data-path, and comes first).
+  await page.waitForSelector('input.text[data-path="objects[0].mesh.gltf"]', { timeout: 10_000 });
   const gltfRow = await page.evaluate(() => ({
     source: !!document.querySelector('input.text[data-path="objects[0].mesh.gltf"]'),
     file: !!document.querySelector('input[type="file"][data-upload="objects[0].mesh.gltf"]'),

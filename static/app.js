@@ -135,7 +135,8 @@ function parsePath(text) {
 
 /** Marks the JSON editor's text where each error's path points. */
 function markJson(errors) {
-  if (!state.json) return;
+  // Nothing to mark and nothing marked: no editor transaction (this runs on every load).
+  if (!state.json || (!errors.length && !state.jsonMarks?.length)) return;
   state.jsonMarks = errors.map((e) => {
     const at = state.json.locate(parsePath(e.path), e.message);
     return at && { path: e.path, from: at.from, to: at.to, line: state.json.lineAt(at.from), message: `${e.path}: ${e.message}` };
@@ -181,7 +182,8 @@ function load(doc, { from = 'code' } = {}) {
   if (structuralChange) rebuildPanels();
   else state.panels?.refresh();
   updateShareLinks();
-  fitCanvas();
+  // A new image size needs a new fit; a resize, a zoom or fullscreen refits by themselves.
+  if (state.fittedFor !== `${state.doc.image.width}×${state.doc.image.height}`) fitCanvas();
   showLabels();
   if (state.variants) showVariants();
   return true;
@@ -339,6 +341,7 @@ function fitCanvas() {
   canvas.style.width = `${w / dpr}px`;
   canvas.style.height = `${h / dpr}px`;
   canvas.dataset.dpr = dpr;
+  state.fittedFor = `${width}×${height}`;
   if (Math.abs(scale - state.displayScale) < 1e-9) return;
   state.displayScale = scale;
   state.pg.set_display_scale(scale);
@@ -346,20 +349,24 @@ function fitCanvas() {
   state.needsRender = true;
 }
 
-/** Runs `fn` with the frame drawn at the scene's own size (one canvas pixel per scene pixel),
- * then goes back to the display's scale. */
-function atSceneSize(fn) {
-  if (state.displayScale === 1 || !state.loaded) return fn();
+/** Runs `fn` with the renderer holding `text` (the page's scene by default) at its own size —
+ * one canvas pixel per scene pixel — and `set_scene`'s answer (a JSON string) as its argument;
+ * then goes back to the page's scene at the display's scale. */
+function atSceneSize(fn, text = state.loaded) {
+  if (!text || (state.displayScale === 1 && text === state.loaded)) return fn('{"ok":true}');
   state.pg.set_display_scale(1);
-  state.pg.set_scene(state.loaded);
+  const answer = state.pg.set_scene(text);
   try {
-    return fn();
+    return fn(answer);
   } finally {
     state.pg.set_display_scale(state.displayScale);
     state.pg.set_scene(state.loaded);
     state.needsRender = true;
   }
 }
+
+/** The canvas as PNG; toBlob copies its pixels when called, before the next draw. */
+const canvasPng = () => new Promise((resolve, reject) => $('view').toBlob((b) => (b ? resolve(b) : reject(new Error('the canvas could not be read'))), 'image/png'));
 
 // ---------------------------------------------------------------- orbit, pan, zoom
 const sub = (a, b) => a.map((v, i) => v - b[i]);
@@ -555,8 +562,6 @@ async function uploadAsset(file) {
   }
 }
 
-const clone = (v) => JSON.parse(JSON.stringify(v));
-const NEW_MATERIAL = { ka: [1, 1, 1], kd: [0.8, 0.8, 0.8], ks: [0.5, 0.5, 0.5], shininess: 32 };
 
 /** The camera looking at `box` ([min, max]) from the current direction, the box's bounding
  * sphere filling the view. */
@@ -620,10 +625,11 @@ async function dropFile(file, at = null) {
     const kind = sniff(bytes);
     if (!kind) throw new Error(`${file.name} is not a PNG, a JPEG, a .glb or a .gltf`);
     const src = await uploadAsset(file);
-    const doc = clone(state.doc);
+    const doc = structuredClone(state.doc);
     let what;
     if (kind.model) {
-      doc.objects.push({ mesh: { gltf: src }, material: clone(NEW_MATERIAL), transform: { translate: [0, 0, 0], rotate_deg: [0, 0, 0], scale: [1, 1, 1] }, shading: null });
+      const { newObject } = await import('/panels.js');
+      doc.objects.push(newObject({ gltf: src }));
       what = `objects[${doc.objects.length - 1}]`;
       if (!load(doc, { from: 'drop' })) throw new Error((state.errors || []).map((e) => `${e.path}: ${e.message}`).join('; ') || 'the model did not load');
       const all = JSON.parse(state.pg.bounds());
@@ -790,17 +796,12 @@ function showVariants() {
 /** One frame of another scene, at its own size, read as PNG; the page's scene is drawn again
  * after. */
 function drawVariant(text) {
-  state.pg.set_display_scale(1);
-  const result = JSON.parse(state.pg.set_scene(text));
-  try {
+  return atSceneSize((answer) => {
+    const result = JSON.parse(answer);
     if (!result.ok) return Promise.reject(new Error(result.errors.map((e) => `${e.path}: ${e.message}`).join('; ')));
     drawNow();
-    return new Promise((resolve, reject) => $('view').toBlob((b) => (b ? resolve(b) : reject(new Error('the canvas could not be read'))), 'image/png'));
-  } finally {
-    state.pg.set_display_scale(state.displayScale);
-    state.pg.set_scene(state.loaded);
-    state.needsRender = true;
-  }
+    return canvasPng();
+  }, text);
 }
 
 // ---------------------------------------------------------------- examples
@@ -956,10 +957,9 @@ function shortcut(e) {
 // ---------------------------------------------------------------- validate
 /** Draws a frame and reads the canvas as PNG in the same task (before it is composited). */
 function captureFrame() {
-  // At the scene's size; toBlob copies the canvas's pixels when called, before the next draw.
   return atSceneSize(() => {
     drawNow();
-    return new Promise((resolve, reject) => $('view').toBlob((b) => (b ? resolve(b) : reject(new Error('the canvas could not be read'))), 'image/png'));
+    return canvasPng();
   });
 }
 

@@ -23,6 +23,9 @@ export const DEFAULT_MATERIAL = {
   ka: [1, 1, 1], kd: [0.8, 0.8, 0.8], ks: [0.5, 0.5, 0.5], shininess: 32, reflectivity: [0, 0, 0],
   diffuse_map: null, bump_map: null, bump_scale: 1, normal_map: null, double_sided: false,
 };
+/** A new object: `mesh`, the default material, no transform, the scene's shading (the
+ * panels' "+ sphere" and a model dropped on the frame). */
+export const newObject = (mesh) => ({ mesh, material: clone(DEFAULT_MATERIAL), transform: { translate: [0, 0, 0], rotate_deg: [0, 0, 0], scale: [1, 1, 1] }, shading: null });
 const ATTENUATION = { constant: 1, linear: 0, quadratic: 0 };
 const texture = (src) => ({ src, filter: 'linear', mipmaps: true });
 const clone = (v) => JSON.parse(JSON.stringify(v));
@@ -386,7 +389,7 @@ export function buildPanels(root, ctx) {
   const objects = section(`Objects (${scene.objects.length})`, true,
     scene.objects.map(objectCard),
     h('div', { class: 'adders' }, Object.keys(MESH_DEFAULTS).filter((k) => k !== 'gltf').map((k) =>
-      button(`+ ${k}`, structural((s) => s.objects.push({ mesh: { [k]: clone(MESH_DEFAULTS[k]) }, material: clone(DEFAULT_MATERIAL), transform: { translate: [0, 0, 0], rotate_deg: [0, 0, 0], scale: [1, 1, 1] }, shading: null })), 'small'))),
+      button(`+ ${k}`, structural((s) => s.objects.push(newObject({ [k]: clone(MESH_DEFAULTS[k]) }))), 'small'))),
   );
 
   // Environment.

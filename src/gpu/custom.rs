@@ -99,6 +99,17 @@ fn missing_semicolon(
     })
 }
 
+/// An error and its sources, `: `-joined: naga's whole validation message.
+fn chain(e: &dyn std::error::Error) -> String {
+    let mut message = e.to_string();
+    let mut source = e.source();
+    while let Some(s) = source {
+        message = format!("{message}: {s}");
+        source = s.source();
+    }
+    message
+}
+
 /// naga's validation message (the error and its sources, `: `-joined) with the handles it
 /// prints (`[106]`, the index of an expression or a type in the module's arenas) spelled out:
 /// a type as WGSL writes it, an expression as its source text and its type, a named item
@@ -112,12 +123,7 @@ fn readable(
 ) -> String {
     use naga::common::wgsl::TypeContext;
     use naga::valid::ValidationError;
-    let mut message = e.as_inner().to_string();
-    let mut source_err: Option<&dyn std::error::Error> = std::error::Error::source(e.as_inner());
-    while let Some(s) = source_err {
-        message = format!("{message}: {s}");
-        source_err = s.source();
-    }
+    let message = chain(e.as_inner());
     let function = match e.as_inner() {
         ValidationError::Function { handle, .. } => Some(&module.functions[*handle]),
         ValidationError::EntryPoint { name, stage, .. } => module
@@ -402,13 +408,7 @@ mod tests {
         )
         .validate(&module)
         .unwrap_err();
-        let mut message = e.as_inner().to_string();
-        let mut source: Option<&dyn std::error::Error> = std::error::Error::source(e.as_inner());
-        while let Some(s) = source {
-            message = format!("{message}: {s}");
-            source = s.source();
-        }
-        message
+        chain(e.as_inner())
     }
 
     fn has_handle(message: &str) -> bool {

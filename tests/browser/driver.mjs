@@ -731,7 +731,12 @@ await check('forms', async () => {
   }, { p, v });
   await setSlider('objects[0].material.shininess', 2);
   await setSlider('objects[0].material.ks', 0.25);
-  await page.waitForFunction(() => JSON.parse(window.shadelab.canonical()).objects[0].material.shininess === 100, null, { timeout: 10_000 }).catch(() => {});
+  // Both edits loaded (a frame can load the first before the second is made): a timeout leaves
+  // the scene as it is, and the assertions name what is missing.
+  await page.waitForFunction(() => {
+    const m = JSON.parse(window.shadelab.canonical()).objects[0].material;
+    return m.shininess === 100 && m.ks.every((v) => v === 0.25);
+  }, null, { timeout: 10_000 }).catch(() => {});
   const slid = JSON.parse(await canonical()).objects[0].material;
   const shownShininess = await page.inputValue('input.num[data-path="objects[0].material.shininess"]');
   // Choosing mesh "gltf" shows its source field (and the error of its empty source).

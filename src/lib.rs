@@ -5,6 +5,8 @@
 //! Data flows one way: JSON → [`scene::Scene`] (validated) → [`mesh`] → [`gpu`] or
 //! [`reference`] → an RGBA8 image → [`metrics`].
 
+#![forbid(unsafe_code)]
+
 pub mod color;
 pub mod gpu;
 pub mod lab;

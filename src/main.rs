@@ -1,6 +1,8 @@
 //! The `shadelab` command line: render, reference, compare, bench, lab, serve.
 //! Exit status: 0 success, 2 bad input (the message names the JSON path), 1 anything else.
 
+#![forbid(unsafe_code)]
+
 use anyhow::Context;
 use clap::{Parser, Subcommand};
 use shadelab::scene::{self, Scene};

@@ -365,8 +365,22 @@ function atSceneSize(fn, text = state.loaded) {
   }
 }
 
-/** The canvas as PNG; toBlob copies its pixels when called, before the next draw. */
-const canvasPng = () => new Promise((resolve, reject) => $('view').toBlob((b) => (b ? resolve(b) : reject(new Error('the canvas could not be read'))), 'image/png'));
+/**
+ * The canvas's pixels top row first: the canvas itself, or — where the renderer draws it upside
+ * down (the WebGL2 path, `Playground.flipped`) — a 2D copy flipped back. Either is read now,
+ * before the next draw.
+ */
+function upright(canvas = $('view')) {
+  if (!state.pg?.flipped()) return canvas;
+  const copy = Object.assign(document.createElement('canvas'), { width: canvas.width, height: canvas.height });
+  const g = copy.getContext('2d');
+  g.setTransform(1, 0, 0, -1, 0, canvas.height);
+  g.drawImage(canvas, 0, 0);
+  return copy;
+}
+
+/** The canvas as PNG; its pixels are copied when called, before the next draw. */
+const canvasPng = () => new Promise((resolve, reject) => upright().toBlob((b) => (b ? resolve(b) : reject(new Error('the canvas could not be read'))), 'image/png'));
 
 // ---------------------------------------------------------------- orbit, pan, zoom
 const sub = (a, b) => a.map((v, i) => v - b[i]);
@@ -1154,6 +1168,8 @@ async function main() {
     }
     throw e;
   }
+  // The WebGL2 path draws into the canvas's own framebuffer, bottom row first: shown flipped.
+  canvas.classList.toggle('flipped', state.pg.flipped());
   const backend = state.pg.backend();
   document.body.dataset.backend = backend;
   window.shadelab = api;
@@ -1182,7 +1198,7 @@ async function main() {
     setupDrop();
     // The canvas has the display's pixels, not the scene's (fitCanvas): the explanation maps a
     // click to the scene's pixel and reads the GPU's value from a frame at the scene's size.
-    setupExplain({ canvas, scene: () => state.drawn || state.canonical, size: () => state.doc.image, atSceneSize: (fn) => atSceneSize(fn), draw: drawNow });
+    setupExplain({ canvas, scene: () => state.drawn || state.canonical, size: () => state.doc.image, atSceneSize: (fn) => atSceneSize(fn), draw: drawNow, flipped: () => state.pg.flipped() });
     let fitting = 0;
     const refit = () => { cancelAnimationFrame(fitting); fitting = requestAnimationFrame(() => { fitCanvas(); showLabels(); }); };
     new ResizeObserver(refit).observe($('canvas-slot'));
@@ -1255,6 +1271,8 @@ async function setupLabTabs() {
   const probe = Object.assign(document.createElement('canvas'), { width: 1, height: 1 }).getContext('2d', { willReadFrequently: true });
   const ctx = {
     canvas: $('view'),
+    /** The canvas's pixels top row first (`upright`). */
+    upright: () => upright(),
     pg: () => state.pg,
     probe: () => probe,
     /** The scene as drawn (a custom shader that did not validate is not what is on screen). */
@@ -1291,6 +1309,17 @@ const api = {
   dirty: () => dirty(),
   setLive(on) { state.live = on; if (!frameMode) $('live').checked = on; },
   renderNow: () => drawNow(),
+  /** The canvas as drawn now, read as stored (`raw`) and top row first (`upright`), as PNG
+   * base64 (the browser tests compare both with what the page shows). */
+  async canvasReads() {
+    drawNow();
+    const canvas = $('view');
+    const raw = Object.assign(document.createElement('canvas'), { width: canvas.width, height: canvas.height });
+    raw.getContext('2d').drawImage(canvas, 0, 0);
+    const up = upright(canvas);
+    const png = async (c) => bytesToBase64(new Uint8Array(await (await new Promise((r) => c.toBlob(r, 'image/png'))).arrayBuffer()));
+    return { flipped: state.pg.flipped(), shownFlipped: canvas.classList.contains('flipped'), raw: await png(raw), upright: await png(up) };
+  },
   shaderText: () => state.wgsl?.text() ?? wasm.phong_wgsl(),
   setShaderText: (text) => state.wgsl.replaceAsUser(text),
   setJsonText: (text) => state.json.replaceAsUser(text),

@@ -40,7 +40,8 @@ function swatch(rgb) {
 
 /**
  * ctx: { canvas, scene() → the drawn scene's JSON text, size() → its image's {width, height},
- * atSceneSize(fn) → fn run with the frame at the scene's size, draw() → draws a frame now }.
+ * atSceneSize(fn) → fn run with the frame at the scene's size, draw() → draws a frame now,
+ * flipped() → whether the canvas holds the frame bottom row first }.
  * Returns { explain(x, y) } (also what a click does).
  */
 export function setupExplain(ctx) {
@@ -68,7 +69,8 @@ export function setupExplain(ctx) {
     return ctx.atSceneSize(() => {
       ctx.draw();
       probe.clearRect(0, 0, 1, 1);
-      probe.drawImage(canvas, x, y, 1, 1, 0, 0, 1, 1);
+      // The WebGL2 path's canvas holds the frame bottom row first (shown flipped).
+      probe.drawImage(canvas, x, ctx.flipped() ? canvas.height - 1 - y : y, 1, 1, 0, 0, 1, 1);
       return [...probe.getImageData(0, 0, 1, 1).data.slice(0, 3)];
     });
   }

@@ -476,6 +476,46 @@ fn page_loads(path: &str, backend: &str) {
         "{path}: no frame drawn: {load:#}"
     );
     assert_eq!(load["banner"], "", "{path}: an error banner on load");
+    // No WebGL call the context refused (the WebGL2 path draws into the default framebuffer,
+    // whose draw buffer wgpu would name wrongly: `draw_buffers_to_back` in web/src/wasm.rs).
+    let refused: Vec<&Value> = load["warnings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|w| w.as_str().unwrap_or_default().contains("INVALID_"))
+        .collect();
+    assert!(refused.is_empty(), "{path}: {refused:?}");
+    // What the page shows (the canvas element's screenshot: the compositor's output) is what
+    // its readers read (`upright`: Validate, Save PNG, the Lab, the explanation). The WebGL2
+    // path stores the frame bottom row first (docs/performance.md#the-webgl2-canvas), so there
+    // the canvas as stored is the frame upside down: against the screenshot it fails (the
+    // control), flipped back it matches; on WebGPU it is the upright read itself.
+    let c = &load["canvas"];
+    let webgl = backend == "WebGL2";
+    assert_eq!(c["flipped"], webgl, "{path}: {c:#}");
+    assert_eq!(
+        c["shownFlipped"], webgl,
+        "{path}: the page shows it flipped"
+    );
+    let png = |k: &str| load_png(Path::new(c[k].as_str().unwrap()));
+    let (shown, upright, raw) = (png("shown"), png("upright"), png("raw"));
+    let m = metrics::compare(&shown, &upright).expect("same size");
+    assert!(
+        m.max_abs <= 1,
+        "{path}: the page shows something else than it reads: {m}"
+    );
+    if webgl {
+        let stored = metrics::compare(&shown, &raw).expect("same size");
+        assert!(
+            stored.mean_abs > 5.0,
+            "{path}: the canvas as stored is not upside down: {stored}"
+        );
+        let flipped = image::imageops::flip_vertical(&raw);
+        let back = metrics::compare(&shown, &flipped).expect("same size");
+        assert!(back.max_abs <= 1, "{path}: {back}");
+    } else {
+        assert_eq!(raw, upright, "{path}: the WebGPU canvas is read as stored");
+    }
 }
 
 #[test]

@@ -44,6 +44,7 @@ async function shadelab() {
   mark('wasm');
   const pg = await wasm.Playground.create(canvas, params.get('backend') !== 'webgl');
   mark('device');
+  canvas.classList.toggle('flipped', pg.flipped());
   const scene = {
     image: { width: 512, height: 512, background: [0, 0, 0] },
     camera: { eye: [0, 0, 4], target: [0, 0, 0], fov_y_deg: 45 },

@@ -116,8 +116,17 @@ await check('load', async () => {
     banner: document.getElementById('banner').hidden ? '' : document.getElementById('banner').textContent,
   }));
   await page.screenshot({ path: path.join(out, `page-${which}.png`) });
+  // What the page shows (the compositor's output) against the canvas read as stored and as
+  // the page's readers read it (the WebGL2 path stores the frame bottom row first).
+  const reads = await page.evaluate(() => window.shadelab.canvasReads());
+  const shown = path.join(out, `canvas-shown-${which}.png`);
+  await page.locator('#view').screenshot({ path: shown });
+  const raw = path.join(out, `canvas-raw-${which}.png`);
+  const upright = path.join(out, `canvas-upright-${which}.png`);
+  fs.writeFileSync(raw, Buffer.from(reads.raw, 'base64'));
+  fs.writeFileSync(upright, Buffer.from(reads.upright, 'base64'));
   await page.close();
-  return { state, errors, warnings, ...info };
+  return { state, errors, warnings, ...info, canvas: { flipped: reads.flipped, shownFlipped: reads.shownFlipped, shown, raw, upright } };
 });
 
 // 2. Each test scene's frame (/s/{id}?frame=1), captured for comparison with /api/render.

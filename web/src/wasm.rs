@@ -225,6 +225,99 @@ pub struct Playground {
     display_scale: f64,
     /// The last scene's objects' world-space bounds ([`Playground::bounds`]).
     bounds: Vec<Option<[[f64; 3]; 2]>>,
+    /// WebGL2: the canvas's own framebuffer as the frame's target (see [`CanvasTarget`]).
+    #[cfg(feature = "webgl")]
+    canvas_target: Option<CanvasTarget>,
+}
+
+/// The WebGL2 path's frame target: the canvas's default framebuffer, wrapped as a wgpu
+/// texture, instead of the surface's texture. wgpu's GL surface draws into a texture of its
+/// own and blits it into the canvas on present; drawing into the canvas's framebuffer itself
+/// skips that copy (docs/performance.md#the-webgl2-canvas). wgpu's GL backend draws every
+/// target upside down (its shaders flip y, and the present blit flips back), so the canvas
+/// holds the frame bottom row first and the page shows it with `transform: scaleY(-1)`;
+/// whatever reads the canvas's pixels flips them back ([`Playground::flipped`]).
+#[cfg(feature = "webgl")]
+struct CanvasTarget {
+    size: (u32, u32),
+    view: wgpu::TextureView,
+    // Kept with its view.
+    _texture: wgpu::Texture,
+}
+
+#[cfg(feature = "webgl")]
+impl CanvasTarget {
+    fn new(device: &wgpu::Device, format: wgpu::TextureFormat, size: (u32, u32)) -> Self {
+        let hal = wgpu::hal::gles::Texture::default_framebuffer(format);
+        let desc = wgpu::TextureDescriptor {
+            label: Some("shadelab canvas framebuffer"),
+            size: wgpu::Extent3d {
+                width: size.0,
+                height: size.1,
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+            view_formats: &[],
+        };
+        // SAFETY: the hal texture is the default framebuffer of the GL context this device
+        // was opened on (the canvas's), which always exists; `desc` is its size (the canvas's,
+        // set by `ensure_size` before) and the surface's format, a render attachment only; it
+        // starts uninitialised and every pass into it clears it first.
+        #[allow(unsafe_code)]
+        let texture = unsafe {
+            device.create_texture_from_hal::<wgpu::hal::api::Gles>(
+                hal,
+                &desc,
+                wgpu::TextureUses::UNINITIALIZED,
+            )
+        };
+        let view = texture.create_view(&Default::default());
+        CanvasTarget {
+            size,
+            view,
+            _texture: texture,
+        }
+    }
+
+    /// wgpu's GL backend selects `COLOR_ATTACHMENT0` as the draw buffer of every pass, which
+    /// the default framebuffer refuses (WebGL: "drawBuffers: BACK or NONE", INVALID_OPERATION,
+    /// the call ignored, so the frame is right but the console fills with warnings). The
+    /// context's `drawBuffers` is wrapped once: while the default framebuffer is bound it
+    /// selects `BACK`, the same buffer, by its valid name.
+    fn draw_buffers_to_back(canvas: &web_sys::HtmlCanvasElement) {
+        use wasm_bindgen::JsCast;
+        use web_sys::WebGl2RenderingContext as Gl;
+        let Ok(Some(context)) = canvas.get_context("webgl2") else {
+            return;
+        };
+        let gl: Gl = context.unchecked_into();
+        let Ok(original) = js_sys::Reflect::get(&gl, &"drawBuffers".into()) else {
+            return;
+        };
+        let Ok(original) = original.dyn_into::<js_sys::Function>() else {
+            return;
+        };
+        let this = gl.clone();
+        let shim = Closure::<dyn Fn(JsValue)>::new(move |buffers: JsValue| {
+            let default_bound = this
+                .get_parameter(Gl::DRAW_FRAMEBUFFER_BINDING)
+                .map(|b| b.is_null())
+                .unwrap_or(false);
+            let buffers = if default_bound {
+                js_sys::Array::of1(&Gl::BACK.into()).into()
+            } else {
+                buffers
+            };
+            let _ = original.call1(&this, &buffers);
+        });
+        let _ = js_sys::Reflect::set(&gl, &"drawBuffers".into(), shim.as_ref());
+        // It lives as long as the context.
+        shim.forget();
+    }
 }
 
 fn js_error(message: impl std::fmt::Display) -> JsValue {
@@ -352,6 +445,8 @@ impl Playground {
             floor: false,
             display_scale: 1.0,
             bounds: Vec::new(),
+            #[cfg(feature = "webgl")]
+            canvas_target: None,
         })
     }
 
@@ -377,6 +472,12 @@ impl Playground {
             parts.join(" · ")
         };
         format!("{name} ({:?})", i.device_type)
+    }
+
+    /// Whether the canvas holds the frame upside down (the WebGL2 path draws into the canvas's
+    /// own framebuffer, [`CanvasTarget`]): the page shows it flipped and flips what it reads.
+    pub fn flipped(&self) -> bool {
+        self.info.backend == wgpu::Backend::Gl
     }
 
     /// The canvas texture format in use (never an sRGB one).
@@ -553,6 +654,28 @@ impl Playground {
         let start = now_ms();
         let (width, height) = prepared.size();
         self.ensure_size(width, height);
+        #[cfg(feature = "webgl")]
+        if self.info.backend == wgpu::Backend::Gl {
+            if self.canvas_target.is_none() {
+                CanvasTarget::draw_buffers_to_back(&self.canvas);
+            }
+            if self.canvas_target.as_ref().map(|t| t.size) != Some((width, height)) {
+                self.canvas_target = Some(CanvasTarget::new(
+                    &self.device,
+                    self.config.format,
+                    (width, height),
+                ));
+            }
+            let target = self.canvas_target.as_ref().expect("made above");
+            let mut encoder = self
+                .device
+                .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                    label: Some("shadelab frame"),
+                });
+            prepared.record(&mut encoder, &target.view);
+            self.queue.submit([encoder.finish()]);
+            return Ok(now_ms() - start);
+        }
         let frame = match self.surface.get_current_texture() {
             wgpu::CurrentSurfaceTexture::Success(t)
             | wgpu::CurrentSurfaceTexture::Suboptimal(t) => t,

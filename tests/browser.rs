@@ -485,37 +485,6 @@ fn page_loads(path: &str, backend: &str) {
         .filter(|w| w.as_str().unwrap_or_default().contains("INVALID_"))
         .collect();
     assert!(refused.is_empty(), "{path}: {refused:?}");
-    // What the page shows (the canvas element's screenshot: the compositor's output) is what
-    // its readers read (`upright`: Validate, Save PNG, the Lab, the explanation). The WebGL2
-    // path stores the frame bottom row first (docs/performance.md#the-webgl2-canvas), so there
-    // the canvas as stored is the frame upside down: against the screenshot it fails (the
-    // control), flipped back it matches; on WebGPU it is the upright read itself.
-    let c = &load["canvas"];
-    let webgl = backend == "WebGL2";
-    assert_eq!(c["flipped"], webgl, "{path}: {c:#}");
-    assert_eq!(
-        c["shownFlipped"], webgl,
-        "{path}: the page shows it flipped"
-    );
-    let png = |k: &str| load_png(Path::new(c[k].as_str().unwrap()));
-    let (shown, upright, raw) = (png("shown"), png("upright"), png("raw"));
-    let m = metrics::compare(&shown, &upright).expect("same size");
-    assert!(
-        m.max_abs <= 1,
-        "{path}: the page shows something else than it reads: {m}"
-    );
-    if webgl {
-        let stored = metrics::compare(&shown, &raw).expect("same size");
-        assert!(
-            stored.mean_abs > 5.0,
-            "{path}: the canvas as stored is not upside down: {stored}"
-        );
-        let flipped = image::imageops::flip_vertical(&raw);
-        let back = metrics::compare(&shown, &flipped).expect("same size");
-        assert!(back.max_abs <= 1, "{path}: {back}");
-    } else {
-        assert_eq!(raw, upright, "{path}: the WebGPU canvas is read as stored");
-    }
 }
 
 #[test]
@@ -557,6 +526,31 @@ fn the_frame_page_is_only_the_canvas_at_the_image_size() {
                 Value::Array(vec![]),
                 "{path} {name}: nothing but the canvas"
             );
+            // What the page shows (the screenshot: the compositor's output) is what its
+            // readers read (`upright`: Validate, Save PNG, the Lab, the explanation). The
+            // WebGL2 path stores the frame bottom row first (docs/performance.md#the-webgl2-
+            // canvas): there the canvas as stored differs from what is shown (the control;
+            // measured 2026-12-18: mean_abs 10.1 to 85.5 over these scenes) and matches once
+            // flipped back; on WebGPU it is the upright read itself. Measured max_abs 0 for
+            // both matches.
+            let c = &f["canvas"];
+            let webgl = path == "webgl";
+            assert_eq!(c["flipped"], webgl, "{path} {name}: {c:#}");
+            assert_eq!(c["shownFlipped"], webgl, "{path} {name}: shown flipped");
+            let png = |k: &str| load_png(Path::new(c[k].as_str().unwrap()));
+            let shown = load_png(Path::new(f["file"].as_str().unwrap()));
+            let (upright, stored) = (png("upright"), png("raw"));
+            let m = metrics::compare(&shown, &upright).expect("the scene's size");
+            assert!(m.max_abs <= 1, "{path} {name}: shown ≠ read: {m}");
+            if webgl {
+                let m = metrics::compare(&shown, &stored).expect("the scene's size");
+                assert!(m.mean_abs > 5.0, "{path} {name}: not upside down: {m}");
+                let back = image::imageops::flip_vertical(&stored);
+                let m = metrics::compare(&shown, &back).expect("the scene's size");
+                assert!(m.max_abs <= 1, "{path} {name}: flipped back: {m}");
+            } else {
+                assert_eq!(stored, upright, "{path} {name}: read as stored");
+            }
         }
     }
 }

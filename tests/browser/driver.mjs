@@ -116,17 +116,8 @@ await check('load', async () => {
     banner: document.getElementById('banner').hidden ? '' : document.getElementById('banner').textContent,
   }));
   await page.screenshot({ path: path.join(out, `page-${which}.png`) });
-  // What the page shows (the compositor's output) against the canvas read as stored and as
-  // the page's readers read it (the WebGL2 path stores the frame bottom row first).
-  const reads = await page.evaluate(() => window.shadelab.canvasReads());
-  const shown = path.join(out, `canvas-shown-${which}.png`);
-  await page.locator('#view').screenshot({ path: shown });
-  const raw = path.join(out, `canvas-raw-${which}.png`);
-  const upright = path.join(out, `canvas-upright-${which}.png`);
-  fs.writeFileSync(raw, Buffer.from(reads.raw, 'base64'));
-  fs.writeFileSync(upright, Buffer.from(reads.upright, 'base64'));
   await page.close();
-  return { state, errors, warnings, ...info, canvas: { flipped: reads.flipped, shownFlipped: reads.shownFlipped, shown, raw, upright } };
+  return { state, errors, warnings, ...info };
 });
 
 // 2. Each test scene's frame (/s/{id}?frame=1), captured for comparison with /api/render.
@@ -145,7 +136,14 @@ await check('frames', async () => {
     await settle(page);
     const file = path.join(out, `${name}-${which}.png`);
     await page.screenshot({ path: file, clip: { x: 0, y: 0, width: info.width, height: info.height } });
-    result[name] = { id: stored.id, file, state, errors, ...info };
+    // The canvas read as stored and as the page's readers read it (the WebGL2 path stores the
+    // frame bottom row first), beside what the page shows (the screenshot).
+    const reads = await page.evaluate(() => window.shadelab.canvasReads());
+    const raw = path.join(out, `${name}-${which}-stored.png`);
+    const upright = path.join(out, `${name}-${which}-upright.png`);
+    fs.writeFileSync(raw, Buffer.from(reads.raw, 'base64'));
+    fs.writeFileSync(upright, Buffer.from(reads.upright, 'base64'));
+    result[name] = { id: stored.id, file, state, errors, ...info, canvas: { flipped: reads.flipped, shownFlipped: reads.shownFlipped, raw, upright } };
     await page.close();
   }
   return { scenes: result };

@@ -654,43 +654,27 @@ impl Playground {
         let start = now_ms();
         let (width, height) = prepared.size();
         self.ensure_size(width, height);
-        #[cfg(feature = "webgl")]
-        if self.info.backend == wgpu::Backend::Gl {
-            if self.canvas_target.is_none() {
-                CanvasTarget::draw_buffers_to_back(&self.canvas);
-            }
-            if self.canvas_target.as_ref().map(|t| t.size) != Some((width, height)) {
-                self.canvas_target = Some(CanvasTarget::new(
-                    &self.device,
-                    self.config.format,
-                    (width, height),
-                ));
-            }
-            let target = self.canvas_target.as_ref().expect("made above");
-            let mut encoder = self
-                .device
-                .create_command_encoder(&wgpu::CommandEncoderDescriptor {
-                    label: Some("shadelab frame"),
-                });
-            prepared.record(&mut encoder, &target.view);
-            self.queue.submit([encoder.finish()]);
-            return Ok(now_ms() - start);
-        }
-        let frame = match self.surface.get_current_texture() {
-            wgpu::CurrentSurfaceTexture::Success(t)
-            | wgpu::CurrentSurfaceTexture::Suboptimal(t) => t,
-            wgpu::CurrentSurfaceTexture::Outdated | wgpu::CurrentSurfaceTexture::Lost => {
-                self.surface.configure(&self.device, &self.config);
-                return Ok(f64::NAN);
-            }
-            wgpu::CurrentSurfaceTexture::Timeout | wgpu::CurrentSurfaceTexture::Occluded => {
-                return Ok(f64::NAN)
-            }
-            wgpu::CurrentSurfaceTexture::Validation => {
-                return Err(js_error("the canvas texture could not be acquired"))
+        // WebGL2 draws into the canvas's framebuffer (no surface texture, nothing to present);
+        // WebGPU into the surface's texture, presented after the submit.
+        let (view, frame) = match self.canvas_view(width, height) {
+            Some(view) => (view, None),
+            None => {
+                let frame = match self.surface.get_current_texture() {
+                    wgpu::CurrentSurfaceTexture::Success(t)
+                    | wgpu::CurrentSurfaceTexture::Suboptimal(t) => t,
+                    wgpu::CurrentSurfaceTexture::Outdated | wgpu::CurrentSurfaceTexture::Lost => {
+                        self.surface.configure(&self.device, &self.config);
+                        return Ok(f64::NAN);
+                    }
+                    wgpu::CurrentSurfaceTexture::Timeout
+                    | wgpu::CurrentSurfaceTexture::Occluded => return Ok(f64::NAN),
+                    wgpu::CurrentSurfaceTexture::Validation => {
+                        return Err(js_error("the canvas texture could not be acquired"))
+                    }
+                };
+                (frame.texture.create_view(&Default::default()), Some(frame))
             }
         };
-        let view = frame.texture.create_view(&Default::default());
         let mut encoder = self
             .device
             .create_command_encoder(&wgpu::CommandEncoderDescriptor {
@@ -715,8 +699,35 @@ impl Playground {
                 WORK_DONE_MS.with(|w| w.set(now_ms() - submitted));
             });
         }
-        self.queue.present(frame);
+        if let Some(frame) = frame {
+            self.queue.present(frame);
+        }
         Ok(now_ms() - start)
+    }
+
+    /// WebGL2: a view of the canvas's framebuffer at `width` × `height` ([`CanvasTarget`],
+    /// made on the first frame and again when the size changes). `None` on WebGPU.
+    #[cfg(feature = "webgl")]
+    fn canvas_view(&mut self, width: u32, height: u32) -> Option<wgpu::TextureView> {
+        if self.info.backend != wgpu::Backend::Gl {
+            return None;
+        }
+        if self.canvas_target.is_none() {
+            CanvasTarget::draw_buffers_to_back(&self.canvas);
+        }
+        if self.canvas_target.as_ref().map(|t| t.size) != Some((width, height)) {
+            self.canvas_target = Some(CanvasTarget::new(
+                &self.device,
+                self.config.format,
+                (width, height),
+            ));
+        }
+        self.canvas_target.as_ref().map(|t| t.view.clone())
+    }
+
+    #[cfg(not(feature = "webgl"))]
+    fn canvas_view(&mut self, _width: u32, _height: u32) -> Option<wgpu::TextureView> {
+        None
     }
 
     /// The last frame's GPU time from timestamps, in milliseconds (NaN when not available).

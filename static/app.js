@@ -371,16 +371,23 @@ function atSceneSize(fn, text = state.loaded) {
  * before the next draw.
  */
 function upright(canvas = $('view')) {
-  if (!state.pg?.flipped()) return canvas;
+  return state.pg?.flipped() ? copyOf(canvas, { flip: true }) : canvas;
+}
+
+/** A 2D copy of `canvas` as it is now, turned upside down when `flip` is set. */
+function copyOf(canvas, { flip = false } = {}) {
   const copy = Object.assign(document.createElement('canvas'), { width: canvas.width, height: canvas.height });
   const g = copy.getContext('2d');
-  g.setTransform(1, 0, 0, -1, 0, canvas.height);
+  if (flip) g.setTransform(1, 0, 0, -1, 0, canvas.height);
   g.drawImage(canvas, 0, 0);
   return copy;
 }
 
-/** The canvas as PNG; its pixels are copied when called, before the next draw. */
-const canvasPng = () => new Promise((resolve, reject) => upright().toBlob((b) => (b ? resolve(b) : reject(new Error('the canvas could not be read'))), 'image/png'));
+/** `canvas` as PNG; its pixels are copied when called (toBlob's own rule), before the next draw. */
+const pngOf = (canvas) => new Promise((resolve, reject) => canvas.toBlob((b) => (b ? resolve(b) : reject(new Error('the canvas could not be read'))), 'image/png'));
+
+/** The frame as PNG, top row first. */
+const canvasPng = () => pngOf(upright());
 
 // ---------------------------------------------------------------- orbit, pan, zoom
 const sub = (a, b) => a.map((v, i) => v - b[i]);
@@ -1271,8 +1278,8 @@ async function setupLabTabs() {
   const probe = Object.assign(document.createElement('canvas'), { width: 1, height: 1 }).getContext('2d', { willReadFrequently: true });
   const ctx = {
     canvas: $('view'),
-    /** The canvas's pixels top row first (`upright`). */
-    upright: () => upright(),
+    /** The frame as PNG, top row first (`canvasPng`), read now. */
+    png: () => canvasPng(),
     pg: () => state.pg,
     probe: () => probe,
     /** The scene as drawn (a custom shader that did not validate is not what is on screen). */
@@ -1314,11 +1321,9 @@ const api = {
   async canvasReads() {
     drawNow();
     const canvas = $('view');
-    const raw = Object.assign(document.createElement('canvas'), { width: canvas.width, height: canvas.height });
-    raw.getContext('2d').drawImage(canvas, 0, 0);
-    const up = upright(canvas);
-    const png = async (c) => bytesToBase64(new Uint8Array(await (await new Promise((r) => c.toBlob(r, 'image/png'))).arrayBuffer()));
-    return { flipped: state.pg.flipped(), shownFlipped: canvas.classList.contains('flipped'), raw: await png(raw), upright: await png(up) };
+    const [raw, up] = [pngOf(copyOf(canvas)), pngOf(upright(canvas))];
+    const base64 = async (blob) => bytesToBase64(new Uint8Array(await (await blob).arrayBuffer()));
+    return { flipped: state.pg.flipped(), shownFlipped: canvas.classList.contains('flipped'), raw: await base64(raw), upright: await base64(up) };
   },
   shaderText: () => state.wgsl?.text() ?? wasm.phong_wgsl(),
   setShaderText: (text) => state.wgsl.replaceAsUser(text),

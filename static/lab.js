@@ -132,7 +132,7 @@ export async function measure(ctx, scene, { frames = FRAMES, signal } = {}) {
     if (i > 0 && pg.timestamps()) gpu.push(pg.gpu_ms());
   }
   pg.render();
-  const blob = await new Promise((resolve, reject) => ctx.upright().toBlob((b) => (b ? resolve(b) : reject(new Error('the canvas could not be read'))), 'image/png'));
+  const blob = await ctx.png();
   return { frame_ms: median(times), gpu_ms: gpu.length ? median(gpu) : null, blob };
 }
 

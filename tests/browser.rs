@@ -11,6 +11,7 @@
 
 use image::RgbaImage;
 use serde_json::Value;
+use shadelab::gpu::custom::holds_handle;
 use shadelab::metrics::{self, Metrics, Tolerance};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -1718,24 +1719,16 @@ fn examples_label_their_objects_and_phong_vs_blinn_shows_both() {
     }
 }
 
-/// Whether `text` holds a naga arena handle, `[` digits `]` (as in "value [106]").
-fn has_handle(text: &str) -> bool {
-    text.split('[').skip(1).any(|s| {
-        let digits = s.find(|c: char| !c.is_ascii_digit()).unwrap_or(s.len());
-        digits > 0 && s[digits..].starts_with(']')
-    })
-}
-
 /// Issue 13, readable shader errors: in the Shader tab, a validation error names the
 /// expressions and types (naga's own message would hold `[N]` handles) at the line of the
 /// expression, and a missing `;` is shown at the end of the line lacking it, not at the next.
 #[test]
 fn shader_errors_name_expressions_and_types_and_a_missing_semicolon_is_placed_on_its_line() {
     // The control for the handle check: naga's wording for a wrong return type.
-    assert!(has_handle(
+    assert!(holds_handle(
         "The `return` expression Some([11]) does not match the declared return type Some([2])"
     ));
-    assert!(!has_handle("Argument 1 to Pow, member[x]"));
+    assert!(!holds_handle("Argument 1 to Pow, member[x]"));
     let s = suite();
     for path in PATHS {
         let c = s.check(path, "readable-errors");
@@ -1758,7 +1751,7 @@ fn shader_errors_name_expressions_and_types_and_a_missing_semicolon_is_placed_on
             assert_eq!(e["found"], true, "{path} {edit}: the line to edit: {e:#}");
             let d = &e["diagnostics"][0];
             let message = d["message"].as_str().unwrap_or_default();
-            assert!(!has_handle(message), "{path} {edit}: a handle: {e:#}");
+            assert!(!holds_handle(message), "{path} {edit}: a handle: {e:#}");
             for w in wanted {
                 assert!(message.contains(w), "{path} {edit}: {w:?} in {e:#}");
             }

@@ -262,6 +262,17 @@ fn readable(
     out
 }
 
+/// Whether `text` holds a naga arena handle, `[` digits `]` (as in "value [106]"): what
+/// [`validate`]'s messages never show (they name the expression or type instead). Written
+/// apart from the rewriter, so the tests that check its messages (here and in the browser
+/// suite) do not judge it by its own matching.
+pub fn holds_handle(text: &str) -> bool {
+    text.split('[').skip(1).any(|s| {
+        let digits = s.find(|c: char| !c.is_ascii_digit()).unwrap_or(s.len());
+        digits > 0 && s[digits..].starts_with(']')
+    })
+}
+
 /// Parses and validates the user's WGSL as the variant `key` would compile it, and checks the
 /// entry points the pipeline needs.
 pub fn validate(user: &str, key: ShaderKey) -> Result<(), Vec<ShaderDiagnostic>> {
@@ -411,13 +422,6 @@ mod tests {
         chain(e.as_inner())
     }
 
-    fn has_handle(message: &str) -> bool {
-        message.split('[').skip(1).any(|s| {
-            let digits = s.find(|c: char| !c.is_ascii_digit()).unwrap_or(s.len());
-            digits > 0 && s[digits..].starts_with(']')
-        })
-    }
-
     #[test]
     fn validation_errors_name_expressions_and_types_instead_of_handles() {
         // (the edit, and what the message must then say)
@@ -466,12 +470,12 @@ mod tests {
             let line = user.lines().position(|l| l.contains(at)).unwrap() as u32 + 1;
             let raw = raw_validation_message(&user);
             // The control: naga itself names them by handle; the rewriting removes those.
-            assert!(has_handle(&raw), "naga's message has a handle: {raw}");
+            assert!(holds_handle(&raw), "naga's message has a handle: {raw}");
             let errs = validate(&user, key()).unwrap_err();
             assert_eq!(errs.len(), 1, "{errs:?}");
             let e = &errs[0];
             assert!(
-                !has_handle(&e.message),
+                !holds_handle(&e.message),
                 "no handle left: {e:?}\nnaga: {raw}"
             );
             for want in expected {

@@ -76,6 +76,15 @@ async function open(url, { waitReady = true, keepStorage = false } = {}) {
 const afterFrames = (page, n) => page.waitForFunction((k) => Number(document.body.dataset.frames || 0) >= k, n, { timeout: 30_000 });
 // Two animation frames: the last drawn frame has been presented and composited.
 const settle = (page) => page.evaluate(() => new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(r))));
+
+/** The point-phong scene with its Shader tab open: the page, its errors, and the editor's text. */
+async function openShaderTab() {
+  const { page, errors } = await open(`${base}/?live=0#scene=${fragment(sceneText('point-phong'))}`);
+  await settle(page);
+  await page.click('#tabs [data-tab="shader"]');
+  await page.waitForFunction(() => window.shadelab.shaderText(), null, { timeout: 10_000 });
+  return { page, errors, original: await page.evaluate(() => window.shadelab.shaderText()) };
+}
 const frames = (page) => page.evaluate(() => Number(document.body.dataset.frames || 0));
 const fragment = (json) => deflateRawSync(Buffer.from(json)).toString('base64url');
 const banner = (page) => page.evaluate(() => { const b = document.getElementById('banner'); return b && !b.hidden ? b.textContent : ''; });
@@ -208,11 +217,7 @@ await check('share', async () => {
 // 5. Invalid WGSL: a diagnostic at the right line (and column, through a non-ASCII character),
 // and the last good frame stays.
 await check('wgsl', async () => {
-  const { page, errors } = await open(`${base}/?live=0#scene=${fragment(sceneText('point-phong'))}`);
-  await settle(page);
-  await page.click('#tabs [data-tab="shader"]');
-  await page.waitForFunction(() => window.shadelab.shaderText(), null, { timeout: 10_000 });
-  const original = await page.evaluate(() => window.shadelab.shaderText());
+  const { page, errors, original } = await openShaderTab();
   const lines = original.split('\n');
   // A constant with no value, before `fn fs_main(`, after a comment holding non-ASCII
   // characters: naga points at the `;`, where UTF-8 byte and UTF-16 columns differ.
@@ -792,7 +797,13 @@ await check('screens', async () => {
     await page.setViewportSize({ width, height });
     await cdp.send('Emulation.setDeviceMetricsOverride', { width, height, deviceScaleFactor: dpr, mobile: false });
     await page.waitForFunction((d) => window.devicePixelRatio === d, dpr, { timeout: 10_000 });
-    await page.waitForTimeout(400);
+    // The refit runs on a resize (a ResizeObserver, then a frame): wait until the canvas has
+    // the window's size and the display's pixels (a timeout leaves it, and the test says
+    // which), not for a fixed time that a busy machine can outlast.
+    await page.waitForFunction(({ w, d }) => {
+      const z = window.shadelab.canvasSize();
+      return z.right <= w && Math.abs(z.width - z.cssWidth * d) <= 1 && Math.abs(z.height - z.cssHeight * d) <= 1;
+    }, { w: width, d: dpr }, { timeout: 10_000 }).catch(() => {});
     const n = await frames(page);
     await page.evaluate(() => window.shadelab.renderNow());
     await afterFrames(page, n + 1);
@@ -867,11 +878,7 @@ await check('examples', async () => {
 // not arena handles, and a missing `;` is placed at the end of the line lacking it. Each edit
 // of the built-in source (from the Shader tab's editor), with the line it is on.
 await check('readable-errors', async () => {
-  const { page, errors } = await open(`${base}/?live=0#scene=${fragment(sceneText('point-phong'))}`);
-  await settle(page);
-  await page.click('#tabs [data-tab="shader"]');
-  await page.waitForFunction(() => window.shadelab.shaderText(), null, { timeout: 10_000 });
-  const original = await page.evaluate(() => window.shadelab.shaderText());
+  const { page, errors, original } = await openShaderTab();
   const edits = {
     // A `return` of the wrong type (a validation error: naga names both by handle).
     returnType: ['return 1.0 / max(denominator, MIN_ATTENUATION_DENOMINATOR);', 'return vec2<f32>(denominator);'],

@@ -138,10 +138,10 @@ struct Lighting {
 
 fn safe_normalize(v: vec3<f32>, fallback: vec3<f32>) -> vec3<f32> {
     let len_sq = dot(v, v);
-    if len_sq < MIN_VECTOR_LENGTH_SQ {
-        return fallback;
-    }
-    return v * inverseSqrt(len_sq);
+    // A select, not a branch (docs/performance.md#the-fragment-shaders-form); a NaN length
+    // takes the fallback too.
+    let unit = v * inverseSqrt(max(len_sq, MIN_VECTOR_LENGTH_SQ));
+    return select(fallback, unit, len_sq >= MIN_VECTOR_LENGTH_SQ);
 }
 
 // x^a for x in [0, 1], with a = 0 meaning 1 (never pow(0, 0)) and 0^a = 0 for a > 0.
@@ -337,6 +337,29 @@ fn vs_main(in: VertexIn) -> VertexOut {
 
 @fragment
 fn fs_main(in: VertexOut, @builtin(front_facing) front_facing: bool) -> @location(0) vec4<f32> {
+    return shade(in, front_facing);
+}
+
+// What a per-fragment variant without maps reads: the position and the normal. `fs_lit` is
+// `fs_main` for those variants (`ShaderKey::fragment_entry`): a fragment shader's declared
+// inputs are interpolated whether it uses them or not, and SwiftShader's cost for the 18
+// floats of uv, tangent and Gouraud terms was measured at about 2 ms a frame
+// (docs/performance.md#the-fragment-shaders-form).
+struct LitIn {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) world: vec3<f32>,
+    @location(1) normal: vec3<f32>,
+}
+
+@fragment
+fn fs_lit(in: LitIn, @builtin(front_facing) front_facing: bool) -> @location(0) vec4<f32> {
+    let none = vec3<f32>(0.0);
+    let surface = VertexOut(in.clip, in.world, in.normal, vec2<f32>(0.0), vec4<f32>(0.0), none, none, none, none);
+    return shade(surface, front_facing);
+}
+
+// Every fragment entry point's shading: the equation for one fragment of the object.
+fn shade(in: VertexOut, front_facing: bool) -> vec4<f32> {
     // Derivatives first, in uniform control flow.
     let uv_dx = dpdxFine(in.uv);
     let uv_dy = dpdyFine(in.uv);

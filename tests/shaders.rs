@@ -101,6 +101,11 @@ fn every_variant_validates_and_translates_to_gles300() {
         let what = format!("{key:?}");
         let (module, info) = validate(&source, &what);
         to_gles300(&module, &info, &what);
+        // The entry point the renderer draws this variant with, when it is not fs_main.
+        if key.fragment_entry() != "fs_main" {
+            let entry = [(naga::ShaderStage::Fragment, key.fragment_entry())];
+            to_gles300_entries(&module, &info, &what, &entry);
+        }
     });
 }
 

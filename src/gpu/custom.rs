@@ -442,10 +442,10 @@ mod tests {
             (
                 // A binary operator on mismatched vectors.
                 (
-                    "let len_sq = dot(v, v);",
-                    "let len_sq = vec3<f32>(1.0) + vec2<f32>(1.0);",
+                    "let to_light = light.position.xyz - p;",
+                    "let to_light = vec3<f32>(1.0) + vec2<f32>(1.0);",
                 ),
-                "let len_sq = vec3<f32>(1.0) + vec2<f32>(1.0);",
+                "let to_light = vec3<f32>(1.0) + vec2<f32>(1.0);",
                 &[
                     "Add can't work with `vec3<f32>(1.0)` of type vec3<f32> and `vec2<f32>(1.0)` of type vec2<f32>",
                 ][..],
@@ -453,9 +453,9 @@ mod tests {
             (
                 // An `if` on a float: the `let` is named.
                 // It is placed at the `let`'s value, naga's span of it.
-                ("if len_sq < MIN_VECTOR_LENGTH_SQ {", "if len_sq {"),
-                "let len_sq = dot(v, v);",
-                &["The `if` condition `len_sq` of type f32 is not a boolean scalar"][..],
+                ("if m <= 1e-9 {", "if m {"),
+                "let m = 2.0 * sqrt(",
+                &["The `if` condition `m` of type f32 is not a boolean scalar"][..],
             ),
             (
                 // A store of the wrong type: the value and the variable (placed at the

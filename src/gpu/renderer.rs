@@ -471,7 +471,13 @@ impl SceneRenderer {
                 layout: &self.pipeline_layout,
                 module: &module,
                 vertex_entry: "vs_main",
-                fragment_entry: if pk.floor { "fs_floor" } else { "fs_main" },
+                fragment_entry: if pk.floor {
+                    "fs_floor"
+                } else if custom.is_some() {
+                    "fs_main"
+                } else {
+                    key.fragment_entry()
+                },
                 buffers: &[Some(wgpu::VertexBufferLayout {
                     array_stride: std::mem::size_of::<Vertex>() as u64,
                     step_mode: wgpu::VertexStepMode::Vertex,

@@ -162,6 +162,19 @@ impl ShaderKey {
         }
     }
 
+    /// The built-in shader's fragment entry point for this variant: `fs_lit` when the variant
+    /// shades per fragment with no map (it reads only the position and normal, so the other
+    /// varyings are not interpolated; docs/performance.md#the-fragment-shaders-form), else
+    /// `fs_main`. A custom shader always uses its `fs_main`.
+    pub fn fragment_entry(&self) -> &'static str {
+        let needs_uv = self.diffuse_map || self.emission_map || self.surface != SurfaceMap::None;
+        if self.shading == Shading::Gouraud || needs_uv {
+            "fs_main"
+        } else {
+            "fs_lit"
+        }
+    }
+
     pub fn light_slots(&self) -> usize {
         (self.light_count as usize).max(1)
     }

@@ -883,7 +883,7 @@ await check('readable-errors', async () => {
     // A `return` of the wrong type (a validation error: naga names both by handle).
     returnType: ['return 1.0 / max(denominator, MIN_ATTENUATION_DENOMINATOR);', 'return vec2<f32>(denominator);'],
     // A binary operator on vectors of different sizes.
-    binary: ['let len_sq = dot(v, v);', 'let len_sq = vec3<f32>(1.0) + vec2<f32>(1.0);'],
+    binary: ['let to_light = light.position.xyz - p;', 'let to_light = vec3<f32>(1.0) + vec2<f32>(1.0);'],
     // The `;` missing: naga points at the next line's first token.
     semicolon: ['let len_sq = dot(v, v);', 'let len_sq = dot(v, v)'],
   };

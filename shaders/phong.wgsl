@@ -391,7 +391,14 @@ fn shade(in: VertexOut, front_facing: bool) -> vec4<f32> {
         let outward_face = select(face_n, -face_n, back);
         var n = outward_face;
         if SHADING == SHADING_PHONG {
-            n = safe_normalize(in.normal, outward_face);
+            if NORMAL_GUARD {
+                n = safe_normalize(in.normal, outward_face);
+            } else {
+                // This object's interpolated normals cannot vanish (ShaderKey::normal_guard),
+                // so the face normal above is not needed, and not computed
+                // (docs/performance.md#the-fragment-shaders-form).
+                n = normalize(in.normal);
+            }
         }
         n = mapped_normal(n, in.tangent, in.uv);
         if back {

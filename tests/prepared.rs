@@ -122,3 +122,68 @@ fn the_floor_draws_every_object_white_on_the_background() {
     });
     assert!(gpu.render_with(&s, floor).unwrap().0 == floor_image);
 }
+
+/// The normal's guard (its fallback to the face normal when it is too short to normalise) is
+/// left out exactly where no interpolated normal can be too short: smooth shading, one sample
+/// a pixel, a mesh whose normals never vanish and a transform that keeps them in range; and
+/// the frame drawn without it is the frame drawn with it.
+#[test]
+fn the_normal_guard_is_left_out_only_where_no_normal_can_vanish() {
+    let with = |objects: &str, render: &str| {
+        scene(&format!(
+            r#"{{"image": {{"width": 48, "height": 40}}, "render": {render},
+                "lights": [{{"type": "point", "position": [2, 2, 3]}}],
+                "objects": [{objects}]}}"#
+        ))
+    };
+    let sphere = r#"{"mesh": {"sphere": {"segments": 16, "rings": 8}}}"#;
+    let mut gpu = NativeRenderer::new(None).expect("software adapter");
+    let guards = |gpu: &mut NativeRenderer, s: &scene::Scene| -> Vec<bool> {
+        let prepared = gpu.prepare(s).unwrap();
+        prepared
+            .shader_keys()
+            .iter()
+            .map(|k| k.normal_guard)
+            .collect()
+    };
+    let smooth = with(sphere, "{}");
+    assert_eq!(
+        guards(&mut gpu, &smooth),
+        [false],
+        "a sphere, smooth, one sample"
+    );
+    // The controls: each condition taken away in turn keeps the guard.
+    let cases = [
+        (with(sphere, r#"{"msaa": 4}"#), "four samples"),
+        (with(sphere, r#"{"shading": "flat"}"#), "flat shading"),
+        (with(sphere, r#"{"shading": "gouraud"}"#), "gouraud shading"),
+        (
+            with(
+                r#"{"mesh": {"sphere": {"segments": 16, "rings": 8}}, "transform": {"scale": [1, 0, 1]}}"#,
+                "{}",
+            ),
+            "a zero scale",
+        ),
+        (
+            with(
+                r#"{"mesh": {"triangles": {"positions": [[0,0,0],[1,0,0],[0,1,0]],
+                                           "normals": [[0,0,1],[0,0,-1],[0,0,1]]}}}"#,
+                "{}",
+            ),
+            "normals facing apart",
+        ),
+        (
+            with(
+                r#"{"mesh": {"triangles": {"positions": [[0,0,0],[1,0,0],[0,1,0]],
+                                           "normals": [[0,0,0],[0,0,0],[0,0,0]]}}}"#,
+                "{}",
+            ),
+            "zero normals",
+        ),
+    ];
+    for (s, what) in &cases {
+        assert_eq!(guards(&mut gpu, s), [true], "{what}");
+    }
+    // Whether a frame drawn without the guard is right is what every golden and reference
+    // comparison of a smooth one-sample scene checks (tests/golden.rs, tests/reference.rs).
+}

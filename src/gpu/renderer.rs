@@ -178,6 +178,8 @@ struct GpuMesh {
     vertices: wgpu::Buffer,
     indices: wgpu::Buffer,
     index_count: u32,
+    /// [`MeshData::normals_never_vanish`], for [`ShaderKey::without_normal_guard`].
+    normals_never_vanish: bool,
 }
 
 /// Everything a pipeline differs by: the shader variant, the sample count, the source (0 for
@@ -662,6 +664,7 @@ impl SceneRenderer {
                 usage: wgpu::BufferUsages::INDEX,
             }),
             index_count: data.indices.len() as u32,
+            normals_never_vanish: data.normals_never_vanish(),
         };
         self.meshes.insert(geometry.key().to_string(), gpu.clone());
         Ok(gpu)
@@ -945,12 +948,18 @@ impl SceneRenderer {
                 let offset = draws.len() * self.object_stride as usize;
                 object_bytes[offset..offset + std::mem::size_of::<ObjectUniform>()]
                     .copy_from_slice(bytemuck::bytes_of(&u));
+                let mesh = self.mesh(device, &part.geometry)?;
                 let key = with_output(ShaderKey::new(
                     lights,
                     scene,
                     scene.shading_of(object),
                     material,
-                ));
+                ))
+                .without_normal_guard(
+                    samples,
+                    mesh.normals_never_vanish,
+                    object.transform.normal_matrix(),
+                );
                 let pk = PipelineKey {
                     shader: key,
                     samples,
@@ -959,7 +968,6 @@ impl SceneRenderer {
                     floor: options.floor,
                 };
                 let pipeline = self.pipeline(device, pk, custom);
-                let mesh = self.mesh(device, &part.geometry)?;
                 let maps = self.maps_bind_group(
                     device,
                     queue,
@@ -970,6 +978,7 @@ impl SceneRenderer {
                 )?;
                 draws.push(Draw {
                     pipeline,
+                    key,
                     mesh,
                     offset: offset as u32,
                     maps,
@@ -1048,6 +1057,8 @@ impl SceneRenderer {
 /// One part's draw: its pipeline, its mesh's buffers, its object uniform's offset, its maps.
 struct Draw {
     pipeline: wgpu::RenderPipeline,
+    /// The variant the pipeline draws (for [`Prepared::shader_keys`]).
+    key: ShaderKey,
     mesh: GpuMesh,
     offset: u32,
     maps: wgpu::BindGroup,
@@ -1082,6 +1093,11 @@ pub struct Prepared {
 }
 
 impl Prepared {
+    /// The shader variant of each draw (one per object part), in draw order.
+    pub fn shader_keys(&self) -> Vec<ShaderKey> {
+        self.draws.iter().map(|d| d.key).collect()
+    }
+
     /// What the scene's glTF import skipped or ignored: drawn anyway, to be shown to the user.
     pub fn warnings(&self) -> &[SceneError] {
         &self.warnings

@@ -30,6 +30,11 @@ pub struct ShaderKey {
     /// The environment's projection when the material reflects it (k_r ≠ 0 and an
     /// environment exists).
     pub reflection: Option<Projection>,
+    /// Whether the interpolated normal is normalised with its guard: the face normal when it
+    /// is too short (`safe_normalize`). True unless the renderer knows the object's normals
+    /// cannot vanish ([`ShaderKey::without_normal_guard`]); only smooth (`phong`) shading
+    /// reads it.
+    pub normal_guard: bool,
 }
 
 /// What the fragment shader writes: the scene's encoding of the clamped linear result, or
@@ -140,6 +145,29 @@ impl ShaderKey {
                 .as_ref()
                 .filter(|_| reflects)
                 .map(|e| e.projection),
+            normal_guard: true,
+        }
+    }
+
+    /// This variant for an object whose interpolated normals can always be normalised as they
+    /// are: smooth shading, one sample per pixel (so every fragment interpolates inside its
+    /// triangle), a mesh whose normals never vanish ([`crate::mesh::MeshData::normals_never_vanish`])
+    /// and a normal matrix that keeps them in f32's range ([`normals_stay_in_range`]). Then the
+    /// face normal, computed only as the guard's fallback, is not computed at all
+    /// (docs/performance.md#the-fragment-shaders-form). Any other key is returned as it is.
+    pub fn without_normal_guard(
+        self,
+        samples: u32,
+        mesh_normals_never_vanish: bool,
+        normal_matrix: glam::DMat3,
+    ) -> Self {
+        let unguarded = self.shading == Shading::Phong
+            && samples == 1
+            && mesh_normals_never_vanish
+            && normals_stay_in_range(normal_matrix);
+        Self {
+            normal_guard: self.normal_guard && !unguarded,
+            ..self
         }
     }
 
@@ -159,6 +187,7 @@ impl ShaderKey {
             emission_map: false,
             surface: SurfaceMap::None,
             reflection: Some(projection),
+            normal_guard: true,
         }
     }
 
@@ -211,7 +240,8 @@ impl ShaderKey {
              const HAS_DIFFUSE_MAP: bool = {diffuse};\n\
              const HAS_EMISSION_MAP: bool = {emission};\n\
              const SURFACE_MAP: u32 = {surface};\n\
-             const REFLECTION: u32 = {reflection};\n\n",
+             const REFLECTION: u32 = {reflection};\n\
+             const NORMAL_GUARD: bool = {normal_guard};\n\n",
             count = self.light_count,
             slots = self.light_slots(),
             dir = self.has_directional,
@@ -233,13 +263,15 @@ impl ShaderKey {
                 Some(Projection::Equirect) => "REFLECT_EQUIRECT",
                 Some(Projection::Sphere) => "REFLECT_SPHERE",
             },
+            normal_guard = self.normal_guard,
         )
     }
 
     /// Every key the specialiser can produce: light counts 0..=16, each non-empty subset of
     /// light types that the count can hold, both specular models, the three shading methods,
     /// both sidednesses, both encodings, with and without a diffuse map, each surface map
-    /// (none under gouraud) and each reflection; with and without an emission map.
+    /// (none under gouraud) and each reflection; with and without an emission map; and under
+    /// smooth shading, with and without the normal's guard.
     pub fn all() -> Vec<ShaderKey> {
         let mut keys = Vec::new();
         for count in 0..=MAX_LIGHTS as u8 {
@@ -264,7 +296,15 @@ impl ShaderKey {
                                             Some(Projection::Equirect),
                                             Some(Projection::Sphere),
                                         ] {
-                                            for emission_map in [false, true] {
+                                            for (emission_map, normal_guard) in [
+                                                (false, true),
+                                                (true, true),
+                                                (false, false),
+                                                (true, false),
+                                            ] {
+                                                if !normal_guard && shading != Shading::Phong {
+                                                    continue;
+                                                }
                                                 keys.push(ShaderKey {
                                                     light_count: count,
                                                     has_directional: types & 1 != 0,
@@ -278,6 +318,7 @@ impl ShaderKey {
                                                     emission_map,
                                                     surface,
                                                     reflection,
+                                                    normal_guard,
                                                 });
                                             }
                                         }
@@ -290,5 +331,56 @@ impl ShaderKey {
             }
         }
         keys
+    }
+}
+
+/// Whether `normal_matrix` (the object's, as the renderer uploads it) keeps a normal between
+/// [`crate::mesh::MIN_NORMAL_LENGTH`] / √3 and [`crate::mesh::MAX_NORMAL_LENGTH`] long far from
+/// f32's limits: |N n| ≥ σ_min(N) |n|, with σ_min ≥ |det N| / ‖N‖_F², and |N n| ≤ ‖N‖_F |n|.
+/// A singular transform (its normal matrix is zero) answers false.
+pub fn normals_stay_in_range(normal_matrix: glam::DMat3) -> bool {
+    use crate::mesh::{MAX_NORMAL_LENGTH, MIN_NORMAL_LENGTH};
+    let cols = normal_matrix.to_cols_array();
+    let frobenius_sq: f64 = cols.iter().map(|x| x * x).sum();
+    let sigma_min = normal_matrix.determinant().abs() / frobenius_sq;
+    let shortest_sq = sigma_min * sigma_min * MIN_NORMAL_LENGTH * MIN_NORMAL_LENGTH / 3.0;
+    let longest_sq = frobenius_sq * MAX_NORMAL_LENGTH * MAX_NORMAL_LENGTH;
+    // 1e-20 is 1e4 times the shader's MIN_VECTOR_LENGTH_SQ; 1e30 is far under f32's 3.4e38.
+    shortest_sq.is_finite() && shortest_sq >= 1e-20 && longest_sq <= 1e30
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::{DMat3, DVec3};
+
+    #[test]
+    fn normals_stay_in_range_under_ordinary_transforms_and_not_under_extreme_ones() {
+        let scaled = |s: f64| DMat3::from_diagonal(DVec3::splat(s)).inverse().transpose();
+        for (m, what) in [
+            (DMat3::IDENTITY, "identity"),
+            (scaled(1e-3), "scale 1e-3"),
+            (scaled(1e3), "scale 1e3"),
+            (DMat3::from_diagonal(DVec3::new(-1.0, 1.0, 1.0)), "a mirror"),
+            (
+                DMat3::from_rotation_y(0.7) * scaled(2.0),
+                "rotated and scaled",
+            ),
+        ] {
+            assert!(normals_stay_in_range(m), "{what}");
+        }
+        // The controls: a singular transform (its normal matrix is zero), scales so large or
+        // small that a normal leaves f32's comfortable range, and a strong squash.
+        for (m, what) in [
+            (DMat3::ZERO, "singular"),
+            (scaled(1e8), "scale 1e8"),
+            (scaled(1e-13), "scale 1e-13"),
+            (
+                DMat3::from_diagonal(DVec3::new(1.0, 1e-9, 1.0)),
+                "a 1e-9 squash",
+            ),
+        ] {
+            assert!(!normals_stay_in_range(m), "{what}");
+        }
     }
 }

@@ -13,6 +13,10 @@ pub mod tangents;
 use crate::scene::{Mesh, TriangleMesh};
 use std::f64::consts::{PI, TAU};
 
+/// The shortest and longest vertex normals [`MeshData::normals_never_vanish`] accepts.
+pub const MIN_NORMAL_LENGTH: f64 = 1e-3;
+pub const MAX_NORMAL_LENGTH: f64 = 1e3;
+
 /// An indexed triangle list in object space.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct MeshData {
@@ -34,6 +38,28 @@ pub enum MeshError {
 impl MeshData {
     pub fn triangle_count(&self) -> usize {
         self.indices.len() / 3
+    }
+
+    /// Whether no normal interpolated across a triangle can be too short to normalise: every
+    /// vertex normal is between [`MIN_NORMAL_LENGTH`] and [`MAX_NORMAL_LENGTH`] long, and a triangle's three
+    /// normals are pairwise at most 90° apart. Then Σ αᵢnᵢ (αᵢ ≥ 0, Σ αᵢ = 1) has
+    /// |Σ αᵢnᵢ|² ≥ Σ αᵢ²|nᵢ|² ≥ MIN_NORMAL_LENGTH² / 3, so a per-fragment variant needs no fallback
+    /// for it (`ShaderKey::normal_guard`; docs/performance.md#the-fragment-shaders-form). A
+    /// degenerate index (out of range) answers false.
+    pub fn normals_never_vanish(&self) -> bool {
+        let normal = |i: u32| self.normals.get(i as usize).map(|v| v.map(f64::from));
+        let long = |v: [f64; 3]| {
+            let len_sq = dot(v, v);
+            (MIN_NORMAL_LENGTH * MIN_NORMAL_LENGTH..=MAX_NORMAL_LENGTH * MAX_NORMAL_LENGTH)
+                .contains(&len_sq)
+        };
+        self.normals.iter().all(|v| long(v.map(f64::from)))
+            && self.indices.chunks_exact(3).all(|t| {
+                let [Some(a), Some(b), Some(c)] = [t[0], t[1], t[2]].map(normal) else {
+                    return false;
+                };
+                dot(a, b) >= 0.0 && dot(b, c) >= 0.0 && dot(a, c) >= 0.0
+            })
     }
 
     fn push(&mut self, p: [f64; 3], n: [f64; 3], uv: [f64; 2], t: [f64; 4]) {
@@ -426,6 +452,42 @@ mod tests {
                 assert!(dot(b, dpdv) < 0.0, "{mesh:?}: B along +v at vertex {i0}");
             }
         }
+    }
+
+    #[test]
+    fn interpolated_normals_never_vanish_on_the_primitives_and_do_on_opposed_or_zero_normals() {
+        for mesh in [DEFAULT_SPHERE, DEFAULT_PLANE, DEFAULT_CUBE, DEFAULT_TORUS] {
+            let m = build(&mesh).unwrap();
+            assert!(m.normals_never_vanish(), "{mesh:?}");
+            // The bound it promises, at a grid of barycentric points of every triangle.
+            for tri in m.indices.chunks_exact(3) {
+                let n = [tri[0], tri[1], tri[2]].map(|i| f(m.normals[i as usize]));
+                for (a, b) in [(0.0, 0.0), (0.5, 0.5), (1.0 / 3.0, 1.0 / 3.0), (0.9, 0.05)] {
+                    let c = 1.0 - a - b;
+                    let v = [0, 1, 2].map(|k| a * n[0][k] + b * n[1][k] + c * n[2][k]);
+                    let bound = MIN_NORMAL_LENGTH * MIN_NORMAL_LENGTH / 3.0;
+                    assert!(dot(v, v) >= bound, "{mesh:?}: {v:?}");
+                }
+            }
+        }
+        // The controls: a triangle whose normals face apart interpolates to zero between
+        // them; a zero normal; a normal too long; an index past the normals.
+        let z = [0.0, 0.0, 1.0];
+        let tri = |normals: Vec<[f32; 3]>, indices: Vec<u32>| MeshData {
+            positions: vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]],
+            uvs: vec![[0.0; 2]; 3],
+            tangents: vec![[1.0, 0.0, 0.0, 1.0]; 3],
+            normals,
+            indices,
+        };
+        assert!(tri(vec![z; 3], vec![0, 1, 2]).normals_never_vanish());
+        let opposed = tri(vec![z, [0.0, 0.0, -1.0], z], vec![0, 1, 2]);
+        let midpoint = [0, 1, 2].map(|k| 0.5 * (opposed.normals[0][k] + opposed.normals[1][k]));
+        assert_eq!(midpoint, [0.0; 3]);
+        assert!(!opposed.normals_never_vanish());
+        assert!(!tri(vec![z, [0.0; 3], z], vec![0, 1, 2]).normals_never_vanish());
+        assert!(!tri(vec![z, [0.0, 0.0, 1e4], z], vec![0, 1, 2]).normals_never_vanish());
+        assert!(!tri(vec![z; 3], vec![0, 1, 3]).normals_never_vanish());
     }
 
     #[test]

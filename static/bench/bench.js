@@ -1,13 +1,15 @@
 // The bench page: time to first frame and steady frame time of one engine on one scene.
 //   /bench/?engine=shadelab|three|three-webgpu&lights=N[&backend=webgl][&frames=30]
 //          [&floor=1][&empty=1][&wgsl=URL]
-// Every engine draws the same scene at 512²: a UV sphere (64 × 32 segments) lit by N point
+// Every engine draws the same scene at 512² (scene.js): a UV sphere (64 × 32 segments) lit by N point
 // lights in a ring, Phong shading per fragment, no attenuation. `floor=1` draws it with a
 // fragment shader that writes a constant (three.js: MeshBasicMaterial), `empty=1` draws no
 // object, `wgsl=URL` draws shadelab with that custom shader. A frame counts as done when
 // one of its pixels has been read back to script (drawImage of the canvas into a 1×1 2D
 // canvas, then getImageData): the same synchronisation for every engine and backend.
 // Results land in window.benchResult (and the page's text).
+
+import { shadelabScene, threeScene } from '/bench/scene.js';
 
 const params = new URLSearchParams(location.search);
 const engine = params.get('engine') || 'shadelab';
@@ -21,11 +23,6 @@ function sync() {
   probe.drawImage(canvas, 256, 256, 1, 1, 0, 0, 1, 1);
   return probe.getImageData(0, 0, 1, 1).data;
 }
-
-const ring = (i) => {
-  const a = (i / lights) * 2 * Math.PI;
-  return { position: [3 * Math.cos(a), 2, 3 * Math.sin(a) + 1], color: [1 / Math.sqrt(lights), 0.9 / Math.sqrt(lights), 0.8 / Math.sqrt(lights)] };
-};
 
 // Milestones of the first frame, ms from navigation start.
 const marks = {};
@@ -45,13 +42,7 @@ async function shadelab() {
   const pg = await wasm.Playground.create(canvas, params.get('backend') !== 'webgl');
   mark('device');
   canvas.classList.toggle('flipped', pg.flipped());
-  const scene = {
-    image: { width: 512, height: 512, background: [0, 0, 0] },
-    camera: { eye: [0, 0, 4], target: [0, 0, 0], fov_y_deg: 45 },
-    ambient: [0.05, 0.05, 0.05],
-    lights: Array.from({ length: lights }, (_, i) => ({ type: 'point', ...ring(i) })),
-    objects: [{ mesh: { sphere: { radius: 1, segments: 64, rings: 32 } }, material: { ka: [1, 1, 1], kd: [0.8, 0.3, 0.2], ks: [0.5, 0.5, 0.5], shininess: 32 } }],
-  };
+  const scene = shadelabScene(lights);
   // The floor: the same pass, sphere, vertex shader and readback with a fragment shader that
   // only writes a constant (fs_floor), so a frame's time can be read as a multiple of it.
   if (params.get('floor')) pg.set_floor(true);
@@ -79,22 +70,7 @@ async function three(webgpu) {
   renderer.setSize(512, 512, false);
   renderer.outputColorSpace = T.SRGBColorSpace;
   renderer.toneMapping = T.NoToneMapping;
-  const scene = new T.Scene();
-  scene.background = new T.Color(0, 0, 0);
-  const camera = new T.PerspectiveCamera(45, 1, 0.1, 100);
-  camera.position.set(0, 0, 4);
-  camera.lookAt(0, 0, 0);
-  const material = new T.MeshPhongMaterial({ color: new T.Color(0.8, 0.3, 0.2), specular: new T.Color(0.5, 0.5, 0.5), shininess: 32 });
-  const floorMaterial = new T.MeshBasicMaterial({ color: new T.Color(1, 1, 1) });
-  if (!params.get('empty')) scene.add(new T.Mesh(new T.SphereGeometry(1, 64, 32), params.get('floor') ? floorMaterial : material));
-  scene.add(new T.AmbientLight(0xffffff, 0.05 * Math.PI));
-  for (let i = 0; i < lights; i++) {
-    const { position, color } = ring(i);
-    // decay 0: no attenuation, like the shadelab scene; π compensates three's 1/π Lambert.
-    const light = new T.PointLight(new T.Color(...color), Math.PI, 0, 0);
-    light.position.set(...position);
-    scene.add(light);
-  }
+  const { scene, camera } = threeScene(T, lights, { floor: Boolean(params.get('floor')), empty: Boolean(params.get('empty')) });
   return { backend: `${webgpu ? 'WebGPU' : 'WebGL2'} (three r${T.REVISION})`, render: () => renderer.render(scene, camera), gpuMs: () => NaN };
 }
 

@@ -11,11 +11,11 @@
 // <!-- browser-bench:end -->.
 import { fileURLToPath } from 'node:url';
 import { spawn } from 'node:child_process';
-import http from 'node:http';
 import fs from 'node:fs';
 import os from 'node:os';
 import path from 'node:path';
 import { chromium, common, executablePath, flags } from '../chromium.mjs';
+import { serveStatic } from './serve.mjs';
 
 const here = path.dirname(fileURLToPath(import.meta.url));
 const root = path.resolve(here, '../..');
@@ -31,27 +31,8 @@ for (const f of ['pkg/shadelab_webgpu_bg.wasm', 'pkg/shadelab_web_bg.wasm', 'ben
   }
 }
 
-const types = { '.html': 'text/html', '.js': 'text/javascript', '.mjs': 'text/javascript', '.wasm': 'application/wasm', '.json': 'application/json', '.css': 'text/css' };
-const server = http.createServer((req, res) => {
-  let p = decodeURIComponent(new URL(req.url, 'http://x').pathname);
-  if (p.endsWith('/')) p += 'index.html';
-  const file = path.join(statics, path.normalize(p));
-  if (!file.startsWith(statics) || !fs.existsSync(file) || fs.statSync(file).isDirectory()) { res.writeHead(404); res.end(); return; }
-  const accepts = String(req.headers['accept-encoding'] || '');
-  const headers = { 'content-type': types[path.extname(file)] || 'application/octet-stream', 'cache-control': 'no-store', vary: 'accept-encoding' };
-  let body = file;
-  for (const [token, ext] of [['br', '.br'], ['gzip', '.gz']]) {
-    if (accepts.split(',').some((e) => e.trim().split(';')[0] === token) && fs.existsSync(file + ext)) {
-      body = file + ext;
-      headers['content-encoding'] = token;
-      break;
-    }
-  }
-  res.writeHead(200, headers);
-  fs.createReadStream(body).pipe(res);
-});
-await new Promise((r) => server.listen(0, '127.0.0.1', r));
-const base = `http://127.0.0.1:${server.address().port}`;
+const server = await serveStatic(statics);
+const { base } = server;
 
 const configs = [
   { id: 'shadelab-webgpu', label: 'shadelab · WebGPU', path: 'WebGPU', engine: 'shadelab', flags: flags.webgpu, query: '' },

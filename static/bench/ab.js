@@ -1,0 +1,93 @@
+// The A/B bench page: several renderers in one page, their frames interleaved, so that the
+// machine's drift (on a shared 2-core machine, ±20 % between page loads) lands on all of them.
+//   /bench/ab.html?variants=new,old,new:no-face+srgb-sqrt&lights=N&rounds=R[&three=0]
+// A variant is a build (`new`: the WebGL2 renderer in /pkg/; `old`: one in /bench/old/, which
+// web/bench/ab.mjs serves from --old DIR) and optional GLSL rewrites (static/bench/ab-rewrite.js).
+// Each gets its own canvas and WebGL2 context and draws the bench page's scene (bench.js);
+// three.js MeshPhongMaterial draws it too unless three=0. A frame is timed as on the bench page:
+// render, then read one pixel back to script. Round r draws every renderer once, starting at
+// renderer r mod n. Results land in window.abResult.
+import { shadelabScene, threeScene } from '/bench/scene.js';
+
+const params = new URLSearchParams(location.search);
+const variants = (params.get('variants') || 'new').split(',');
+const lights = Number(params.get('lights') || 1);
+const rounds = Number(params.get('rounds') || 100);
+const warmup = 5;
+const probe = Object.assign(document.createElement('canvas'), { width: 1, height: 1 }).getContext('2d', { willReadFrequently: true });
+const sync = (canvas) => {
+  probe.drawImage(canvas, 256, 256, 1, 1, 0, 0, 1, 1);
+  return [...probe.getImageData(0, 0, 1, 1).data];
+};
+const newCanvas = () => {
+  const canvas = Object.assign(document.createElement('canvas'), { width: 512, height: 512 });
+  document.getElementById('canvases').append(canvas);
+  return canvas;
+};
+const builds = {};
+async function build(name) {
+  if (!builds[name]) {
+    const dir = name === 'old' ? '/bench/old' : '/pkg';
+    builds[name] = (async () => {
+      const glue = await import(`${dir}/shadelab_web.js`);
+      await glue.default({ module_or_path: `${dir}/shadelab_web_bg.wasm` });
+      return glue;
+    })();
+  }
+  return builds[name];
+}
+
+async function shadelab(variant) {
+  const [buildName, rewrites] = variant.split(':');
+  if (buildName !== 'new' && buildName !== 'old') throw new Error(`variant ${variant}: the build is new or old`);
+  const glue = await build(buildName);
+  const canvas = newCanvas();
+  const names = rewrites ? rewrites.split('+') : [];
+  const before = (window.abRewritten || []).length;
+  window.abRewrites = names;
+  const pg = await glue.Playground.create(canvas, false);
+  const r = JSON.parse(pg.set_scene(JSON.stringify(shadelabScene(lights))));
+  window.abRewrites = [];
+  if (!r.ok) throw new Error(JSON.stringify(r.errors));
+  if (names.length && (window.abRewritten || []).length === before) throw new Error(`variant ${variant}: no fragment shader was rewritten`);
+  return { name: variant, canvas, render: () => pg.render() };
+}
+
+async function three() {
+  const T = await import('/bench/three.bundle.js');
+  const canvas = newCanvas();
+  const renderer = new T.WebGLRenderer({ canvas, antialias: false, powerPreference: 'high-performance' });
+  renderer.setPixelRatio(1);
+  renderer.setSize(512, 512, false);
+  renderer.outputColorSpace = T.SRGBColorSpace;
+  renderer.toneMapping = T.NoToneMapping;
+  const { scene, camera } = threeScene(T, lights);
+  return { name: 'three', canvas, render: () => renderer.render(scene, camera) };
+}
+
+async function main() {
+  const engines = [];
+  for (const v of variants) engines.push(await shadelab(v));
+  if (params.get('three') !== '0') engines.push(await three());
+  for (const e of engines) { e.render(); sync(e.canvas); }
+  const times = engines.map(() => []);
+  const pixels = engines.map(() => null);
+  for (let round = 0; round < warmup + rounds; round++) {
+    for (let k = 0; k < engines.length; k++) {
+      const i = (k + round) % engines.length;
+      const t0 = performance.now();
+      engines[i].render();
+      pixels[i] = sync(engines[i].canvas);
+      if (round >= warmup) times[i].push(performance.now() - t0);
+      await new Promise((r) => setTimeout(r, 0));
+    }
+  }
+  const at = (xs, q) => [...xs].sort((a, b) => a - b)[Math.floor(xs.length * q)];
+  window.abResult = Object.fromEntries(engines.map((e, i) => [e.name, { median: at(times[i], 0.5), p25: at(times[i], 0.25), centrePixel: pixels[i] }]));
+  document.getElementById('out').textContent = JSON.stringify(window.abResult, null, 1);
+}
+
+main().catch((err) => {
+  window.abResult = { error: String(err.stack || err) };
+  document.getElementById('out').textContent = window.abResult.error;
+});

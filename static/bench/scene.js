@@ -1,0 +1,41 @@
+// The bench scene, for the bench page (bench.js) and the A/B page (ab.js): a UV sphere
+// (64 × 32 segments) lit by N point lights in a ring, Phong shading per fragment, no
+// attenuation, 512².
+const ring = (lights, i) => {
+  const a = (i / lights) * 2 * Math.PI;
+  return { position: [3 * Math.cos(a), 2, 3 * Math.sin(a) + 1], color: [1 / Math.sqrt(lights), 0.9 / Math.sqrt(lights), 0.8 / Math.sqrt(lights)] };
+};
+
+/// shadelab's scene JSON.
+export function shadelabScene(lights) {
+  return {
+    image: { width: 512, height: 512, background: [0, 0, 0] },
+    camera: { eye: [0, 0, 4], target: [0, 0, 0], fov_y_deg: 45 },
+    ambient: [0.05, 0.05, 0.05],
+    lights: Array.from({ length: lights }, (_, i) => ({ type: 'point', ...ring(lights, i) })),
+    objects: [{ mesh: { sphere: { radius: 1, segments: 64, rings: 32 } }, material: { ka: [1, 1, 1], kd: [0.8, 0.3, 0.2], ks: [0.5, 0.5, 0.5], shininess: 32 } }],
+  };
+}
+
+/// The same scene in three.js (`T`, the three module): MeshPhongMaterial, or with `floor`
+/// MeshBasicMaterial; `empty` leaves the sphere out.
+export function threeScene(T, lights, { floor = false, empty = false } = {}) {
+  const scene = new T.Scene();
+  scene.background = new T.Color(0, 0, 0);
+  const camera = new T.PerspectiveCamera(45, 1, 0.1, 100);
+  camera.position.set(0, 0, 4);
+  camera.lookAt(0, 0, 0);
+  const material = floor
+    ? new T.MeshBasicMaterial({ color: new T.Color(1, 1, 1) })
+    : new T.MeshPhongMaterial({ color: new T.Color(0.8, 0.3, 0.2), specular: new T.Color(0.5, 0.5, 0.5), shininess: 32 });
+  if (!empty) scene.add(new T.Mesh(new T.SphereGeometry(1, 64, 32), material));
+  scene.add(new T.AmbientLight(0xffffff, 0.05 * Math.PI));
+  for (let i = 0; i < lights; i++) {
+    const { position, color } = ring(lights, i);
+    // decay 0: no attenuation, like the shadelab scene; π compensates three's 1/π Lambert.
+    const light = new T.PointLight(new T.Color(...color), Math.PI, 0, 0);
+    light.position.set(...position);
+    scene.add(light);
+  }
+  return { scene, camera };
+}

@@ -61,9 +61,12 @@ fn a_real_runs_charts_hold_a_marker_per_row_and_its_report_every_file() {
         serde_json::from_slice(&std::fs::read(&json).unwrap()).unwrap();
     sidecar["markers"].as_array_mut().unwrap().pop();
     std::fs::write(&json, serde_json::to_vec(&sidecar).unwrap()).unwrap();
-    assert_ne!(
-        check_chart_file(&charts.join("overall.png")).unwrap().len(),
-        results.rows.len()
+    // (When the dropped marker was drawn over another one, as two runs' timings can put
+    // them, that one's pixel check fails instead: refused either way.)
+    let dropped = check_chart_file(&charts.join("overall.png"));
+    assert!(
+        !matches!(&dropped, Ok(rows) if rows.len() == results.rows.len()),
+        "{dropped:?}"
     );
     // A marker moved to where nothing was drawn fails on its pixel.
     sidecar["markers"][0]["x"] = serde_json::json!(2.0);

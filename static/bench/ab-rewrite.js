@@ -22,6 +22,28 @@
     ],
     // The sRGB encode's pow replaced by a sqrt (not the contract's curve: a cost, not a result).
     'srgb-sqrt': [['pow(c, vec3(0.41666666))', 'sqrt(c)']],
+    // The least a Phong shader of the bench scene does, with none of the contract's guards
+    // (no fallbacks, no clamp of pow's base, no near-light case, no attenuation, no emission):
+    // what three.js's own shader is closest to. One light only (light 0 is read).
+    'minimal-1-light': [
+      ['void main() {', `vec4 minimal_phong(vec3 world, vec3 normal) {
+    vec3 n = normalize(normal);
+    vec3 v = normalize(_group_0_binding_0_fs.eye.xyz - world);
+    Light light = _group_0_binding_0_fs.lights[0];
+    vec3 l = normalize(light.position.xyz - world);
+    float n_dot_l = max(dot(n, l), 0.0);
+    vec3 r = reflect(-l, n);
+    float s = pow(max(dot(r, v), 0.0), _group_1_binding_0_fs.ks.w);
+    vec3 color = _group_1_binding_0_fs.ka.xyz * _group_0_binding_0_fs.ambient.xyz
+        + _group_1_binding_0_fs.kd.xyz * light.diffuse.xyz * n_dot_l
+        + _group_1_binding_0_fs.ks.xyz * light.specular.xyz * s;
+    vec3 c = clamp(color, 0.0, 1.0);
+    return vec4(mix(1.055 * pow(c, vec3(0.41666666)) - 0.055, 12.92 * c, lessThanEqual(c, vec3(0.0031308))), 1.0);
+}
+
+void main() {`],
+      [/vec4 (_e\d+) = shade\(surface, front_facing\);/, 'vec4 $1 = minimal_phong(in_.world, in_.normal);'],
+    ],
   };
   const wrapped = WebGL2RenderingContext.prototype.shaderSource;
   WebGL2RenderingContext.prototype.shaderSource = function (shader, source) {

@@ -7,18 +7,15 @@
 // three.js MeshPhongMaterial draws it too unless three=0. A frame is timed as on the bench page:
 // render, then read one pixel back to script. Round r draws every renderer once, starting at
 // renderer r mod n. Results land in window.abResult.
-import { shadelabScene, threeScene } from '/bench/scene.js';
+import { centreReader, configureThree, shadelabScene, threeRenderer, threeScene } from '/bench/scene.js';
 
 const params = new URLSearchParams(location.search);
 const variants = (params.get('variants') || 'new').split(',');
 const lights = Number(params.get('lights') || 1);
 const rounds = Number(params.get('rounds') || 100);
 const warmup = 5;
-const probe = Object.assign(document.createElement('canvas'), { width: 1, height: 1 }).getContext('2d', { willReadFrequently: true });
-const sync = (canvas) => {
-  probe.drawImage(canvas, 256, 256, 1, 1, 0, 0, 1, 1);
-  return [...probe.getImageData(0, 0, 1, 1).data];
-};
+const readCentre = centreReader();
+const sync = (canvas) => [...readCentre(canvas)];
 const newCanvas = () => {
   const canvas = Object.assign(document.createElement('canvas'), { width: 512, height: 512 });
   document.getElementById('canvases').append(canvas);
@@ -56,11 +53,8 @@ async function shadelab(variant) {
 async function three() {
   const T = await import('/bench/three.bundle.js');
   const canvas = newCanvas();
-  const renderer = new T.WebGLRenderer({ canvas, antialias: false, powerPreference: 'high-performance' });
-  renderer.setPixelRatio(1);
-  renderer.setSize(512, 512, false);
-  renderer.outputColorSpace = T.SRGBColorSpace;
-  renderer.toneMapping = T.NoToneMapping;
+  const renderer = threeRenderer(T, canvas);
+  configureThree(T, renderer);
   const { scene, camera } = threeScene(T, lights);
   return { name: 'three', canvas, render: () => renderer.render(scene, camera) };
 }

@@ -9,7 +9,7 @@
 // canvas, then getImageData): the same synchronisation for every engine and backend.
 // Results land in window.benchResult (and the page's text).
 
-import { shadelabScene, threeScene } from '/bench/scene.js';
+import { centreReader, configureThree, shadelabScene, threeRenderer, threeScene } from '/bench/scene.js';
 
 const params = new URLSearchParams(location.search);
 const engine = params.get('engine') || 'shadelab';
@@ -17,12 +17,8 @@ const lights = Number(params.get('lights') || 1);
 const frames = Number(params.get('frames') || 30);
 const warmup = 5;
 const canvas = document.getElementById('view');
-const probe = Object.assign(document.createElement('canvas'), { width: 1, height: 1 }).getContext('2d', { willReadFrequently: true });
-
-function sync() {
-  probe.drawImage(canvas, 256, 256, 1, 1, 0, 0, 1, 1);
-  return probe.getImageData(0, 0, 1, 1).data;
-}
+const readCentre = centreReader();
+const sync = () => readCentre(canvas);
 
 // Milestones of the first frame, ms from navigation start.
 const marks = {};
@@ -58,18 +54,13 @@ async function shadelab() {
 async function three(webgpu) {
   const T = await import(webgpu ? '/bench/three-webgpu.bundle.js' : '/bench/three.bundle.js');
   mark('script');
-  const renderer = webgpu
-    ? new T.WebGPURenderer({ canvas, antialias: false, powerPreference: 'high-performance' })
-    : new T.WebGLRenderer({ canvas, antialias: false, powerPreference: 'high-performance' });
+  const renderer = threeRenderer(T, canvas, { webgpu });
   if (webgpu) {
     await renderer.init();
     if (!renderer.backend.isWebGPUBackend) throw new Error('three.js fell back to WebGL: no WebGPU here');
   }
   mark('device');
-  renderer.setPixelRatio(1);
-  renderer.setSize(512, 512, false);
-  renderer.outputColorSpace = T.SRGBColorSpace;
-  renderer.toneMapping = T.NoToneMapping;
+  configureThree(T, renderer);
   const { scene, camera } = threeScene(T, lights, { floor: Boolean(params.get('floor')), empty: Boolean(params.get('empty')) });
   return { backend: `${webgpu ? 'WebGPU' : 'WebGL2'} (three r${T.REVISION})`, render: () => renderer.render(scene, camera), gpuMs: () => NaN };
 }

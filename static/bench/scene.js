@@ -1,6 +1,7 @@
 // The bench scene, for the bench page (bench.js) and the A/B page (ab.js): a UV sphere
 // (64 × 32 segments) lit by N point lights in a ring, Phong shading per fragment, no
-// attenuation, 512².
+// attenuation, 512²; and what both pages do alike: set three.js's renderer up, and read a
+// frame's centre pixel back to script (which is when a frame counts as done).
 const ring = (lights, i) => {
   const a = (i / lights) * 2 * Math.PI;
   return { position: [3 * Math.cos(a), 2, 3 * Math.sin(a) + 1], color: [1 / Math.sqrt(lights), 0.9 / Math.sqrt(lights), 0.8 / Math.sqrt(lights)] };
@@ -38,4 +39,28 @@ export function threeScene(T, lights, { floor = false, empty = false } = {}) {
     scene.add(light);
   }
   return { scene, camera };
+}
+
+/// three.js's renderer on `canvas` (`T`, the three module), not yet initialised: WebGPURenderer
+/// with `webgpu`, else WebGLRenderer; no antialiasing, like shadelab's scene.
+export function threeRenderer(T, canvas, { webgpu = false } = {}) {
+  const options = { canvas, antialias: false, powerPreference: 'high-performance' };
+  return webgpu ? new T.WebGPURenderer(options) : new T.WebGLRenderer(options);
+}
+
+/// The bench's output settings: 512² at one pixel per pixel, sRGB out, no tone mapping.
+export function configureThree(T, renderer) {
+  renderer.setPixelRatio(1);
+  renderer.setSize(512, 512, false);
+  renderer.outputColorSpace = T.SRGBColorSpace;
+  renderer.toneMapping = T.NoToneMapping;
+}
+
+/// A reader of a canvas's centre pixel: drawImage into a 1×1 2D canvas, then getImageData.
+export function centreReader() {
+  const probe = Object.assign(document.createElement('canvas'), { width: 1, height: 1 }).getContext('2d', { willReadFrequently: true });
+  return (canvas) => {
+    probe.drawImage(canvas, 256, 256, 1, 1, 0, 0, 1, 1);
+    return probe.getImageData(0, 0, 1, 1).data;
+  };
 }

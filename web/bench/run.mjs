@@ -14,14 +14,13 @@ import { spawn } from 'node:child_process';
 import fs from 'node:fs';
 import os from 'node:os';
 import path from 'node:path';
-import { chromium, common, executablePath, flags } from '../chromium.mjs';
+import { arg, chromium, common, executablePath, flags } from '../chromium.mjs';
 import { serveStatic } from './serve.mjs';
 
 const here = path.dirname(fileURLToPath(import.meta.url));
 const root = path.resolve(here, '../..');
 const statics = path.join(root, 'static');
-const argAfter = (name) => { const i = process.argv.indexOf(name); return i > 0 ? process.argv[i + 1] : undefined; };
-const runs = Number(argAfter('--runs') || 3) || 3;
+const runs = Number(arg('runs', 3)) || 3;
 const writeDocs = process.argv.includes('--write-docs');
 
 for (const f of ['pkg/shadelab_webgpu_bg.wasm', 'pkg/shadelab_web_bg.wasm', 'bench/three.bundle.js', 'bench/three-webgpu.bundle.js']) {

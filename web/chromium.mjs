@@ -30,3 +30,11 @@ export const arg = (name, fallback) => {
   const i = process.argv.indexOf(`--${name}`);
   return i > 0 ? process.argv[i + 1] : fallback;
 };
+
+/** The browser's version, as the benches print it beside their numbers. */
+export async function browserVersion() {
+  const browser = await chromium.launch({ executablePath, args: common });
+  const version = browser.version();
+  await browser.close();
+  return version;
+}

@@ -1,4 +1,5 @@
-// Named rewrites of the GLSL that naga writes for the built-in shader's fragment stage, applied
+// Named rewrites of the GLSL that naga writes for the built-in shader's fragment stage (and, at
+// the end, named wrappers of a renderer's WebGL2 context), applied
 // at shaderSource (WebGL2 only) to whichever renderer is being created while
 // `window.abRewrites` names them. An experiment tool for the A/B page (static/bench/ab.js),
 // not the renderer: each rewrite states what it removes, and a rewrite whose text is no longer
@@ -63,4 +64,50 @@ void main() {`],
     return wrapped.call(this, shader, source);
   };
   window.abRewriteNames = Object.keys(rewrites);
+
+  // Named wrappers of a renderer's WebGL2 context, installed on that context alone after its
+  // first frame (window.abWrapContext(name, gl)): what wgpu's GL backend calls each frame,
+  // changed without a rebuild. Experiments only, like the rewrites.
+  const wrappers = {
+    // The frame's texture and sampler binding calls dropped: the bench shader samples none of
+    // the five textures wgpu binds (the first frame bound them already).
+    'no-texture-rebind': (gl) => {
+      for (const name of ['activeTexture', 'bindTexture', 'bindSampler', 'texParameteri']) gl[name] = () => {};
+    },
+    // A cache of global state in front of the context, as three.js keeps one: the setters are
+    // recorded, and before any other call only the net changes since the last are made. wgpu
+    // resets its state around each pass and command buffer, so most of its setters cancel out.
+    'state-cache': (gl) => {
+      const proto = WebGL2RenderingContext.prototype;
+      const setters = ['enable', 'disable', 'useProgram', 'colorMask', 'depthMask', 'depthFunc', 'frontFace', 'cullFace', 'depthRange', 'stencilMask', 'viewport', 'scissor', 'stencilFuncSeparate', 'stencilOpSeparate', 'stencilMaskSeparate'];
+      const keyOf = (name, args) => (name === 'enable' || name === 'disable' ? `cap ${args[0]}` : name.endsWith('Separate') ? `${name} ${args[0]}` : name);
+      const ids = new WeakMap(); // a GL object → a number, for comparing calls
+      let objects = 0;
+      const id = (a) => (ids.has(a) ? ids.get(a) : (ids.set(a, ++objects), objects));
+      const text = (name, args) => `${name}(${args.map((a) => (a !== null && typeof a === 'object' ? `#${id(a)}` : a)).join(',')})`;
+      const made = new Map(); // key → the call last made
+      const pending = new Map(); // key → [name, args]
+      const flush = () => {
+        for (const [key, [name, args]] of pending) {
+          const call = text(name, args);
+          if (made.get(key) !== call) {
+            proto[name].apply(gl, args);
+            made.set(key, call);
+          }
+        }
+        pending.clear();
+      };
+      for (const name of Object.getOwnPropertyNames(proto)) {
+        if (typeof Object.getOwnPropertyDescriptor(proto, name).value !== 'function') continue;
+        gl[name] = setters.includes(name)
+          ? (...args) => { pending.set(keyOf(name, args), [name, args]); }
+          : (...args) => { if (pending.size) flush(); return proto[name].apply(gl, args); };
+      }
+    },
+  };
+  window.abWrapContext = (name, gl) => {
+    if (!wrappers[name]) throw new Error(`ab-rewrite: no rewrite or context wrapper named ${name}`);
+    wrappers[name](gl);
+  };
+  window.abContextWrappers = Object.keys(wrappers);
 })();

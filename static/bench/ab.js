@@ -1,18 +1,22 @@
 // The A/B bench page: several renderers in one page, their frames interleaved, so that the
 // machine's drift (on a shared 2-core machine, ±20 % between page loads) lands on all of them.
-//   /bench/ab.html?variants=new,old,new:no-face+srgb-sqrt&lights=N&rounds=R[&three=0]
+//   /bench/ab.html?variants=new,old,new:no-face+srgb-sqrt&lights=N&rounds=R[&three=0][&floor=1]
 // A variant is a build (`new`: the WebGL2 renderer in /pkg/; `old`: one in /bench/old/, which
-// web/bench/ab.mjs serves from --old DIR) and optional GLSL rewrites (static/bench/ab-rewrite.js).
+// web/bench/ab.mjs serves from --old DIR) and optional GLSL rewrites or context wrappers
+// (static/bench/ab-rewrite.js).
 // Each gets its own canvas and WebGL2 context and draws the bench page's scene (bench.js);
 // three.js MeshPhongMaterial draws it too unless three=0. A frame is timed as on the bench page:
-// render, then read one pixel back to script. Round r draws every renderer once, starting at
-// renderer r mod n. Results land in window.abResult.
+// render, then read one pixel back to script. `floor=1` draws every renderer's floor instead
+// (the same sphere and pass with a constant fragment shader: shadelab's fs_floor, three.js's
+// MeshBasicMaterial with no output encoding, scene.js's configureThree). Round r draws every
+// renderer once, starting at renderer r mod n. Results land in window.abResult.
 import { centreReader, configureThree, shadelabScene, threeRenderer, threeScene } from '/bench/scene.js';
 
 const params = new URLSearchParams(location.search);
 const variants = (params.get('variants') || 'new').split(',');
 const lights = Number(params.get('lights') || 1);
 const rounds = Number(params.get('rounds') || 100);
+const floor = params.get('floor') === '1';
 const warmup = 5;
 const readCentre = centreReader();
 const sync = (canvas) => [...readCentre(canvas)];
@@ -39,23 +43,28 @@ async function shadelab(variant) {
   if (buildName !== 'new' && buildName !== 'old') throw new Error(`variant ${variant}: the build is new or old`);
   const glue = await build(buildName);
   const canvas = newCanvas();
-  const names = rewrites ? rewrites.split('+') : [];
+  const all = rewrites ? rewrites.split('+') : [];
+  const wrappers = all.filter((n) => window.abContextWrappers.includes(n));
+  const names = all.filter((n) => !wrappers.includes(n));
   const before = (window.abRewritten || []).length;
   window.abRewrites = names;
   const pg = await glue.Playground.create(canvas, false);
+  if (floor) pg.set_floor(true);
   const r = JSON.parse(pg.set_scene(JSON.stringify(shadelabScene(lights))));
   window.abRewrites = [];
   if (!r.ok) throw new Error(JSON.stringify(r.errors));
   if (names.length && (window.abRewritten || []).length === before) throw new Error(`variant ${variant}: no fragment shader was rewritten`);
-  return { name: variant, canvas, render: () => pg.render() };
+  // Context wrappers go on after the first frame (ab-rewrite.js).
+  const afterFirst = () => wrappers.forEach((n) => window.abWrapContext(n, canvas.getContext('webgl2')));
+  return { name: variant, canvas, render: () => pg.render(), afterFirst };
 }
 
 async function three() {
   const T = await import('/bench/three.bundle.js');
   const canvas = newCanvas();
   const renderer = threeRenderer(T, canvas);
-  configureThree(T, renderer);
-  const { scene, camera } = threeScene(T, lights);
+  configureThree(T, renderer, { floor });
+  const { scene, camera } = threeScene(T, lights, { floor });
   return { name: 'three', canvas, render: () => renderer.render(scene, camera) };
 }
 
@@ -63,7 +72,7 @@ async function main() {
   const engines = [];
   for (const v of variants) engines.push(await shadelab(v));
   if (params.get('three') !== '0') engines.push(await three());
-  for (const e of engines) { e.render(); sync(e.canvas); }
+  for (const e of engines) { e.render(); sync(e.canvas); e.afterFirst?.(); }
   const times = engines.map(() => []);
   const pixels = engines.map(() => null);
   for (let round = 0; round < warmup + rounds; round++) {

@@ -60,7 +60,7 @@ async function three(webgpu) {
     if (!renderer.backend.isWebGPUBackend) throw new Error('three.js fell back to WebGL: no WebGPU here');
   }
   mark('device');
-  configureThree(T, renderer);
+  configureThree(T, renderer, { floor: Boolean(params.get('floor')) });
   const { scene, camera } = threeScene(T, lights, { floor: Boolean(params.get('floor')), empty: Boolean(params.get('empty')) });
   return { backend: `${webgpu ? 'WebGPU' : 'WebGL2'} (three r${T.REVISION})`, render: () => renderer.render(scene, camera), gpuMs: () => NaN };
 }

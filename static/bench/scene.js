@@ -48,11 +48,14 @@ export function threeRenderer(T, canvas, { webgpu = false } = {}) {
   return webgpu ? new T.WebGPURenderer(options) : new T.WebGLRenderer(options);
 }
 
-/// The bench's output settings: 512² at one pixel per pixel, sRGB out, no tone mapping.
-export function configureThree(T, renderer) {
+/// The bench's output settings: 512² at one pixel per pixel, sRGB out, no tone mapping. The
+/// floor writes its constant as it is (linear out): three.js encodes its output in the fragment
+/// shader, a `pow` per channel that shadelab's `fs_floor` does not do either, so that a floor is
+/// the same pass with a fragment shader that does nothing (docs/performance.md).
+export function configureThree(T, renderer, { floor = false } = {}) {
   renderer.setPixelRatio(1);
   renderer.setSize(512, 512, false);
-  renderer.outputColorSpace = T.SRGBColorSpace;
+  renderer.outputColorSpace = floor ? T.LinearSRGBColorSpace : T.SRGBColorSpace;
   renderer.toneMapping = T.NoToneMapping;
 }
 

@@ -3,7 +3,7 @@
 // on all of them. Prints each variant's median frame, its ratio to three.js's in the same
 // page, and the centre pixel it read back.
 //   scripts/build-web --bench && node web/bench/ab.mjs [--loads 3] [--lights 1] [--rounds 100]
-//       [--old DIR] VARIANT...
+//       [--old DIR] [--floor] VARIANT...
 // A VARIANT is `new` (this checkout's WebGL2 build, static/pkg/), `old` (the build in DIR: a
 // static/pkg/ of another revision, shadelab_web.js and shadelab_web_bg.wasm) or either with
 // GLSL rewrites, `new:no-face+srgb-sqrt` (static/bench/ab-rewrite.js names them).
@@ -17,7 +17,7 @@ import { serveStatic } from './serve.mjs';
 const root = path.resolve(path.dirname(fileURLToPath(import.meta.url)), '../..');
 const statics = path.join(root, 'static');
 const options = new Set(['--loads', '--lights', '--rounds', '--old']);
-const variants = process.argv.slice(2).filter((a, i, all) => !options.has(a) && !options.has(all[i - 1]));
+const variants = process.argv.slice(2).filter((a, i, all) => a !== '--floor' && !options.has(a) && !options.has(all[i - 1]));
 const loads = Number(arg('loads', 3));
 const lights = Number(arg('lights', 1));
 const rounds = Number(arg('rounds', 100));
@@ -26,7 +26,8 @@ if (!variants.length) { console.error('ab.mjs: name the variants (new, old, new:
 if (variants.some((v) => v.startsWith('old')) && !old) { console.error('ab.mjs: an old variant needs --old DIR'); process.exit(2); }
 
 const server = await serveStatic(statics, old ? { '/bench/old/': path.resolve(old) } : {});
-const query = new URLSearchParams({ variants: variants.join(','), lights, rounds });
+const floor = process.argv.includes('--floor');
+const query = new URLSearchParams({ variants: variants.join(','), lights, rounds, ...(floor ? { floor: 1 } : {}) });
 const results = {};
 for (let load = 0; load < loads; load++) {
   const userDataDir = fs.mkdtempSync(path.join(os.tmpdir(), 'shadelab-ab-'));
@@ -45,7 +46,7 @@ server.close();
 
 const median = (xs) => [...xs].sort((a, b) => a - b)[Math.floor(xs.length / 2)];
 const three = results.three ? median(results.three.map((x) => x.median)) : null;
-console.log(`\`node web/bench/ab.mjs --loads ${loads} --lights ${lights} --rounds ${rounds}${old ? ' --old …' : ''} ${variants.join(' ')}\`, ${new Date().toISOString().slice(0, 16).replace('T', ' ')} UTC, WebGL2, ${lights} light${lights === 1 ? '' : 's'}, one page, frames interleaved, median of ${loads} loads' medians of ${rounds} frames:`);
+console.log(`\`node web/bench/ab.mjs --loads ${loads} --lights ${lights} --rounds ${rounds}${old ? ' --old …' : ''}${floor ? ' --floor' : ''} ${variants.join(' ')}\`, ${new Date().toISOString().slice(0, 16).replace('T', ' ')} UTC, WebGL2, ${lights} light${lights === 1 ? '' : 's'}${floor ? ', the floor (a constant fragment shader)' : ''}, one page, frames interleaved, median of ${loads} loads' medians of ${rounds} frames:`);
 console.log();
 console.log('| renderer | frame | p25 | vs three.js | centre pixel |');
 console.log('|---|---:|---:|---:|---|');

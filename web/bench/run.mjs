@@ -14,7 +14,7 @@ import { spawn } from 'node:child_process';
 import fs from 'node:fs';
 import os from 'node:os';
 import path from 'node:path';
-import { arg, chromium, common, executablePath, flags } from '../chromium.mjs';
+import { arg, browserVersion, chromium, common, executablePath, flags } from '../chromium.mjs';
 import { serveStatic } from './serve.mjs';
 
 const here = path.dirname(fileURLToPath(import.meta.url));
@@ -124,7 +124,7 @@ const received = await transfers(real ? real.url : base);
 if (real) real.stop();
 server.close();
 
-const version = await (async () => { const b = await chromium.launch({ executablePath, args: common }); const v = b.version(); await b.close(); return v; })();
+const version = await browserVersion();
 const ms = (v, digits = 1) => (v == null ? '—' : `${v.toFixed(digits)} ms`);
 const ratio = (a, b) => (a == null || b == null ? '—' : `${(a / b).toFixed(2)}×`);
 const lines = [];

@@ -16,6 +16,10 @@
 //   HAS_EMISSION_MAP: bool    the emission k_e multiplied by an sRGB texture per fragment
 //   SURFACE_MAP: u32          SURFACE_NONE, SURFACE_BUMP or SURFACE_NORMAL (never in gouraud)
 //   REFLECTION: u32           REFLECT_NONE, REFLECT_EQUIRECT or REFLECT_SPHERE: k_r ⊙ E(R)
+//   NORMAL_GUARD: bool        the interpolated normal normalised with its fallback (the face
+//                             normal) where it could be too short
+//   HAS_ATTENUATION: bool     some point or spot light's 1/(ad² + bd + c) is not 1; when none
+//                             is (a = b = 0, c = 1), the factor is 1 exactly, not computed
 //
 // Sampling rules (docs/textures.md; src/texture/ is the f64 statement): diffuse, emission and
 // normal maps at λ = log2(max(|∂uv/∂x ⊙ size|, |∂uv/∂y ⊙ size|)), trilinear, repeat; normal maps
@@ -186,7 +190,12 @@ fn add_light(i: u32, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, out: ptr<function
     let d = max(distance, MIN_LIGHT_DISTANCE);
     let l_local = select(to_light / d, n, near);
     let l = select(l_local, -light.direction.xyz, directional);
-    var factor = select(attenuation_factor(light.attenuation.xyz, d), 1.0, directional);
+    // Without attenuation in the scene every factor is 1/(0·d² + 0·d + 1) = 1 exactly, and
+    // the division is left out (docs/performance.md#the-attenuation-factor).
+    var factor = 1.0;
+    if HAS_ATTENUATION {
+        factor = select(attenuation_factor(light.attenuation.xyz, d), 1.0, directional);
+    }
     if HAS_SPOT {
         let cos_phi = dot(light.direction.xyz, -l);
         let cone = select(0.0, power(cos_phi, light.diffuse.w), cos_phi >= light.direction.w);

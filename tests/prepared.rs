@@ -187,3 +187,79 @@ fn the_normal_guard_is_left_out_only_where_no_normal_can_vanish() {
     // Whether a frame drawn without the guard is right is what every golden and reference
     // comparison of a smooth one-sample scene checks (tests/golden.rs, tests/reference.rs).
 }
+
+/// The attenuation factor is left out exactly where every point and spot light's
+/// 1/(ad² + bd + c) is the constant 1 (a = b = 0, c = 1, the default); a directional light
+/// never attenuates. Left out, the frame is the frame the factor draws: 1/(0·d² + 0·d + 1) is 1
+/// exactly in f32 (the accuracy suite's general-shader comparison, which always computes the
+/// factor, checks the same on every scene).
+#[test]
+fn the_attenuation_factor_is_left_out_only_where_every_factor_is_one() {
+    let with = |lights: &str| {
+        scene(&format!(
+            r#"{{"image": {{"width": 48, "height": 40}}, "lights": [{lights}],
+                "objects": [{{"mesh": {{"sphere": {{"segments": 16, "rings": 8}}}},
+                              "material": {{"kd": [0.8, 0.3, 0.2], "ks": [0.5, 0.5, 0.5]}}}}]}}"#
+        ))
+    };
+    let mut gpu = NativeRenderer::new(None).expect("software adapter");
+    let attenuated = |gpu: &mut NativeRenderer, s: &scene::Scene| -> Vec<bool> {
+        let prepared = gpu.prepare(s).unwrap();
+        prepared
+            .shader_keys()
+            .iter()
+            .map(|k| k.attenuated)
+            .collect()
+    };
+    let point = r#"{"type": "point", "position": [2, 2, 3]}"#;
+    let spot =
+        r#"{"type": "spot", "position": [0, 3, 2], "direction": [0, -1, -0.6], "cutoff_deg": 40}"#;
+    let sun = r#"{"type": "directional", "direction": [-1, -1, -1]}"#;
+    for (lights, what) in [
+        (point.to_string(), "a point light, default attenuation"),
+        (format!("{point}, {spot}, {sun}"), "point, spot and directional, default attenuation"),
+        (
+            r#"{"type": "point", "position": [2, 2, 3], "attenuation": {"constant": 1, "linear": 0, "quadratic": 0}}"#.to_string(),
+            "a point light with (1, 0, 0) written out",
+        ),
+        (sun.to_string(), "a directional light only"),
+    ] {
+        assert_eq!(attenuated(&mut gpu, &with(&lights)), [false], "{what}");
+    }
+    // The controls: any coefficient away from (1, 0, 0) on a point or spot light keeps it.
+    for (lights, what) in [
+        (
+            r#"{"type": "point", "position": [2, 2, 3], "attenuation": {"constant": 1, "linear": 0.1, "quadratic": 0}}"#.to_string(),
+            "a linear term",
+        ),
+        (
+            r#"{"type": "point", "position": [2, 2, 3], "attenuation": {"constant": 1, "linear": 0, "quadratic": 0.02}}"#.to_string(),
+            "a quadratic term",
+        ),
+        (
+            format!(
+                r#"{point}, {{"type": "spot", "position": [0, 3, 2], "direction": [0, -1, -0.6], "cutoff_deg": 40, "attenuation": {{"constant": 2, "linear": 0, "quadratic": 0}}}}"#
+            ),
+            "a spot light's constant 2, beside a default point light",
+        ),
+    ] {
+        assert_eq!(attenuated(&mut gpu, &with(&lights)), [true], "{what}");
+    }
+    // The frame without the factor is the frame with it: the general shader computes it.
+    let s = with(&format!("{point}, {spot}"));
+    let specialised = gpu.render(&s).unwrap();
+    let options = shadelab::gpu::RenderOptions {
+        general_shader: true,
+        ..Default::default()
+    };
+    let (general, _) = gpu.render_with(&s, options).unwrap();
+    assert!(
+        specialised == general,
+        "the frame changed without the factor"
+    );
+    // The comparison can fail: a light with a linear term draws another frame.
+    let dimmer = with(&format!(
+        r#"{{"type": "point", "position": [2, 2, 3], "attenuation": {{"constant": 1, "linear": 0.1, "quadratic": 0}}}}, {spot}"#
+    ));
+    assert!(gpu.render(&dimmer).unwrap() != specialised);
+}

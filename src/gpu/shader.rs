@@ -6,7 +6,8 @@
 //! runs one iteration with one light type's code, not sixteen slots of branches.
 
 use crate::scene::{
-    Encoding, LightKind, Material, Projection, Scene, Shading, SpecularModel, MAX_LIGHTS,
+    Attenuation, Encoding, LightKind, Material, Projection, Scene, Shading, SpecularModel,
+    MAX_LIGHTS,
 };
 
 /// The one WGSL source, embedded for both targets.
@@ -35,6 +36,10 @@ pub struct ShaderKey {
     /// cannot vanish ([`ShaderKey::without_normal_guard`]); only smooth (`phong`) shading
     /// reads it.
     pub normal_guard: bool,
+    /// Whether some point or spot light's 1/(ad² + bd + c) is not the constant 1 (a = b = 0,
+    /// c = 1, the scene's default). When none is, the factor is 1 exactly and the shader does
+    /// not compute it (`HAS_ATTENUATION`; docs/performance.md#the-attenuation-factor).
+    pub attenuated: bool,
 }
 
 /// What the fragment shader writes: the scene's encoding of the clamped linear result, or
@@ -91,16 +96,26 @@ pub struct LightSet {
     pub has_directional: bool,
     pub has_point: bool,
     pub has_spot: bool,
+    /// Some point or spot light attenuates: its (quadratic, linear, constant) is not
+    /// (0, 0, 1), so its factor is not 1 ([`ShaderKey::attenuated`]).
+    pub attenuated: bool,
 }
 
 impl LightSet {
     pub fn of(scene: &Scene) -> Self {
         let has = |name: &str| scene.lights.iter().any(|l| l.kind.type_name() == name);
+        let attenuates = |kind: &LightKind| match kind {
+            LightKind::Directional { .. } => false,
+            LightKind::Point { attenuation, .. } | LightKind::Spot { attenuation, .. } => {
+                *attenuation != Attenuation::default()
+            }
+        };
         Self {
             count: scene.lights.len() as u8,
             has_directional: has("directional"),
             has_point: has("point"),
             has_spot: has("spot"),
+            attenuated: scene.lights.iter().any(|l| attenuates(&l.kind)),
         }
     }
 
@@ -112,6 +127,7 @@ impl LightSet {
             has_directional: true,
             has_point: true,
             has_spot: true,
+            attenuated: true,
         }
     }
 
@@ -146,6 +162,7 @@ impl ShaderKey {
                 .filter(|_| reflects)
                 .map(|e| e.projection),
             normal_guard: true,
+            attenuated: lights.attenuated,
         }
     }
 
@@ -188,6 +205,7 @@ impl ShaderKey {
             surface: SurfaceMap::None,
             reflection: Some(projection),
             normal_guard: true,
+            attenuated: false,
         }
     }
 
@@ -241,7 +259,8 @@ impl ShaderKey {
              const HAS_EMISSION_MAP: bool = {emission};\n\
              const SURFACE_MAP: u32 = {surface};\n\
              const REFLECTION: u32 = {reflection};\n\
-             const NORMAL_GUARD: bool = {normal_guard};\n\n",
+             const NORMAL_GUARD: bool = {normal_guard};\n\
+             const HAS_ATTENUATION: bool = {attenuated};\n\n",
             count = self.light_count,
             slots = self.light_slots(),
             dir = self.has_directional,
@@ -264,14 +283,16 @@ impl ShaderKey {
                 Some(Projection::Sphere) => "REFLECT_SPHERE",
             },
             normal_guard = self.normal_guard,
+            attenuated = self.attenuated,
         )
     }
 
     /// Every key the specialiser can produce: light counts 0..=16, each non-empty subset of
     /// light types that the count can hold, both specular models, the three shading methods,
     /// both sidednesses, both encodings, with and without a diffuse map, each surface map
-    /// (none under gouraud) and each reflection; with and without an emission map; and under
-    /// smooth shading, with and without the normal's guard.
+    /// (none under gouraud) and each reflection; with and without an emission map; under
+    /// smooth shading, with and without the normal's guard; and where a point or spot light
+    /// can be, with and without the attenuation factor.
     pub fn all() -> Vec<ShaderKey> {
         let mut keys = Vec::new();
         for count in 0..=MAX_LIGHTS as u8 {
@@ -305,21 +326,30 @@ impl ShaderKey {
                                                 if !normal_guard && shading != Shading::Phong {
                                                     continue;
                                                 }
-                                                keys.push(ShaderKey {
-                                                    light_count: count,
-                                                    has_directional: types & 1 != 0,
-                                                    has_point: types & 2 != 0,
-                                                    has_spot: types & 4 != 0,
-                                                    specular,
-                                                    shading,
-                                                    double_sided,
-                                                    output,
-                                                    diffuse_map,
-                                                    emission_map,
-                                                    surface,
-                                                    reflection,
-                                                    normal_guard,
-                                                });
+                                                // Only point and spot lights attenuate.
+                                                let attenuations: &[bool] = if types & 6 != 0 {
+                                                    &[false, true]
+                                                } else {
+                                                    &[false]
+                                                };
+                                                for &attenuated in attenuations {
+                                                    keys.push(ShaderKey {
+                                                        light_count: count,
+                                                        has_directional: types & 1 != 0,
+                                                        has_point: types & 2 != 0,
+                                                        has_spot: types & 4 != 0,
+                                                        specular,
+                                                        shading,
+                                                        double_sided,
+                                                        output,
+                                                        diffuse_map,
+                                                        emission_map,
+                                                        surface,
+                                                        reflection,
+                                                        normal_guard,
+                                                        attenuated,
+                                                    });
+                                                }
                                             }
                                         }
                                     }

@@ -17,6 +17,9 @@
     'plain-normalize': [
       [/vec3 safe_normalize\(vec3 v, vec3 fallback\) \{[^}]*\}/, 'vec3 safe_normalize(vec3 v, vec3 fallback) {\n    return normalize(v);\n}'],
     ],
+    // The light's direction by one reciprocal and three products, not three divisions (the
+    // same value to an ulp or two; the near-light case is unchanged).
+    'reciprocal-distance': [['(to_light / vec3(d_1))', '(to_light * (1.0 / d_1))']],
     // No attenuation factor (the bench scene's is 1).
     'no-attenuation': [
       [/float (_e\d+) = attenuation_factor\(light\.attenuation\.xyz, d_1\);/, 'float $1 = 1.0;'],

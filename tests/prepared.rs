@@ -8,10 +8,16 @@
 //! [`Prepared::record`]: shadelab::gpu::Prepared::record
 
 use shadelab::gpu::native::NativeRenderer;
+use shadelab::gpu::shader::ShaderKey;
 use shadelab::scene;
 
 fn scene(json: &str) -> scene::Scene {
     scene::parse_scene(json).unwrap()
+}
+
+/// The shader variants `s` draws with, one per object, as the renderer chose them.
+fn shader_keys(gpu: &mut NativeRenderer, s: &scene::Scene) -> Vec<ShaderKey> {
+    gpu.prepare(s).unwrap().shader_keys()
 }
 
 #[test]
@@ -139,12 +145,7 @@ fn the_normal_guard_is_left_out_only_where_no_normal_can_vanish() {
     let sphere = r#"{"mesh": {"sphere": {"segments": 16, "rings": 8}}}"#;
     let mut gpu = NativeRenderer::new(None).expect("software adapter");
     let guards = |gpu: &mut NativeRenderer, s: &scene::Scene| -> Vec<bool> {
-        let prepared = gpu.prepare(s).unwrap();
-        prepared
-            .shader_keys()
-            .iter()
-            .map(|k| k.normal_guard)
-            .collect()
+        shader_keys(gpu, s).iter().map(|k| k.normal_guard).collect()
     };
     let smooth = with(sphere, "{}");
     assert_eq!(
@@ -204,12 +205,7 @@ fn the_attenuation_factor_is_left_out_only_where_every_factor_is_one() {
     };
     let mut gpu = NativeRenderer::new(None).expect("software adapter");
     let attenuated = |gpu: &mut NativeRenderer, s: &scene::Scene| -> Vec<bool> {
-        let prepared = gpu.prepare(s).unwrap();
-        prepared
-            .shader_keys()
-            .iter()
-            .map(|k| k.attenuated)
-            .collect()
+        shader_keys(gpu, s).iter().map(|k| k.attenuated).collect()
     };
     let point = r#"{"type": "point", "position": [2, 2, 3]}"#;
     let spot =

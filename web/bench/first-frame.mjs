@@ -44,11 +44,11 @@ const variants = [
 const median = (xs) => { const s = [...xs].sort((a, b) => a - b); return s[Math.floor(s.length / 2)]; };
 const samples = {}; // `${variant}/${page}` → [{ result, lazy }]
 
-/** The main thread's wasm.CompileLazy events of a trace: count, wall ms, thread ms. */
+/** The main thread's wasm.CompileLazy events of a trace: their count and wall ms. */
 function lazyCompiles(events) {
   const main = new Set(events.filter((e) => e.ph === 'M' && e.name === 'thread_name' && e.args.name === 'CrRendererMain').map((e) => `${e.pid}:${e.tid}`));
   const lazy = events.filter((e) => e.name === 'wasm.CompileLazy' && main.has(`${e.pid}:${e.tid}`));
-  return { count: lazy.length, wallMs: lazy.reduce((a, e) => a + e.dur, 0) / 1000, threadMs: lazy.reduce((a, e) => a + (e.tdur ?? e.dur), 0) / 1000 };
+  return { count: lazy.length, wallMs: lazy.reduce((a, e) => a + e.dur, 0) / 1000 };
 }
 
 async function load(context, variant) {

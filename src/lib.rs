@@ -14,6 +14,7 @@ pub mod mesh;
 pub mod ramp;
 pub mod scene;
 pub mod texture;
+pub mod timing;
 
 #[cfg(not(target_arch = "wasm32"))]
 pub mod accuracy;

@@ -9,7 +9,8 @@ use crate::gpu::native::NativeRenderer;
 use crate::gpu::RenderOptions;
 use crate::scene::*;
 use std::path::Path;
-use std::time::{Duration, Instant};
+use crate::timing::{Estimate, Plan};
+use std::time::Instant;
 
 /// The benchmark scene: a fine sphere over a floor lit by `lights` point lights (unit total).
 pub fn scene(size: u32, lights: usize) -> Scene {
@@ -113,42 +114,37 @@ pub fn map_scenes(plain: &Scene) -> Vec<(&'static str, Scene)> {
     ]
 }
 
-fn median(mut v: Vec<Duration>) -> Duration {
-    v.sort();
-    v[v.len() / 2]
+/// The bench's timing plan: `runs` rounds at least (6 at the least: a median's 95 % interval
+/// needs them), up to four times as many, until every interval is within ±5 %.
+fn plan(runs: usize) -> Plan {
+    let min = runs.max(6);
+    Plan {
+        min_rounds: min,
+        max_rounds: 4 * min,
+        ..Plan::LAB
+    }
 }
 
-fn ms(d: Duration) -> String {
-    format!("{:.1}", d.as_secs_f64() * 1e3)
+/// `12.3 [12.1, 12.6]`: a median and its 95 % interval, ms.
+fn ms(e: &Estimate) -> String {
+    format!("{:.1} [{:.1}, {:.1}]", e.median, e.lo, e.hi)
 }
 
-fn time<T>(runs: usize, mut f: impl FnMut() -> T) -> Duration {
-    median(
-        (0..runs)
-            .map(|_| {
-                let s = Instant::now();
-                std::hint::black_box(f());
-                s.elapsed()
-            })
-            .collect(),
+/// Times the `n` things `f` does (`f(i)` does thing `i` once) interleaved in shuffled rounds
+/// (`crate::timing`): what is compared with what is measured in the same rounds.
+fn time_each(plan: Plan, seed: u64, n: usize, mut f: impl FnMut(usize)) -> Vec<Estimate> {
+    crate::timing::interleave::<std::convert::Infallible>(
+        n,
+        plan,
+        seed,
+        |i| {
+            let start = Instant::now();
+            f(i);
+            Ok(start.elapsed().as_secs_f64() * 1e3)
+        },
+        |_, _| {},
     )
-}
-
-/// A prepared scene's draw: its wall time and its pass's GPU time (timestamps, where
-/// the adapter has them), each the median over `runs`.
-fn time_draw(
-    gpu: &mut NativeRenderer,
-    prepared: &crate::gpu::Prepared,
-    runs: usize,
-) -> (Duration, Option<f64>) {
-    let mut pass = Vec::with_capacity(runs);
-    let wall = time(runs, || {
-        let image = gpu.draw(prepared);
-        pass.push(gpu.last_gpu_ms());
-        image
-    });
-    let pass: Option<Vec<f64>> = pass.into_iter().collect();
-    (wall, pass.map(crate::lab::run::median_f64))
+    .unwrap_or_else(|never| match never {})
 }
 
 /// Where a warm server render of the server bench's scene (512², 4 lights) goes, step by step,
@@ -170,32 +166,49 @@ pub fn server_path(gpu: &mut NativeRenderer, runs: usize) -> anyhow::Result<Stri
     // Warm: pipelines compiled, meshes uploaded, as on a worker after its first request.
     gpu.render(&s)?;
     gpu.render_with(&s, floor)?;
-    let parse = time(runs, || parse_scene(&json));
-    let prepare = time(runs, || gpu.prepare(&s));
-    let whole = time(runs, || gpu.render(&s));
     let prepared = gpu.prepare(&s)?;
     let floor_prepared = gpu.prepare_with(&s, floor)?;
-    let (draw, gpu_ms) = time_draw(gpu, &prepared, runs);
-    let (floor_draw, floor_gpu_ms) = time_draw(gpu, &floor_prepared, runs);
     let image = gpu.draw(&prepared)?;
-    let pass = |v: Option<f64>| v.map_or("—".to_string(), |v| format!("{v:.1}"));
+    // Every step interleaved with the others; the GPU's own time of the two draws kept aside.
+    let plan = plan(runs);
+    let mut passes: [Vec<Option<f64>>; 2] = [Vec::new(), Vec::new()];
+    let t = time_each(plan, 1, 5, |i| match i {
+        0 => drop(std::hint::black_box(parse_scene(&json))),
+        1 => drop(std::hint::black_box(gpu.prepare(&s))),
+        2 => drop(std::hint::black_box(gpu.render(&s))),
+        k => {
+            let p = if k == 3 { &prepared } else { &floor_prepared };
+            drop(std::hint::black_box(gpu.draw(p)));
+            passes[k - 3].push(gpu.last_gpu_ms());
+        }
+    });
+    let pass = |v: &[Option<f64>]| {
+        let all: Option<Vec<f64>> = v.iter().copied().collect();
+        all.map_or("—".to_string(), |v| {
+            format!("{:.1}", crate::timing::median(&v))
+        })
+    };
     let mut out = format!(
-        "| step (512², the server bench's scene, warm) | ms | notes |\n|---|---:|---|\n\
-         | parse the scene JSON | {:.2} | |\n\
-         | prepare: meshes, textures, pipelines (cached), bind groups, uniforms | {:.2} | |\n\
+        "| step (512², the server bench's scene, warm) | ms [95 %] | notes |\n|---|---:|---|\n\
+         | parse the scene JSON | {:.2} [{:.2}, {:.2}] | |\n\
+         | prepare: meshes, textures, pipelines (cached), bind groups, uniforms | {:.2} [{:.2}, {:.2}] | |\n\
          | draw: record, GPU, read back | {} | the scene pass alone (GPU timestamps): {} |\n\
          | the floor: the same draw, a constant fragment shader | {} | pass: {}; the draw is {:.2}× its floor |\n\
          | render (auto, resolve, prepare, draw: the worker's `x-render-ms`) | {} | |\n",
-        parse.as_secs_f64() * 1e3,
-        prepare.as_secs_f64() * 1e3,
-        ms(draw),
-        pass(gpu_ms),
-        ms(floor_draw),
-        pass(floor_gpu_ms),
-        draw.as_secs_f64() / floor_draw.as_secs_f64(),
-        ms(whole),
+        t[0].median,
+        t[0].lo,
+        t[0].hi,
+        t[1].median,
+        t[1].lo,
+        t[1].hi,
+        ms(&t[3]),
+        pass(&passes[0]),
+        ms(&t[4]),
+        pass(&passes[1]),
+        t[3].median / t[4].median,
+        ms(&t[2]),
     );
-    for (name, compression, filter) in [
+    let encodings = [
         (
             "fast, adaptive filter (the API's)",
             CompressionType::Fast,
@@ -221,9 +234,13 @@ pub fn server_path(gpu: &mut NativeRenderer, runs: usize) -> anyhow::Result<Stri
             CompressionType::Best,
             FilterType::Adaptive,
         ),
-    ] {
-        let bytes = encode_png_with(&image, compression, filter).len();
-        let t = time(runs, || encode_png_with(&image, compression, filter));
+    ];
+    let t = time_each(plan, 2, encodings.len(), |i| {
+        let (_, compression, filter) = encodings[i];
+        drop(std::hint::black_box(encode_png_with(&image, compression, filter)));
+    });
+    for ((name, compression, filter), t) in encodings.iter().zip(&t) {
+        let bytes = encode_png_with(&image, *compression, *filter).len();
         out += &format!("| PNG encode, {name} | {} | {bytes} B |\n", ms(t));
     }
     Ok(out)
@@ -259,68 +276,96 @@ pub fn run(exe: &Path, runs: usize, adapter: Option<&str>) -> anyhow::Result<Str
     std::fs::create_dir_all(&tmp)?;
     let mut gpu = NativeRenderer::new(adapter)?;
     let path = server_path(&mut gpu, runs)?;
+    let plan = plan(runs);
     let mut out = format!(
-        "adapter: {}; median of {runs} runs; scene: 256×128 sphere over a floor, N point lights\n\n\
+        "adapter: {}; medians [95 % intervals], each table's cells timed interleaved in shuffled \
+         rounds ({} to {}, until every interval is within ±5 %); scene: 256×128 sphere over a \
+         floor, N point lights\n\n\
          | size | lights | GPU warm (ms) | GPU cold, process start to PNG (ms) | f64 reference (ms) |\n\
          |---|---|---|---|---|\n",
-        crate::gpu::native::describe(gpu.adapter_info())
+        crate::gpu::native::describe(gpu.adapter_info()),
+        plan.min_rounds,
+        plan.max_rounds
     );
+    // Cold starts and the reference are slow: a few rounds each.
+    let slow = Plan {
+        min_rounds: 6,
+        max_rounds: 6,
+        ..plan
+    };
     for size in [256u32, 512, 1024] {
         for lights in [1usize, 4, 16] {
             let s = scene(size, lights);
             gpu.render(&s)?; // compile the variant, upload the meshes
-            let warm = time(runs, || gpu.render(&s));
             let path = tmp.join(format!("{size}-{lights}.json"));
             std::fs::write(&path, s.canonical_json())?;
             let png = tmp.join("out.png");
-            let cold = time(runs.min(5), || {
-                std::process::Command::new(exe)
-                    .args([
-                        "render".as_ref(),
-                        path.as_os_str(),
-                        "-o".as_ref(),
-                        png.as_os_str(),
-                    ])
-                    .stderr(std::process::Stdio::null())
-                    .status()
+            let warm = time_each(plan, 3, 1, |_| drop(std::hint::black_box(gpu.render(&s))));
+            let t = time_each(slow, 4, 2, |i| {
+                if i == 0 {
+                    let _ = std::process::Command::new(exe)
+                        .args([
+                            "render".as_ref(),
+                            path.as_os_str(),
+                            "-o".as_ref(),
+                            png.as_os_str(),
+                        ])
+                        .stderr(std::process::Stdio::null())
+                        .status();
+                } else {
+                    drop(std::hint::black_box(crate::reference::render(&s)));
+                }
             });
-            let reference = time(runs.min(5), || crate::reference::render(&s));
             out += &format!(
                 "| {size}² | {lights} | {} | {} | {} |\n",
-                ms(warm),
-                ms(cold),
-                ms(reference)
+                ms(&warm[0]),
+                ms(&t[0]),
+                ms(&t[1])
             );
         }
     }
     out += "\n| scene | specialised pipeline (ms) | general 16-slot shader (ms) |\n|---|---|---|\n";
-    for lights in [1usize, 4] {
-        let s = scene(1024, lights);
-        let general = RenderOptions {
-            general_shader: true,
-            ..RenderOptions::default()
-        };
-        gpu.render_with(&s, general)?;
-        gpu.render(&s)?;
-        let spec = time(runs, || gpu.render(&s));
-        let gen = time(runs, || gpu.render_with(&s, general));
+    let general = RenderOptions {
+        general_shader: true,
+        ..RenderOptions::default()
+    };
+    let cases: Vec<Scene> = [1usize, 4].map(|lights| scene(1024, lights)).to_vec();
+    let mut prepared = Vec::new();
+    for s in &cases {
+        for options in [RenderOptions::default(), general] {
+            let p = gpu.prepare_with(s, options)?;
+            gpu.draw(&p)?;
+            prepared.push(p);
+        }
+    }
+    let t = time_each(plan, 5, prepared.len(), |i| {
+        drop(std::hint::black_box(gpu.draw(&prepared[i])))
+    });
+    for (k, lights) in [1usize, 4].into_iter().enumerate() {
         out += &format!(
             "| 1024², {lights} point light(s) | {} | {} |\n",
-            ms(spec),
-            ms(gen)
+            ms(&t[2 * k]),
+            ms(&t[2 * k + 1])
         );
     }
     out += "\n| map (1024², 1 point light, every object mapped) | GPU warm (ms) | vs plain Phong |\n|---|---|---|\n";
     let plain = scene(1024, 1);
-    gpu.render(&plain)?;
-    let base = time(runs, || gpu.render(&plain));
-    for (name, s) in map_scenes(&plain) {
-        gpu.render(&s)?;
-        let t = time(runs, || gpu.render(&s));
+    let maps = map_scenes(&plain);
+    let mut prepared = Vec::new();
+    for (_, s) in &maps {
+        let p = gpu.prepare(s)?;
+        gpu.draw(&p)?;
+        prepared.push(p);
+    }
+    // The first of `map_scenes` is the plain scene itself: the base every map is against.
+    let t = time_each(plan, 6, prepared.len(), |i| {
+        drop(std::hint::black_box(gpu.draw(&prepared[i])))
+    });
+    for ((name, _), e) in maps.iter().zip(&t) {
         out += &format!(
             "| {name} | {} | {:+.0} % |\n",
-            ms(t),
-            (t.as_secs_f64() / base.as_secs_f64() - 1.0) * 100.0
+            ms(e),
+            (e.median / t[0].median - 1.0) * 100.0
         );
     }
     let _ = std::fs::remove_dir_all(&tmp);

@@ -70,7 +70,9 @@ enum Command {
         /// Output folder: results.csv, results.json, charts/, images/, report.html.
         #[arg(long, default_value = "lab-out")]
         out: PathBuf,
-        /// Warm frames timed per configuration (default: the suite's).
+        /// The least rounds each configuration is timed, interleaved with the rest of its scene
+        /// (default: the suite's; at least 6); rounds go on until every 95 % interval is within
+        /// ±5 % of its median or the suite's `max_rounds`.
         #[arg(long)]
         runs: Option<usize>,
         #[arg(long)]
@@ -85,6 +87,14 @@ enum Command {
         /// Fit auto's model on this run's rows and write it to lab/auto-model.json.
         #[arg(long)]
         refit: bool,
+        /// Fit auto's model on the rows of an earlier run's results.json and write it to
+        /// lab/auto-model.json, without measuring anything.
+        #[arg(long, conflicts_with_all = ["refit", "write_docs"])]
+        refit_from: Option<PathBuf>,
+        /// Judge this auto model (a file like lab/auto-model.json) on the held-out scenes
+        /// instead of the one built in: how a refitted model is tried before it ships.
+        #[arg(long)]
+        model: Option<PathBuf>,
     },
     /// The accuracy suite of the source tree: every scene in tests/scenes/ against its golden,
     /// the f64 reference (exact, and as drawn for flat and Gouraud), and the general shader,
@@ -185,8 +195,12 @@ fn run(command: Command) -> Result<(), Failure> {
             let scene = load_scene(&scene)?;
             // What `"auto"` chose, one line per auto object (the renderer resolves the same).
             let model = shadelab::lab::auto::AutoModel::builtin();
-            for choice in shadelab::lab::auto::resolve(&scene, model).1 {
+            let choices = shadelab::lab::auto::resolve(&scene, model).1;
+            for choice in &choices {
                 eprintln!("{choice}");
+            }
+            if let Some(w) = shadelab::lab::auto::over_budget_warning(&scene, model, &choices) {
+                eprintln!("warning: render.error_budget: {w}");
             }
             let mut renderer = shadelab::gpu::native::NativeRenderer::new(adapter.as_deref())?;
             let opened = start.elapsed();
@@ -260,7 +274,12 @@ fn run(command: Command) -> Result<(), Failure> {
             only,
             write_docs,
             refit,
-        } => lab(suite, out, runs, adapter, only, write_docs, refit),
+            refit_from,
+            model,
+        } => match refit_from {
+            Some(results) => refit_from_file(&results),
+            None => lab(suite, out, runs, adapter, only, write_docs, refit, model),
+        },
         Command::Accuracy { write_docs } => {
             let progress = |name: &str| eprintln!("accuracy: {name}");
             match shadelab::accuracy::run(write_docs, &progress) {
@@ -299,8 +318,27 @@ fn run(command: Command) -> Result<(), Failure> {
     }
 }
 
+/// `shadelab lab --refit-from results.json`: auto's model fitted on a run's rows.
+fn refit_from_file(path: &Path) -> Result<(), Failure> {
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("reading {}", path.display()))
+        .map_err(Failure::bad_input)?;
+    let results: shadelab::lab::results::LabResults = serde_json::from_str(&text)
+        .with_context(|| format!("{}: not a lab run's results.json", path.display()))
+        .map_err(Failure::bad_input)?;
+    let written = shadelab::lab::write_refit(&results)?;
+    eprintln!(
+        "lab: refitted auto's model on the {} rows of {}: {}",
+        results.rows.len(),
+        path.display(),
+        written.display()
+    );
+    Ok(())
+}
+
 /// `shadelab lab`: exit 0 when every bound holds, 1 naming each that fails (or when
 /// interrupted: the rows so far are written), 2 for bad arguments or a bad suite.
+#[allow(clippy::too_many_arguments)]
 fn lab(
     suite: String,
     out: PathBuf,
@@ -309,29 +347,41 @@ fn lab(
     only: Option<String>,
     write_docs: bool,
     refit: bool,
+    model: Option<PathBuf>,
 ) -> Result<(), Failure> {
     use shadelab::lab;
+    let model = model
+        .map(|path| {
+            let text = std::fs::read_to_string(&path)
+                .with_context(|| format!("--model: reading {}", path.display()))?;
+            serde_json::from_str::<lab::auto::AutoModel>(&text)
+                .with_context(|| format!("--model: {} is not an auto model", path.display()))
+        })
+        .transpose()
+        .map_err(Failure::bad_input)?;
     use std::sync::atomic::{AtomicBool, Ordering};
     use std::sync::Arc;
     let only = only
         .map(|r| regex::Regex::new(&r))
         .transpose()
         .map_err(|e| Failure::bad_input(anyhow::anyhow!("--only: {e}")))?;
-    if runs == Some(0) {
+    if let Some(n) = runs.filter(|&n| n < lab::suite::MIN_RUNS) {
         return Err(Failure::bad_input(anyhow::anyhow!(
-            "--runs: expected at least 1"
+            "--runs: expected at least {} (fewer rounds have no 95 % interval of the median), got {n}",
+            lab::suite::MIN_RUNS
         )));
     }
     std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
     let stop = Arc::new(AtomicBool::new(false));
     let flag = stop.clone();
-    // The first Ctrl-C finishes the configuration being measured and writes what is done;
+    // The first Ctrl-C measures no more configurations, times the scene's measured ones (the
+    // least rounds an interval needs) and writes what is done;
     // a second one quits at once.
     ctrlc::set_handler(move || {
         if flag.swap(true, Ordering::SeqCst) {
             std::process::exit(130);
         }
-        eprintln!("\nlab: interrupted; finishing this configuration and writing the rows so far (Ctrl-C again to quit now)");
+        eprintln!("\nlab: interrupted; timing what this scene measured so far (6 rounds at least) and writing the rows (Ctrl-C again to quit now)");
     })
     .context("installing the Ctrl-C handler")?;
     let options = lab::run::Options {
@@ -340,6 +390,7 @@ fn lab(
         runs,
         adapter,
         only,
+        model,
         // As a user types it: `shadelab lab …`, not the binary's path on this machine.
         command: std::iter::once("shadelab".to_string())
             .chain(std::env::args().skip(1))

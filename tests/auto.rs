@@ -306,10 +306,23 @@ fn auto_is_within_budget_on_every_heldout_scene() {
 }
 
 #[test]
-fn evaluate_measures_auto_beside_the_finest_phong() {
+fn the_exhaustive_search_judges_auto_and_catches_a_model_that_overspends() {
+    use shadelab::lab::regret;
+    use std::sync::atomic::AtomicBool;
     let mut gpu = shadelab::gpu::native::NativeRenderer::new(None).expect("an adapter");
-    let (name, scene) = heldout().remove(0);
-    let e = auto::evaluate(&mut gpu, &name, &scene, 1).expect("evaluate");
+    let (name, scene) = heldout()
+        .into_iter()
+        .find(|(n, _)| n == "far-sphere-blinn")
+        .expect("the held-out far sphere");
+    let stop = AtomicBool::new(false);
+    let plan = shadelab::timing::Plan::LAB;
+    let judge = |gpu: &mut _, model: &AutoModel| {
+        regret::evaluate(gpu, &name, &scene, model, plan, &stop, |_| {})
+            .expect("evaluate")
+            .expect("not stopped")
+            .0
+    };
+    let e = judge(&mut gpu, AutoModel::builtin());
     assert_eq!(e.scene, name);
     assert_eq!(e.budget, scene.render.error_budget);
     assert_eq!(
@@ -317,9 +330,28 @@ fn evaluate_measures_auto_beside_the_finest_phong() {
         auto::resolve(&scene, AutoModel::builtin()).1.len()
     );
     assert!(e.flip_mean <= e.budget, "{e:?}");
-    assert!(e.predicted_flip <= e.budget, "{e:?}");
-    assert!(e.frame_ms > 0.0 && e.finest_phong_ms > 0.0, "{e:?}");
-    assert!(e.finest_phong_flip <= e.budget, "{e:?}");
+    let cheapest = e.cheapest.as_ref().expect("a configuration meets the budget");
+    assert!(cheapest.flip_mean <= e.budget, "{e:?}");
+    // The search walks each method's ladder from the coarsest up and stops at the first that
+    // meets the budget: at most one contender a method, and something was searched.
+    assert!(e.searched >= 3, "{e:?}");
+    assert!(e.timing.lo <= e.frame_ms && e.frame_ms <= e.timing.hi);
+    // The search's winner, drawn again, meets the budget as it said.
+    let segments: u32 = cheapest.configuration.split(' ').nth(1).unwrap().split('x').next().unwrap().parse().unwrap();
+    let method = match cheapest.configuration.split(' ').next().unwrap() {
+        "flat" => Shading::Flat,
+        "gouraud" => Shading::Gouraud,
+        _ => Shading::Phong,
+    };
+    let winner = regret::uniform(&scene, method, segments).unwrap();
+    let truth = shadelab::reference::render(&scene).unwrap();
+    let flip = flip_against_reference(&mut gpu, &winner, &truth);
+    assert!((flip - cheapest.flip_mean).abs() < 1e-9, "{flip} vs {cheapest:?}");
+    // Negative control: a model that predicts nothing draws the finest Phong (512 × 256), far
+    // dearer than the cheapest; the regret bound catches it.
+    let over = judge(&mut gpu, &AutoModel::unfitted());
+    assert!(over.over_regret_bound, "{over:?}");
+    assert!(over.auto_over_cheapest.unwrap() > regret::REGRET_BOUND, "{over:?}");
 }
 
 #[test]

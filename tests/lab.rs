@@ -216,6 +216,62 @@ fn the_quick_suite_keeps_its_bounds_and_writes_every_output() {
             .unwrap();
         assert!(fastest.pareto, "{scene}: the fastest row is on the front");
     }
+    check_timing(&results);
+    // auto against the exhaustive cheapest on every held-out scene of the suite.
+    let heldout = suite_heldout(&suite);
+    assert_eq!(results.auto.len(), heldout, "every held-out scene evaluated");
+    for a in &results.auto {
+        let c = a.cheapest.as_ref().unwrap_or_else(|| panic!("{a:?}: no cheapest"));
+        assert!(c.flip_mean <= a.budget, "{a:?}");
+        assert!(a.flip_mean <= a.budget, "{a:?}");
+        assert!(a.searched >= 1 && a.timing.rounds >= 8, "{a:?}");
+        let ratio = a.auto_over_cheapest.unwrap();
+        assert!((ratio - a.frame_ms / c.frame_ms).abs() < 1e-9, "{a:?}");
+    }
+    for name in ["auto: within 1.25", "A/A control agrees", "below its scene's floor"] {
+        assert!(
+            results.bounds.iter().any(|b| b.name.contains(name)),
+            "the bound {name:?} was checked: {:?}",
+            results.bounds
+        );
+    }
+}
+
+/// The held-out scenes a suite file names.
+fn suite_heldout(suite: &Path) -> usize {
+    let suite: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(suite).unwrap()).unwrap();
+    suite["heldout"].as_array().map_or(0, Vec::len)
+}
+
+/// Every row's time has its interval around its median and the rounds it took; every scene
+/// was timed with its floor and an A/A copy; the load was recorded; the CSV says the same.
+fn check_timing(results: &LabResults) {
+    for r in &results.rows {
+        assert!(
+            r.frame_ms_lo <= r.frame_ms && r.frame_ms <= r.frame_ms_hi && r.frame_ms_lo > 0.0,
+            "{r:?}"
+        );
+        assert!(r.rounds >= results.plan.min_rounds, "{r:?}");
+        assert!(r.rounds <= results.plan.max_rounds, "{r:?}");
+    }
+    let mut scenes: Vec<&str> = results.rows.iter().map(|r| r.scene.as_str()).collect();
+    scenes.dedup();
+    for scene in &scenes {
+        let t = results
+            .timings
+            .iter()
+            .find(|t| t.scene == *scene)
+            .unwrap_or_else(|| panic!("{scene}: no timing"));
+        let rows = results.rows.iter().filter(|r| r.scene == *scene).count();
+        assert_eq!(t.arms, rows + 2, "{scene}: its rows, the floor and the A/A copy");
+        assert!(t.aa.a.rounds == t.aa.b.rounds && t.aa.a.rounds >= 8, "{t:?}");
+        let floor = results.floors.iter().find(|f| f.scene == *scene).unwrap();
+        assert!(floor.timing.lo <= floor.frame_ms && floor.frame_ms <= floor.timing.hi);
+    }
+    let aa = results.aa_control.as_ref().expect("the run's A/A control");
+    assert!(aa.ratio > 0.0 && aa.a.median > 0.0, "{aa:?}");
+    assert!(results.load.cpus >= 1 && results.load.before[0] >= 0.0);
 }
 
 #[test]
@@ -224,7 +280,7 @@ fn a_bound_that_cannot_hold_fails_by_name() {
     let suite = out.join("tight.json");
     std::fs::write(
         &suite,
-        r#"{"runs": 1, "size": [64, 64],
+        r#"{"runs": 6, "size": [64, 64],
             "scenes": [{"scene": "scenes/sphere-point", "methods": ["flat"], "tessellations": [[8, 4]]}],
             "bounds": [{"kind": "within", "scenes": ["sphere-point"], "method": "flat",
                         "metric": "flip_mean", "max": 1e-9, "note": "negative control"}]}"#,

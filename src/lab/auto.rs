@@ -6,15 +6,17 @@
 //! - error: per method, `ln(flip_mean / coverage)` (the FLIP an object adds to the frame, per
 //!   unit of the frame it covers) is linear in the object's features ([`Terms`]): its facet
 //!   size on screen, its size, its shininess, the scene's light types and its maps. The fit is
-//!   least squares in log space, then shifted up by the worst residual, so that every row it
-//!   was fitted on is predicted at or above what was measured.
+//!   least squares in log space, then shifted up by a high quantile of its residuals
+//!   ([`MARGIN_QUANTILE`]), so that most rows it was fitted on are predicted at or above what
+//!   was measured.
 //! - cost: frame time is linear in the triangles and, per method, in the pixels drawn
 //!   (scene by scene, so only the differences between configurations count).
 //!
 //! [`resolve`] turns a scene with `"auto"` into an ordinary scene: every auto object gets an
 //! explicit method and, for spheres and tori, segments × rings from a fixed ladder; other
 //! meshes keep their geometry. Pure data, no GPU: the browser runs it too.
-//! [`evaluate`] measures a resolved scene on the adapter against the f64 ground truth.
+//! `crate::lab::regret` measures a resolved scene on the adapter against the f64 ground truth
+//! and against the cheapest configuration that meets the budget.
 
 use super::features::{object_features, ObjectFeatures};
 use crate::scene::{Mesh, Scene, Shading, ShadingChoice, MAX_TRIANGLES};
@@ -26,6 +28,12 @@ use std::sync::OnceLock;
 pub const LADDER: [u32; 13] = [8, 12, 16, 24, 32, 48, 64, 96, 128, 192, 256, 384, 512];
 /// The lab's finest tessellation (segments × rings).
 pub const FINEST: (u32, u32) = (512, 256);
+/// The share of the fit's rows predicted at or above their measurement: the margin added to
+/// the least-squares fit is this quantile of its residuals (the worst residual, used before,
+/// made every object as dear as the fit's worst case and auto bought 1.5–26× the triangles it
+/// needed; a frame's FLIP sums many objects' and pixels' errors, whose misses partly cancel).
+#[cfg(not(target_arch = "wasm32"))]
+pub const MARGIN_QUANTILE: f64 = 0.9;
 /// Below this the measured FLIP (and coverage) is rounding: the log fit is floored there.
 #[cfg(not(target_arch = "wasm32"))]
 const FLIP_FLOOR: f64 = 1e-6;
@@ -51,8 +59,9 @@ pub struct AutoModel {
 pub struct MethodError {
     pub method: Shading,
     pub terms: Terms,
-    /// The worst residual of the fit (ln units, ≥ 0): added to every prediction so that none
-    /// of the rows it was fitted on is predicted below its measurement.
+    /// The [`MARGIN_QUANTILE`] quantile of the fit's residuals (ln units, ≥ 0): added to every
+    /// prediction, so that that share of the rows it was fitted on is predicted at or above its
+    /// measurement.
     pub margin: f64,
     /// The rows of this method the fit used.
     pub rows: usize,
@@ -344,6 +353,9 @@ fn candidates(
         // Vertex normals are the face normals: Phong lights them exactly; flat the same up to
         // the rounding of its screen-derivative face normal (which tight highlights amplify),
         // Gouraud misses what falls inside a face. Phong, predicted at the fit's finest.
+        // Per-fragment Phong is exact on them at any subdivision (measured: the lab's
+        // spot-plane bound, max_abs 0 from 2 × 2 to 32 × 32; the cube within 1/255): predicted
+        // 0, so a floor never takes the budget the objects on it need.
         Mesh::Plane { .. } | Mesh::Cube { .. } => {
             let triangles = object.mesh.triangle_count();
             all.push(Candidate {
@@ -351,7 +363,7 @@ fn candidates(
                 tessellation: None,
                 triangles,
                 ms: model.predict_ms(&inputs, Shading::Phong, triangles),
-                flip: model.predict_flip(&inputs, coverage, Shading::Phong, FINEST.0),
+                flip: 0.0,
             });
         }
         mesh => {
@@ -404,6 +416,9 @@ fn candidates(
 fn fixed_flip(scene: &Scene, index: usize, features: &ObjectFeatures, model: &AutoModel) -> f64 {
     let object = &scene.objects[index];
     let method = scene.shading_of(object);
+    if method == Shading::Phong && matches!(object.mesh, Mesh::Plane { .. } | Mesh::Cube { .. }) {
+        return 0.0; // exact (see `candidates`)
+    }
     let segments = tessellation_of(&object.mesh)
         .map(|(s, _)| s)
         .or_else(|| equivalent_segments(&object.mesh));
@@ -521,6 +536,23 @@ pub fn predicted_frame_flip(scene: &Scene, model: &AutoModel, choices: &[AutoCho
     auto + fixed
 }
 
+/// What to tell the user when auto's choice is predicted over the budget: no configuration it
+/// knows was predicted within it, so it drew the most accurate it has.
+pub fn over_budget_warning(scene: &Scene, model: &AutoModel, choices: &[AutoChoice]) -> Option<String> {
+    if choices.is_empty() {
+        return None;
+    }
+    let predicted = predicted_frame_flip(scene, model, choices);
+    let budget = scene.render.error_budget;
+    (predicted > budget).then(|| {
+        format!(
+            "no configuration auto knows is predicted within the budget {budget} (the best: FLIP \
+             {}); it draws the most accurate it predicts",
+            two_digits(predicted)
+        )
+    })
+}
+
 /// `scene` resolved with the shipped model, borrowed when it has no auto object: what every
 /// renderer draws.
 pub fn resolved(scene: &Scene) -> std::borrow::Cow<'_, Scene> {
@@ -619,11 +651,16 @@ pub fn fit(rows: &[super::results::Row]) -> AutoModel {
             .collect();
         let ys: Vec<f64> = used.iter().map(|r| target(r)).collect();
         let b = least_squares(&xs, &ys);
-        let margin = xs
+        let mut residuals: Vec<f64> = xs
             .iter()
             .zip(&ys)
             .map(|(x, y)| y - x.iter().zip(b).map(|(x, b)| x * b).sum::<f64>())
-            .fold(0.0, f64::max);
+            .collect();
+        residuals.sort_by(f64::total_cmp);
+        let at = ((residuals.len() as f64 * MARGIN_QUANTILE).ceil() as usize)
+            .clamp(1, residuals.len())
+            - 1;
+        let margin = residuals[at].max(0.0);
         error.push(MethodError {
             method,
             terms: Terms::from_array(b),
@@ -685,78 +722,6 @@ pub fn write_model(model: &AutoModel, path: &std::path::Path) -> anyhow::Result<
     use anyhow::Context as _;
     let text = serde_json::to_string_pretty(model)?;
     std::fs::write(path, text + "\n").with_context(|| format!("writing {}", path.display()))
-}
-
-// ---- Measuring -------------------------------------------------------------------------------
-
-/// The same scene, every object per-fragment Phong, spheres and tori at the lab's finest.
-pub fn finest_phong(scene: &Scene) -> Scene {
-    let mut s = scene.clone();
-    s.render.shading = ShadingChoice::Method(Shading::Phong);
-    for object in &mut s.objects {
-        object.shading = Some(ShadingChoice::Method(Shading::Phong));
-        if let Mesh::Sphere {
-            segments, rings, ..
-        }
-        | Mesh::Torus {
-            segments, rings, ..
-        } = &mut object.mesh
-        {
-            (*segments, *rings) = FINEST;
-        }
-    }
-    s.tessellation_given.clear();
-    s
-}
-
-/// Median wall-clock ms of `runs` warm frames (one unmeasured frame first), and the last image.
-#[cfg(not(target_arch = "wasm32"))]
-fn timed(
-    gpu: &mut crate::gpu::native::NativeRenderer,
-    scene: &Scene,
-    runs: usize,
-) -> anyhow::Result<(image::RgbaImage, f64)> {
-    let mut image = gpu.render(scene)?;
-    let mut times = Vec::with_capacity(runs.max(1));
-    for _ in 0..runs.max(1) {
-        let start = std::time::Instant::now();
-        image = gpu.render(scene)?;
-        times.push(start.elapsed().as_secs_f64() * 1e3);
-    }
-    times.sort_by(f64::total_cmp);
-    Ok((image, times[times.len() / 2]))
-}
-
-/// `"auto"` on one scene, measured: resolved with the shipped model, its frame time (median of
-/// `runs` warm frames) and its FLIP against the f64 ground truth, beside the same scene drawn
-/// per-fragment Phong at 512 × 256.
-#[cfg(not(target_arch = "wasm32"))]
-pub fn evaluate(
-    gpu: &mut crate::gpu::native::NativeRenderer,
-    name: &str,
-    scene: &Scene,
-    runs: usize,
-) -> anyhow::Result<super::results::AutoEvaluation> {
-    use anyhow::Context as _;
-    let model = AutoModel::builtin();
-    let (resolved, choices) = resolve(scene, model);
-    let truth = crate::reference::render(scene).with_context(|| format!("{name}: reference"))?;
-    let (image, frame_ms) = timed(gpu, &resolved, runs).with_context(|| format!("{name}: auto"))?;
-    let achieved = crate::metrics::compare(&truth, &image)?;
-    let finest = finest_phong(scene);
-    let (finest_image, finest_ms) =
-        timed(gpu, &finest, runs).with_context(|| format!("{name}: finest Phong"))?;
-    let finest_flip = crate::metrics::compare(&truth, &finest_image)?;
-    Ok(super::results::AutoEvaluation {
-        scene: name.to_string(),
-        budget: scene.render.error_budget,
-        predicted_flip: predicted_frame_flip(scene, model, &choices),
-        choices: choices.iter().map(ToString::to_string).collect(),
-        flip_mean: achieved.flip_mean,
-        frame_ms,
-        finest_phong_ms: finest_ms,
-        finest_phong_flip: finest_flip.flip_mean,
-    })
 }
 
 #[cfg(all(test, not(target_arch = "wasm32")))]
@@ -893,41 +858,45 @@ mod tests {
     }
 
     #[test]
-    fn the_fit_is_conservative_on_every_row_it_saw() {
+    fn the_margin_covers_its_quantile_of_the_rows_it_saw() {
         let (rows, _, _) = synthetic(0.3);
         let model = fit(&rows);
-        for r in &rows {
-            let p = model.predict_flip(
-                &Inputs::from_row(r),
-                r.coverage,
-                r.method,
-                r.segments.unwrap(),
-            );
+        let covered = |m: &AutoModel, method: Shading| {
+            let of: Vec<&Row> = rows.iter().filter(|r| r.method == method).collect();
+            let at_or_above = of
+                .iter()
+                .filter(|r| {
+                    m.predict_flip(
+                        &Inputs::from_row(r),
+                        r.coverage,
+                        r.method,
+                        r.segments.unwrap(),
+                    ) >= r.flip_mean * (1.0 - 1e-9)
+                })
+                .count();
+            at_or_above as f64 / of.len() as f64
+        };
+        for method in Shading::ALL {
+            let share = covered(&model, method);
+            // The margin is the 90th percentile residual: 90 % of the rows, to the row.
             assert!(
-                p >= r.flip_mean * (1.0 - 1e-9),
-                "{:?} {}: {p} < {}",
-                r.method,
-                r.scene,
-                r.flip_mean
+                (MARGIN_QUANTILE..MARGIN_QUANTILE + 0.02).contains(&share),
+                "{method:?}: {share}"
             );
         }
         assert!(
             model.error.iter().all(|e| e.margin > 0.1),
             "noise leaves a margin"
         );
-        // Negative control: without the margin some row is under-predicted.
+        // Negative control: without the margin about half the rows are under-predicted.
         let mut bare = model.clone();
         for e in &mut bare.error {
             e.margin = 0.0;
         }
-        assert!(rows.iter().any(|r| {
-            bare.predict_flip(
-                &Inputs::from_row(r),
-                r.coverage,
-                r.method,
-                r.segments.unwrap(),
-            ) < r.flip_mean
-        }));
+        for method in Shading::ALL {
+            let share = covered(&bare, method);
+            assert!((0.3..0.7).contains(&share), "{method:?}: {share}");
+        }
     }
 
     #[test]

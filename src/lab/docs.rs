@@ -49,16 +49,27 @@ pub fn readme_section(results: &LabResults, charts: &[String]) -> String {
     );
     let _ = writeln!(
         md,
-        "`{}` ({}), suite `{}`: {} configurations, {} warm frames each (median), in {:.0} s on {} ({}); \
-         error is mean FLIP against the f64 ground truth over the whole frame, budget {}.\n",
+        "`{}` ({}), suite `{}`: {} configurations in {:.0} s on {} ({}); each scene's \
+         configurations, its floor and an A/A copy timed interleaved in shuffled rounds ({} to {}, \
+         until every 95 % interval of the median is within ±{:.0} %); {}; {}. Error is mean FLIP \
+         against the f64 ground truth over the whole frame, budget {}.\n",
         results.command,
         jiff::Timestamp::now().strftime("%Y-%m-%d"),
         results.suite,
         results.rows.len(),
-        results.runs,
         results.seconds,
         results.adapter,
         results.machine,
+        results.plan.min_rounds,
+        results.plan.max_rounds,
+        results.plan.target * 100.0,
+        results.aa_control.as_ref().map_or("no A/A control".into(), |aa| format!(
+            "A/A control (the widest apart): {} ms against {} ms, {}",
+            super::report::interval_ms(&aa.a),
+            super::report::interval_ms(&aa.b),
+            if aa.agree { "agree" } else { "DISAGREE: too noisy to rank" }
+        )),
+        results.load.summary(),
         results.budget
     );
     for chart in charts {
@@ -106,38 +117,49 @@ pub fn readme_section(results: &LabResults, charts: &[String]) -> String {
     }
     if !results.features.is_empty() {
         md += "\nWhat each feature costs (the benchmark scene: a 64 × 32 sphere over a floor), \
-               in the scene's specialised pipeline and in the general sixteen-slot shader:\n\n\
+               in the scene's specialised pipeline and in the general sixteen-slot shader, \
+               every case and both shaders timed interleaved in one run (median [95 % interval]):\n\n\
                | feature | count | specialised (ms) | general (ms) | general / specialised |\n\
                |---|---:|---:|---:|---:|\n";
         for f in &results.features {
             let _ = writeln!(
                 md,
-                "| {} | {} | {:.1} | {:.1} | {:.2}× |",
+                "| {} | {} | {} | {} | {:.2}× |",
                 f.feature,
                 f.count,
-                f.specialised_ms,
-                f.general_ms,
+                super::report::interval_ms(&f.specialised),
+                super::report::interval_ms(&f.general),
                 f.general_ms / f.specialised_ms
             );
         }
     }
     if !results.auto.is_empty() {
-        md += "\n`\"auto\"` on the held-out scenes (never fitted on), against every object drawn \
-               per-fragment Phong at 512 × 256:\n\n\
-               | scene | choices | predicted FLIP | achieved FLIP | budget | auto (ms) | finest Phong (ms) | time saved |\n\
-               |---|---|---:|---:|---:|---:|---:|---:|\n";
+        md += "\n`\"auto\"` on the held-out scenes (never fitted on), against the cheapest \
+               configuration that meets the budget (exhaustive search over method × tessellation, \
+               each frame measured against the f64 ground truth; the two timed interleaved, \
+               median [95 % interval]):\n\n\
+               | scene | auto chose | predicted FLIP | achieved FLIP | budget | auto (ms) | cheapest | its FLIP | its ms | auto / cheapest |\n\
+               |---|---|---:|---:|---:|---:|---|---:|---:|---:|\n";
         for a in &results.auto {
+            let (cheapest, flip, ms) = match &a.cheapest {
+                Some(c) => (
+                    c.configuration.clone(),
+                    format!("{:.4}", c.flip_mean),
+                    super::report::interval_ms(&c.timing),
+                ),
+                None => ("none meets it".into(), "—".into(), "—".into()),
+            };
             let _ = writeln!(
                 md,
-                "| {} | {} | {:.4} | {:.4} | {} | {:.1} | {:.1} | {:.0} % |",
+                "| {} | {} | {:.4} | {:.4} | {} | {} | {cheapest} | {flip} | {ms} | {} |",
                 a.scene,
                 a.choices.join("; "),
                 a.predicted_flip,
                 a.flip_mean,
                 a.budget,
-                a.frame_ms,
-                a.finest_phong_ms,
-                (1.0 - a.frame_ms / a.finest_phong_ms) * 100.0
+                super::report::interval_ms(&a.timing),
+                a.auto_over_cheapest
+                    .map_or("—".into(), |r| format!("{r:.2}×"))
             );
         }
     }

@@ -1,6 +1,6 @@
 //! The lab: speed against accuracy. `shadelab lab` draws each scene of a suite every way the
 //! suite asks (shading method × tessellation × specular model × MSAA × map choice), times each
-//! configuration's warm frames on the adapter and measures its error against the f64 ground
+//! configuration on the adapter (each scene's configurations interleaved, with 95 % intervals) and measures its error against the f64 ground
 //! truth, then writes the rows, the charts (error against time, the Pareto front, the error
 //! budget), an offline report and the bounds the suite states. `"auto"` ([`auto`]) is the
 //! model fitted to these measurements that picks the cheapest configuration within a budget;
@@ -15,6 +15,10 @@ pub mod features;
 pub mod chart;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod docs;
+#[cfg(not(target_arch = "wasm32"))]
+pub mod load;
+#[cfg(not(target_arch = "wasm32"))]
+pub mod regret;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod report;
 #[cfg(not(target_arch = "wasm32"))]

@@ -9,6 +9,11 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 /// `s` safe inside HTML text and attribute values.
+/// `12.30 [12.10, 12.60]`: a median and its 95 % interval, ms.
+pub fn interval_ms(t: &crate::timing::Estimate) -> String {
+    format!("{:.2} [{:.2}, {:.2}]", t.median, t.lo, t.hi)
+}
+
 pub fn escape(s: &str) -> String {
     let mut out = String::with_capacity(s.len());
     for c in s.chars() {
@@ -102,7 +107,7 @@ fn truths(out_dir: &Path, scene: &str) -> Vec<String> {
 fn row_cells(out_dir: &Path, r: &Row) -> String {
     format!(
         "<td class=\"l\">{}</td><td class=\"l\">{}</td><td>{}×{}</td><td>{}</td><td class=\"l\">{}</td>\
-         <td>{}</td><td>{:.2}</td><td>{}</td><td>{:.5}</td><td>{}</td><td>{}</td><td>{:.2}</td>\
+         <td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{:.5}</td><td>{}</td><td>{}</td><td>{:.2}</td>\
          <td>{:.5}</td><td>{:.2}</td><td>{}</td><td>{}</td><td>{}</td>",
         method_name(r.method),
         specular_name(r.specular),
@@ -111,7 +116,8 @@ fn row_cells(out_dir: &Path, r: &Row) -> String {
         r.msaa,
         escape(&r.variant),
         r.triangles,
-        r.frame_ms,
+        interval_ms(&r.timing()),
+        r.work.map_or("—".into(), |w| w.to_string()),
         r.gpu_ms.map_or("—".into(), |g| format!("{g:.2}")),
         r.flip_mean,
         psnr(r.psnr_db),
@@ -119,7 +125,11 @@ fn row_cells(out_dir: &Path, r: &Row) -> String {
         r.pct_over_1,
         r.flip_interior,
         r.pct_over_1_interior,
-        if r.pareto { "✓" } else { "" },
+        match (r.pareto, r.pareto_tie) {
+            (true, true) => "✓ tie",
+            (true, false) => "✓",
+            _ => "",
+        },
         thumb(out_dir, &r.image, "frame"),
         thumb(out_dir, &r.diff, "diff heatmap"),
     )
@@ -127,7 +137,7 @@ fn row_cells(out_dir: &Path, r: &Row) -> String {
 
 const ROW_HEADER: &str = "<tr><th class=\"l\">method</th><th class=\"l\">specular</th>\
 <th>segments×rings</th><th>msaa</th><th class=\"l\">variant</th><th>triangles</th>\
-<th>frame_ms</th><th>gpu_ms</th><th>flip_mean</th><th>psnr_db</th><th>max_abs</th>\
+<th>frame_ms [95 %]</th><th>work</th><th>gpu_ms</th><th>flip_mean</th><th>psnr_db</th><th>max_abs</th>\
 <th>pct_over_1</th><th>flip_interior</th><th>pct_over_1_interior</th><th>Pareto</th>\
 <th>frame</th><th>diff</th></tr>";
 
@@ -181,7 +191,46 @@ pub fn render(out_dir: &Path, results: &LabResults, charts: &[PathBuf]) -> Strin
         ("machine", results.machine.clone()),
         ("adapter", results.adapter.clone()),
         ("versions", versions.join(", ")),
-        ("warm frames per configuration", results.runs.to_string()),
+        (
+            "timing",
+            format!(
+                "each scene's configurations, its floor and an A/A copy interleaved in shuffled \
+                 rounds after {} warm-up rounds; {} to {} rounds, until every 95 % interval of the \
+                 median is within ±{:.0} %",
+                results.plan.warmup_rounds,
+                results.plan.min_rounds,
+                results.plan.max_rounds,
+                results.plan.target * 100.0
+            ),
+        ),
+        (
+            "A/A control",
+            results.aa_control.as_ref().map_or("none".into(), |aa| {
+                format!(
+                    "{} (the widest apart of {} scenes): {} and {} ms, ratio {:.3}; {}",
+                    aa.configuration,
+                    results.timings.len(),
+                    interval_ms(&aa.a),
+                    interval_ms(&aa.b),
+                    aa.ratio,
+                    if results.timings.iter().all(|t| t.aa.agree) {
+                        "every scene's two copies agree".to_string()
+                    } else {
+                        format!(
+                            "too noisy to rank: {}",
+                            results
+                                .timings
+                                .iter()
+                                .filter(|t| !t.aa.agree)
+                                .map(|t| t.scene.as_str())
+                                .collect::<Vec<_>>()
+                                .join(", ")
+                        )
+                    }
+                )
+            }),
+        ),
+        ("machine load", results.load.summary()),
         ("error budget (mean FLIP)", results.budget.to_string()),
         (
             "run",
@@ -230,18 +279,28 @@ pub fn render(out_dir: &Path, results: &LabResults, charts: &[PathBuf]) -> Strin
     );
 
     if !results.auto.is_empty() {
-        h += "<h2>\"auto\" on the held-out scenes</h2>\n<table><tr><th class=\"l\">scene</th>\
-              <th class=\"l\">choices</th><th>predicted FLIP</th><th>achieved FLIP</th>\
-              <th>budget</th><th>within</th><th>frame_ms</th><th>finest Phong ms</th>\
-              <th>finest Phong FLIP</th><th>time saved</th></tr>\n";
+        h += "<h2>\"auto\" on the held-out scenes, against the cheapest that meets the budget</h2>\n\
+              <p>The cheapest: exhaustive search over method × tessellation, each frame measured \
+              against the f64 ground truth; auto and the cheapest timed interleaved in one run \
+              (median [95 % interval]).</p>\n<table><tr><th class=\"l\">scene</th>\
+              <th class=\"l\">auto chose</th><th>predicted FLIP</th><th>achieved FLIP</th>\
+              <th>budget</th><th>within</th><th>auto ms</th><th class=\"l\">cheapest</th>\
+              <th>its FLIP</th><th>its ms</th><th>auto / cheapest</th></tr>\n";
         for a in &results.auto {
             let within = a.flip_mean <= a.budget;
-            let _ =
-                writeln!(
+            let (cheapest, flip, ms) = match &a.cheapest {
+                Some(c) => (
+                    e(&c.configuration),
+                    format!("{:.5}", c.flip_mean),
+                    interval_ms(&c.timing),
+                ),
+                None => ("none meets it".into(), "—".into(), "—".into()),
+            };
+            let _ = writeln!(
                 h,
                 "<tr><td class=\"l\">{}</td><td class=\"l\">{}</td><td>{:.5}</td><td>{:.5}</td>\
-                 <td>{}</td><td class=\"{}\">{}</td><td>{:.2}</td><td>{:.2}</td><td>{:.5}</td>\
-                 <td>{:.0} %</td></tr>",
+                 <td>{}</td><td class=\"{}\">{}</td><td>{}</td><td class=\"l\">{cheapest}</td>\
+                 <td>{flip}</td><td>{ms}</td><td class=\"{}\">{}</td></tr>",
                 e(&a.scene),
                 a.choices.iter().map(|c| e(c)).collect::<Vec<_>>().join("<br>"),
                 a.predicted_flip,
@@ -249,10 +308,10 @@ pub fn render(out_dir: &Path, results: &LabResults, charts: &[PathBuf]) -> Strin
                 a.budget,
                 if within { "holds" } else { "fails" },
                 if within { "yes" } else { "NO" },
-                a.frame_ms,
-                a.finest_phong_ms,
-                a.finest_phong_flip,
-                (1.0 - a.frame_ms / a.finest_phong_ms) * 100.0
+                interval_ms(&a.timing),
+                if a.over_regret_bound { "fails" } else { "holds" },
+                a.auto_over_cheapest
+                    .map_or("—".into(), |r| format!("{r:.2}×")),
             );
         }
         h += "</table>\n";
@@ -260,16 +319,21 @@ pub fn render(out_dir: &Path, results: &LabResults, charts: &[PathBuf]) -> Strin
 
     if !results.features.is_empty() {
         h += "<h2>What each feature costs</h2>\n<table><tr><th class=\"l\">feature</th>\
-              <th>count</th><th>specialised ms</th><th>general ms</th><th>general / specialised</th></tr>\n";
+              <th>count</th><th>specialised ms</th><th>general ms</th><th>general / specialised</th>\
+              <th>specialised work</th><th>general work</th></tr>\n";
         for f in &results.features {
+            let work = |w: Option<u64>| w.map_or("—".to_string(), |w| w.to_string());
             let _ = writeln!(
                 h,
-                "<tr><td class=\"l\">{}</td><td>{}</td><td>{:.2}</td><td>{:.2}</td><td>{:.2}×</td></tr>",
+                "<tr><td class=\"l\">{}</td><td>{}</td><td>{}</td><td>{}</td><td>{:.2}×</td>\
+                 <td>{}</td><td>{}</td></tr>",
                 e(&f.feature),
                 f.count,
-                f.specialised_ms,
-                f.general_ms,
-                f.general_ms / f.specialised_ms
+                interval_ms(&f.specialised),
+                interval_ms(&f.general),
+                f.general_ms / f.specialised_ms,
+                work(f.specialised_work),
+                work(f.general_work)
             );
         }
         h += "</table>\n";
@@ -297,8 +361,9 @@ pub fn render(out_dir: &Path, results: &LabResults, charts: &[PathBuf]) -> Strin
         }
         h += "</table>\n";
     }
-    h += "<p>Pareto rows (shaded, ✓): no other configuration of the same scene is both faster \
-          (frame time) and more accurate (FLIP). Errors are against the f64 ground truth over the \
+    h += "<p>Pareto rows (shaded, ✓): no other configuration of the same scene is faster beyond \
+          both 95 % intervals and at least as accurate (FLIP); a tie (✓ tie) is on the front only \
+          because its interval overlaps that of a more accurate row at least as fast. Errors are against the f64 ground truth over the \
           whole frame; the interior columns leave out the pixels within 2 of a silhouette.</p>\n\
           </body></html>\n";
     h
@@ -379,6 +444,10 @@ mod tests {
                 count: 16,
                 specialised_ms: 4.0,
                 general_ms: 6.0,
+                specialised: crate::timing::Estimate::exact(4.0),
+                general: crate::timing::Estimate::exact(6.0),
+                specialised_work: Some(1000),
+                general_work: Some(1500),
             }],
             bounds: vec![
                 BoundResult {
@@ -399,10 +468,22 @@ mod tests {
                 predicted_flip: 0.003,
                 flip_mean: 0.004,
                 frame_ms: 2.0,
-                finest_phong_ms: 8.0,
-                finest_phong_flip: 0.0001,
+                timing: crate::timing::Estimate::exact(2.0),
+                cheapest: Some(crate::lab::results::Cheapest {
+                    configuration: "phong 24x12".into(),
+                    flip_mean: 0.0045,
+                    frame_ms: 1.8,
+                    timing: crate::timing::Estimate::exact(1.8),
+                }),
+                auto_over_cheapest: Some(2.0 / 1.8),
+                over_regret_bound: false,
+                searched: 20,
             }],
             floors: Vec::new(),
+            aa_control: None,
+            timings: Vec::new(),
+            plan: crate::timing::Plan::LAB,
+            load: Default::default(),
         }
     }
 

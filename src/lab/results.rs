@@ -5,6 +5,7 @@
 //! `"auto"`.
 
 use crate::scene::{Shading, SpecularModel};
+use crate::timing::{AaControl, Estimate, Plan};
 use serde::{Deserialize, Serialize};
 
 /// One measured configuration: a scene's object drawn one way, its time and its error against
@@ -26,7 +27,8 @@ pub struct Row {
     pub variant: String,
     /// Triangles of the whole frame.
     pub triangles: u64,
-    /// Median wall-clock time of the warm frames (render, submit, readback), ms.
+    /// Median wall-clock time of the timed frames (record, submit, read back a scene prepared
+    /// once), ms; the configurations of a scene are timed interleaved (`crate::timing`).
     pub frame_ms: f64,
     /// Median GPU time from timestamp queries, ms, where the adapter has them.
     pub gpu_ms: Option<f64>,
@@ -39,8 +41,26 @@ pub struct Row {
     pub psnr_db: f64,
     pub max_abs: u8,
     pub pct_over_1: f64,
-    /// No other configuration of the same scene is both faster and more accurate (FLIP).
+    /// No other configuration of the same scene is faster beyond both timing intervals and at
+    /// least as accurate (FLIP).
     pub pareto: bool,
+    /// The 95 % interval of `frame_ms` (order statistics of the median) and the rounds timed.
+    pub frame_ms_lo: f64,
+    pub frame_ms_hi: f64,
+    pub rounds: usize,
+    // --- the project's own columns ---
+    /// On the front only because the timing cannot tell it from a more accurate configuration
+    /// that is at least as fast by the medians (the intervals overlap): a tie.
+    pub pareto_tie: bool,
+    /// The work the GPU is asked to do for one frame (`crate::gpu::work`): shader invocations
+    /// and their size in naga expressions and statements. Deterministic. `None` where the
+    /// adapter could not count.
+    #[serde(default)]
+    pub vertex_invocations: Option<u64>,
+    #[serde(default)]
+    pub fragment_invocations: Option<u64>,
+    #[serde(default)]
+    pub work: Option<u64>,
     // --- the project's own columns ---
     pub mean_abs: f64,
     pub pct_over_2: f64,
@@ -75,6 +95,14 @@ pub struct FeatureCost {
     pub count: u32,
     pub specialised_ms: f64,
     pub general_ms: f64,
+    /// Both timed interleaved with every other case: their intervals.
+    pub specialised: Estimate,
+    pub general: Estimate,
+    /// The GPU work of each (deterministic; `None` where the adapter could not count).
+    #[serde(default)]
+    pub specialised_work: Option<u64>,
+    #[serde(default)]
+    pub general_work: Option<u64>,
 }
 
 /// A bound the suite states, and whether the run kept it.
@@ -116,6 +144,15 @@ pub struct LabResults {
     /// (`RenderOptions::floor`), timed like the configurations; drawn on its chart.
     #[serde(default)]
     pub floors: Vec<SceneFloor>,
+    /// The run's A/A control: of every scene's, the one whose two copies differ most (each
+    /// scene enters one configuration twice under two names). `agree` false: too noisy.
+    pub aa_control: Option<AaControl>,
+    /// Every scene's timing: its A/A control, rounds, whether it converged and was ranked.
+    pub timings: Vec<SceneTiming>,
+    /// How the configurations were timed (`crate::timing::Plan`).
+    pub plan: Plan,
+    /// The machine's load before and after, and what else was busy meanwhile.
+    pub load: super::load::Load,
 }
 
 /// What a scene's frame cannot go below on this adapter: the scene as written (its own meshes,
@@ -124,10 +161,28 @@ pub struct LabResults {
 pub struct SceneFloor {
     pub scene: String,
     pub frame_ms: f64,
+    /// Timed interleaved with the scene's configurations: its interval.
+    pub timing: Estimate,
+}
+
+/// One scene's A/A control and whether its rows could be ranked.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SceneTiming {
+    pub scene: String,
+    pub aa: AaControl,
+    /// Configurations (the floor and the A/A copy included) timed interleaved.
+    pub arms: usize,
+    pub rounds: usize,
+    /// Every interval within ±5 % of its median before the cap.
+    pub converged: bool,
+    /// `false` when the A/A control failed: the scene's chart says "too noisy to rank" and
+    /// draws no front.
+    pub ranked: bool,
 }
 
 /// `"auto"` measured on one held-out scene: what it chose, the FLIP it achieved against the
-/// ground truth, and its frame time beside always-Phong at the finest tessellation.
+/// ground truth, and its frame time beside the cheapest configuration that meets the budget
+/// (`crate::lab::regret`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct AutoEvaluation {
     pub scene: String,
@@ -137,23 +192,79 @@ pub struct AutoEvaluation {
     pub predicted_flip: f64,
     pub flip_mean: f64,
     pub frame_ms: f64,
-    /// The same scene, every object per-fragment Phong at 512 × 256 (the lab's finest).
-    pub finest_phong_ms: f64,
-    pub finest_phong_flip: f64,
+    /// Auto's frame, timed interleaved with the exhaustive cheapest's.
+    pub timing: Estimate,
+    /// The cheapest configuration that meets the budget, found by exhaustive search over
+    /// method × tessellation (every object under auto alike), measured, not predicted; `None`
+    /// when none of them meets it.
+    pub cheapest: Option<Cheapest>,
+    /// `frame_ms / cheapest.frame_ms`.
+    pub auto_over_cheapest: Option<f64>,
+    /// Auto is slower than 1.25 × the cheapest beyond both intervals.
+    pub over_regret_bound: bool,
+    /// Configurations the exhaustive search measured.
+    pub searched: usize,
 }
 
-/// Marks each row `pareto` when no other row of the same scene is both faster (frame time) and
-/// more accurate (FLIP), one of them strictly.
-pub fn mark_pareto(rows: &mut [Row]) {
-    let keys: Vec<(String, f64, f64)> = rows
+/// The exhaustive search's winner on one held-out scene.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Cheapest {
+    /// `phong 24x12` (every auto object), `plane phong` etc.
+    pub configuration: String,
+    pub flip_mean: f64,
+    pub frame_ms: f64,
+    pub timing: Estimate,
+}
+
+/// The Pareto rule with intervals, on (time, error) points: point `i` is dominated when some
+/// other is faster beyond both intervals and at least as accurate. Returns, per point, whether
+/// it is on the front and whether it is there only by a tie (some other point is more accurate
+/// and, by the medians, at least as fast, but the intervals overlap). One rule for the lab and
+/// the playground's sweep chart.
+pub fn pareto_front(points: &[(Estimate, f64)]) -> Vec<(bool, bool)> {
+    points
         .iter()
-        .map(|r| (r.scene.clone(), r.frame_ms, r.flip_mean))
-        .collect();
-    for (i, row) in rows.iter_mut().enumerate() {
-        let (scene, t, e) = &keys[i];
-        row.pareto = !keys.iter().enumerate().any(|(j, (s, tj, ej))| {
-            j != i && s == scene && tj <= t && ej <= e && (tj < t || ej < e)
-        });
+        .enumerate()
+        .map(|(i, (t, e))| {
+            let others = || points.iter().enumerate().filter(move |(j, _)| *j != i);
+            let dominated = others().any(|(_, (tj, ej))| tj.faster_beyond(t) && ej <= e);
+            let tie = !dominated
+                && others().any(|(_, (tj, ej))| {
+                    ej < e && tj.median <= t.median && !tj.faster_beyond(t)
+                });
+            (!dominated, tie)
+        })
+        .collect()
+}
+
+/// Marks each row `pareto` (and `pareto_tie`) by [`pareto_front`] within its scene.
+pub fn mark_pareto(rows: &mut [Row]) {
+    let mut scenes: Vec<String> = rows.iter().map(|r| r.scene.clone()).collect();
+    scenes.sort_unstable();
+    scenes.dedup();
+    for scene in scenes {
+        let of: Vec<usize> = (0..rows.len()).filter(|&i| rows[i].scene == scene).collect();
+        let points: Vec<(Estimate, f64)> = of
+            .iter()
+            .map(|&i| (rows[i].timing(), rows[i].flip_mean))
+            .collect();
+        for (&i, (on, tie)) in of.iter().zip(pareto_front(&points)) {
+            rows[i].pareto = on;
+            rows[i].pareto_tie = tie;
+        }
+    }
+}
+
+impl Row {
+    /// The row's time with its interval.
+    pub fn timing(&self) -> Estimate {
+        Estimate {
+            median: self.frame_ms,
+            lo: self.frame_ms_lo,
+            hi: self.frame_ms_hi,
+            rounds: self.rounds,
+            converged: true,
+        }
     }
 }
 
@@ -179,6 +290,13 @@ pub(crate) fn sample_row(scene: &str, method: Shading, segments: Option<u32>) ->
         max_abs: 0,
         pct_over_1: 0.0,
         pareto: false,
+        frame_ms_lo: 0.0,
+        frame_ms_hi: 0.0,
+        rounds: 0,
+        pareto_tie: false,
+        vertex_invocations: None,
+        fragment_invocations: None,
+        work: None,
         mean_abs: 0.0,
         pct_over_2: 0.0,
         flip_interior: 0.0,
@@ -227,6 +345,13 @@ pub const CSV_COLUMNS: &[&str] = &[
     "max_abs",
     "pct_over_1",
     "pareto",
+    "frame_ms_lo",
+    "frame_ms_hi",
+    "rounds",
+    "pareto_tie",
+    "vertex_invocations",
+    "fragment_invocations",
+    "work",
     "mean_abs",
     "pct_over_2",
     "flip_interior",

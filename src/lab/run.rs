@@ -1,10 +1,11 @@
 //! Running a suite. Each scene is expanded into its configurations; for each (specular model,
 //! MSAA, map choice) the f64 ground truth is rendered once (tessellation and method do not change
-//! it), then every configuration is drawn on the adapter: one frame to compile and upload, then
-//! `runs` warm frames timed (wall clock, and the GPU's timestamps where the adapter has them),
-//! the last compared with the ground truth over the whole frame and over the pixels away from
-//! its silhouettes. Rows, images and heatmaps are written as they finish, so an interrupted run
-//! (Ctrl-C) leaves whole rows only.
+//! it), then every configuration is prepared and drawn once on the adapter, that frame compared
+//! with the ground truth over the whole frame and over the pixels away from its silhouettes.
+//! Then all of the scene's configurations, its floor and an A/A copy of one of them are timed
+//! interleaved (`crate::timing`: shuffled rounds, the median's 95 % interval, rounds until it
+//! is within ±5 %). Images and heatmaps are written as they finish; an interrupted run (Ctrl-C)
+//! times what its scene measured so far and leaves whole rows only.
 
 use super::features::object_features;
 use super::results::*;
@@ -17,6 +18,8 @@ use image::RgbaImage;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
+use crate::gpu::Prepared;
+use crate::timing::{AaControl, Estimate, Plan};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
@@ -26,11 +29,13 @@ pub struct Options {
     /// A suite name under `lab/suites/` or a path to a suite file.
     pub suite: String,
     pub out: PathBuf,
-    /// Overrides the suite's warm frames per configuration.
+    /// Overrides the suite's least rounds per configuration.
     pub runs: Option<usize>,
     pub adapter: Option<String>,
     /// Only the scenes whose name matches.
     pub only: Option<regex::Regex>,
+    /// The auto model judged on the held-out scenes (`None`: the one built in).
+    pub model: Option<super::auto::AutoModel>,
     /// The command line, recorded in `results.json`.
     pub command: String,
 }
@@ -50,6 +55,41 @@ struct Group {
     variant: Option<Variant>,
     truth: Scene,
     configs: Vec<Config>,
+}
+
+/// Gives the configuration to the whole scene, so no part of the frame is held fixed while
+/// the studied object is swept (a floor left at one subdivision under Gouraud would keep the
+/// frame's error from falling however fine the sphere): every object gets `method`; the
+/// studied object gets the tessellation `t`, and every other sphere, torus or plane the same
+/// fineness — a plane of `n` subdivisions matches a sphere of `2n × n` (its rows as many as
+/// the sphere's rings).
+fn sweep_every_object(scene: &mut Scene, studied: usize, method: Shading, t: Option<[u32; 2]>) {
+    use crate::scene::{MAX_SEGMENTS, MIN_SEGMENTS};
+    let studied_is_plane = matches!(scene.objects[studied].mesh, Mesh::Plane { .. });
+    for (i, object) in scene.objects.iter_mut().enumerate() {
+        object.shading = Some(method.into());
+        let Some([segments, rings]) = t else {
+            continue;
+        };
+        if i == studied {
+            object.mesh.set_tessellation(segments, rings);
+            continue;
+        }
+        match (&object.mesh, studied_is_plane) {
+            (Mesh::Plane { .. }, false) => {
+                object.mesh.set_tessellation(rings.max(1), rings.max(1));
+            }
+            (Mesh::Sphere { .. } | Mesh::Torus { .. }, true) => {
+                let s = (2 * segments).clamp(MIN_SEGMENTS, MAX_SEGMENTS);
+                let r = segments.clamp(MIN_SEGMENTS, MAX_SEGMENTS);
+                object.mesh.set_tessellation(s, r);
+            }
+            (Mesh::Plane { .. }, true) | (Mesh::Sphere { .. } | Mesh::Torus { .. }, false) => {
+                object.mesh.set_tessellation(segments, rings);
+            }
+            _ => {}
+        }
+    }
 }
 
 fn expand(suite: &Suite, lab: &Path, only: Option<&regex::Regex>) -> anyhow::Result<Vec<Group>> {
@@ -125,11 +165,16 @@ fn expand(suite: &Suite, lab: &Path, only: Option<&regex::Regex>) -> anyhow::Res
                     for &method in &s.methods {
                         for &t in &tessellations {
                             let mut scene = truth.clone();
-                            let object = &mut scene.objects[s.object];
-                            if let Some([segments, rings]) = t {
-                                object.mesh.set_tessellation(segments, rings);
+                            if suite.sweep_every_object {
+                                sweep_every_object(&mut scene, s.object, method, t);
+                            } else {
+                                let object = &mut scene.objects[s.object];
+                                if let Some([segments, rings]) = t {
+                                    object.mesh.set_tessellation(segments, rings);
+                                }
+                                object.shading = Some(method.into());
                             }
-                            object.shading = Some(method.into());
+                            let object = &scene.objects[s.object];
                             let (segments, rings) = object.mesh.tessellation().unzip();
                             configs.push(Config {
                                 method,
@@ -153,34 +198,77 @@ fn expand(suite: &Suite, lab: &Path, only: Option<&regex::Regex>) -> anyhow::Res
     Ok(groups)
 }
 
-pub(crate) fn median_f64(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
-}
-
 fn ms(d: Duration) -> f64 {
     d.as_secs_f64() * 1e3
 }
 
-/// One frame to compile and upload, then `runs` warm frames: the last image, the median wall
-/// time and the median GPU time (when every frame had one).
-fn time_frames(
+/// Prepared scenes timed interleaved, one of them twice (the A/A control).
+pub(crate) struct Timed {
+    /// One per prepared scene, in order.
+    pub estimates: Vec<Estimate>,
+    /// The median GPU time of each, where every frame had one.
+    pub gpu_ms: Vec<Option<f64>>,
+    /// `prepared[aa]` against its second copy.
+    pub aa: (Estimate, Estimate),
+}
+
+/// A seed from a name: the same scene is shuffled the same way in every run.
+fn seed(name: &str) -> u64 {
+    name.bytes()
+        .fold(0xcbf2_9ce4_8422_2325u64, |h, b| (h ^ u64::from(b)).wrapping_mul(0x100_0000_01b3))
+}
+
+/// Draws `prepared` interleaved under `plan` (`crate::timing`), with `prepared[aa]` entered a
+/// second time as the A/A control; each frame is timed from recording to its pixels read back.
+/// Once `stop` is set the rounds end as soon as every configuration has the least rounds an
+/// interval needs ([`MIN_RUNS`]). Always `Some` (kept for callers that stop between scenes).
+pub(crate) fn time_interleaved(
     gpu: &mut NativeRenderer,
-    scene: &Scene,
-    options: RenderOptions,
-    runs: usize,
-) -> anyhow::Result<(RgbaImage, f64, Option<f64>)> {
-    let (mut image, _) = gpu.render_with(scene, options)?;
-    let mut wall = Vec::with_capacity(runs);
-    let mut gpu_ms = Vec::with_capacity(runs);
-    for _ in 0..runs {
+    prepared: &[Prepared],
+    aa: usize,
+    plan: Plan,
+    name: &str,
+    stop: &AtomicBool,
+    mut progress: impl FnMut(usize, usize),
+) -> anyhow::Result<Option<Timed>> {
+    let arms = prepared.len() + 1;
+    let of = |arm: usize| if arm == prepared.len() { aa } else { arm };
+    let mut gpu_samples: Vec<Vec<Option<f64>>> = vec![Vec::new(); arms];
+    let mut schedule = crate::timing::Schedule::new(arms, plan, seed(name));
+    let mut round = 0;
+    while let Some(arm) = schedule.next() {
+        // Ctrl-C: the least rounds an interval needs, then stop (a second Ctrl-C quits).
+        if stop.load(Ordering::Relaxed) && schedule.samples().iter().all(|s| s.len() >= MIN_RUNS)
+        {
+            break;
+        }
+        if schedule.progress().0 != round {
+            round = schedule.progress().0;
+            progress(round, schedule.progress().1);
+        }
         let start = Instant::now();
-        image = gpu.render_with(scene, options)?.0;
-        wall.push(ms(start.elapsed()));
-        gpu_ms.push(gpu.last_gpu_ms());
+        gpu.draw(&prepared[of(arm)])
+            .with_context(|| format!("timing {name}"))?;
+        let elapsed = ms(start.elapsed());
+        if !schedule.warming_up() {
+            gpu_samples[arm].push(gpu.last_gpu_ms());
+        }
+        schedule.record(elapsed);
     }
-    let gpu_ms: Option<Vec<f64>> = gpu_ms.into_iter().collect();
-    Ok((image, median_f64(wall), gpu_ms.map(median_f64)))
+    let estimates = schedule.estimates();
+    let gpu_ms = gpu_samples[..prepared.len()]
+        .iter()
+        .map(|v| {
+            let all: Option<Vec<f64>> = v.iter().copied().collect();
+            all.filter(|a| !a.is_empty())
+                .map(|a| crate::timing::median(&a))
+        })
+        .collect();
+    Ok(Some(Timed {
+        aa: (estimates[aa], estimates[prepared.len()]),
+        estimates: estimates[..prepared.len()].to_vec(),
+        gpu_ms,
+    }))
 }
 
 /// Triangles of the whole frame; glTF assets counted after import.
@@ -296,14 +384,16 @@ fn lights_scene(size: u32, count: usize, kind: &str) -> Scene {
 }
 
 /// What each feature costs: the bench scene with 1, 4 and 16 lights of each type, and with each
-/// map, in its specialised pipeline and in the general sixteen-slot shader.
+/// map, in its specialised pipeline and in the general sixteen-slot shader, every case and
+/// both shaders timed interleaved in one run (so "specialised is slower than general" cannot
+/// come from the machine's load moving between two timings). `None` when stopped.
 fn feature_costs(
     gpu: &mut NativeRenderer,
     size: u32,
-    runs: usize,
+    plan: Plan,
     stop: &AtomicBool,
     progress: &ProgressBar,
-) -> anyhow::Result<Vec<FeatureCost>> {
+) -> anyhow::Result<Option<(Vec<FeatureCost>, SceneTiming)>> {
     let general = RenderOptions {
         general_shader: true,
         ..RenderOptions::default()
@@ -321,23 +411,64 @@ fn feature_costs(
     for (name, scene) in crate::bench::map_scenes(&crate::bench::scene(size, 1)) {
         cases.push((name.to_string(), 1, scene));
     }
-    let mut out = Vec::new();
-    for (feature, count, scene) in cases {
-        if stop.load(Ordering::Relaxed) {
-            break;
+    progress.set_message("feature costs: preparing");
+    let mut prepared = Vec::with_capacity(2 * cases.len());
+    let mut work = Vec::with_capacity(2 * cases.len());
+    for (_, _, scene) in &cases {
+        for options in [RenderOptions::default(), general] {
+            let p = gpu.prepare_with(scene, options)?;
+            gpu.draw(&p)?; // compiles the pipelines before anything is timed
+            work.push(frame_work(gpu, &p).map(|w| w.2));
+            prepared.push(p);
         }
-        progress.set_message(format!("feature cost: {feature} × {count}"));
-        let (_, specialised_ms, _) = time_frames(gpu, &scene, RenderOptions::default(), runs)?;
-        let (_, general_ms, _) = time_frames(gpu, &scene, general, runs)?;
-        out.push(FeatureCost {
+    }
+    // The A/A copy: directional lights × 4 in the specialised shader (cases[1], arm 2).
+    let aa = 2;
+    let Some(timed) = time_interleaved(gpu, &prepared, aa, plan, "features", stop, |r, max| {
+        progress.set_message(format!("feature costs: round {r}/{max}"))
+    })?
+    else {
+        return Ok(None);
+    };
+    progress.inc(FEATURE_CASES);
+    let costs = cases
+        .into_iter()
+        .enumerate()
+        .map(|(i, (feature, count, _))| FeatureCost {
             feature,
             count,
-            specialised_ms,
-            general_ms,
-        });
-        progress.inc(1);
+            specialised_ms: timed.estimates[2 * i].median,
+            general_ms: timed.estimates[2 * i + 1].median,
+            specialised: timed.estimates[2 * i],
+            general: timed.estimates[2 * i + 1],
+            specialised_work: work[2 * i],
+            general_work: work[2 * i + 1],
+        })
+        .collect();
+    let timing = scene_timing("features", "directional lights × 4, specialised", &timed);
+    Ok(Some((costs, timing)))
+}
+
+/// The GPU work of one frame of `prepared` (`crate::gpu::work`), where the adapter counts it.
+fn frame_work(_gpu: &mut NativeRenderer, _prepared: &Prepared) -> Option<(u64, u64, u64)> {
+    None
+}
+
+/// A timed scene's A/A control, rounds and whether it can be ranked.
+pub(crate) fn scene_timing(scene: &str, configuration: &str, timed: &Timed) -> SceneTiming {
+    let aa = AaControl::new(
+        format!("{scene}: {configuration}"),
+        timed.aa.0,
+        timed.aa.1,
+    );
+    SceneTiming {
+        scene: scene.to_string(),
+        ranked: aa.agree,
+        arms: timed.estimates.len() + 1,
+        rounds: timed.aa.1.rounds,
+        converged: timed.estimates.iter().all(|e| e.converged) && timed.aa.1.converged,
+        aa,
     }
-    Ok(out)
 }
 
 const FEATURE_CASES: u64 = 9 + 6;
@@ -360,7 +491,7 @@ pub fn run(options: &Options, stop: &AtomicBool) -> anyhow::Result<LabResults> {
     let started = Instant::now();
     let lab = lab_dir();
     let suite = Suite::load(&suite_path(&lab, &options.suite))?;
-    let runs = options.runs.unwrap_or(suite.runs).max(1);
+    let runs = options.runs.unwrap_or(suite.runs).max(MIN_RUNS);
     let groups = expand(&suite, &lab, options.only.as_ref())?;
     let heldout: Vec<&String> = suite
         .heldout
@@ -376,6 +507,7 @@ pub fn run(options: &Options, stop: &AtomicBool) -> anyhow::Result<LabResults> {
     fresh_dir(&out.join("images"))?;
     fresh_dir(&out.join("charts"))?;
 
+    let watch = super::load::Watch::start();
     let mut gpu = NativeRenderer::new(options.adapter.as_deref())?;
     let adapter = crate::gpu::native::describe(gpu.adapter_info());
     let configs: u64 = groups.iter().map(|g| g.configs.len() as u64).sum();
@@ -389,149 +521,243 @@ pub fn run(options: &Options, stop: &AtomicBool) -> anyhow::Result<LabResults> {
         .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
     eprintln!(
-        "lab: suite {} — {} configurations in {} groups, {runs} warm frames each, on {adapter}",
+        "lab: suite {} — {} configurations in {} groups, timed interleaved scene by scene ({runs} rounds at least), on {adapter}",
         options.suite,
         configs,
         groups.len()
     );
 
+    let plan = Plan {
+        min_rounds: runs,
+        max_rounds: suite.max_rounds.max(runs),
+        ..Plan::LAB
+    };
     let mut rows: Vec<Row> = Vec::new();
     let mut floors: Vec<SceneFloor> = Vec::new();
+    let mut timings: Vec<SceneTiming> = Vec::new();
     let mut interrupted = false;
-    'groups: for (g, group) in groups.iter().enumerate() {
+    // The groups of one scene (its specular models, MSAA and maps) are consecutive: the
+    // scene's configurations are all prepared, then timed interleaved with its floor and the
+    // A/A copy.
+    let mut g = 0;
+    'scenes: while g < groups.len() {
+        let scene = groups[g].scene.clone();
+        let batch: Vec<usize> = (g..groups.len())
+            .take_while(|&k| groups[k].scene == scene)
+            .collect();
+        g += batch.len();
+        let configs: usize = batch.iter().map(|&k| groups[k].configs.len()).sum();
         if !tty {
             eprintln!(
-                "lab: [{}/{total}] {} ({} configurations)",
+                "lab: [{}/{total}] {scene} ({configs} configurations)",
                 progress.position(),
-                group.scene,
-                group.configs.len()
             );
         }
-        progress.set_message(format!("{}: ground truth", group.scene));
-        let (w, h) = (group.truth.image.width, group.truth.image.height);
-        let linear = crate::reference::render_linear(&group.truth)
-            .with_context(|| format!("ground truth of {}", group.scene))?;
-        let truth = if group.truth.render.msaa == 4 {
-            crate::reference::render(&group.truth)?
-        } else {
-            linear.encode(group.truth.render.encoding)
-        };
-        let mask = crate::reference::silhouette_mask(&linear.ids, w, h, 2);
-        let id = group.object as u32;
-        let coverage =
-            linear.ids.iter().filter(|&&i| i == Some(id)).count() as f64 / linear.ids.len() as f64;
-        let truth_path = format!("images/{}-{g:03}-truth.png", group.scene);
-        save(&truth, out, &truth_path)?;
-        if !floors.iter().any(|f: &SceneFloor| f.scene == group.scene) {
-            progress.set_message(format!("{}: floor", group.scene));
-            let floor = RenderOptions {
-                floor: true,
-                ..RenderOptions::default()
-            };
-            let (_, frame_ms, _) = time_frames(&mut gpu, &group.truth, floor, runs)
-                .with_context(|| format!("the floor of {}", group.scene))?;
-            floors.push(SceneFloor {
-                scene: group.scene.clone(),
-                frame_ms,
-            });
-        }
-        let imported = imported_triangles(&group.truth)?;
-        let features = object_features(&group.truth, group.object)
-            .context("the studied object exists (checked when the suite was read)")?;
-        for config in &group.configs {
+        let mut scene_rows: Vec<Row> = Vec::new();
+        let mut prepared: Vec<Prepared> = Vec::new();
+        'accuracy: for &k in &batch {
+            let group = &groups[k];
             if stop.load(Ordering::Relaxed) {
                 interrupted = true;
-                break 'groups;
+                break;
             }
-            let label = match (config.segments, config.rings) {
-                (Some(s), Some(r)) => format!("{s}×{r}"),
-                _ => String::new(),
-            };
-            progress.set_message(format!(
-                "{} {} {label}",
-                group.scene,
-                method_name(config.method)
-            ));
-            let (image, frame_ms, gpu_ms) =
-                time_frames(&mut gpu, &config.scene, RenderOptions::default(), runs)
-                    .with_context(|| format!("rendering {}", group.scene))?;
-            let (whole, interior) = if mask.iter().any(|&m| m) {
-                crate::metrics::compare_whole_and_masked(&truth, &image, &mask)?
+            progress.set_message(format!("{scene}: ground truth"));
+            let (w, h) = (group.truth.image.width, group.truth.image.height);
+            let linear = crate::reference::render_linear(&group.truth)
+                .with_context(|| format!("ground truth of {scene}"))?;
+            let truth = if group.truth.render.msaa == 4 {
+                crate::reference::render(&group.truth)?
             } else {
-                let m = crate::metrics::compare(&truth, &image)?;
-                (m.clone(), m)
+                linear.encode(group.truth.render.encoding)
             };
-            let n = rows.len();
-            let image_path = format!("images/{}-{n:04}.png", group.scene);
-            let diff_path = format!("images/{}-{n:04}-diff.png", group.scene);
-            save(&image, out, &image_path)?;
-            save(
-                &crate::metrics::diff_heatmap(&truth, &image)?,
-                out,
-                &diff_path,
-            )?;
-            rows.push(Row {
-                scene: group.scene.clone(),
-                object: format!("objects[{}]", group.object),
-                method: config.method,
-                specular: config.scene.render.specular,
-                segments: config.segments,
-                rings: config.rings,
-                msaa: config.scene.render.msaa,
-                variant: group
-                    .variant
-                    .map_or(String::new(), |v| v.name().to_string()),
-                triangles: triangles(&config.scene, &imported),
-                frame_ms,
-                gpu_ms,
-                flip_mean: whole.flip_mean,
-                psnr_db: whole.psnr_db,
-                max_abs: whole.max_abs,
-                pct_over_1: whole.pct_over_1,
-                pareto: false,
-                mean_abs: whole.mean_abs,
-                pct_over_2: whole.pct_over_2,
-                flip_interior: interior.flip_mean,
-                pct_over_1_interior: interior.pct_over_1,
-                coverage,
-                extent_px: features.extent_px,
-                shininess: features.shininess,
-                lights: features.lights.clone(),
-                maps: features.maps.clone(),
-                image: image_path,
-                diff: diff_path,
-            });
-            progress.inc(1);
+            let mask = crate::reference::silhouette_mask(&linear.ids, w, h, 2);
+            let id = group.object as u32;
+            let coverage = linear.ids.iter().filter(|&&i| i == Some(id)).count() as f64
+                / linear.ids.len() as f64;
+            let truth_path = format!("images/{scene}-{k:03}-truth.png");
+            save(&truth, out, &truth_path)?;
+            let imported = imported_triangles(&group.truth)?;
+            let features = object_features(&group.truth, group.object)
+                .context("the studied object exists (checked when the suite was read)")?;
+            for config in &group.configs {
+                // Ctrl-C: no more configurations; the ones measured so far are still timed.
+                if stop.load(Ordering::Relaxed) {
+                    interrupted = true;
+                    break 'accuracy;
+                }
+                let label = match (config.segments, config.rings) {
+                    (Some(s), Some(r)) => format!("{s}×{r}"),
+                    _ => String::new(),
+                };
+                progress.set_message(format!(
+                    "{scene}: {} {label} (accuracy)",
+                    method_name(config.method)
+                ));
+                let p = gpu
+                    .prepare(&config.scene)
+                    .with_context(|| format!("preparing {scene}"))?;
+                // The first frame compiles and uploads; it is the one compared (every frame
+                // of a prepared scene is the same).
+                let image = gpu
+                    .draw(&p)
+                    .with_context(|| format!("rendering {scene}"))?;
+                let work = frame_work(&mut gpu, &p);
+                prepared.push(p);
+                let (whole, interior) = if mask.iter().any(|&m| m) {
+                    crate::metrics::compare_whole_and_masked(&truth, &image, &mask)?
+                } else {
+                    let m = crate::metrics::compare(&truth, &image)?;
+                    (m.clone(), m)
+                };
+                let n = rows.len() + scene_rows.len();
+                let image_path = format!("images/{scene}-{n:04}.png");
+                let diff_path = format!("images/{scene}-{n:04}-diff.png");
+                save(&image, out, &image_path)?;
+                save(
+                    &crate::metrics::diff_heatmap(&truth, &image)?,
+                    out,
+                    &diff_path,
+                )?;
+                scene_rows.push(Row {
+                    scene: scene.clone(),
+                    object: format!("objects[{}]", group.object),
+                    method: config.method,
+                    specular: config.scene.render.specular,
+                    segments: config.segments,
+                    rings: config.rings,
+                    msaa: config.scene.render.msaa,
+                    variant: group
+                        .variant
+                        .map_or(String::new(), |v| v.name().to_string()),
+                    triangles: triangles(&config.scene, &imported),
+                    frame_ms: f64::NAN,
+                    gpu_ms: None,
+                    flip_mean: whole.flip_mean,
+                    psnr_db: whole.psnr_db,
+                    max_abs: whole.max_abs,
+                    pct_over_1: whole.pct_over_1,
+                    pareto: false,
+                    frame_ms_lo: f64::NAN,
+                    frame_ms_hi: f64::NAN,
+                    rounds: 0,
+                    pareto_tie: false,
+                    vertex_invocations: work.as_ref().map(|w| w.0),
+                    fragment_invocations: work.as_ref().map(|w| w.1),
+                    work: work.as_ref().map(|w| w.2),
+                    mean_abs: whole.mean_abs,
+                    pct_over_2: whole.pct_over_2,
+                    flip_interior: interior.flip_mean,
+                    pct_over_1_interior: interior.pct_over_1,
+                    coverage,
+                    extent_px: features.extent_px,
+                    shininess: features.shininess,
+                    lights: features.lights.clone(),
+                    maps: features.maps.clone(),
+                    image: image_path,
+                    diff: diff_path,
+                });
+            }
+        }
+        if scene_rows.is_empty() {
+            break 'scenes;
+        }
+        // The floor: the first group's scene as written, with the constant fragment shader.
+        let floor_options = RenderOptions {
+            floor: true,
+            ..RenderOptions::default()
+        };
+        let floor = gpu
+            .prepare_with(&groups[batch[0]].truth, floor_options)
+            .with_context(|| format!("the floor of {scene}"))?;
+        gpu.draw(&floor)?;
+        prepared.push(floor);
+        // The A/A copy: the configuration in the middle of the scene's list.
+        let aa = scene_rows.len() / 2;
+        let Some(timed) = time_interleaved(&mut gpu, &prepared, aa, plan, &scene, stop, |r, max| {
+            progress.set_message(format!("{scene}: timing, round {r}/{max}"))
+        })?
+        else {
+            interrupted = true;
+            break 'scenes;
+        };
+        for ((row, e), gpu_ms) in scene_rows.iter_mut().zip(&timed.estimates).zip(&timed.gpu_ms) {
+            row.frame_ms = e.median;
+            row.frame_ms_lo = e.lo;
+            row.frame_ms_hi = e.hi;
+            row.rounds = e.rounds;
+            row.gpu_ms = *gpu_ms;
+        }
+        let floor_timing = timed.estimates[scene_rows.len()];
+        floors.push(SceneFloor {
+            scene: scene.clone(),
+            frame_ms: floor_timing.median,
+            timing: floor_timing,
+        });
+        let aa_row = &scene_rows[aa];
+        let configuration = format!(
+            "{} {}",
+            method_name(aa_row.method),
+            super::chart::row_label(aa_row)
+        );
+        timings.push(scene_timing(&scene, &configuration, &timed));
+        progress.inc(configs as u64);
+        rows.extend(scene_rows);
+        if interrupted || stop.load(Ordering::Relaxed) {
+            interrupted = true;
+            break 'scenes;
         }
     }
     mark_pareto(&mut rows);
 
     let size = suite.size.map_or(512, |[w, _]| w);
-    let features = if suite.features && !interrupted {
-        let f = feature_costs(&mut gpu, size, runs, stop, &progress)?;
-        interrupted |= f.len() < FEATURE_CASES as usize;
-        f
-    } else {
-        Vec::new()
-    };
+    let mut features = Vec::new();
+    if suite.features && !interrupted {
+        match feature_costs(&mut gpu, size, plan, stop, &progress)? {
+            Some((f, timing)) => {
+                features = f;
+                timings.push(timing);
+            }
+            None => interrupted = true,
+        }
+    }
     let mut auto = Vec::new();
     for name in heldout {
-        if stop.load(Ordering::Relaxed) {
+        if interrupted || stop.load(Ordering::Relaxed) {
             interrupted = true;
             break;
         }
-        progress.set_message(format!("auto: {name}"));
         let scene = load_scene(&lab, name)?;
-        auto.push(super::auto::evaluate(
+        match super::regret::evaluate(
             &mut gpu,
             scene_name(name),
             &scene,
-            runs,
-        )?);
+            options
+                .model
+                .as_ref()
+                .unwrap_or_else(|| super::auto::AutoModel::builtin()),
+            plan,
+            stop,
+            |m| progress.set_message(m),
+        )? {
+            Some((evaluation, timing)) => {
+                auto.push(evaluation);
+                timings.push(timing);
+            }
+            None => interrupted = true,
+        }
         progress.inc(1);
     }
     progress.finish_and_clear();
 
+    let aa_control = timings
+        .iter()
+        .map(|t| t.aa.clone())
+        .max_by(|a, b| {
+            let off = |x: &AaControl| (x.ratio.ln()).abs();
+            (!a.agree, off(a))
+                .partial_cmp(&(!b.agree, off(b)))
+                .unwrap_or(std::cmp::Ordering::Equal)
+        });
     let mut results = LabResults {
         command: options.command.clone(),
         suite: options.suite.clone(),
@@ -547,6 +773,10 @@ pub fn run(options: &Options, stop: &AtomicBool) -> anyhow::Result<LabResults> {
         bounds: Vec::new(),
         auto,
         floors,
+        aa_control,
+        timings,
+        plan,
+        load: watch.finish(),
     };
     results.bounds = check_bounds(&suite, &results, options.only.is_some() || interrupted);
     Ok(results)
@@ -740,6 +970,62 @@ pub fn check_bounds(suite: &Suite, results: &LabResults, partial: bool) -> Vec<B
                     },
                 });
             }
+            Bound::AutoRegret { max, .. } => {
+                let label = format!(
+                    "auto: within {max}× the cheapest configuration that meets the budget (exhaustive search) on every held-out scene"
+                );
+                if results.auto.is_empty() {
+                    if !partial {
+                        out.push(BoundResult {
+                            name: label,
+                            holds: false,
+                            measured: "no held-out scene was evaluated".into(),
+                        });
+                    }
+                    continue;
+                }
+                let words = |a: &AutoEvaluation| match &a.cheapest {
+                    Some(c) => format!(
+                        "{}: {:.2}× ({:.2} ms [{:.2}, {:.2}] against {} {:.2} ms [{:.2}, {:.2}])",
+                        a.scene,
+                        a.auto_over_cheapest.unwrap_or(f64::NAN),
+                        a.timing.median,
+                        a.timing.lo,
+                        a.timing.hi,
+                        c.configuration,
+                        c.timing.median,
+                        c.timing.lo,
+                        c.timing.hi
+                    ),
+                    None => format!("{}: nothing searched meets the budget", a.scene),
+                };
+                let over: Vec<String> = results
+                    .auto
+                    .iter()
+                    .filter(|a| a.timing.lo > max * a.cheapest.as_ref().map_or(f64::INFINITY, |c| c.timing.hi))
+                    .map(words)
+                    .collect();
+                let worst = results
+                    .auto
+                    .iter()
+                    .filter(|a| a.auto_over_cheapest.is_some())
+                    .max_by(|a, b| {
+                        a.auto_over_cheapest
+                            .unwrap_or(0.0)
+                            .total_cmp(&b.auto_over_cheapest.unwrap_or(0.0))
+                    });
+                out.push(BoundResult {
+                    name: label,
+                    holds: over.is_empty(),
+                    measured: if over.is_empty() {
+                        worst.map_or("no scene had a cheapest".into(), |a| {
+                            format!("{} scenes; the worst {}", results.auto.len(), words(a))
+                        })
+                    } else {
+                        over.join("; ")
+                    },
+                });
+            }
             Bound::AutoWithinBudget { .. } => {
                 let label = "auto: achieved FLIP ≤ budget on every held-out scene".to_string();
                 if results.auto.is_empty() {
@@ -786,8 +1072,95 @@ pub fn check_bounds(suite: &Suite, results: &LabResults, partial: bool) -> Vec<B
             }
         }
     }
+    out.extend(timing_bounds(results));
     out
 }
+
+/// The bounds every run keeps whatever its suite says: each scene's A/A control agrees (the
+/// two copies' intervals overlap), and no configuration is faster than its scene's floor
+/// beyond both intervals (the floor draws the same geometry with a constant fragment shader).
+pub fn timing_bounds(results: &LabResults) -> Vec<BoundResult> {
+    let mut out = Vec::new();
+    if !results.timings.is_empty() {
+        let failed: Vec<String> = results
+            .timings
+            .iter()
+            .filter(|t| !t.aa.agree)
+            .map(|t| aa_words(&t.aa))
+            .collect();
+        out.push(BoundResult {
+            name: "timing: every scene's A/A control agrees (one configuration timed twice under two names, interleaved)".into(),
+            holds: failed.is_empty(),
+            measured: if failed.is_empty() {
+                results
+                    .aa_control
+                    .as_ref()
+                    .map_or(String::new(), |aa| {
+                        format!("{} scenes; the widest apart: {}", results.timings.len(), aa_words(aa))
+                    })
+            } else {
+                format!("too noisy to rank: {}", failed.join("; "))
+            },
+        });
+    }
+    if !results.floors.is_empty() {
+        let below: Vec<String> = results
+            .rows
+            .iter()
+            .filter_map(|r| {
+                let f = results.floors.iter().find(|f| f.scene == r.scene)?;
+                r.timing().faster_beyond(&f.timing).then(|| {
+                    format!(
+                        "{} {} {}: {:.2} ms [{:.2}, {:.2}] below the floor's {:.2} [{:.2}, {:.2}]",
+                        r.scene,
+                        method_name(r.method),
+                        super::chart::row_label(r),
+                        r.frame_ms,
+                        r.frame_ms_lo,
+                        r.frame_ms_hi,
+                        f.timing.median,
+                        f.timing.lo,
+                        f.timing.hi
+                    )
+                })
+            })
+            .collect();
+        let closest = results
+            .rows
+            .iter()
+            .filter_map(|r| {
+                let f = results.floors.iter().find(|f| f.scene == r.scene)?;
+                Some((r.frame_ms / f.frame_ms, r))
+            })
+            .min_by(|a, b| a.0.total_cmp(&b.0));
+        out.push(BoundResult {
+            name: "timing: no configuration's interval lies wholly below its scene's floor".into(),
+            holds: below.is_empty(),
+            measured: if below.is_empty() {
+                closest.map_or(String::new(), |(ratio, r)| {
+                    format!(
+                        "{} rows; the nearest, {} {} {}, at {ratio:.2}× its floor",
+                        results.rows.len(),
+                        r.scene,
+                        method_name(r.method),
+                        super::chart::row_label(r)
+                    )
+                })
+            } else {
+                below.join("; ")
+            },
+        });
+    }
+    out
+}
+
+fn aa_words(aa: &AaControl) -> String {
+    format!(
+        "{}: {:.2} ms [{:.2}, {:.2}] and {:.2} ms [{:.2}, {:.2}], ratio {:.3}",
+        aa.configuration, aa.a.median, aa.a.lo, aa.a.hi, aa.b.median, aa.b.lo, aa.b.hi, aa.ratio
+    )
+}
+
 
 /// The CSV fields of a row, in [`CSV_COLUMNS`] order: empty for a missing value, `inf` for an
 /// exact match's PSNR.
@@ -814,6 +1187,13 @@ fn csv_fields(r: &Row) -> Vec<String> {
         r.max_abs.to_string(),
         format!("{:.4}", r.pct_over_1),
         r.pareto.to_string(),
+        format!("{:.3}", r.frame_ms_lo),
+        format!("{:.3}", r.frame_ms_hi),
+        r.rounds.to_string(),
+        r.pareto_tie.to_string(),
+        r.vertex_invocations.map_or(String::new(), |v| v.to_string()),
+        r.fragment_invocations.map_or(String::new(), |v| v.to_string()),
+        r.work.map_or(String::new(), |v| v.to_string()),
         format!("{:.4}", r.mean_abs),
         format!("{:.4}", r.pct_over_2),
         format!("{:.6}", r.flip_interior),
@@ -864,6 +1244,8 @@ mod tests {
         Row {
             triangles: u64::from(segments * segments),
             frame_ms: ms,
+            frame_ms_lo: ms * 0.98,
+            frame_ms_hi: ms * 1.02,
             flip_mean: flip,
             max_abs: 3,
             pct_over_1: 0.5,
@@ -891,6 +1273,10 @@ mod tests {
             bounds: Vec::new(),
             auto: Vec::new(),
             floors: Vec::new(),
+            aa_control: None,
+            timings: Vec::new(),
+            plan: Plan::LAB,
+            load: Default::default(),
         }
     }
 
@@ -948,16 +1334,38 @@ mod tests {
 
     #[test]
     fn pareto_marks_only_the_undominated() {
+        // Every time ±2 %.
         let mut rows = vec![
             row("s", Shading::Flat, 8, 0.1, 1.0),
-            row("s", Shading::Phong, 8, 0.05, 1.0), // dominates the flat row
+            row("s", Shading::Phong, 8, 0.05, 1.0), // as fast and better: the flat row ties
             row("s", Shading::Phong, 64, 0.001, 5.0),
-            row("s", Shading::Gouraud, 64, 0.01, 6.0), // slower and worse than phong 64
+            row("s", Shading::Gouraud, 64, 0.01, 6.0), // slower beyond the intervals, worse
             row("t", Shading::Flat, 8, 0.5, 9.0),      // alone in its scene
+            row("s", Shading::Flat, 16, 0.2, 1.5),     // slower beyond, and worse
         ];
         mark_pareto(&mut rows);
-        let marks: Vec<bool> = rows.iter().map(|r| r.pareto).collect();
-        assert_eq!(marks, [false, true, true, false, true]);
+        let marks: Vec<(bool, bool)> = rows.iter().map(|r| (r.pareto, r.pareto_tie)).collect();
+        assert_eq!(
+            marks,
+            [
+                (true, true),
+                (true, false),
+                (true, false),
+                (false, false),
+                (true, false),
+                (false, false)
+            ]
+        );
+        // With the intervals gone the same times rank strictly: flat 8 is still not beaten
+        // (equal time), and flat 16 still is.
+        for r in &mut rows {
+            (r.frame_ms_lo, r.frame_ms_hi) = (r.frame_ms, r.frame_ms);
+        }
+        rows[0].frame_ms = 1.01;
+        rows[0].frame_ms_lo = 1.01;
+        rows[0].frame_ms_hi = 1.01;
+        mark_pareto(&mut rows);
+        assert!(!rows[0].pareto, "slower by 1 % with exact times: dominated");
     }
 
     #[test]

@@ -659,7 +659,7 @@ pub fn write_doc(
         out,
         "Each case shows every method's error against the f64 ground truth. `flip_mean`, \
          `max_abs` and `pct_over_1` cover the whole frame; the `_interior` columns count only \
-         pixels at least 2 pixels from a silhouette. `frame_ms` is the median of {} warm frames. \
+         pixels at least 2 pixels from a silhouette. `frame_ms` is the median of at least {} interleaved rounds. \
          The method varies on the case's first object (`objects[0]`); other objects keep the \
          scene's own. A configuration **breaks** when, inside the surfaces, its mean FLIP \
          (`flip_interior`) is over the budget ({budget}) or more than {INTERIOR_LIMIT_PCT} % of its \
@@ -849,6 +849,10 @@ mod tests {
             bounds: vec![],
             auto: vec![],
             floors: Vec::new(),
+            aa_control: None,
+            timings: Vec::new(),
+            plan: crate::timing::Plan::LAB,
+            load: Default::default(),
         };
         for truth in truth_images(&results) {
             tile.save(out.join(truth)).unwrap();

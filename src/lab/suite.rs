@@ -154,6 +154,14 @@ pub enum Bound {
         #[serde(default)]
         note: String,
     },
+    /// On every held-out scene auto's frame time is within `max` × that of the cheapest
+    /// configuration that meets the budget (exhaustive search, `crate::lab::regret`): it fails
+    /// only where auto's whole interval lies above `max` × the cheapest's.
+    AutoRegret {
+        max: f64,
+        #[serde(default)]
+        note: String,
+    },
 }
 
 #[derive(Clone, Debug, Deserialize)]
@@ -164,9 +172,20 @@ pub struct Suite {
     /// Overrides every scene's image size.
     #[serde(default)]
     pub size: Option<[u32; 2]>,
-    /// Warm frames timed per configuration.
+    /// The least rounds every configuration is timed (the configurations of a scene are timed
+    /// interleaved, a frame each a round, until every 95 % interval is within ±5 % of its
+    /// median or `max_rounds`); at least 6, below which a median has no 95 % interval.
     #[serde(default = "default_runs")]
     pub runs: usize,
+    /// The most rounds.
+    #[serde(default = "default_max_rounds")]
+    pub max_rounds: usize,
+    /// `true` (the default): a configuration's method goes to every object of the scene and its
+    /// fineness to every sphere, torus and plane, so no part of the frame is held fixed while
+    /// one object is swept. `false`: only the studied object changes (the stability suite's
+    /// cases, each about one object).
+    #[serde(default = "default_sweep_every_object")]
+    pub sweep_every_object: bool,
     /// The error budget drawn on the charts.
     #[serde(default = "default_budget")]
     pub budget: f64,
@@ -182,8 +201,19 @@ pub struct Suite {
 }
 
 fn default_runs() -> usize {
-    5
+    8
 }
+
+fn default_sweep_every_object() -> bool {
+    true
+}
+
+fn default_max_rounds() -> usize {
+    40
+}
+
+/// Fewer samples than this have no distribution-free 95 % interval of their median.
+pub const MIN_RUNS: usize = 6;
 
 fn default_budget() -> f64 {
     0.005
@@ -225,8 +255,11 @@ impl Suite {
             path: path.to_path_buf(),
             message,
         };
-        if suite.runs == 0 {
-            return Err(invalid("runs: expected at least 1".into()));
+        if suite.runs < MIN_RUNS {
+            return Err(invalid(format!(
+                "runs: expected at least {MIN_RUNS} (fewer rounds have no 95 % interval of the median), got {}",
+                suite.runs
+            )));
         }
         if !(suite.budget > 0.0 && suite.budget <= 1.0) {
             return Err(invalid(format!(

@@ -25,6 +25,17 @@ struct ChartRow {
     flip_mean: f64,
     #[serde(default)]
     label: String,
+    /// The 95 % interval of `frame_ms`, where the sweep timed it (`crate::timing`).
+    #[serde(default)]
+    frame_ms_lo: Option<f64>,
+    #[serde(default)]
+    frame_ms_hi: Option<f64>,
+}
+
+impl ChartRow {
+    fn interval(&self) -> Option<(f64, f64)> {
+        self.frame_ms_lo.zip(self.frame_ms_hi)
+    }
 }
 
 #[derive(serde::Deserialize)]
@@ -49,7 +60,7 @@ fn chart_request(bytes: &[u8]) -> Result<ChartRequest, ApiError> {
             "$".into(),
             format!(
                 "{e}; expected {{\"title\", \"rows\": [{{\"method\", \"frame_ms\", \"flip_mean\", \
-                 \"label\"}}], \"budget\"?}}"
+                 \"label\", \"frame_ms_lo\"?, \"frame_ms_hi\"?}}], \"budget\"?}}"
             ),
         )
     })?;
@@ -63,7 +74,12 @@ fn chart_request(bytes: &[u8]) -> Result<ChartRequest, ApiError> {
         ));
     }
     for (i, row) in request.rows.iter().enumerate() {
-        for (name, v) in [("frame_ms", row.frame_ms), ("flip_mean", row.flip_mean)] {
+        let optional = [("frame_ms_lo", row.frame_ms_lo), ("frame_ms_hi", row.frame_ms_hi)];
+        for (name, v) in [("frame_ms", Some(row.frame_ms)), ("flip_mean", Some(row.flip_mean))]
+            .into_iter()
+            .chain(optional)
+        {
+            let Some(v) = v else { continue };
             if !(v.is_finite() && v >= 0.0) {
                 return Err(invalid(
                     format!("rows[{i}].{name}"),
@@ -96,22 +112,30 @@ pub async fn lab_chart(
         use crate::lab::chart::{error_time_chart, ChartSpec, Marker};
         let request = chart_request(&bytes)?;
         let rows = &request.rows;
+        // The lab's Pareto rule (`lab::results::pareto_front`), with the rows' intervals
+        // where the browser timed them.
+        let timing = |r: &ChartRow| {
+            let (lo, hi) = r.interval().unwrap_or((r.frame_ms, r.frame_ms));
+            crate::timing::Estimate {
+                lo,
+                hi,
+                ..crate::timing::Estimate::exact(r.frame_ms)
+            }
+        };
+        let points: Vec<_> = rows.iter().map(|r| (timing(r), r.flip_mean)).collect();
+        let front = crate::lab::results::pareto_front(&points);
         let markers: Vec<Marker> = rows
             .iter()
+            .zip(front)
             .enumerate()
-            .map(|(i, r)| Marker {
+            .map(|(i, (r, (pareto, tie)))| Marker {
                 method: r.method,
                 x_ms: r.frame_ms,
                 y_flip: r.flip_mean,
                 label: r.label.clone(),
-                // The Pareto rule of `lab::results::mark_pareto`: no other point both faster
-                // and more accurate, one of them strictly.
-                pareto: !rows.iter().enumerate().any(|(j, o)| {
-                    j != i
-                        && o.frame_ms <= r.frame_ms
-                        && o.flip_mean <= r.flip_mean
-                        && (o.frame_ms < r.frame_ms || o.flip_mean < r.flip_mean)
-                }),
+                pareto,
+                tie,
+                interval: r.interval(),
                 row: i,
             })
             .collect();
@@ -127,6 +151,7 @@ pub async fn lab_chart(
             markers: &markers,
             budget: request.budget,
             floor_ms: None,
+            note: None,
         })
         .map_err(|e| {
             ApiError::invalid(
@@ -144,6 +169,8 @@ pub async fn lab_chart(
                     "y": y,
                     "method": crate::lab::results::method_name(m.method),
                     "label": m.label,
+                    "pareto": m.pareto,
+                    "tie": m.tie,
                 })
             })
             .collect();

@@ -24,8 +24,28 @@ pub struct Marker {
     pub label: String,
     /// On its scene's Pareto front: the chart's stepped front line goes through it.
     pub pareto: bool,
+    /// On the front by a tie (its interval overlaps a more accurate one's): its ring dashed.
+    pub tie: bool,
+    /// The 95 % interval of `x_ms`, drawn as a horizontal error bar.
+    pub interval: Option<(f64, f64)>,
     /// Index into the rows it came from.
     pub row: usize,
+}
+
+impl Marker {
+    /// A marker with no interval, not on a front.
+    pub fn new(method: Shading, x_ms: f64, y_flip: f64, label: String, row: usize) -> Self {
+        Self {
+            method,
+            x_ms,
+            y_flip,
+            label,
+            pareto: false,
+            tie: false,
+            interval: None,
+            row,
+        }
+    }
 }
 
 pub struct ChartSpec<'a> {
@@ -38,6 +58,8 @@ pub struct ChartSpec<'a> {
     /// The floor (ms): the scene drawn with a constant fragment shader, a dashed vertical
     /// line — what no configuration's frame of that geometry can go below.
     pub floor_ms: Option<f64>,
+    /// A warning written across the top of the plot (`too noisy to rank: …`).
+    pub note: Option<&'a str>,
 }
 
 /// A drawn chart.
@@ -137,6 +159,8 @@ pub const BACKGROUND: [u8; 3] = [255, 255, 255];
 pub const BUDGET_COLOUR: [u8; 3] = [106, 61, 154];
 pub const FLOOR_COLOUR: [u8; 3] = [200, 90, 0];
 const FRONT_COLOUR: [u8; 3] = [34, 34, 34];
+/// A warning across a chart (`too noisy to rank`).
+const NOTE_COLOUR: [u8; 3] = [190, 30, 30];
 const INK: [u8; 3] = [34, 34, 34];
 const MUTED: [u8; 3] = [90, 90, 90];
 const GRID_MAJOR: [u8; 3] = [200, 200, 200];
@@ -328,7 +352,16 @@ pub fn error_time_chart(spec: &ChartSpec) -> Result<Chart, ChartError> {
     }
     let fonts = Fonts::load()?;
     let flip = |m: &Marker| m.y_flip.max(FLIP_FLOOR);
-    let (x0, x1) = tick_range(spec.markers.iter().map(|m| m.x_ms).chain(spec.floor_ms));
+    let (x0, x1) = tick_range(
+        spec.markers
+            .iter()
+            .flat_map(|m| {
+                let (lo, hi) = m.interval.unwrap_or((m.x_ms, m.x_ms));
+                [m.x_ms, lo, hi]
+            })
+            .filter(|v| *v > 0.0 && v.is_finite())
+            .chain(spec.floor_ms),
+    );
     let (y0, y1) = tick_range(
         spec.markers
             .iter()
@@ -505,6 +538,35 @@ pub fn error_time_chart(spec: &ChartSpec) -> Result<Chart, ChartError> {
         }
     }
 
+    // Each time's 95 % interval: a horizontal bar with end ticks, under the markers.
+    for (m, &(_, y)) in spec.markers.iter().zip(&centres) {
+        let Some((lo, hi)) = m.interval else {
+            continue;
+        };
+        if !(lo > 0.0 && hi >= lo && hi.is_finite()) {
+            continue;
+        }
+        let (a, b) = (plot.x_px(lo), plot.x_px(hi));
+        let colour = method_colour(m.method);
+        line(&mut pixmap, (a, y), (b, y), colour, &stroke(1.2));
+        for x in [a, b] {
+            line(&mut pixmap, (x, y - 3.5), (x, y + 3.5), colour, &stroke(1.2));
+        }
+    }
+
+    if let Some(note) = spec.note {
+        fonts.draw(
+            &mut pixmap,
+            note,
+            plot.left + 8.0,
+            plot.top + 18.0,
+            13.0,
+            Align::Left,
+            0.0,
+            &paint(NOTE_COLOUR),
+        );
+    }
+
     // Labels first, markers last: no text covers a marker's centre.
     let label_all = spec.markers.len() <= LABEL_ALL_UP_TO;
     for (m, &(x, y)) in spec.markers.iter().zip(&centres) {
@@ -524,13 +586,16 @@ pub fn error_time_chart(spec: &ChartSpec) -> Result<Chart, ChartError> {
     for (m, &c) in spec.markers.iter().zip(&centres) {
         if m.pareto {
             if let Some(ring) = PathBuilder::from_circle(c.0, c.1, MARKER_RADIUS + 3.5) {
-                pixmap.stroke_path(
-                    &ring,
-                    &paint(FRONT_COLOUR),
-                    &stroke(1.2),
-                    Transform::identity(),
-                    None,
-                );
+                let s = if m.tie {
+                    Stroke {
+                        width: 1.2,
+                        dash: StrokeDash::new(vec![2.5, 2.0], 0.0),
+                        ..Stroke::default()
+                    }
+                } else {
+                    stroke(1.2)
+                };
+                pixmap.stroke_path(&ring, &paint(FRONT_COLOUR), &s, Transform::identity(), None);
             }
         }
         draw_marker(&mut pixmap, m.method, c, MARKER_RADIUS);
@@ -571,17 +636,26 @@ pub fn error_time_chart(spec: &ChartSpec) -> Result<Chart, ChartError> {
             0.0,
             &paint(INK),
         );
-        fonts.draw(
-            &mut pixmap,
-            "nothing faster is as good)",
-            lx + 18.0,
-            ly + 19.0,
-            12.0,
-            Align::Left,
-            0.0,
-            &paint(INK),
-        );
-        ly += 40.0;
+        for (i, text) in [
+            "nothing faster beyond",
+            "the intervals is as",
+            "good; dashed: a tie)",
+        ]
+        .iter()
+        .enumerate()
+        {
+            fonts.draw(
+                &mut pixmap,
+                text,
+                lx + 18.0,
+                ly + 19.0 + 15.0 * i as f32,
+                12.0,
+                Align::Left,
+                0.0,
+                &paint(INK),
+            );
+        }
+        ly += 70.0;
     }
     if let Some(b) = spec.budget {
         let dashed = dashed(5.0, 3.0);
@@ -636,6 +710,8 @@ pub fn error_time_chart(spec: &ChartSpec) -> Result<Chart, ChartError> {
     }
     ly += 8.0;
     for note in [
+        "bars: 95 % interval of",
+        "the median time",
         "FLIP below 0.00001 is",
         "drawn at 0.00001",
         match (label_all, front.is_empty()) {
@@ -700,6 +776,8 @@ pub fn markers_of(rows: &[Row], indices: &[usize]) -> Vec<Marker> {
             y_flip: r.flip_mean,
             label: row_label(r),
             pareto: r.pareto,
+            tie: r.pareto_tie,
+            interval: (r.rounds > 0).then_some((r.frame_ms_lo, r.frame_ms_hi)),
             row: i,
         })
         .collect()
@@ -744,7 +822,8 @@ pub fn feature_cost_chart(features: &[FeatureCost]) -> Result<Chart, ChartError>
     let height = 44 + 70 + (ROW * features.len() as f32) as u32;
     let max = features
         .iter()
-        .map(|f| f.specialised_ms.max(f.general_ms))
+        .map(|f| f.specialised.hi.max(f.general.hi).max(f.specialised_ms.max(f.general_ms)))
+        .filter(|v| v.is_finite())
         .fold(0.0, f64::max);
     let step = nice_step(max);
     let hi = (max / step).ceil() * step;
@@ -801,7 +880,7 @@ pub fn feature_cost_chart(features: &[FeatureCost]) -> Result<Chart, ChartError>
     );
     fonts.draw(
         &mut pixmap,
-        "frame time, ms (median of the warm frames)",
+        "frame time, ms (median; whiskers: its 95 % interval; every bar timed interleaved)",
         (plot.left + plot.right) / 2.0,
         height as f32 - 22.0,
         13.0,
@@ -823,9 +902,9 @@ pub fn feature_cost_chart(features: &[FeatureCost]) -> Result<Chart, ChartError>
             0.0,
             &paint(INK),
         );
-        for (k, (ms, colour)) in [
-            (f.specialised_ms, SPECIALISED_COLOUR),
-            (f.general_ms, GENERAL_COLOUR),
+        for (k, (ms, interval, colour)) in [
+            (f.specialised_ms, f.specialised, SPECIALISED_COLOUR),
+            (f.general_ms, f.general, GENERAL_COLOUR),
         ]
         .into_iter()
         .enumerate()
@@ -836,10 +915,21 @@ pub fn feature_cost_chart(features: &[FeatureCost]) -> Result<Chart, ChartError>
             if let Some(rect) = Rect::from_ltrb(plot.left, y, right, y + BAR - 1.0) {
                 pixmap.fill_rect(rect, &paint(colour), Transform::identity(), None);
             }
+            // The 95 % interval: a whisker across the bar's end, in ink.
+            let mut text_x = right + 4.0;
+            if interval.lo.is_finite() && interval.hi > interval.lo {
+                let (a, b) = (plot.x_px(interval.lo), plot.x_px(interval.hi));
+                let mid = y + (BAR - 1.0) / 2.0;
+                line(&mut pixmap, (a, mid), (b, mid), INK, &stroke(1.0));
+                for x in [a, b] {
+                    line(&mut pixmap, (x, mid - 3.0), (x, mid + 3.0), INK, &stroke(1.0));
+                }
+                text_x = text_x.max(b + 4.0);
+            }
             fonts.draw(
                 &mut pixmap,
                 &format!("{ms:.2}"),
-                right + 4.0,
+                text_x,
                 y + BAR - 2.0,
                 10.0,
                 Align::Left,
@@ -977,7 +1067,7 @@ pub fn scenes_of(rows: &[Row]) -> Vec<(&str, Vec<usize>)> {
     out
 }
 
-pub const X_LABEL: &str = "frame time, ms (median of the warm frames: render, submit, readback)";
+pub const X_LABEL: &str = "frame time, ms (median, 95 % interval; record, submit, read back; interleaved)";
 pub const Y_LABEL: &str = "mean FLIP against the f64 ground truth";
 
 /// Writes DIR/charts/overall.png (every row; no Pareto front, since fronts are per scene),
@@ -1010,7 +1100,8 @@ pub fn write_charts(out_dir: &Path, results: &LabResults) -> Result<Vec<PathBuf>
     let draw = |name: &str,
                 title: &str,
                 markers: &[Marker],
-                floor_ms: Option<f64>|
+                floor_ms: Option<f64>,
+                note: Option<&str>|
      -> Result<PathBuf, ChartError> {
         let chart = error_time_chart(&ChartSpec {
             title,
@@ -1019,6 +1110,7 @@ pub fn write_charts(out_dir: &Path, results: &LabResults) -> Result<Vec<PathBuf>
             markers,
             budget: Some(results.budget),
             floor_ms,
+            note,
         })?;
         write_chart(
             &dir,
@@ -1043,10 +1135,26 @@ pub fn write_charts(out_dir: &Path, results: &LabResults) -> Result<Vec<PathBuf>
             results.suite,
             rows.len()
         );
-        written.push(draw("overall", &title, &markers, None)?);
+        written.push(draw("overall", &title, &markers, None, None)?);
     }
     for (scene, indices) in scenes_of(rows) {
-        let markers = markers_of(rows, &indices);
+        let mut markers = markers_of(rows, &indices);
+        // A scene whose A/A control failed draws no front: its times cannot rank it.
+        let noisy = results
+            .timings
+            .iter()
+            .find(|t| t.scene == scene && !t.ranked)
+            .map(|t| {
+                format!(
+                    "too noisy to rank: the A/A control's copies differ ({:.3}×)",
+                    t.aa.ratio
+                )
+            });
+        if noisy.is_some() {
+            for m in &mut markers {
+                m.pareto = false;
+            }
+        }
         let title = format!(
             "{scene}: error against time ({} configurations)",
             markers.len()
@@ -1056,7 +1164,13 @@ pub fn write_charts(out_dir: &Path, results: &LabResults) -> Result<Vec<PathBuf>
             .iter()
             .find(|f| f.scene == scene)
             .map(|f| f.frame_ms);
-        written.push(draw(&scene_chart_name(scene), &title, &markers, floor)?);
+        written.push(draw(
+            &scene_chart_name(scene),
+            &title,
+            &markers,
+            floor,
+            noisy.as_deref(),
+        )?);
     }
     if !results.features.is_empty() {
         let chart = feature_cost_chart(&results.features)?;

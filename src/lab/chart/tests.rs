@@ -12,6 +12,8 @@ pub(crate) fn row(
     Row {
         triangles: u64::from(segments * segments),
         frame_ms,
+        frame_ms_lo: frame_ms,
+        frame_ms_hi: frame_ms,
         flip_mean,
         max_abs: 10,
         pct_over_1: 1.0,
@@ -51,6 +53,7 @@ fn spec<'a>(markers: &'a [Marker], budget: Option<f64>) -> ChartSpec<'a> {
         markers,
         budget,
         floor_ms: None,
+        note: None,
     }
 }
 
@@ -213,6 +216,8 @@ fn ten_times_the_time_sits_one_decade_to_the_right() {
         y_flip: 0.01,
         label: String::new(),
         pareto: false,
+        tie: false,
+        interval: None,
         row,
     };
     let markers = [m(0.7, 0), m(7.0, 1), m(20.0, 2)];
@@ -244,6 +249,8 @@ fn bad_values_are_errors_naming_the_marker() {
         y_flip: 0.1,
         label: "8×4".into(),
         pareto: false,
+        tie: false,
+        interval: None,
         row: 3,
     };
     let err = error_time_chart(&spec(std::slice::from_ref(&m), None))
@@ -333,6 +340,10 @@ fn the_feature_chart_has_a_bar_per_feature_and_count() {
         count,
         specialised_ms: s,
         general_ms: g,
+        specialised: crate::timing::Estimate::exact(s),
+        general: crate::timing::Estimate::exact(g),
+        specialised_work: None,
+        general_work: None,
     };
     let features = vec![
         feature("point lights", 1, 2.0, 3.1),
@@ -422,11 +433,19 @@ fn write_charts_writes_every_chart_and_its_sidecar() {
             count,
             specialised_ms,
             general_ms,
+            specialised: crate::timing::Estimate::exact(specialised_ms),
+            general: crate::timing::Estimate::exact(general_ms),
+            specialised_work: None,
+            general_work: None,
         })
         .collect(),
         bounds: vec![],
         auto: vec![],
         floors: Vec::new(),
+        aa_control: None,
+        timings: Vec::new(),
+        plan: crate::timing::Plan::LAB,
+        load: Default::default(),
     };
     let written = write_charts(&dir, &results).unwrap();
     let names: Vec<String> = written

@@ -34,6 +34,13 @@ pub const FINEST: (u32, u32) = (512, 256);
 /// needed; a frame's FLIP sums many objects' and pixels' errors, whose misses partly cancel).
 #[cfg(not(target_arch = "wasm32"))]
 pub const MARGIN_QUANTILE: f64 = 0.9;
+/// The error model is fitted on the rows whose frame FLIP lies in this range: where budgets
+/// are (0.001 to 0.02), a decade either side. One power law over the whole ladder (8 × 4 at
+/// FLIP 0.2 to 512 × 256 at 10⁻⁵) bends to fit both ends and is wrong near the budget, where
+/// the choice is made; above the range a local fit over-predicts (the error saturates), which
+/// is the safe side.
+#[cfg(not(target_arch = "wasm32"))]
+pub const FIT_FLIP: (f64, f64) = (1e-4, 0.05);
 /// Below this the measured FLIP (and coverage) is rounding: the log fit is floored there.
 #[cfg(not(target_arch = "wasm32"))]
 const FLIP_FLOOR: f64 = 1e-6;
@@ -633,6 +640,7 @@ pub fn fit(rows: &[super::results::Row]) -> AutoModel {
             .iter()
             .filter(|r| r.method == method && r.segments.is_some() && r.coverage > 0.0)
             .filter(|r| r.flip_mean.is_finite() && r.extent_px > 0.0)
+            .filter(|r| (FIT_FLIP.0..=FIT_FLIP.1).contains(&r.flip_mean))
             .collect();
         if used.is_empty() {
             continue;
@@ -862,7 +870,12 @@ mod tests {
         let (rows, _, _) = synthetic(0.3);
         let model = fit(&rows);
         let covered = |m: &AutoModel, method: Shading| {
-            let of: Vec<&Row> = rows.iter().filter(|r| r.method == method).collect();
+            let of: Vec<&Row> = rows
+                .iter()
+                .filter(|r| r.method == method)
+                .filter(|r| (FIT_FLIP.0..=FIT_FLIP.1).contains(&r.flip_mean))
+                .collect();
+            assert!(of.len() > 50, "{method:?}: {} rows in the fitted range", of.len());
             let at_or_above = of
                 .iter()
                 .filter(|r| {
@@ -878,7 +891,7 @@ mod tests {
         };
         for method in Shading::ALL {
             let share = covered(&model, method);
-            // The margin is the 90th percentile residual: 90 % of the rows, to the row.
+            // The margin is the 90th percentile residual: 90 % of the fitted rows, to the row.
             assert!(
                 (MARGIN_QUANTILE..MARGIN_QUANTILE + 0.02).contains(&share),
                 "{method:?}: {share}"

@@ -117,10 +117,18 @@ pub fn evaluate(
     }
 
     // Timed interleaved: auto's scene (arm 0, entered twice: the A/A control) and each
-    // contender.
+    // contender; a contender that is auto's own scene is auto's arm, not a second copy (the
+    // two would differ by noise alone).
+    let auto_json = resolved.canonical_json();
     let mut prepared = vec![gpu.prepare(&resolved)?];
+    let mut arm_of = Vec::with_capacity(contenders.len());
     for (_, s, _) in &contenders {
-        prepared.push(gpu.prepare(s)?);
+        if s.canonical_json() == auto_json {
+            arm_of.push(0);
+        } else {
+            arm_of.push(prepared.len());
+            prepared.push(gpu.prepare(s)?);
+        }
     }
     for p in &prepared {
         gpu.draw(p)?;
@@ -140,7 +148,7 @@ pub fn evaluate(
     let auto_timing = timed.estimates[0];
     let cheapest = contenders
         .iter()
-        .zip(&timed.estimates[1..])
+        .zip(arm_of.iter().map(|&k| &timed.estimates[k]))
         .min_by(|a, b| a.1.median.total_cmp(&b.1.median))
         .map(|((configuration, _, flip), e)| Cheapest {
             configuration: configuration.clone(),

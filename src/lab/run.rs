@@ -555,6 +555,8 @@ pub fn run(options: &Options, stop: &AtomicBool) -> anyhow::Result<LabResults> {
         }
         let mut scene_rows: Vec<Row> = Vec::new();
         let mut prepared: Vec<Prepared> = Vec::new();
+        // The floor's geometry: the scene's configuration with the fewest triangles.
+        let mut floor_scene: Option<(u64, Scene)> = None;
         'accuracy: for &k in &batch {
             let group = &groups[k];
             if stop.load(Ordering::Relaxed) {
@@ -603,6 +605,10 @@ pub fn run(options: &Options, stop: &AtomicBool) -> anyhow::Result<LabResults> {
                     .with_context(|| format!("rendering {scene}"))?;
                 let work = frame_work(&mut gpu, &p);
                 prepared.push(p);
+                let frame_triangles = triangles(&config.scene, &imported);
+                if floor_scene.as_ref().is_none_or(|(t, _)| frame_triangles < *t) {
+                    floor_scene = Some((frame_triangles, config.scene.clone()));
+                }
                 let (whole, interior) = if mask.iter().any(|&m| m) {
                     crate::metrics::compare_whole_and_masked(&truth, &image, &mask)?
                 } else {
@@ -661,13 +667,15 @@ pub fn run(options: &Options, stop: &AtomicBool) -> anyhow::Result<LabResults> {
         if scene_rows.is_empty() {
             break 'scenes;
         }
-        // The floor: the first group's scene as written, with the constant fragment shader.
+        // The floor: the scene's cheapest geometry (its configuration with the fewest
+        // triangles) with the constant fragment shader: no configuration draws less.
         let floor_options = RenderOptions {
             floor: true,
             ..RenderOptions::default()
         };
+        let floor_of = floor_scene.map_or_else(|| groups[batch[0]].truth.clone(), |(_, s)| s);
         let floor = gpu
-            .prepare_with(&groups[batch[0]].truth, floor_options)
+            .prepare_with(&floor_of, floor_options)
             .with_context(|| format!("the floor of {scene}"))?;
         gpu.draw(&floor)?;
         prepared.push(floor);

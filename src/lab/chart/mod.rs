@@ -507,8 +507,9 @@ pub fn error_time_chart(spec: &ChartSpec) -> Result<Chart, ChartError> {
 
     // The Pareto front: a staircase through the front's markers by time. Between two of them
     // the best error reachable is the faster one's.
+    // Ties are ringed (dashed) but the staircase runs through the rows nothing ties with.
     let mut front: Vec<usize> = (0..spec.markers.len())
-        .filter(|&i| spec.markers[i].pareto)
+        .filter(|&i| spec.markers[i].pareto && !spec.markers[i].tie)
         .collect();
     front.sort_by(|&a, &b| {
         let (ma, mb) = (&spec.markers[a], &spec.markers[b]);

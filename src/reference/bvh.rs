@@ -32,13 +32,14 @@ struct Triangle {
 }
 
 #[derive(Clone, Copy, Debug)]
-struct Node {
-    min: DVec3,
-    max: DVec3,
-    /// Leaf: first triangle; interior: the left child (the right one follows it).
-    first: u32,
-    /// Triangles in a leaf; 0 for an interior node.
-    count: u32,
+pub(super) struct Node {
+    pub min: DVec3,
+    pub max: DVec3,
+    /// Leaf: first item (triangle or object) in leaf order; interior: the left child (the right
+    /// one follows it).
+    pub first: u32,
+    /// Items in a leaf; 0 for an interior node.
+    pub count: u32,
 }
 
 /// A ray crossing a mesh triangle, in object space.
@@ -109,59 +110,15 @@ impl TriangleBvh {
         self.triangles.len()
     }
 
+    /// The object-space box of the kept triangles (the root node's), `None` without any.
+    pub fn bounds(&self) -> Option<(DVec3, DVec3)> {
+        self.nodes.first().map(|node| (node.min, node.max))
+    }
+
     fn build_nodes(&mut self) {
-        let n = self.triangles.len();
-        if n == 0 {
-            return;
-        }
         let bounds: Vec<(DVec3, DVec3)> = self.triangles.iter().map(triangle_bounds).collect();
-        let centroids: Vec<DVec3> = bounds.iter().map(|(lo, hi)| 0.5 * (*lo + *hi)).collect();
-        let mut order: Vec<u32> = (0..n as u32).collect();
-        self.nodes.reserve(2 * n / LEAF_SIZE + 1);
-        self.nodes.push(Node {
-            min: DVec3::ZERO,
-            max: DVec3::ZERO,
-            first: 0,
-            count: 0,
-        });
-        // (node index, start, end, depth): an explicit work list, so no recursion depth limit.
-        let mut work = vec![(0usize, 0usize, n, 0usize)];
-        while let Some((node, start, end, depth)) = work.pop() {
-            let (min, max) = order[start..end]
-                .iter()
-                .fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(lo, hi), &i| {
-                    (lo.min(bounds[i as usize].0), hi.max(bounds[i as usize].1))
-                });
-            self.nodes[node].min = min;
-            self.nodes[node].max = max;
-            let count = end - start;
-            let split = if count <= LEAF_SIZE {
-                None
-            } else {
-                choose_split(&mut order[start..end], &bounds, &centroids, depth, min, max)
-            };
-            match split {
-                Some(mid) => {
-                    let left = self.nodes.len();
-                    let blank = Node {
-                        min: DVec3::ZERO,
-                        max: DVec3::ZERO,
-                        first: 0,
-                        count: 0,
-                    };
-                    self.nodes.push(blank);
-                    self.nodes.push(blank);
-                    self.nodes[node].first = left as u32;
-                    self.nodes[node].count = 0;
-                    work.push((left + 1, start + mid, end, depth + 1));
-                    work.push((left, start, start + mid, depth + 1));
-                }
-                None => {
-                    self.nodes[node].first = start as u32;
-                    self.nodes[node].count = count as u32;
-                }
-            }
-        }
+        let (nodes, order) = build_tree(&bounds, LEAF_SIZE, MAX_LEAF_SIZE);
+        self.nodes = nodes;
         // Put the triangles in leaf order so that a leaf is a contiguous run.
         let triangles = order.iter().map(|&i| self.triangles[i as usize]).collect();
         self.triangles = triangles;
@@ -249,6 +206,73 @@ impl TriangleBvh {
     }
 }
 
+/// A binned-SAH tree over boxes (`bounds[i]` is item i's (min, max)): the nodes, the root first,
+/// and the items in leaf order (a leaf's `first..first + count` indexes that order). A node of at
+/// most `leaf_size` items is never split; one of more than `max_leaf_size` always is. The same
+/// builder serves the triangles of a mesh and the objects of a scene
+/// ([`super::objects::ObjectBvh`]). No items, no nodes.
+pub(super) fn build_tree(
+    bounds: &[(DVec3, DVec3)],
+    leaf_size: usize,
+    max_leaf_size: usize,
+) -> (Vec<Node>, Vec<u32>) {
+    let n = bounds.len();
+    let mut nodes = Vec::new();
+    if n == 0 {
+        return (nodes, Vec::new());
+    }
+    let centroids: Vec<DVec3> = bounds.iter().map(|(lo, hi)| 0.5 * (*lo + *hi)).collect();
+    let mut order: Vec<u32> = (0..n as u32).collect();
+    nodes.reserve(2 * n / leaf_size.max(1) + 1);
+    let blank = Node {
+        min: DVec3::ZERO,
+        max: DVec3::ZERO,
+        first: 0,
+        count: 0,
+    };
+    nodes.push(blank);
+    // (node index, start, end, depth): an explicit work list, so no recursion depth limit.
+    let mut work = vec![(0usize, 0usize, n, 0usize)];
+    while let Some((node, start, end, depth)) = work.pop() {
+        let (min, max) = order[start..end]
+            .iter()
+            .fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(lo, hi), &i| {
+                (lo.min(bounds[i as usize].0), hi.max(bounds[i as usize].1))
+            });
+        nodes[node].min = min;
+        nodes[node].max = max;
+        let count = end - start;
+        let split = if count <= leaf_size {
+            None
+        } else {
+            choose_split(
+                &mut order[start..end],
+                bounds,
+                &centroids,
+                depth,
+                (min, max),
+                max_leaf_size,
+            )
+        };
+        match split {
+            Some(mid) => {
+                let left = nodes.len();
+                nodes.push(blank);
+                nodes.push(blank);
+                nodes[node].first = left as u32;
+                nodes[node].count = 0;
+                work.push((left + 1, start + mid, end, depth + 1));
+                work.push((left, start, start + mid, depth + 1));
+            }
+            None => {
+                nodes[node].first = start as u32;
+                nodes[node].count = count as u32;
+            }
+        }
+    }
+    (nodes, order)
+}
+
 fn triangle_bounds(tri: &Triangle) -> (DVec3, DVec3) {
     let (b, c) = (tri.v0 + tri.e1, tri.v0 + tri.e2);
     (tri.v0.min(b).min(c), tri.v0.max(b).max(c))
@@ -265,8 +289,8 @@ fn choose_split(
     bounds: &[(DVec3, DVec3)],
     centroids: &[DVec3],
     depth: usize,
-    node_min: DVec3,
-    node_max: DVec3,
+    (node_min, node_max): (DVec3, DVec3),
+    max_leaf_size: usize,
 ) -> Option<usize> {
     let count = order.len();
     let (cmin, cmax) = order
@@ -292,7 +316,7 @@ fn choose_split(
     let spread = extent[axis] > 0.0; // false for NaN too
     if !spread {
         // Every centroid in one place: no split separates them; keep leaves bounded anyway.
-        return if count <= MAX_LEAF_SIZE {
+        return if count <= max_leaf_size {
             None
         } else {
             median(order)
@@ -349,13 +373,13 @@ fn choose_split(
     let area = surface_area(node_min, node_max).max(f64::MIN_POSITIVE);
     let split_cost = 1.0 + best_cost / area;
     if best_k == usize::MAX {
-        return if count <= MAX_LEAF_SIZE {
+        return if count <= max_leaf_size {
             None
         } else {
             median(order)
         };
     }
-    if split_cost >= leaf_cost && count <= MAX_LEAF_SIZE {
+    if split_cost >= leaf_cost && count <= max_leaf_size {
         return None;
     }
     // Partition in place: bins ≤ best_k to the left.

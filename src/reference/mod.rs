@@ -15,6 +15,7 @@ mod bvh;
 pub mod explain;
 pub mod lighting;
 pub mod maps;
+mod objects;
 mod roots;
 mod shapes;
 
@@ -207,7 +208,44 @@ pub fn render_linear_with(
     assets: &dyn AssetLookup,
     limits: &TextureLimits,
 ) -> Result<LinearImage, ReferenceError> {
-    render_linear_methods(scene, assets, limits, Methods::Exact)
+    render_linear_methods(scene, assets, limits, Methods::Exact, Traversal::Bvh)
+}
+
+/// How a ray finds the objects it may hit. Both give the same pixels bit for bit (see
+/// `Tracer::intersect`); the brute-force loop is kept as the definition the BVH is tested
+/// against (`tests/reference_objects.rs`).
+#[doc(hidden)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Traversal {
+    /// Through the object BVH: only the objects whose boxes the ray enters, nearest box first,
+    /// until the next box starts beyond the nearest hit. What every render uses.
+    #[default]
+    Bvh,
+    /// Every object, in the order of `scene.objects`.
+    BruteForce,
+}
+
+/// [`render_linear`] (with [`Methods`] as given: `render_as_drawn`'s `"auto"` resolution is the
+/// caller's) by either traversal, for the tests that compare them.
+#[doc(hidden)]
+pub fn render_linear_traversal(
+    scene: &Scene,
+    methods: Methods,
+    traversal: Traversal,
+) -> Result<LinearImage, ReferenceError> {
+    render_linear_methods(
+        scene,
+        &NoAssets,
+        &TextureLimits::default(),
+        methods,
+        traversal,
+    )
+}
+
+/// [`render_linear`] by the brute-force loop over every object ([`Traversal::BruteForce`]).
+#[doc(hidden)]
+pub fn render_linear_brute_force(scene: &Scene) -> Result<LinearImage, ReferenceError> {
+    render_linear_traversal(scene, Methods::Exact, Traversal::BruteForce)
 }
 
 fn render_linear_methods(
@@ -215,8 +253,10 @@ fn render_linear_methods(
     assets: &dyn AssetLookup,
     limits: &TextureLimits,
     methods: Methods,
+    traversal: Traversal,
 ) -> Result<LinearImage, ReferenceError> {
-    let tracer = Tracer::new(scene, assets, limits, methods)?;
+    let mut tracer = Tracer::new(scene, assets, limits, methods)?;
+    tracer.traversal = traversal;
     let (width, height) = (scene.image.width, scene.image.height);
     let n = width as usize * height as usize;
     let mut rgb = vec![[0.0; 3]; n];
@@ -454,6 +494,25 @@ enum Geometry {
     Triangles(TriangleGeometry),
 }
 
+impl Geometry {
+    /// The object-space box that every hit lies in (up to rounding), `None` when there is none
+    /// (a non-finite size; such an object is then tested for every ray).
+    fn bounds(&self) -> Option<(DVec3, DVec3)> {
+        let symmetric = |half: DVec3| (-half, half);
+        let b = match self {
+            Geometry::Sphere { radius } => symmetric(DVec3::splat(radius.abs())),
+            Geometry::Plane { size } => symmetric(0.5 * DVec3::new(size[0], 0.0, size[1]).abs()),
+            Geometry::Cube { size } => symmetric(DVec3::splat(0.5 * size.abs())),
+            Geometry::Torus { major, minor } => {
+                let (outer, tube) = (major.abs() + minor.abs(), minor.abs());
+                symmetric(DVec3::new(outer, tube, outer))
+            }
+            Geometry::Triangles(mesh) => mesh.bvh.bounds()?,
+        };
+        (b.0.is_finite() && b.1.is_finite()).then_some(b)
+    }
+}
+
 /// A triangle mesh: the BVH, and per vertex the uv, per corner (3 per triangle, in the order
 /// the mesh lists them) the tangent (xyz, w) — what the GPU's vertex buffers hold.
 struct TriangleGeometry {
@@ -496,6 +555,9 @@ struct Tracer<'a> {
     scene: &'a Scene,
     camera: PinholeCamera,
     objects: Vec<PreparedObject>,
+    /// Over `objects`' world-space boxes.
+    bvh: objects::ObjectBvh,
+    traversal: Traversal,
     environment: Option<EnvironmentLookup>,
 }
 
@@ -521,6 +583,18 @@ impl<'a> Tracer<'a> {
                 objects.extend(prepared);
             }
         }
+        let boxes: Vec<_> = objects
+            .iter()
+            .map(|object| {
+                objects::world_box(
+                    object.geometry.bounds()?,
+                    &object.object_to_world,
+                    &object.world_to_object,
+                    camera.eye,
+                )
+            })
+            .collect();
+        let bvh = objects::ObjectBvh::build(&boxes);
         let environment = scene.environment.as_ref().and_then(|env| {
             Some(EnvironmentLookup {
                 chain: textures.get(&env.map, ColorSpace::Srgb)?.clone(),
@@ -534,6 +608,8 @@ impl<'a> Tracer<'a> {
             scene,
             camera,
             objects,
+            bvh,
+            traversal: Traversal::Bvh,
             environment,
         })
     }
@@ -573,46 +649,73 @@ impl<'a> Tracer<'a> {
 
     /// The nearest accepted hit along the ray through image point (px, py), and the ray's
     /// world direction.
+    ///
+    /// The nearest is the one with the least `t`; of hits at exactly the same `t`, the last
+    /// object in `objects` (the highest index). That is the rule of the brute-force loop over
+    /// every object in order with `t ≤ t_max` accepted ([`Traversal::BruteForce`]), which the
+    /// object BVH reproduces whatever order it visits the objects in, so both give the same
+    /// pixels bit for bit.
     fn intersect(&self, px: f64, py: f64) -> Option<(Candidate, DVec3)> {
         let dir = self.camera.ray_through(px, py);
-        let near = self.scene.camera.near;
+        let (near, far) = (self.scene.camera.near, self.scene.camera.far);
         let mut best: Option<Candidate> = None;
-        let mut t_max = self.scene.camera.far;
-        for (index, object) in self.objects.iter().enumerate() {
-            let origin = object.eye;
-            let d = object.world_to_object.transform_vector3(dir);
-            let double_sided = object.material.double_sided;
-            // Clip to [near, far] by view depth, and cull back faces (n·d > 0; the sign of n·d
-            // is the same in object and world space, since n transforms by M⁻ᵀ and d by M).
-            let accept =
-                |t: f64, n: DVec3| t >= near && t <= t_max && (double_sided || n.dot(d) <= 0.0);
-            let shape =
-                |hit: Option<shapes::ShapeHit>| hit.map(|h| (h.t, h.normal, h.normal, None));
-            let hit = match &object.geometry {
-                Geometry::Sphere { radius } => shape(shapes::sphere(origin, d, *radius, accept)),
-                Geometry::Plane { size } => shape(shapes::plane(origin, d, *size, accept)),
-                Geometry::Cube { size } => shape(shapes::cube(origin, d, *size, accept)),
-                Geometry::Torus { major, minor } => {
-                    shape(shapes::torus(origin, d, *major, *minor, accept))
+        let mut t_max = far;
+        let mut visit = |index: usize| {
+            if let Some(hit) = self.hit_object(index, dir, near, t_max) {
+                // hit.t ≤ t_max: nearer, or as near and later in the list.
+                let wins = best
+                    .as_ref()
+                    .is_none_or(|b| hit.t < b.t || (hit.t == b.t && index > b.object));
+                if wins {
+                    t_max = hit.t;
+                    best = Some(hit);
                 }
-                Geometry::Triangles(mesh) => mesh
-                    .bvh
-                    .intersect(origin, d, near, t_max, accept)
-                    .map(|h| (h.t, h.vertex_normal, h.face_normal, Some(h))),
-            };
-            if let Some((t, shading, geometric, mesh)) = hit {
-                t_max = t;
-                best = Some(Candidate {
-                    t,
-                    object: index,
-                    dir: d,
-                    shading,
-                    geometric,
-                    mesh,
-                });
+            }
+            t_max
+        };
+        match self.traversal {
+            Traversal::Bvh => self.bvh.visit(self.camera.eye, dir, near, far, &mut visit),
+            Traversal::BruteForce => {
+                for index in 0..self.objects.len() {
+                    visit(index);
+                }
             }
         }
         best.map(|hit| (hit, dir))
+    }
+
+    /// The nearest crossing of object `index` accepted along the world direction `dir` with
+    /// `t` in `[near, t_max]`: clipped by view depth, back faces culled unless double-sided.
+    fn hit_object(&self, index: usize, dir: DVec3, near: f64, t_max: f64) -> Option<Candidate> {
+        let object = &self.objects[index];
+        let origin = object.eye;
+        let d = object.world_to_object.transform_vector3(dir);
+        let double_sided = object.material.double_sided;
+        // Clip to [near, far] by view depth, and cull back faces (n·d > 0; the sign of n·d
+        // is the same in object and world space, since n transforms by M⁻ᵀ and d by M).
+        let accept =
+            |t: f64, n: DVec3| t >= near && t <= t_max && (double_sided || n.dot(d) <= 0.0);
+        let shape = |hit: Option<shapes::ShapeHit>| hit.map(|h| (h.t, h.normal, h.normal, None));
+        let hit = match &object.geometry {
+            Geometry::Sphere { radius } => shape(shapes::sphere(origin, d, *radius, accept)),
+            Geometry::Plane { size } => shape(shapes::plane(origin, d, *size, accept)),
+            Geometry::Cube { size } => shape(shapes::cube(origin, d, *size, accept)),
+            Geometry::Torus { major, minor } => {
+                shape(shapes::torus(origin, d, *major, *minor, accept))
+            }
+            Geometry::Triangles(mesh) => mesh
+                .bvh
+                .intersect(origin, d, near, t_max, accept)
+                .map(|h| (h.t, h.vertex_normal, h.face_normal, Some(h))),
+        };
+        hit.map(|(t, shading, geometric, mesh)| Candidate {
+            t,
+            object: index,
+            dir: d,
+            shading,
+            geometric,
+            mesh,
+        })
     }
 
     /// The colour at the surface seen through image point (px, py), if any: with its terms for

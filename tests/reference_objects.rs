@@ -117,14 +117,17 @@ fn bvh_gives_the_brute_force_pixels_bit_for_bit() {
         {{"mesh": {{"sphere": {{"radius": 1}}}}, "transform": {{"translate": [0, 0, 8]}}}},
         {{"mesh": {{"cube": {{"size": 2}}}}, "transform": {{"translate": [0.5, 0, 6]}}}},
         {{"mesh": {{"sphere": {{"radius": 1}}}}, "transform": {{"translate": [-1, 0, 0]}}}},
-        {{"mesh": {{"sphere": {{"radius": 0.6}}}}, "transform": {{"translate": [1.2, 0.4, 4.3]}}, "material": {{"double_sided": true, "kd": [0.2, 0.9, 0.2]}}}},
-        {{"mesh": {{"sphere": {{"radius": 30}}}}, "transform": {{"translate": [0, 0, 5]}}, "material": {{"double_sided": true, "kd": [0.3, 0.3, 0.9]}}}},
+        {{"mesh": {{"sphere": {{"radius": 0.3}}}}, "transform": {{"translate": [0.15, -0.1, 4.4]}}, "material": {{"double_sided": true, "kd": [0.2, 0.9, 0.2]}}}},
+        {{"mesh": {{"sphere": {{"radius": 15}}}}, "transform": {{"translate": [0, 0, 5]}}, "material": {{"double_sided": true, "kd": [0.3, 0.3, 0.9]}}}},
         {{"mesh": {{"cube": {{"size": 1}}}}, "transform": {{"translate": [1, -1, -40]}}}}
         ]}}"#
     ));
     let img = assert_same("around the camera", &around, Methods::Exact);
     let (_, seen) = coverage(&img);
-    assert!(seen >= 3, "{seen}");
+    assert_eq!(
+        seen, 3,
+        "the near-cut sphere, the one in front and the one around the eye"
+    );
     assert!(img.ids.iter().all(|id| *id != Some(0) && *id != Some(5)));
 
     // 4. A flattened (non-uniformly scaled) sphere, a rotated torus and a sheared-looking

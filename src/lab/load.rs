@@ -15,9 +15,11 @@ pub struct Load {
     pub after: [f64; 3],
     /// CPUs the machine has.
     pub cpus: usize,
-    /// The CPU every other process used during the run, in CPUs (1.0: one core kept busy).
+    /// The CPU every other process used during the run, in CPUs (1.0: one core kept busy):
+    /// the machine's busy time (`/proc/stat`) less this process's and its children's.
     pub others_cpus: f64,
-    /// The other processes that used at least 5 % of a CPU, busiest first: `name (pid): 0.83`.
+    /// The other processes alive at both ends of the run that used at least 5 % of a CPU,
+    /// busiest first: `name (pid): 0.83`.
     pub busy: Vec<String>,
 }
 
@@ -71,11 +73,37 @@ fn cpu_times() -> BTreeMap<u32, (String, u64)> {
     out
 }
 
+/// The machine's busy CPU time so far (every CPU, every process: `/proc/stat`'s first line
+/// less idle and iowait), and this process's own with its waited-for children, in ticks.
+fn busy_ticks() -> (u64, u64) {
+    let stat = std::fs::read_to_string("/proc/stat").unwrap_or_default();
+    let total = stat.lines().next().map_or(0, |cpu| {
+        let v: Vec<u64> = cpu
+            .split_whitespace()
+            .skip(1)
+            .map(|x| x.parse().unwrap_or(0))
+            .collect();
+        // user nice system idle iowait irq softirq steal …
+        v.iter().take(8).sum::<u64>() - v.get(3).copied().unwrap_or(0) - v.get(4).copied().unwrap_or(0)
+    });
+    let own = std::fs::read_to_string("/proc/self/stat").unwrap_or_default();
+    let own = own.rfind(')').map_or(0, |close| {
+        let f: Vec<u64> = own[close + 1..]
+            .split_whitespace()
+            .map(|x| x.parse().unwrap_or(0))
+            .collect();
+        // utime, stime, cutime, cstime: the 12th to 15th fields after the name.
+        f.get(11..15).map_or(0, |t| t.iter().sum())
+    });
+    (total, own)
+}
+
 /// Started when a run begins; [`Watch::finish`] when it ends.
 pub struct Watch {
     started: Instant,
     before: [f64; 3],
     times: BTreeMap<u32, (String, u64)>,
+    busy: (u64, u64),
 }
 
 impl Watch {
@@ -84,6 +112,7 @@ impl Watch {
             started: Instant::now(),
             before: loadavg(),
             times: cpu_times(),
+            busy: busy_ticks(),
         }
     }
 
@@ -93,14 +122,20 @@ impl Watch {
         let seconds = self.started.elapsed().as_secs_f64().max(1e-3);
         let me = std::process::id();
         let mut busy: Vec<(f64, String)> = Vec::new();
-        let mut others = 0.0;
+        // Every other process, the short-lived ones (a compiler's) included: the machine's
+        // busy time less this process's.
+        let (total, own) = busy_ticks();
+        let others = (total.saturating_sub(self.busy.0) as f64
+            - own.saturating_sub(self.busy.1) as f64)
+            .max(0.0)
+            / TICKS_PER_SECOND
+            / seconds;
         for (pid, (name, ticks)) in cpu_times() {
             if pid == me {
                 continue;
             }
             let before = self.times.get(&pid).map_or(0, |(_, t)| *t);
             let cpus = ticks.saturating_sub(before) as f64 / TICKS_PER_SECOND / seconds;
-            others += cpus;
             if cpus >= 0.05 {
                 busy.push((cpus, format!("{name} ({pid}): {cpus:.2}")));
             }

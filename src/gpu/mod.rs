@@ -1,16 +1,18 @@
 //! The wgpu renderer that the browser and the server share. [`shader`] specialises the one
 //! WGSL source per scene, [`uniforms`] lays out its uniform blocks, [`renderer`] records a
 //! scene's render pass into any views; [`native`] adds the headless software adapter,
-//! offscreen targets and readback.
+//! offscreen targets and readback; [`work`] counts what a frame asks of the GPU.
 
 pub mod custom;
 pub mod renderer;
 pub mod shader;
 pub mod timer;
 pub mod uniforms;
+pub mod work;
 
 #[cfg(not(target_arch = "wasm32"))]
 pub mod native;
 
-pub use renderer::{GpuError, Prepared, RenderOptions, SceneRenderer};
+pub use renderer::{DrawQueries, DrawStages, GpuError, Prepared, RenderOptions, SceneRenderer};
+pub use work::Work;
 pub use shader::{LightSet, ShaderKey};

@@ -36,8 +36,8 @@ pub struct RenderTimings {
 }
 
 pub struct NativeRenderer {
-    device: wgpu::Device,
-    queue: wgpu::Queue,
+    pub(super) device: wgpu::Device,
+    pub(super) queue: wgpu::Queue,
     info: wgpu::AdapterInfo,
     scene_renderer: SceneRenderer,
     /// The same renderer into an `Rgba32Float` target with the clamp left out, for checking
@@ -47,6 +47,9 @@ pub struct NativeRenderer {
     /// Timestamp queries around the scene pass, where the adapter has them.
     timer: Option<GpuTimer>,
     last_gpu_ms: Option<f64>,
+    /// Whether the device has pipeline-statistics queries (for [`Self::work`]; only a work
+    /// count writes them).
+    pub(super) statistics: bool,
 }
 
 /// Maps the timer's readback once the submission has finished: the scene pass's GPU time, ms.
@@ -130,15 +133,15 @@ impl NativeRenderer {
             info.driver,
             info.driver_info
         );
-        let timestamps = adapter.features().contains(wgpu::Features::TIMESTAMP_QUERY);
+        // Timestamps time the scene pass; pipeline statistics count its work (`gpu::work`).
+        let wanted = wgpu::Features::TIMESTAMP_QUERY | wgpu::Features::PIPELINE_STATISTICS_QUERY;
+        let features = adapter.features() & wanted;
+        let timestamps = features.contains(wgpu::Features::TIMESTAMP_QUERY);
+        let statistics = features.contains(wgpu::Features::PIPELINE_STATISTICS_QUERY);
         let (device, queue) = adapter
             .request_device(&wgpu::DeviceDescriptor {
                 label: Some("shadelab"),
-                required_features: if timestamps {
-                    wgpu::Features::TIMESTAMP_QUERY
-                } else {
-                    wgpu::Features::empty()
-                },
+                required_features: features,
                 required_limits: crate::gpu::renderer::device_limits(&adapter.limits()),
                 ..Default::default()
             })
@@ -155,6 +158,7 @@ impl NativeRenderer {
             targets: None,
             timer,
             last_gpu_ms: None,
+            statistics,
         })
     }
 
@@ -297,13 +301,7 @@ impl NativeRenderer {
         start: Instant,
     ) -> Result<(Vec<u8>, RenderTimings), GpuError> {
         let (w, h) = prepared.size();
-        let stale = self
-            .targets
-            .as_ref()
-            .is_none_or(|t| (t.width, t.height, t.format) != (w, h, format));
-        if stale {
-            self.targets = Some(self.create_targets(w, h, format));
-        }
+        self.ensure_target(w, h, format);
         let Some(t) = self.targets.as_ref() else {
             return Err(GpuError::Wgpu("no render target".into()));
         };
@@ -352,6 +350,23 @@ impl NativeRenderer {
                 warnings: Vec::new(),
             },
         ))
+    }
+
+    /// Makes the offscreen target `width`×`height` in `format` (anew only when those change):
+    /// what [`Self::draw`] and a work count ([`Self::work`]) draw into.
+    pub(super) fn ensure_target(&mut self, width: u32, height: u32, format: wgpu::TextureFormat) {
+        let stale = self
+            .targets
+            .as_ref()
+            .is_none_or(|t| (t.width, t.height, t.format) != (width, height, format));
+        if stale {
+            self.targets = Some(self.create_targets(width, height, format));
+        }
+    }
+
+    /// The offscreen target's colour texture ([`Self::ensure_target`]).
+    pub(super) fn target_texture(&self) -> Option<&wgpu::Texture> {
+        self.targets.as_ref().map(|t| &t.color)
     }
 
     fn create_targets(&self, width: u32, height: u32, format: wgpu::TextureFormat) -> Targets {

@@ -195,6 +195,18 @@ struct PipelineKey {
     floor: bool,
 }
 
+/// The fragment entry point an object's pipeline draws with: `fs_floor` for the floor, a custom
+/// shader's `fs_main`, else the built-in variant's ([`ShaderKey::fragment_entry`]).
+fn object_fragment_entry(key: ShaderKey, floor: bool, custom: bool) -> &'static str {
+    if floor {
+        "fs_floor"
+    } else if custom {
+        "fs_main"
+    } else {
+        key.fragment_entry()
+    }
+}
+
 fn source_hash(source: &str) -> u64 {
     use std::hash::{Hash, Hasher};
     let mut h = std::collections::hash_map::DefaultHasher::new();
@@ -473,13 +485,7 @@ impl SceneRenderer {
                 layout: &self.pipeline_layout,
                 module: &module,
                 vertex_entry: "vs_main",
-                fragment_entry: if pk.floor {
-                    "fs_floor"
-                } else if custom.is_some() {
-                    "fs_main"
-                } else {
-                    key.fragment_entry()
-                },
+                fragment_entry: object_fragment_entry(key, pk.floor, custom.is_some()),
                 buffers: &[Some(wgpu::VertexBufferLayout {
                     array_stride: std::mem::size_of::<Vertex>() as u64,
                     step_mode: wgpu::VertexStepMode::Vertex,
@@ -927,12 +933,12 @@ impl SceneRenderer {
                 sampler_binding(2, &env_sampler),
             ],
         });
-        let background = scene
+        let background_key = scene
             .environment
             .as_ref()
             .filter(|e| e.background)
-            .map(|e| with_output(ShaderKey::background(scene, e.projection)))
-            .map(|key| self.background(device, key, samples));
+            .map(|e| with_output(ShaderKey::background(scene, e.projection)));
+        let background = background_key.map(|key| self.background(device, key, samples));
 
         let parts = resolved.parts.iter().map(Vec::len).sum::<usize>();
         let mut object_bytes = vec![0u8; (self.object_stride as usize) * parts.max(1)];
@@ -941,6 +947,8 @@ impl SceneRenderer {
         let custom = (!options.floor)
             .then(|| scene.shader.as_ref().map(|s| s.wgsl.as_str()))
             .flatten();
+        // Kept (shared by its draws) for the work count's stage sizes ([`Prepared::stages`]).
+        let custom_source: Arc<str> = Arc::from(custom.unwrap_or(""));
         for (object, parts) in scene.objects.iter().zip(&resolved.parts) {
             for part in parts {
                 let material = &part.material;
@@ -979,6 +987,8 @@ impl SceneRenderer {
                 draws.push(Draw {
                     pipeline,
                     key,
+                    custom: custom.map(|_| Arc::clone(&custom_source)),
+                    fragment_entry: object_fragment_entry(key, options.floor, custom.is_some()),
                     mesh,
                     offset: offset as u32,
                     maps,
@@ -1028,10 +1038,12 @@ impl SceneRenderer {
             frame_group,
             object_group,
             background,
+            background_key,
             draws,
             clear: Self::clear_color(scene, output),
             depth,
             msaa,
+            samples,
             warnings: resolved.warnings.clone(),
         })
     }
@@ -1059,9 +1071,32 @@ struct Draw {
     pipeline: wgpu::RenderPipeline,
     /// The variant the pipeline draws (for [`Prepared::shader_keys`]).
     key: ShaderKey,
+    /// The custom WGSL the pipeline was built from (`None`: the built-in shader) and its
+    /// fragment entry point, for [`Prepared::stages`].
+    custom: Option<Arc<str>>,
+    fragment_entry: &'static str,
     mesh: GpuMesh,
     offset: u32,
     maps: wgpu::BindGroup,
+}
+
+/// What one draw of the scene pass runs ([`Prepared::stages`]): the specialised WGSL its
+/// pipeline was built from, its two entry points, and the vertices it submits (an indexed
+/// draw's index count; 3 for the background's triangle).
+#[derive(Clone, Debug)]
+pub struct DrawStages {
+    pub wgsl: String,
+    pub vertex_entry: &'static str,
+    pub fragment_entry: &'static str,
+    pub vertices: u64,
+}
+
+/// The queries [`Prepared::record_queried`] writes, one per draw: pipeline statistics (the set's
+/// own types) or occlusion (samples that passed the depth test).
+#[derive(Clone, Copy)]
+pub enum DrawQueries<'a> {
+    Statistics(&'a wgpu::QuerySet),
+    Occlusion(&'a wgpu::QuerySet),
 }
 
 /// A multisampled scene's float target, its resolve, and the pass that encodes the resolve.
@@ -1084,10 +1119,14 @@ pub struct Prepared {
     object_group: wgpu::BindGroup,
     /// The environment background's pipeline and a maps group its layout needs.
     background: Option<(wgpu::RenderPipeline, wgpu::BindGroup)>,
+    /// The background pipeline's variant, for [`Prepared::stages`].
+    background_key: Option<ShaderKey>,
     draws: Vec<Draw>,
     clear: wgpu::Color,
     depth: wgpu::TextureView,
     msaa: Option<Msaa>,
+    /// Samples per pixel of the scene pass (1, or `render.msaa`).
+    samples: u32,
     /// What importing the scene's glTF assets skipped or ignored ([`Resolved::warnings`]).
     warnings: Vec<SceneError>,
 }
@@ -1103,6 +1142,11 @@ impl Prepared {
         &self.warnings
     }
 
+    /// Samples per pixel of the scene pass: 1, or the scene's `render.msaa`.
+    pub fn samples(&self) -> u32 {
+        self.samples
+    }
+
     /// The image size it draws at: the size `record`'s target must have.
     pub fn size(&self) -> (u32, u32) {
         (self.width, self.height)
@@ -1114,6 +1158,39 @@ impl Prepared {
     /// float target, resolved in linear light, and encoded into `target` by a second pass.
     /// Creates nothing and writes no buffer: it only records.
     pub fn record(&self, encoder: &mut wgpu::CommandEncoder, target: &wgpu::TextureView) {
+        self.record_queried(encoder, target, None);
+    }
+
+    /// What each draw of the scene pass runs, in draw order (the background first when
+    /// there is one, then each object part's): the one slot per draw that
+    /// [`Self::record_queried`] writes. For the work count (`gpu::work`).
+    pub fn stages(&self) -> Vec<DrawStages> {
+        let background = self.background_key.map(|key| DrawStages {
+            wgsl: key.wgsl(),
+            vertex_entry: "vs_background",
+            fragment_entry: "fs_background",
+            vertices: 3,
+        });
+        let objects = self.draws.iter().map(|d| DrawStages {
+            wgsl: d
+                .key
+                .wgsl_with(d.custom.as_deref().unwrap_or(super::shader::PHONG_WGSL)),
+            vertex_entry: "vs_main",
+            fragment_entry: d.fragment_entry,
+            vertices: u64::from(d.mesh.index_count),
+        });
+        background.into_iter().chain(objects).collect()
+    }
+
+    /// [`Self::record`], with a query around each draw of the scene pass when `queries` is
+    /// given: query `i` around draw `i` of [`Self::stages`] (one that draws nothing gets an
+    /// empty query). Without queries it records exactly what `record` records.
+    pub fn record_queried(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        target: &wgpu::TextureView,
+        queries: Option<DrawQueries>,
+    ) {
         let (color, resolve) = match &self.msaa {
             Some(m) => (&m.color, Some(&m.resolve)),
             None => (target, None),
@@ -1143,26 +1220,45 @@ impl Prepared {
                 stencil_ops: None,
             }),
             timestamp_writes: None,
-            occlusion_query_set: None,
+            occlusion_query_set: match queries {
+                Some(DrawQueries::Occlusion(set)) => Some(set),
+                _ => None,
+            },
             multiview_mask: None,
         });
+        let begin = |pass: &mut wgpu::RenderPass, slot: u32| match queries {
+            Some(DrawQueries::Statistics(set)) => pass.begin_pipeline_statistics_query(set, slot),
+            Some(DrawQueries::Occlusion(_)) => pass.begin_occlusion_query(slot),
+            None => {}
+        };
+        let end = |pass: &mut wgpu::RenderPass| match queries {
+            Some(DrawQueries::Statistics(_)) => pass.end_pipeline_statistics_query(),
+            Some(DrawQueries::Occlusion(_)) => pass.end_occlusion_query(),
+            None => {}
+        };
+        let mut slot = 0;
         pass.set_bind_group(0, &self.frame_group, &[]);
         if let Some((pipeline, maps)) = &self.background {
+            begin(&mut pass, slot);
             pass.set_pipeline(pipeline);
             pass.set_bind_group(1, &self.object_group, &[0]);
             pass.set_bind_group(2, maps, &[]);
             pass.draw(0..3, 0..1);
+            end(&mut pass);
+            slot += 1;
         }
         for draw in &self.draws {
-            if draw.mesh.index_count == 0 {
-                continue;
+            begin(&mut pass, slot);
+            slot += 1;
+            if draw.mesh.index_count > 0 {
+                pass.set_pipeline(&draw.pipeline);
+                pass.set_bind_group(1, &self.object_group, &[draw.offset]);
+                pass.set_bind_group(2, &draw.maps, &[]);
+                pass.set_vertex_buffer(0, draw.mesh.vertices.slice(..));
+                pass.set_index_buffer(draw.mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
+                pass.draw_indexed(0..draw.mesh.index_count, 0, 0..1);
             }
-            pass.set_pipeline(&draw.pipeline);
-            pass.set_bind_group(1, &self.object_group, &[draw.offset]);
-            pass.set_bind_group(2, &draw.maps, &[]);
-            pass.set_vertex_buffer(0, draw.mesh.vertices.slice(..));
-            pass.set_index_buffer(draw.mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
-            pass.draw_indexed(0..draw.mesh.index_count, 0, 0..1);
+            end(&mut pass);
         }
         drop(pass);
         if let Some(msaa) = &self.msaa {

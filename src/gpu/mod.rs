@@ -14,5 +14,5 @@ pub mod work;
 pub mod native;
 
 pub use renderer::{DrawQueries, DrawStages, GpuError, Prepared, RenderOptions, SceneRenderer};
-pub use work::Work;
 pub use shader::{LightSet, ShaderKey};
+pub use work::Work;

@@ -53,15 +53,11 @@ impl Work {
         let fragment_invocations = draws.iter().map(|d| d.2).sum();
         let vertex_work = draws.iter().map(|d| d.0 * d.1).sum();
         let fragment_work = draws.iter().map(|d| d.2 * d.3).sum();
+        let rounded = |sum: u64, n: u64| (sum + n / 2).checked_div(n);
         let mean = |work: u64, invocations: u64, size: fn(&(u64, u64, u64, u64)) -> u64| {
-            if invocations > 0 {
-                (work + invocations / 2) / invocations
-            } else if draws.is_empty() {
-                0
-            } else {
-                let n = draws.len() as u64;
-                (draws.iter().map(size).sum::<u64>() + n / 2) / n
-            }
+            rounded(work, invocations)
+                .or_else(|| rounded(draws.iter().map(size).sum(), draws.len() as u64))
+                .unwrap_or(0)
         };
         Self {
             vertex_invocations,

@@ -95,6 +95,10 @@ enum Command {
         /// instead of the one built in: how a refitted model is tried before it ships.
         #[arg(long)]
         model: Option<PathBuf>,
+        /// The charts' x axis: `time` (frame_ms with its interval) or `work` (the
+        /// deterministic work of a frame: invocations × naga stage sizes).
+        #[arg(long, value_enum, default_value = "time")]
+        x: shadelab::lab::results::XAxis,
     },
     /// The accuracy suite of the source tree: every scene in tests/scenes/ against its golden,
     /// the f64 reference (exact, and as drawn for flat and Gouraud), and the general shader,
@@ -276,9 +280,10 @@ fn run(command: Command) -> Result<(), Failure> {
             refit,
             refit_from,
             model,
+            x,
         } => match refit_from {
             Some(results) => refit_from_file(&results),
-            None => lab(suite, out, runs, adapter, only, write_docs, refit, model),
+            None => lab(suite, out, runs, adapter, only, write_docs, refit, model, x),
         },
         Command::Accuracy { write_docs } => {
             let progress = |name: &str| eprintln!("accuracy: {name}");
@@ -348,6 +353,7 @@ fn lab(
     write_docs: bool,
     refit: bool,
     model: Option<PathBuf>,
+    x_axis: shadelab::lab::results::XAxis,
 ) -> Result<(), Failure> {
     use shadelab::lab;
     let model = model
@@ -391,6 +397,7 @@ fn lab(
         adapter,
         only,
         model,
+        x_axis,
         // As a user types it: `shadelab lab …`, not the binary's path on this machine.
         command: std::iter::once("shadelab".to_string())
             .chain(std::env::args().skip(1))

@@ -484,6 +484,7 @@ mod tests {
             timings: Vec::new(),
             plan: crate::timing::Plan::LAB,
             load: Default::default(),
+            x_axis: Default::default(),
         }
     }
 

@@ -153,6 +153,20 @@ pub struct LabResults {
     pub plan: Plan,
     /// The machine's load before and after, and what else was busy meanwhile.
     pub load: super::load::Load,
+    /// The charts' x axis (`--x`): the frame time, or the deterministic work.
+    #[serde(default)]
+    pub x_axis: XAxis,
+}
+
+/// What the error charts put on x.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum XAxis {
+    /// `frame_ms` with its interval.
+    #[default]
+    Time,
+    /// `work`: invocations × stage sizes, the same on every run and machine.
+    Work,
 }
 
 /// What a scene's frame cannot go below on this adapter: the scene as written (its own meshes,

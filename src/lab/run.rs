@@ -36,6 +36,8 @@ pub struct Options {
     pub only: Option<regex::Regex>,
     /// The auto model judged on the held-out scenes (`None`: the one built in).
     pub model: Option<super::auto::AutoModel>,
+    /// The charts' x axis.
+    pub x_axis: XAxis,
     /// The command line, recorded in `results.json`.
     pub command: String,
 }
@@ -449,9 +451,12 @@ fn feature_costs(
     Ok(Some((costs, timing)))
 }
 
-/// The GPU work of one frame of `prepared` (`crate::gpu::work`), where the adapter counts it.
-fn frame_work(_gpu: &mut NativeRenderer, _prepared: &Prepared) -> Option<(u64, u64, u64)> {
-    None
+/// The GPU work of one frame of `prepared` (`crate::gpu::work`: pipeline statistics where
+/// the adapter has them, else the rasterised coverage): vertex and fragment invocations and
+/// the total work. Deterministic.
+fn frame_work(gpu: &mut NativeRenderer, prepared: &Prepared) -> Option<(u64, u64, u64)> {
+    let w = gpu.work(prepared).ok()?;
+    Some((w.vertex_invocations, w.fragment_invocations, w.work()))
 }
 
 /// A timed scene's A/A control, rounds and whether it can be ranked.
@@ -785,6 +790,7 @@ pub fn run(options: &Options, stop: &AtomicBool) -> anyhow::Result<LabResults> {
         timings,
         plan,
         load: watch.finish(),
+        x_axis: options.x_axis,
     };
     results.bounds = check_bounds(&suite, &results, options.only.is_some() || interrupted);
     Ok(results)
@@ -1285,6 +1291,7 @@ mod tests {
             timings: Vec::new(),
             plan: Plan::LAB,
             load: Default::default(),
+            x_axis: Default::default(),
         }
     }
 

@@ -853,6 +853,7 @@ mod tests {
             timings: Vec::new(),
             plan: crate::timing::Plan::LAB,
             load: Default::default(),
+            x_axis: Default::default(),
         };
         for truth in truth_images(&results) {
             tile.save(out.join(truth)).unwrap();

@@ -6,7 +6,7 @@
 
 mod text;
 
-use crate::lab::results::{method_name, specular_name, FeatureCost, LabResults, Row};
+use crate::lab::results::{method_name, specular_name, FeatureCost, LabResults, Row, XAxis};
 use crate::scene::Shading;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
@@ -765,6 +765,26 @@ pub fn row_label(row: &Row) -> String {
     words.join(" ")
 }
 
+/// Moves `markers` (of `rows`) onto the work axis: x is each row's deterministic work
+/// (`crate::gpu::work`; 1 where the adapter could not count), no interval, and the front by
+/// the exact Pareto rule on work.
+fn on_work_axis(markers: &mut [Marker], rows: &[Row]) {
+    let points: Vec<(crate::timing::Estimate, f64)> = markers
+        .iter()
+        .map(|m| {
+            let w = rows[m.row].work.unwrap_or(1) as f64;
+            (crate::timing::Estimate::exact(w.max(1.0)), m.y_flip)
+        })
+        .collect();
+    let front = crate::lab::results::pareto_front(&points);
+    for ((m, (t, _)), (on, tie)) in markers.iter_mut().zip(&points).zip(front) {
+        m.x_ms = t.median;
+        m.interval = None;
+        m.pareto = on;
+        m.tie = tie;
+    }
+}
+
 /// The markers of `rows[i]` for each `i` of `indices`: frame time, mean FLIP, the row's
 /// Pareto flag, `row` = `i`.
 pub fn markers_of(rows: &[Row], indices: &[usize]) -> Vec<Marker> {
@@ -1068,6 +1088,9 @@ pub fn scenes_of(rows: &[Row]) -> Vec<(&str, Vec<usize>)> {
     out
 }
 
+/// The x axis of `--x work`.
+pub const WORK_X_LABEL: &str =
+    "work: shader invocations × naga expressions and statements (deterministic)";
 pub const X_LABEL: &str = "frame time, ms (median, 95 % interval; record, submit, read back; interleaved)";
 pub const Y_LABEL: &str = "mean FLIP against the f64 ground truth";
 
@@ -1083,6 +1106,8 @@ pub fn write_charts(out_dir: &Path, results: &LabResults) -> Result<Vec<PathBuf>
         source,
     })?;
     let rows = &results.rows;
+    let by_work = results.x_axis == XAxis::Work;
+    let x_label = if by_work { WORK_X_LABEL } else { X_LABEL };
     let sidecar = |markers: &[Marker], chart: &Chart| -> Vec<SidecarMarker> {
         markers
             .iter()
@@ -1106,7 +1131,7 @@ pub fn write_charts(out_dir: &Path, results: &LabResults) -> Result<Vec<PathBuf>
      -> Result<PathBuf, ChartError> {
         let chart = error_time_chart(&ChartSpec {
             title,
-            x_label: X_LABEL,
+            x_label,
             y_label: Y_LABEL,
             markers,
             budget: Some(results.budget),
@@ -1128,6 +1153,9 @@ pub fn write_charts(out_dir: &Path, results: &LabResults) -> Result<Vec<PathBuf>
         // Each row's flag says it is on its own scene's front; on one chart of every scene a
         // line through them all would be a front of nothing.
         let mut markers = markers_of(rows, &all);
+        if by_work {
+            on_work_axis(&mut markers, rows);
+        }
         for m in &mut markers {
             m.pareto = false;
         }
@@ -1140,6 +1168,9 @@ pub fn write_charts(out_dir: &Path, results: &LabResults) -> Result<Vec<PathBuf>
     }
     for (scene, indices) in scenes_of(rows) {
         let mut markers = markers_of(rows, &indices);
+        if by_work {
+            on_work_axis(&mut markers, rows);
+        }
         // A scene whose A/A control failed draws no front: its times cannot rank it.
         let noisy = results
             .timings
@@ -1163,7 +1194,7 @@ pub fn write_charts(out_dir: &Path, results: &LabResults) -> Result<Vec<PathBuf>
         let floor = results
             .floors
             .iter()
-            .find(|f| f.scene == scene)
+            .find(|f| f.scene == scene && !by_work)
             .map(|f| f.frame_ms);
         written.push(draw(
             &scene_chart_name(scene),

@@ -446,6 +446,7 @@ fn write_charts_writes_every_chart_and_its_sidecar() {
         timings: Vec::new(),
         plan: crate::timing::Plan::LAB,
         load: Default::default(),
+        x_axis: Default::default(),
     };
     let written = write_charts(&dir, &results).unwrap();
     let names: Vec<String> = written

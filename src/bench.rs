@@ -8,8 +8,8 @@
 use crate::gpu::native::NativeRenderer;
 use crate::gpu::RenderOptions;
 use crate::scene::*;
-use std::path::Path;
 use crate::timing::{Estimate, Plan};
+use std::path::Path;
 use std::time::Instant;
 
 /// The benchmark scene: a fine sphere over a floor lit by `lights` point lights (unit total).
@@ -237,7 +237,11 @@ pub fn server_path(gpu: &mut NativeRenderer, runs: usize) -> anyhow::Result<Stri
     ];
     let t = time_each(plan, 2, encodings.len(), |i| {
         let (_, compression, filter) = encodings[i];
-        drop(std::hint::black_box(encode_png_with(&image, compression, filter)));
+        drop(std::hint::black_box(encode_png_with(
+            &image,
+            compression,
+            filter,
+        )));
     });
     for ((name, compression, filter), t) in encodings.iter().zip(&t) {
         let bytes = encode_png_with(&image, *compression, *filter).len();

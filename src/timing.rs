@@ -479,7 +479,10 @@ mod tests {
             |_, _| {},
         )
         .unwrap();
-        assert!(tight.iter().all(|e| e.rounds == 8 && e.converged), "{tight:?}");
+        assert!(
+            tight.iter().all(|e| e.rounds == 8 && e.converged),
+            "{tight:?}"
+        );
         // One noisy configuration keeps the run going for all (and they share its rounds).
         let noisy = interleave::<()>(
             3,

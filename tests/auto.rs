@@ -330,14 +330,26 @@ fn the_exhaustive_search_judges_auto_and_catches_a_model_that_overspends() {
         auto::resolve(&scene, AutoModel::builtin()).1.len()
     );
     assert!(e.flip_mean <= e.budget, "{e:?}");
-    let cheapest = e.cheapest.as_ref().expect("a configuration meets the budget");
+    let cheapest = e
+        .cheapest
+        .as_ref()
+        .expect("a configuration meets the budget");
     assert!(cheapest.flip_mean <= e.budget, "{e:?}");
     // The search walks each method's ladder from the coarsest up and stops at the first that
     // meets the budget: at most one contender a method, and something was searched.
     assert!(e.searched >= 3, "{e:?}");
     assert!(e.timing.lo <= e.frame_ms && e.frame_ms <= e.timing.hi);
     // The search's winner, drawn again, meets the budget as it said.
-    let segments: u32 = cheapest.configuration.split(' ').nth(1).unwrap().split('x').next().unwrap().parse().unwrap();
+    let segments: u32 = cheapest
+        .configuration
+        .split(' ')
+        .nth(1)
+        .unwrap()
+        .split('x')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
     let method = match cheapest.configuration.split(' ').next().unwrap() {
         "flat" => Shading::Flat,
         "gouraud" => Shading::Gouraud,
@@ -346,12 +358,18 @@ fn the_exhaustive_search_judges_auto_and_catches_a_model_that_overspends() {
     let winner = regret::uniform(&scene, method, segments).unwrap();
     let truth = shadelab::reference::render(&scene).unwrap();
     let flip = flip_against_reference(&mut gpu, &winner, &truth);
-    assert!((flip - cheapest.flip_mean).abs() < 1e-9, "{flip} vs {cheapest:?}");
+    assert!(
+        (flip - cheapest.flip_mean).abs() < 1e-9,
+        "{flip} vs {cheapest:?}"
+    );
     // Negative control: a model that predicts nothing draws the finest Phong (512 × 256), far
     // dearer than the cheapest; the regret bound catches it.
     let over = judge(&mut gpu, &AutoModel::unfitted());
     assert!(over.over_regret_bound, "{over:?}");
-    assert!(over.auto_over_cheapest.unwrap() > regret::REGRET_BOUND, "{over:?}");
+    assert!(
+        over.auto_over_cheapest.unwrap() > regret::REGRET_BOUND,
+        "{over:?}"
+    );
 }
 
 #[test]

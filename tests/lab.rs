@@ -219,16 +219,27 @@ fn the_quick_suite_keeps_its_bounds_and_writes_every_output() {
     check_timing(&results);
     // auto against the exhaustive cheapest on every held-out scene of the suite.
     let heldout = suite_heldout(&suite);
-    assert_eq!(results.auto.len(), heldout, "every held-out scene evaluated");
+    assert_eq!(
+        results.auto.len(),
+        heldout,
+        "every held-out scene evaluated"
+    );
     for a in &results.auto {
-        let c = a.cheapest.as_ref().unwrap_or_else(|| panic!("{a:?}: no cheapest"));
+        let c = a
+            .cheapest
+            .as_ref()
+            .unwrap_or_else(|| panic!("{a:?}: no cheapest"));
         assert!(c.flip_mean <= a.budget, "{a:?}");
         assert!(a.flip_mean <= a.budget, "{a:?}");
         assert!(a.searched >= 1 && a.timing.rounds >= 8, "{a:?}");
         let ratio = a.auto_over_cheapest.unwrap();
         assert!((ratio - a.frame_ms / c.frame_ms).abs() < 1e-9, "{a:?}");
     }
-    for name in ["auto: within 1.25", "A/A control agrees", "below its scene's floor"] {
+    for name in [
+        "auto: within 1.25",
+        "A/A control agrees",
+        "below its scene's floor",
+    ] {
         assert!(
             results.bounds.iter().any(|b| b.name.contains(name)),
             "the bound {name:?} was checked: {:?}",
@@ -264,8 +275,15 @@ fn check_timing(results: &LabResults) {
             .find(|t| t.scene == *scene)
             .unwrap_or_else(|| panic!("{scene}: no timing"));
         let rows = results.rows.iter().filter(|r| r.scene == *scene).count();
-        assert_eq!(t.arms, rows + 2, "{scene}: its rows, the floor and the A/A copy");
-        assert!(t.aa.a.rounds == t.aa.b.rounds && t.aa.a.rounds >= 8, "{t:?}");
+        assert_eq!(
+            t.arms,
+            rows + 2,
+            "{scene}: its rows, the floor and the A/A copy"
+        );
+        assert!(
+            t.aa.a.rounds == t.aa.b.rounds && t.aa.a.rounds >= 8,
+            "{t:?}"
+        );
         let floor = results.floors.iter().find(|f| f.scene == *scene).unwrap();
         assert!(floor.timing.lo <= floor.frame_ms && floor.frame_ms <= floor.timing.hi);
     }

@@ -545,7 +545,11 @@ pub fn predicted_frame_flip(scene: &Scene, model: &AutoModel, choices: &[AutoCho
 
 /// What to tell the user when auto's choice is predicted over the budget: no configuration it
 /// knows was predicted within it, so it drew the most accurate it has.
-pub fn over_budget_warning(scene: &Scene, model: &AutoModel, choices: &[AutoChoice]) -> Option<String> {
+pub fn over_budget_warning(
+    scene: &Scene,
+    model: &AutoModel,
+    choices: &[AutoChoice],
+) -> Option<String> {
     if choices.is_empty() {
         return None;
     }
@@ -875,7 +879,11 @@ mod tests {
                 .filter(|r| r.method == method)
                 .filter(|r| (FIT_FLIP.0..=FIT_FLIP.1).contains(&r.flip_mean))
                 .collect();
-            assert!(of.len() > 50, "{method:?}: {} rows in the fitted range", of.len());
+            assert!(
+                of.len() > 50,
+                "{method:?}: {} rows in the fitted range",
+                of.len()
+            );
             let at_or_above = of
                 .iter()
                 .filter(|r| {

@@ -63,12 +63,19 @@ pub fn readme_section(results: &LabResults, charts: &[String]) -> String {
         results.plan.min_rounds,
         results.plan.max_rounds,
         results.plan.target * 100.0,
-        results.aa_control.as_ref().map_or("no A/A control".into(), |aa| format!(
-            "A/A control (the widest apart): {} ms against {} ms, {}",
-            super::report::interval_ms(&aa.a),
-            super::report::interval_ms(&aa.b),
-            if aa.agree { "agree" } else { "DISAGREE: too noisy to rank" }
-        )),
+        results
+            .aa_control
+            .as_ref()
+            .map_or("no A/A control".into(), |aa| format!(
+                "A/A control (the widest apart): {} ms against {} ms, {}",
+                super::report::interval_ms(&aa.a),
+                super::report::interval_ms(&aa.b),
+                if aa.agree {
+                    "agree"
+                } else {
+                    "DISAGREE: too noisy to rank"
+                }
+            )),
         results.load.summary(),
         results.budget
     );

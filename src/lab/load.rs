@@ -54,7 +54,11 @@ fn cpu_times() -> BTreeMap<u32, (String, u64)> {
         return out;
     };
     for entry in dir.flatten() {
-        let Some(pid) = entry.file_name().to_str().and_then(|s| s.parse::<u32>().ok()) else {
+        let Some(pid) = entry
+            .file_name()
+            .to_str()
+            .and_then(|s| s.parse::<u32>().ok())
+        else {
             continue;
         };
         let Ok(stat) = std::fs::read_to_string(entry.path().join("stat")) else {
@@ -67,7 +71,12 @@ fn cpu_times() -> BTreeMap<u32, (String, u64)> {
         };
         let name = stat[open + 1..close].to_string();
         let fields: Vec<&str> = stat[close + 1..].split_whitespace().collect();
-        let tick = |i: usize| fields.get(i).and_then(|f| f.parse::<u64>().ok()).unwrap_or(0);
+        let tick = |i: usize| {
+            fields
+                .get(i)
+                .and_then(|f| f.parse::<u64>().ok())
+                .unwrap_or(0)
+        };
         out.insert(pid, (name, tick(11) + tick(12)));
     }
     out
@@ -84,7 +93,9 @@ fn busy_ticks() -> (u64, u64) {
             .map(|x| x.parse().unwrap_or(0))
             .collect();
         // user nice system idle iowait irq softirq steal …
-        v.iter().take(8).sum::<u64>() - v.get(3).copied().unwrap_or(0) - v.get(4).copied().unwrap_or(0)
+        v.iter().take(8).sum::<u64>()
+            - v.get(3).copied().unwrap_or(0)
+            - v.get(4).copied().unwrap_or(0)
     });
     let own = std::fs::read_to_string("/proc/self/stat").unwrap_or_default();
     let own = own.rfind(')').map_or(0, |close| {

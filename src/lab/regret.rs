@@ -156,9 +156,7 @@ pub fn evaluate(
             frame_ms: e.median,
             timing: *e,
         });
-    let ratio = cheapest
-        .as_ref()
-        .map(|c| auto_timing.median / c.frame_ms);
+    let ratio = cheapest.as_ref().map(|c| auto_timing.median / c.frame_ms);
     let over = cheapest
         .as_ref()
         .is_some_and(|c| auto_timing.lo > REGRET_BOUND * c.timing.hi);

@@ -296,7 +296,8 @@ pub fn render(out_dir: &Path, results: &LabResults, charts: &[PathBuf]) -> Strin
                 ),
                 None => ("none meets it".into(), "—".into(), "—".into()),
             };
-            let _ = writeln!(
+            let _ =
+                writeln!(
                 h,
                 "<tr><td class=\"l\">{}</td><td class=\"l\">{}</td><td>{:.5}</td><td>{:.5}</td>\
                  <td>{}</td><td class=\"{}\">{}</td><td>{}</td><td class=\"l\">{cheapest}</td>\

@@ -243,9 +243,8 @@ pub fn pareto_front(points: &[(Estimate, f64)]) -> Vec<(bool, bool)> {
             let others = || points.iter().enumerate().filter(move |(j, _)| *j != i);
             let dominated = others().any(|(_, (tj, ej))| tj.faster_beyond(t) && ej <= e);
             let tie = !dominated
-                && others().any(|(_, (tj, ej))| {
-                    ej < e && tj.median <= t.median && !tj.faster_beyond(t)
-                });
+                && others()
+                    .any(|(_, (tj, ej))| ej < e && tj.median <= t.median && !tj.faster_beyond(t));
             (!dominated, tie)
         })
         .collect()
@@ -257,7 +256,9 @@ pub fn mark_pareto(rows: &mut [Row]) {
     scenes.sort_unstable();
     scenes.dedup();
     for scene in scenes {
-        let of: Vec<usize> = (0..rows.len()).filter(|&i| rows[i].scene == scene).collect();
+        let of: Vec<usize> = (0..rows.len())
+            .filter(|&i| rows[i].scene == scene)
+            .collect();
         let points: Vec<(Estimate, f64)> = of
             .iter()
             .map(|&i| (rows[i].timing(), rows[i].flip_mean))

@@ -11,15 +11,15 @@ use super::features::object_features;
 use super::results::*;
 use super::suite::*;
 use crate::gpu::native::NativeRenderer;
+use crate::gpu::Prepared;
 use crate::gpu::RenderOptions;
 use crate::scene::{Attenuation, LightKind, Mesh, Scene, Shading};
+use crate::timing::{AaControl, Estimate, Plan};
 use anyhow::Context;
 use image::RgbaImage;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
-use crate::gpu::Prepared;
-use crate::timing::{AaControl, Estimate, Plan};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
@@ -216,8 +216,9 @@ pub(crate) struct Timed {
 
 /// A seed from a name: the same scene is shuffled the same way in every run.
 fn seed(name: &str) -> u64 {
-    name.bytes()
-        .fold(0xcbf2_9ce4_8422_2325u64, |h, b| (h ^ u64::from(b)).wrapping_mul(0x100_0000_01b3))
+    name.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
+        (h ^ u64::from(b)).wrapping_mul(0x100_0000_01b3)
+    })
 }
 
 /// Draws `prepared` interleaved under `plan` (`crate::timing`), with `prepared[aa]` entered a
@@ -240,8 +241,7 @@ pub(crate) fn time_interleaved(
     let mut round = 0;
     while let Some(arm) = schedule.next() {
         // Ctrl-C: the least rounds an interval needs, then stop (a second Ctrl-C quits).
-        if stop.load(Ordering::Relaxed) && schedule.samples().iter().all(|s| s.len() >= MIN_RUNS)
-        {
+        if stop.load(Ordering::Relaxed) && schedule.samples().iter().all(|s| s.len() >= MIN_RUNS) {
             break;
         }
         if schedule.progress().0 != round {
@@ -461,11 +461,7 @@ fn frame_work(gpu: &mut NativeRenderer, prepared: &Prepared) -> Option<(u64, u64
 
 /// A timed scene's A/A control, rounds and whether it can be ranked.
 pub(crate) fn scene_timing(scene: &str, configuration: &str, timed: &Timed) -> SceneTiming {
-    let aa = AaControl::new(
-        format!("{scene}: {configuration}"),
-        timed.aa.0,
-        timed.aa.1,
-    );
+    let aa = AaControl::new(format!("{scene}: {configuration}"), timed.aa.0, timed.aa.1);
     SceneTiming {
         scene: scene.to_string(),
         ranked: aa.agree,
@@ -605,13 +601,14 @@ pub fn run(options: &Options, stop: &AtomicBool) -> anyhow::Result<LabResults> {
                     .with_context(|| format!("preparing {scene}"))?;
                 // The first frame compiles and uploads; it is the one compared (every frame
                 // of a prepared scene is the same).
-                let image = gpu
-                    .draw(&p)
-                    .with_context(|| format!("rendering {scene}"))?;
+                let image = gpu.draw(&p).with_context(|| format!("rendering {scene}"))?;
                 let work = frame_work(&mut gpu, &p);
                 prepared.push(p);
                 let frame_triangles = triangles(&config.scene, &imported);
-                if floor_scene.as_ref().is_none_or(|(t, _)| frame_triangles < *t) {
+                if floor_scene
+                    .as_ref()
+                    .is_none_or(|(t, _)| frame_triangles < *t)
+                {
                     floor_scene = Some((frame_triangles, config.scene.clone()));
                 }
                 let (whole, interior) = if mask.iter().any(|&m| m) {
@@ -686,14 +683,19 @@ pub fn run(options: &Options, stop: &AtomicBool) -> anyhow::Result<LabResults> {
         prepared.push(floor);
         // The A/A copy: the configuration in the middle of the scene's list.
         let aa = scene_rows.len() / 2;
-        let Some(timed) = time_interleaved(&mut gpu, &prepared, aa, plan, &scene, stop, |r, max| {
-            progress.set_message(format!("{scene}: timing, round {r}/{max}"))
-        })?
+        let Some(timed) =
+            time_interleaved(&mut gpu, &prepared, aa, plan, &scene, stop, |r, max| {
+                progress.set_message(format!("{scene}: timing, round {r}/{max}"))
+            })?
         else {
             interrupted = true;
             break 'scenes;
         };
-        for ((row, e), gpu_ms) in scene_rows.iter_mut().zip(&timed.estimates).zip(&timed.gpu_ms) {
+        for ((row, e), gpu_ms) in scene_rows
+            .iter_mut()
+            .zip(&timed.estimates)
+            .zip(&timed.gpu_ms)
+        {
             row.frame_ms = e.median;
             row.frame_ms_lo = e.lo;
             row.frame_ms_hi = e.hi;
@@ -762,15 +764,12 @@ pub fn run(options: &Options, stop: &AtomicBool) -> anyhow::Result<LabResults> {
     }
     progress.finish_and_clear();
 
-    let aa_control = timings
-        .iter()
-        .map(|t| t.aa.clone())
-        .max_by(|a, b| {
-            let off = |x: &AaControl| (x.ratio.ln()).abs();
-            (!a.agree, off(a))
-                .partial_cmp(&(!b.agree, off(b)))
-                .unwrap_or(std::cmp::Ordering::Equal)
-        });
+    let aa_control = timings.iter().map(|t| t.aa.clone()).max_by(|a, b| {
+        let off = |x: &AaControl| (x.ratio.ln()).abs();
+        (!a.agree, off(a))
+            .partial_cmp(&(!b.agree, off(b)))
+            .unwrap_or(std::cmp::Ordering::Equal)
+    });
     let mut results = LabResults {
         command: options.command.clone(),
         suite: options.suite.clone(),
@@ -988,14 +987,7 @@ pub fn check_bounds(suite: &Suite, results: &LabResults, partial: bool) -> Vec<B
                 let label = format!(
                     "auto: within {max}× the cheapest configuration that meets the budget (exhaustive search) on every held-out scene"
                 );
-                if results.auto.is_empty() {
-                    if !partial {
-                        out.push(BoundResult {
-                            name: label,
-                            holds: false,
-                            measured: "no held-out scene was evaluated".into(),
-                        });
-                    }
+                if nothing_evaluated(results, &label, partial, &mut out) {
                     continue;
                 }
                 let words = |a: &AutoEvaluation| match &a.cheapest {
@@ -1016,7 +1008,10 @@ pub fn check_bounds(suite: &Suite, results: &LabResults, partial: bool) -> Vec<B
                 let over: Vec<String> = results
                     .auto
                     .iter()
-                    .filter(|a| a.timing.lo > max * a.cheapest.as_ref().map_or(f64::INFINITY, |c| c.timing.hi))
+                    .filter(|a| {
+                        a.timing.lo
+                            > max * a.cheapest.as_ref().map_or(f64::INFINITY, |c| c.timing.hi)
+                    })
                     .map(words)
                     .collect();
                 let worst = results
@@ -1042,14 +1037,7 @@ pub fn check_bounds(suite: &Suite, results: &LabResults, partial: bool) -> Vec<B
             }
             Bound::AutoWithinBudget { .. } => {
                 let label = "auto: achieved FLIP ≤ budget on every held-out scene".to_string();
-                if results.auto.is_empty() {
-                    if !partial {
-                        out.push(BoundResult {
-                            name: label,
-                            holds: false,
-                            measured: "no held-out scene was evaluated".into(),
-                        });
-                    }
+                if nothing_evaluated(results, &label, partial, &mut out) {
                     continue;
                 }
                 let over: Vec<String> = results
@@ -1088,6 +1076,27 @@ pub fn check_bounds(suite: &Suite, results: &LabResults, partial: bool) -> Vec<B
     }
     out.extend(timing_bounds(results));
     out
+}
+
+/// Whether no held-out scene was evaluated; then a bound on them fails in a whole run (and is
+/// left out of a partial one).
+fn nothing_evaluated(
+    results: &LabResults,
+    label: &str,
+    partial: bool,
+    out: &mut Vec<BoundResult>,
+) -> bool {
+    if !results.auto.is_empty() {
+        return false;
+    }
+    if !partial {
+        out.push(BoundResult {
+            name: label.to_string(),
+            holds: false,
+            measured: "no held-out scene was evaluated".into(),
+        });
+    }
+    true
 }
 
 /// The bounds every run keeps whatever its suite says: each scene's A/A control agrees (the
@@ -1175,7 +1184,6 @@ fn aa_words(aa: &AaControl) -> String {
     )
 }
 
-
 /// The CSV fields of a row, in [`CSV_COLUMNS`] order: empty for a missing value, `inf` for an
 /// exact match's PSNR.
 fn csv_fields(r: &Row) -> Vec<String> {
@@ -1205,8 +1213,10 @@ fn csv_fields(r: &Row) -> Vec<String> {
         format!("{:.3}", r.frame_ms_hi),
         r.rounds.to_string(),
         r.pareto_tie.to_string(),
-        r.vertex_invocations.map_or(String::new(), |v| v.to_string()),
-        r.fragment_invocations.map_or(String::new(), |v| v.to_string()),
+        r.vertex_invocations
+            .map_or(String::new(), |v| v.to_string()),
+        r.fragment_invocations
+            .map_or(String::new(), |v| v.to_string()),
         r.work.map_or(String::new(), |v| v.to_string()),
         format!("{:.4}", r.mean_abs),
         format!("{:.4}", r.pct_over_2),
@@ -1345,6 +1355,58 @@ mod tests {
         // Nothing measured: a failure in a whole run, left out of a filtered one.
         assert!(!check_bounds(&s, &results(vec![]), false)[0].holds);
         assert!(check_bounds(&s, &results(vec![]), true).is_empty());
+    }
+
+    #[test]
+    fn the_timing_bounds_catch_a_row_below_its_floor_and_an_aa_that_disagrees() {
+        use crate::timing::{AaControl, Estimate};
+        let mut r = results(vec![
+            row("s", Shading::Flat, 8, 0.1, 2.0),
+            row("s", Shading::Phong, 64, 0.01, 5.0),
+        ]);
+        let floor = |ms: f64| SceneFloor {
+            scene: "s".into(),
+            frame_ms: ms,
+            timing: Estimate {
+                lo: ms * 0.97,
+                hi: ms * 1.03,
+                ..Estimate::exact(ms)
+            },
+        };
+        let aa = |b: f64| SceneTiming {
+            scene: "s".into(),
+            aa: AaControl::new(
+                "s: phong 64×32".into(),
+                Estimate {
+                    lo: 4.9,
+                    hi: 5.1,
+                    ..Estimate::exact(5.0)
+                },
+                Estimate {
+                    lo: b - 0.1,
+                    hi: b + 0.1,
+                    ..Estimate::exact(b)
+                },
+            ),
+            arms: 4,
+            rounds: 8,
+            converged: true,
+            ranked: true,
+        };
+        r.floors = vec![floor(1.5)];
+        r.timings = vec![aa(5.05)];
+        r.aa_control = Some(r.timings[0].aa.clone());
+        let b = timing_bounds(&r);
+        assert_eq!(b.len(), 2);
+        assert!(b.iter().all(|b| b.holds), "{b:?}");
+        // Negative controls: the floor above the flat row beyond both intervals; the A/A copy
+        // 20 % slower than its twin.
+        r.floors = vec![floor(2.5)];
+        r.timings = vec![aa(6.0)];
+        let b = timing_bounds(&r);
+        assert!(b.iter().all(|b| !b.holds), "{b:?}");
+        assert!(b[0].measured.contains("too noisy to rank"), "{b:?}");
+        assert!(b[1].measured.contains("flat 8×4"), "{b:?}");
     }
 
     #[test]

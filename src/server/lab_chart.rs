@@ -74,10 +74,16 @@ fn chart_request(bytes: &[u8]) -> Result<ChartRequest, ApiError> {
         ));
     }
     for (i, row) in request.rows.iter().enumerate() {
-        let optional = [("frame_ms_lo", row.frame_ms_lo), ("frame_ms_hi", row.frame_ms_hi)];
-        for (name, v) in [("frame_ms", Some(row.frame_ms)), ("flip_mean", Some(row.flip_mean))]
-            .into_iter()
-            .chain(optional)
+        let optional = [
+            ("frame_ms_lo", row.frame_ms_lo),
+            ("frame_ms_hi", row.frame_ms_hi),
+        ];
+        for (name, v) in [
+            ("frame_ms", Some(row.frame_ms)),
+            ("flip_mean", Some(row.flip_mean)),
+        ]
+        .into_iter()
+        .chain(optional)
         {
             let Some(v) = v else { continue };
             if !(v.is_finite() && v >= 0.0) {

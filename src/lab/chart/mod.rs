@@ -551,7 +551,13 @@ pub fn error_time_chart(spec: &ChartSpec) -> Result<Chart, ChartError> {
         let colour = method_colour(m.method);
         line(&mut pixmap, (a, y), (b, y), colour, &stroke(1.2));
         for x in [a, b] {
-            line(&mut pixmap, (x, y - 3.5), (x, y + 3.5), colour, &stroke(1.2));
+            line(
+                &mut pixmap,
+                (x, y - 3.5),
+                (x, y + 3.5),
+                colour,
+                &stroke(1.2),
+            );
         }
     }
 
@@ -637,25 +643,16 @@ pub fn error_time_chart(spec: &ChartSpec) -> Result<Chart, ChartError> {
             0.0,
             &paint(INK),
         );
-        for (i, text) in [
-            "nothing faster beyond",
-            "the intervals is as",
-            "good; dashed: a tie)",
-        ]
-        .iter()
-        .enumerate()
-        {
-            fonts.draw(
-                &mut pixmap,
-                text,
-                lx + 18.0,
-                ly + 19.0 + 15.0 * i as f32,
-                12.0,
-                Align::Left,
-                0.0,
-                &paint(INK),
-            );
-        }
+        legend_lines(
+            &mut pixmap,
+            &fonts,
+            &[
+                "nothing faster beyond",
+                "the intervals is as",
+                "good; dashed: a tie)",
+            ],
+            (lx + 18.0, ly + 19.0),
+        );
         ly += 70.0;
     }
     if let Some(b) = spec.budget {
@@ -688,25 +685,16 @@ pub fn error_time_chart(spec: &ChartSpec) -> Result<Chart, ChartError> {
             FLOOR_COLOUR,
             &dashed,
         );
-        for (i, text) in [
-            format!("floor: {f:.1} ms"),
-            "(constant fragment".to_string(),
-            "shader, same scene)".to_string(),
-        ]
-        .iter()
-        .enumerate()
-        {
-            fonts.draw(
-                &mut pixmap,
-                text,
-                lx + 18.0,
-                ly + 4.0 + 15.0 * i as f32,
-                12.0,
-                Align::Left,
-                0.0,
-                &paint(INK),
-            );
-        }
+        legend_lines(
+            &mut pixmap,
+            &fonts,
+            &[
+                &format!("floor: {f:.1} ms"),
+                "(constant fragment",
+                "shader, cheapest mesh)",
+            ],
+            (lx + 18.0, ly + 4.0),
+        );
         ly += 52.0;
     }
     ly += 8.0;
@@ -742,6 +730,22 @@ pub fn error_time_chart(spec: &ChartSpec) -> Result<Chart, ChartError> {
         plot,
         floor_x,
     })
+}
+
+/// Legend text, one line every 15 px from `(x, y)`.
+fn legend_lines(pixmap: &mut Pixmap, fonts: &Fonts, lines: &[&str], (x, y): (f32, f32)) {
+    for (i, text) in lines.iter().enumerate() {
+        fonts.draw(
+            pixmap,
+            text,
+            x,
+            y + 15.0 * i as f32,
+            12.0,
+            Align::Left,
+            0.0,
+            &paint(INK),
+        );
+    }
 }
 
 /// A row's configuration in a few words: `64×32`, `64×32 blinn msaa4 bump` (the specular
@@ -843,7 +847,12 @@ pub fn feature_cost_chart(features: &[FeatureCost]) -> Result<Chart, ChartError>
     let height = 44 + 70 + (ROW * features.len() as f32) as u32;
     let max = features
         .iter()
-        .map(|f| f.specialised.hi.max(f.general.hi).max(f.specialised_ms.max(f.general_ms)))
+        .map(|f| {
+            f.specialised
+                .hi
+                .max(f.general.hi)
+                .max(f.specialised_ms.max(f.general_ms))
+        })
         .filter(|v| v.is_finite())
         .fold(0.0, f64::max);
     let step = nice_step(max);
@@ -943,7 +952,13 @@ pub fn feature_cost_chart(features: &[FeatureCost]) -> Result<Chart, ChartError>
                 let mid = y + (BAR - 1.0) / 2.0;
                 line(&mut pixmap, (a, mid), (b, mid), INK, &stroke(1.0));
                 for x in [a, b] {
-                    line(&mut pixmap, (x, mid - 3.0), (x, mid + 3.0), INK, &stroke(1.0));
+                    line(
+                        &mut pixmap,
+                        (x, mid - 3.0),
+                        (x, mid + 3.0),
+                        INK,
+                        &stroke(1.0),
+                    );
                 }
                 text_x = text_x.max(b + 4.0);
             }
@@ -1091,7 +1106,8 @@ pub fn scenes_of(rows: &[Row]) -> Vec<(&str, Vec<usize>)> {
 /// The x axis of `--x work`.
 pub const WORK_X_LABEL: &str =
     "work: shader invocations × naga expressions and statements (deterministic)";
-pub const X_LABEL: &str = "frame time, ms (median, 95 % interval; record, submit, read back; interleaved)";
+pub const X_LABEL: &str =
+    "frame time, ms (median, 95 % interval; record, submit, read back; interleaved)";
 pub const Y_LABEL: &str = "mean FLIP against the f64 ground truth";
 
 /// Writes DIR/charts/overall.png (every row; no Pareto front, since fronts are per scene),

@@ -1355,6 +1355,10 @@ const api = {
   runSweep: () => state.lab.runSweep(),
   cancelSweep: () => state.lab.cancelSweep(),
   sweepRows: () => state.lab.sweepRows(),
+  /** The last sweep's timing: every round's order, the seed, the kept rounds, the A/A control. */
+  sweepTiming: () => state.lab.sweepTiming(),
+  /** The last sweep chart's request (rows with intervals, budget) and whether the server took the intervals. */
+  sweepChart: () => state.lab.sweepChart(),
   compareMethods: () => state.compare.compareMethods(),
   debugPanic: () => wasm.debug_panic(),
   debugLoseDevice: () => state.pg.debug_lose_device(),

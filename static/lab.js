@@ -4,17 +4,20 @@
 // by the server against its f64 ground truth (POST /api/compare with "against": "reference").
 // The charts are drawn on the server by the lab's tiny-skia code (POST /api/lab/chart).
 //
-// Also the helpers the compare-methods view (compare.js) shares: variants of a scene, timing a
-// variant's frames, and comparing its frame with the ground truth.
+// Also the helpers the compare-methods view (compare.js) shares: variants of a scene, timing
+// variants interleaved (the project's one timing module, shadelab::timing, through the wasm
+// `TimingSchedule`), and comparing a frame with the ground truth.
 
 import { bytesToBase64 } from '/share.js';
+import { wasm } from '/renderer.js';
 
 const $ = (id) => document.getElementById(id);
 
 export const METHODS = ['flat', 'gouraud', 'phong'];
-/** Segments of the sweep; rings are half. Applied to every sphere and torus of the scene. */
+/** Segments of the sweep; rings are half. Applied to every sphere and torus of the scene, and
+ * as subdivisions n = rings to every plane (as many rows as the spheres' rings). */
 export const TESSELLATIONS = [16, 32, 64, 128];
-/** Frames timed per configuration (after one warm-up frame); the median is reported. */
+/** Frames `measure` times (after one warm-up frame); the median is reported. */
 export const FRAMES = 5;
 /** Longest wait for one server answer before the step fails (never hang). */
 export const TIMEOUT_MS = 60_000;
@@ -44,14 +47,24 @@ export function withMethod(scene, method) {
 /** Whether the scene has a sphere or torus, the meshes the project tessellates by segments. */
 export const tessellated = (scene) => scene.objects.some((o) => o.mesh.sphere || o.mesh.torus);
 
-/** The scene with every sphere and torus at `segments` × `segments / 2`; other meshes keep theirs. */
-export function withTessellation(scene, segments) {
+/** The rings of `segments` (half, at least 3): a sphere's, a torus's, and a plane's subdivisions. */
+export const ringsOf = (segments) => Math.max(3, segments / 2);
+
+/**
+ * The scene with every sphere and torus at `segments` × rings (`ringsOf`) and — unless `planes`
+ * is false — every plane at n = rings subdivisions (a plane of n × n quads against a sphere of
+ * 2n × n: as many rows as the sphere's rings), so a floor is swept with the objects on it.
+ * Cubes, glTF and inline triangles keep their own.
+ */
+export function withTessellation(scene, segments, { planes = true } = {}) {
   const s = clone(scene);
   for (const o of s.objects) {
     const m = o.mesh.sphere || o.mesh.torus;
     if (m) {
       m.segments = segments;
-      m.rings = Math.max(3, segments / 2);
+      m.rings = ringsOf(segments);
+    } else if (o.mesh.plane && planes) {
+      o.mesh.plane.subdivisions = ringsOf(segments);
     }
   }
   return s;
@@ -136,19 +149,175 @@ export async function measure(ctx, scene, { frames = FRAMES, signal } = {}) {
   return { frame_ms: median(times), gpu_ms: gpu.length ? median(gpu) : null, blob };
 }
 
+/** Yields to the event loop (a message, not a timer: no 4 ms clamp), so that the page paints,
+ * the cancel button is heard and the GPU timestamps' readback is delivered. */
+const tick = () => new Promise((resolve) => {
+  const c = new MessageChannel();
+  c.port1.onmessage = () => resolve();
+  c.port2.postMessage(0);
+});
+const aborted = () => new DOMException('cancelled', 'AbortError');
+
+/**
+ * Times `scenes` interleaved, by the project's one timing module (shadelab::timing's Schedule,
+ * the wasm `TimingSchedule`, with the lab's plan: 2 warm-up rounds, then shuffled rounds until
+ * every median's 95 % interval is within ±5 %, or 60 rounds, or 20 s of kept frames). Every
+ * scene is prepared once (`Playground.timed_add`: meshes, pipelines, bind groups), so a timed
+ * frame only draws (`timed_render`) — drawn and synchronised by reading one pixel back, as
+ * `measure` does; the time of each frame goes to the schedule, which says what to draw next.
+ *
+ * Returns `{ results, orders, drawn, seed, rounds, aa }`: per scene `{ frame_ms (the median),
+ * frame_ms_lo, frame_ms_hi (its 95 % interval), rounds, converged, gpu_ms (median of the GPU
+ * timestamps attributable to its kept frames, or null), blob (one more frame read as PNG) }`;
+ * every round's order (warm-up included) and the scenes in the order their times were recorded
+ * (`drawn`); and, with `aa: { a, b, name }` (two entries of one
+ * scene), the A/A control `{ configuration, a, b, ratio, agree }` (`agree`: the intervals
+ * overlap). `onProgress({ round, max, warmup, kept })` is called as each round begins. The
+ * caller restores the page's own scene afterwards.
+ */
+export async function measureInterleaved(ctx, scenes, { signal, onProgress, aa, seed = (Math.random() * 2 ** 32) >>> 0 } = {}) {
+  const pg = ctx.pg();
+  pg.timed_clear();
+  let schedule = null;
+  try {
+    for (const [i, scene] of scenes.entries()) {
+      if (signal?.aborted) throw aborted();
+      const r = JSON.parse(pg.timed_add(JSON.stringify(scene)));
+      if (!r.ok) throw new Error(`configuration ${i + 1}: ${r.errors.map((e) => `${e.path}: ${e.message}`).join('; ')}`);
+      if (r.index !== i) throw new Error(`configuration ${i + 1} was prepared as ${r.index}`);
+    }
+    schedule = wasm.TimingSchedule.lab(scenes.length, seed);
+    const probe = ctx.probe();
+    const sync = () => {
+      probe.drawImage(ctx.canvas, 0, 0, 1, 1, 0, 0, 1, 1);
+      return probe.getImageData(0, 0, 1, 1).data[0];
+    };
+    const timestamps = pg.timestamps();
+    const gpu = scenes.map(() => []);
+    // Frame number → the scene it drew, for the frames whose GPU time may still arrive.
+    const drawnIn = new Map();
+    let gpuFrame = pg.gpu_frame();
+    let round = 0;
+    let skipped = 0;
+    const drawn = [];
+    for (let i = schedule.next(); i >= 0; i = schedule.next()) {
+      if (signal?.aborted) throw aborted();
+      if (schedule.round() !== round) {
+        round = schedule.round();
+        onProgress?.({ round, max: schedule.max_round(), warmup: schedule.warming_up(), kept: schedule.kept_rounds() });
+      }
+      const t0 = performance.now();
+      const cpu = pg.timed_render(i);
+      sync();
+      const ms = performance.now() - t0;
+      if (!Number.isFinite(cpu)) {
+        // Skipped (the surface was busy): the same configuration again, after a moment.
+        if (++skipped > 100) throw new Error('the canvas refused 100 frames in a row');
+        await sleep(5, signal);
+        continue;
+      }
+      skipped = 0;
+      const kept = !schedule.warming_up();
+      schedule.record(ms);
+      drawn.push(i);
+      if (timestamps) drawnIn.set(pg.frames_drawn(), kept ? i : -1);
+      await tick();
+      if (timestamps && pg.gpu_frame() !== gpuFrame) {
+        gpuFrame = pg.gpu_frame();
+        const s = drawnIn.get(gpuFrame);
+        if (s >= 0 && Number.isFinite(pg.gpu_ms())) gpu[s].push(pg.gpu_ms());
+        for (const f of drawnIn.keys()) {
+          if (f > gpuFrame) break;
+          drawnIn.delete(f);
+        }
+      }
+    }
+    // One more frame of each, read as PNG in the same task it is drawn in.
+    const blobs = [];
+    for (let i = 0; i < scenes.length; i++) {
+      if (signal?.aborted) throw aborted();
+      let tries = 0;
+      while (!Number.isFinite(pg.timed_render(i))) {
+        if (++tries > 100) throw new Error('the canvas refused 100 frames in a row');
+        await sleep(5, signal);
+      }
+      blobs.push(await ctx.png());
+    }
+    const estimates = JSON.parse(schedule.estimates());
+    return {
+      results: estimates.map((e, i) => ({
+        frame_ms: e.median,
+        frame_ms_lo: e.lo,
+        frame_ms_hi: e.hi,
+        rounds: e.rounds,
+        converged: e.converged,
+        gpu_ms: gpu[i].length ? median(gpu[i]) : null,
+        blob: blobs[i],
+      })),
+      orders: JSON.parse(schedule.orders()),
+      drawn,
+      seed,
+      rounds: schedule.kept_rounds(),
+      aa: aa ? JSON.parse(schedule.aa(aa.a, aa.b, aa.name ?? '')) : null,
+    };
+  } finally {
+    schedule?.free();
+    pg.timed_clear();
+  }
+}
+
+/** `median [lo, hi] ms` of a timed result (its median alone when it has no interval). */
+export function interval(r, digits = 3) {
+  if (!Number.isFinite(r?.frame_ms)) return '—';
+  if (!Number.isFinite(r.frame_ms_lo) || !Number.isFinite(r.frame_ms_hi)) return `${fmt(r.frame_ms, digits)} ms`;
+  return `${fmt(r.frame_ms, digits)} [${fmt(r.frame_ms_lo, digits)}, ${fmt(r.frame_ms_hi, digits)}] ms`;
+}
+
+/** The A/A control in words: agree (the two intervals overlap) or too noisy to rank. */
+export function aaText(aa) {
+  if (!aa) return '';
+  const a = { frame_ms: aa.a.median, frame_ms_lo: aa.a.lo, frame_ms_hi: aa.a.hi };
+  const b = { frame_ms: aa.b.median, frame_ms_lo: aa.b.lo, frame_ms_hi: aa.b.hi };
+  const both = `A/A control — ${aa.configuration} entered twice in the same run: ${interval(a)} and ${interval(b)}`;
+  return aa.agree
+    ? `${both}; the intervals overlap, so the run can rank what differs beyond its intervals.`
+    : `${both}; the intervals do not overlap: too noisy to rank (run it again on a quieter machine).`;
+}
+
 /** POST /api/compare against the f64 ground truth: metrics, diff heatmap, ground-truth image. */
 export async function compareWithReference(scene, blob, signal) {
   const png = bytesToBase64(new Uint8Array(await blob.arrayBuffer()));
   return fetchJson('/api/compare', { method: 'POST', headers: { 'content-type': 'application/json' }, body: JSON.stringify({ scene, png, against: 'reference' }) }, signal);
 }
 
-/** POST /api/lab/chart: the lab's error-against-time chart of `rows`, drawn by tiny-skia. */
-export async function serverChart(title, rows, signal) {
-  return fetchJson('/api/lab/chart', {
-    method: 'POST',
-    headers: { 'content-type': 'application/json' },
-    body: JSON.stringify({ title, rows: rows.map((r) => ({ method: r.method, frame_ms: r.frame_ms, flip_mean: r.flip_mean, label: r.label })) }),
-  }, signal);
+/**
+ * POST /api/lab/chart: the lab's error-against-time chart of `rows`, drawn by tiny-skia, with each
+ * row's 95 % interval (`frame_ms_lo`, `frame_ms_hi`: error bars) and the error `budget` line. A
+ * server that does not know the interval fields yet (it refuses unknown fields) is asked again
+ * without them. Answers the chart with `intervals`: whether the server took them; `request`: what
+ * it took; `asked`: the first request (with the intervals).
+ */
+export async function serverChart(title, rows, { budget, signal } = {}) {
+  const row = (r, withIntervals) => ({
+    method: r.method,
+    frame_ms: r.frame_ms,
+    ...(withIntervals && Number.isFinite(r.frame_ms_lo) && Number.isFinite(r.frame_ms_hi) ? { frame_ms_lo: r.frame_ms_lo, frame_ms_hi: r.frame_ms_hi } : {}),
+    flip_mean: r.flip_mean,
+    label: r.label,
+  });
+  let asked = null;
+  const ask = (withIntervals) => {
+    const request = { title, rows: rows.map((r) => row(r, withIntervals)), ...(Number.isFinite(budget) && budget > 0 ? { budget } : {}) };
+    asked ??= request;
+    return fetchJson('/api/lab/chart', { method: 'POST', headers: { 'content-type': 'application/json' }, body: JSON.stringify(request) }, signal)
+      .then((chart) => ({ ...chart, request, asked, intervals: withIntervals }));
+  };
+  try {
+    return await ask(true);
+  } catch (e) {
+    if (!/unknown field `frame_ms_(lo|hi)`/.test(e.message ?? '')) throw e;
+    return ask(false);
+  }
 }
 
 /** The marker of `sidecar` nearest the pointer on `img` (in the PNG's pixels), within 14 px. */
@@ -188,7 +357,9 @@ function hitTest(img, sidecar, show) {
 const ROW_NUMBERS = [
   ['method', 'method'],
   ['tessellation', 'tessellation (segments × rings)'],
-  ['frame_ms', 'frame time (ms)'],
+  ['frame_ms', 'frame time (ms, median)'],
+  ['frame_ms_ci', 'its 95 % interval (ms)'],
+  ['rounds', 'timed rounds'],
   ['gpu_ms', 'GPU time (ms, timestamps)'],
   ['flip_mean', 'FLIP mean'],
   ['psnr_db', 'PSNR (dB)'],
@@ -203,13 +374,15 @@ function numbersTable(table, values) {
     th.textContent = label;
     const td = document.createElement('td');
     td.dataset.field = k;
-    td.textContent = fmt(values[k]);
+    td.textContent = k === 'frame_ms_ci' ? ciOf(values) : fmt(values[k]);
     tr.append(th, td);
     return tr;
   }));
 }
 
-const tessellationOf = (row) => (row.segments == null ? 'the scene’s own' : `${row.segments} × ${row.rings}`);
+const ciOf = (r) => (Number.isFinite(r.frame_ms_lo) && Number.isFinite(r.frame_ms_hi) ? `[${fmt(r.frame_ms_lo)}, ${fmt(r.frame_ms_hi)}]` : '—');
+
+const tessellationOf = (row) => (row.segments == null ? 'the scene’s own' : `${row.segments} × ${row.rings}${row.plane_subdivisions != null ? `, planes ${row.plane_subdivisions}` : ''}`);
 
 // ---------------------------------------------------------------- (a) the served report
 async function showReport() {
@@ -312,6 +485,28 @@ function showLabRow(row, marker, chart) {
 // ---------------------------------------------------------------- (b) the sweep in this browser
 let sweep = null; // { ctl: AbortController }
 let chartRoute = false; // whether the server draws charts (POST /api/lab/chart), from /api/lab
+let lastChart = null; // the last sweep chart's request and whether the server took the intervals
+
+/** The sweep's configurations of `base`: every method × tessellation (the methods alone for a
+ * scene with no sphere or torus), each applied to every object. `planes`: planes follow the
+ * tessellation (n = rings); false holds them at their own subdivisions (the negative control). */
+export function sweepConfigs(base, { planes = true } = {}) {
+  const segments = tessellated(base) ? TESSELLATIONS : [null];
+  const hasPlane = base.objects.some((o) => o.mesh.plane);
+  return METHODS.flatMap((method) => segments.map((s) => {
+    let scene = withMethod(base, method);
+    if (s) scene = withTessellation(scene, s, { planes });
+    const plane = scene.objects.find((o) => o.mesh.plane)?.mesh.plane;
+    return {
+      method,
+      segments: s,
+      rings: s ? ringsOf(s) : null,
+      plane_subdivisions: hasPlane && s ? plane.subdivisions : null,
+      label: s ? `${method} ${s}` : method,
+      scene,
+    };
+  }));
+}
 
 async function runSweep(ctx) {
   if (sweep) return;
@@ -324,32 +519,52 @@ async function runSweep(ctx) {
   const table = $('sweep-table');
   const run = $('sweep-run');
   const cancel = $('sweep-cancel');
+  const aaBox = $('sweep-aa');
   run.disabled = true;
   cancel.disabled = false;
   $('sweep-chart-box').hidden = true;
   $('sweep-point').hidden = true;
+  aaBox.textContent = '';
+  delete aaBox.dataset.agree;
   document.body.dataset.sweep = 'running';
-  const segments = tessellated(base) ? TESSELLATIONS : [null];
-  const configs = METHODS.flatMap((method) => segments.map((s) => ({ method, segments: s })));
+  const planes = $('sweep-planes')?.checked !== false;
+  const configs = sweepConfigs(base, { planes });
+  // The A/A control: one configuration entered twice (the middle Phong one).
+  const phong = configs.filter((c) => c.method === 'phong');
+  const twin = configs.indexOf(phong[Math.min(2, phong.length - 1)]);
   const rows = [];
+  let timing = null;
   progress.max = configs.length;
   progress.value = 0;
   header(table);
   ctx.pause(true);
   try {
+    status.textContent = `preparing ${configs.length} configurations and the A/A copy…`;
+    timing = await measureInterleaved(ctx, [...configs.map((c) => c.scene), configs[twin].scene], {
+      signal: ctl.signal,
+      aa: { a: twin, b: configs.length, name: configs[twin].label },
+      onProgress: ({ round, max, warmup }) => {
+        status.textContent = `timing ${configs.length + 1} configurations interleaved (one twice, the A/A control): round ${round} of at most ${max}${warmup ? ' (warm-up)' : ''}`;
+        progress.max = max;
+        progress.value = round;
+      },
+    });
+    aaBox.textContent = aaText(timing.aa);
+    aaBox.dataset.agree = timing.aa.agree;
+    progress.max = configs.length;
     for (const [i, c] of configs.entries()) {
-      status.textContent = `${i + 1} of ${configs.length}: ${c.method}${c.segments ? ` at ${c.segments} × ${c.segments / 2}` : ''}`;
+      status.textContent = `${i + 1} of ${configs.length}: ${c.method}${c.segments ? ` at ${c.segments} × ${c.rings}` : ''} against the ground truth`;
       status.dataset.done = i;
-      let scene = withMethod(base, c.method);
-      if (c.segments) scene = withTessellation(scene, c.segments);
-      const m = await measure(ctx, scene, { signal: ctl.signal });
-      const cmp = await compareWithReference(scene, m.blob, ctl.signal);
+      const m = timing.results[i];
+      const cmp = await compareWithReference(c.scene, m.blob, ctl.signal);
+      const { scene, ...config } = c;
       const row = {
-        method: c.method,
-        segments: c.segments,
-        rings: c.segments ? c.segments / 2 : null,
-        label: c.segments ? `${c.method} ${c.segments}` : c.method,
+        ...config,
         frame_ms: m.frame_ms,
+        frame_ms_lo: m.frame_ms_lo,
+        frame_ms_hi: m.frame_ms_hi,
+        rounds: m.rounds,
+        converged: m.converged,
         gpu_ms: m.gpu_ms,
         ...cmp.metrics,
         image: URL.createObjectURL(m.blob),
@@ -360,7 +575,7 @@ async function runSweep(ctx) {
       appendRow(table, row, rows.length - 1);
       progress.value = i + 1;
     }
-    status.textContent = `done: ${rows.length} configurations on ${ctx.backend()} (${ctx.timing()}).`;
+    status.textContent = `done: ${rows.length} configurations timed interleaved over ${timing.rounds} rounds on ${ctx.backend()} (${ctx.timing()}).${timing.aa.agree ? '' : ' Too noisy to rank: the A/A control disagrees.'}`;
     status.dataset.done = rows.length;
     document.body.dataset.sweep = 'done';
   } catch (e) {
@@ -375,12 +590,16 @@ async function runSweep(ctx) {
     sweep = null;
   }
   window.shadelabSweep = rows.map(({ image, diff, ...r }) => r);
-  if (rows.length && document.body.dataset.sweep === 'done') await sweepChart(rows);
+  window.shadelabSweepTiming = timing && { orders: timing.orders, drawn: timing.drawn, seed: timing.seed, rounds: timing.rounds, aa: timing.aa, configurations: configs.length + 1, planes };
+  if (rows.length && document.body.dataset.sweep === 'done') {
+    const budget = base.render?.error_budget ?? wasm.default_error_budget();
+    await sweepChart(rows, budget);
+  }
 }
 
 function header(table) {
   const tr = document.createElement('tr');
-  for (const h of ['method', 'segments × rings', 'frame ms', 'GPU ms', 'FLIP', 'PSNR dB', 'max', '% > 1']) {
+  for (const h of ['method', 'segments × rings', 'frame ms [95 %]', 'GPU ms', 'FLIP', 'PSNR dB', 'max', '% > 1']) {
     const th = document.createElement('th');
     th.textContent = h;
     tr.append(th);
@@ -393,10 +612,13 @@ function appendRow(table, row, i) {
   tr.dataset.row = i;
   tr.dataset.method = row.method;
   tr.dataset.segments = row.segments ?? '';
+  tr.dataset.frameMs = row.frame_ms;
+  tr.dataset.frameMsLo = row.frame_ms_lo;
+  tr.dataset.frameMsHi = row.frame_ms_hi;
   for (const [k, v] of [['method', row.method], ['tessellation', row.tessellation], ['frame_ms', row.frame_ms], ['gpu_ms', row.gpu_ms], ['flip_mean', row.flip_mean], ['psnr_db', row.psnr_db], ['max_abs', row.max_abs], ['pct_over_1', row.pct_over_1]]) {
     const td = document.createElement('td');
     td.dataset.field = k;
-    td.textContent = fmt(v, 3);
+    td.textContent = k === 'frame_ms' ? interval(row).replace(/ ms$/, '') : fmt(v, 3);
     tr.append(td);
   }
   tr.addEventListener('click', () => showSweepRow(row, i));
@@ -412,7 +634,7 @@ function showSweepRow(row, i) {
   numbersTable($('sweep-point-numbers'), row);
 }
 
-async function sweepChart(rows) {
+async function sweepChart(rows, budget) {
   const box = $('sweep-chart-box');
   const note = $('sweep-chart-note');
   if (!chartRoute) {
@@ -420,12 +642,14 @@ async function sweepChart(rows) {
     return;
   }
   try {
-    const chart = await serverChart('this scene on this browser: error against time', rows);
+    const chart = await serverChart('this scene on this browser: error against time', rows, { budget });
+    lastChart = { request: chart.request, asked: chart.asked, intervals: chart.intervals };
     const img = $('sweep-chart');
     img.src = asImageSrc(chart.png);
     box.hidden = false;
     box.dataset.markers = chart.markers.length;
-    note.textContent = '';
+    box.dataset.intervals = chart.intervals;
+    note.textContent = chart.intervals ? '' : 'This server draws no error bars yet (it does not take frame_ms_lo / frame_ms_hi); the table has every interval.';
     hitTest(img, chart, (m) => showSweepRow(rows[m.row], m.row));
   } catch (e) {
     // A server without the chart route still gives the table.
@@ -441,5 +665,7 @@ export function setupLab(ctx) {
     runSweep: () => runSweep(ctx),
     cancelSweep: () => sweep?.ctl.abort(),
     sweepRows: () => window.shadelabSweep || [],
+    sweepTiming: () => window.shadelabSweepTiming || null,
+    sweepChart: () => lastChart,
   };
 }

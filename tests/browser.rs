@@ -882,6 +882,55 @@ fn the_lab_tab_shows_the_reports_charts_and_the_row_under_the_pointer() {
     }
 }
 
+/// The most Gouraud's FLIP at 128 segments may be of its FLIP at 16 on the default scene with
+/// its floor swept, and how much less than the held floor's it must fall (measured below).
+const GOURAUD_FALL: f64 = 0.5;
+const GOURAUD_FALL_GAP: f64 = 0.2;
+
+/// Every row of a timed sweep carries its median inside its 95 % interval, from at least the
+/// plan's minimum of kept rounds.
+fn assert_intervals(path: &str, rows: &[Value]) {
+    for r in rows {
+        let (lo, m, hi) = (
+            r["frame_ms_lo"].as_f64().unwrap_or(f64::NAN),
+            r["frame_ms"].as_f64().unwrap_or(f64::NAN),
+            r["frame_ms_hi"].as_f64().unwrap_or(f64::NAN),
+        );
+        assert!(
+            0.0 < lo && lo <= m && m <= hi,
+            "{path}: no interval around the median: {r}"
+        );
+        assert!(
+            r["rounds"].as_u64().is_some_and(|n| n >= 8),
+            "{path}: fewer than the lab plan's 8 kept rounds: {r}"
+        );
+        assert!(r["converged"].is_boolean(), "{path}: {r}");
+    }
+}
+
+/// The page's schedule (the wasm `TimingSchedule`, shadelab::timing) gave each configuration
+/// once per round, and the page drew and recorded exactly what it gave, in its order.
+fn assert_each_once_per_round(path: &str, timing: &Value) {
+    let n = timing["configurations"].as_u64().unwrap() as usize;
+    let orders: Vec<Vec<usize>> = serde_json::from_value(timing["orders"].clone()).unwrap();
+    let drawn: Vec<usize> = serde_json::from_value(timing["drawn"].clone()).unwrap();
+    // Two warm-up rounds, then at least the plan's 8 kept.
+    assert!(orders.len() >= 10, "{path}: {} rounds", orders.len());
+    assert_eq!(
+        timing["rounds"].as_u64(),
+        Some(orders.len() as u64 - 2),
+        "{path}"
+    );
+    for (r, o) in orders.iter().enumerate() {
+        let mut sorted = o.clone();
+        sorted.sort_unstable();
+        assert_eq!(sorted, (0..n).collect::<Vec<_>>(), "{path}: round {r}: {o:?}");
+    }
+    assert_eq!(drawn, orders.concat(), "{path}: drawn out of the schedule's order");
+    // Shuffled: not every round in the same order.
+    assert!(orders.windows(2).any(|w| w[0] != w[1]), "{path}: {orders:?}");
+}
+
 /// The sweep's rows of `method` by segments, in order of segments.
 fn sweep_flip(rows: &[Value], method: &str) -> Vec<(u64, f64)> {
     let mut v: Vec<(u64, f64)> = rows
@@ -910,12 +959,55 @@ fn the_sweep_times_every_method_and_tessellation_and_measures_it_against_the_gro
             let segments: Vec<u64> = sweep_flip(rows, method).iter().map(|p| p.0).collect();
             assert_eq!(segments, [16, 32, 64, 128], "{path} {method}");
         }
+        // Timed interleaved in one run: each row's median with its interval, each
+        // configuration (and the A/A copy) once a round.
+        assert_intervals(path, rows);
+        let timing = &c["timing"];
+        assert_eq!(timing["configurations"], 13, "{path}: 12 and the A/A copy");
+        assert_each_once_per_round(path, timing);
+        let aa = &timing["aa"];
+        let agree = aa["agree"].as_bool().unwrap();
+        assert_eq!(c["aa"]["agree"], agree.to_string(), "{path}");
+        assert_eq!(
+            c["aa"]["text"]
+                .as_str()
+                .unwrap()
+                .contains("too noisy to rank"),
+            !agree,
+            "{path}: {:#}",
+            c["aa"]
+        );
+        eprintln!(
+            "{path} sweep: {} rounds; A/A {}: {:.3} [{:.3}, {:.3}] vs {:.3} [{:.3}, {:.3}] ms, agree {agree}",
+            timing["rounds"],
+            aa["configuration"],
+            aa["a"]["median"].as_f64().unwrap(),
+            aa["a"]["lo"].as_f64().unwrap(),
+            aa["a"]["hi"].as_f64().unwrap(),
+            aa["b"]["median"].as_f64().unwrap(),
+            aa["b"]["lo"].as_f64().unwrap(),
+            aa["b"]["hi"].as_f64().unwrap(),
+        );
+        for t in c["table"].as_array().unwrap() {
+            let shown = t["shown"].as_str().unwrap();
+            assert!(
+                shown.contains('[') && shown.contains(']'),
+                "{path}: the table shows no interval: {t}"
+            );
+            assert!(
+                t["frameMsLo"].as_f64() <= t["frameMs"].as_f64()
+                    && t["frameMs"].as_f64() <= t["frameMsHi"].as_f64(),
+                "{path}: {t}"
+            );
+        }
         for r in rows {
             assert!(
                 r["frame_ms"].as_f64().is_some_and(|t| t > 0.0),
                 "{path}: no time: {r}"
             );
             assert_eq!(r["rings"].as_u64(), r["segments"].as_u64().map(|s| s / 2));
+            // The floor follows the tessellation: as many subdivisions as the sphere's rings.
+            assert_eq!(r["plane_subdivisions"], r["rings"], "{path}: {r}");
             for k in ["flip_mean", "pct_over_1", "rmse", "mean_abs"] {
                 assert!(
                     r[k].as_f64().is_some_and(f64::is_finite),
@@ -938,6 +1030,10 @@ fn the_sweep_times_every_method_and_tessellation_and_measures_it_against_the_gro
             progress.iter().any(|p| p.starts_with("3 of 12")),
             "{path}: progress: {progress:?}"
         );
+        assert!(
+            progress.iter().any(|p| p.contains("round 3 of at most 62")),
+            "{path}: the timing rounds' progress: {progress:?}"
+        );
         assert_eq!(
             c["sceneRestored"], true,
             "{path}: the page's scene came back"
@@ -953,13 +1049,32 @@ fn the_sweep_times_every_method_and_tessellation_and_measures_it_against_the_gro
         assert_eq!(c["chart"]["shown"], true, "{path}: {:#}", c["chart"]);
         assert_eq!(c["chart"]["loaded"], true, "{path}");
         assert_eq!(c["chart"]["markers"], 12, "{path}: a marker per row");
+        // Sent with each row's interval and the scene's error budget (the default scene gives
+        // none: the default, 0.005).
+        let asked = &c["sent"]["asked"];
+        assert_eq!(asked["budget"], 0.005, "{path}: {asked:#}");
+        for r in asked["rows"].as_array().unwrap() {
+            let (lo, m, hi) = (
+                r["frame_ms_lo"].as_f64(),
+                r["frame_ms"].as_f64(),
+                r["frame_ms_hi"].as_f64(),
+            );
+            assert!(
+                matches!((lo, m, hi), (Some(lo), Some(m), Some(hi)) if lo <= m && m <= hi),
+                "{path}: a chart row without its interval: {r}"
+            );
+        }
+        eprintln!(
+            "{path} sweep chart: the server took the intervals: {}",
+            c["sent"]["intervals"]
+        );
 
         let flat = sweep_flip(rows, "flat");
         let phong = sweep_flip(rows, "phong");
+        let gouraud = sweep_flip(rows, "gouraud");
         eprintln!(
-            "{path} sweep ({} ms): flat {flat:?}, gouraud {:?}, phong {phong:?}",
+            "{path} sweep ({} ms): flat {flat:?}, gouraud {gouraud:?}, phong {phong:?}",
             c["ms"],
-            sweep_flip(rows, "gouraud")
         );
         // At the finest tessellation Phong is at least as close to the ground truth as flat.
         assert!(
@@ -977,6 +1092,34 @@ fn the_sweep_times_every_method_and_tessellation_and_measures_it_against_the_gro
                 "{path}: flat's error did not fall: {flat:?}"
             );
         }
+
+        // The floor is swept too (the bug: Gouraud did not improve from 16 to 128 segments
+        // because the floor quad was never subdivided): Gouraud's error falls from the coarsest
+        // to the finest tessellation. The negative control, the same sweep with the floor held
+        // at its one subdivision ("subdivide planes too" unticked), falls far less.
+        let held = &c["held"];
+        assert_eq!(held["state"], "done", "{path}: {held:#}");
+        assert_eq!(held["planesTicked"], false, "{path}");
+        let held_rows = held["rows"].as_array().unwrap();
+        assert_eq!(held_rows.len(), 12, "{path}");
+        for r in held_rows {
+            assert_eq!(r["plane_subdivisions"], 1, "{path}: the floor was held: {r}");
+        }
+        let held_gouraud = sweep_flip(held_rows, "gouraud");
+        let fall = gouraud[3].1 / gouraud[0].1;
+        let held_fall = held_gouraud[3].1 / held_gouraud[0].1;
+        eprintln!(
+            "{path} gouraud FLIP 16 → 128: floor swept {:.5} → {:.5} (×{fall:.3}), floor held at 1 {:.5} → {:.5} (×{held_fall:.3})",
+            gouraud[0].1, gouraud[3].1, held_gouraud[0].1, held_gouraud[3].1
+        );
+        assert!(
+            fall <= GOURAUD_FALL,
+            "{path}: gouraud's error does not fall with the floor swept: {gouraud:?}"
+        );
+        assert!(
+            held_fall > fall + GOURAUD_FALL_GAP,
+            "{path}: the negative control falls as far: held {held_gouraud:?}, swept {gouraud:?}"
+        );
 
         let k = &c["cancelled"];
         assert_eq!(k["state"], "cancelled", "{path}: {k:#}");
@@ -1012,6 +1155,20 @@ fn the_compare_view_shows_each_method_with_its_heatmap_and_the_terms_alone() {
                 p["frameMs"].as_f64().is_some_and(|t| t > 0.0),
                 "{path}: {p}"
             );
+            // Timed interleaved: the median inside its 95 % interval, on the figure and in
+            // the caption as `median [lo, hi] ms`.
+            let (lo, m, hi) = (
+                p["frameMsLo"].as_f64().unwrap_or(f64::NAN),
+                p["frameMs"].as_f64().unwrap(),
+                p["frameMsHi"].as_f64().unwrap_or(f64::NAN),
+            );
+            assert!(lo <= m && m <= hi, "{path}: {p}");
+            assert!(p["rounds"].as_u64().is_some_and(|n| n >= 8), "{path}: {p}");
+            let caption = p["caption"].as_str().unwrap_or_default();
+            assert!(
+                caption.contains(" [") && caption.contains("] ms"),
+                "{path}: no interval in the caption: {caption}"
+            );
             assert!(
                 p["flip"].as_f64().is_some_and(f64::is_finite),
                 "{path}: {p}"
@@ -1021,6 +1178,35 @@ fn the_compare_view_shows_each_method_with_its_heatmap_and_the_terms_alone() {
                 "{path}: {p}"
             );
         }
+        eprintln!(
+            "{path} methods: {}",
+            panels
+                .iter()
+                .map(|p| p["caption"].as_str().unwrap_or_default())
+                .collect::<Vec<_>>()
+                .join(" | ")
+        );
+        let progress: Vec<&str> = c["progress"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter_map(Value::as_str)
+            .collect();
+        assert!(
+            progress
+                .iter()
+                .any(|p| p.contains("interleaved") && p.contains("round 3 of at most 62")),
+            "{path}: progress: {progress:?}"
+        );
+        let aa = &c["aa"];
+        let text = aa["text"].as_str().unwrap_or_default();
+        assert!(text.starts_with("A/A control"), "{path}: {aa:#}");
+        assert_eq!(
+            text.contains("too noisy to rank"),
+            aa["agree"] == "false",
+            "{path}: {aa:#}"
+        );
+        eprintln!("{path} methods: {text}");
         let flip = |i: usize| panels[i]["flip"].as_f64().unwrap();
         assert!(
             flip(2) <= flip(0),

@@ -361,7 +361,24 @@ if (bare) {
   });
 }
 
-// 11. The sweep of the default scene in this browser, then a cancelled one.
+/** Clicks `#sweep-run` and records the status until the sweep stops: its progress texts. */
+async function sweepToEnd(page, t0 = Date.now()) {
+  await page.click('#sweep-run');
+  const progress = [];
+  await page.waitForFunction(() => document.body.dataset.sweep === 'running', null, { timeout: 10_000 });
+  while (true) {
+    const s = await page.evaluate(() => ({ state: document.body.dataset.sweep, text: document.getElementById('sweep-status').textContent }));
+    if (progress[progress.length - 1] !== s.text) progress.push(s.text);
+    if (s.state !== 'running') break;
+    if (Date.now() - t0 > 240_000) throw new Error('the sweep did not finish in 240 s');
+    await new Promise((r) => setTimeout(r, 100));
+  }
+  return progress;
+}
+
+// 11. The sweep of the default scene (a sphere over a floor) in this browser; the same sweep with
+// the floor held at its own subdivision (the negative control: "subdivide planes too" unticked
+// by a click); then a cancelled one.
 await check('sweep', async () => {
   const { page, errors } = await open(`${base}/?live=0`);
   const scene = await page.evaluate(() => window.shadelab.canonical());
@@ -371,26 +388,30 @@ await check('sweep', async () => {
   await page.locator('#view').screenshot({ path: frameBefore });
   await page.click('#tabs [data-tab="lab"]');
   const t0 = Date.now();
-  await page.click('#sweep-run');
-  const progress = [];
-  await page.waitForFunction(() => document.body.dataset.sweep === 'running', null, { timeout: 10_000 });
-  while (true) {
-    const s = await page.evaluate(() => ({ state: document.body.dataset.sweep, text: document.getElementById('sweep-status').textContent }));
-    if (progress[progress.length - 1] !== s.text) progress.push(s.text);
-    if (s.state !== 'running') break;
-    if (Date.now() - t0 > 240_000) throw new Error('the sweep did not finish in 240 s');
-    await new Promise((r) => setTimeout(r, 200));
-  }
+  const progress = await sweepToEnd(page, t0);
   const state = await page.evaluate(() => document.body.dataset.sweep);
   const ms = Date.now() - t0;
   await page.waitForFunction(() => !document.getElementById('sweep-chart-box').hidden || document.getElementById('sweep-chart-note').textContent, null, { timeout: 30_000 }).catch(() => {});
   const rows = await page.evaluate(() => window.shadelab.sweepRows());
-  const table = await page.$$eval('#sweep-table tr[data-row]', (trs) => trs.map((tr) => ({ method: tr.dataset.method, segments: tr.dataset.segments })));
-  const chart = await page.evaluate(() => ({ shown: !document.getElementById('sweep-chart-box').hidden, markers: Number(document.getElementById('sweep-chart-box').dataset.markers || 0), note: document.getElementById('sweep-chart-note').textContent, loaded: document.getElementById('sweep-chart').naturalWidth > 0 }));
+  const timing = await page.evaluate(() => window.shadelab.sweepTiming());
+  const sent = await page.evaluate(() => window.shadelab.sweepChart());
+  const aa = await page.evaluate(() => { const b = document.getElementById('sweep-aa'); return { text: b.textContent, agree: b.dataset.agree }; });
+  const table = await page.$$eval('#sweep-table tr[data-row]', (trs) => trs.map((tr) => ({ method: tr.dataset.method, segments: tr.dataset.segments, frameMs: Number(tr.dataset.frameMs), frameMsLo: Number(tr.dataset.frameMsLo), frameMsHi: Number(tr.dataset.frameMsHi), shown: tr.querySelector('[data-field="frame_ms"]').textContent })));
+  const chart = await page.evaluate(() => ({ shown: !document.getElementById('sweep-chart-box').hidden, markers: Number(document.getElementById('sweep-chart-box').dataset.markers || 0), intervals: document.getElementById('sweep-chart-box').dataset.intervals, note: document.getElementById('sweep-chart-note').textContent, loaded: document.getElementById('sweep-chart').naturalWidth > 0 }));
   const after = await page.evaluate(() => window.shadelab.canonical());
   await settle(page);
   await page.locator('#view').screenshot({ path: frameAfter });
   await page.screenshot({ path: path.join(out, `sweep-${which}.png`), fullPage: true });
+  // The negative control: the floor held at its own subdivision (one), by unticking the box.
+  await page.click('#sweep-planes');
+  const heldProgress = await sweepToEnd(page);
+  const held = {
+    state: await page.evaluate(() => document.body.dataset.sweep),
+    planesTicked: await page.isChecked('#sweep-planes'),
+    progress: heldProgress,
+    rows: await page.evaluate(() => window.shadelab.sweepRows()),
+  };
+  await page.click('#sweep-planes');
   // Cancel: start again and cancel after the first configuration.
   await page.click('#sweep-run');
   await page.waitForFunction(() => document.getElementById('sweep-status').textContent.startsWith('2 of'), null, { timeout: 60_000 });
@@ -399,20 +420,34 @@ await check('sweep', async () => {
   const cancelled = await page.evaluate(() => ({ state: document.body.dataset.sweep, text: document.getElementById('sweep-status').textContent, rows: document.querySelectorAll('#sweep-table tr[data-row]').length, runEnabled: !document.getElementById('sweep-run').disabled }));
   const banner = await page.evaluate(() => (document.getElementById('banner').hidden ? '' : document.getElementById('banner').textContent));
   await page.close();
-  return { state, ms, progress, rows, table, chart, sceneRestored: after === scene, frameBefore, frameAfter, cancelled, banner, errors };
+  return { state, ms, progress, rows, timing, sent, aa, table, chart, held, sceneRestored: after === scene, frameBefore, frameAfter, cancelled, banner, errors };
 });
 
 // 12. The compare-methods view and the per-term views.
 await check('compare', async () => {
   const { page, errors } = await open(`${base}/?live=0`);
   await page.click('#tabs [data-tab="methods"]');
-  await page.click('#methods-run');
-  await page.waitForFunction(() => document.body.dataset.compare && document.body.dataset.compare !== 'running', null, { timeout: 240_000 });
+  // By the keyboard, as a person who tabs to the button does.
+  await page.focus('#methods-run');
+  await page.keyboard.press('Enter');
+  const progress = [];
+  const t0 = Date.now();
+  while (true) {
+    const s = await page.evaluate(() => ({ state: document.body.dataset.compare, text: document.getElementById('methods-status').textContent }));
+    if (progress[progress.length - 1] !== s.text) progress.push(s.text);
+    if (s.state && s.state !== 'running') break;
+    if (Date.now() - t0 > 240_000) throw new Error('the comparison did not finish in 240 s');
+    await new Promise((r) => setTimeout(r, 100));
+  }
   const state = await page.evaluate(() => document.body.dataset.compare);
   const status = await page.textContent('#methods-status');
+  const aa = await page.evaluate(() => { const b = document.getElementById('methods-aa'); return { text: b.textContent, agree: b.dataset.agree }; });
   const panels = await page.$$eval('#methods-panels .method-panel', (figs) => figs.map((f) => ({
     method: f.dataset.panel,
     frameMs: Number(f.dataset.frameMs),
+    frameMsLo: Number(f.dataset.frameMsLo),
+    frameMsHi: Number(f.dataset.frameMsHi),
+    rounds: Number(f.dataset.rounds),
     flip: Number(f.dataset.flip),
     caption: f.querySelector('figcaption').textContent,
     frameLoaded: f.querySelector('.frame').naturalWidth > 0,
@@ -437,7 +472,7 @@ await check('compare', async () => {
   }
   await page.screenshot({ path: path.join(out, `compare-${which}.png`), fullPage: true });
   await page.close();
-  return { state, status, panels, terms, errors };
+  return { state, status, progress, aa, panels, terms, errors };
 });
 
 // 13. Friendly failures: an unknown stored id (page and frame), a damaged link, an unknown

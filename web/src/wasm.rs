@@ -88,6 +88,13 @@ pub fn heatmap_legend() -> String {
     serde_json::to_string(&stops).unwrap_or_default()
 }
 
+/// `render.error_budget` of a scene that does not give one (mean FLIP): the budget line the
+/// sweep's chart draws then.
+#[wasm_bindgen]
+pub fn default_error_budget() -> f64 {
+    shadelab::scene::DEFAULT_ERROR_BUDGET
+}
+
 #[wasm_bindgen]
 pub fn version() -> String {
     env!("CARGO_PKG_VERSION").to_string()
@@ -161,6 +168,8 @@ struct FrameTimer {
     /// The readback buffer is being mapped: skip timing until it is free again.
     busy: Rc<Cell<bool>>,
     last_ms: Rc<Cell<f64>>,
+    /// The number ([`Playground::frames_drawn`]) of the frame `last_ms` timed (0: none yet).
+    last_frame: Rc<Cell<u32>>,
 }
 
 impl FrameTimer {
@@ -169,14 +178,16 @@ impl FrameTimer {
             timer: GpuTimer::new(device, queue),
             busy: Rc::new(Cell::new(false)),
             last_ms: Rc::new(Cell::new(f64::NAN)),
+            last_frame: Rc::new(Cell::new(0)),
         }
     }
 
-    fn read_after_submit(&self) {
+    fn read_after_submit(&self, frame: u32) {
         self.busy.set(true);
-        let (busy, last, buffer, period) = (
+        let (busy, last, last_frame, buffer, period) = (
             self.busy.clone(),
             self.last_ms.clone(),
+            self.last_frame.clone(),
             self.timer.readback().clone(),
             self.timer.period_ns(),
         );
@@ -190,6 +201,7 @@ impl FrameTimer {
                         .and_then(|data| GpuTimer::span_ms(&data, period));
                     buffer.unmap();
                     last.set(ms.unwrap_or(f64::NAN));
+                    last_frame.set(frame);
                 }
                 busy.set(false);
             });
@@ -225,6 +237,11 @@ pub struct Playground {
     display_scale: f64,
     /// The last scene's objects' world-space bounds ([`Playground::bounds`]).
     bounds: Vec<Option<[[f64; 3]; 2]>>,
+    /// Scenes prepared for interleaved timing ([`Playground::timed_add`]), drawn by index
+    /// without preparing anything again: only the frame is timed.
+    timed: Vec<Prepared>,
+    /// Frames submitted so far ([`Playground::frames_drawn`]).
+    frames: u32,
     /// WebGL2: the canvas's own framebuffer as the frame's target (see [`CanvasTarget`]).
     #[cfg(feature = "webgl")]
     canvas_target: Option<CanvasTarget>,
@@ -322,6 +339,113 @@ impl CanvasTarget {
 
 fn js_error(message: impl std::fmt::Display) -> JsValue {
     js_sys::Error::new(&message.to_string()).into()
+}
+
+/// `Err` once the module has panicked or the device is lost: nothing is drawn after either.
+fn usable() -> Result<(), JsValue> {
+    if has_panicked() {
+        return Err(js_error("the renderer has crashed; reload the page"));
+    }
+    if DEVICE_LOST.with(Cell::get) {
+        return Err(js_error("the GPU device was lost; reload the page"));
+    }
+    Ok(())
+}
+
+/// The project's one timing schedule ([`shadelab::timing::Schedule`], through
+/// [`crate::timing::PageSchedule`]) for the page: configurations drawn interleaved in shuffled
+/// rounds after warm-up rounds, each reporting its median and the distribution-free 95 %
+/// interval of the median. The page draws what [`TimingSchedule::next`] names and
+/// [`TimingSchedule::record`]s its time; the statistics are never computed in JS.
+#[wasm_bindgen]
+pub struct TimingSchedule(crate::timing::PageSchedule);
+
+#[wasm_bindgen]
+impl TimingSchedule {
+    /// `configurations` timed with the lab's warm-up (2 rounds) and total-time cap (20 s of
+    /// kept frames), `min_rounds` (at least 6) to `max_rounds` kept rounds, stopping once every
+    /// interval is within ±`target` of its median (0.05: ±5 %).
+    #[wasm_bindgen(constructor)]
+    pub fn new(
+        configurations: usize,
+        min_rounds: usize,
+        max_rounds: usize,
+        target: f64,
+        seed: u32,
+    ) -> TimingSchedule {
+        TimingSchedule(crate::timing::PageSchedule::new(
+            configurations,
+            min_rounds,
+            max_rounds,
+            target,
+            seed.into(),
+        ))
+    }
+
+    /// The lab's plan (`Plan::LAB`: 2 warm-up rounds, 8 to 60 kept, ±5 %, 20 s).
+    pub fn lab(configurations: usize, seed: u32) -> TimingSchedule {
+        TimingSchedule(crate::timing::PageSchedule::lab(configurations, seed.into()))
+    }
+
+    /// Warm-up rounds (thrown away); only before the first `next` (else `false`).
+    pub fn set_warmup_rounds(&mut self, rounds: usize) -> bool {
+        self.0.set_warmup_rounds(rounds)
+    }
+
+    /// The cap on the kept frames' total time, ms (not finite or ≤ 0: none); only before
+    /// the first `next`.
+    pub fn set_max_total_ms(&mut self, ms: f64) -> bool {
+        self.0.set_max_total_ms(ms)
+    }
+
+    /// The configuration to draw and time next; −1 when the run is over. The same index until
+    /// its time is recorded.
+    pub fn next(&mut self) -> i32 {
+        self.0
+            .next()
+            .and_then(|i| i32::try_from(i).ok())
+            .unwrap_or(-1)
+    }
+
+    /// The time of the configuration `next` named, ms.
+    pub fn record(&mut self, ms: f64) {
+        self.0.record(ms);
+    }
+
+    /// Whether the round being drawn is a warm-up round.
+    pub fn warming_up(&self) -> bool {
+        self.0.warming_up()
+    }
+
+    /// The round being drawn (1-based, warm-up included).
+    pub fn round(&self) -> usize {
+        self.0.progress().0
+    }
+
+    /// The most rounds there can be (warm-up included).
+    pub fn max_round(&self) -> usize {
+        self.0.progress().1
+    }
+
+    pub fn kept_rounds(&self) -> usize {
+        self.0.kept_rounds()
+    }
+
+    /// JSON: `[{"median", "lo", "hi", "rounds", "converged"}]`, ms, one per configuration.
+    pub fn estimates(&self) -> String {
+        self.0.estimates_json()
+    }
+
+    /// JSON: every round's order so far, warm-up included.
+    pub fn orders(&self) -> String {
+        self.0.orders_json()
+    }
+
+    /// JSON: the A/A control of entries `a` and `b` (one scene entered twice),
+    /// `{"configuration", "a", "b", "ratio", "agree"}`; `agree`: the intervals overlap.
+    pub fn aa(&self, a: usize, b: usize, configuration: &str) -> String {
+        self.0.aa_json(a, b, configuration)
+    }
 }
 
 /// The canvas format: a non-sRGB one, because the shader writes sRGB-encoded values itself
@@ -445,6 +569,8 @@ impl Playground {
             floor: false,
             display_scale: 1.0,
             bounds: Vec::new(),
+            timed: Vec::new(),
+            frames: 0,
             #[cfg(feature = "webgl")]
             canvas_target: None,
         })
@@ -508,37 +634,10 @@ impl Playground {
         } else {
             scene.canonical_json()
         };
-        // Textures and glTF assets: decoded (or generated, for `builtin:`) here, once per
-        // change of the scene's maps, never per frame.
-        let resolved = match self.resolve(&scene) {
-            Ok(r) => r,
-            Err(e) => return document::errors_json(&e),
+        let (prepared, resolved) = match self.prepare_scene(&mut scene) {
+            Ok(p) => p,
+            Err(errors) => return errors,
         };
-        // The canvas may have more (or fewer) pixels than the scene's image: the same view,
-        // the same aspect, drawn at the display's resolution. `auto` was resolved above on
-        // the scene as asked, so the methods drawn do not depend on the display.
-        let (width, height) =
-            scaled_size(scene.image.width, scene.image.height, self.display_scale);
-        scene.image.width = width;
-        scene.image.height = height;
-        let options = RenderOptions {
-            floor: self.floor,
-            ..RenderOptions::default()
-        };
-        let prepared =
-            match self
-                .renderer
-                .prepare(&self.device, &self.queue, &scene, &resolved, options)
-            {
-                Ok(p) => p,
-                Err(GpuError::Texture(errors)) => return document::errors_json(&errors),
-                Err(e) => {
-                    return document::errors_json(&[shadelab::scene::SceneError {
-                        path: "$".into(),
-                        message: e.to_string(),
-                    }])
-                }
-            };
         if diagnostics.is_empty() {
             if let Some(s) = &scene.shader {
                 self.last_good_shader = Some(s.clone());
@@ -563,6 +662,38 @@ impl Playground {
             "auto": loaded.auto,
         })
         .to_string()
+    }
+
+    /// Makes `scene` ready to draw at the display scale: its textures and parts resolved, its
+    /// image scaled, its pipelines, buffers and bind groups made. `Err`: the errors' JSON.
+    fn prepare_scene(&mut self, scene: &mut Scene) -> Result<(Prepared, Resolved), String> {
+        // Textures and glTF assets: decoded (or generated, for `builtin:`) here, once per
+        // change of the scene's maps, never per frame.
+        let resolved = self
+            .resolve(scene)
+            .map_err(|e| document::errors_json(&e))?;
+        // The canvas may have more (or fewer) pixels than the scene's image: the same view,
+        // the same aspect, drawn at the display's resolution. `auto` was resolved before, on
+        // the scene as asked, so the methods drawn do not depend on the display.
+        let (width, height) =
+            scaled_size(scene.image.width, scene.image.height, self.display_scale);
+        scene.image.width = width;
+        scene.image.height = height;
+        let options = RenderOptions {
+            floor: self.floor,
+            ..RenderOptions::default()
+        };
+        match self
+            .renderer
+            .prepare(&self.device, &self.queue, scene, &resolved, options)
+        {
+            Ok(p) => Ok((p, resolved)),
+            Err(GpuError::Texture(errors)) => Err(document::errors_json(&errors)),
+            Err(e) => Err(document::errors_json(&[shadelab::scene::SceneError {
+                path: "$".into(),
+                message: e.to_string(),
+            }])),
+        }
     }
 
     fn resolve(&mut self, scene: &Scene) -> Result<Resolved, Vec<shadelab::scene::SceneError>> {
@@ -602,18 +733,72 @@ impl Playground {
     /// Draws the current scene into the canvas. Returns the CPU milliseconds spent encoding
     /// and submitting (NaN when the frame was skipped: no scene, or the surface is busy).
     pub fn render(&mut self) -> Result<f64, JsValue> {
-        if has_panicked() {
-            return Err(js_error("the renderer has crashed; reload the page"));
-        }
-        if DEVICE_LOST.with(Cell::get) {
-            return Err(js_error("the GPU device was lost; reload the page"));
-        }
+        usable()?;
         let Some(prepared) = self.scene.take() else {
             return Ok(f64::NAN);
         };
         let result = self.draw(&prepared);
         self.scene = Some(prepared);
         result
+    }
+
+    /// Prepares a scene for interleaved timing and keeps it beside the others (the page's own
+    /// scene, [`Self::set_scene`], is left as it is): `{"ok": true, "index"}`, the index
+    /// [`Self::timed_render`] draws it by, or `{"ok": false, "errors"}`. A custom shader that
+    /// does not validate is drawn with the last good one, as `set_scene` does.
+    pub fn timed_add(&mut self, json: &str) -> String {
+        let loaded = match document::load(json) {
+            Ok(l) => l,
+            Err(e) => return document::errors_json(&e),
+        };
+        let (mut scene, _) =
+            document::with_good_shader(loaded.scene, self.last_good_shader.as_ref());
+        match self.prepare_scene(&mut scene) {
+            Ok((prepared, _)) => {
+                self.timed.push(prepared);
+                serde_json::json!({ "ok": true, "index": self.timed.len() - 1 }).to_string()
+            }
+            Err(errors) => errors,
+        }
+    }
+
+    /// Draws timed scene `index` ([`Self::timed_add`]) into the canvas, as [`Self::render`]
+    /// draws the page's scene: nothing is prepared, the frame is only recorded and submitted.
+    pub fn timed_render(&mut self, index: usize) -> Result<f64, JsValue> {
+        usable()?;
+        if index >= self.timed.len() {
+            return Err(js_error(format!(
+                "no timed scene {index} (there are {})",
+                self.timed.len()
+            )));
+        }
+        let timed = std::mem::take(&mut self.timed);
+        let result = self.draw(&timed[index]);
+        self.timed = timed;
+        result
+    }
+
+    /// How many scenes are prepared for timing.
+    pub fn timed_count(&self) -> usize {
+        self.timed.len()
+    }
+
+    /// Drops the scenes prepared for timing (their buffers and attachments).
+    pub fn timed_clear(&mut self) {
+        self.timed.clear();
+    }
+
+    /// Frames submitted so far (each [`Self::render`] or [`Self::timed_render`] that drew).
+    pub fn frames_drawn(&self) -> u32 {
+        self.frames
+    }
+
+    /// The number ([`Self::frames_drawn`] just after it was submitted) of the frame whose GPU
+    /// time [`Self::gpu_ms`] holds: 0 when none has been read yet. Frames are timed only while
+    /// the previous readback is not being mapped, so the page attributes a GPU time to the
+    /// scene it drew in that frame by this number.
+    pub fn gpu_frame(&self) -> u32 {
+        self.timer.as_ref().map_or(0, |t| t.last_frame.get())
     }
 
     /// From the next `set_scene` on, draws every object with the constant fragment shader
@@ -690,8 +875,9 @@ impl Playground {
             t.timer.resolve(&mut encoder);
         }
         self.queue.submit([encoder.finish()]);
+        self.frames = self.frames.wrapping_add(1);
         if let Some(t) = timer {
-            t.read_after_submit();
+            t.read_after_submit(self.frames);
         }
         if self.info.backend == wgpu::Backend::BrowserWebGpu {
             let submitted = now_ms();

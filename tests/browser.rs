@@ -882,10 +882,12 @@ fn the_lab_tab_shows_the_reports_charts_and_the_row_under_the_pointer() {
     }
 }
 
-/// The most Gouraud's FLIP at 128 segments may be of its FLIP at 16 on the default scene with
-/// its floor swept, and how much less than the held floor's it must fall (measured below).
-const GOURAUD_FALL: f64 = 0.5;
-const GOURAUD_FALL_GAP: f64 = 0.2;
+/// Gouraud's FLIP at 128 segments over its FLIP at 16 on the default scene (a sphere over a
+/// floor, a point light): at most this with the floor swept (measured ×0.065 on WebGPU,
+/// 0.0283 → 0.00185), at least [`GOURAUD_HELD_FALL`] with the floor held at one subdivision
+/// (measured ×0.86, 0.142 → 0.123: the floor's two triangles dominate the error).
+const GOURAUD_FALL: f64 = 0.25;
+const GOURAUD_HELD_FALL: f64 = 0.6;
 
 /// Every row of a timed sweep carries its median inside its 95 % interval, from at least the
 /// plan's minimum of kept rounds.
@@ -924,11 +926,22 @@ fn assert_each_once_per_round(path: &str, timing: &Value) {
     for (r, o) in orders.iter().enumerate() {
         let mut sorted = o.clone();
         sorted.sort_unstable();
-        assert_eq!(sorted, (0..n).collect::<Vec<_>>(), "{path}: round {r}: {o:?}");
+        assert_eq!(
+            sorted,
+            (0..n).collect::<Vec<_>>(),
+            "{path}: round {r}: {o:?}"
+        );
     }
-    assert_eq!(drawn, orders.concat(), "{path}: drawn out of the schedule's order");
+    assert_eq!(
+        drawn,
+        orders.concat(),
+        "{path}: drawn out of the schedule's order"
+    );
     // Shuffled: not every round in the same order.
-    assert!(orders.windows(2).any(|w| w[0] != w[1]), "{path}: {orders:?}");
+    assert!(
+        orders.windows(2).any(|w| w[0] != w[1]),
+        "{path}: {orders:?}"
+    );
 }
 
 /// The sweep's rows of `method` by segments, in order of segments.
@@ -1081,11 +1094,12 @@ fn the_sweep_times_every_method_and_tessellation_and_measures_it_against_the_gro
             phong[3].1 <= flat[3].1,
             "{path}: phong {phong:?} vs flat {flat:?}"
         );
-        // Measured (both paths, SwiftShader): phong at 128 × 64 0.00103, flat 0.00377.
+        // Measured (both paths, SwiftShader; the floor at 64): phong at 128 × 64 0.00099, flat
+        // 0.00373.
         assert!(phong[3].1 <= 0.0012, "{path}: phong {phong:?}");
         assert!(flat[3].1 <= 0.0042, "{path}: flat {flat:?}");
-        // Flat's error falls with every step of tessellation (measured 0.0300, 0.0167,
-        // 0.0085, 0.0038: each step at most 0.6 of the one before).
+        // Flat's error falls with every step of tessellation (measured 0.0300, 0.0166,
+        // 0.0084, 0.0037: each step at most 0.6 of the one before).
         for w in flat.windows(2) {
             assert!(
                 w[1].1 <= 0.6 * w[0].1,
@@ -1103,7 +1117,10 @@ fn the_sweep_times_every_method_and_tessellation_and_measures_it_against_the_gro
         let held_rows = held["rows"].as_array().unwrap();
         assert_eq!(held_rows.len(), 12, "{path}");
         for r in held_rows {
-            assert_eq!(r["plane_subdivisions"], 1, "{path}: the floor was held: {r}");
+            assert_eq!(
+                r["plane_subdivisions"], 1,
+                "{path}: the floor was held: {r}"
+            );
         }
         let held_gouraud = sweep_flip(held_rows, "gouraud");
         let fall = gouraud[3].1 / gouraud[0].1;
@@ -1117,7 +1134,7 @@ fn the_sweep_times_every_method_and_tessellation_and_measures_it_against_the_gro
             "{path}: gouraud's error does not fall with the floor swept: {gouraud:?}"
         );
         assert!(
-            held_fall > fall + GOURAUD_FALL_GAP,
+            held_fall >= GOURAUD_HELD_FALL,
             "{path}: the negative control falls as far: held {held_gouraud:?}, swept {gouraud:?}"
         );
 
@@ -1127,7 +1144,17 @@ fn the_sweep_times_every_method_and_tessellation_and_measures_it_against_the_gro
         assert!((1..12).contains(&kept), "{path}: {k:#}");
         assert_eq!(k["runEnabled"], true, "{path}: {k:#}");
         assert_eq!(c["banner"], "", "{path}");
-        assert_eq!(c["errors"], Value::Array(vec![]), "{path}: console errors");
+        // A server without the interval fields (before the server side of frame_ms_lo /
+        // frame_ms_hi is merged) refuses the first chart request of each finished sweep (the
+        // browser logs the 422); with them, nothing may reach the console.
+        let errors: Vec<&str> = c["errors"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter_map(Value::as_str)
+            .filter(|e| !(c["sent"]["intervals"] == false && e.contains("status of 422")))
+            .collect();
+        assert!(errors.is_empty(), "{path}: console errors: {errors:?}");
     }
 }
 

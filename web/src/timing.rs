@@ -8,7 +8,7 @@
 use shadelab::timing::{AaControl, Plan, Schedule};
 
 /// A [`Schedule`] and the plan it was made with (the plan can be changed until the first
-/// [`PageSchedule::next`]).
+/// [`PageSchedule::next_index`]).
 pub struct PageSchedule {
     configurations: usize,
     plan: Plan,
@@ -57,7 +57,7 @@ impl PageSchedule {
         }
     }
 
-    /// Changes the plan before the first [`Self::next`] (`false`, and nothing changed, after).
+    /// Changes the plan before the first [`Self::next_index`] (`false`, and nothing changed, after).
     fn replan(&mut self, change: impl FnOnce(&mut Plan)) -> bool {
         if self.started {
             return false;
@@ -86,12 +86,12 @@ impl PageSchedule {
     }
 
     /// The configuration to draw next, `None` when the run is over.
-    pub fn next(&mut self) -> Option<usize> {
+    pub fn next_index(&mut self) -> Option<usize> {
         self.started = true;
         self.schedule.next()
     }
 
-    /// The time of the configuration `next` gave, ms (ignored when it gave none).
+    /// The time of the configuration `next_index` gave, ms (ignored when it gave none).
     pub fn record(&mut self, ms: f64) {
         self.schedule.record(ms);
     }
@@ -142,7 +142,7 @@ mod tests {
 
     fn run(s: &mut PageSchedule, time: impl Fn(usize) -> f64) -> usize {
         let mut frames = 0;
-        while let Some(i) = s.next() {
+        while let Some(i) = s.next_index() {
             s.record(time(i));
             frames += 1;
         }

@@ -355,8 +355,8 @@ fn usable() -> Result<(), JsValue> {
 /// The project's one timing schedule ([`shadelab::timing::Schedule`], through
 /// [`crate::timing::PageSchedule`]) for the page: configurations drawn interleaved in shuffled
 /// rounds after warm-up rounds, each reporting its median and the distribution-free 95 %
-/// interval of the median. The page draws what [`TimingSchedule::next`] names and
-/// [`TimingSchedule::record`]s its time; the statistics are never computed in JS.
+/// interval of the median. The page draws what `next()` ([`TimingSchedule::next_index`])
+/// names and [`TimingSchedule::record`]s its time; the statistics are never computed in JS.
 #[wasm_bindgen]
 pub struct TimingSchedule(crate::timing::PageSchedule);
 
@@ -384,7 +384,10 @@ impl TimingSchedule {
 
     /// The lab's plan (`Plan::LAB`: 2 warm-up rounds, 8 to 60 kept, ±5 %, 20 s).
     pub fn lab(configurations: usize, seed: u32) -> TimingSchedule {
-        TimingSchedule(crate::timing::PageSchedule::lab(configurations, seed.into()))
+        TimingSchedule(crate::timing::PageSchedule::lab(
+            configurations,
+            seed.into(),
+        ))
     }
 
     /// Warm-up rounds (thrown away); only before the first `next` (else `false`).
@@ -400,9 +403,10 @@ impl TimingSchedule {
 
     /// The configuration to draw and time next; −1 when the run is over. The same index until
     /// its time is recorded.
-    pub fn next(&mut self) -> i32 {
+    #[wasm_bindgen(js_name = next)]
+    pub fn next_index(&mut self) -> i32 {
         self.0
-            .next()
+            .next_index()
             .and_then(|i| i32::try_from(i).ok())
             .unwrap_or(-1)
     }
@@ -669,9 +673,7 @@ impl Playground {
     fn prepare_scene(&mut self, scene: &mut Scene) -> Result<(Prepared, Resolved), String> {
         // Textures and glTF assets: decoded (or generated, for `builtin:`) here, once per
         // change of the scene's maps, never per frame.
-        let resolved = self
-            .resolve(scene)
-            .map_err(|e| document::errors_json(&e))?;
+        let resolved = self.resolve(scene).map_err(|e| document::errors_json(&e))?;
         // The canvas may have more (or fewer) pixels than the scene's image: the same view,
         // the same aspect, drawn at the display's resolution. `auto` was resolved before, on
         // the scene as asked, so the methods drawn do not depend on the display.

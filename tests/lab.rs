@@ -236,7 +236,7 @@ fn the_quick_suite_keeps_its_bounds_and_writes_every_output() {
         assert!((ratio - a.frame_ms / c.frame_ms).abs() < 1e-9, "{a:?}");
     }
     for name in [
-        "auto: within 1.25",
+        "the cheapest configuration that meets the budget",
         "A/A control agrees",
         "below its scene's floor",
     ] {

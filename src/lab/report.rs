@@ -525,7 +525,11 @@ mod tests {
         assert!(!html.contains("sphere <&>"));
         assert!(html.contains("FAILS") && html.contains("holds"));
         assert!(html.contains("interrupted"));
-        assert!(html.contains("75 %"), "time saved: 1 - 2/8");
+        // auto against the exhaustive cheapest: 2.0 ms over 1.8 ms.
+        assert!(
+            html.contains("1.11×") && html.contains("phong 24x12"),
+            "auto / cheapest"
+        );
         assert!(html.contains("images/sphere-001-truth.png"));
         assert!(!html.contains("sphere-point-000-truth.png"));
 

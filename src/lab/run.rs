@@ -239,7 +239,7 @@ pub(crate) fn time_interleaved(
     let mut gpu_samples: Vec<Vec<Option<f64>>> = vec![Vec::new(); arms];
     let mut schedule = crate::timing::Schedule::new(arms, plan, seed(name));
     let mut round = 0;
-    while let Some(arm) = schedule.next() {
+    while let Some(arm) = schedule.next_configuration() {
         // Ctrl-C: the least rounds an interval needs, then stop (a second Ctrl-C quits).
         if stop.load(Ordering::Relaxed) && schedule.samples().iter().all(|s| s.len() >= MIN_RUNS) {
             break;

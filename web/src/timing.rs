@@ -88,7 +88,7 @@ impl PageSchedule {
     /// The configuration to draw next, `None` when the run is over.
     pub fn next_index(&mut self) -> Option<usize> {
         self.started = true;
-        self.schedule.next()
+        self.schedule.next_configuration()
     }
 
     /// The time of the configuration `next_index` gave, ms (ignored when it gave none).

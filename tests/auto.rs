@@ -319,7 +319,6 @@ fn the_exhaustive_search_judges_auto_and_catches_a_model_that_overspends() {
     let judge = |gpu: &mut _, model: &AutoModel| {
         regret::evaluate(gpu, &name, &scene, model, plan, &stop, |_| {})
             .expect("evaluate")
-            .expect("not stopped")
             .0
     };
     let e = judge(&mut gpu, AutoModel::builtin());

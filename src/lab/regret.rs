@@ -69,7 +69,8 @@ fn name(method: Shading, segments: Option<u32>) -> String {
 
 /// `"auto"` on one held-out scene: resolved with `model`, its FLIP against the f64 ground
 /// truth, the exhaustive cheapest configuration within the budget, and the two timed
-/// interleaved (with an A/A copy of auto's). `None` when `stop` was set.
+/// interleaved (with an A/A copy of auto's); once `stop` is set the timing ends at the least
+/// rounds an interval needs.
 pub fn evaluate(
     gpu: &mut NativeRenderer,
     scene_name: &str,
@@ -78,7 +79,7 @@ pub fn evaluate(
     plan: Plan,
     stop: &AtomicBool,
     mut progress: impl FnMut(String),
-) -> anyhow::Result<Option<(AutoEvaluation, SceneTiming)>> {
+) -> anyhow::Result<(AutoEvaluation, SceneTiming)> {
     let budget = scene.render.error_budget;
     let (resolved, choices) = resolve(scene, model);
     progress(format!("auto: {scene_name}: ground truth"));
@@ -133,7 +134,7 @@ pub fn evaluate(
     for p in &prepared {
         gpu.draw(p)?;
     }
-    let Some(timed) = time_interleaved(
+    let timed = time_interleaved(
         gpu,
         &prepared,
         0,
@@ -141,10 +142,7 @@ pub fn evaluate(
         &format!("auto-{scene_name}"),
         stop,
         |r, max| progress(format!("auto: {scene_name}: timing, round {r}/{max}")),
-    )?
-    else {
-        return Ok(None);
-    };
+    )?;
     let auto_timing = timed.estimates[0];
     let cheapest = contenders
         .iter()
@@ -161,7 +159,7 @@ pub fn evaluate(
         .as_ref()
         .is_some_and(|c| auto_timing.lo > REGRET_BOUND * c.timing.hi);
     let timing = scene_timing(&format!("auto: {scene_name}"), "auto's choice", &timed);
-    Ok(Some((
+    Ok((
         AutoEvaluation {
             scene: scene_name.to_string(),
             budget,
@@ -176,5 +174,5 @@ pub fn evaluate(
             searched,
         },
         timing,
-    )))
+    ))
 }

@@ -224,7 +224,7 @@ fn seed(name: &str) -> u64 {
 /// Draws `prepared` interleaved under `plan` (`crate::timing`), with `prepared[aa]` entered a
 /// second time as the A/A control; each frame is timed from recording to its pixels read back.
 /// Once `stop` is set the rounds end as soon as every configuration has the least rounds an
-/// interval needs ([`MIN_RUNS`]). Always `Some` (kept for callers that stop between scenes).
+/// interval needs ([`MIN_RUNS`]).
 pub(crate) fn time_interleaved(
     gpu: &mut NativeRenderer,
     prepared: &[Prepared],
@@ -233,7 +233,7 @@ pub(crate) fn time_interleaved(
     name: &str,
     stop: &AtomicBool,
     mut progress: impl FnMut(usize, usize),
-) -> anyhow::Result<Option<Timed>> {
+) -> anyhow::Result<Timed> {
     let arms = prepared.len() + 1;
     let of = |arm: usize| if arm == prepared.len() { aa } else { arm };
     let mut gpu_samples: Vec<Vec<Option<f64>>> = vec![Vec::new(); arms];
@@ -266,11 +266,11 @@ pub(crate) fn time_interleaved(
                 .map(|a| crate::timing::median(&a))
         })
         .collect();
-    Ok(Some(Timed {
+    Ok(Timed {
         aa: (estimates[aa], estimates[prepared.len()]),
         estimates: estimates[..prepared.len()].to_vec(),
         gpu_ms,
-    }))
+    })
 }
 
 /// Triangles of the whole frame; glTF assets counted after import.
@@ -388,14 +388,14 @@ fn lights_scene(size: u32, count: usize, kind: &str) -> Scene {
 /// What each feature costs: the bench scene with 1, 4 and 16 lights of each type, and with each
 /// map, in its specialised pipeline and in the general sixteen-slot shader, every case and
 /// both shaders timed interleaved in one run (so "specialised is slower than general" cannot
-/// come from the machine's load moving between two timings). `None` when stopped.
+/// come from the machine's load moving between two timings).
 fn feature_costs(
     gpu: &mut NativeRenderer,
     size: u32,
     plan: Plan,
     stop: &AtomicBool,
     progress: &ProgressBar,
-) -> anyhow::Result<Option<(Vec<FeatureCost>, SceneTiming)>> {
+) -> anyhow::Result<(Vec<FeatureCost>, SceneTiming)> {
     let general = RenderOptions {
         general_shader: true,
         ..RenderOptions::default()
@@ -426,12 +426,9 @@ fn feature_costs(
     }
     // The A/A copy: directional lights × 4 in the specialised shader (cases[1], arm 2).
     let aa = 2;
-    let Some(timed) = time_interleaved(gpu, &prepared, aa, plan, "features", stop, |r, max| {
+    let timed = time_interleaved(gpu, &prepared, aa, plan, "features", stop, |r, max| {
         progress.set_message(format!("feature costs: round {r}/{max}"))
-    })?
-    else {
-        return Ok(None);
-    };
+    })?;
     progress.inc(FEATURE_CASES);
     let costs = cases
         .into_iter()
@@ -448,7 +445,7 @@ fn feature_costs(
         })
         .collect();
     let timing = scene_timing("features", "directional lights × 4, specialised", &timed);
-    Ok(Some((costs, timing)))
+    Ok((costs, timing))
 }
 
 /// The GPU work of one frame of `prepared` (`crate::gpu::work`: pipeline statistics where
@@ -683,14 +680,9 @@ pub fn run(options: &Options, stop: &AtomicBool) -> anyhow::Result<LabResults> {
         prepared.push(floor);
         // The A/A copy: the configuration in the middle of the scene's list.
         let aa = scene_rows.len() / 2;
-        let Some(timed) =
-            time_interleaved(&mut gpu, &prepared, aa, plan, &scene, stop, |r, max| {
-                progress.set_message(format!("{scene}: timing, round {r}/{max}"))
-            })?
-        else {
-            interrupted = true;
-            break 'scenes;
-        };
+        let timed = time_interleaved(&mut gpu, &prepared, aa, plan, &scene, stop, |r, max| {
+            progress.set_message(format!("{scene}: timing, round {r}/{max}"))
+        })?;
         for ((row, e), gpu_ms) in scene_rows
             .iter_mut()
             .zip(&timed.estimates)
@@ -727,13 +719,9 @@ pub fn run(options: &Options, stop: &AtomicBool) -> anyhow::Result<LabResults> {
     let size = suite.size.map_or(512, |[w, _]| w);
     let mut features = Vec::new();
     if suite.features && !interrupted {
-        match feature_costs(&mut gpu, size, plan, stop, &progress)? {
-            Some((f, timing)) => {
-                features = f;
-                timings.push(timing);
-            }
-            None => interrupted = true,
-        }
+        let (f, timing) = feature_costs(&mut gpu, size, plan, stop, &progress)?;
+        features = f;
+        timings.push(timing);
     }
     let mut auto = Vec::new();
     for name in heldout {
@@ -742,7 +730,7 @@ pub fn run(options: &Options, stop: &AtomicBool) -> anyhow::Result<LabResults> {
             break;
         }
         let scene = load_scene(&lab, name)?;
-        match super::regret::evaluate(
+        let (evaluation, timing) = super::regret::evaluate(
             &mut gpu,
             scene_name(name),
             &scene,
@@ -753,13 +741,9 @@ pub fn run(options: &Options, stop: &AtomicBool) -> anyhow::Result<LabResults> {
             plan,
             stop,
             |m| progress.set_message(m),
-        )? {
-            Some((evaluation, timing)) => {
-                auto.push(evaluation);
-                timings.push(timing);
-            }
-            None => interrupted = true,
-        }
+        )?;
+        auto.push(evaluation);
+        timings.push(timing);
         progress.inc(1);
     }
     progress.finish_and_clear();

@@ -547,18 +547,8 @@ pub fn error_time_chart(spec: &ChartSpec) -> Result<Chart, ChartError> {
         if !(lo > 0.0 && hi >= lo && hi.is_finite()) {
             continue;
         }
-        let (a, b) = (plot.x_px(lo), plot.x_px(hi));
-        let colour = method_colour(m.method);
-        line(&mut pixmap, (a, y), (b, y), colour, &stroke(1.2));
-        for x in [a, b] {
-            line(
-                &mut pixmap,
-                (x, y - 3.5),
-                (x, y + 3.5),
-                colour,
-                &stroke(1.2),
-            );
-        }
+        let span = (plot.x_px(lo), plot.x_px(hi));
+        whisker(&mut pixmap, span, y, 3.5, method_colour(m.method), 1.2);
     }
 
     if let Some(note) = spec.note {
@@ -730,6 +720,15 @@ pub fn error_time_chart(spec: &ChartSpec) -> Result<Chart, ChartError> {
         plot,
         floor_x,
     })
+}
+
+/// An interval from `a` to `b` at height `y`: a horizontal line with end ticks `half` px up
+/// and down.
+fn whisker(pixmap: &mut Pixmap, (a, b): (f32, f32), y: f32, half: f32, rgb: [u8; 3], width: f32) {
+    line(pixmap, (a, y), (b, y), rgb, &stroke(width));
+    for x in [a, b] {
+        line(pixmap, (x, y - half), (x, y + half), rgb, &stroke(width));
+    }
 }
 
 /// Legend text, one line every 15 px from `(x, y)`.
@@ -950,16 +949,7 @@ pub fn feature_cost_chart(features: &[FeatureCost]) -> Result<Chart, ChartError>
             if interval.lo.is_finite() && interval.hi > interval.lo {
                 let (a, b) = (plot.x_px(interval.lo), plot.x_px(interval.hi));
                 let mid = y + (BAR - 1.0) / 2.0;
-                line(&mut pixmap, (a, mid), (b, mid), INK, &stroke(1.0));
-                for x in [a, b] {
-                    line(
-                        &mut pixmap,
-                        (x, mid - 3.0),
-                        (x, mid + 3.0),
-                        INK,
-                        &stroke(1.0),
-                    );
-                }
+                whisker(&mut pixmap, (a, b), mid, 3.0, INK, 1.0);
                 text_x = text_x.max(b + 4.0);
             }
             fonts.draw(

@@ -1219,10 +1219,16 @@ fn the_compare_view_shows_each_method_with_its_heatmap_and_the_terms_alone() {
             .iter()
             .filter_map(Value::as_str)
             .collect();
+        // The page is polled, so which rounds were seen varies: one past the two warm-up rounds.
+        let round_of = |p: &str| -> Option<u32> {
+            let rest = p.split("round ").nth(1)?;
+            let (n, tail) = rest.split_once(' ')?;
+            tail.starts_with("of at most 62").then(|| n.parse().ok())?
+        };
         assert!(
             progress
                 .iter()
-                .any(|p| p.contains("interleaved") && p.contains("round 3 of at most 62")),
+                .any(|p| p.contains("interleaved") && round_of(p).is_some_and(|n| n >= 3)),
             "{path}: progress: {progress:?}"
         );
         let aa = &c["aa"];

@@ -210,3 +210,31 @@ fn vertex_work_rises_with_tessellation() {
         assert_eq!(pair[0].vs_size, pair[1].vs_size);
     }
 }
+
+/// The fragments auto's cost model expects (`lab::auto::fragments`, from the object's disc and
+/// its triangles) against the device's count, a sphere small and large from 8 × 4 to 512 × 256.
+/// Over the fit suite's 624 rows the estimate was within 0.69–1.63× of the count; the bound
+/// here sits just outside. Control: the pixels alone (no per-triangle blocks) fall far short on
+/// a fine mesh, so the triangles' term is what the estimate stands on.
+#[test]
+fn the_cost_models_fragment_estimate_follows_the_device_count() {
+    let mut gpu = NativeRenderer::new(None).expect("software adapter");
+    let mut worst_pixels_only = f64::INFINITY;
+    for scale in [0.2, 1.0] {
+        for (s, r) in [(8, 4), (32, 16), (128, 64), (512, 256)] {
+            let mut sc = sphere("phong", s, r);
+            sc.objects[0].transform.scale = [scale; 3];
+            let counted = work(&mut gpu, &sc, false).fragment_invocations as f64;
+            let f = shadelab::lab::features::object_features(&sc, 0).unwrap();
+            let triangles = sc.objects[0].mesh.triangle_count();
+            let estimate = shadelab::lab::auto::fragments(f.disc_px, triangles);
+            let ratio = estimate / counted;
+            assert!(
+                (0.6..=1.8).contains(&ratio),
+                "scale {scale}, {s}×{r}: estimate {estimate:.0} against {counted} counted ({ratio:.2}×)"
+            );
+            worst_pixels_only = worst_pixels_only.min(f.disc_px / counted);
+        }
+    }
+    assert!(worst_pixels_only < 0.3, "{worst_pixels_only}");
+}

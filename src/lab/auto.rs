@@ -9,8 +9,11 @@
 //!   least squares in log space, then shifted up by a high quantile of its residuals
 //!   ([`MARGIN_QUANTILE`]), so that most rows it was fitted on are predicted at or above what
 //!   was measured.
-//! - cost: frame time is linear in the triangles and, per method, in the pixels drawn
-//!   (scene by scene, so only the differences between configurations count).
+//!   A map adds a floor no tessellation removes ([`MapFloors`]), and Phong is never
+//!   predicted above flat on the same mesh.
+//! - cost: frame time is linear, per method, in the triangles and in the fragment-shader
+//!   invocations ([`fragments`]: a fine mesh's tiny triangles each pay for a 4×4 block), scene
+//!   by scene, so only the differences between configurations count.
 //!
 //! [`resolve`] turns a scene with `"auto"` into an ordinary scene: every auto object gets an
 //! explicit method and, for spheres and tori, segments × rings from a fixed ladder; other
@@ -72,6 +75,38 @@ pub struct MethodError {
     pub margin: f64,
     /// The rows of this method the fit used.
     pub rows: usize,
+    /// What each kind of map leaves however fine the mesh, FLIP per unit of the frame covered:
+    /// added to the power law (which falls to 0 with the facets), so that a mapped surface is
+    /// not predicted to need the finest mesh to reach an error its texture filtering sets.
+    #[serde(default)]
+    pub floor: MapFloors,
+}
+
+/// The error floor of each kind of map ([`MethodError::floor`]); 0 where the fit's finest
+/// rows were still falling (no floor in sight).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct MapFloors {
+    pub surface_map: f64,
+    pub diffuse_map: f64,
+    pub reflection: f64,
+}
+
+impl MapFloors {
+    /// The floor of an object with these maps: the sum of its maps' floors.
+    fn of(&self, maps: &str) -> f64 {
+        let has = |name: &str| maps.split('+').any(|x| x == name);
+        let mut f = 0.0;
+        if has("bump") || has("normal") {
+            f += self.surface_map;
+        }
+        if has("diffuse") {
+            f += self.diffuse_map;
+        }
+        if has("reflection") {
+            f += self.reflection;
+        }
+        f
+    }
 }
 
 /// The coefficients of the error model's features, one per feature (see [`feature_vector`]).
@@ -93,9 +128,14 @@ pub struct Terms {
     pub surface_map: f64,
     pub diffuse_map: f64,
     pub reflection: f64,
+    /// A bump or normal map × ln(facet px): how much less the error of a mapped surface
+    /// falls with the tessellation (the map's own error, which facets do not remove).
+    pub surface_map_x_facet: f64,
+    /// A diffuse map × ln(facet px), likewise.
+    pub diffuse_map_x_facet: f64,
 }
 
-const TERMS: usize = 11;
+const TERMS: usize = 13;
 
 impl Terms {
     fn to_array(self) -> [f64; TERMS] {
@@ -111,6 +151,8 @@ impl Terms {
             self.surface_map,
             self.diffuse_map,
             self.reflection,
+            self.surface_map_x_facet,
+            self.diffuse_map_x_facet,
         ]
     }
 
@@ -128,6 +170,8 @@ impl Terms {
             surface_map: a[8],
             diffuse_map: a[9],
             reflection: a[10],
+            surface_map_x_facet: a[11],
+            diffuse_map_x_facet: a[12],
         }
     }
 }
@@ -136,6 +180,8 @@ impl Terms {
 #[derive(Clone, Debug, PartialEq)]
 pub struct Inputs<'a> {
     pub extent_px: f64,
+    /// The pixels its bounding disc covers in the frame (what the cost model draws).
+    pub disc_px: f64,
     pub shininess: f64,
     /// `directional+point`, as [`ObjectFeatures::lights`].
     pub lights: &'a str,
@@ -147,6 +193,7 @@ impl<'a> From<&'a ObjectFeatures> for Inputs<'a> {
     fn from(f: &'a ObjectFeatures) -> Self {
         Self {
             extent_px: f.extent_px,
+            disc_px: f.disc_px,
             shininess: f.shininess,
             lights: &f.lights,
             maps: &f.maps,
@@ -160,6 +207,8 @@ pub fn feature_vector(inputs: &Inputs, segments: u32) -> [f64; TERMS] {
     let ln_facet = (extent / f64::from(segments.max(1))).ln();
     let ln_shininess = inputs.shininess.max(0.0).ln_1p();
     let has = |list: &str, name: &str| f64::from(u8::from(list.split('+').any(|x| x == name)));
+    let surface_map = has(inputs.maps, "bump").max(has(inputs.maps, "normal"));
+    let diffuse_map = has(inputs.maps, "diffuse");
     [
         1.0,
         ln_facet,
@@ -169,19 +218,41 @@ pub fn feature_vector(inputs: &Inputs, segments: u32) -> [f64; TERMS] {
         has(inputs.lights, "point"),
         has(inputs.lights, "spot"),
         has(inputs.lights, "directional"),
-        has(inputs.maps, "bump").max(has(inputs.maps, "normal")),
-        has(inputs.maps, "diffuse"),
+        surface_map,
+        diffuse_map,
         has(inputs.maps, "reflection"),
+        surface_map * ln_facet,
+        diffuse_map * ln_facet,
     ]
 }
 
-/// Frame time: `per_kilo_triangle_ms · triangles / 1000 + per_megapixel_ms[method] · pixels
-/// / 10⁶` on top of whatever the rest of the scene costs (which no choice changes).
+/// Frame time: `per_kilo_triangle_ms[method] · triangles / 1000 + per_mega_fragment_ms[method]
+/// · fragments / 10⁶` on top of whatever the rest of the scene costs (which no choice changes),
+/// where `fragments` is the fragment-shader invocations the object asks for ([`fragments`]).
+/// Both costs are per method: Gouraud lights each vertex and interpolates a colour, flat and
+/// Phong light each fragment (fit suite, 2026-12-22: 0.078 / 0.118 / 0.078 ms per thousand
+/// triangles and 12.6 / 3.0 / 12.3 ms per million fragments, flat / Gouraud / Phong).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct CostModel {
-    pub per_kilo_triangle_ms: f64,
-    /// Extra ms per million pixels drawn, flat, Gouraud, Phong (the cheapest is 0).
-    pub per_megapixel_ms: [f64; 3],
+    /// ms per thousand triangles, flat, Gouraud, Phong.
+    pub per_kilo_triangle_ms: [f64; 3],
+    /// ms per million fragment-shader invocations, flat, Gouraud, Phong.
+    pub per_mega_fragment_ms: [f64; 3],
+}
+
+/// The fragment-shader invocations an object covering `disc_px` pixels drawn with `triangles`
+/// triangles asks for, on a rasteriser that shades the 4×4 blocks each triangle touches
+/// (lavapipe: docs/renderer.md#work-counts), so that a fine mesh's tiny triangles each pay for
+/// a block: its front-facing half, `n = triangles / 2`, of which at most about `disc_px` cover a
+/// pixel centre (`m = n · disc_px / (n + disc_px)`), add `4 √(disc_px · m) + 12 m` to the
+/// pixels covered. Fitted on the shape of `16 n (√a / 4 + 1)²` (blocks under a triangle of
+/// area `a`); against the device's counts over the fit suite's 624 rows it is within 0.69–1.63×
+/// (rms 12 % in log), `tests/work.rs` holds it to them.
+pub fn fragments(disc_px: f64, triangles: u64) -> f64 {
+    let disc = disc_px.max(0.0);
+    let n = (triangles as f64 / 2.0).max(1.0);
+    let m = n * disc / (n + disc).max(1e-9);
+    disc + 4.0 * (disc * m).sqrt() + 12.0 * m
 }
 
 fn method_index(m: Shading) -> usize {
@@ -218,8 +289,8 @@ impl AutoModel {
             rows: 0,
             error: Vec::new(),
             cost: CostModel {
-                per_kilo_triangle_ms: 0.0,
-                per_megapixel_ms: [0.0; 3],
+                per_kilo_triangle_ms: [0.0; 3],
+                per_mega_fragment_ms: [0.0; 3],
             },
         }
     }
@@ -238,9 +309,14 @@ impl AutoModel {
         };
         let x = feature_vector(inputs, segments);
         let ln: f64 = e.terms.to_array().iter().zip(x).map(|(c, x)| c * x).sum();
-        let flip = coverage * (ln + e.margin).exp();
-        if flip.is_nan() {
-            f64::INFINITY
+        let flip = coverage * ((ln + e.margin).exp() + e.floor.of(inputs.maps));
+        let flip = if flip.is_nan() { f64::INFINITY } else { flip };
+        // Per-fragment Phong is never less accurate than flat on the same mesh (flat is Phong's
+        // lighting with the face normal: measured on all 234 pairs of the fit suite,
+        // 2026-12-22). The two fits see different rows (each its own FIT_FLIP range) and can
+        // say otherwise; the prediction keeps the fact.
+        if method == Shading::Phong {
+            flip.min(self.predict_flip(inputs, coverage, Shading::Flat, segments))
         } else {
             flip
         }
@@ -248,8 +324,9 @@ impl AutoModel {
 
     /// The part of the frame time this choice changes, ms.
     pub fn predict_ms(&self, inputs: &Inputs, method: Shading, triangles: u64) -> f64 {
-        self.cost.per_kilo_triangle_ms * triangles as f64 / 1e3
-            + self.cost.per_megapixel_ms[method_index(method)] * disc_pixels(inputs.extent_px) / 1e6
+        let m = method_index(method);
+        self.cost.per_kilo_triangle_ms[m] * triangles as f64 / 1e3
+            + self.cost.per_mega_fragment_ms[m] * fragments(inputs.disc_px, triangles) / 1e6
     }
 }
 
@@ -628,10 +705,57 @@ fn least_squares<const N: usize>(xs: &[[f64; N]], ys: &[f64]) -> [f64; N] {
     x
 }
 
-/// The value the error model is fitted to for a row: ln(FLIP per unit of frame covered).
+/// A row's FLIP per unit of the frame covered.
 #[cfg(not(target_arch = "wasm32"))]
-fn target(row: &super::results::Row) -> f64 {
-    (row.flip_mean.max(FLIP_FLOOR) / row.coverage.max(COVERAGE_FLOOR)).ln()
+fn per_coverage(row: &super::results::Row) -> f64 {
+    row.flip_mean.max(FLIP_FLOOR) / row.coverage.max(COVERAGE_FLOOR)
+}
+
+/// The value the error model's power law is fitted to for a row: ln of its FLIP per unit of
+/// frame covered above its maps' floor.
+#[cfg(not(target_arch = "wasm32"))]
+fn target(row: &super::results::Row, floor: &MapFloors) -> f64 {
+    (per_coverage(row) - floor.of(&row.maps))
+        .max(FLIP_FLOOR)
+        .ln()
+}
+
+/// Each kind of map's error floor for `method`: per scene with that map, its finest row's FLIP
+/// per coverage where the error has flattened (the finest within 1.5× of the row with half its
+/// segments, two steps down the ladder: falling slower than segments^-0.6; a power law still
+/// falling has no floor in sight), the median over those scenes; 0 without one.
+#[cfg(not(target_arch = "wasm32"))]
+fn map_floors(rows: &[super::results::Row], method: Shading) -> MapFloors {
+    let floor_of = |kind: &dyn Fn(&str) -> bool| -> f64 {
+        let mut scenes: Vec<&str> = rows
+            .iter()
+            .filter(|r| r.method == method && r.segments.is_some() && kind(&r.maps))
+            .map(|r| r.scene.as_str())
+            .collect();
+        scenes.sort_unstable();
+        scenes.dedup();
+        let mut floors: Vec<f64> = scenes
+            .iter()
+            .filter_map(|scene| {
+                let mut of: Vec<&super::results::Row> = rows
+                    .iter()
+                    .filter(|r| r.scene == *scene && r.method == method && r.segments.is_some())
+                    .collect();
+                of.sort_by_key(|r| r.segments);
+                let finest = *of.last()?;
+                let before = *of.get(of.len().checked_sub(3)?)?;
+                (per_coverage(finest) * 1.5 >= per_coverage(before)).then(|| per_coverage(finest))
+            })
+            .collect();
+        floors.sort_by(f64::total_cmp);
+        floors.get(floors.len() / 2).copied().unwrap_or(0.0)
+    };
+    let has = |maps: &str, name: &str| maps.split('+').any(|x| x == name);
+    MapFloors {
+        surface_map: floor_of(&|m| has(m, "bump") || has(m, "normal")),
+        diffuse_map: floor_of(&|m| has(m, "diffuse")),
+        reflection: floor_of(&|m| has(m, "reflection")),
+    }
 }
 
 /// Fits the model to lab rows (pure). Rows without a tessellation (cube, glTF) or that cover
@@ -640,11 +764,14 @@ fn target(row: &super::results::Row) -> f64 {
 pub fn fit(rows: &[super::results::Row]) -> AutoModel {
     let mut error = Vec::new();
     for method in Shading::ALL {
+        let floor = map_floors(rows, method);
+        // Rows within twice their floor say more about the texture than about the facets.
         let used: Vec<&super::results::Row> = rows
             .iter()
             .filter(|r| r.method == method && r.segments.is_some() && r.coverage > 0.0)
             .filter(|r| r.flip_mean.is_finite() && r.extent_px > 0.0)
             .filter(|r| (FIT_FLIP.0..=FIT_FLIP.1).contains(&r.flip_mean))
+            .filter(|r| per_coverage(r) > 2.0 * floor.of(&r.maps))
             .collect();
         if used.is_empty() {
             continue;
@@ -654,6 +781,7 @@ pub fn fit(rows: &[super::results::Row]) -> AutoModel {
             .map(|r| {
                 let inputs = Inputs {
                     extent_px: r.extent_px,
+                    disc_px: disc_pixels(r.extent_px),
                     shininess: r.shininess,
                     lights: &r.lights,
                     maps: &r.maps,
@@ -661,7 +789,7 @@ pub fn fit(rows: &[super::results::Row]) -> AutoModel {
                 feature_vector(&inputs, r.segments.unwrap_or(1))
             })
             .collect();
-        let ys: Vec<f64> = used.iter().map(|r| target(r)).collect();
+        let ys: Vec<f64> = used.iter().map(|r| target(r, &floor)).collect();
         let b = least_squares(&xs, &ys);
         let mut residuals: Vec<f64> = xs
             .iter()
@@ -678,18 +806,26 @@ pub fn fit(rows: &[super::results::Row]) -> AutoModel {
             terms: Terms::from_array(b),
             margin,
             rows: used.len(),
+            floor,
         });
     }
 
-    // Cost, scene by scene (each scene's rows less their mean: what the rest of the scene
-    // costs drops out): ms ~ k·kilo-triangles + Σ_m c_m·[method = m]·megapixels.
+    // Cost, scene by scene: ms ~ Σ_m [method = m]·(k_m·kilo-triangles + c_m·mega-fragments)
+    // plus one constant per scene (what the rest of the scene costs), the fragments the device
+    // counted (pipeline statistics) where the row has them. Least squares on the relative
+    // error (weights 1/ms², so a 1 ms frame counts as much as a 100 ms one), the per-scene
+    // constants partialled out by subtracting each scene's weighted means.
     let mut scenes: Vec<&str> = rows.iter().map(|r| r.scene.as_str()).collect();
     scenes.sort_unstable();
     scenes.dedup();
+    const COST: usize = 6;
     let features = |r: &super::results::Row| {
-        let px = disc_pixels(r.extent_px) / 1e6;
-        let mut x = [r.triangles as f64 / 1e3, 0.0, 0.0, 0.0];
-        x[1 + method_index(r.method)] = px;
+        let counted = r.fragment_invocations.map(|f| f as f64);
+        let f = counted.unwrap_or_else(|| fragments(disc_pixels(r.extent_px), r.triangles));
+        let m = method_index(r.method);
+        let mut x = [0.0; COST];
+        x[m] = r.triangles as f64 / 1e3;
+        x[3 + m] = f / 1e6;
         x
     };
     let mut xs = Vec::new();
@@ -697,33 +833,36 @@ pub fn fit(rows: &[super::results::Row]) -> AutoModel {
     for scene in &scenes {
         let of: Vec<&super::results::Row> = rows
             .iter()
-            .filter(|r| r.scene == *scene && r.frame_ms.is_finite())
+            .filter(|r| r.scene == *scene && r.frame_ms.is_finite() && r.frame_ms > 0.0)
             .collect();
-        let n = of.len() as f64;
-        let mean_x = of.iter().map(|r| features(r)).fold([0.0; 4], |mut m, x| {
-            for i in 0..4 {
-                m[i] += x[i] / n;
+        let weight = |r: &super::results::Row| 1.0 / (r.frame_ms * r.frame_ms);
+        let total: f64 = of.iter().map(|r| weight(r)).sum();
+        let mut mean_x = [0.0; COST];
+        let mut mean_y = 0.0;
+        for r in &of {
+            let (x, w) = (features(r), weight(r) / total);
+            for i in 0..COST {
+                mean_x[i] += w * x[i];
             }
-            m
-        });
-        let mean_y = of.iter().map(|r| r.frame_ms).sum::<f64>() / n;
+            mean_y += w * r.frame_ms;
+        }
         for r in of {
-            let x = features(r);
-            xs.push(std::array::from_fn::<f64, 4, _>(|i| x[i] - mean_x[i]));
-            ys.push(r.frame_ms - mean_y);
+            let (x, w) = (features(r), weight(r).sqrt());
+            xs.push(std::array::from_fn::<f64, COST, _>(|i| {
+                w * (x[i] - mean_x[i])
+            }));
+            ys.push(w * (r.frame_ms - mean_y));
         }
     }
     let c = least_squares(&xs, &ys);
-    let cheapest = c[1..].iter().copied().fold(f64::INFINITY, f64::min);
-    let cheapest = if cheapest.is_finite() { cheapest } else { 0.0 };
     AutoModel {
         description: String::new(),
         fitted_on: scenes.iter().map(|s| s.to_string()).collect(),
         rows: rows.len(),
         error,
         cost: CostModel {
-            per_kilo_triangle_ms: c[0].max(0.0),
-            per_megapixel_ms: [c[1] - cheapest, c[2] - cheapest, c[3] - cheapest],
+            per_kilo_triangle_ms: [c[0].max(0.0), c[1].max(0.0), c[2].max(0.0)],
+            per_mega_fragment_ms: [c[3].max(0.0), c[4].max(0.0), c[5].max(0.0)],
         },
     }
 }
@@ -768,10 +907,12 @@ mod tests {
             surface_map: 0.0,
             diffuse_map: -0.25,
             reflection: 0.0,
+            surface_map_x_facet: 0.0,
+            diffuse_map_x_facet: 0.2,
         };
         let cost = CostModel {
-            per_kilo_triangle_ms: 0.02,
-            per_megapixel_ms: [0.0, 3.0, 5.0],
+            per_kilo_triangle_ms: [0.02, 0.05, 0.03],
+            per_mega_fragment_ms: [1.0, 3.0, 5.0],
         };
         let mut rows = Vec::new();
         let mut k = 0u32;
@@ -795,9 +936,14 @@ mod tests {
                     k += 1;
                     let wobble = noise * ((f64::from(k) * 2.399).sin());
                     r.flip_mean = r.coverage * (ln + wobble).exp();
+                    let f = fragments(disc_pixels(extent), r.triangles);
+                    // Half the rows carry the device's count, half leave it to the estimate.
+                    r.fragment_invocations = (k % 2 == 0).then_some(f.round() as u64);
+                    let f = r.fragment_invocations.map_or(f, |n| n as f64);
+                    let m = method_index(method);
                     r.frame_ms = base_ms
-                        + cost.per_kilo_triangle_ms * r.triangles as f64 / 1e3
-                        + cost.per_megapixel_ms[method_index(method)] * disc_pixels(extent) / 1e6;
+                        + cost.per_kilo_triangle_ms[m] * r.triangles as f64 / 1e3
+                        + cost.per_mega_fragment_ms[m] * f / 1e6;
                     rows.push(r);
                 }
             }
@@ -817,6 +963,7 @@ mod tests {
         fn from_row(r: &'a Row) -> Self {
             Inputs {
                 extent_px: r.extent_px,
+                disc_px: disc_pixels(r.extent_px),
                 shininess: r.shininess,
                 lights: &r.lights,
                 maps: &r.maps,
@@ -862,9 +1009,16 @@ mod tests {
                 e.margin
             );
         }
-        assert!((model.cost.per_kilo_triangle_ms - cost.per_kilo_triangle_ms).abs() < 1e-6);
         for m in 0..3 {
-            let (got, want) = (model.cost.per_megapixel_ms[m], cost.per_megapixel_ms[m]);
+            let (got, want) = (
+                model.cost.per_kilo_triangle_ms[m],
+                cost.per_kilo_triangle_ms[m],
+            );
+            assert!((got - want).abs() < 1e-6, "method {m}: {got} vs {want}");
+            let (got, want) = (
+                model.cost.per_mega_fragment_ms[m],
+                cost.per_mega_fragment_ms[m],
+            );
             assert!((got - want).abs() < 1e-5, "method {m}: {got} vs {want}");
         }
     }

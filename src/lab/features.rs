@@ -16,6 +16,8 @@ pub struct ObjectFeatures {
     /// The share (0..=1) of the frame that disc covers, clipped to the frame: an estimate of
     /// the object's coverage that needs no rendering.
     pub disc_coverage: f64,
+    /// The pixels that disc covers, clipped to the frame (`disc_coverage` × the frame's).
+    pub disc_px: f64,
     /// The material's shininess α; 0 when the material has no specular term (`ks` zero).
     pub shininess: f64,
     /// The scene's light types, sorted, joined with `+` (`directional+point`), or empty.
@@ -97,6 +99,7 @@ pub fn object_features(scene: &Scene, index: usize) -> Option<ObjectFeatures> {
     Some(ObjectFeatures {
         extent_px,
         disc_coverage,
+        disc_px: disc_coverage * width * height,
         // A material with no specular term has no highlight however large its α: it is
         // modelled as α = 0 (the highlight's tightness is what α stands for).
         shininess: if material.ks.iter().all(|&k| k == 0.0) {

@@ -263,7 +263,9 @@ fn method_index(m: Shading) -> usize {
     }
 }
 
-/// The pixels an object of this extent draws: its bounding disc.
+/// The pixels an object of this extent draws: its bounding disc (the fit's estimate where a
+/// row has no counted fragments).
+#[cfg(not(target_arch = "wasm32"))]
 fn disc_pixels(extent_px: f64) -> f64 {
     std::f64::consts::FRAC_PI_4 * extent_px * extent_px
 }

@@ -213,9 +213,10 @@ fn vertex_work_rises_with_tessellation() {
 
 /// The fragments auto's cost model expects (`lab::auto::fragments`, from the object's disc and
 /// its triangles) against the device's count, a sphere small and large from 8 × 4 to 512 × 256.
-/// Over the fit suite's 624 rows the estimate was within 0.69–1.63× of the count; the bound
-/// here sits just outside. Control: the pixels alone (no per-triangle blocks) fall far short on
-/// a fine mesh, so the triangles' term is what the estimate stands on.
+/// Measured 2026-12-22: 0.895–1.547× of the count over these eight (1.547 the small sphere at
+/// 8 × 4; over the fit suite's 624 rows 0.69–1.63×); the bound sits just outside. Control: the
+/// pixels alone (no per-triangle blocks) fall far short of the count, down to 0.060× on the
+/// fine meshes, so the triangles' term is what the estimate stands on.
 #[test]
 fn the_cost_models_fragment_estimate_follows_the_device_count() {
     let mut gpu = NativeRenderer::new(None).expect("software adapter");
@@ -229,12 +230,16 @@ fn the_cost_models_fragment_estimate_follows_the_device_count() {
             let triangles = sc.objects[0].mesh.triangle_count();
             let estimate = shadelab::lab::auto::fragments(f.disc_px, triangles);
             let ratio = estimate / counted;
+            eprintln!(
+                "scale {scale}, {s}×{r}: estimate / counted {ratio:.3}, pixels alone {:.3}",
+                f.disc_px / counted
+            );
             assert!(
-                (0.6..=1.8).contains(&ratio),
+                (0.85..=1.6).contains(&ratio),
                 "scale {scale}, {s}×{r}: estimate {estimate:.0} against {counted} counted ({ratio:.2}×)"
             );
             worst_pixels_only = worst_pixels_only.min(f.disc_px / counted);
         }
     }
-    assert!(worst_pixels_only < 0.3, "{worst_pixels_only}");
+    assert!(worst_pixels_only < 0.07, "{worst_pixels_only}");
 }

@@ -94,19 +94,28 @@ pub struct MapFloors {
 impl MapFloors {
     /// The floor of an object with these maps: the sum of its maps' floors.
     fn of(&self, maps: &str) -> f64 {
-        let has = |name: &str| maps.split('+').any(|x| x == name);
-        let mut f = 0.0;
-        if has("bump") || has("normal") {
-            f += self.surface_map;
-        }
-        if has("diffuse") {
-            f += self.diffuse_map;
-        }
-        if has("reflection") {
-            f += self.reflection;
-        }
-        f
+        let floors = [self.surface_map, self.diffuse_map, self.reflection];
+        map_kinds(maps)
+            .into_iter()
+            .zip(floors)
+            .filter_map(|(has, f)| has.then_some(f))
+            .sum()
     }
+}
+
+/// Whether `name` is in a `+`-joined list (`bump+diffuse`, `point+spot`).
+fn listed(list: &str, name: &str) -> bool {
+    list.split('+').any(|x| x == name)
+}
+
+/// The kinds of map the model tells apart, in [`MapFloors`]' order: a surface map (bump or
+/// normal), a diffuse map, a reflection.
+fn map_kinds(maps: &str) -> [bool; 3] {
+    [
+        listed(maps, "bump") || listed(maps, "normal"),
+        listed(maps, "diffuse"),
+        listed(maps, "reflection"),
+    ]
 }
 
 /// The coefficients of the error model's features, one per feature (see [`feature_vector`]).
@@ -206,9 +215,9 @@ pub fn feature_vector(inputs: &Inputs, segments: u32) -> [f64; TERMS] {
     let extent = inputs.extent_px.max(1e-3);
     let ln_facet = (extent / f64::from(segments.max(1))).ln();
     let ln_shininess = inputs.shininess.max(0.0).ln_1p();
-    let has = |list: &str, name: &str| f64::from(u8::from(list.split('+').any(|x| x == name)));
-    let surface_map = has(inputs.maps, "bump").max(has(inputs.maps, "normal"));
-    let diffuse_map = has(inputs.maps, "diffuse");
+    let has = |list: &str, name: &str| f64::from(u8::from(listed(list, name)));
+    let [surface_map, diffuse_map, reflection] =
+        map_kinds(inputs.maps).map(|k| f64::from(u8::from(k)));
     [
         1.0,
         ln_facet,
@@ -220,7 +229,7 @@ pub fn feature_vector(inputs: &Inputs, segments: u32) -> [f64; TERMS] {
         has(inputs.lights, "directional"),
         surface_map,
         diffuse_map,
-        has(inputs.maps, "reflection"),
+        reflection,
         surface_map * ln_facet,
         diffuse_map * ln_facet,
     ]
@@ -728,10 +737,10 @@ fn target(row: &super::results::Row, floor: &MapFloors) -> f64 {
 /// falling has no floor in sight), the median over those scenes; 0 without one.
 #[cfg(not(target_arch = "wasm32"))]
 fn map_floors(rows: &[super::results::Row], method: Shading) -> MapFloors {
-    let floor_of = |kind: &dyn Fn(&str) -> bool| -> f64 {
+    let floor_of = |kind: usize| -> f64 {
         let mut scenes: Vec<&str> = rows
             .iter()
-            .filter(|r| r.method == method && r.segments.is_some() && kind(&r.maps))
+            .filter(|r| r.method == method && r.segments.is_some() && map_kinds(&r.maps)[kind])
             .map(|r| r.scene.as_str())
             .collect();
         scenes.sort_unstable();
@@ -752,11 +761,10 @@ fn map_floors(rows: &[super::results::Row], method: Shading) -> MapFloors {
         floors.sort_by(f64::total_cmp);
         floors.get(floors.len() / 2).copied().unwrap_or(0.0)
     };
-    let has = |maps: &str, name: &str| maps.split('+').any(|x| x == name);
     MapFloors {
-        surface_map: floor_of(&|m| has(m, "bump") || has(m, "normal")),
-        diffuse_map: floor_of(&|m| has(m, "diffuse")),
-        reflection: floor_of(&|m| has(m, "reflection")),
+        surface_map: floor_of(0),
+        diffuse_map: floor_of(1),
+        reflection: floor_of(2),
     }
 }
 

@@ -187,6 +187,48 @@ fn main() -> ExitCode {
     }
 }
 
+/// `"auto"` resolved as `shadelab render` draws it: the model's proposal checked against the
+/// f64 ground truth on this adapter (`lab::auto::checked`), one line per auto object and the
+/// measured frame; a scene without auto comes back as it is.
+fn auto_checked(
+    renderer: &mut shadelab::gpu::native::NativeRenderer,
+    scene: shadelab::scene::Scene,
+) -> Result<shadelab::scene::Scene, Failure> {
+    if !scene.uses_auto() {
+        return Ok(scene);
+    }
+    let model = shadelab::lab::auto::AutoModel::builtin();
+    let checked = match shadelab::lab::auto::checked_on(renderer, &scene, model) {
+        Ok(checked) => checked,
+        // A scene the truth or the GPU cannot draw: the model's choice goes on to the render,
+        // which names what is wrong with it.
+        Err(e) => {
+            eprintln!("warning: auto: the model's choice could not be checked ({e:#}); it is drawn unchecked");
+            let (resolved, choices) = shadelab::lab::auto::resolve(&scene, model);
+            for choice in &choices {
+                eprintln!("{choice}");
+            }
+            return Ok(resolved);
+        }
+    };
+    for choice in &checked.choices {
+        eprintln!("{choice}");
+    }
+    eprintln!(
+        "auto check: frame FLIP {:.4} measured against the f64 ground truth (budget {}; {} \
+         resolutions drawn to find the cheapest within it)",
+        checked.flip_mean, scene.render.error_budget, checked.measured
+    );
+    if !checked.within_budget {
+        eprintln!(
+            "warning: render.error_budget: nothing auto measured meets the budget {}; it draws \
+             the most accurate it measured (FLIP {:.4})",
+            scene.render.error_budget, checked.flip_mean
+        );
+    }
+    Ok(checked.scene)
+}
+
 fn run(command: Command) -> Result<(), Failure> {
     match command {
         Command::Render {
@@ -197,21 +239,13 @@ fn run(command: Command) -> Result<(), Failure> {
         } => {
             let start = Instant::now();
             let scene = load_scene(&scene)?;
-            // What `"auto"` chose, one line per auto object (the renderer resolves the same).
-            let model = shadelab::lab::auto::AutoModel::builtin();
-            let choices = shadelab::lab::auto::resolve(&scene, model).1;
-            for choice in &choices {
-                eprintln!("{choice}");
-            }
-            if let Some(w) = shadelab::lab::auto::over_budget_warning(&scene, model, &choices) {
-                eprintln!("warning: render.error_budget: {w}");
-            }
             let mut renderer = shadelab::gpu::native::NativeRenderer::new(adapter.as_deref())?;
             let opened = start.elapsed();
             eprintln!(
                 "adapter: {}",
                 shadelab::gpu::native::describe(renderer.adapter_info())
             );
+            let scene = auto_checked(&mut renderer, scene)?;
             let options = shadelab::gpu::RenderOptions {
                 general_shader,
                 ..Default::default()

@@ -394,6 +394,23 @@ fn the_cli_prints_one_auto_line_per_auto_object() {
         let c = pattern.captures(line).unwrap_or_else(|| panic!("{line}"));
         assert_eq!(c[1].parse::<usize>().unwrap(), i, "{line}");
     }
+    // The CLI draws the model's proposal checked against the f64 ground truth: the lines are
+    // the check's choices (the same adapter measures the same), and the measured frame is
+    // within the budget.
+    let scene = parse_scene(&std::fs::read_to_string(&scene_path).unwrap()).unwrap();
+    let mut gpu = shadelab::gpu::native::NativeRenderer::new(None).expect("an adapter");
+    let checked = auto::checked_on(&mut gpu, &scene, AutoModel::builtin()).expect("check");
+    let expected: Vec<String> = checked.choices.iter().map(ToString::to_string).collect();
+    assert_eq!(lines, expected, "{stderr}");
+    let measured: f64 = stderr
+        .lines()
+        .find_map(|l| l.strip_prefix("auto check: frame FLIP "))
+        .and_then(|rest| rest.split(' ').next())
+        .unwrap_or_else(|| panic!("no auto check line: {stderr}"))
+        .parse()
+        .unwrap();
+    assert!(measured <= scene.render.error_budget, "{stderr}");
+    assert!((measured - checked.flip_mean).abs() < 1e-4, "{stderr}");
     // No auto, no lines.
     let plain = dir.join("plain.json");
     std::fs::write(

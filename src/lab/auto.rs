@@ -17,7 +17,10 @@
 //!
 //! [`resolve`] turns a scene with `"auto"` into an ordinary scene: every auto object gets an
 //! explicit method and, for spheres and tori, segments × rings from a fixed ladder; other
-//! meshes keep their geometry. Pure data, no GPU: the browser runs it too.
+//! meshes keep their geometry. Pure data, no GPU: the browser runs it too. [`checked`] (native)
+//! keeps the model's ranking but not its level: it walks the resolutions the model gives at
+//! scaled error levels and draws the coarsest that measures within the budget against the f64
+//! ground truth (what `shadelab render` and the lab's judgement draw).
 //! `crate::lab::regret` measures a resolved scene on the adapter against the f64 ground truth
 //! and against the cheapest configuration that meets the budget.
 
@@ -417,6 +420,7 @@ fn candidates(
     index: usize,
     features: &ObjectFeatures,
     model: &AutoModel,
+    steer: Steer,
 ) -> Vec<Candidate> {
     let object = &scene.objects[index];
     let material = scene.material_of(object);
@@ -424,10 +428,15 @@ fn candidates(
     let coverage = features.disc_coverage;
     // Gouraud ignores bump and normal maps: whatever the model says, that is not the surface.
     let surface_maps = material.bump_map.is_some() || material.normal_map.is_some();
-    let methods: Vec<Shading> = Shading::ALL
+    let allowed: Vec<Shading> = Shading::ALL
         .into_iter()
         .filter(|m| !(surface_maps && *m == Shading::Gouraud))
         .collect();
+    // A steer to one method the object cannot take leaves it all it can.
+    let methods: Vec<Shading> = match steer.method {
+        Some(m) if allowed.contains(&m) => vec![m],
+        _ => allowed,
+    };
     let mut all = Vec::new();
     match &object.mesh {
         Mesh::Sphere { .. } | Mesh::Torus { .. } => {
@@ -481,6 +490,9 @@ fn candidates(
                 });
             }
         }
+    }
+    for c in &mut all {
+        c.flip *= steer.scale;
     }
     // Nothing predicted (no fit for these methods): the finest, most per-fragment one.
     if all.iter().all(|c| !c.flip.is_finite()) {
@@ -541,8 +553,46 @@ fn fixed_flip(scene: &Scene, index: usize, features: &ObjectFeatures, model: &Au
 /// it (never past the scene's triangle limit). If even the finest cannot meet the budget, the
 /// finest is drawn and its prediction says so.
 pub fn resolve(scene: &Scene, model: &AutoModel) -> (Scene, Vec<AutoChoice>) {
+    let r = resolve_steered(scene, model, Steer::MODEL);
+    (r.scene, r.choices)
+}
+
+/// How [`checked`] leans on the model: every predicted error times `scale` (the model's
+/// error, as a frame's measurement shows it), and optionally every auto object drawn with one
+/// `method` (where it can take it), so that a wrong ranking of methods is caught by measuring
+/// each.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Steer {
+    pub scale: f64,
+    pub method: Option<Shading>,
+}
+
+impl Steer {
+    /// The model as fitted.
+    pub const MODEL: Steer = Steer {
+        scale: 1.0,
+        method: None,
+    };
+}
+
+/// A resolution and what the model predicts for it.
+#[derive(Clone, Debug)]
+pub struct Resolution {
+    pub scene: Scene,
+    pub choices: Vec<AutoChoice>,
+    /// The predicted frame time the auto objects' choices add (ms; differences between
+    /// resolutions of one scene are what it is for).
+    pub predicted_ms: f64,
+}
+
+/// [`resolve`] with the model steered.
+pub fn resolve_steered(scene: &Scene, model: &AutoModel, steer: Steer) -> Resolution {
     if !scene.uses_auto() {
-        return (scene.clone(), Vec::new());
+        return Resolution {
+            scene: scene.clone(),
+            choices: Vec::new(),
+            predicted_ms: 0.0,
+        };
     }
     let features: Vec<ObjectFeatures> = (0..scene.objects.len())
         .filter_map(|i| object_features(scene, i))
@@ -552,7 +602,7 @@ pub fn resolve(scene: &Scene, model: &AutoModel) -> (Scene, Vec<AutoChoice>) {
         .collect();
     let fixed: f64 = (0..scene.objects.len())
         .filter(|i| !auto.contains(i))
-        .map(|i| fixed_flip(scene, i, &features[i], model))
+        .map(|i| steer.scale * fixed_flip(scene, i, &features[i], model))
         .sum();
     let fixed_triangles: u64 = (0..scene.objects.len())
         .filter(|i| !auto.contains(i))
@@ -560,7 +610,7 @@ pub fn resolve(scene: &Scene, model: &AutoModel) -> (Scene, Vec<AutoChoice>) {
         .sum();
     let fronts: Vec<Vec<Candidate>> = auto
         .iter()
-        .map(|&i| candidates(scene, i, &features[i], model))
+        .map(|&i| candidates(scene, i, &features[i], model, steer))
         .collect();
     let mut at = vec![0usize; auto.len()];
     let total = |at: &[usize]| -> (f64, u64) {
@@ -598,8 +648,10 @@ pub fn resolve(scene: &Scene, model: &AutoModel) -> (Scene, Vec<AutoChoice>) {
 
     let mut resolved = scene.clone();
     let mut choices = Vec::with_capacity(auto.len());
+    let mut predicted_ms = 0.0;
     for ((&i, front), &k) in auto.iter().zip(&fronts).zip(&at) {
         let c = front[k];
+        predicted_ms += c.ms;
         let object = &mut resolved.objects[i];
         object.shading = Some(ShadingChoice::Method(c.method));
         if let Some((s, r)) = c.tessellation {
@@ -618,7 +670,11 @@ pub fn resolve(scene: &Scene, model: &AutoModel) -> (Scene, Vec<AutoChoice>) {
         resolved.render.shading = ShadingChoice::Method(Shading::Phong);
     }
     resolved.tessellation_given.clear();
-    (resolved, choices)
+    Resolution {
+        scene: resolved,
+        choices,
+        predicted_ms,
+    }
 }
 
 /// The frame's predicted mean FLIP: the auto objects' choices plus what the others add.
@@ -660,6 +716,143 @@ pub fn resolved(scene: &Scene) -> std::borrow::Cow<'_, Scene> {
     } else {
         std::borrow::Cow::Borrowed(scene)
     }
+}
+
+// ---- The measured check ----------------------------------------------------------------------
+
+/// What [`checked`] settled on: the resolution drawn, and its error as measured.
+#[cfg(not(target_arch = "wasm32"))]
+#[derive(Clone, Debug)]
+pub struct Checked {
+    pub scene: Scene,
+    pub choices: Vec<AutoChoice>,
+    /// The frame's mean FLIP against the f64 ground truth, measured.
+    pub flip_mean: f64,
+    /// Whether it meets the budget; when none measured did, this is the most accurate.
+    pub within_budget: bool,
+    /// Resolutions rendered and measured to find it.
+    pub measured: usize,
+}
+
+/// The model's errors are scaled by 2^(k/8) for k in this range while [`checked`] walks from
+/// the coarsest resolution to the finest: 1/256 to 16 times what the model predicts (the fit's
+/// scene-level residuals span e^-0.4 to e^+0.7 before its margin; the held-out scenes were
+/// over-predicted 2-4x).
+#[cfg(not(target_arch = "wasm32"))]
+const CHECK_SCALE_EIGHTHS: std::ops::RangeInclusive<i32> = -64..=32;
+
+/// `"auto"` with a measured check: the model proposes, the frame's FLIP against the f64 ground
+/// truth decides. `measure` renders a resolved scene and returns its mean FLIP.
+///
+/// The model's ranking of configurations is kept but its level is not trusted: scaling every
+/// predicted error by one factor gives a path of resolutions from the coarsest to the finest;
+/// the coarsest on the path that measures within the budget is found by bisection. The walk is
+/// made with the model's own mix of methods and with every auto object steered to each method
+/// in turn (a model that ranks Gouraud wrongly is caught by measuring it); of the walks' finds,
+/// the one predicted cheapest is drawn. About six renders a walk, fewer where walks share a
+/// resolution. When nothing measured meets the budget, the most accurate measured is drawn
+/// (`within_budget` false).
+#[cfg(not(target_arch = "wasm32"))]
+pub fn checked(
+    scene: &Scene,
+    model: &AutoModel,
+    mut measure: impl FnMut(&Scene) -> anyhow::Result<f64>,
+) -> anyhow::Result<Checked> {
+    type Key = Vec<(Shading, Option<u32>)>;
+    let key =
+        |r: &Resolution| -> Key { r.choices.iter().map(|c| (c.method, c.segments)).collect() };
+    let budget = scene.render.error_budget;
+    let mut flips: std::collections::HashMap<Key, f64> = Default::default();
+    let mut flip_of = |r: &Resolution| -> anyhow::Result<f64> {
+        let k = key(r);
+        if let Some(&f) = flips.get(&k) {
+            return Ok(f);
+        }
+        let f = measure(&r.scene)?;
+        flips.insert(k, f);
+        Ok(f)
+    };
+    let mut within: Option<(Resolution, f64)> = None;
+    let mut most_accurate: Option<(Resolution, f64)> = None;
+    let steers = [
+        None,
+        Some(Shading::Flat),
+        Some(Shading::Gouraud),
+        Some(Shading::Phong),
+    ];
+    for method in steers {
+        // The walk's distinct resolutions, coarsest first.
+        let mut path: Vec<Resolution> = Vec::new();
+        for k in CHECK_SCALE_EIGHTHS {
+            let steer = Steer {
+                scale: (f64::from(k) / 8.0).exp2(),
+                method,
+            };
+            let r = resolve_steered(scene, model, steer);
+            if path.last().is_none_or(|last| key(last) != key(&r)) {
+                path.push(r);
+            }
+        }
+        let Some(finest) = path.last() else { continue };
+        let finest_flip = flip_of(finest)?;
+        if most_accurate.as_ref().is_none_or(|(_, f)| finest_flip < *f) {
+            most_accurate = Some((finest.clone(), finest_flip));
+        }
+        if finest_flip > budget {
+            continue;
+        }
+        // The first on the path within the budget (the error falls along it).
+        let (mut lo, mut hi) = (0, path.len() - 1);
+        let mut hi_flip = finest_flip;
+        while lo < hi {
+            let mid = (lo + hi) / 2;
+            let f = flip_of(&path[mid])?;
+            if f <= budget {
+                (hi, hi_flip) = (mid, f);
+            } else {
+                lo = mid + 1;
+            }
+        }
+        let found = path.swap_remove(hi);
+        if within
+            .as_ref()
+            .is_none_or(|(r, _)| found.predicted_ms < r.predicted_ms)
+        {
+            within = Some((found, hi_flip));
+        }
+    }
+    let measured = flips.len();
+    let (within_budget, (r, flip_mean)) = match (within, most_accurate) {
+        (Some(w), _) => (true, w),
+        (None, Some(m)) => (false, m),
+        (None, None) => {
+            let r = resolve_steered(scene, model, Steer::MODEL);
+            let f = measure(&r.scene)?;
+            (f <= budget, (r, f))
+        }
+    };
+    Ok(Checked {
+        scene: r.scene,
+        choices: r.choices,
+        flip_mean,
+        within_budget,
+        measured,
+    })
+}
+
+/// [`checked`] on `gpu`: the f64 ground truth rendered once, every resolution measured
+/// against it (what `shadelab render` draws).
+#[cfg(not(target_arch = "wasm32"))]
+pub fn checked_on(
+    gpu: &mut crate::gpu::native::NativeRenderer,
+    scene: &Scene,
+    model: &AutoModel,
+) -> anyhow::Result<Checked> {
+    let truth = crate::reference::render(scene)?;
+    checked(scene, model, |s| {
+        let image = gpu.render(s)?;
+        Ok(crate::metrics::compare(&truth, &image)?.flip_mean)
+    })
 }
 
 // ---- Fitting ---------------------------------------------------------------------------------
@@ -1127,6 +1320,72 @@ mod tests {
         assert!(choices
             .iter()
             .all(|c| c.segments == Some(512) && c.method == Shading::Phong));
+    }
+
+    /// `checked` in a made-up world whose error is `k · a_method / segments`: it finds the
+    /// coarsest tessellation within the budget of the method it draws, whether the model
+    /// over- or under-predicts that world, and measures a handful of resolutions to do it.
+    /// Negative control: a world where nothing meets the budget draws the most accurate.
+    #[test]
+    fn the_measured_check_finds_the_coarsest_within_budget_whatever_the_models_level() {
+        let scene = parse_scene(
+            r#"{"image": {"width": 256, "height": 256},
+                "render": {"shading": "auto", "error_budget": 0.005},
+                "lights": [{"type": "point", "position": [2, 2, 3]}],
+                "objects": [{"mesh": {"sphere": {}}}]}"#,
+        )
+        .unwrap();
+        let model = AutoModel::builtin();
+        let a = |m: Shading| match m {
+            Shading::Flat => 2.0,
+            Shading::Gouraud => 0.6,
+            Shading::Phong => 0.3,
+        };
+        let drawn = |s: &Scene| -> (Shading, u32) {
+            let o = &s.objects[0];
+            let segments = tessellation_of(&o.mesh).expect("a sphere").0;
+            (s.shading_of(o), segments)
+        };
+        let mut segments_at = Vec::new();
+        for k in [0.1, 1.0, 5.0] {
+            let world = |s: &Scene| {
+                let (m, segments) = drawn(s);
+                k * a(m) / f64::from(segments)
+            };
+            let mut renders = 0;
+            let c = checked(&scene, model, |s| {
+                renders += 1;
+                Ok(world(s))
+            })
+            .unwrap();
+            let (method, segments) = drawn(&c.scene);
+            assert!(c.within_budget, "{k}: {c:?}");
+            assert_eq!(c.flip_mean, world(&c.scene), "{k}");
+            assert!(c.flip_mean <= 0.005, "{k}: {c:?}");
+            // The next rung down the ladder of the same method is over the budget.
+            let rung = LADDER.iter().position(|&s| s == segments).unwrap();
+            if rung > 0 {
+                let coarser = k * a(method) / f64::from(LADDER[rung - 1]);
+                assert!(
+                    coarser > 0.005,
+                    "{k}: {method:?} {segments} is not the coarsest"
+                );
+            }
+            assert_eq!(c.measured, renders, "each resolution measured once");
+            assert!(renders <= 28, "{k}: {renders} renders");
+            assert!(!c.scene.uses_auto());
+            segments_at.push((k, method, segments, renders));
+        }
+        eprintln!("(k, method, segments, renders): {segments_at:?}");
+        // Nothing within the budget: the most accurate measured, and it says so.
+        let c = checked(&scene, model, |s| {
+            let (m, segments) = drawn(s);
+            Ok(1.0 + a(m) / f64::from(segments))
+        })
+        .unwrap();
+        assert!(!c.within_budget);
+        assert_eq!(drawn(&c.scene), (Shading::Phong, 512), "{c:?}");
+        assert!(c.measured <= 4, "only each walk's finest: {c:?}");
     }
 
     #[test]

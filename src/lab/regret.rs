@@ -11,9 +11,10 @@
 //! finer tessellation only adds triangles, so its cheapest configuration that meets the budget
 //! is the coarsest that does: the ladder is walked from the coarsest up and stops there. The
 //! contenders (one a method at most) are then timed interleaved with auto's scene and an A/A
-//! copy of it.
+//! copy of it. Auto's scene is what `shadelab render` draws: the model's proposal checked
+//! against the same ground truth ([`checked`]).
 
-use super::auto::{resolve, AutoModel, LADDER};
+use super::auto::{checked, AutoModel, LADDER};
 use super::results::{AutoEvaluation, Cheapest, SceneTiming};
 use super::run::{scene_timing, time_interleaved};
 use crate::gpu::native::NativeRenderer;
@@ -81,7 +82,6 @@ pub fn evaluate(
     mut progress: impl FnMut(String),
 ) -> anyhow::Result<(AutoEvaluation, SceneTiming)> {
     let budget = scene.render.error_budget;
-    let (resolved, choices) = resolve(scene, model);
     progress(format!("auto: {scene_name}: ground truth"));
     let truth =
         crate::reference::render(scene).with_context(|| format!("{scene_name}: reference"))?;
@@ -89,7 +89,10 @@ pub fn evaluate(
         let image = gpu.render(s)?;
         Ok(crate::metrics::compare(&truth, &image)?.flip_mean)
     };
-    let auto_flip = flip_of(gpu, &resolved).with_context(|| format!("{scene_name}: auto"))?;
+    progress(format!("auto: {scene_name}: checking the model's choice"));
+    let auto = checked(scene, model, |s| flip_of(gpu, s))
+        .with_context(|| format!("{scene_name}: auto"))?;
+    let (resolved, choices, auto_flip) = (auto.scene, auto.choices, auto.flip_mean);
 
     // The exhaustive search: per method, the coarsest configuration that meets the budget.
     let ladder: Vec<Option<u32>> = if tessellated(scene) {
@@ -172,6 +175,7 @@ pub fn evaluate(
             auto_over_cheapest: ratio,
             over_regret_bound: over,
             searched,
+            checked: auto.measured,
         },
         timing,
     ))

@@ -479,6 +479,7 @@ mod tests {
                 auto_over_cheapest: Some(2.0 / 1.8),
                 over_regret_bound: false,
                 searched: 20,
+                checked: 9,
             }],
             floors: Vec::new(),
             aa_control: None,

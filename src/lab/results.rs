@@ -218,6 +218,9 @@ pub struct AutoEvaluation {
     pub over_regret_bound: bool,
     /// Configurations the exhaustive search measured.
     pub searched: usize,
+    /// Resolutions auto's measured check rendered (`lab::auto::checked`).
+    #[serde(default)]
+    pub checked: usize,
 }
 
 /// The exhaustive search's winner on one held-out scene.

@@ -452,6 +452,10 @@ fn lab(
         results.seconds,
         written.join(", ")
     );
+    eprintln!(
+        "lab: methods: {}",
+        lab::results::MethodSeparation::of(&results.rows)
+    );
     if refit && results.complete {
         let path = lab::write_refit(&results)?;
         eprintln!("lab: refitted auto's model: {}", path.display());

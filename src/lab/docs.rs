@@ -79,6 +79,11 @@ pub fn readme_section(results: &LabResults, charts: &[String]) -> String {
         results.load.summary(),
         results.budget
     );
+    let _ = writeln!(
+        md,
+        "Methods: {}.\n",
+        super::results::MethodSeparation::of(&results.rows)
+    );
     for chart in charts {
         let _ = writeln!(md, "![{chart}](docs/images/lab/{chart})\n");
     }

@@ -382,3 +382,100 @@ pub const CSV_COLUMNS: &[&str] = &[
     "image",
     "diff",
 ];
+
+/// Whether the timing can tell the methods apart at the suite's size: over every pair of rows
+/// that differ only in their method (same scene, object, tessellation, specular model, MSAA
+/// and variant), how many the 95 % intervals separate, and the typical sizes of the difference
+/// and of the interval.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MethodSeparation {
+    pub pairs: usize,
+    /// Pairs whose intervals do not overlap.
+    pub separated: usize,
+    /// Median of `|a − b| / min(a, b)` over the pairs, %.
+    pub median_difference_pct: f64,
+    /// Median half-width of the rows' intervals, % of their medians.
+    pub median_half_width_pct: f64,
+}
+
+impl MethodSeparation {
+    pub fn of(rows: &[Row]) -> Self {
+        let same_but_method = |a: &Row, b: &Row| {
+            a.method != b.method
+                && (
+                    &a.scene, &a.object, a.specular, a.segments, a.rings, a.msaa, &a.variant,
+                ) == (
+                    &b.scene, &b.object, b.specular, b.segments, b.rings, b.msaa, &b.variant,
+                )
+        };
+        let timed: Vec<&Row> = rows.iter().filter(|r| r.frame_ms > 0.0).collect();
+        let mut differences = Vec::new();
+        let mut separated = 0;
+        for (i, a) in timed.iter().enumerate() {
+            for b in &timed[i + 1..] {
+                if !same_but_method(a, b) {
+                    continue;
+                }
+                differences.push((a.frame_ms - b.frame_ms).abs() / a.frame_ms.min(b.frame_ms));
+                if a.frame_ms_hi < b.frame_ms_lo || b.frame_ms_hi < a.frame_ms_lo {
+                    separated += 1;
+                }
+            }
+        }
+        let half_widths: Vec<f64> = timed
+            .iter()
+            .map(|r| (r.frame_ms_hi - r.frame_ms_lo) / (2.0 * r.frame_ms))
+            .collect();
+        MethodSeparation {
+            pairs: differences.len(),
+            separated,
+            median_difference_pct: 100.0 * crate::timing::median(&differences),
+            median_half_width_pct: 100.0 * crate::timing::median(&half_widths),
+        }
+    }
+}
+
+impl std::fmt::Display for MethodSeparation {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "{} of {} pairs of rows that differ only in their method are told apart by their 95 % \
+             intervals (median difference {:.1} %, median interval ±{:.1} %)",
+            self.separated, self.pairs, self.median_difference_pct, self.median_half_width_pct
+        )
+    }
+}
+
+#[cfg(test)]
+mod separation_tests {
+    use super::*;
+
+    fn timed(method: Shading, segments: u32, ms: f64, half: f64) -> Row {
+        Row {
+            frame_ms: ms,
+            frame_ms_lo: ms - half,
+            frame_ms_hi: ms + half,
+            ..sample_row("s", method, Some(segments))
+        }
+    }
+
+    /// Pairs are rows equal but for their method; separated means disjoint intervals.
+    /// Negative control: overlapping intervals are not counted, nor rows that differ in more.
+    #[test]
+    fn only_same_mesh_method_pairs_count_and_only_disjoint_intervals_separate() {
+        let rows = [
+            timed(Shading::Flat, 16, 10.0, 0.5),
+            timed(Shading::Phong, 16, 12.0, 0.5), // disjoint from flat 16
+            timed(Shading::Gouraud, 16, 11.0, 0.6), // overlaps both
+            timed(Shading::Phong, 32, 30.0, 0.5), // no partner on 32
+        ];
+        let s = MethodSeparation::of(&rows);
+        assert_eq!(s.pairs, 3, "{s}");
+        assert_eq!(s.separated, 1, "{s}");
+        // Differences 20 %, 10 %, 9.1 %: the median is 10 %.
+        assert!((s.median_difference_pct - 10.0).abs() < 1e-9, "{s}");
+        // Half-widths 5 %, 4.17 %, 5.45 %, 1.67 %: the median of four.
+        let expected = 100.0 * 0.5 * (0.5 / 10.0 + 0.5 / 12.0);
+        assert!((s.median_half_width_pct - expected).abs() < 1e-9, "{s}");
+    }
+}

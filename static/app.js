@@ -311,7 +311,7 @@ function updateStats() {
   else if (Number.isFinite(done)) frameTime = `${done.toFixed(1)} ms submit→done (CPU clock)`;
   else if (Number.isFinite(state.stats.cpu)) frameTime = `${state.stats.cpu.toFixed(1)} ms encode+submit (CPU)`;
   else frameTime = '—';
-  $('stats').textContent = `${frameTime} · ${state.live ? `${fps.toFixed(0)} fps` : 'on change'} · ${state.pg.pipelines()} pipelines`;
+  $('stats').textContent = `${frameTime} · ${state.live ? `${fps.toFixed(0)} fps` : 'on change'} · ${plural(state.pg.pipelines(), 'pipeline')}`;
   $('stats').dataset.fps = fps.toFixed(1);
   $('stats').dataset.gpuMs = Number.isFinite(gpu) ? gpu : '';
 }
@@ -956,9 +956,22 @@ function resetCamera() {
 
 /** ← / → examples, F fullscreen, R reset the camera, Ctrl+Z / Ctrl+Shift+Z (Ctrl+Y) undo / redo —
  * not while typing in a field or an editor, whose own keys win. */
+/** `1 pipeline`, `3 pipelines`. */
+const plural = (n, word) => `${n} ${word}${n === 1 ? '' : 's'}`;
+/** The sentence's first letter in capitals. */
+const capitalised = (text) => text.charAt(0).toUpperCase() + text.slice(1);
+
+/**
+ * Whether a key event is typing: its path (through the editors' shadow roots, which retarget
+ * `e.target` to the host element) passes a text field or an editor.
+ */
+function typing(e) {
+  return e.composedPath().some((t) => t instanceof HTMLElement
+    && (t.isContentEditable || /^(INPUT|TEXTAREA|SELECT)$/.test(t.tagName) || t.classList.contains('cm-editor')));
+}
+
 function shortcut(e) {
-  const t = e.target;
-  if (t instanceof HTMLElement && (t.isContentEditable || /^(INPUT|TEXTAREA|SELECT)$/.test(t.tagName) || t.closest('.cm-editor'))) return;
+  if (typing(e)) return;
   const ctrl = e.ctrlKey || e.metaKey;
   const key = e.key.toLowerCase();
   let done = true;
@@ -972,7 +985,12 @@ function shortcut(e) {
   } else if (key === 'f') toggleFullscreen();
   else if (key === 'r') resetCamera();
   else done = false;
-  if (done) e.preventDefault();
+  if (done) {
+    e.preventDefault();
+    // How many shortcuts the page has taken (the browser tests press keys in the editors and
+    // check that none was).
+    document.body.dataset.shortcuts = String(Number(document.body.dataset.shortcuts || 0) + 1);
+  }
 }
 
 // ---------------------------------------------------------------- validate
@@ -1132,7 +1150,7 @@ async function initialScene() {
     try {
       return { text: await decodeScene(payload), from: 'link', damaged: 'The scene in the link is not a valid scene' };
     } catch (e) {
-      return fallback(`The scene link is damaged (${e.message ?? e}); the default scene is shown instead.`);
+      return fallback(`${capitalised(e.message ?? String(e))}; the default scene is shown instead.`);
     }
   }
   const asked = params.get('example');
@@ -1270,7 +1288,7 @@ async function main() {
 /** How the frame times are taken on this page, in words. */
 function timingSource() {
   if (state.pg.timestamps()) return 'GPU timestamps, and frames synchronised by a one-pixel readback';
-  return 'frames synchronised by a one-pixel readback (no GPU timestamps here)';
+  return 'frames synchronised by a one-pixel readback; this adapter has no GPU timestamps';
 }
 
 async function setupLabTabs() {

@@ -1309,7 +1309,9 @@ fn broken_links_open_the_default_scene_with_a_warning() {
         let c = s.check(path, "friendly");
         for (name, says) in [
             ("unknown-id", "No stored scene has the id"),
-            ("damaged-fragment", "The scene link is damaged"),
+            // Said once (issue 24, item 11: "The scene link is damaged (the #scene= link is
+            // damaged (…))").
+            ("damaged-fragment", "The #scene= link is "),
             ("invalid-scene", "not a valid scene"),
             ("unknown-example", "There is no example “no-such-example”"),
         ] {
@@ -1319,6 +1321,10 @@ fn broken_links_open_the_default_scene_with_a_warning() {
             assert_eq!(r["fallback"], "default", "{path} {name}");
             let banner = r["banner"].as_str().unwrap();
             assert!(banner.contains(says), "{path} {name}: banner {banner:?}");
+            assert!(
+                banner.matches("link").count() <= 1,
+                "{path} {name}: said twice: {banner:?}"
+            );
             assert!(
                 !banner.contains('\n'),
                 "{path} {name}: one line: {banner:?}"
@@ -1437,6 +1443,26 @@ fn save_png_copy_shortcuts_and_the_custom_shader_mark() {
         assert_eq!(c["markAfter"], true, "{path}");
         assert_eq!(c["errors"], Value::Array(vec![]), "{path}: console errors");
         eprintln!("{path}: F gave fullscreen element {:?}", c["fullscreen"]);
+    }
+}
+
+/// Issue 24, item 1: real key presses in the WGSL and JSON editors (their shadow roots hid the
+/// typing from the page's key handler) type every key, the shortcut keys F, R, ← and → among
+/// them, and fire no shortcut. Control: the same keys with the frame focused fire them.
+#[test]
+fn keys_typed_in_the_editors_type_and_fire_no_shortcut() {
+    let s = suite();
+    for path in PATHS {
+        let c = s.check(path, "typing");
+        assert_eq!(c["wgslEnd"], c["wgslTyped"], "{path}: the WGSL editor: {c}");
+        assert_eq!(c["jsonEnd"], c["jsonTyped"], "{path}: the JSON editor: {c}");
+        assert_eq!(c["shortcutsInEditors"], 0, "{path}: {c}");
+        assert_eq!(c["fullscreenInEditors"], "", "{path}: {c}");
+        assert_eq!(c["nameAfterEditors"], c["nameBefore"], "{path}: ← / → switched the example");
+        // The control: R and ← → on the frame are three shortcuts, → switching the example.
+        assert_eq!(c["shortcutsOnFrame"], 3, "{path}: {c}");
+        assert_ne!(c["nameAfterControl"], c["nameBefore"], "{path}: {c}");
+        assert_eq!(c["errors"], Value::Array(vec![]), "{path}: console errors");
     }
 }
 
@@ -1857,6 +1883,18 @@ fn examples_label_their_objects_and_phong_vs_blinn_shows_both() {
     let s = suite();
     for path in PATHS {
         let c = s.check(path, "examples");
+        if path == "webgl" {
+            // WebGL2 draws upside down and the page flips the canvas back: the case item 3 is
+            // about, so the control below runs.
+            assert!(
+                c["examples"]
+                    .as_object()
+                    .unwrap()
+                    .values()
+                    .all(|ex| ex["shown"]["flipped"] == true),
+                "{path}: the WebGL2 canvas is not flipped"
+            );
+        }
         for (id, ex) in c["examples"].as_object().unwrap() {
             let solid = ex["objects"]
                 .as_array()
@@ -1898,6 +1936,18 @@ fn examples_label_their_objects_and_phong_vs_blinn_shows_both() {
                     shown.iter().all(|l| l["inside"] == true),
                     "{path}: {id}: a label outside the frame: {shown:?}"
                 );
+                // Issue 24, item 3: painted on top of the frame, the flipped (WebGL2) canvas
+                // too; the control (the label layer without its stacking order) is covered.
+                assert!(
+                    shown.iter().all(|l| l["topmost"] == true),
+                    "{path}: {id}: a label under the canvas: {shown:?}"
+                );
+                if ex["shown"]["flipped"] == true {
+                    assert_eq!(
+                        ex["shown"]["control"], false,
+                        "{path}: {id}: the control is on top too, so the check cannot fail"
+                    );
+                }
             } else {
                 assert!(shown.is_empty(), "{path}: {id} shows labels: {shown:?}");
             }

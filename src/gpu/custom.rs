@@ -155,6 +155,10 @@ fn readable(
             .nth(index)
             .map(|(h, _)| ctx.type_to_string(h))
     };
+    let function_name = |index: usize| {
+        let (_, f) = module.functions.iter().nth(index)?;
+        Some(format!("`{}`", f.name.as_deref()?))
+    };
     let mut typifier = naga::front::Typifier::new();
     let mut expression = |index: usize| {
         let f = function?;
@@ -219,10 +223,15 @@ fn readable(
             .next_back()
             .unwrap_or("")
             .to_ascii_lowercase();
+        let called = out.trim_end().to_ascii_lowercase().ends_with("call to");
         let named = if rest.starts_with(" '") {
             // "Function [3] 'power'": the name follows.
             out.truncate(out.trim_end().len());
             Some(String::new())
+        } else if called {
+            // "Call to [2] is invalid": a handle into the module's functions, not one of this
+            // function's expressions (naga's `CallError`).
+            function_name(index)
         } else if word == "argument" {
             Some(index.to_string())
         } else if word == "type" {
@@ -463,6 +472,14 @@ mod tests {
                 ("let len_sq = dot(v, v);", "var q = 1.0;\n    q = v;\n    let len_sq = dot(v, v);"),
                 "fn safe_normalize(v: vec3<f32>",
                 &["The type of `v` of type vec3<f32> doesn't match the type stored in `q` of type ptr<function, f32>"][..],
+            ),
+            (
+                // A call with an argument of the wrong type (issue 24, item 4): the call is
+                // named as the function called, not as whichever expression of the caller has
+                // the function's index.
+                ("    return encode(color);", "    return encode(color.xy);"),
+                "    return encode(color.xy);",
+                &["Call to `encode` is invalid", "`color.xy` of type vec2<f32>", "type vec3<f32>"][..],
             ),
         ];
         for ((from, to), at, expected) in cases {

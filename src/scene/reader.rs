@@ -319,20 +319,29 @@ impl Bounds {
             Bounds::Radiance => {
                 format!(" in 0..={MAX_RADIANCE:e} (brighter, the lighting sum overflows f32)")
             }
-            Bounds::AtLeast(min) => format!(" >= {}", format_f64(min)),
-            Bounds::Above(min) => format!(" > {}", format_f64(min)),
-            Bounds::Within(min, max) => format!(" in {}..={}", format_f64(min), format_f64(max)),
+            Bounds::AtLeast(min) => format!(" >= {}", readable(min)),
+            Bounds::Above(min) => format!(" > {}", readable(min)),
+            Bounds::Within(min, max) => format!(" in {}..={}", readable(min), readable(max)),
             Bounds::Between(min, max) => {
                 format!(
                     " strictly between {} and {}",
-                    format_f64(min),
-                    format_f64(max)
+                    readable(min),
+                    readable(max)
                 )
             }
             Bounds::AboveAtMost(min, max) => {
-                format!(" > {} and <= {}", format_f64(min), format_f64(max))
+                format!(" > {} and <= {}", readable(min), readable(max))
             }
         }
+    }
+}
+
+/// A bound as a person writes it: `1e18`, not JSON's eighteen zeros (`format_f64` elsewhere).
+fn readable(x: f64) -> String {
+    if x != 0.0 && !(1e-4..1e6).contains(&x.abs()) {
+        format!("{x:e}")
+    } else {
+        format_f64(x)
     }
 }
 
@@ -733,6 +742,19 @@ mod tests {
             mats.key("my shiny").key("ks").render(),
             "materials[\"my shiny\"].ks"
         );
+    }
+
+    /// Issue 24, item 11: a bound in a message reads as a person writes it.
+    #[test]
+    fn bounds_in_messages_are_written_as_people_write_them() {
+        assert_eq!(
+            Bounds::AboveAtMost(0.0, crate::scene::MAX_COORDINATE).constraint(),
+            " > 0 and <= 1e18"
+        );
+        assert_eq!(Bounds::Within(0.5, 1000.0).constraint(), " in 0.5..=1000");
+        assert_eq!(Bounds::AtLeast(1e-6).constraint(), " >= 1e-6");
+        // Control: canonical JSON keeps JSON.stringify's form.
+        assert_eq!(format_f64(1e18), "1000000000000000000");
     }
 
     #[test]

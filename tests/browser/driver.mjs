@@ -247,6 +247,55 @@ await check('wgsl', async () => {
   return { expectedLine, expectedByteColumn, expectedUtf16Column, diagnostics, listed, lintMarks, status, before, after, errors };
 });
 
+// Real key presses in both editors type what was pressed, every shortcut key included, and
+// fire no shortcut; the same keys on the frame do (the control).
+await check('typing', async () => {
+  const { page, errors } = await open(`${base}/?live=0#scene=${fragment(sceneText('point-phong'))}`);
+  await settle(page);
+  // → on the frame replaces the edited scene with an example: it asks first; yes.
+  page.on('dialog', (d) => d.accept());
+  const shortcuts = () => page.evaluate(() => Number(document.body.dataset.shortcuts || 0));
+  const name = () => page.evaluate(() => JSON.parse(window.shadelab.canonical()).name);
+  const nameBefore = await name();
+  const typeInto = async (selector, text) => {
+    await page.click(`${selector} .cm-content`);
+    await page.keyboard.press('Control+End');
+    await page.keyboard.type(text);
+    // The arrows move the caret (there and back) rather than switching the example.
+    await page.keyboard.press('ArrowLeft');
+    await page.keyboard.press('ArrowRight');
+    await page.keyboard.type(' r');
+  };
+  const wgslTyped = '\n// fn f32 for return false: vec3<f32>(1.0, 0.0, 0.0)); color fr';
+  await page.click('#tabs [data-tab="shader"]');
+  await page.waitForSelector('#wgsl-editor .cm-content');
+  const shortcutsBefore = await shortcuts();
+  await typeInto('#wgsl-editor', wgslTyped);
+  const wgsl = await page.evaluate(() => window.shadelab.shaderText());
+  const jsonTyped = ' fr false';
+  await page.click('#tabs [data-tab="json"]');
+  await page.waitForSelector('#json-editor .cm-content');
+  await typeInto('#json-editor', jsonTyped);
+  const json = await page.evaluate(() => window.shadelab.jsonMarks().text);
+  const fullscreenInEditors = await page.evaluate(() => document.fullscreenElement?.id || '');
+  const shortcutsInEditors = (await shortcuts()) - shortcutsBefore;
+  const nameAfterEditors = await name();
+  // The control: the same keys with the frame focused are the page's shortcuts.
+  await page.click('#view');
+  const controlBefore = await shortcuts();
+  await page.keyboard.press('r');
+  await page.keyboard.press('ArrowRight');
+  const nameAfterControl = await name();
+  await page.keyboard.press('ArrowLeft');
+  const shortcutsOnFrame = (await shortcuts()) - controlBefore;
+  await page.close();
+  return {
+    wgslTyped: `${wgslTyped} r`, wgslEnd: wgsl.slice(-(wgslTyped.length + 2)),
+    jsonTyped: `${jsonTyped} r`, jsonEnd: json.slice(-(jsonTyped.length + 2)),
+    shortcutsInEditors, fullscreenInEditors, nameBefore, nameAfterEditors, nameAfterControl, shortcutsOnFrame, errors,
+  };
+});
+
 // 6. The JSON view round-trips: an edit there changes the scene and the panels; malformed JSON
 // and invalid values show the parser's path.
 await check('json', async () => {
@@ -868,11 +917,36 @@ await check('examples', async () => {
     await page.evaluate((id) => window.shadelab.example(id), ex.id);
     await settle(page);
     const shown = await page.evaluate(() => {
-      const c = document.getElementById('view').getBoundingClientRect();
+      const view = document.getElementById('view');
+      const c = view.getBoundingClientRect();
+      // Whether the label is what is painted on top at its centre: hit-tested with pointer
+      // events let through for the probe (the labels take none, so a drag on them orbits).
+      const topmost = (l) => {
+        const layer = l.parentElement;
+        const r = l.getBoundingClientRect();
+        layer.style.pointerEvents = 'auto';
+        l.style.pointerEvents = 'auto';
+        const hit = document.elementFromPoint((r.left + r.right) / 2, (r.top + r.bottom) / 2);
+        layer.style.pointerEvents = '';
+        l.style.pointerEvents = '';
+        return hit === l || l.contains(hit);
+      };
+      const labels = [...document.querySelectorAll('.frame-label')];
+      // The control: the label layer without its own stacking order is painted over by a
+      // flipped (transformed) canvas, as it was.
+      let control = null;
+      if (labels.length && view.classList.contains('flipped')) {
+        const layer = labels[0].parentElement;
+        layer.style.zIndex = 'auto';
+        control = topmost(labels[0]);
+        layer.style.zIndex = '';
+      }
       return {
-        labels: [...document.querySelectorAll('.frame-label')].map((l) => {
+        flipped: view.classList.contains('flipped'),
+        control,
+        labels: labels.map((l) => {
           const r = l.getBoundingClientRect();
-          return { object: Number(l.dataset.object), text: l.textContent, inside: r.left >= c.left - 1 && r.right <= c.right + 1 && r.top >= c.top - 1 && r.bottom <= c.bottom + 1 };
+          return { object: Number(l.dataset.object), text: l.textContent, inside: r.left >= c.left - 1 && r.right <= c.right + 1 && r.top >= c.top - 1 && r.bottom <= c.bottom + 1, topmost: topmost(l) };
         }),
         note: document.getElementById('example-note').hidden ? '' : document.getElementById('example-note').textContent,
       };

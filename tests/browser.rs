@@ -1458,7 +1458,10 @@ fn keys_typed_in_the_editors_type_and_fire_no_shortcut() {
         assert_eq!(c["jsonEnd"], c["jsonTyped"], "{path}: the JSON editor: {c}");
         assert_eq!(c["shortcutsInEditors"], 0, "{path}: {c}");
         assert_eq!(c["fullscreenInEditors"], "", "{path}: {c}");
-        assert_eq!(c["nameAfterEditors"], c["nameBefore"], "{path}: ← / → switched the example");
+        assert_eq!(
+            c["nameAfterEditors"], c["nameBefore"],
+            "{path}: ← / → switched the example"
+        );
         // The control: R and ← → on the frame are three shortcuts, → switching the example.
         assert_eq!(c["shortcutsOnFrame"], 3, "{path}: {c}");
         assert_ne!(c["nameAfterControl"], c["nameBefore"], "{path}: {c}");

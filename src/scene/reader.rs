@@ -323,11 +323,7 @@ impl Bounds {
             Bounds::Above(min) => format!(" > {}", readable(min)),
             Bounds::Within(min, max) => format!(" in {}..={}", readable(min), readable(max)),
             Bounds::Between(min, max) => {
-                format!(
-                    " strictly between {} and {}",
-                    readable(min),
-                    readable(max)
-                )
+                format!(" strictly between {} and {}", readable(min), readable(max))
             }
             Bounds::AboveAtMost(min, max) => {
                 format!(" > {} and <= {}", readable(min), readable(max))

@@ -434,7 +434,18 @@ fn the_api_says_what_auto_chose_in_x_auto() {
     let http = server_support::client();
     let text = std::fs::read_to_string(lab_dir().join("heldout").join("two-spheres.json")).unwrap();
     let scene = parse_scene(&text).unwrap();
-    let expected = serde_json::to_value(auto::resolve(&scene, AutoModel::builtin()).1).unwrap();
+    // The server draws what `shadelab render` draws: the model's proposal checked against the
+    // ground truth (on the same adapter, the same measurements). The control: here the check
+    // changes the model's choice, so a server drawing the model's would be caught.
+    let mut gpu = shadelab::gpu::native::NativeRenderer::new(None).expect("an adapter");
+    let checked = auto::checked_on(&mut gpu, &scene, AutoModel::builtin()).expect("check");
+    let expected = serde_json::to_value(&checked.choices).unwrap();
+    let (model_scene, model_choices) = auto::resolve(&scene, AutoModel::builtin());
+    assert_ne!(
+        serde_json::to_value(&model_choices).unwrap(),
+        expected,
+        "the check chose what the model did: the test cannot tell them apart"
+    );
 
     let r = http
         .post(server.url("/api/render"))
@@ -446,6 +457,12 @@ fn the_api_says_what_auto_chose_in_x_auto() {
     let header: Value =
         serde_json::from_str(r.headers()["x-auto"].to_str().unwrap()).expect("x-auto is JSON");
     assert_eq!(header, expected);
+    let png = image::load_from_memory(&r.bytes().unwrap()).unwrap().to_rgba8();
+    assert!(
+        png == gpu.render(&checked.scene).unwrap(),
+        "the server's PNG is not the checked resolution"
+    );
+    assert!(png != gpu.render(&model_scene).unwrap());
     assert_eq!(header[0]["object"], "objects[0]");
     assert!(header[0]["predicted_flip"].as_f64().is_some());
     assert!(header[1]["segments"].as_u64().is_some());

@@ -220,16 +220,18 @@ impl AppState {
             },
         };
         let outcome = self.pool.submit(&request, blobs).await?;
-        let (render_ms, warnings, png) = match (outcome.reply, outcome.blobs.into_iter().next()) {
-            (
-                Reply::Image {
-                    render_ms,
-                    warnings,
-                },
-                Some(png),
-            ) => (render_ms, warnings, png),
-            (reply, _) => return Err(failure(reply)),
-        };
+        let (render_ms, warnings, auto, png) =
+            match (outcome.reply, outcome.blobs.into_iter().next()) {
+                (
+                    Reply::Image {
+                        render_ms,
+                        warnings,
+                        auto,
+                    },
+                    Some(png),
+                ) => (render_ms, warnings, auto, png),
+                (reply, _) => return Err(failure(reply)),
+            };
         tracing::info!(
             kind = kind.name(),
             id = %v.id,
@@ -243,6 +245,7 @@ impl AppState {
             render_ms,
             adapter: self.pool.adapter().to_string(),
             warnings: ascii_json(&serde_json::to_value(&warnings).unwrap_or_default()),
+            auto,
         };
         let store = self.store.clone();
         let cached = image.clone();
@@ -313,21 +316,15 @@ fn png_response(rendered: Rendered, id: &str, etag: &str, immutable: bool) -> Re
     response
 }
 
-/// `x-auto` on a render of a scene that uses `"auto"`: what it chose per object, as JSON
-/// (`[{"object":"objects[0]","method":"phong","segments":64,"rings":32,"predicted_flip":…}]`).
-/// The worker's renderer resolves the scene with the same shipped model, so this is what it drew.
-fn auto_header(response: &mut Response, kind: ImageKind, scene: &crate::scene::Scene) {
-    if kind != ImageKind::Render || !scene.uses_auto() {
+/// `x-auto` on a render of a scene that uses `"auto"`: what it drew per object, as JSON
+/// (`[{"object":"objects[0]","method":"phong","segments":64,"rings":32,"predicted_flip":…}]`):
+/// the worker's choice after checking the model against the ground truth
+/// (`lab::auto::checked`), kept with the cached render.
+fn auto_header(response: &mut Response, kind: ImageKind, scene: &crate::scene::Scene, auto: &str) {
+    if kind != ImageKind::Render || !scene.uses_auto() || auto.is_empty() {
         return;
     }
-    let model = crate::lab::auto::AutoModel::builtin();
-    let (_, choices) = crate::lab::auto::resolve(scene, model);
-    match serde_json::to_string(&choices) {
-        Ok(text) => {
-            response.headers_mut().insert("x-auto", header_value(&text));
-        }
-        Err(e) => tracing::error!("auto's choices did not serialise: {e}"),
-    }
+    response.headers_mut().insert("x-auto", header_value(auto));
 }
 
 /// The JSON body of a render-like request as a validated scene, within the render limits.
@@ -370,8 +367,9 @@ async fn posted_image(
 ) -> Result<Response, ApiError> {
     let v = scene_for_render(&state, &headers, body).await?;
     let rendered = state.image(kind, &v, !bypass_cache(&headers)).await?;
+    let auto = rendered.image.auto.clone();
     let mut response = png_response(rendered, &v.id, &state.etag(kind, &v.id), false);
-    auto_header(&mut response, kind, &v.scene);
+    auto_header(&mut response, kind, &v.scene, &auto);
     Ok(response)
 }
 
@@ -534,8 +532,9 @@ async fn stored_image(
     let limits = state.limits.clone();
     let v = blocking(move || input::scene_request(&body, Some(&limits))).await??;
     let rendered = state.image(kind, &v, !bypass_cache(&headers)).await?;
+    let auto = rendered.image.auto.clone();
     let mut response = png_response(rendered, &id, &etag, true);
-    auto_header(&mut response, kind, &v.scene);
+    auto_header(&mut response, kind, &v.scene, &auto);
     Ok(response)
 }
 

@@ -174,6 +174,9 @@ pub enum Reply {
         render_ms: f64,
         #[serde(default)]
         warnings: Vec<crate::scene::SceneError>,
+        /// What `"auto"` drew, as the `x-auto` header's JSON; empty without auto.
+        #[serde(default)]
+        auto: String,
     },
     /// Blob 0: the server's render (PNG); blob 1: the diff heatmap (PNG).
     Compared { render_ms: f64, metrics: Metrics },
@@ -340,6 +343,7 @@ mod tests {
             &Reply::Image {
                 render_ms: 1.0,
                 warnings: vec![],
+                auto: String::new(),
             },
             vec![vec![7; 100]],
         );
@@ -354,6 +358,7 @@ mod tests {
             &Reply::Image {
                 render_ms: 2.5,
                 warnings: vec![],
+                auto: String::new(),
             },
             vec![vec![9; 5000]],
         );

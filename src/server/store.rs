@@ -33,6 +33,9 @@ pub struct CachedRender {
     /// What the render met but drew anyway (a glTF's skipped primitives, ignored extensions):
     /// a JSON array of `{"path", "message"}`.
     pub warnings: String,
+    /// What `"auto"` drew, the `x-auto` header's JSON (`lab::auto::checked`'s choices); empty
+    /// for a scene without auto.
+    pub auto: String,
 }
 
 pub struct Store {
@@ -57,16 +60,18 @@ CREATE TABLE IF NOT EXISTS assets (
 PRAGMA user_version = 1;
 ";
 
-/// `renders_v2` adds each render's warnings; the first table (no warnings) is dropped, which
-/// costs only re-renders.
+/// `renders_v3` adds what auto drew (`renders_v2` each render's warnings); the older tables
+/// are dropped, which costs only re-renders.
 const CACHE_SCHEMA: &str = "
 DROP TABLE IF EXISTS renders;
-CREATE TABLE IF NOT EXISTS renders_v2 (
+DROP TABLE IF EXISTS renders_v2;
+CREATE TABLE IF NOT EXISTS renders_v3 (
     key TEXT PRIMARY KEY,
     png BLOB NOT NULL,
     render_ms REAL NOT NULL,
     adapter TEXT NOT NULL,
     warnings TEXT NOT NULL,
+    auto TEXT NOT NULL,
     created_at INTEGER NOT NULL
 );
 ";
@@ -97,7 +102,7 @@ impl Store {
         let cache = open(&dir.join("render-cache.sqlite3"), "NORMAL")?;
         cache.execute_batch(CACHE_SCHEMA)?;
         let used: i64 = cache.query_row(
-            "SELECT COALESCE(SUM(LENGTH(png)), 0) FROM renders_v2",
+            "SELECT COALESCE(SUM(LENGTH(png)), 0) FROM renders_v3",
             [],
             |r| r.get(0),
         )?;
@@ -172,7 +177,7 @@ impl Store {
         Ok(self
             .cache()?
             .query_row(
-                "SELECT png, render_ms, adapter, warnings FROM renders_v2 WHERE key = ?1",
+                "SELECT png, render_ms, adapter, warnings, auto FROM renders_v3 WHERE key = ?1",
                 [key],
                 |r| {
                     Ok(CachedRender {
@@ -180,6 +185,7 @@ impl Store {
                         render_ms: r.get(1)?,
                         adapter: r.get(2)?,
                         warnings: r.get(3)?,
+                        auto: r.get(4)?,
                     })
                 },
             )
@@ -194,14 +200,15 @@ impl Store {
         }
         let cache = self.cache()?;
         let n = cache.execute(
-            "INSERT OR IGNORE INTO renders_v2 (key, png, render_ms, adapter, warnings, created_at)
-             VALUES (?1, ?2, ?3, ?4, ?5, ?6)",
+            "INSERT OR IGNORE INTO renders_v3 (key, png, render_ms, adapter, warnings, auto, created_at)
+             VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7)",
             params![
                 key,
                 render.png,
                 render.render_ms,
                 render.adapter,
                 render.warnings,
+                render.auto,
                 now()
             ],
         )?;
@@ -211,7 +218,7 @@ impl Store {
         while self.cache_used.load(Ordering::SeqCst) > self.cache_budget {
             let oldest: Option<(String, i64)> = cache
                 .query_row(
-                    "SELECT key, LENGTH(png) FROM renders_v2 ORDER BY rowid LIMIT 1",
+                    "SELECT key, LENGTH(png) FROM renders_v3 ORDER BY rowid LIMIT 1",
                     [],
                     |r| Ok((r.get(0)?, r.get(1)?)),
                 )
@@ -220,7 +227,7 @@ impl Store {
                 self.cache_used.store(0, Ordering::SeqCst);
                 break;
             };
-            cache.execute("DELETE FROM renders_v2 WHERE key = ?1", [&key])?;
+            cache.execute("DELETE FROM renders_v3 WHERE key = ?1", [&key])?;
             self.cache_used.fetch_sub(
                 (len.max(0) as u64).min(self.cache_used.load(Ordering::SeqCst)),
                 Ordering::SeqCst,
@@ -268,6 +275,7 @@ mod tests {
             render_ms: 1.0,
             adapter: "test".into(),
             warnings: "[]".into(),
+            auto: String::new(),
         };
         for n in 0..5 {
             store.put_render(&format!("k{n}"), &render(n)).unwrap();

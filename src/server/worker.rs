@@ -152,10 +152,16 @@ fn handle(renderer: &mut NativeRenderer, request: Request, mut blobs: Vec<Vec<u8
         Request::Render { scene, assets } => {
             let assets = RequestAssets::new(assets, blobs);
             match parse(&scene) {
-                Ok(scene) => match render(renderer, &scene, &assets) {
-                    Ok((image, ms, warnings)) => image_reply(&image, ms, warnings),
-                    Err(e) => e,
-                },
+                Ok(scene) => {
+                    let start = Instant::now();
+                    let (scene, auto) = auto_checked(renderer, scene, &assets);
+                    match render(renderer, &scene, &assets) {
+                        Ok((image, _, warnings)) => {
+                            image_reply(&image, ms_since(start), warnings, auto)
+                        }
+                        Err(e) => e,
+                    }
+                }
                 Err(e) => e,
             }
         }
@@ -168,7 +174,9 @@ fn handle(renderer: &mut NativeRenderer, request: Request, mut blobs: Vec<Vec<u8
                     let start = Instant::now();
                     match crate::reference::render_with(&scene, &assets, &TextureLimits::default())
                     {
-                        Ok(image) => image_reply(&image, ms_since(start), Vec::new()),
+                        Ok(image) => {
+                            image_reply(&image, ms_since(start), Vec::new(), String::new())
+                        }
                         Err(e) => {
                             bad_input("the reference cannot render this scene", "$", e.to_string())
                         }
@@ -252,6 +260,48 @@ fn scene_errors(error: &str, errors: Vec<crate::scene::SceneError>) -> Message {
     Message::new(&reply, vec![])
 }
 
+/// The longest [`auto_checked`] measures before it gives up and draws the model's choice.
+const AUTO_CHECK_BUDGET: std::time::Duration = std::time::Duration::from_secs(4);
+
+/// `"auto"` resolved as `shadelab render` resolves it: the model's proposal checked against the
+/// f64 ground truth on this worker's adapter (`lab::auto::checked`); the scene to draw and the
+/// `x-auto` JSON of what it chose. A scene without auto comes back as it is. Where the check
+/// cannot run (the truth or the GPU cannot draw the scene, or it takes longer than
+/// [`AUTO_CHECK_BUDGET`]), the model's choice goes on to the render, which names what is wrong.
+fn auto_checked(
+    renderer: &mut NativeRenderer,
+    scene: Scene,
+    assets: &RequestAssets,
+) -> (Scene, String) {
+    use crate::lab::auto;
+    if !scene.uses_auto() {
+        return (scene, String::new());
+    }
+    let model = auto::AutoModel::builtin();
+    let start = Instant::now();
+    let checked = crate::reference::render_with(&scene, assets, &TextureLimits::default())
+        .map_err(anyhow::Error::from)
+        .and_then(|truth| {
+            auto::checked(&scene, model, |s| {
+                // Within the render's deadline (10 s by default) whatever the scene.
+                if start.elapsed() > AUTO_CHECK_BUDGET {
+                    anyhow::bail!("the check took over {AUTO_CHECK_BUDGET:?}");
+                }
+                let (image, _) = renderer.render_with_assets(s, Default::default(), assets)?;
+                Ok(crate::metrics::compare(&truth, &image)?.flip_mean)
+            })
+        });
+    let (resolved, choices) = match checked {
+        Ok(c) => (c.scene, c.choices),
+        Err(e) => {
+            log::warn!("auto: the model's choice could not be checked ({e:#}); drawn unchecked");
+            auto::resolve(&scene, model)
+        }
+    };
+    let json = serde_json::to_string(&choices).unwrap_or_default();
+    (resolved, json)
+}
+
 fn render(
     renderer: &mut NativeRenderer,
     scene: &Scene,
@@ -312,11 +362,13 @@ fn image_reply(
     image: &RgbaImage,
     render_ms: f64,
     warnings: Vec<crate::scene::SceneError>,
+    auto: String,
 ) -> Message {
     Message::new(
         &Reply::Image {
             render_ms,
             warnings,
+            auto,
         },
         vec![encode_png(image)],
     )

@@ -457,7 +457,9 @@ fn the_api_says_what_auto_chose_in_x_auto() {
     let header: Value =
         serde_json::from_str(r.headers()["x-auto"].to_str().unwrap()).expect("x-auto is JSON");
     assert_eq!(header, expected);
-    let png = image::load_from_memory(&r.bytes().unwrap()).unwrap().to_rgba8();
+    let png = image::load_from_memory(&r.bytes().unwrap())
+        .unwrap()
+        .to_rgba8();
     assert!(
         png == gpu.render(&checked.scene).unwrap(),
         "the server's PNG is not the checked resolution"

@@ -177,7 +177,7 @@ function load(doc, { from = 'code' } = {}) {
   listErrors($('scene-warnings'), result.warnings);
   showShaderErrors(result.shader_errors || []);
   $('scene-title').textContent = state.doc.name ? `“${state.doc.name}” · ${state.doc.image.width}×${state.doc.image.height}` : `${state.doc.image.width}×${state.doc.image.height}`;
-  if (from !== 'json' && state.json && !state.json.hasFocus()) state.json.setText(JSON.stringify(state.doc, null, 2));
+  if (from !== 'json' && state.json && !state.json.hasFocus()) state.json.setText(jsonText(state.doc));
   if (from !== 'shader' && state.wgsl) syncShaderEditor();
   if (structuralChange) rebuildPanels();
   else state.panels?.refresh();
@@ -486,6 +486,7 @@ function showShaderErrors(errors) {
   const list = usingCustom ? errors : [];
   state.shaderErrors = list;
   state.wgsl.setDiagnostics(list.map((d) => ({ from: d.from, to: d.to, message: d.message })));
+  if (list.length) state.wgsl.reveal(list[0].from);
   const ul = $('shader-errors');
   ul.replaceChildren(...list.map((d) => {
     const li = document.createElement('li');
@@ -509,7 +510,7 @@ function syncShaderEditor() {
 async function setupEditors() {
   const { createWgslEditor, createJsonEditor } = await import(editorBundle);
   let jsonTimer = 0;
-  state.json = createJsonEditor($('json-editor'), JSON.stringify(state.doc, null, 2), (text) => {
+  state.json = createJsonEditor($('json-editor'), jsonText(state.doc), (text) => {
     clearTimeout(jsonTimer);
     jsonTimer = setTimeout(() => {
       // JSON syntax errors come from the Rust parser too (path `$`, with line and column).
@@ -520,7 +521,7 @@ async function setupEditors() {
     if (!state.doc) return;
     // The editor goes back to the scene drawn: its errors described text that is gone.
     clearTimeout(jsonTimer);
-    state.json.setText(JSON.stringify(state.doc, null, 2));
+    state.json.setText(jsonText(state.doc));
     if (state.sent !== state.loaded) {
       listErrors($('json-errors'), []);
       listErrors($('scene-errors'), []);
@@ -956,6 +957,45 @@ function resetCamera() {
 
 /** ← / → examples, F fullscreen, R reset the camera, Ctrl+Z / Ctrl+Shift+Z (Ctrl+Y) undo / redo —
  * not while typing in a field or an editor, whose own keys win. */
+/**
+ * The scene as the JSON view shows it: two-space indents, but an array of numbers, strings or
+ * booleans on one line (`"position": [2, 2, 3]`, not one number a line) where it fits in 80
+ * columns.
+ */
+function jsonText(doc) {
+  const flat = (v) => Array.isArray(v) && v.every((x) => x === null || typeof x !== 'object');
+  const write = (v, indent) => {
+    if (flat(v)) {
+      const line = `[${v.map((x) => JSON.stringify(x)).join(', ')}]`;
+      if (indent.length + line.length <= 80) return line;
+    }
+    if (v === null || typeof v !== 'object') return JSON.stringify(v);
+    const inner = `${indent}  `;
+    if (Array.isArray(v)) {
+      if (!v.length) return '[]';
+      return `[\n${v.map((x) => inner + write(x, inner)).join(',\n')}\n${indent}]`;
+    }
+    const keys = Object.keys(v).filter((k) => v[k] !== undefined);
+    if (!keys.length) return '{}';
+    return `{\n${keys.map((k) => `${inner}${JSON.stringify(k)}: ${write(v[k], inner)}`).join(',\n')}\n${indent}}`;
+  };
+  return write(doc, '');
+}
+
+const HINTED_KEY = 'shadelab.hinted';
+/** What to try, shown under the frame until the person says "got it" (once a browser). */
+function setupFirstHint() {
+  const hint = $('first-hint');
+  if (!hint) return;
+  let seen = false;
+  try { seen = localStorage.getItem(HINTED_KEY) === '1'; } catch { /* storage off: show it */ }
+  hint.hidden = seen;
+  $('first-hint-close').addEventListener('click', () => {
+    hint.hidden = true;
+    try { localStorage.setItem(HINTED_KEY, '1'); } catch { /* the hint comes back next time */ }
+  });
+}
+
 /** `1 pipeline`, `3 pipelines`. */
 const plural = (n, word) => `${n} ${word}${n === 1 ? '' : 's'}`;
 /** The sentence's first letter in capitals. */
@@ -1009,7 +1049,7 @@ const METRICS = [
   ['psnr_db', 'PSNR (dB)'],
   ['pct_over_1', 'pixels off by more than 1 (%)'],
   ['pct_over_2', 'pixels off by more than 2 (%)'],
-  ['flip_mean', 'FLIP mean'],
+  ['flip_mean', 'FLIP mean (how different the two pictures look to a person: 0 the same, 1 wholly different; docs/metrics.md)'],
 ];
 
 const asImageSrc = (v) => (v == null ? null : v.startsWith('data:') ? v : `data:image/png;base64,${v}`);
@@ -1115,7 +1155,7 @@ const fmt = (v) => (typeof v === 'number' ? (Number.isInteger(v) ? String(v) : v
 function selectTab(name) {
   for (const b of document.querySelectorAll('#tabs button')) b.setAttribute('aria-selected', String(b.dataset.tab === name));
   for (const t of document.querySelectorAll('.tab')) t.hidden = t.id !== `tab-${name}`;
-  if (name === 'json' && state.json && state.doc) state.json.setText(JSON.stringify(state.doc, null, 2));
+  if (name === 'json' && state.json && state.doc) state.json.setText(jsonText(state.doc));
 }
 
 // ---------------------------------------------------------------- start
@@ -1212,6 +1252,7 @@ async function main() {
     $('share-button').addEventListener('click', share);
     $('share-store').addEventListener('click', share);
     $('validate-button').addEventListener('click', validate);
+    setupFirstHint();
     $('undo').addEventListener('click', () => undo(-1));
     $('redo').addEventListener('click', () => undo(1));
     $('save-png').addEventListener('click', savePng);
@@ -1259,7 +1300,8 @@ async function main() {
   }
   if (!ok) throw new Error('the default scene did not load');
   if (first.warning) {
-    showBanner(first.warning, 'warn');
+    // An embed shows no frame in its place, so it does not say the default scene is shown.
+    showBanner(frameMode ? first.warning.replace(/[;,]? ?(\(see the errors\); )?the default scene is shown instead\.$/, '.') : first.warning, 'warn');
     document.body.dataset.fallback = 'default';
     if (frameMode) {
       // Nothing of the asked scene to embed: the one line, no frame.

@@ -17,7 +17,9 @@ const MESH_DEFAULTS = {
   plane: { size: [2, 2], subdivisions: 1 },
   cube: { size: 2 },
   torus: { major: 1, minor: 0.25, segments: 64, rings: 32 },
-  gltf: '',
+  // A model at once (the built-in UV sphere), never an empty source that is an error before
+  // anything is chosen; the source field and the file picker replace it.
+  gltf: 'builtin:uv-sphere',
 };
 export const DEFAULT_MATERIAL = {
   ka: [1, 1, 1], kd: [0.8, 0.8, 0.8], ks: [0.5, 0.5, 0.5], shininess: 32, reflectivity: [0, 0, 0],
@@ -372,6 +374,8 @@ export function buildPanels(root, ctx) {
       o.material = matSel.value === '' ? clone(typeof o.material === 'string' ? s.materials[o.material] ?? DEFAULT_MATERIAL : o.material) : matSel.value;
     }));
     const shading = select([...p, 'shading'], [[null, `scene (${S().render.shading})`], ['flat', 'flat'], ['gouraud', 'Gouraud'], ['phong', 'Phong'], ['auto', 'auto']]);
+    // "scene (…)" follows the scene's shading (`refresh`).
+    shading.options[0].dataset.sceneShading = '';
     const autoChoice = h('span', { class: 'auto-choice', 'data-auto-object': i });
     return h('div', { class: 'card', 'data-object': i },
       h('div', { class: 'card-head' }, h('strong', { text: `object ${i}` }), kindSel,
@@ -452,6 +456,7 @@ export function buildPanels(root, ctx) {
     /** Writes current values into every input that does not have focus. */
     refresh() {
       for (const b of bound) if (document.activeElement !== b.el) b.write(getAt(S(), b.path));
+      for (const o of root.querySelectorAll('option[data-scene-shading]')) o.textContent = `scene (${S().render.shading})`;
       showAuto();
     },
     /** The words the panels label a path's field with ("light 0 · position"), or null. */
@@ -460,12 +465,19 @@ export function buildPanels(root, ctx) {
       if (!el) return null;
       const row = el.closest('.row');
       const card = el.closest('.card');
+      const section = el.closest('details.panel')?.querySelector('summary')?.textContent.replace(/ \(.*/, '');
+      const cardName = card?.querySelector('.card-head strong')?.textContent
+        ?? (card?.dataset.material != null ? `material “${card.dataset.material}”` : null);
+      // A path that holds fields (`lights`, `objects[0].mesh.sphere`) is named as what holds
+      // them, not as the first field inside (`lights` was "light 0 · type").
+      if (el.dataset.path.startsWith(`${path}.`) || el.dataset.path.startsWith(`${path}[`)) {
+        if (!/[.[]/.test(path)) return section || null;
+        const last = path.match(/\.([^.[\]]+)$/)?.[1];
+        return [cardName ?? section, last].filter(Boolean).join(' · ') || null;
+      }
       const words = row?.querySelector(':scope > label')?.textContent
         ?? (card && el.closest('.card-head') ? 'type' : null);
-      const where = card?.querySelector('.card-head strong')?.textContent
-        ?? (card?.dataset.material != null ? `material “${card.dataset.material}”` : null)
-        ?? el.closest('details.panel')?.querySelector('summary')?.textContent.replace(/ \(.*/, '');
-      return [where, words].filter(Boolean).join(' · ') || null;
+      return [cardName ?? section, words].filter(Boolean).join(' · ') || null;
     },
     /** Shows and focuses a path's field (its section opened); false when no field has it. */
     focus(path) {

@@ -175,6 +175,11 @@ fn build_suite() -> Result<Suite, String> {
     for (name, scene) in assets_support::conformance_scenes(96) {
         texts.insert(name, scene.to_string());
     }
+    // Every gallery example (issue 24, item 2: three failed their own Validate), so that a new
+    // example cannot ship failing.
+    for (id, scene) in gallery_examples()? {
+        texts.insert(format!("example-{id}"), scene);
+    }
     let names: Vec<String> = texts.keys().cloned().collect();
     for (name, text) in &texts {
         std::fs::write(scenes_dir.join(format!("{name}.json")), text).map_err(|e| e.to_string())?;
@@ -240,6 +245,29 @@ fn build_suite() -> Result<Suite, String> {
 }
 
 /// `base` with `shader.wgsl` set to the built-in source, its output's channels swapped.
+/// The playground's gallery (`static/examples.js`, an ES module), each example's id and scene
+/// JSON, read by Node as the page reads it.
+fn gallery_examples() -> Result<Vec<(String, String)>, String> {
+    let module = root().join("static/examples.js");
+    let out = Command::new("node")
+        .args([
+            "--input-type=module",
+            "-e",
+            "const m = await import(process.argv[1]); \
+             console.log(JSON.stringify(m.EXAMPLES.map((e) => [e.id, JSON.stringify(e.scene)])));",
+        ])
+        .arg(format!("file://{}", module.display()))
+        .output()
+        .map_err(|e| format!("node: {e}"))?;
+    if !out.status.success() {
+        return Err(format!(
+            "reading static/examples.js: {}",
+            String::from_utf8_lossy(&out.stderr)
+        ));
+    }
+    serde_json::from_slice(&out.stdout).map_err(|e| format!("static/examples.js: {e}"))
+}
+
 fn custom_shader_scene(base: &str) -> Result<String, String> {
     const FROM: &str = "    return encode(color);";
     let wgsl = shadelab::gpu::shader::PHONG_WGSL;
@@ -307,18 +335,51 @@ fn judge(
         errors.push(e);
     }
     let bound = interior.max_abs(is_textured);
-    if masked.max_abs > bound {
+    let near = nearest_max_abs(server, browser, &mask);
+    if near > bound {
         errors.push(format!(
-            "interior max_abs {} > {bound} (pixels {} px from silhouettes)",
-            masked.max_abs, interior.mask_radius
+            "interior max_abs {near} > {bound} (pixels {} px from silhouettes, each against the \
+             closest of the server's 3 × 3 around it)",
+            interior.mask_radius
         ));
     }
+    let masked = Metrics {
+        max_abs: near,
+        ..masked
+    };
     let verdict = if errors.is_empty() {
         Ok(())
     } else {
         Err(errors.join("; "))
     };
     (whole, masked, verdict)
+}
+
+/// The worst interior pixel of `browser`, each against the closest of the server's pixels in
+/// the 3 × 3 around it: a pixel on an edge inside an object (a flat-shaded face's, a crease's)
+/// that the two rasterisers give to different sides has its colour a pixel away, which this
+/// accepts; anything else is measured as it is.
+fn nearest_max_abs(server: &RgbaImage, browser: &RgbaImage, interior: &[bool]) -> u8 {
+    let (w, h) = server.dimensions();
+    let mut worst = 0u8;
+    for y in 0..h {
+        for x in 0..w {
+            if !interior[(y * w + x) as usize] {
+                continue;
+            }
+            let b = browser.get_pixel(x, y).0;
+            let mut best = u8::MAX;
+            for ny in y.saturating_sub(1)..=(y + 1).min(h - 1) {
+                for nx in x.saturating_sub(1)..=(x + 1).min(w - 1) {
+                    let s = server.get_pixel(nx, ny).0;
+                    let d = (0..3).map(|c| b[c].abs_diff(s[c])).max().unwrap_or(0);
+                    best = best.min(d);
+                }
+            }
+            worst = worst.max(best);
+        }
+    }
+    worst
 }
 
 /// Whether a scene samples any texture: a map on some object's material, or an environment.
@@ -347,7 +408,9 @@ fn pixel(img: &RgbaImage, x: u32, y: u32) -> [u8; 3] {
 fn probe(name: &str, browser: &RgbaImage, server: &RgbaImage) -> Result<(), String> {
     let (b, s) = (pixel(browser, 0, 0), pixel(server, 0, 0));
     let close = b.iter().zip(s).all(|(a, b)| a.abs_diff(b) <= 2);
-    if s == [0, 0, 0] {
+    // A gallery example is as the page shows it, often on black: its capture is judged by the
+    // comparison of the whole frame (a failed capture is far from the server's frame).
+    if s == [0, 0, 0] && !name.starts_with("example-") {
         return Err(format!(
             "{name}: the server's probe pixel is black: give the scene a background"
         ));
@@ -513,7 +576,10 @@ fn the_frame_page_is_only_the_canvas_at_the_image_size() {
     let s = suite();
     for path in PATHS {
         for (name, f) in s.check(path, "frames")["scenes"].as_object().unwrap() {
-            let image = &s.scenes[name]["image"];
+            // The image size as parsed (a gallery example leaves it to the default).
+            let parsed = shadelab::scene::parse_value(&s.scenes[name]).expect("a valid scene");
+            let image =
+                serde_json::json!({"width": parsed.image.width, "height": parsed.image.height});
             assert_eq!(f["width"], image["width"], "{path} {name}");
             assert_eq!(f["height"], image["height"], "{path} {name}");
             assert_eq!(f["cssWidth"], image["width"], "{path} {name}: CSS pixels");
@@ -568,13 +634,29 @@ fn a_subtly_wrong_frame_fails_the_comparison() {
     let mut passed = Vec::new();
     for path in PATHS {
         let frames = &s.check(path, "frames")["scenes"];
-        for name in ["point-phong", "three-types-blinn", "diffuse-map"] {
+        // Two scenes without maps, and every scene with one (issue 24, item 2: a wider
+        // textured bound holds only while this fails on every textured example).
+        let names: Vec<&str> = ["point-phong", "three-types-blinn"]
+            .into_iter()
+            .chain(
+                s.scenes
+                    .iter()
+                    .filter(|(_, v)| textured(v))
+                    .map(|(n, _)| n.as_str()),
+            )
+            .collect();
+        for name in names {
             let scene_json = &s.scenes[name];
             let browser = load_png(Path::new(frames[name]["file"].as_str().unwrap_or_default()));
             let scene = shadelab::scene::parse_value(scene_json).unwrap();
+            // The first light 3 % brighter (a scene lit by its environment alone: the ambient).
             let mut brighter = scene.clone();
-            brighter.lights[0].diffuse = brighter.lights[0].diffuse.map(|c| c * 1.03);
-            brighter.lights[0].specular = brighter.lights[0].specular.map(|c| c * 1.03);
+            if let Some(light) = brighter.lights.first_mut() {
+                light.diffuse = light.diffuse.map(|c| c * 1.03);
+                light.specular = light.specular.map(|c| c * 1.03);
+            } else {
+                brighter.ambient = brighter.ambient.map(|c| c * 1.03);
+            }
             let server = gpu.render(&brighter).unwrap();
             let (m, interior, verdict) = judge(scene_json, &server, &browser);
             eprintln!(
@@ -687,6 +769,12 @@ fn invalid_wgsl_shows_a_diagnostic_at_its_line_and_keeps_the_last_good_frame() {
             c["lintMarks"].as_u64() >= Some(1),
             "{path}: no mark in the editor"
         );
+        // Issue 24, item 6: the first error and its gutter mark are in view; the editor's
+        // first line, some 300 lines above, is not (so the page did scroll to it).
+        let in_view = &c["inView"];
+        assert_eq!(in_view["range"], true, "{path}: {in_view}");
+        assert_eq!(in_view["marker"], true, "{path}: {in_view}");
+        assert_eq!(in_view["firstLine"], false, "{path}: {in_view}");
         assert!(
             c["status"]
                 .as_str()
@@ -731,6 +819,16 @@ fn the_json_view_round_trips_and_shows_the_parsers_paths() {
                 "{path}: the last good scene stays after {bad} JSON"
             );
         }
+        // Issue 24, item 11: short arrays on one line; the control (the same scene written
+        // by JSON.stringify with indents) has a number a line.
+        let layout = &c["layout"];
+        assert_eq!(layout["sameScene"], true, "{path}: {layout}");
+        assert_eq!(layout["numberLines"], 0, "{path}: {layout}");
+        assert!(
+            layout["controlNumberLines"].as_u64().unwrap() > 10,
+            "{path}: {layout}"
+        );
+        eprintln!("{path}: the JSON view: {layout}");
         assert_eq!(c["errors"], Value::Array(vec![]), "{path}: console errors");
     }
 }
@@ -1349,6 +1447,11 @@ fn broken_links_open_the_default_scene_with_a_warning() {
             "{path}: {frame:#}"
         );
         assert_eq!(frame["canvasShown"], false, "{path}: {frame:#}");
+        // Issue 24, item 11: no frame is shown in its place, and it does not say one is.
+        assert!(
+            !frame["message"].as_str().unwrap().contains("default scene"),
+            "{path}: {frame:#}"
+        );
     }
 }
 
@@ -1465,6 +1568,34 @@ fn keys_typed_in_the_editors_type_and_fire_no_shortcut() {
         // The control: R and ← → on the frame are three shortcuts, → switching the example.
         assert_eq!(c["shortcutsOnFrame"], 3, "{path}: {c}");
         assert_ne!(c["nameAfterControl"], c["nameBefore"], "{path}: {c}");
+        assert_eq!(c["errors"], Value::Array(vec![]), "{path}: console errors");
+    }
+}
+
+/// Issue 24, item 8: what to try is said once, in view under the frame, until "got it" (then
+/// not after a reload; the control: a browser with nothing stored shows it again); the Validate
+/// tab leads with one plain sentence and folds the measurement's details.
+#[test]
+fn a_newcomer_is_told_what_to_try_once_and_validate_leads_plainly() {
+    let s = suite();
+    for path in PATHS {
+        let c = s.check(path, "first-screen");
+        assert_eq!(c["shown"], true, "{path}: {c}");
+        let text = c["text"].as_str().unwrap();
+        for word in ["drag", "click", "Examples"] {
+            assert!(text.contains(word), "{path}: {text:?}");
+        }
+        assert_eq!(c["afterClose"], false, "{path}");
+        assert_eq!(c["afterReload"], false, "{path}");
+        assert_eq!(c["control"], true, "{path}");
+        let v = &c["validate"];
+        assert_eq!(v["leadFirst"], true, "{path}: {v}");
+        assert_eq!(v["detailsOpen"], false, "{path}: {v}");
+        assert_eq!(v["toleranceShown"], false, "{path}: {v}");
+        assert!(
+            !v["lead"].as_str().unwrap().contains("/api/"),
+            "{path}: {v}"
+        );
         assert_eq!(c["errors"], Value::Array(vec![]), "{path}: console errors");
     }
 }
@@ -1717,6 +1848,26 @@ fn forms_revert_name_their_fields_and_json_errors_are_marked_in_the_editor() {
     let s = suite();
     for path in PATHS {
         let c = s.check(path, "forms");
+        // Issue 24, item 11: labels of paths that hold fields; the control, a field's path.
+        let label = |k: &str| c[k].as_str().unwrap_or_default().to_string();
+        eprintln!(
+            "{path}: labels: lights {:?}, objects[0].mesh.sphere {:?}, lights[0].position {:?}",
+            label("containerLabel"),
+            label("autoLabel"),
+            label("fieldLabel")
+        );
+        assert_eq!(label("containerLabel"), "Lights", "{path}");
+        assert!(
+            label("autoLabel").ends_with("· sphere"),
+            "{path}: {:?}",
+            label("autoLabel")
+        );
+        assert!(
+            label("fieldLabel").ends_with("· position"),
+            "{path}: the control: {:?}",
+            label("fieldLabel")
+        );
+        assert_eq!(c["sceneOption"], "scene (gouraud)", "{path}");
         assert_eq!(c["emptied"]["invalid"], true, "{path}: {c:#}");
         assert_eq!(
             c["unchanged"], true,
@@ -1763,12 +1914,15 @@ fn forms_revert_name_their_fields_and_json_errors_are_marked_in_the_editor() {
         assert_eq!(c["shownShininess"], "100", "{path}");
         assert_eq!(c["gltfRow"]["source"], true, "{path}: {c:#}");
         assert_eq!(c["gltfRow"]["file"], true, "{path}");
-        assert!(
-            c["gltfRow"]["errors"]
-                .as_array()
-                .unwrap()
-                .iter()
-                .any(|p| p == "objects[0].mesh.gltf"),
+        // Issue 24, item 11: a model at once, no error before a source is chosen.
+        assert_eq!(
+            c["gltfRow"]["mesh"],
+            serde_json::json!({"gltf": "builtin:uv-sphere"}),
+            "{path}: {c:#}"
+        );
+        assert_eq!(
+            c["gltfRow"]["errors"],
+            serde_json::json!([]),
             "{path}: {c:#}"
         );
         let value = &c["valueMarks"][0];

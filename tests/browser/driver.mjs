@@ -239,12 +239,25 @@ await check('wgsl', async () => {
   const diagnostics = await page.evaluate(() => window.shadelab.shaderDiagnostics());
   const listed = await page.$$eval('#shader-errors li', (lis) => lis.map((li) => ({ line: Number(li.dataset.line), column: Number(li.dataset.column), text: li.textContent })));
   const lintMarks = await page.evaluate(() => window.shadelab.shaderLintCount());
+  // Issue 24, item 6: the first error is in view, marked in the gutter beside its line (the
+  // editor's first line, far above it, is out of view: the page scrolled to it).
+  await settle(page);
+  const inView = await page.evaluate(() => {
+    const root = document.getElementById('wgsl-editor').shadowRoot || document.getElementById('wgsl-editor');
+    const visible = (el) => { if (!el) return false; const r = el.getBoundingClientRect(); return r.height > 0 && r.bottom > 0 && r.top < window.innerHeight; };
+    const lines = [...root.querySelectorAll('.cm-line')];
+    return {
+      range: visible(root.querySelector('.cm-lintRange-error')),
+      marker: visible(root.querySelector('.cm-lint-marker-error')),
+      firstLine: visible(lines.find((l) => l.textContent.startsWith("// shadelab's lighting shader"))),
+    };
+  });
   await page.evaluate(() => window.shadelab.renderNow());
   await settle(page);
   await canvas.screenshot({ path: after });
   const status = await page.textContent('#shader-status');
   await page.close();
-  return { expectedLine, expectedByteColumn, expectedUtf16Column, diagnostics, listed, lintMarks, status, before, after, errors };
+  return { expectedLine, expectedByteColumn, expectedUtf16Column, diagnostics, listed, lintMarks, inView, status, before, after, errors };
 });
 
 // Real key presses in both editors type what was pressed, every shortcut key included, and
@@ -296,12 +309,44 @@ await check('typing', async () => {
   };
 });
 
+// Issue 24, item 8: a newcomer is told once what to try, in view under the frame; "got it"
+// hides it for good (a reload keeps it hidden; a browser with nothing stored shows it, the
+// control). The Validate tab leads with one plain sentence, the measurement's details folded.
+await check('first-screen', async () => {
+  const inViewport = (page, sel) => page.$eval(sel, (el) => { const r = el.getBoundingClientRect(); return !el.hidden && r.height > 0 && r.top >= 0 && r.bottom <= window.innerHeight; });
+  const first = await open(`${base}/?live=0`);
+  const shown = await inViewport(first.page, '#first-hint');
+  const text = await first.page.textContent('#first-hint');
+  await first.page.click('#first-hint-close');
+  const afterClose = await first.page.isVisible('#first-hint');
+  await first.page.click('#tabs [data-tab="validate"]');
+  const validate = await first.page.evaluate(() => ({
+    lead: document.getElementById('validate-lead').textContent,
+    leadFirst: document.querySelector('#tab-validate > *:not([hidden])')?.id === 'validate-lead',
+    detailsOpen: document.getElementById('validate-how').open,
+    toleranceShown: document.getElementById('tolerance').checkVisibility(),
+  }));
+  await first.page.close();
+  const again = await open(`${base}/?live=0`, { keepStorage: true });
+  const afterReload = await again.page.isVisible('#first-hint');
+  await again.page.close();
+  const fresh = await open(`${base}/?live=0`);
+  const control = await fresh.page.isVisible('#first-hint');
+  await fresh.page.close();
+  return { shown, text, afterClose, afterReload, control, validate, errors: [...first.errors, ...again.errors, ...fresh.errors] };
+});
+
 // 6. The JSON view round-trips: an edit there changes the scene and the panels; malformed JSON
 // and invalid values show the parser's path.
 await check('json', async () => {
   const { page, errors } = await open(`${base}/?live=0#scene=${fragment(sceneText('point-phong'))}`);
   await page.click('#tabs [data-tab="json"]');
   const doc = JSON.parse(await page.evaluate(() => window.shadelab.canonical()));
+  // Issue 24, item 11: short arrays on one line, not one number a line; the control is the
+  // same scene as `JSON.stringify(…, null, 2)` writes it.
+  const numberLines = (text) => text.split('\n').filter((l) => /^\s*-?\d[\d.e+-]*,?\s*$/.test(l)).length;
+  const shownText = await page.evaluate(() => window.shadelab.jsonMarks().text);
+  const layout = { lines: shownText.split('\n').length, numberLines: numberLines(shownText), controlNumberLines: numberLines(JSON.stringify(doc, null, 2)), sameScene: JSON.stringify(JSON.parse(shownText)) === JSON.stringify(doc) };
   doc.name = 'edited in the JSON view';
   doc.lights[0].position = [-1, 3, 2];
   const n = await frames(page);
@@ -320,7 +365,7 @@ await check('json', async () => {
   const malformed = await errorsOf('{"lights": [', '$');
   const invalid = await errorsOf(JSON.stringify({ ...doc, lights: [{ type: 'point', position: [0, 0, 0], attenuation: { linear: -1 } }] }), 'lights[0].attenuation.linear');
   await page.close();
-  return { name: scene.name, position: scene.lights[0].position, panelName, malformed, invalid, errors };
+  return { name: scene.name, position: scene.lights[0].position, panelName, malformed, invalid, layout, errors };
 });
 
 // 7. Validate: the page's own comparison against the server.
@@ -835,7 +880,8 @@ await check('forms', async () => {
   }, null, { timeout: 10_000 }).catch(() => {});
   const slid = JSON.parse(await canonical()).objects[0].material;
   const shownShininess = await page.inputValue('input.num[data-path="objects[0].material.shininess"]');
-  // Choosing mesh "gltf" shows its source field (and the error of its empty source).
+  // Choosing mesh "gltf" shows its source field and a model at once (the built-in UV sphere),
+  // not an error for a source not yet given (issue 24, item 11).
   await page.click('#tabs [data-tab="panels"]');
   await page.selectOption('[data-object="0"] .card-head select', 'gltf');
   // The field itself (the error list's item carries the same data-path, and comes first).
@@ -844,6 +890,7 @@ await check('forms', async () => {
     source: !!document.querySelector('input.text[data-path="objects[0].mesh.gltf"]'),
     file: !!document.querySelector('input[type="file"][data-upload="objects[0].mesh.gltf"]'),
     errors: [...document.querySelectorAll('#scene-errors li')].map((li) => li.dataset.path),
+    mesh: JSON.parse(window.shadelab.canonical()).objects[0].mesh,
   }));
   await page.evaluate(() => window.shadelab.example('point'));
   // JSON: a wrong value, marked at its line in the editor; malformed JSON at its line; after
@@ -866,8 +913,30 @@ await check('forms', async () => {
   await page.click('#scene-title');
   await page.waitForTimeout(300);
   const afterRevert = await page.evaluate(() => ({ ...window.shadelab.jsonMarks(), json: document.querySelectorAll('#json-errors li').length, scene: document.querySelectorAll('#scene-errors li').length }));
+  // Issue 24, item 11: a path that holds fields is labelled as what holds them: `lights` as the
+  // Lights section (it was "light 0 · type"), the auto warning on `objects[0].mesh.sphere` as
+  // the object's sphere (it was "object 0 · radius"); the control, a field's own path, keeps
+  // its field's words.
+  const labelOf = async (list, p) => page.$eval(`${list} li[data-path=${JSON.stringify(p)}]`, (li) => li.dataset.label || '').catch((e) => `missing: ${e.message.split('\n')[0]}`);
+  const doc = JSON.parse(good);
+  await page.evaluate((t) => window.shadelab.setJsonText(t), JSON.stringify({ ...doc, lights: 5 }));
+  await page.waitForSelector('#json-errors li[data-path="lights"]', { timeout: 10_000 }).catch(() => {});
+  const containerLabel = await labelOf('#json-errors', 'lights');
+  await page.evaluate((t) => window.shadelab.setJsonText(t), JSON.stringify({ ...doc, lights: [{ ...doc.lights[0], position: 5 }] }));
+  await page.waitForSelector('#json-errors li[data-path="lights[0].position"]', { timeout: 10_000 }).catch(() => {});
+  const fieldLabel = await labelOf('#json-errors', 'lights[0].position');
+  const withAuto = { ...doc, render: { ...(doc.render || {}), shading: 'auto' }, objects: doc.objects.map((o, i) => (i === 0 ? { ...o, mesh: { sphere: { segments: 12, rings: 6 } } } : o)) };
+  await page.evaluate((t) => window.shadelab.load(t), JSON.stringify(withAuto));
+  await page.waitForSelector('#scene-warnings li[data-path="objects[0].mesh.sphere"]', { timeout: 10_000 }).catch(() => {});
+  const autoLabel = await labelOf('#scene-warnings', 'objects[0].mesh.sphere');
+  // The per-object "scene (…)" option follows the scene's shading.
+  await page.evaluate(() => window.shadelab.example('point'));
+  await page.click('#tabs [data-tab="panels"]');
+  await page.selectOption('select[data-path="render.shading"]', JSON.stringify('gouraud'));
+  await page.waitForFunction(() => JSON.parse(window.shadelab.canonical()).render.shading === 'gouraud', null, { timeout: 10_000 });
+  const sceneOption = await page.$eval('select[data-path="objects[0].shading"] option', (o) => o.textContent);
   await page.close();
-  return { emptied, unchanged, left, listed, focused, sliders, slid, shownShininess, gltfRow, valueMarks: valueMarks.marks, valueShown: valueMarks.shown, expectedValueLine, syntaxMarks: syntaxMarks.marks, expectedSyntaxLine, jsonListed, afterRevert: { marks: afterRevert.marks.length, shown: afterRevert.shown, json: afterRevert.json, scene: afterRevert.scene, same: afterRevert.text === good }, errors };
+  return { containerLabel, fieldLabel, autoLabel, sceneOption, emptied, unchanged, left, listed, focused, sliders, slid, shownShininess, gltfRow, valueMarks: valueMarks.marks, valueShown: valueMarks.shown, expectedValueLine, syntaxMarks: syntaxMarks.marks, expectedSyntaxLine, jsonListed, afterRevert: { marks: afterRevert.marks.length, shown: afterRevert.shown, json: afterRevert.json, scene: afterRevert.scene, same: afterRevert.text === good }, errors };
 });
 
 // 21. Every screen: 420 px, 1920 px and a 2× display. The canvas fits its column and the

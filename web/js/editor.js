@@ -145,6 +145,12 @@ function makeEditor(host, doc, language, onChange) {
       }
       return node ? { from: node.from, to: node.to } : null;
     },
+    // Scrolls a UTF-16 offset into view where it is out of sight, cursor and focus left be
+    // (the first diagnostic, where a person looks for it).
+    reveal(offset) {
+      const at = Math.min(offset, view.state.doc.length);
+      view.dispatch({ effects: EditorView.scrollIntoView(at, { y: 'nearest' }) });
+    },
     // Puts the cursor at a UTF-16 offset and scrolls it into view.
     goto(offset) {
       const at = Math.min(offset, view.state.doc.length);

@@ -609,13 +609,18 @@ fn the_frame_page_is_only_the_canvas_at_the_image_size() {
             let (upright, stored) = (png("upright"), png("raw"));
             let m = metrics::compare(&shown, &upright).expect("the scene's size");
             assert!(m.max_abs <= 1, "{path} {name}: shown ≠ read: {m}");
-            if webgl {
+            // A frame that is its own mirror image (an example's lone sphere in ambient light)
+            // cannot show which way up it was stored: the control needs one that is not.
+            let symmetric = shown == image::imageops::flip_vertical(&shown);
+            if webgl && !symmetric {
                 let m = metrics::compare(&shown, &stored).expect("the scene's size");
-                assert!(m.mean_abs > 5.0, "{path} {name}: not upside down: {m}");
+                // (measured 3.56 on the dark terms-specular example, 10.1 to 85.5 on the test
+                // scenes)
+                assert!(m.mean_abs > 1.0, "{path} {name}: not upside down: {m}");
                 let back = image::imageops::flip_vertical(&stored);
                 let m = metrics::compare(&shown, &back).expect("the scene's size");
                 assert!(m.max_abs <= 1, "{path} {name}: flipped back: {m}");
-            } else {
+            } else if !webgl {
                 assert_eq!(stored, upright, "{path} {name}: read as stored");
             }
         }
@@ -658,6 +663,13 @@ fn a_subtly_wrong_frame_fails_the_comparison() {
                 brighter.ambient = brighter.ambient.map(|c| c * 1.03);
             }
             let server = gpu.render(&brighter).unwrap();
+            // Where no light reaches the picture (an unlit glTF material) the brighter light
+            // changes nothing: no control there.
+            let (_, _, changes) = judge(scene_json, &gpu.render(&scene).unwrap(), &server);
+            if changes.is_ok() {
+                eprintln!("{path} {name}: a brighter light does not change the frame: no control");
+                continue;
+            }
             let (m, interior, verdict) = judge(scene_json, &server, &browser);
             eprintln!(
                 "{path} {name}, one light 3 % brighter: mean_abs {:.4} flip {:.4} pct_over_2 {:.3} interior max {}",

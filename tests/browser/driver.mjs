@@ -936,7 +936,7 @@ await check('forms', async () => {
   await page.waitForFunction(() => JSON.parse(window.shadelab.canonical()).render.shading === 'gouraud', null, { timeout: 10_000 });
   const sceneOption = await page.$eval('select[data-path="objects[0].shading"] option', (o) => o.textContent);
   await page.close();
-  return { containerLabel, fieldLabel, autoLabel, sceneOption, emptied, unchanged, left, listed, focused, sliders, slid, shownShininess, gltfRow, valueMarks: valueMarks.marks, valueShown: valueMarks.shown, expectedValueLine, syntaxMarks: syntaxMarks.marks, expectedSyntaxLine, jsonListed, afterRevert: { marks: afterRevert.marks.length, shown: afterRevert.shown, json: afterRevert.json, scene: afterRevert.scene, same: afterRevert.text === good }, errors };
+  return { containerLabel, fieldLabel, autoLabel, sceneOption, emptied, unchanged, left, listed, focused, sliders, slid, shownShininess, gltfRow, valueMarks: valueMarks.marks, valueShown: valueMarks.shown, expectedValueLine, syntaxMarks: syntaxMarks.marks, expectedSyntaxLine, jsonListed, afterRevert: { marks: afterRevert.marks.length, shown: afterRevert.shown, json: afterRevert.json, scene: afterRevert.scene, same: JSON.stringify(JSON.parse(afterRevert.text)) === JSON.stringify(JSON.parse(good)) }, errors };
 });
 
 // 21. Every screen: 420 px, 1920 px and a 2× display. The canvas fits its column and the

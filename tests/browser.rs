@@ -654,7 +654,11 @@ fn a_subtly_wrong_frame_fails_the_comparison() {
             let scene_json = &s.scenes[name];
             let browser = load_png(Path::new(frames[name]["file"].as_str().unwrap_or_default()));
             let scene = shadelab::scene::parse_value(scene_json).unwrap();
-            // The first light 3 % brighter (a scene lit by its environment alone: the ambient).
+            // The first light 3 % brighter (a scene lit by its environment alone: the ambient);
+            // where that does not show (a mirror sphere is its environment's picture), the
+            // environment 3 % brighter; where neither does (an unlit glTF material), no
+            // control.
+            let original = gpu.render(&scene).unwrap();
             let mut brighter = scene.clone();
             if let Some(light) = brighter.lights.first_mut() {
                 light.diffuse = light.diffuse.map(|c| c * 1.03);
@@ -662,23 +666,24 @@ fn a_subtly_wrong_frame_fails_the_comparison() {
             } else {
                 brighter.ambient = brighter.ambient.map(|c| c * 1.03);
             }
-            let server = gpu.render(&brighter).unwrap();
-            // Where no light reaches the picture (an unlit glTF material) the brighter light
-            // changes nothing: no control there.
-            let (_, _, changes) = judge(scene_json, &gpu.render(&scene).unwrap(), &server);
-            if changes.is_ok() {
-                eprintln!("{path} {name}: a brighter light does not change the frame: no control");
+            let mut server = gpu.render(&brighter).unwrap();
+            if judge(scene_json, &original, &server).2.is_ok() {
+                if let Some(environment) = &mut brighter.environment {
+                    environment.intensity *= 1.03;
+                    server = gpu.render(&brighter).unwrap();
+                }
+            }
+            if judge(scene_json, &original, &server).2.is_ok() {
+                eprintln!("{path} {name}: nothing 3 % brighter changes the frame: no control");
                 continue;
             }
             let (m, interior, verdict) = judge(scene_json, &server, &browser);
             eprintln!(
-                "{path} {name}, one light 3 % brighter: mean_abs {:.4} flip {:.4} pct_over_2 {:.3} interior max {}",
+                "{path} {name}, 3 % brighter: mean_abs {:.4} flip {:.4} pct_over_2 {:.3} interior max {}",
                 m.mean_abs, m.flip_mean, m.pct_over_2, interior.max_abs
             );
             if verdict.is_ok() {
-                passed.push(format!(
-                    "{path} {name}: one light 3 % brighter passed ({m})"
-                ));
+                passed.push(format!("{path} {name}: 3 % brighter passed ({m})"));
             }
         }
     }
@@ -2334,6 +2339,21 @@ fn a_clicked_pixel_is_explained_by_the_ground_truth_beside_what_the_gpu_drew() {
             );
             assert_eq!(r["state"], "done", "{path} {name}: {r:#}");
             assert_eq!(r["hidden"], false);
+            // Issue 24, item 5: in the window where it opened (1280 × 800 for the first, 420 px
+            // wide for the last), and no sideways scroll to reach a term; the frame says a
+            // click explains.
+            assert_eq!(
+                r["inView"], true,
+                "{path} {name}: the explanation is out of sight"
+            );
+            assert_eq!(
+                r["sideways"], false,
+                "{path} {name}: the terms scroll sideways"
+            );
+            assert!(
+                r["canvasTitle"].as_str().unwrap().contains("click a pixel"),
+                "{path} {name}"
+            );
             let (x, y): (u32, u32) = (
                 r["x"].as_str().unwrap().parse().unwrap(),
                 r["y"].as_str().unwrap().parse().unwrap(),

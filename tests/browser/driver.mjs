@@ -1111,6 +1111,11 @@ await check('explain', async () => {
       hidden: p.hidden, state: p.dataset.state || '', x: p.dataset.x, y: p.dataset.y, truth: p.dataset.truth || '', gpu: p.dataset.gpu || '',
       terms: Object.fromEntries([...p.querySelectorAll('[data-term]')].map((e) => [e.dataset.term, e.textContent])),
       text: p.textContent.slice(0, 300),
+      // Issue 24, item 5: where the eye is (in the window) and readable without scrolling
+      // sideways.
+      inView: (() => { const r = p.getBoundingClientRect(); return !p.hidden && r.top >= 0 && r.left >= 0 && r.bottom <= window.innerHeight && r.right <= window.innerWidth; })(),
+      sideways: [p, ...p.querySelectorAll('.explain-scroll')].some((e) => e.scrollWidth > e.clientWidth + 1),
+      canvasTitle: document.getElementById('view').title,
     };
   });
   const box = await geometry();
@@ -1119,6 +1124,9 @@ await check('explain', async () => {
   const sphere = [Math.floor(box.w * 0.58), Math.floor(box.h * 0.42)];
   const targets = [['sphere', sphere, null], ['background', [Math.floor(box.w * 0.06), Math.floor(box.h * 0.08)], null], ['scaled', sphere, 420]];
   const result = { canonical, box };
+  // The issue's screen, 1280 × 800, for the first click.
+  await page.setViewportSize({ width: 1280, height: 800 });
+  await settle(page);
   for (const [name, [x, y], width] of targets) {
     if (width) {
       await page.setViewportSize({ width, height: 900 });

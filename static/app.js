@@ -1055,10 +1055,10 @@ const METRICS = [
 const asImageSrc = (v) => (v == null ? null : v.startsWith('data:') ? v : `data:image/png;base64,${v}`);
 
 /** The heatmap's legend, its colours from the renderer's own `heatmap_color`. */
+/** The heatmaps' legends (Validate's and the Methods tab's), from the renderer's colours. */
 function buildLegend() {
-  const root = $('heatmap-legend');
   const stops = JSON.parse(wasm.heatmap_legend());
-  root.replaceChildren(...stops.map(([d, r, g, b], i) => {
+  for (const root of document.querySelectorAll('.heatmap-legend')) root.replaceChildren(...stops.map(([d, r, g, b], i) => {
     const item = document.createElement('span');
     item.className = 'swatch';
     item.dataset.d = d;

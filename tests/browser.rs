@@ -1287,6 +1287,19 @@ fn the_compare_view_shows_each_method_with_its_heatmap_and_the_terms_alone() {
     for path in PATHS {
         let c = s.check(path, "compare");
         assert_eq!(c["state"], "done", "{path}: {}", c["status"]);
+        // Issue 24, item 7: the heatmaps have a legend, in the renderer's own colours.
+        let legend = c["legend"].as_array().unwrap();
+        assert_eq!(legend.len(), 7, "{path}: {legend:?}");
+        for stop in legend {
+            let d = stop["d"].as_u64().unwrap() as u8;
+            let rgb: Vec<u8> = stop["rgb"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|v| v.as_u64().unwrap() as u8)
+                .collect();
+            assert_eq!(rgb, metrics::heatmap_color(d).to_vec(), "{path}: stop {d}");
+        }
         let panels = c["panels"].as_array().unwrap();
         let methods: Vec<&str> = panels.iter().filter_map(|p| p["method"].as_str()).collect();
         assert_eq!(methods, ["flat", "gouraud", "phong"], "{path}");

@@ -564,9 +564,11 @@ await check('compare', async () => {
     fs.writeFileSync(file, Buffer.from(b64, 'base64'));
     terms[term] = file;
   }
+  // Issue 24, item 7: the heatmaps' legend beside them, shown.
+  const legend = await page.$$eval('#methods-legend .swatch', (s) => s.filter((e) => e.checkVisibility()).map((e) => ({ d: Number(e.dataset.d), rgb: e.dataset.rgb.split(',').map(Number) })));
   await page.screenshot({ path: path.join(out, `compare-${which}.png`), fullPage: true });
   await page.close();
-  return { state, status, progress, aa, panels, terms, errors };
+  return { state, status, progress, aa, panels, terms, legend, errors };
 });
 
 // 13. Friendly failures: an unknown stored id (page and frame), a damaged link, an unknown

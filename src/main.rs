@@ -198,7 +198,13 @@ fn auto_checked(
         return Ok(scene);
     }
     let model = shadelab::lab::auto::AutoModel::builtin();
-    let checked = match shadelab::lab::auto::checked_on(renderer, &scene, model) {
+    let checked = match shadelab::lab::auto::checked_on(
+        renderer,
+        &scene,
+        model,
+        &shadelab::texture::NoAssets,
+        None,
+    ) {
         Ok(checked) => checked,
         // A scene the truth or the GPU cannot draw: the model's choice goes on to the render,
         // which names what is wrong with it.

@@ -399,7 +399,14 @@ fn the_cli_prints_one_auto_line_per_auto_object() {
     // within the budget.
     let scene = parse_scene(&std::fs::read_to_string(&scene_path).unwrap()).unwrap();
     let mut gpu = shadelab::gpu::native::NativeRenderer::new(None).expect("an adapter");
-    let checked = auto::checked_on(&mut gpu, &scene, AutoModel::builtin()).expect("check");
+    let checked = auto::checked_on(
+        &mut gpu,
+        &scene,
+        AutoModel::builtin(),
+        &shadelab::texture::NoAssets,
+        None,
+    )
+    .expect("check");
     let expected: Vec<String> = checked.choices.iter().map(ToString::to_string).collect();
     assert_eq!(lines, expected, "{stderr}");
     let measured: f64 = stderr
@@ -438,7 +445,14 @@ fn the_api_says_what_auto_chose_in_x_auto() {
     // ground truth (on the same adapter, the same measurements). The control: here the check
     // changes the model's choice, so a server drawing the model's would be caught.
     let mut gpu = shadelab::gpu::native::NativeRenderer::new(None).expect("an adapter");
-    let checked = auto::checked_on(&mut gpu, &scene, AutoModel::builtin()).expect("check");
+    let checked = auto::checked_on(
+        &mut gpu,
+        &scene,
+        AutoModel::builtin(),
+        &shadelab::texture::NoAssets,
+        None,
+    )
+    .expect("check");
     let expected = serde_json::to_value(&checked.choices).unwrap();
     let (model_scene, model_choices) = auto::resolve(&scene, AutoModel::builtin());
     assert_ne!(

@@ -1281,6 +1281,25 @@ fn mean_brightness(img: &RgbaImage) -> f64 {
     sum as f64 / (3 * img.width() * img.height()) as f64
 }
 
+/// A heatmap legend as the page shows it (`[{d, rgb}]`): seven stops, each in the renderer's
+/// own `heatmap_color`, no two alike.
+fn assert_heatmap_legend(path: &str, legend: &Value) {
+    let legend = legend.as_array().unwrap();
+    assert_eq!(legend.len(), 7, "{path}: {legend:?}");
+    let mut seen = std::collections::BTreeSet::new();
+    for stop in legend {
+        let d = stop["d"].as_u64().unwrap() as u8;
+        let rgb: Vec<u8> = stop["rgb"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_u64().unwrap() as u8)
+            .collect();
+        assert_eq!(rgb, metrics::heatmap_color(d).to_vec(), "{path}: stop {d}");
+        assert!(seen.insert(rgb), "{path}: two stops share a colour");
+    }
+}
+
 #[test]
 fn the_compare_view_shows_each_method_with_its_heatmap_and_the_terms_alone() {
     let s = suite();
@@ -1288,18 +1307,7 @@ fn the_compare_view_shows_each_method_with_its_heatmap_and_the_terms_alone() {
         let c = s.check(path, "compare");
         assert_eq!(c["state"], "done", "{path}: {}", c["status"]);
         // Issue 24, item 7: the heatmaps have a legend, in the renderer's own colours.
-        let legend = c["legend"].as_array().unwrap();
-        assert_eq!(legend.len(), 7, "{path}: {legend:?}");
-        for stop in legend {
-            let d = stop["d"].as_u64().unwrap() as u8;
-            let rgb: Vec<u8> = stop["rgb"]
-                .as_array()
-                .unwrap()
-                .iter()
-                .map(|v| v.as_u64().unwrap() as u8)
-                .collect();
-            assert_eq!(rgb, metrics::heatmap_color(d).to_vec(), "{path}: stop {d}");
-        }
+        assert_heatmap_legend(path, &c["legend"]);
         let panels = c["panels"].as_array().unwrap();
         let methods: Vec<&str> = panels.iter().filter_map(|p| p["method"].as_str()).collect();
         assert_eq!(methods, ["flat", "gouraud", "phong"], "{path}");
@@ -1688,20 +1696,7 @@ fn validate_is_marked_stale_and_measures_against_the_ground_truth() {
                 "{path}: an image did not load: {t:#}"
             );
         }
-        let legend = c["legend"].as_array().unwrap();
-        assert_eq!(legend.len(), 7, "{path}");
-        let mut seen = std::collections::BTreeSet::new();
-        for stop in legend {
-            let d = stop["d"].as_u64().unwrap() as u8;
-            let rgb: Vec<u8> = stop["rgb"]
-                .as_array()
-                .unwrap()
-                .iter()
-                .map(|v| v.as_u64().unwrap() as u8)
-                .collect();
-            assert_eq!(rgb, metrics::heatmap_color(d).to_vec(), "{path}: stop {d}");
-            assert!(seen.insert(rgb), "{path}: two stops share a colour");
-        }
+        assert_heatmap_legend(path, &c["legend"]);
         assert_eq!(c["errors"], Value::Array(vec![]), "{path}: console errors");
     }
 }

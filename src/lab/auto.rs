@@ -840,17 +840,25 @@ pub fn checked(
     })
 }
 
-/// [`checked`] on `gpu`: the f64 ground truth rendered once, every resolution measured
-/// against it (what `shadelab render` draws).
+/// [`checked`] on `gpu`: the f64 ground truth rendered once (with the scene's uploaded
+/// `assets`), every resolution measured against it; what `shadelab render` and the server's
+/// workers draw. With a `budget`, a check still measuring past it fails (the caller draws the
+/// model's choice instead, within its render deadline).
 #[cfg(not(target_arch = "wasm32"))]
 pub fn checked_on(
     gpu: &mut crate::gpu::native::NativeRenderer,
     scene: &Scene,
     model: &AutoModel,
+    assets: &dyn crate::texture::AssetLookup,
+    budget: Option<std::time::Duration>,
 ) -> anyhow::Result<Checked> {
-    let truth = crate::reference::render(scene)?;
+    let start = std::time::Instant::now();
+    let truth = crate::reference::render_with(scene, assets, &Default::default())?;
     checked(scene, model, |s| {
-        let image = gpu.render(s)?;
+        if let Some(budget) = budget.filter(|b| start.elapsed() > *b) {
+            anyhow::bail!("the check took over {budget:?}");
+        }
+        let (image, _) = gpu.render_with_assets(s, Default::default(), assets)?;
         Ok(crate::metrics::compare(&truth, &image)?.flip_mean)
     })
 }

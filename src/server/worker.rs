@@ -278,19 +278,8 @@ fn auto_checked(
         return (scene, String::new());
     }
     let model = auto::AutoModel::builtin();
-    let start = Instant::now();
-    let checked = crate::reference::render_with(&scene, assets, &TextureLimits::default())
-        .map_err(anyhow::Error::from)
-        .and_then(|truth| {
-            auto::checked(&scene, model, |s| {
-                // Within the render's deadline (10 s by default) whatever the scene.
-                if start.elapsed() > AUTO_CHECK_BUDGET {
-                    anyhow::bail!("the check took over {AUTO_CHECK_BUDGET:?}");
-                }
-                let (image, _) = renderer.render_with_assets(s, Default::default(), assets)?;
-                Ok(crate::metrics::compare(&truth, &image)?.flip_mean)
-            })
-        });
+    // Within the render's deadline (10 s by default) whatever the scene.
+    let checked = auto::checked_on(renderer, &scene, model, assets, Some(AUTO_CHECK_BUDGET));
     let (resolved, choices) = match checked {
         Ok(c) => (c.scene, c.choices),
         Err(e) => {

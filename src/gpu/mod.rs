@@ -4,6 +4,7 @@
 //! offscreen targets and readback; [`work`] counts what a frame asks of the GPU.
 
 pub mod custom;
+pub mod overlay;
 pub mod renderer;
 pub mod shader;
 pub mod timer;
@@ -13,6 +14,7 @@ pub mod work;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod native;
 
+pub use overlay::Overlay;
 pub use renderer::{DrawQueries, DrawStages, GpuError, Prepared, RenderOptions, SceneRenderer};
 pub use shader::{LightSet, ShaderKey};
 pub use work::Work;

@@ -3,6 +3,7 @@
 //! pass recorded. It draws into views it is given; where those come from (an offscreen texture
 //! read back to a PNG, or a browser canvas) is the caller's business.
 
+use super::overlay::{self, LineVertex, Overlay};
 use super::shader::{LightSet, Output, ShaderKey, SurfaceMap};
 use super::uniforms::{self, ObjectUniform, FRAME_BUFFER_SIZE};
 use crate::mesh::parts::{Geometry, Resolved};
@@ -99,6 +100,9 @@ pub struct RenderOptions {
     /// Draw every object with the built-in `fs_floor` (a constant colour) instead of its
     /// shading, custom shaders included: the floor a frame of the scene cannot go below.
     pub floor: bool,
+    /// Lines drawn over the scene ([`super::overlay`]): the playground's view, never a
+    /// measured frame's. Not with `unclamped`.
+    pub overlay: Overlay,
 }
 
 /// The depth buffer and, when multisampled, the float colour target and its resolve, sized to
@@ -245,6 +249,14 @@ struct Vertex {
 const VERTEX_ATTRIBUTES: [wgpu::VertexAttribute; 4] =
     wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x2, 3 => Float32x4];
 
+/// `shaders/overlay.wgsl`: the view overlay's lines ([`super::overlay`]).
+pub const OVERLAY_WGSL: &str = include_str!("../../shaders/overlay.wgsl");
+/// Its `View` uniform: one mat4x4<f32>.
+const OVERLAY_UNIFORM_SIZE: u64 = 64;
+/// [`LineVertex`]: position, colour (matching `LineIn`).
+const LINE_ATTRIBUTES: [wgpu::VertexAttribute; 2] =
+    wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3];
+
 /// How a texture is sampled, which picks a sampler.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 enum SamplerKind {
@@ -278,6 +290,11 @@ pub struct SceneRenderer {
     /// 1×1, bound where a material has no map.
     blank: wgpu::TextureView,
     object_stride: u64,
+    /// The overlay's view uniform, its pipeline layout and its pipelines by (samples,
+    /// depth-tested), made when first asked for.
+    overlay_layout: wgpu::BindGroupLayout,
+    overlay_pipeline_layout: wgpu::PipelineLayout,
+    overlay_pipelines: HashMap<(u32, bool), wgpu::RenderPipeline>,
 }
 
 fn texture_entry(binding: u32) -> wgpu::BindGroupLayoutEntry {
@@ -385,6 +402,16 @@ impl SceneRenderer {
                 bind_group_layouts: &[None, None, None, Some(&encode_layout)],
                 immediate_size: 0,
             });
+        let overlay_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("shadelab overlay"),
+            entries: &[uniform_entry(false, OVERLAY_UNIFORM_SIZE)],
+        });
+        let overlay_pipeline_layout =
+            device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: Some("shadelab overlay"),
+                bind_group_layouts: &[Some(&overlay_layout)],
+                immediate_size: 0,
+            });
         let align = device.limits().min_uniform_buffer_offset_alignment as u64;
         let object_stride = object_size.div_ceil(align) * align;
         // Never sampled: variants without a map do not read their binding.
@@ -422,6 +449,9 @@ impl SceneRenderer {
             samplers: HashMap::new(),
             blank,
             object_stride,
+            overlay_layout,
+            overlay_pipeline_layout,
+            overlay_pipelines: HashMap::new(),
         }
     }
 
@@ -545,6 +575,100 @@ impl SceneRenderer {
         );
         self.backgrounds.insert((key, samples), pipeline.clone());
         pipeline
+    }
+
+    /// The overlay's line pipeline for a pass of `samples`: depth-tested (edges and normals) or
+    /// drawn over everything (light markers); neither writes depth.
+    fn overlay_pipeline(
+        &mut self,
+        device: &wgpu::Device,
+        samples: u32,
+        tested: bool,
+    ) -> wgpu::RenderPipeline {
+        if let Some(pipeline) = self.overlay_pipelines.get(&(samples, tested)) {
+            return pipeline.clone();
+        }
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("shadelab overlay"),
+            source: wgpu::ShaderSource::Wgsl(OVERLAY_WGSL.into()),
+        });
+        let compare = if tested {
+            wgpu::CompareFunction::LessEqual
+        } else {
+            wgpu::CompareFunction::Always
+        };
+        let pipeline = render_pipeline(
+            device,
+            PipelineSpec {
+                label: "shadelab overlay",
+                layout: &self.overlay_pipeline_layout,
+                module: &module,
+                vertex_entry: "vs_line",
+                fragment_entry: "fs_line",
+                buffers: &[Some(wgpu::VertexBufferLayout {
+                    array_stride: size_of::<LineVertex>() as u64,
+                    step_mode: wgpu::VertexStepMode::Vertex,
+                    attributes: &LINE_ATTRIBUTES,
+                })],
+                primitive: wgpu::PrimitiveState {
+                    topology: wgpu::PrimitiveTopology::LineList,
+                    ..Default::default()
+                },
+                depth: Some((false, compare)),
+                samples,
+                format: self.pass_format(samples),
+                write_alpha: true,
+            },
+        );
+        self.overlay_pipelines
+            .insert((samples, tested), pipeline.clone());
+        pipeline
+    }
+
+    /// The overlay's lines for `scene`, ready to draw in its pass; `None` when nothing is
+    /// asked for or nothing is there to draw.
+    fn overlay(
+        &mut self,
+        device: &wgpu::Device,
+        scene: &Scene,
+        resolved: &Resolved,
+        overlay: Overlay,
+        samples: u32,
+    ) -> Result<Option<OverlayDraw>, GpuError> {
+        if !overlay.any() {
+            return Ok(None);
+        }
+        let lines = overlay::lines(scene, &resolved.parts, overlay)?;
+        let view_proj = uniforms::view_projection(scene)
+            .as_mat4()
+            .to_cols_array_2d();
+        let view = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("shadelab overlay view"),
+            contents: bytemuck::bytes_of(&view_proj),
+            usage: wgpu::BufferUsages::UNIFORM,
+        });
+        let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("shadelab overlay"),
+            layout: &self.overlay_layout,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: view.as_entire_binding(),
+            }],
+        });
+        let mut batches = Vec::new();
+        for (tested, vertices) in [(true, &lines.tested), (false, &lines.on_top)] {
+            if vertices.is_empty() {
+                continue;
+            }
+            let buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("shadelab overlay lines"),
+                contents: bytemuck::cast_slice(vertices),
+                usage: wgpu::BufferUsages::VERTEX,
+            });
+            let pipeline = self.overlay_pipeline(device, samples, tested);
+            batches.push((pipeline, buffer, vertices.len() as u32));
+        }
+        Ok((!batches.is_empty()).then_some(OverlayDraw { group, batches }))
     }
 
     /// The MSAA encode pass's pipeline for `output` (always the built-in shader: a custom one
@@ -1023,6 +1147,14 @@ impl SceneRenderer {
             return Err(GpuError::Wgpu("no depth attachment".into()));
         };
         let depth = attachments.depth.clone();
+        let overlay = if options.unclamped {
+            None
+        } else {
+            self.overlay(device, scene, resolved, options.overlay, samples)?
+        };
+        let Some(attachments) = self.attachments.as_ref() else {
+            return Err(GpuError::Wgpu("no depth attachment".into()));
+        };
         let msaa = attachments
             .msaa
             .clone()
@@ -1045,6 +1177,7 @@ impl SceneRenderer {
             msaa,
             samples,
             warnings: resolved.warnings.clone(),
+            overlay,
         })
     }
 
@@ -1099,6 +1232,13 @@ pub enum DrawQueries<'a> {
     Occlusion(&'a wgpu::QuerySet),
 }
 
+/// The overlay's draws: its view uniform's group, and per pipeline (depth-tested, then over
+/// everything) the line vertices and their count.
+struct OverlayDraw {
+    group: wgpu::BindGroup,
+    batches: Vec<(wgpu::RenderPipeline, wgpu::Buffer, u32)>,
+}
+
 /// A multisampled scene's float target, its resolve, and the pass that encodes the resolve.
 struct Msaa {
     color: wgpu::TextureView,
@@ -1129,6 +1269,8 @@ pub struct Prepared {
     samples: u32,
     /// What importing the scene's glTF assets skipped or ignored ([`Resolved::warnings`]).
     warnings: Vec<SceneError>,
+    /// The view overlay's lines, drawn after the objects in the scene pass.
+    overlay: Option<OverlayDraw>,
 }
 
 impl Prepared {
@@ -1259,6 +1401,15 @@ impl Prepared {
                 pass.draw_indexed(0..draw.mesh.index_count, 0, 0..1);
             }
             end(&mut pass);
+        }
+        // Outside every query: the overlay is the view's, not part of the measured scene.
+        if let Some(overlay) = &self.overlay {
+            pass.set_bind_group(0, &overlay.group, &[]);
+            for (pipeline, buffer, count) in &overlay.batches {
+                pass.set_pipeline(pipeline);
+                pass.set_vertex_buffer(0, buffer.slice(..));
+                pass.draw(0..*count, 0..1);
+            }
         }
         drop(pass);
         if let Some(msaa) = &self.msaa {

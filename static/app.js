@@ -9,14 +9,18 @@ import { EXAMPLES, DEFAULT_EXAMPLE } from '/examples.js';
 import { fragmentLink, decodeScene, payloadOf, bytesToBase64 } from '/share.js';
 import { wasm, init, editorBundle, build } from '/renderer.js';
 import { setupExplain } from '/explain.js';
+import { parseView, viewText, withView, hasOverlay, applyView, OVERLAYS, TERMS } from '/view.js';
 
 const $ = (id) => document.getElementById(id);
 const params = new URLSearchParams(location.search);
 const frameMode = params.get('frame') === '1';
 const storedId = (/^\/s\/([^/]+)\/?$/.exec(location.pathname) || [])[1] || null;
+// What the frame shows besides the scene (view.js): from `?view=`, kept there as it changes.
+const askedView = parseView(params.get('view'));
 
 const state = {
   pg: null,
+  view: askedView.view,
   doc: null, // the scene being edited (canonical form after every successful load)
   canonical: '', // canonical JSON text of the scene drawn
   sent: null, // the JSON text last handed to the renderer
@@ -353,13 +357,17 @@ function fitCanvas() {
  * one canvas pixel per scene pixel — and `set_scene`'s answer (a JSON string) as its argument;
  * then goes back to the page's scene at the display's scale. */
 function atSceneSize(fn, text = state.loaded) {
-  if (!text || (state.displayScale === 1 && text === state.loaded)) return fn('{"ok":true}');
+  const lines = hasOverlay(state.view);
+  if (!text || (state.displayScale === 1 && text === state.loaded && !lines)) return fn('{"ok":true}');
   state.pg.set_display_scale(1);
+  // The scene's pixels, with the view's terms and without its lines.
+  if (lines) applyView(state.pg, state.view, { overlay: false });
   const answer = state.pg.set_scene(text);
   try {
     return fn(answer);
   } finally {
     state.pg.set_display_scale(state.displayScale);
+    if (lines) applyView(state.pg, state.view);
     state.pg.set_scene(state.loaded);
     state.needsRender = true;
   }
@@ -891,7 +899,7 @@ function openExample(id, { ask = true } = {}) {
 async function updateShareLinks() {
   if (frameMode || !state.canonical) return;
   const canonical = state.canonical;
-  const link = await fragmentLink(canonical);
+  const link = withView(await fragmentLink(canonical), state.view);
   if (canonical === state.canonical) $('share-fragment').value = link;
 }
 
@@ -903,9 +911,12 @@ async function share() {
     const r = await fetch('/api/scenes', { method: 'POST', headers: { 'content-type': 'application/json' }, body: state.canonical });
     const body = await r.json().catch(() => ({}));
     if (!r.ok) throw new Error(body.error ? `${body.error}${(body.details || []).map((d) => `; ${d.path}: ${d.message}`).join('')}` : `HTTP ${r.status}`);
-    const url = new URL(body.url || `/s/${body.id}`, location.origin).href;
+    const stored = new URL(body.url || `/s/${body.id}`, location.origin).href;
+    const url = withView(stored, state.view);
     $('share-url').value = url;
-    $('share-frame-url').value = `${url}?frame=1`;
+    const frame = new URL(url);
+    frame.searchParams.set('frame', '1');
+    $('share-frame-url').value = withView(frame.href, state.view);
     const open = $('share-open');
     open.href = url;
     open.hidden = false;
@@ -1054,7 +1065,6 @@ const METRICS = [
 
 const asImageSrc = (v) => (v == null ? null : v.startsWith('data:') ? v : `data:image/png;base64,${v}`);
 
-/** The heatmap's legend, its colours from the renderer's own `heatmap_color`. */
 /** The heatmaps' legends (Validate's and the Methods tab's), from the renderer's colours. */
 function buildLegend() {
   const stops = JSON.parse(wasm.heatmap_legend());
@@ -1211,6 +1221,28 @@ function autosaved() {
   }
 }
 
+// ---------------------------------------------------------------- what the frame shows
+/** The frame's toggles (view.js): each draws the scene again with the view changed; the
+ * address keeps `?view=` so that a reload or a copied address shows the same. */
+function setupViewToggles() {
+  if (askedView.unknown.length) showBanner(`The link's view=${params.get('view')} names ${askedView.unknown.map((w) => `“${w}”`).join(', ')}, which is not one of ${[...OVERLAYS, ...TERMS.map((t) => `-${t}`)].join(', ')}; ignored.`, 'warn');
+  for (const box of document.querySelectorAll('#view-toggles input[data-view]')) {
+    box.checked = state.view[box.dataset.view];
+    box.addEventListener('change', () => {
+      state.view[box.dataset.view] = box.checked;
+      applyView(state.pg, state.view);
+      document.body.dataset.view = viewText(state.view);
+      history.replaceState(null, '', withView(location.href, state.view));
+      if (state.loaded) {
+        const result = JSON.parse(state.pg.set_scene(state.loaded));
+        if (result.ok) state.drawn = result.drawn || result.canonical;
+      }
+      state.needsRender = true;
+      updateShareLinks();
+    });
+  }
+}
+
 async function main() {
   const canvas = $('view');
   if (frameMode) document.body.classList.add('frame');
@@ -1237,6 +1269,8 @@ async function main() {
   canvas.classList.toggle('flipped', state.pg.flipped());
   const backend = state.pg.backend();
   document.body.dataset.backend = backend;
+  applyView(state.pg, state.view);
+  document.body.dataset.view = viewText(state.view);
   window.shadelab = api;
   if (!frameMode) {
     const badge = $('backend');
@@ -1253,6 +1287,7 @@ async function main() {
     $('share-store').addEventListener('click', share);
     $('validate-button').addEventListener('click', validate);
     setupFirstHint();
+    setupViewToggles();
     $('undo').addEventListener('click', () => undo(-1));
     $('redo').addEventListener('click', () => undo(1));
     $('save-png').addEventListener('click', savePng);
@@ -1397,6 +1432,8 @@ const api = {
     const r = c.getBoundingClientRect();
     return { width: c.width, height: c.height, cssWidth: r.width, cssHeight: r.height, left: r.left, top: r.top, right: r.right, bottom: r.bottom, dpr: window.devicePixelRatio, viewport: [window.innerWidth, window.innerHeight], scale: state.displayScale };
   },
+  /** The frame as Validate and Save PNG read it, as PNG base64. */
+  capturedPng: async () => bytesToBase64(new Uint8Array(await (await captureFrame()).arrayBuffer())),
   /** The frame as Validate and Save PNG read it: its PNG's width and height. */
   async capturedSize() {
     const bitmap = await createImageBitmap(await captureFrame());

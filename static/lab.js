@@ -76,25 +76,14 @@ function materials(scene) {
 }
 
 /**
- * The per-term views (docs/playground.md): ambient alone = every light's diffuse and specular
- * 0; diffuse alone = ambient 0 and every k_s 0; specular alone = ambient 0 and every k_d 0.
- * In all three the mirror reflection (reflectivity) is 0 too, so each shows one term.
+ * The per-term views (docs/playground.md): each term alone, the others turned off where they
+ * are lit (the renderer's `Terms`, which the frame's live toggles use too: ambient off = L_a 0,
+ * diffuse off = every light's L_d 0, specular off = every light's L_s 0). The mirror
+ * reflection (reflectivity) is 0 too, so each shows one term.
  */
 export function withTerm(scene, term) {
-  const s = clone(scene);
+  const s = JSON.parse(wasm.with_terms(JSON.stringify(scene), term === 'ambient', term === 'diffuse', term === 'specular'));
   for (const m of materials(s)) m.reflectivity = [0, 0, 0];
-  if (term === 'ambient') {
-    for (const l of s.lights) {
-      l.diffuse = [0, 0, 0];
-      l.specular = [0, 0, 0];
-    }
-  } else {
-    s.ambient = [0, 0, 0];
-    for (const m of materials(s)) {
-      if (term === 'diffuse') m.ks = [0, 0, 0];
-      else m.kd = [0, 0, 0];
-    }
-  }
   return s;
 }
 

@@ -2491,3 +2491,127 @@ fn a_clicked_pixel_is_explained_by_the_ground_truth_beside_what_the_gpu_drew() {
         assert_eq!(c["dragged"]["state"], "closed");
     }
 }
+
+/// Whether a pixel within `r` of (x, y) is within 40 of colour `c` in every channel.
+fn near_color(img: &RgbaImage, (x, y): (f64, f64), r: i64, c: [u8; 3]) -> bool {
+    let (cx, cy) = (x.floor() as i64, y.floor() as i64);
+    (-r..=r).any(|dy| {
+        (-r..=r).any(|dx| {
+            let (px, py) = (cx + dx, cy + dy);
+            px >= 0 && py >= 0 && (px as u32) < img.width() && (py as u32) < img.height() && {
+                let p = img.get_pixel(px as u32, py as u32).0;
+                (0..3).all(|i| (i32::from(p[i]) - i32::from(c[i])).abs() <= 40)
+            }
+        })
+    })
+}
+
+/// Pixels within 40 of colour `c` in every channel.
+fn count_color(img: &RgbaImage, c: [u8; 3]) -> usize {
+    img.pixels()
+        .filter(|p| (0..3).all(|i| (i32::from(p.0[i]) - i32::from(c[i])).abs() <= 40))
+        .count()
+}
+
+/// Issue 24, item 9: the frame's view toggles, clicked as a person clicks them, on both paths.
+/// The lights' markers, the wireframe and the normals are drawn on the frame (each against the
+/// frame without it) and not in what Validate and Save PNG read; a Phong term off is off in
+/// both, and the frame then matches the server's render of the scene with that term darkened
+/// at its light (the control: the frame with the term on does not); the view is kept in the
+/// address and the share link, which reopens it; a word that names nothing is said.
+#[test]
+fn what_the_frame_shows_is_toggled_by_clicks_and_kept_in_the_link() {
+    use shadelab::gpu::overlay::{LIGHT_COLOR, NORMAL_COLOR, WIREFRAME_COLOR};
+    let s = suite();
+    let rgb8 = |c: [f32; 3]| c.map(|v| (v * 255.0).round() as u8);
+    for path in PATHS {
+        let c = s.check(path, "view");
+        assert_eq!(c["errors"], Value::Array(vec![]), "{path}: console errors");
+        assert_eq!(c["inView"], true, "{path}: the toggles are not in view");
+        let img = |name: &str| load_png(Path::new(c["files"][name].as_str().unwrap()));
+        let plain = img("canvas-plain");
+        // The light's marker where the light is, at the canvas's own size.
+        let mut scene = shadelab::scene::parse_value(&c["scene"]).unwrap();
+        scene.image.width = plain.width();
+        scene.image.height = plain.height();
+        let light = vec3(&c["scene"]["lights"][0]["position"]);
+        let clip =
+            shadelab::gpu::uniforms::view_projection(&scene) * glam::DVec3::from(light).extend(1.0);
+        let at = (
+            (clip.x / clip.w + 1.0) * 0.5 * f64::from(plain.width()),
+            (1.0 - clip.y / clip.w) * 0.5 * f64::from(plain.height()),
+        );
+        let yellow = rgb8(LIGHT_COLOR);
+        assert!(
+            near_color(&img("canvas-lights"), at, 2, yellow),
+            "{path}: no marker at {at:?}"
+        );
+        assert!(
+            !near_color(&plain, at, 2, yellow),
+            "{path}: yellow at {at:?} without the marker"
+        );
+        // The wireframe's black edges, the normals' cyan lines: many more than without.
+        let black = rgb8(WIREFRAME_COLOR);
+        let edges = count_color(&img("canvas-lights-wireframe"), black);
+        let none = count_color(&img("canvas-lights"), black);
+        assert!(
+            edges > none + 2000,
+            "{path}: {edges} black pixels with the wireframe, {none} without"
+        );
+        let cyan = rgb8(NORMAL_COLOR);
+        let normals = count_color(&img("canvas-normals"), cyan);
+        assert!(
+            normals > 300,
+            "{path}: {normals} cyan pixels with the normals"
+        );
+        assert_eq!(
+            count_color(&plain, cyan),
+            0,
+            "{path}: cyan without the normals"
+        );
+        // Off again is the frame as it was.
+        assert!(
+            img("canvas-plain-again") == plain,
+            "{path}: the overlay left a trace"
+        );
+        // What Validate reads has no lines.
+        assert!(
+            img("captured-lights-wireframe") == img("captured-plain"),
+            "{path}: the overlay is in the captured frame"
+        );
+        // Specular off: the frame is the server's render with every L_s at 0 (measured mean_abs
+        // 0.027 on both paths) …
+        let server = img("server-no-specular");
+        let (whole, interior, verdict) = judge(&c["scene"], &server, &img("captured-no-specular"));
+        assert!(
+            verdict.is_ok(),
+            "{path}: specular off: {verdict:?}\n{whole:?}\n{interior:?}"
+        );
+        // … and the frame with it on is not (the control; measured mean_abs 0.189).
+        let (_, _, control) = judge(&c["scene"], &server, &img("captured-plain"));
+        assert!(
+            control.is_err(),
+            "{path}: the highlight does not change the frame"
+        );
+        // The view in the address, the page's data-view, the share link; reopened the same.
+        assert_eq!(c["dataView"], "lights,-specular", "{path}");
+        for link in ["address", "shareLink"] {
+            assert!(
+                c[link].as_str().unwrap().contains("view=lights,-specular"),
+                "{path}: {link} {}",
+                c[link]
+            );
+        }
+        assert_eq!(c["reopened"]["view"], "lights,-specular", "{path}");
+        assert_eq!(c["reopened"]["boxes"]["lights"], true, "{path}");
+        assert_eq!(c["reopened"]["boxes"]["specular"], false, "{path}");
+        assert_eq!(c["reopened"]["boxes"]["wireframe"], false, "{path}");
+        assert!(
+            img("canvas-reopened") == img("canvas-lights-no-specular"),
+            "{path}: the link reopened another frame"
+        );
+        let bad = c["badBanner"].as_str().unwrap();
+        assert!(bad.contains("“sparkles”"), "{path}: {bad:?}");
+        assert_eq!(c["badView"], "lights", "{path}: the known word is kept");
+    }
+}

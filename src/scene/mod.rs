@@ -7,10 +7,12 @@ pub mod model;
 mod parse;
 mod reader;
 pub mod source;
+mod terms;
 mod warnings;
 
 pub use canonical::{canonical_value, CONTENT_ID_BYTES};
 pub use model::*;
 pub use parse::{parse_scene, parse_value, SceneError, SceneErrors};
 pub use source::AssetSource;
+pub use terms::Terms;
 pub use warnings::warnings;

@@ -309,6 +309,84 @@ await check('typing', async () => {
   };
 });
 
+// Issue 24, item 9: what the frame shows besides the scene, toggled by clicks on its
+// checkboxes — the lights' markers, the wireframe, the normals (on the frame, not in what
+// Validate reads), and the Phong terms (in both: Validate compares like with like) — and kept
+// in the address and the share link, which reopens the same view.
+const VIEW_SCENE = {
+  name: 'view check',
+  image: { width: 160, height: 120, background: [0.55, 0.6, 0.65] },
+  camera: { eye: [1.3, 0.9, 3.1], target: [0, 0, 0] },
+  ambient: [0.2, 0.2, 0.2],
+  lights: [{ type: 'point', position: [1.5, 0.6, 1.6], diffuse: [1, 1, 1], specular: [1, 1, 1] }],
+  objects: [{ mesh: { sphere: { segments: 12, rings: 6 } }, shading: 'phong', material: { kd: [0.8, 0.5, 0.3], ks: [0.8, 0.8, 0.8], shininess: 40 } }],
+};
+await check('view', async () => {
+  const json = JSON.stringify(VIEW_SCENE);
+  const { page, errors } = await open(`${base}/?live=0#scene=${fragment(json)}`);
+  await settle(page);
+  const files = {};
+  const save = async (name, base64) => {
+    const file = path.join(out, `view-${name}-${which}.png`);
+    fs.writeFileSync(file, Buffer.from(base64, 'base64'));
+    files[name] = file;
+  };
+  const canvas = async (name) => {
+    await settle(page);
+    await save(`canvas-${name}`, (await page.evaluate(() => window.shadelab.canvasReads())).upright);
+  };
+  const captured = async (name) => save(`captured-${name}`, await page.evaluate(() => window.shadelab.capturedPng()));
+  const toggle = async (name) => { await page.click(`#view-toggles input[data-view="${name}"]`); await settle(page); };
+  const inView = await page.$eval('#view-toggles', (el) => { const r = el.getBoundingClientRect(); return r.height > 0 && r.top >= 0 && r.bottom <= window.innerHeight; });
+  await canvas('plain');
+  await captured('plain');
+  await toggle('lights');
+  await canvas('lights');
+  await toggle('wireframe');
+  await canvas('lights-wireframe');
+  await captured('lights-wireframe');
+  await toggle('lights');
+  await toggle('wireframe');
+  await toggle('normals');
+  await canvas('normals');
+  await toggle('normals');
+  await canvas('plain-again');
+  await toggle('specular');
+  await canvas('no-specular');
+  await captured('no-specular');
+  // The server's render of the scene with every light's L_s at 0: what the frame should be.
+  const dark = structuredClone(VIEW_SCENE);
+  for (const l of dark.lights) l.specular = [0, 0, 0];
+  const r = await fetch(new URL('/api/render', base), { method: 'POST', headers: { 'content-type': 'application/json' }, body: JSON.stringify(dark) });
+  if (!r.ok) throw new Error(`POST /api/render: HTTP ${r.status}`);
+  files['server-no-specular'] = path.join(out, `view-server-no-specular-${which}.png`);
+  fs.writeFileSync(files['server-no-specular'], Buffer.from(await r.arrayBuffer()));
+  await toggle('lights');
+  const address = await page.evaluate(() => location.href);
+  const dataView = await page.evaluate(() => document.body.dataset.view);
+  await page.waitForFunction(() => document.getElementById('share-fragment').value.includes('view='), null, { timeout: 10_000 });
+  const shareLink = await page.$eval('#share-fragment', (el) => el.value);
+  await canvas('lights-no-specular');
+  const size = await page.evaluate(() => window.shadelab.canvasSize());
+  await page.close();
+  // The share link reopens the same view, its boxes ticked as they were.
+  const again = await open(shareLink.replace(/^https?:\/\/[^/]+/, base));
+  await settle(again.page);
+  const reopened = await again.page.evaluate(() => ({
+    view: document.body.dataset.view,
+    boxes: Object.fromEntries([...document.querySelectorAll('#view-toggles input[data-view]')].map((b) => [b.dataset.view, b.checked])),
+  }));
+  await save('canvas-reopened', (await again.page.evaluate(() => window.shadelab.canvasReads())).upright);
+  errors.push(...again.errors);
+  await again.page.close();
+  // A view word that names nothing is said, not ignored silently.
+  const bad = await open(`${base}/?live=0&view=lights,sparkles#scene=${fragment(json)}`);
+  const badBanner = await banner(bad.page);
+  const badView = await bad.page.evaluate(() => document.body.dataset.view);
+  await bad.page.close();
+  return { files, inView, address, dataView, shareLink, reopened, size, badBanner, badView, scene: VIEW_SCENE, errors };
+});
+
 // Issue 24, item 8: a newcomer is told once what to try, in view under the frame; "got it"
 // hides it for good (a reload keeps it hidden; a browser with nothing stored shows it, the
 // control). The Validate tab leads with one plain sentence, the measurement's details folded.

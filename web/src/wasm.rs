@@ -7,9 +7,9 @@
 use crate::document;
 use shadelab::gpu::shader::PHONG_WGSL;
 use shadelab::gpu::timer::GpuTimer;
-use shadelab::gpu::{GpuError, Prepared, RenderOptions, SceneRenderer};
+use shadelab::gpu::{GpuError, Overlay, Prepared, RenderOptions, SceneRenderer};
 use shadelab::mesh::parts::{self, Resolved};
-use shadelab::scene::{CustomShader, Mesh, Scene};
+use shadelab::scene::{CustomShader, Mesh, Scene, Terms};
 use shadelab::texture::{self as textures, AssetLookup, TextureLimits, TextureSet};
 use std::cell::{Cell, RefCell};
 use std::collections::HashMap;
@@ -115,6 +115,27 @@ pub fn load_scene(json: &str) -> String {
         .to_string(),
         Err(e) => document::errors_json(&e),
     }
+}
+
+/// The scene `json` with the Phong terms that are off darkened at their light ([`Terms`]), as
+/// canonical JSON: the Methods tab's terms one at a time. Throws the errors of a scene that
+/// does not parse.
+#[wasm_bindgen]
+pub fn with_terms(
+    json: &str,
+    ambient: bool,
+    diffuse: bool,
+    specular: bool,
+) -> Result<String, JsValue> {
+    let mut scene =
+        shadelab::scene::parse_scene(json).map_err(|e| js_error(document::errors_json(&e.0)))?;
+    Terms {
+        ambient,
+        diffuse,
+        specular,
+    }
+    .apply(&mut scene);
+    Ok(scene.canonical_json())
 }
 
 /// The diagnostics of `wgsl` as the custom shader of `scene_json` (a JSON array, empty when
@@ -233,6 +254,10 @@ pub struct Playground {
     last_good_shader: Option<CustomShader>,
     /// Draw the floor (`fs_floor`, a constant colour) instead of the shading: the bench's.
     floor: bool,
+    /// What the page's view shows besides the scene ([`Playground::set_view`]): the overlay's
+    /// lines and the Phong terms drawn. Never applied to the scenes prepared for timing.
+    overlay: Overlay,
+    terms: Terms,
     /// The canvas's pixels per scene pixel ([`Playground::set_display_scale`]).
     display_scale: f64,
     /// The last scene's objects' world-space bounds ([`Playground::bounds`]).
@@ -571,6 +596,8 @@ impl Playground {
             texture_cache: None,
             last_good_shader: None,
             floor: false,
+            overlay: Overlay::default(),
+            terms: Terms::ALL,
             display_scale: 1.0,
             bounds: Vec::new(),
             timed: Vec::new(),
@@ -632,13 +659,17 @@ impl Playground {
         let user_wgsl = loaded.scene.shader.as_ref().map(|s| s.wgsl.clone());
         let (mut scene, diagnostics) =
             document::with_good_shader(loaded.scene, self.last_good_shader.as_ref());
-        // What is drawn differs from what was asked only by a shader that did not validate.
-        let drawn = if diagnostics.is_empty() {
+        // The view's terms: applied to the scene as resolved, so turning a term off never
+        // changes what `auto` chose.
+        self.terms.apply(&mut scene);
+        // What is drawn differs from what was asked only by a shader that did not validate, or
+        // by a term the view has turned off.
+        let drawn = if diagnostics.is_empty() && self.terms.all() {
             loaded.canonical.clone()
         } else {
             scene.canonical_json()
         };
-        let (prepared, resolved) = match self.prepare_scene(&mut scene) {
+        let (prepared, resolved) = match self.prepare_scene(&mut scene, self.overlay) {
             Ok(p) => p,
             Err(errors) => return errors,
         };
@@ -670,7 +701,11 @@ impl Playground {
 
     /// Makes `scene` ready to draw at the display scale: its textures and parts resolved, its
     /// image scaled, its pipelines, buffers and bind groups made. `Err`: the errors' JSON.
-    fn prepare_scene(&mut self, scene: &mut Scene) -> Result<(Prepared, Resolved), String> {
+    fn prepare_scene(
+        &mut self,
+        scene: &mut Scene,
+        overlay: Overlay,
+    ) -> Result<(Prepared, Resolved), String> {
         // Textures and glTF assets: decoded (or generated, for `builtin:`) here, once per
         // change of the scene's maps, never per frame.
         let resolved = self.resolve(scene).map_err(|e| document::errors_json(&e))?;
@@ -683,6 +718,7 @@ impl Playground {
         scene.image.height = height;
         let options = RenderOptions {
             floor: self.floor,
+            overlay,
             ..RenderOptions::default()
         };
         match self
@@ -755,7 +791,7 @@ impl Playground {
         };
         let (mut scene, _) =
             document::with_good_shader(loaded.scene, self.last_good_shader.as_ref());
-        match self.prepare_scene(&mut scene) {
+        match self.prepare_scene(&mut scene, Overlay::default()) {
             Ok((prepared, _)) => {
                 self.timed.push(prepared);
                 serde_json::json!({ "ok": true, "index": self.timed.len() - 1 }).to_string()
@@ -807,6 +843,31 @@ impl Playground {
     /// `fs_floor` instead of its shading (the bench page's floor, docs/performance.md).
     pub fn set_floor(&mut self, floor: bool) {
         self.floor = floor;
+    }
+
+    /// From the next `set_scene` on, the page's view shows the overlay's lines asked for (the
+    /// meshes' edges, their vertex normals, the lights' markers: `shadelab::gpu::overlay`) and
+    /// draws only the Phong terms asked for ([`Terms`]; `set_scene`'s `drawn` is then the scene
+    /// with the others off, what Validate sends).
+    pub fn set_view(
+        &mut self,
+        wireframe: bool,
+        normals: bool,
+        lights: bool,
+        ambient: bool,
+        diffuse: bool,
+        specular: bool,
+    ) {
+        self.overlay = Overlay {
+            wireframe,
+            normals,
+            lights,
+        };
+        self.terms = Terms {
+            ambient,
+            diffuse,
+            specular,
+        };
     }
 
     /// From the next `set_scene` on, draws `scale` canvas pixels per scene pixel (the page

@@ -7,9 +7,9 @@
 
 #![forbid(unsafe_code)]
 
+pub mod auto;
 pub mod color;
 pub mod gpu;
-pub mod lab;
 pub mod mesh;
 pub mod ramp;
 pub mod scene;
@@ -20,6 +20,8 @@ pub mod timing;
 pub mod accuracy;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod bench;
+#[cfg(not(target_arch = "wasm32"))]
+pub mod lab;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod metrics;
 #[cfg(not(target_arch = "wasm32"))]

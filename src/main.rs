@@ -188,7 +188,7 @@ fn main() -> ExitCode {
 }
 
 /// `"auto"` resolved as `shadelab render` draws it: the model's proposal checked against the
-/// f64 ground truth on this adapter (`lab::auto::checked`), one line per auto object and the
+/// f64 ground truth on this adapter (`lab::auto_fit::checked`), one line per auto object and the
 /// measured frame; a scene without auto comes back as it is.
 fn auto_checked(
     renderer: &mut shadelab::gpu::native::NativeRenderer,
@@ -197,8 +197,8 @@ fn auto_checked(
     if !scene.uses_auto() {
         return Ok(scene);
     }
-    let model = shadelab::lab::auto::AutoModel::builtin();
-    let checked = match shadelab::lab::auto::checked_on(
+    let model = shadelab::auto::AutoModel::builtin();
+    let checked = match shadelab::lab::auto_fit::checked_on(
         renderer,
         &scene,
         model,
@@ -210,7 +210,7 @@ fn auto_checked(
         // which names what is wrong with it.
         Err(e) => {
             eprintln!("warning: auto: the model's choice could not be checked ({e:#}); it is drawn unchecked");
-            let (resolved, choices) = shadelab::lab::auto::resolve(&scene, model);
+            let (resolved, choices) = shadelab::auto::resolve(&scene, model);
             for choice in &choices {
                 eprintln!("{choice}");
             }
@@ -400,7 +400,7 @@ fn lab(
         .map(|path| {
             let text = std::fs::read_to_string(&path)
                 .with_context(|| format!("--model: reading {}", path.display()))?;
-            serde_json::from_str::<lab::auto::AutoModel>(&text)
+            serde_json::from_str::<shadelab::auto::AutoModel>(&text)
                 .with_context(|| format!("--model: {} is not an auto model", path.display()))
         })
         .transpose()

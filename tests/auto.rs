@@ -6,7 +6,8 @@
 mod server_support;
 
 use serde_json::Value;
-use shadelab::lab::auto::{self, AutoModel};
+use shadelab::auto::{self, AutoModel};
+use shadelab::lab::auto_fit;
 use shadelab::scene::{parse_scene, Mesh, Scene, Shading, ShadingChoice};
 use std::path::{Path, PathBuf};
 
@@ -399,7 +400,7 @@ fn the_cli_prints_one_auto_line_per_auto_object() {
     // within the budget.
     let scene = parse_scene(&std::fs::read_to_string(&scene_path).unwrap()).unwrap();
     let mut gpu = shadelab::gpu::native::NativeRenderer::new(None).expect("an adapter");
-    let checked = auto::checked_on(
+    let checked = auto_fit::checked_on(
         &mut gpu,
         &scene,
         AutoModel::builtin(),
@@ -445,7 +446,7 @@ fn the_api_says_what_auto_chose_in_x_auto() {
     // ground truth (on the same adapter, the same measurements). The control: here the check
     // changes the model's choice, so a server drawing the model's would be caught.
     let mut gpu = shadelab::gpu::native::NativeRenderer::new(None).expect("an adapter");
-    let checked = auto::checked_on(
+    let checked = auto_fit::checked_on(
         &mut gpu,
         &scene,
         AutoModel::builtin(),

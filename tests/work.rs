@@ -211,7 +211,7 @@ fn vertex_work_rises_with_tessellation() {
     }
 }
 
-/// The fragments auto's cost model expects (`lab::auto::fragments`, from the object's disc and
+/// The fragments auto's cost model expects (`auto::fragments`, from the object's disc and
 /// its triangles) against the device's count, a sphere small and large from 8 × 4 to 512 × 256.
 /// Measured 2026-12-22: 0.895–1.547× of the count over these eight (1.547 the small sphere at
 /// 8 × 4; over the fit suite's 624 rows 0.69–1.63×); the bound sits just outside. Control: the
@@ -226,9 +226,9 @@ fn the_cost_models_fragment_estimate_follows_the_device_count() {
             let mut sc = sphere("phong", s, r);
             sc.objects[0].transform.scale = [scale; 3];
             let counted = work(&mut gpu, &sc, false).fragment_invocations as f64;
-            let f = shadelab::lab::features::object_features(&sc, 0).unwrap();
+            let f = shadelab::auto::regressors::object_features(&sc, 0).unwrap();
             let triangles = sc.objects[0].mesh.triangle_count();
-            let estimate = shadelab::lab::auto::fragments(f.disc_px, triangles);
+            let estimate = shadelab::auto::fragments(f.disc_px, triangles);
             let ratio = estimate / counted;
             eprintln!(
                 "scale {scale}, {s}×{r}: estimate / counted {ratio:.3}, pixels alone {:.3}",

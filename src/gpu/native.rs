@@ -256,7 +256,7 @@ impl NativeRenderer {
         assets: &dyn AssetLookup,
     ) -> Result<Prepared, GpuError> {
         // `"auto"` becomes explicit methods and tessellations before anything is built.
-        let scene = &*crate::lab::auto::resolved(scene);
+        let scene = &*crate::auto::resolved(scene);
         let resolved =
             Resolved::new(scene, assets, &TextureLimits::default()).map_err(GpuError::Texture)?;
         let renderer = if format == COLOR_FORMAT {

@@ -2,38 +2,25 @@
 //! suite asks (shading method × tessellation × specular model × MSAA × map choice), times each
 //! configuration on the adapter (each scene's configurations interleaved, with 95 % intervals) and measures its error against the f64 ground
 //! truth, then writes the rows, the charts (error against time, the Pareto front, the error
-//! budget), an offline report and the bounds the suite states. `"auto"` ([`auto`]) is the
-//! model fitted to these measurements that picks the cheapest configuration within a budget;
-//! it is the one part the browser needs too.
+//! budget), an offline report and the bounds the suite states. `"auto"` (`crate::auto`) is the
+//! model fitted to these measurements ([`auto_fit`]) that picks the cheapest configuration
+//! within a budget; it lives below the renderers, since the browser needs it too.
 //!
 //! See `docs/lab.md`.
 
-pub mod auto;
-pub mod features;
-
-#[cfg(not(target_arch = "wasm32"))]
+pub mod auto_fit;
 pub mod chart;
-#[cfg(not(target_arch = "wasm32"))]
 pub mod docs;
-#[cfg(not(target_arch = "wasm32"))]
 pub mod load;
-#[cfg(not(target_arch = "wasm32"))]
 pub mod regret;
-#[cfg(not(target_arch = "wasm32"))]
 pub mod report;
-#[cfg(not(target_arch = "wasm32"))]
 pub mod results;
-#[cfg(not(target_arch = "wasm32"))]
 pub mod run;
-#[cfg(not(target_arch = "wasm32"))]
 pub mod stability;
-#[cfg(not(target_arch = "wasm32"))]
 pub mod suite;
 
-#[cfg(not(target_arch = "wasm32"))]
 pub use native::*;
 
-#[cfg(not(target_arch = "wasm32"))]
 mod native {
     use super::results::LabResults;
     use std::path::{Path, PathBuf};
@@ -57,7 +44,7 @@ mod native {
     /// Fits auto's model on the run's rows and writes `lab/auto-model.json` (the binary embeds
     /// the model it was built with: rebuild to use the new one).
     pub fn write_refit(results: &LabResults) -> anyhow::Result<PathBuf> {
-        let mut model = super::auto::fit(&results.rows);
+        let mut model = super::auto_fit::fit(&results.rows);
         model.description = format!(
             "fitted by `{}` (suite {}, {} rows, adapter {})",
             results.command,
@@ -66,7 +53,7 @@ mod native {
             results.adapter
         );
         let path = super::suite::lab_dir().join("auto-model.json");
-        super::auto::write_model(&model, &path)?;
+        super::auto_fit::write_model(&model, &path)?;
         Ok(path)
     }
 

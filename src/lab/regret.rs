@@ -14,9 +14,10 @@
 //! copy of it. Auto's scene is what `shadelab render` draws: the model's proposal checked
 //! against the same ground truth ([`checked`]).
 
-use super::auto::{checked, AutoModel, LADDER};
+use super::auto_fit::checked;
 use super::results::{AutoEvaluation, Cheapest, SceneTiming};
 use super::run::{scene_timing, time_interleaved};
+use crate::auto::{AutoModel, LADDER};
 use crate::gpu::native::NativeRenderer;
 use crate::scene::{Mesh, Scene, Shading, ShadingChoice};
 use crate::timing::Plan;
@@ -166,7 +167,7 @@ pub fn evaluate(
         AutoEvaluation {
             scene: scene_name.to_string(),
             budget,
-            predicted_flip: super::auto::predicted_frame_flip(scene, model, &choices),
+            predicted_flip: crate::auto::predicted_frame_flip(scene, model, &choices),
             choices: choices.iter().map(ToString::to_string).collect(),
             flip_mean: auto_flip,
             frame_ms: auto_timing.median,

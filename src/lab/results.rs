@@ -218,7 +218,7 @@ pub struct AutoEvaluation {
     pub over_regret_bound: bool,
     /// Configurations the exhaustive search measured.
     pub searched: usize,
-    /// Resolutions auto's measured check rendered (`lab::auto::checked`).
+    /// Resolutions auto's measured check rendered (`lab::auto_fit::checked`).
     #[serde(default)]
     pub checked: usize,
 }

@@ -7,9 +7,9 @@
 //! is within ±5 %). Images and heatmaps are written as they finish; an interrupted run (Ctrl-C)
 //! times what its scene measured so far and leaves whole rows only.
 
-use super::features::object_features;
 use super::results::*;
 use super::suite::*;
+use crate::auto::regressors::object_features;
 use crate::gpu::native::NativeRenderer;
 use crate::gpu::Prepared;
 use crate::gpu::RenderOptions;
@@ -35,7 +35,7 @@ pub struct Options {
     /// Only the scenes whose name matches.
     pub only: Option<regex::Regex>,
     /// The auto model judged on the held-out scenes (`None`: the one built in).
-    pub model: Option<super::auto::AutoModel>,
+    pub model: Option<crate::auto::AutoModel>,
     /// The charts' x axis.
     pub x_axis: XAxis,
     /// The command line, recorded in `results.json`.
@@ -737,7 +737,7 @@ pub fn run(options: &Options, stop: &AtomicBool) -> anyhow::Result<LabResults> {
             options
                 .model
                 .as_ref()
-                .unwrap_or_else(|| super::auto::AutoModel::builtin()),
+                .unwrap_or_else(|| crate::auto::AutoModel::builtin()),
             plan,
             stop,
             |m| progress.set_message(m),

@@ -148,7 +148,7 @@ pub enum Methods {
 
 /// The reference with each object drawn by its own method ([`Methods::AsDrawn`]), as RGBA8.
 pub fn render_as_drawn(scene: &Scene) -> Result<image::RgbaImage, ReferenceError> {
-    let scene = &*crate::lab::auto::resolved(scene);
+    let scene = &*crate::auto::resolved(scene);
     render_methods(
         scene,
         &NoAssets,

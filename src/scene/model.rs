@@ -208,7 +208,7 @@ impl Scene {
     }
 
     /// Whether any object is drawn under `"auto"` (the scene must be resolved before drawing:
-    /// `crate::lab::auto::resolve`).
+    /// `crate::auto::resolve`).
     pub fn uses_auto(&self) -> bool {
         self.objects
             .iter()

@@ -319,7 +319,7 @@ fn png_response(rendered: Rendered, id: &str, etag: &str, immutable: bool) -> Re
 /// `x-auto` on a render of a scene that uses `"auto"`: what it drew per object, as JSON
 /// (`[{"object":"objects[0]","method":"phong","segments":64,"rings":32,"predicted_flip":…}]`):
 /// the worker's choice after checking the model against the ground truth
-/// (`lab::auto::checked`), kept with the cached render.
+/// (`lab::auto_fit::checked`), kept with the cached render.
 fn auto_header(response: &mut Response, kind: ImageKind, scene: &crate::scene::Scene, auto: &str) {
     if kind != ImageKind::Render || !scene.uses_auto() || auto.is_empty() {
         return;

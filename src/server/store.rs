@@ -33,7 +33,7 @@ pub struct CachedRender {
     /// What the render met but drew anyway (a glTF's skipped primitives, ignored extensions):
     /// a JSON array of `{"path", "message"}`.
     pub warnings: String,
-    /// What `"auto"` drew, the `x-auto` header's JSON (`lab::auto::checked`'s choices); empty
+    /// What `"auto"` drew, the `x-auto` header's JSON (`lab::auto_fit::checked`'s choices); empty
     /// for a scene without auto.
     pub auto: String,
 }

@@ -264,7 +264,7 @@ fn scene_errors(error: &str, errors: Vec<crate::scene::SceneError>) -> Message {
 const AUTO_CHECK_BUDGET: std::time::Duration = std::time::Duration::from_secs(4);
 
 /// `"auto"` resolved as `shadelab render` resolves it: the model's proposal checked against the
-/// f64 ground truth on this worker's adapter (`lab::auto::checked`); the scene to draw and the
+/// f64 ground truth on this worker's adapter (`lab::auto_fit::checked`); the scene to draw and the
 /// `x-auto` JSON of what it chose. A scene without auto comes back as it is. Where the check
 /// cannot run (the truth or the GPU cannot draw the scene, or it takes longer than
 /// [`AUTO_CHECK_BUDGET`]), the model's choice goes on to the render, which names what is wrong.
@@ -273,13 +273,14 @@ fn auto_checked(
     scene: Scene,
     assets: &RequestAssets,
 ) -> (Scene, String) {
-    use crate::lab::auto;
+    use crate::auto;
+    use crate::lab::auto_fit;
     if !scene.uses_auto() {
         return (scene, String::new());
     }
     let model = auto::AutoModel::builtin();
     // Within the render's deadline (10 s by default) whatever the scene.
-    let checked = auto::checked_on(renderer, &scene, model, assets, Some(AUTO_CHECK_BUDGET));
+    let checked = auto_fit::checked_on(renderer, &scene, model, assets, Some(AUTO_CHECK_BUDGET));
     let (resolved, choices) = match checked {
         Ok(c) => (c.scene, c.choices),
         Err(e) => {

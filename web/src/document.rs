@@ -5,10 +5,10 @@
 //! Nothing here touches the GPU or the browser, so it is tested natively.
 
 use serde::Serialize;
+use shadelab::auto::{self, AutoChoice, AutoModel};
 use shadelab::gpu::custom::{self, ShaderDiagnostic};
 use shadelab::gpu::renderer::keys_of;
 use shadelab::gpu::shader::{LightSet, ShaderKey};
-use shadelab::lab::auto::{self, AutoChoice, AutoModel};
 use shadelab::scene::{self, CustomShader, Scene, SceneError, Shading, DEFAULT_MATERIAL};
 
 /// A scene the page can use: the model to draw (with `"auto"` resolved), the canonical JSON

@@ -51,7 +51,7 @@ fn start(name: &str) -> (Server, Duration) {
 }
 
 fn scene_json(size: u32) -> String {
-    shadelab::bench::scene(size, 4).canonical_json()
+    shadelab::fixtures::bench_scene(size, 4).canonical_json()
 }
 
 /// One request: its latency, the worker's own render time (`x-render-ms`) and the PNG.
@@ -262,7 +262,7 @@ mod chromium {
     /// The bench scene with a distinctive background: a capture that never drew is then told
     /// apart at once (its corner is black or white, not sky blue).
     fn scene(size: u32) -> String {
-        let mut scene = shadelab::bench::scene(size, 4);
+        let mut scene = shadelab::fixtures::bench_scene(size, 4);
         scene.image.background = [0.25, 0.5, 0.75];
         scene.canonical_json()
     }

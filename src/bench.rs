@@ -5,114 +5,13 @@
 //! costs; first, where a server render's time goes ([`server_path`]). Each shading method's
 //! error against its time is the lab's study (`shadelab lab`, `crate::lab`).
 
+use crate::fixtures::{bench_scene, map_scenes};
 use crate::gpu::native::NativeRenderer;
 use crate::gpu::RenderOptions;
 use crate::scene::*;
 use crate::timing::{Estimate, Plan};
 use std::path::Path;
 use std::time::Instant;
-
-/// The benchmark scene: a fine sphere over a floor lit by `lights` point lights (unit total).
-pub fn scene(size: u32, lights: usize) -> Scene {
-    let lights = (0..lights)
-        .map(|i| {
-            let a = i as f64 / lights as f64 * std::f64::consts::TAU;
-            let c = 1.0 / lights as f64;
-            Light {
-                diffuse: [c; 3],
-                specular: [c; 3],
-                kind: LightKind::Point {
-                    position: [3.0 * a.cos(), 3.0, 3.0 * a.sin() + 1.0],
-                    attenuation: Attenuation::default(),
-                },
-            }
-        })
-        .collect();
-    Scene {
-        image: Image {
-            width: size,
-            height: size,
-            background: [0.0; 3],
-        },
-        camera: Camera {
-            eye: [0.0, 2.0, 5.0],
-            ..Camera::default()
-        },
-        lights,
-        objects: vec![
-            Object {
-                mesh: Mesh::Sphere {
-                    radius: 1.0,
-                    segments: 256,
-                    rings: 128,
-                },
-                material: MaterialRef::default(),
-                transform: Transform::default(),
-                shading: None,
-            },
-            Object {
-                mesh: Mesh::Plane {
-                    size: [8.0, 8.0],
-                    subdivisions: 1,
-                },
-                material: MaterialRef::default(),
-                transform: Transform {
-                    translate: [0.0, -1.0, 0.0],
-                    ..Transform::default()
-                },
-                shading: None,
-            },
-        ],
-        ..Scene::default()
-    }
-}
-
-/// The benchmark scene with each kind of map on every object, one at a time.
-pub fn map_scenes(plain: &Scene) -> Vec<(&'static str, Scene)> {
-    let with = |f: &dyn Fn(&mut Material, &mut Scene)| {
-        let mut s = plain.clone();
-        let mut m = Material::default();
-        f(&mut m, &mut s);
-        for o in &mut s.objects {
-            o.material = MaterialRef::Inline(m.clone());
-        }
-        s
-    };
-    let tex = |name: &str| Some(Texture::new(format!("builtin:{name}")));
-    let env = |projection| Environment {
-        map: Texture::new(if projection == Projection::Equirect {
-            "builtin:environment".to_string()
-        } else {
-            "builtin:environment-sphere".to_string()
-        }),
-        projection,
-        intensity: 1.0,
-        background: false,
-    };
-    vec![
-        ("plain Phong", plain.clone()),
-        ("diffuse map", with(&|m, _| m.diffuse_map = tex("bricks"))),
-        ("bump map", with(&|m, _| m.bump_map = tex("bricks-height"))),
-        (
-            "normal map",
-            with(&|m, _| m.normal_map = tex("bricks-normal")),
-        ),
-        (
-            "reflection (equirect)",
-            with(&|m, s| {
-                m.reflectivity = [0.5; 3];
-                s.environment = Some(env(Projection::Equirect));
-            }),
-        ),
-        (
-            "reflection (sphere map)",
-            with(&|m, s| {
-                m.reflectivity = [0.5; 3];
-                s.environment = Some(env(Projection::Sphere));
-            }),
-        ),
-    ]
-}
 
 /// The bench's timing plan: `runs` rounds at least (6 at the least: a median's 95 % interval
 /// needs them), up to four times as many, until every interval is within ±5 %.
@@ -157,7 +56,7 @@ pub fn server_path(gpu: &mut NativeRenderer, runs: usize) -> anyhow::Result<Stri
     use crate::server::worker::encode_png_with;
     use image::codecs::png::{CompressionType, FilterType};
     let size = 512;
-    let s = scene(size, 4);
+    let s = bench_scene(size, 4);
     let json = s.canonical_json();
     let floor = RenderOptions {
         floor: true,
@@ -299,7 +198,7 @@ pub fn run(exe: &Path, runs: usize, adapter: Option<&str>) -> anyhow::Result<Str
     };
     for size in [256u32, 512, 1024] {
         for lights in [1usize, 4, 16] {
-            let s = scene(size, lights);
+            let s = bench_scene(size, lights);
             gpu.render(&s)?; // compile the variant, upload the meshes
             let path = tmp.join(format!("{size}-{lights}.json"));
             std::fs::write(&path, s.canonical_json())?;
@@ -333,7 +232,7 @@ pub fn run(exe: &Path, runs: usize, adapter: Option<&str>) -> anyhow::Result<Str
         general_shader: true,
         ..RenderOptions::default()
     };
-    let cases: Vec<Scene> = [1usize, 4].map(|lights| scene(1024, lights)).to_vec();
+    let cases: Vec<Scene> = [1usize, 4].map(|lights| bench_scene(1024, lights)).to_vec();
     let mut prepared = Vec::new();
     for s in &cases {
         for options in [RenderOptions::default(), general] {
@@ -353,7 +252,7 @@ pub fn run(exe: &Path, runs: usize, adapter: Option<&str>) -> anyhow::Result<Str
         );
     }
     out += "\n| map (1024², 1 point light, every object mapped) | GPU warm (ms) | vs plain Phong |\n|---|---|---|\n";
-    let plain = scene(1024, 1);
+    let plain = bench_scene(1024, 1);
     let maps = map_scenes(&plain);
     let mut prepared = Vec::new();
     for (_, s) in &maps {

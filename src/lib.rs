@@ -9,12 +9,17 @@
 
 pub mod auto;
 pub mod color;
+pub mod fixtures;
 pub mod gpu;
+pub mod image_header;
 pub mod mesh;
 pub mod ramp;
 pub mod scene;
 pub mod texture;
 pub mod timing;
+
+#[cfg(test)]
+mod tidy;
 
 #[cfg(not(target_arch = "wasm32"))]
 pub mod accuracy;

@@ -364,7 +364,7 @@ fn versions() -> std::collections::BTreeMap<String, String> {
 /// The benchmark scene with its `count` lights turned into `kind` lights (same places, aimed at
 /// the origin).
 fn lights_scene(size: u32, count: usize, kind: &str) -> Scene {
-    let mut scene = crate::bench::scene(size, count);
+    let mut scene = crate::fixtures::bench_scene(size, count);
     for light in &mut scene.lights {
         let LightKind::Point { position, .. } = light.kind else {
             continue;
@@ -410,7 +410,7 @@ fn feature_costs(
             ));
         }
     }
-    for (name, scene) in crate::bench::map_scenes(&crate::bench::scene(size, 1)) {
+    for (name, scene) in crate::fixtures::map_scenes(&crate::fixtures::bench_scene(size, 1)) {
         cases.push((name.to_string(), 1, scene));
     }
     progress.set_message("feature costs: preparing");

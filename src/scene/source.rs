@@ -13,8 +13,7 @@ use base64::engine::general_purpose::{GeneralPurpose, GeneralPurposeConfig};
 use base64::engine::DecodePaddingMode;
 use base64::Engine as _;
 
-pub const PNG_MIME: &str = "image/png";
-pub const JPEG_MIME: &str = "image/jpeg";
+pub use crate::image_header::{JPEG_MIME, PNG_MIME};
 pub const GLTF_JSON_MIME: &str = "model/gltf+json";
 pub const GLTF_BINARY_MIME: &str = "model/gltf-binary";
 
@@ -187,12 +186,12 @@ fn decode_data_uri<'a>(src: &'a str, mimes: &[&str]) -> Result<(&'a str, Vec<u8>
 /// A `data:` image: a PNG or JPEG (by its signature, agreeing with the URI's type) whose
 /// header's size is within the texture limit. Decoding is the texture loader's.
 fn check_image(mime: &str, bytes: &[u8]) -> Result<(), String> {
-    use crate::texture::{image_size, ImageFormat};
+    use crate::image_header::{image_size, HeaderError, ImageFormat};
     // `decode_data_uri` let only these two types through.
     let claimed = ImageFormat::from_mime(mime).unwrap_or(ImageFormat::Png);
     let (format, width, height) = match image_size(bytes) {
         Ok(found) => found,
-        Err(crate::texture::TextureError::NotAnImage) => {
+        Err(HeaderError::NotAnImage) => {
             return Err(format!(
                 "the data URI does not hold a {} (no {} signature)",
                 claimed.name(),

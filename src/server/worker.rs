@@ -415,8 +415,7 @@ pub fn check_asset(kind: AssetKind, bytes: &[u8]) -> Result<(String, Vec<String>
     match kind {
         AssetKind::Png | AssetKind::Jpeg => {
             let format = ImageFormat::from_mime(kind.mime()).unwrap_or(ImageFormat::Png);
-            let level = format
-                .decode(bytes, &TextureLimits::default())
+            let level = crate::texture::decode_as(format, bytes, &TextureLimits::default())
                 .map_err(|e| e.to_string())?;
             Ok((
                 format!("{} {}×{}", format.name(), level.width, level.height),

@@ -10,105 +10,37 @@
 //! the browser's wasm and for the f64 reference alike, so all three sample the same texels.
 
 use super::{builtin, AssetLookup, Level, TextureError, TextureLimits};
-use crate::scene::source::{JPEG_MIME, PNG_MIME};
 use crate::scene::AssetSource;
 use image::ImageDecoder as _;
 use std::io::Cursor;
 
-const PNG_SIGNATURE: &[u8; 8] = b"\x89PNG\r\n\x1a\n";
-/// SOI and the first byte of the next marker.
-const JPEG_SIGNATURE: &[u8; 3] = &[0xFF, 0xD8, 0xFF];
+pub use crate::image_header::ImageFormat;
+use crate::image_header::{self, image_error, JPEG_MIME, JPEG_SIGNATURE, PNG_MIME};
 
-/// The encodings a texture may come in.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum ImageFormat {
-    Png,
-    Jpeg,
-}
-
-impl ImageFormat {
-    /// By signature: the first bytes of the file, never a name or a claimed type.
-    pub fn sniff(bytes: &[u8]) -> Option<Self> {
-        if bytes.starts_with(PNG_SIGNATURE) {
-            Some(ImageFormat::Png)
-        } else if bytes.starts_with(JPEG_SIGNATURE) {
-            Some(ImageFormat::Jpeg)
-        } else {
-            None
-        }
-    }
-
-    /// By a claimed type (`image/png`, `image/jpeg`, any case); `None` for any other.
-    pub fn from_mime(mime: &str) -> Option<Self> {
-        [ImageFormat::Png, ImageFormat::Jpeg]
-            .into_iter()
-            .find(|f| mime.eq_ignore_ascii_case(f.mime()))
-    }
-
-    /// Decodes `bytes` as this format, under `limits` ([`decode_png`], [`decode_jpeg`]).
-    pub fn decode(self, bytes: &[u8], limits: &TextureLimits) -> Result<Level, TextureError> {
-        match self {
-            ImageFormat::Png => decode_png(bytes, limits),
-            ImageFormat::Jpeg => decode_jpeg(bytes, limits),
-        }
-    }
-
-    pub fn mime(self) -> &'static str {
-        match self {
-            ImageFormat::Png => PNG_MIME,
-            ImageFormat::Jpeg => JPEG_MIME,
-        }
-    }
-
-    pub fn name(self) -> &'static str {
-        match self {
-            ImageFormat::Png => "PNG",
-            ImageFormat::Jpeg => "JPEG",
-        }
+/// Decodes `bytes` as `format`, under `limits` ([`decode_png`], [`decode_jpeg`]).
+pub fn decode_as(
+    format: ImageFormat,
+    bytes: &[u8],
+    limits: &TextureLimits,
+) -> Result<Level, TextureError> {
+    match format {
+        ImageFormat::Png => decode_png(bytes, limits),
+        ImageFormat::Jpeg => decode_jpeg(bytes, limits),
     }
 }
 
 /// The format and the width and height a PNG or JPEG declares in its header, read without
-/// decoding a pixel (the JPEG decoder reads markers up to the frame header and stops).
+/// decoding a pixel ([`image_header::image_size`]).
 pub fn image_size(bytes: &[u8]) -> Result<(ImageFormat, u32, u32), TextureError> {
-    match ImageFormat::sniff(bytes) {
-        Some(ImageFormat::Png) => png_header_size(bytes).map(|(w, h)| (ImageFormat::Png, w, h)),
-        Some(ImageFormat::Jpeg) => {
-            let decoder =
-                image::codecs::jpeg::JpegDecoder::new(Cursor::new(bytes)).map_err(image_error)?;
-            let (w, h) = decoder.dimensions();
-            Ok((ImageFormat::Jpeg, w, h))
-        }
-        None => Err(TextureError::NotAnImage),
-    }
+    Ok(image_header::image_size(bytes)?)
 }
 
 /// Decodes a PNG or a JPEG, told apart by signature, to 8-bit RGBA under `limits`.
 pub fn decode_image(bytes: &[u8], limits: &TextureLimits) -> Result<Level, TextureError> {
     match ImageFormat::sniff(bytes) {
-        Some(format) => format.decode(bytes, limits),
+        Some(format) => decode_as(format, bytes, limits),
         None => Err(TextureError::NotAnImage),
     }
-}
-
-/// The width and height in a PNG's IHDR chunk (which the format requires to come first).
-fn png_header_size(bytes: &[u8]) -> Result<(u32, u32), TextureError> {
-    if bytes.len() < 8 || &bytes[..8] != PNG_SIGNATURE {
-        return Err(TextureError::NotPng);
-    }
-    if bytes.len() < 24 {
-        return Err(TextureError::Corrupt(
-            "the file ends inside its header (IHDR)".into(),
-        ));
-    }
-    if &bytes[12..16] != b"IHDR" {
-        return Err(TextureError::Corrupt(
-            "the first chunk is not the header (IHDR)".into(),
-        ));
-    }
-    let be =
-        |at: usize| u32::from_be_bytes([bytes[at], bytes[at + 1], bytes[at + 2], bytes[at + 3]]);
-    Ok((be(16), be(20)))
 }
 
 fn check_size(width: u32, height: u32, limits: &TextureLimits) -> Result<(), TextureError> {
@@ -142,15 +74,16 @@ pub fn decode_png(bytes: &[u8], limits: &TextureLimits) -> Result<Level, Texture
             max: limits.max_bytes,
         });
     }
-    let (width, height) = png_header_size(bytes)?;
+    let (width, height) = image_header::png_header_size(bytes)?;
     check_size(width, height, limits)?;
 
     let decoder = image::codecs::png::PngDecoder::with_limits(
         Cursor::new(bytes),
         decoder_limits(width, height, limits),
     )
-    .map_err(image_error)?;
-    let image = image::DynamicImage::from_decoder(decoder).map_err(image_error)?;
+    .map_err(|e| TextureError::from(image_error(e)))?;
+    let image = image::DynamicImage::from_decoder(decoder)
+        .map_err(|e| TextureError::from(image_error(e)))?;
     level(image, width, height)
 }
 
@@ -167,14 +100,15 @@ pub fn decode_jpeg(bytes: &[u8], limits: &TextureLimits) -> Result<Level, Textur
     if !bytes.starts_with(JPEG_SIGNATURE) {
         return Err(TextureError::NotAnImage);
     }
-    let mut decoder =
-        image::codecs::jpeg::JpegDecoder::new(Cursor::new(bytes)).map_err(image_error)?;
+    let mut decoder = image::codecs::jpeg::JpegDecoder::new(Cursor::new(bytes))
+        .map_err(|e| TextureError::from(image_error(e)))?;
     let (width, height) = decoder.dimensions();
     check_size(width, height, limits)?;
     decoder
         .set_limits(decoder_limits(width, height, limits))
-        .map_err(image_error)?;
-    let image = image::DynamicImage::from_decoder(decoder).map_err(image_error)?;
+        .map_err(|e| TextureError::from(image_error(e)))?;
+    let image = image::DynamicImage::from_decoder(decoder)
+        .map_err(|e| TextureError::from(image_error(e)))?;
     level(image, width, height)
 }
 
@@ -207,16 +141,6 @@ fn level(image: image::DynamicImage, width: u32, height: u32) -> Result<Level, T
         height,
         texels,
     })
-}
-
-fn image_error(e: image::ImageError) -> TextureError {
-    match e {
-        image::ImageError::IoError(io) if io.kind() == std::io::ErrorKind::UnexpectedEof => {
-            TextureError::Corrupt("the file ends before its image data does".into())
-        }
-        image::ImageError::Limits(l) => TextureError::Corrupt(format!("over the limits: {l}")),
-        other => TextureError::Corrupt(other.to_string()),
-    }
 }
 
 /// The level-0 image of a texture source: `builtin:NAME` (generated), `asset:ID` (from
@@ -263,7 +187,7 @@ pub fn load(
                     format.mime(),
                     found.name()
                 ))),
-                _ => format.decode(&bytes, limits),
+                _ => decode_as(format, &bytes, limits),
             }
         }
         None => Err(TextureError::NotASource(shorten(src))),

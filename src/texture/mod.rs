@@ -14,7 +14,7 @@ mod sample;
 mod set;
 
 pub use builtin::{builtin, builtin_ref, normal_map_from_height, sky_radiance, SUN_DIRECTION};
-pub use decode::{decode_image, decode_jpeg, decode_png, image_size, load, ImageFormat};
+pub use decode::{decode_as, decode_image, decode_jpeg, decode_png, image_size, load, ImageFormat};
 pub use mip::mip_chain;
 pub use sample::{env_direction_to_uv, lod, sample, sample_level, texel_linear};
 pub use set::{material_maps, resolve_scene, TextureSet};
@@ -124,4 +124,15 @@ pub enum TextureError {
     NotASource(String),
     #[error("bad data URI: {0}")]
     BadDataUri(String),
+}
+
+impl From<crate::image_header::HeaderError> for TextureError {
+    fn from(e: crate::image_header::HeaderError) -> Self {
+        use crate::image_header::HeaderError;
+        match e {
+            HeaderError::NotPng => TextureError::NotPng,
+            HeaderError::NotAnImage => TextureError::NotAnImage,
+            HeaderError::Corrupt(why) => TextureError::Corrupt(why),
+        }
+    }
 }

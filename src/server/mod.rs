@@ -7,6 +7,11 @@
 //!   ([`protocol`]), each with a deadline, so a hung or crashing render costs one worker;
 //! - [`store`]: SQLite in the data directory (scenes, assets, the render cache);
 //! - [`rate`], [`telemetry`]: per-client token buckets; Prometheus metrics;
+//! - [`config`]: the command line and the limits; [`error`]: the JSON error body every route
+//!   answers with;
+//! - [`site`]: the embedded page, wasm and bundles (precompressed copies served as asked);
+//! - [`lab`], [`lab_chart`]: the Lab tab's routes (the report a `shadelab lab` run wrote, the
+//!   comparison against the ground truth, the sweep's chart);
 //! - this module: start-up, the router, and the middleware every request passes (request id,
 //!   tracing span, metrics, security headers, same-origin and rate checks).
 

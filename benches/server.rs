@@ -23,6 +23,7 @@
 
 use image::RgbaImage;
 use shadelab::metrics;
+use shadelab::timing::ms;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
@@ -78,10 +79,6 @@ fn render(http: &reqwest::blocking::Client, base: &str, body: &str) -> (Duration
 fn percentile(sorted: &[Duration], p: f64) -> Duration {
     let rank = ((p / 100.0) * sorted.len() as f64).ceil() as usize;
     sorted[rank.clamp(1, sorted.len()) - 1]
-}
-
-fn ms(d: Duration) -> f64 {
-    d.as_secs_f64() * 1e3
 }
 
 /// Prints a line and keeps it for the README (`SHADELAB_BENCH_WRITE_DOCS`).

@@ -6,6 +6,7 @@
 use anyhow::Context;
 use clap::{Parser, Subcommand};
 use shadelab::scene::{self, Scene};
+use shadelab::timing::ms;
 use std::io::Read;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -501,10 +502,6 @@ fn lab(
         )));
     }
     Ok(())
-}
-
-fn ms(d: std::time::Duration) -> f64 {
-    d.as_secs_f64() * 1e3
 }
 
 /// Reads and validates a scene; every problem is bad input (exit 2), listed with its path.

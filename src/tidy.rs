@@ -1,7 +1,8 @@
 //! The layers of ARCHITECTURE.md, kept honest: every `crate::` path in `src/` points down the
-//! declared order, never up or sideways. A test, not a library module.
+//! declared order, never up or sideways; and no two sibling modules use each other, however
+//! indirectly. A test, not a library module.
 
-use std::collections::BTreeSet;
+use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
 
 /// The layers, lowest first; a module may use only modules of lower layers (the same layer's
@@ -103,6 +104,190 @@ fn rust_files(dir: &Path, out: &mut Vec<std::path::PathBuf>) {
             out.push(path);
         }
     }
+}
+
+/// Sibling cycles not yet cut, each sorted. The test fails on any other, and on one of these
+/// once it is gone (so that the list only shrinks). The server's router file holds the state
+/// and helpers its route files use (issue 25, item 3).
+const KNOWN_CYCLES: &[&[&str]] = &[&[
+    "server::api",
+    "server::config",
+    "server::input",
+    "server::lab",
+    "server::site",
+]];
+
+/// A file's module path: `scene/parse.rs` → `scene::parse`, `mesh/gltf/mod.rs` → `mesh::gltf`.
+fn module_of(rel: &str) -> String {
+    let stem = rel.trim_end_matches(".rs");
+    let stem = stem.strip_suffix("/mod").unwrap_or(stem);
+    stem.replace('/', "::")
+}
+
+fn parent(module: &str) -> &str {
+    module.rsplit_once("::").map_or("", |(p, _)| p)
+}
+
+/// The modules of `modules` each module uses that share its parent: through `super::x` and
+/// `crate::a::x` paths (a module's use of its own parent or children is not a sibling's).
+fn sibling_edges(files: &BTreeMap<String, String>) -> BTreeMap<String, BTreeSet<String>> {
+    let modules: BTreeSet<&str> = files.keys().map(String::as_str).collect();
+    let mut edges: BTreeMap<String, BTreeSet<String>> = BTreeMap::new();
+    for (module, text) in files {
+        let up = parent(module);
+        for line in text.lines() {
+            let code = line.split("//").next().unwrap_or("");
+            let mut targets = Vec::new();
+            for (prefix, base) in [("super::", up.to_string()), ("crate::", String::new())] {
+                let mut rest = code;
+                while let Some(at) = rest.find(prefix) {
+                    let after = &rest[at + prefix.len()..];
+                    // Not `crate::` inside a longer word (e.g. `my_crate::`).
+                    let boundary = rest[..at]
+                        .chars()
+                        .last()
+                        .is_none_or(|c| !(c.is_alphanumeric() || c == '_'));
+                    let path: String = after
+                        .chars()
+                        .take_while(|c| c.is_alphanumeric() || *c == '_' || *c == ':')
+                        .collect();
+                    if boundary {
+                        // The longest prefix of the path that names a module.
+                        let mut best = None;
+                        let mut acc = base.clone();
+                        for part in path.split("::").filter(|p| !p.is_empty()) {
+                            acc = if acc.is_empty() {
+                                part.to_string()
+                            } else {
+                                format!("{acc}::{part}")
+                            };
+                            if modules.contains(acc.as_str()) {
+                                best = Some(acc.clone());
+                            } else {
+                                break;
+                            }
+                        }
+                        targets.extend(best);
+                    }
+                    rest = after;
+                }
+            }
+            for t in targets {
+                if t != *module && parent(&t) == up && !up.is_empty() {
+                    edges.entry(module.clone()).or_default().insert(t);
+                }
+            }
+        }
+    }
+    edges
+}
+
+/// The strongly connected sets of more than one module (Tarjan's), each sorted.
+fn cycles(edges: &BTreeMap<String, BTreeSet<String>>) -> BTreeSet<Vec<String>> {
+    struct State<'a> {
+        edges: &'a BTreeMap<String, BTreeSet<String>>,
+        index: BTreeMap<&'a str, usize>,
+        low: BTreeMap<&'a str, usize>,
+        stack: Vec<&'a str>,
+        on: BTreeSet<&'a str>,
+        out: BTreeSet<Vec<String>>,
+    }
+    fn visit<'a>(s: &mut State<'a>, v: &'a str) {
+        let i = s.index.len();
+        s.index.insert(v, i);
+        s.low.insert(v, i);
+        s.stack.push(v);
+        s.on.insert(v);
+        if let Some(next) = s.edges.get(v) {
+            for w in next {
+                if !s.index.contains_key(w.as_str()) {
+                    visit(s, w);
+                    let lw = s.low[w.as_str()];
+                    let lv = s.low.get_mut(v).unwrap();
+                    *lv = (*lv).min(lw);
+                } else if s.on.contains(w.as_str()) {
+                    let iw = s.index[w.as_str()];
+                    let lv = s.low.get_mut(v).unwrap();
+                    *lv = (*lv).min(iw);
+                }
+            }
+        }
+        if s.low[v] == s.index[v] {
+            let mut set = Vec::new();
+            while let Some(w) = s.stack.pop() {
+                s.on.remove(w);
+                set.push(w.to_string());
+                if w == v {
+                    break;
+                }
+            }
+            if set.len() > 1 {
+                set.sort();
+                s.out.insert(set);
+            }
+        }
+    }
+    let mut s = State {
+        edges,
+        index: BTreeMap::new(),
+        low: BTreeMap::new(),
+        stack: Vec::new(),
+        on: BTreeSet::new(),
+        out: BTreeSet::new(),
+    };
+    for v in edges.keys() {
+        if !s.index.contains_key(v.as_str()) {
+            visit(&mut s, v);
+        }
+    }
+    s.out
+}
+
+#[test]
+fn no_two_sibling_modules_use_each_other() {
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    let mut paths = Vec::new();
+    rust_files(&src, &mut paths);
+    let files: BTreeMap<String, String> = paths
+        .iter()
+        .map(|p| {
+            let rel = p
+                .strip_prefix(&src)
+                .unwrap()
+                .to_string_lossy()
+                .replace('\\', "/");
+            (module_of(&rel), std::fs::read_to_string(p).unwrap())
+        })
+        .filter(|(m, _)| m != "lib" && m != "main" && m != "tidy")
+        .collect();
+    let found = cycles(&sibling_edges(&files));
+    let known: BTreeSet<Vec<String>> = KNOWN_CYCLES
+        .iter()
+        .map(|c| c.iter().map(|m| m.to_string()).collect())
+        .collect();
+    assert_eq!(
+        found, known,
+        "sibling cycles (each a set of modules that use each other)"
+    );
+    // The control: a made-up pair that use each other is one cycle; a chain is none.
+    let made_up = |a: &str, b: &str| -> BTreeMap<String, String> {
+        [
+            ("x::a".to_string(), a.to_string()),
+            ("x::b".to_string(), b.to_string()),
+            ("x".to_string(), String::new()),
+        ]
+        .into()
+    };
+    let pair = cycles(&sibling_edges(&made_up(
+        "use super::b::Thing;",
+        "fn f() { crate::x::a::g() }",
+    )));
+    assert_eq!(pair, [vec!["x::a".to_string(), "x::b".to_string()]].into());
+    assert!(cycles(&sibling_edges(&made_up(
+        "use super::b::Thing;",
+        "use super::Parent;"
+    )))
+    .is_empty());
 }
 
 #[test]

@@ -94,6 +94,11 @@ impl Estimate {
     }
 }
 
+/// A duration in milliseconds, the unit every time here is stated in.
+pub fn ms(d: std::time::Duration) -> f64 {
+    d.as_secs_f64() * 1e3
+}
+
 /// The median of `samples` (the mean of the two middle ones for an even count).
 pub fn median(samples: &[f64]) -> f64 {
     let mut v = samples.to_vec();

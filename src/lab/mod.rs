@@ -12,6 +12,7 @@ pub mod auto_fit;
 pub mod chart;
 pub mod docs;
 pub mod load;
+pub mod measure;
 pub mod regret;
 pub mod report;
 pub mod results;

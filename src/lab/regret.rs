@@ -15,8 +15,8 @@
 //! against the same ground truth ([`checked`]).
 
 use super::auto_fit::checked;
+use super::measure::{scene_timing, time_interleaved};
 use super::results::{AutoEvaluation, Cheapest, SceneTiming};
-use super::run::{scene_timing, time_interleaved};
 use crate::auto::{AutoModel, LADDER};
 use crate::gpu::native::NativeRenderer;
 use crate::scene::{Mesh, Scene, Shading, ShadingChoice};

@@ -239,6 +239,22 @@ impl bevy_mikktspace::Geometry for Corners<'_> {
     }
 }
 
+/// `t` with unit xyz and w = ±1 (glTF requires both; a zero tangent gets one perpendicular to
+/// the normal).
+pub fn unit_tangent(t: [f32; 4], normal: [f32; 3]) -> [f32; 4] {
+    let v = glam::DVec3::new(t[0].into(), t[1].into(), t[2].into()).normalize_or_zero();
+    if v == glam::DVec3::ZERO {
+        let f = fallback_tangent(normal);
+        return [f[0], f[1], f[2], if t[3] < 0.0 { -1.0 } else { 1.0 }];
+    }
+    [
+        v.x as f32,
+        v.y as f32,
+        v.z as f32,
+        if t[3] < 0.0 { -1.0 } else { 1.0 },
+    ]
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

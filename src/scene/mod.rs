@@ -3,6 +3,7 @@
 //! form that gives content ids. The user-facing reference is `docs/scene-format.md`.
 
 mod canonical;
+mod error;
 pub mod model;
 mod parse;
 mod reader;

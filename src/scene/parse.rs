@@ -5,6 +5,7 @@
 //! with a default standing in for a wrong value (so parsing goes on), then checks the rules that
 //! relate fields (near < far, minor < major) only when those fields read cleanly.
 
+pub use super::error::{SceneError, SceneErrors};
 use super::model::*;
 use super::reader::{
     describe, format_f64, format_vec, list, nearest, truncate, Bounds, Path, Reader,
@@ -15,25 +16,6 @@ use serde_json::{Map, Value};
 use std::collections::BTreeMap;
 use std::fmt;
 use std::sync::LazyLock;
-
-/// One problem with a scene, at a JSON path such as `lights[2].attenuation.linear` (`$` for the
-/// document as a whole). The message says what was expected and what was found.
-#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct SceneError {
-    pub path: String,
-    pub message: String,
-}
-
-impl fmt::Display for SceneError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{}: {}", self.path, self.message)
-    }
-}
-
-/// Every problem found in a scene (the first 100), in the order the format lists the fields.
-#[derive(Clone, Debug, PartialEq, thiserror::Error)]
-#[error("invalid scene: {}", .0.iter().map(|e| format!("{}: {}", e.path, e.message)).collect::<Vec<_>>().join("; "))]
-pub struct SceneErrors(pub Vec<SceneError>);
 
 /// Parses and validates a scene from JSON text. Malformed JSON and duplicate keys are reported
 /// at `$` with serde_json's line and column; everything else at its own path.

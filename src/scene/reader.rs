@@ -2,8 +2,8 @@
 //! there is an error), error collection with a cap, and typed readers that say what they
 //! expected and return `None` on a mistake so that parsing goes on and finds the next one.
 
+use super::error::SceneError;
 use super::model::{MAX_COORDINATE, MAX_RADIANCE, MIN_DIRECTION_LENGTH};
-use super::parse::SceneError;
 use serde_json::{Map, Number, Value};
 
 /// At most this many errors are kept; a scene with a million bad vertices reports the first ones.

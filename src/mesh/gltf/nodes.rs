@@ -2,8 +2,8 @@
 //! and refused unless the nodes form trees; a node's local matrix; a primitive baked into world
 //! space.
 
-use super::primitives::unit_tangent;
 use super::{count, invalid, GltfError, Importer};
+use crate::mesh::tangents::unit_tangent;
 use crate::mesh::MeshData;
 use glam::{DMat3, DMat4, DQuat, DVec3};
 use gltf::json;

@@ -4,9 +4,9 @@
 
 use super::nodes::bake;
 use super::{invalid, GltfError, GltfMaterial, GltfPrimitive, Importer};
-use crate::mesh::tangents::{assign_mikktspace, fallback_tangent};
+use crate::mesh::tangents::{assign_mikktspace, fallback_tangent, unit_tangent};
 use crate::mesh::{flat_faces, MeshData};
-use glam::{DMat4, DVec3};
+use glam::DMat4;
 use gltf::json;
 use gltf::json::accessor::ComponentType;
 use gltf::json::mesh::{Mode, Semantic};
@@ -282,20 +282,4 @@ fn triangle_list(corners: &[u32], mode: Mode) -> Vec<u32> {
             .collect(),
         _ => corners.to_vec(),
     }
-}
-
-/// `t` with unit xyz and w = ±1 (glTF requires both; a zero tangent gets one perpendicular to
-/// the normal).
-pub(super) fn unit_tangent(t: [f32; 4], normal: [f32; 3]) -> [f32; 4] {
-    let v = DVec3::new(t[0].into(), t[1].into(), t[2].into()).normalize_or_zero();
-    if v == DVec3::ZERO {
-        let f = fallback_tangent(normal);
-        return [f[0], f[1], f[2], if t[3] < 0.0 { -1.0 } else { 1.0 }];
-    }
-    [
-        v.x as f32,
-        v.y as f32,
-        v.z as f32,
-        if t[3] < 0.0 { -1.0 } else { 1.0 },
-    ]
 }

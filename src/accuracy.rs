@@ -81,8 +81,9 @@ impl Summary {
     }
 }
 
+/// The checkout's `tests/` (the current directory's: `crate::lab::suite::checkout_root`).
 pub fn tests_dir() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests")
+    crate::lab::suite::checkout_root().join("tests")
 }
 
 pub fn bounds_path() -> PathBuf {

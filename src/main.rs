@@ -296,7 +296,7 @@ fn run(command: Command) -> Result<(), Failure> {
                 let table = shadelab::bench::server_path(&mut gpu, runs.max(1))?;
                 if write_docs {
                     shadelab::bench::write_server_path_docs(
-                        std::path::Path::new(env!("CARGO_MANIFEST_DIR")),
+                        &shadelab::lab::suite::checkout_root(),
                         &table,
                         runs.max(1),
                         &shadelab::gpu::native::describe(gpu.adapter_info()),

@@ -459,9 +459,10 @@ fn command_line(command: &str) -> String {
     }
 }
 
-/// The source tree: where `lab/` and `tests/stability.rs` are.
+/// The checkout: where `lab/` and `tests/stability.rs` are (`suite::checkout_root`, the current
+/// directory).
 fn source_root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+    super::suite::checkout_root()
 }
 
 /// `const NAME: T = VALUE; // comment` in `source`: the value and the comment after it (the

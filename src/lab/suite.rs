@@ -219,14 +219,17 @@ fn default_budget() -> f64 {
     0.005
 }
 
-/// The `lab/` folder: `./lab` when it holds suites, else the source tree's.
+/// The checkout the lab's inputs (`lab/`), the accuracy suite (`tests/`) and the generated
+/// documents live in: the current directory. A binary reads no path it was built at, so a
+/// copied `shadelab` behaves as the one in its checkout: run the lab, the accuracy suite and
+/// `--write-docs` from a checkout of shadelab.
+pub fn checkout_root() -> PathBuf {
+    PathBuf::from(".")
+}
+
+/// The `lab/` folder of the checkout ([`checkout_root`]).
 pub fn lab_dir() -> PathBuf {
-    let local = PathBuf::from("lab");
-    if local.join("suites").is_dir() {
-        local
-    } else {
-        PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/lab"))
-    }
+    checkout_root().join("lab")
 }
 
 /// The suite file `name` names: a known suite's name (`quick`) or a path to a `.json` file.
@@ -239,6 +242,16 @@ pub fn suite_path(lab: &Path, name: &str) -> PathBuf {
 }
 
 fn read(path: &Path) -> Result<String, SuiteError> {
+    if path.starts_with(lab_dir()) && !lab_dir().join("suites").is_dir() {
+        return Err(SuiteError::Read {
+            path: path.to_path_buf(),
+            source: std::io::Error::new(
+                std::io::ErrorKind::NotFound,
+                "there is no lab/suites/ folder in the current directory: the lab runs from a \
+                 checkout of shadelab (or give a suite file's path)",
+            ),
+        });
+    }
     std::fs::read_to_string(path).map_err(|source| SuiteError::Read {
         path: path.to_path_buf(),
         source,

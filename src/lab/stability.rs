@@ -1,7 +1,7 @@
 //! Where methods fail: the stability cases (`lab/stability/*.json`, measured by
 //! `lab/suites/stability.json`) and the generator of `docs/stability.md` from a run of them.
 //!
-//! The case table ([`CASES`]) holds what no measurement can say: each case's title, what it
+//! The case table ([`cases`], `lab/stability-cases.json`) holds what no measurement can say: each case's title, what it
 //! tests, why a method fails there and what to pick instead, and which tests in
 //! `tests/stability.rs` hold it. Everything else in the document comes from the run: the
 //! numbers (each row's), the verdicts (computed by [`breaks`]), the pictures (composed from
@@ -16,334 +16,47 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 /// A test in `tests/stability.rs` that holds part of a case, and the constants it bounds by.
+#[derive(Debug, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Assertion {
     /// The test function's name.
-    pub test: &'static str,
+    pub test: String,
     /// What it asserts, in words.
-    pub asserts: &'static str,
+    pub asserts: String,
     /// The `const` items of `tests/stability.rs` it compares against; the document quotes
     /// each one's value and the measurement written beside it.
-    pub bounds: &'static [&'static str],
+    pub bounds: Vec<String>,
 }
 
 /// One stability case of `docs/stability.md`.
+#[derive(Debug, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Case {
     /// The picture's file stem (`docs/images/stability/ID.png`) and the heading's anchor.
-    pub id: &'static str,
-    pub title: &'static str,
+    pub id: String,
+    pub title: String,
     /// What the case tests.
-    pub shows: &'static str,
+    pub shows: String,
     /// Row scene names (file stems of `lab/stability/*.json`) that belong to the case.
-    pub scenes: &'static [&'static str],
+    pub scenes: Vec<String>,
     /// Scenes under `lab/stability/` that the format refuses; the document quotes the error.
-    pub refused: &'static [&'static str],
-    pub assertions: &'static [Assertion],
+    pub refused: Vec<String>,
+    pub assertions: Vec<Assertion>,
     /// Why a method breaks here (hand-written; the verdict says which and where).
-    pub why: &'static str,
+    pub why: String,
     /// What a user should pick instead.
-    pub instead: &'static str,
+    pub instead: String,
 }
 
-/// The cases, in the document's order.
-pub const CASES: &[Case] = &[
-    Case {
-        id: "highlight-in-triangle",
-        title: "A highlight inside a coarse triangle",
-        shows: "A tight highlight (α = 200) whose peak falls inside a triangle of a coarse sphere \
-                (rotated so that no vertex sits under it), from 8×4 to 64×32.",
-        scenes: &["highlight-in-triangle"],
-        refused: &[],
-        assertions: &[
-            Assertion {
-                test: "highlight_gouraud_misses_the_peak",
-                asserts: "at 8×4, Gouraud's brightest pixel stays below the ground truth's \
-                          peak, and Phong's reaches it",
-                bounds: &["GOURAUD_PEAK_SHARE_MAX", "PHONG_PEAK_SHARE_MIN"],
-            },
-            Assertion {
-                test: "highlight_phong_interior_matches_reference",
-                asserts: "at 64×32, Phong inside the silhouette is within a FLIP bound of the \
-                          ground truth; Gouraud at 8×4 is not (negative control)",
-                bounds: &["PHONG_HIGHLIGHT_FLIP_MAX"],
-            },
-        ],
-        why: "Gouraud evaluates the lighting at the vertices only and interpolates the colours. \
-              When the highlight is narrower than a triangle and its peak lies between vertices, \
-              no vertex sees it. The interpolated colour then never gets brighter than the \
-              brightest vertex, so the highlight is dimmed or lost. Flat shading uses one normal \
-              per facet, so the highlight lights whole facets or none.",
-        instead: "Phong (per-fragment) shading. It finds the peak at any tessellation: the test \
-                  measures 100 % of the true peak at 8×4, against Gouraud's 59 %. A coarse mesh \
-                  still bends its normals and outline, so Phong holds inside the surface from \
-                  64×32. Gouraud needs vertices closer together than the highlight is wide, \
-                  and it is still over the budget at 64×32.",
-    },
-    Case {
-        id: "mach-bands",
-        title: "Mach bands of flat and Gouraud",
-        shows: "A matte sphere (k_s = 0) under a directional light: a slowly varying diffuse \
-                surface, on meshes from 8×4 to 64×32.",
-        scenes: &["mach-bands"],
-        refused: &[],
-        assertions: &[Assertion {
-            test: "mach_bands_flat_worst_gouraud_between_phong_best",
-            asserts: "at 16×8, flat shading's error inside the silhouette is above a bound. \
-                      Gouraud's is lower than flat's, Phong's lowest, and each falls from \
-                      16×8 to 64×32",
-            bounds: &["FLAT_MACH_FLIP_MIN", "PHONG_MACH_FLIP_MAX"],
-        }],
-        why: "Flat shading is constant per facet, so the intensity steps at every edge. Gouraud \
-              is continuous, but its slope changes at every edge. The eye exaggerates both \
-              (Mach bands), and the heatmaps show the error lined up along the facet edges.",
-        instead: "Phong shading, or Gouraud on a finer mesh. Its error falls with the square of \
-                  the edge length. Use flat only where the surface really is faceted (a cube).",
-    },
-    Case {
-        id: "spot-cone-coarse",
-        title: "A spot cone's edge on a coarse plane",
-        shows: "A hard-edged spot cone (exponent 0) on a floor of 1, 4, 16 and 64 subdivisions.",
-        scenes: &["spot-cone-coarse"],
-        refused: &[],
-        assertions: &[Assertion {
-            test: "spot_cone_gouraud_loses_the_cone_phong_keeps_it",
-            asserts: "on the single-quad floor, Phong and flat draw the cone within a FLIP \
-                      bound of the ground truth. Gouraud misses the cone entirely (it is no \
-                      brighter than the ambient floor), because every vertex lies outside the cone",
-            bounds: &["PHONG_SPOT_FLIP_MAX", "GOURAUD_SPOT_FLIP_MIN"],
-        }],
-        why: "The cone's edge is a discontinuity in f_spot. Gouraud samples f_spot at the \
-              vertices. With vertices far apart the cone falls between them and vanishes, or \
-              shows as a blurred polygon. A plane's face normal is its true normal, so flat \
-              shading is exact here, like Phong.",
-        instead: "Phong or flat on any mesh. Gouraud only when the mesh is much finer than the \
-                  cone's footprint, and even then the edge stays a staircase of triangles.",
-    },
-    Case {
-        id: "grazing-maps",
-        title: "Textures at a grazing view, with and without mipmaps; bump maps at level 0",
-        shows: "A checker floor seen at a grazing angle, sampled with and without mipmaps, and a \
-                brick bump map (and its derived normal map) on the same floor. Bump and normal \
-                maps are sampled at level 0 by rule (docs/textures.md), so their aliasing at a \
-                distance is part of the ground truth too; MSAA 4 is measured against the \
-                4-sample ground truth.",
-        scenes: &[
-            "grazing-checker-mipmaps",
-            "grazing-checker-nomips",
-            "grazing-bump",
-        ],
-        refused: &[],
-        assertions: &[
-            Assertion {
-                test: "grazing_checker_without_mipmaps_aliases",
-                asserts: "compared with the mipmapped ground truth (the filtered answer), the \
-                          GPU's frame without mipmaps is far worse than the mipmapped one",
-                bounds: &["NOMIP_OVER_MIP_FLIP_RATIO_MIN", "MIP_GRAZING_FLIP_MAX"],
-            },
-            Assertion {
-                test: "grazing_bump_matches_reference",
-                asserts: "the GPU's bump map at a grazing view agrees with the ground truth, \
-                          which samples it at level 0 too; the same floor without the map fails \
-                          the bound (negative control)",
-                bounds: &["BUMP_GRAZING_FLIP_MAX"],
-            },
-        ],
-        why: "Read the table with care here: each row is measured against the ground truth of \
-              its own sampling rule. Without mipmaps, one texel lookup per pixel stands for the \
-              many texels a distant pixel covers, so the far checker turns into moiré noise. The \
-              ground truth without mipmaps makes the same noise, so those rows hold. Against the \
-              filtered answer (the mipmapped ground truth) the same frame is about 11 times \
-              worse than the mipmapped one (the test below). The mipmapped rows break only \
-              narrowly: the GPU picks the level from derivatives per 2×2 pixel quad, the \
-              ground truth from exact ray differentials, and near the horizon the two levels \
-              differ. Bump and normal maps must stay at \
-              level 0: a mip of heights is not the derivative of a mip of normals. Every \
-              renderer therefore aliases the far bricks, and agreement with the reference does \
-              not mean the frame is free of aliasing. MSAA 4 does not cure it on the GPU. \
-              Hardware multisampling shades once per pixel and multiplies only the coverage, \
-              while the 4-sample ground truth shades every sample. Against that supersampled \
-              answer, the MSAA 4 rows are worse than the single-sample ones.",
-        instead: "Leave `mipmaps` on (the default) for diffuse maps. For bump or normal maps seen \
-                  at grazing angles, lower `bump_scale` on distant surfaces. MSAA smooths edges, \
-                  not shading. Gouraud ignores both maps (with a warning), so it is no remedy.",
-    },
-    Case {
-        id: "shininess",
-        title: "Shininess 0, 1, 10⁴ and 10⁶",
-        shows: "The same sphere with α = 0 (the specular is a step: full wherever n·l > 0), α = 1 \
-                (broad), α = 10⁴ (a pinpoint), and α = 10⁶, which the format refuses: α is \
-                capped at 10000.",
-        scenes: &["shininess-0", "shininess-1", "shininess-10000"],
-        refused: &["refused/shininess-1e6"],
-        assertions: &[
-            Assertion {
-                test: "shininess_extremes_are_finite_and_phong_matches",
-                asserts: "for α = 0, 1 and 10⁴, every method's float output is finite. Phong at \
-                          64×32 is within a FLIP bound of the ground truth",
-                bounds: &["PHONG_SHININESS_FLIP_MAX"],
-            },
-            Assertion {
-                test: "shininess_1e6_is_refused_with_its_path",
-                asserts: "the 10⁶ scene is refused at parse time, at `materials.shiny.shininess`; \
-                          the same scene with 10⁴ parses (negative control)",
-                bounds: &[],
-            },
-        ],
-        why: "α = 0 makes the specular a step at the terminator, which any method can draw. Its \
-              edge is where the terminator falls, so coarse meshes move it. α = 10⁴ concentrates \
-              the highlight into a few pixels. f32 rounding of r·v near 1 is then raised to the \
-              10⁴th power, and Gouraud and flat miss the pinpoint. An α beyond 10⁴ would be \
-              narrower than a pixel, and pow() in f32 would underflow to 0 almost everywhere, so \
-              the format refuses it rather than render noise.",
-        instead: "Per-fragment Phong for α above about 100. To model a mirror, use \
-                  `reflectivity` with an environment, not a huge α.",
-    },
-    Case {
-        id: "light-singularities",
-        title: "A light on the surface and inside it; attenuation with c = 0",
-        shows: "A point light exactly on the sphere's surface with f_att = 1/d² (c = 0), and a \
-                point light inside the sphere with f_att = 1/d, on meshes of 16×8 and 64×32. \
-                As d → 0 the lighting would divide by zero without the guards \
-                (docs/renderer.md): d ≥ 1e-6 and a denominator ≥ 1e-6.",
-        scenes: &["light-on-surface", "light-inside"],
-        refused: &[],
-        assertions: &[Assertion {
-            test: "light_singularities_stay_finite",
-            asserts: "every method's float output is finite in both scenes at both meshes. \
-                          With the light on the surface, the ground truth and Gouraud have no \
-                          saturated pixel, Phong at 16×8 has a white spot, and the spot shrinks \
-                          at 64×32. With the light inside, Phong is within a FLIP bound of the \
-                          ground truth; with that light moved outside it is not (negative control)",
-            bounds: &["PHONG_FACET_WHITE_MIN", "PHONG_INSIDE_FLIP_MAX"],
-        }],
-        why: "The light is on the exact sphere, so the chord from any other surface point to it \
-              runs inside the sphere: n·l < 0 everywhere, and the ground truth is unlit (only \
-              the guard's single point l = n could be lit). A tessellated sphere's facets lie \
-              inside the exact sphere, so the light is just outside them, at a tiny d. Under \
-              Phong and flat, 1/d² then saturates a white spot that the true surface does not \
-              have. The spot shrinks as the mesh gets finer (304 white pixels at 16×8, 30 at \
-              64×32, in the test). Gouraud evaluates at the vertices, which lie on the sphere, \
-              so it agrees with the truth here by luck. A light inside a closed surface lights \
-              only its inside: every outer point faces away (n·l < 0) and takes only the other \
-              light. Every output stays finite.",
-        instead: "Keep lights off surfaces, or give them a non-zero constant attenuation \
-                  (c = 1 caps f_att at 1). Then no method amplifies the mesh's distance from the \
-                  true surface. If a light must touch a surface, use a fine mesh.",
-    },
-    Case {
-        id: "scale-depth",
-        title: "Huge and tiny scene scales; near/far ratios and depth precision",
-        shows: "A sphere on a floor at unit scale, scaled by 10⁻³ and by 10³ (camera, light and \
-                near/far scaled with it). Then two floors 0.0002 apart, drawn with near/far \
-                0.5/20 and with 10⁻⁵/10⁴.",
-        scenes: &[
-            "scale-unit",
-            "scale-tiny",
-            "scale-huge",
-            "near-far-sane",
-            "near-far-extreme",
-        ],
-        refused: &[],
-        assertions: &[
-            Assertion {
-                test: "scale_does_not_change_the_image",
-                asserts: "with Phong, the 10⁻³ and 10³ scenes render within a bound of the \
-                          unit-scale frame on the GPU",
-                bounds: &["SCALE_FLIP_MAX"],
-            },
-            Assertion {
-                test: "extreme_near_far_z_fights",
-                asserts: "with near/far 0.5/20 the upper floor wins everywhere (within a bound of \
-                          the ground truth). With 10⁻⁵/10⁴ the lower floor shows through on a \
-                          measured share of the pixels, while the ground truth, which has no depth \
-                          buffer, shows none",
-                bounds: &["SANE_DEPTH_FLIP_MAX", "EXTREME_LOWER_SHARE_MIN"],
-            },
-        ],
-        why: "Lighting depends only on directions and on ratios of distances. With attenuation \
-              constant the scale cancels, and f32 keeps seven digits at any magnitude. The \
-              absolute guards (1e-6) would only bite at scales near 10⁻⁶. Depth does not scale \
-              away. A perspective depth buffer spends its precision near the near plane, and \
-              the depth step at distance z is about z²/near × 2⁻²⁴. With near = 10⁻⁵ it is \
-              larger than the two floors' 0.0002 gap along the view ray, so they fight: the \
-              lower floor wins on about half the pixels. This is the same \
-              for every shading method, since depth is not shading.",
-        instead: "Put near as far out as the scene allows; far/near below 10⁴ is comfortable \
-                  (the scene's warnings flag ratios over 10⁶). Keep coplanar layers apart by \
-                  more than the depth step, or merge them. Scale does not matter otherwise.",
-    },
-    Case {
-        id: "degenerate-uvs",
-        title: "Degenerate UVs and tangents",
-        shows:
-            "A normal-mapped strip of four triangles. The left two have good UVs. On the right, \
-                one triangle has zero-area UVs (collinear) and one has collapsed UVs (all three \
-                corners at one point), so MikkTSpace has no u direction to follow there.",
-        scenes: &["degenerate-uvs"],
-        refused: &[],
-        assertions: &[Assertion {
-            test: "degenerate_uvs_stay_finite",
-            asserts: "the float output is finite for every method. Phong agrees with the ground \
-                      truth (which uses the same tangents) within a FLIP bound, and the degenerate \
-                      half is lit, not black",
-            bounds: &["DEGENERATE_UV_FLIP_MAX"],
-        }],
-        why:
-            "A tangent frame needs ∂P/∂u. Where the UVs have no area it is undefined, and a naive \
-              division makes NaN, which would blacken or poison whole pixels. MikkTSpace falls \
-              back to a frame built from the normal alone. The map then tilts the normal by a \
-              fixed, meaningless direction, finite but not what the artist meant. In the \
-              pictures the right half shows the map smeared along a line (zero-area UVs) and \
-              one texel spread over a triangle (collapsed UVs), alike in the GPU and the ground \
-              truth. Phong's and flat's small error is spread evenly over both halves: the \
-              8-bit normal map filtered in f32 against f64, as on any normal-mapped surface. \
-              Gouraud ignores the map, which is why it breaks here.",
-        instead: "Fix the UVs in the asset. The renderer only guarantees a finite, stable result, \
-                  not a meaningful relief, on zero-area UV triangles.",
-    },
-    Case {
-        id: "mirrored-uvs",
-        title: "Mirrored UVs and mirroring transforms under a normal map",
-        shows: "The built-in mirror quad (a UV island mirrored in u, MikkTSpace tangents with \
-                w = −1 on one half) and a normal-mapped sphere under a mirroring transform \
-                (scale x by −1) beside its unmirrored twin.",
-        scenes: &["mirrored-uvs-quad", "mirrored-transform-normal-map"],
-        refused: &[],
-        assertions: &[Assertion {
-            test: "mirrored_uvs_match_reference",
-            asserts: "with Phong, both scenes are within a FLIP bound of the ground truth; a \
-                      green-flipped normal map fails the same bound (negative control)",
-            bounds: &["MIRRORED_FLIP_MAX"],
-        }],
-        why: "A mirrored island reverses the UV winding, so B = w·(N × T) must flip with w. A \
-              mirroring transform reverses the winding on screen, so the renderer negates w \
-              again. Miss either, and the relief on that half is lit from the wrong side (bumps \
-              become dents). Both renderers keep it right.",
-        instead: "Nothing to change for users. Gouraud ignores normal maps (with a warning), and \
-                  flat shading tilts facet normals, which shows the relief only roughly.",
-    },
-    Case {
-        id: "double-sided",
-        title: "Double-sided back faces",
-        shows: "Two planes seen from behind: the left `double_sided: true` (drawn, its normal \
-                flipped to face the viewer and lit by a light on that side), the right \
-                `double_sided: false` (culled).",
-        scenes: &["double-sided"],
-        refused: &[],
-        assertions: &[Assertion {
-            test: "double_sided_back_faces_lit_single_sided_culled",
-            asserts: "for every method, the double-sided plane's centre is lit (green) and the \
-                      single-sided plane's centre is the background. Phong is within a FLIP bound \
-                      of the ground truth",
-            bounds: &["DOUBLE_SIDED_FLIP_MAX"],
-        }],
-        why: "Nothing breaks when the renderer keeps the rule. A back face seen from behind has \
-              n·v < 0, so without the flip n·l would be negative and the face would be black. \
-              Gouraud has to carry both sides' lighting per vertex and pick one by `front_facing`.",
-        instead: "Use `double_sided: true` for open surfaces (planes, leaves, glTF with \
-                  doubleSided), and leave it off for closed meshes: culling halves the fragments \
-                  shaded.",
-    },
-];
+/// The cases, in the document's order: `lab/stability-cases.json`, the prose no measurement
+/// can give, built into the binary (a test guards that it parses).
+pub fn cases() -> &'static [Case] {
+    static CASES: std::sync::OnceLock<Vec<Case>> = std::sync::OnceLock::new();
+    CASES.get_or_init(|| {
+        serde_json::from_str(include_str!("../../lab/stability-cases.json"))
+            .unwrap_or_else(|e| panic!("lab/stability-cases.json does not parse: {e}"))
+    })
+}
 
 /// A row breaks when its error inside the surfaces (pixels at least 2 from a silhouette) is
 /// over the budget in mean FLIP, or when more than this share (%) of those pixels are off by
@@ -644,7 +357,7 @@ pub fn write_doc(
         out,
         "Generated by `{}` on {} ({}; adapter {}; suite `{}`{}). Do not edit: the numbers, \
          pictures, verdicts and quoted bounds come from that run, `tests/stability.rs` and the \
-         case table in `src/lab/stability.rs`. The scenes are `lab/stability/*.json`.\n",
+         case table in `lab/stability-cases.json`. The scenes are `lab/stability/*.json`.\n",
         command_line(&results.command),
         jiff::Timestamp::now().strftime("%Y-%m-%d %H:%M UTC"),
         results.machine,
@@ -671,16 +384,16 @@ pub fn write_doc(
          is quoted with the value measured when it was set.\n",
         results.runs
     );
-    for (i, case) in CASES.iter().enumerate() {
+    for (i, case) in cases().iter().enumerate() {
         let _ = writeln!(out, "- [{}. {}](#{})", i + 1, case.title, case.id);
     }
     out.push('\n');
 
-    for (i, case) in CASES.iter().enumerate() {
+    for (i, case) in cases().iter().enumerate() {
         let rows: Vec<&Row> = results
             .rows
             .iter()
-            .filter(|r| case.scenes.contains(&r.scene.as_str()))
+            .filter(|r| case.scenes.contains(&r.scene))
             .collect();
         if rows.is_empty() {
             bail!(
@@ -726,8 +439,8 @@ pub fn write_doc(
         }
         out.push('\n');
 
-        for name in case.refused {
-            let errors = refusal(name)?;
+        for name in &case.refused {
+            let errors = refusal(name.as_str())?;
             let _ = writeln!(
                 out,
                 "`lab/stability/{name}.json` is refused before anything renders:\n\n```text\n{errors}\n```\n"
@@ -735,7 +448,7 @@ pub fn write_doc(
         }
 
         let _ = writeln!(out, "**Held by the tests** (`tests/stability.rs`):\n");
-        for a in case.assertions {
+        for a in &case.assertions {
             if !tests.contains(&format!("fn {}(", a.test)) {
                 bail!(
                     "case `{}`: tests/stability.rs has no test `{}`",
@@ -744,8 +457,8 @@ pub fn write_doc(
                 );
             }
             let mut bounds = Vec::new();
-            for b in a.bounds {
-                let (value, measured) = quote_const(&tests, b).with_context(|| {
+            for b in &a.bounds {
+                let (value, measured) = quote_const(&tests, b.as_str()).with_context(|| {
                     format!("case `{}`: tests/stability.rs has no `const {b}`", case.id)
                 })?;
                 bounds.push(if measured.is_empty() {
@@ -819,8 +532,8 @@ mod tests {
     fn synthetic(out: &Path) -> LabResults {
         let mut rows = Vec::new();
         let mut k = 0.5;
-        for case in CASES {
-            for scene in case.scenes {
+        for case in cases() {
+            for scene in &case.scenes {
                 for method in Shading::ALL {
                     for segments in [Some(8), Some(32)] {
                         rows.push(row(scene, method, segments, k));
@@ -927,10 +640,10 @@ mod tests {
         let images = docs.join("images/stability");
         write_doc(&results, &out, &doc, &images).unwrap();
         let text = std::fs::read_to_string(&doc).unwrap();
-        for case in CASES {
-            assert!(text.contains(case.title), "{} missing", case.id);
-            assert!(text.contains(case.why), "{}: no why", case.id);
-            for a in case.assertions {
+        for case in cases() {
+            assert!(text.contains(case.title.as_str()), "{} missing", case.id);
+            assert!(text.contains(case.why.as_str()), "{}: no why", case.id);
+            for a in &case.assertions {
                 assert!(text.contains(&format!("`{}`", a.test)), "{}", a.test);
             }
         }
@@ -944,7 +657,7 @@ mod tests {
                 pictures += 1;
             }
         }
-        assert_eq!(pictures, CASES.len());
+        assert_eq!(pictures, cases().len());
         check_numbers(&text, &results).unwrap();
         // The refused scene's error is quoted from the parser.
         assert!(
@@ -998,9 +711,9 @@ mod tests {
         }
         assert!(!files.is_empty());
         for name in &files {
-            let owners = CASES
+            let owners = cases()
                 .iter()
-                .filter(|c| c.scenes.contains(&name.as_str()))
+                .filter(|c| c.scenes.iter().any(|s| s == name))
                 .count();
             assert_eq!(owners, 1, "{name} belongs to {owners} cases");
             assert!(
@@ -1010,15 +723,15 @@ mod tests {
             let text = std::fs::read_to_string(dir.join(format!("{name}.json"))).unwrap();
             crate::scene::parse_scene(&text).unwrap_or_else(|e| panic!("{name}: {e}"));
         }
-        for case in CASES {
-            for scene in case.scenes {
+        for case in cases() {
+            for scene in &case.scenes {
                 assert!(
                     files.iter().any(|f| f == scene),
                     "{}: no {scene}.json",
                     case.id
                 );
             }
-            for name in case.refused {
+            for name in &case.refused {
                 refusal(name).unwrap();
             }
         }
@@ -1029,12 +742,12 @@ mod tests {
     #[test]
     fn every_quoted_test_and_bound_exists() {
         let tests = std::fs::read_to_string(source_root().join("tests/stability.rs")).unwrap();
-        for case in CASES {
-            for a in case.assertions {
+        for case in cases() {
+            for a in &case.assertions {
                 assert!(tests.contains(&format!("fn {}(", a.test)), "{}", a.test);
-                for b in a.bounds {
+                for b in &a.bounds {
                     let (value, measured) =
-                        quote_const(&tests, b).unwrap_or_else(|| panic!("no const {b}"));
+                        quote_const(&tests, b.as_str()).unwrap_or_else(|| panic!("no const {b}"));
                     assert!(!value.is_empty() && measured.contains("measured"), "{b}");
                 }
             }

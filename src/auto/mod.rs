@@ -360,7 +360,7 @@ impl fmt::Display for AutoChoice {
 
 /// One configuration auto may give an object.
 #[derive(Clone, Copy, Debug)]
-struct Candidate {
+struct Configuration {
     method: Shading,
     tessellation: Option<(u32, u32)>,
     triangles: u64,
@@ -400,7 +400,7 @@ fn candidates(
     features: &ObjectFeatures,
     model: &AutoModel,
     steer: Steer,
-) -> Vec<Candidate> {
+) -> Vec<Configuration> {
     let object = &scene.objects[index];
     let material = scene.material_of(object);
     let inputs = Inputs::from(features);
@@ -423,7 +423,7 @@ fn candidates(
                 let rings = segments / 2;
                 let triangles = 2 * u64::from(segments) * u64::from(rings);
                 for &method in &methods {
-                    all.push(Candidate {
+                    all.push(Configuration {
                         method,
                         tessellation: Some((segments, rings)),
                         triangles,
@@ -441,7 +441,7 @@ fn candidates(
         // 0, so a floor never takes the budget the objects on it need.
         Mesh::Plane { .. } | Mesh::Cube { .. } => {
             let triangles = object.mesh.triangle_count();
-            all.push(Candidate {
+            all.push(Configuration {
                 method: Shading::Phong,
                 tessellation: None,
                 triangles,
@@ -460,7 +460,7 @@ fn candidates(
                     }
                     None => f64::INFINITY,
                 };
-                all.push(Candidate {
+                all.push(Configuration {
                     method,
                     tessellation: None,
                     triangles,
@@ -488,7 +488,7 @@ fn candidates(
             .then(a.triangles.cmp(&b.triangles))
             .then(method_index(a.method).cmp(&method_index(b.method)))
     });
-    let mut front: Vec<Candidate> = Vec::new();
+    let mut front: Vec<Configuration> = Vec::new();
     for c in all {
         if front.last().is_none_or(|last| c.flip < last.flip) {
             front.push(c);
@@ -587,7 +587,7 @@ pub fn resolve_steered(scene: &Scene, model: &AutoModel, steer: Steer) -> Resolu
         .filter(|i| !auto.contains(i))
         .map(|i| scene.objects[i].mesh.triangle_count())
         .sum();
-    let fronts: Vec<Vec<Candidate>> = auto
+    let fronts: Vec<Vec<Configuration>> = auto
         .iter()
         .map(|&i| candidates(scene, i, &features[i], model, steer))
         .collect();

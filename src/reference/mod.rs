@@ -20,7 +20,7 @@ mod roots;
 mod shapes;
 
 use crate::color::{srgb_encode, to_unorm8};
-use crate::mesh::parts::{Geometry as PartGeometry, Part, Resolved};
+use crate::mesh::parts::{Geometry, Part, Resolved};
 use crate::mesh::MeshData;
 use crate::scene::{
     Encoding, Filter, Material, Mesh, Object, Projection, Scene, SceneError, Shading, TriangleMesh,
@@ -407,13 +407,13 @@ struct ObjectMaps {
     diffuse: Option<(Arc<MipChain>, Filter)>,
     /// The emission map, when k_e ≠ 0 (a map times zero emits nothing).
     emission: Option<(Arc<MipChain>, Filter)>,
-    surface: SurfaceMap,
+    surface: SurfacePerturbation,
 }
 
 /// What perturbs the shading normal. A material with both maps uses the normal map, as the
 /// GPU does (the scene warns).
 #[derive(Default)]
-enum SurfaceMap {
+enum SurfacePerturbation {
     #[default]
     None,
     Bump {
@@ -436,7 +436,7 @@ impl ObjectMaps {
             .as_ref()
             .and_then(|tex| chain(tex, ColorSpace::Srgb).map(|c| (c, tex.filter)));
         let normal = material.normal_map.as_ref().and_then(|tex| {
-            chain(tex, ColorSpace::Linear).map(|c| SurfaceMap::Normal {
+            chain(tex, ColorSpace::Linear).map(|c| SurfacePerturbation::Normal {
                 chain: c,
                 filter: tex.filter,
                 xy_scale: normal_scale,
@@ -444,7 +444,7 @@ impl ObjectMaps {
         });
         let bump = || {
             material.bump_map.as_ref().and_then(|tex| {
-                chain(tex, ColorSpace::Linear).map(|c| SurfaceMap::Bump {
+                chain(tex, ColorSpace::Linear).map(|c| SurfacePerturbation::Bump {
                     chain: c,
                     filter: tex.filter,
                     scale: material.bump_scale,
@@ -466,7 +466,7 @@ impl ObjectMaps {
     fn any(&self) -> bool {
         self.diffuse.is_some()
             || self.emission.is_some()
-            || !matches!(self.surface, SurfaceMap::None)
+            || !matches!(self.surface, SurfacePerturbation::None)
     }
 
     /// Whether λ is needed: only the diffuse and emission maps have mip levels to choose from
@@ -486,7 +486,7 @@ fn chain_lod(chain: &MipChain, steps: [[f64; 2]; 2]) -> f64 {
 
 const REPEAT: [Address; 2] = [Address::Repeat, Address::Repeat];
 
-enum Geometry {
+enum ExactGeometry {
     Sphere { radius: f64 },
     Plane { size: [f64; 2] },
     Cube { size: f64 },
@@ -494,20 +494,22 @@ enum Geometry {
     Triangles(TriangleGeometry),
 }
 
-impl Geometry {
+impl ExactGeometry {
     /// The object-space box that every hit lies in (up to rounding), `None` when there is none
     /// (a non-finite size; such an object is then tested for every ray).
     fn bounds(&self) -> Option<(DVec3, DVec3)> {
         let symmetric = |half: DVec3| (-half, half);
         let b = match self {
-            Geometry::Sphere { radius } => symmetric(DVec3::splat(radius.abs())),
-            Geometry::Plane { size } => symmetric(0.5 * DVec3::new(size[0], 0.0, size[1]).abs()),
-            Geometry::Cube { size } => symmetric(DVec3::splat(0.5 * size.abs())),
-            Geometry::Torus { major, minor } => {
+            ExactGeometry::Sphere { radius } => symmetric(DVec3::splat(radius.abs())),
+            ExactGeometry::Plane { size } => {
+                symmetric(0.5 * DVec3::new(size[0], 0.0, size[1]).abs())
+            }
+            ExactGeometry::Cube { size } => symmetric(DVec3::splat(0.5 * size.abs())),
+            ExactGeometry::Torus { major, minor } => {
                 let (outer, tube) = (major.abs() + minor.abs(), minor.abs());
                 symmetric(DVec3::new(outer, tube, outer))
             }
-            Geometry::Triangles(mesh) => mesh.bvh.bounds()?,
+            ExactGeometry::Triangles(mesh) => mesh.bvh.bounds()?,
         };
         (b.0.is_finite() && b.1.is_finite()).then_some(b)
     }
@@ -528,7 +530,7 @@ struct TriangleGeometry {
 struct PreparedObject {
     /// The index of the object in `scene.objects`.
     id: u32,
-    geometry: Geometry,
+    geometry: ExactGeometry,
     object_to_world: DMat4,
     world_to_object: DMat4,
     normal_matrix: DMat3,
@@ -542,7 +544,7 @@ struct PreparedObject {
 }
 
 /// The nearest accepted crossing so far, in the object's own space.
-struct Candidate {
+struct NearestHit {
     t: f64,
     object: usize,
     dir: DVec3,
@@ -655,10 +657,10 @@ impl<'a> Tracer<'a> {
     /// every object in order with `t ≤ t_max` accepted ([`Traversal::BruteForce`]), which the
     /// object BVH reproduces whatever order it visits the objects in, so both give the same
     /// pixels bit for bit.
-    fn intersect(&self, px: f64, py: f64) -> Option<(Candidate, DVec3)> {
+    fn intersect(&self, px: f64, py: f64) -> Option<(NearestHit, DVec3)> {
         let dir = self.camera.ray_through(px, py);
         let (near, far) = (self.scene.camera.near, self.scene.camera.far);
-        let mut best: Option<Candidate> = None;
+        let mut best: Option<NearestHit> = None;
         let mut t_max = far;
         let mut visit = |index: usize| {
             if let Some(hit) = self.hit_object(index, dir, near, t_max) {
@@ -686,7 +688,7 @@ impl<'a> Tracer<'a> {
 
     /// The nearest crossing of object `index` accepted along the world direction `dir` with
     /// `t` in `[near, t_max]`: clipped by view depth, back faces culled unless double-sided.
-    fn hit_object(&self, index: usize, dir: DVec3, near: f64, t_max: f64) -> Option<Candidate> {
+    fn hit_object(&self, index: usize, dir: DVec3, near: f64, t_max: f64) -> Option<NearestHit> {
         let object = &self.objects[index];
         let origin = object.eye;
         let d = object.world_to_object.transform_vector3(dir);
@@ -697,18 +699,18 @@ impl<'a> Tracer<'a> {
             |t: f64, n: DVec3| t >= near && t <= t_max && (double_sided || n.dot(d) <= 0.0);
         let shape = |hit: Option<shapes::ShapeHit>| hit.map(|h| (h.t, h.normal, h.normal, None));
         let hit = match &object.geometry {
-            Geometry::Sphere { radius } => shape(shapes::sphere(origin, d, *radius, accept)),
-            Geometry::Plane { size } => shape(shapes::plane(origin, d, *size, accept)),
-            Geometry::Cube { size } => shape(shapes::cube(origin, d, *size, accept)),
-            Geometry::Torus { major, minor } => {
+            ExactGeometry::Sphere { radius } => shape(shapes::sphere(origin, d, *radius, accept)),
+            ExactGeometry::Plane { size } => shape(shapes::plane(origin, d, *size, accept)),
+            ExactGeometry::Cube { size } => shape(shapes::cube(origin, d, *size, accept)),
+            ExactGeometry::Torus { major, minor } => {
                 shape(shapes::torus(origin, d, *major, *minor, accept))
             }
-            Geometry::Triangles(mesh) => mesh
+            ExactGeometry::Triangles(mesh) => mesh
                 .bvh
                 .intersect(origin, d, near, t_max, accept)
                 .map(|h| (h.t, h.vertex_normal, h.face_normal, Some(h))),
         };
-        hit.map(|(t, shading, geometric, mesh)| Candidate {
+        hit.map(|(t, shading, geometric, mesh)| NearestHit {
             t,
             object: index,
             dir: d,
@@ -810,13 +812,14 @@ impl<'a> Tracer<'a> {
     fn gouraud(
         &self,
         object: &PreparedObject,
-        hit: &Candidate,
+        hit: &NearestHit,
         px: f64,
         py: f64,
         n: DVec3,
         back_face: bool,
     ) -> DVec3 {
-        let (Geometry::Triangles(mesh), Some(h)) = (&object.geometry, hit.mesh.as_ref()) else {
+        let (ExactGeometry::Triangles(mesh), Some(h)) = (&object.geometry, hit.mesh.as_ref())
+        else {
             return DVec3::ZERO;
         };
         let material = &object.material;
@@ -862,7 +865,7 @@ impl<'a> Tracer<'a> {
     fn apply_maps(
         &self,
         object: &PreparedObject,
-        hit: &Candidate,
+        hit: &NearestHit,
         surface: &maps::SurfacePoint,
         px: f64,
         py: f64,
@@ -897,7 +900,7 @@ impl<'a> Tracer<'a> {
             emission,
             normal,
         };
-        if matches!(maps.surface, SurfaceMap::None) {
+        if matches!(maps.surface, SurfacePerturbation::None) {
             return at(n);
         }
         let side = if back_face { -1.0 } else { 1.0 };
@@ -908,13 +911,13 @@ impl<'a> Tracer<'a> {
             return at(n);
         };
         let mapped = match &maps.surface {
-            SurfaceMap::None => outward,
-            SurfaceMap::Bump {
+            SurfacePerturbation::None => outward,
+            SurfacePerturbation::Bump {
                 chain,
                 filter,
                 scale,
             } => maps::bump_normal(&frame, maps::bump_gradient(chain, *filter, uv), *scale),
-            SurfaceMap::Normal {
+            SurfacePerturbation::Normal {
                 chain,
                 filter,
                 xy_scale,
@@ -1037,14 +1040,14 @@ pub struct ReflectionTerm {
 
 /// The hit's uv parametrisation (object space); `None` for a triangle whose attributes are
 /// missing (which the preparation never leaves).
-fn surface_point(object: &PreparedObject, hit: &Candidate) -> Option<maps::SurfacePoint> {
+fn surface_point(object: &PreparedObject, hit: &NearestHit) -> Option<maps::SurfacePoint> {
     let p = object.eye + hit.t * hit.dir;
     Some(match &object.geometry {
-        Geometry::Sphere { radius } => maps::sphere(p, *radius),
-        Geometry::Plane { size } => maps::plane(p, *size),
-        Geometry::Cube { size } => maps::cube(p, hit.geometric, *size),
-        Geometry::Torus { major, minor } => maps::torus(p, *major, *minor),
-        Geometry::Triangles(mesh) => {
+        ExactGeometry::Sphere { radius } => maps::sphere(p, *radius),
+        ExactGeometry::Plane { size } => maps::plane(p, *size),
+        ExactGeometry::Cube { size } => maps::cube(p, hit.geometric, *size),
+        ExactGeometry::Torus { major, minor } => maps::torus(p, *major, *minor),
+        ExactGeometry::Triangles(mesh) => {
             let h = hit.mesh.as_ref()?;
             let uv = |i: u32| mesh.uvs.get(i as usize).copied().unwrap_or([0.0; 2]);
             let corner = |k: usize| {
@@ -1085,21 +1088,21 @@ fn prepare(
     }
     let geometry = match &part.geometry {
         // Flat and Gouraud as drawn: the very triangles the GPU draws.
-        PartGeometry::Primitive { mesh, .. } if method != Shading::Phong => {
-            Geometry::Triangles(imported_geometry(&crate::mesh::build(mesh).ok()?)?)
+        Geometry::Primitive { mesh, .. } if method != Shading::Phong => {
+            ExactGeometry::Triangles(imported_geometry(&crate::mesh::build(mesh).ok()?)?)
         }
-        PartGeometry::Primitive { mesh, .. } => match mesh {
-            Mesh::Sphere { radius, .. } => Geometry::Sphere { radius: *radius },
-            Mesh::Plane { size, .. } => Geometry::Plane { size: *size },
-            Mesh::Cube { size } => Geometry::Cube { size: *size },
-            Mesh::Torus { major, minor, .. } => Geometry::Torus {
+        Geometry::Primitive { mesh, .. } => match mesh {
+            Mesh::Sphere { radius, .. } => ExactGeometry::Sphere { radius: *radius },
+            Mesh::Plane { size, .. } => ExactGeometry::Plane { size: *size },
+            Mesh::Cube { size } => ExactGeometry::Cube { size: *size },
+            Mesh::Torus { major, minor, .. } => ExactGeometry::Torus {
                 major: *major,
                 minor: *minor,
             },
-            Mesh::Triangles(mesh) => Geometry::Triangles(triangle_geometry(mesh)?),
+            Mesh::Triangles(mesh) => ExactGeometry::Triangles(triangle_geometry(mesh)?),
             Mesh::Gltf(_) => return None, // resolved into imported parts
         },
-        PartGeometry::Imported { data, .. } => Geometry::Triangles(imported_geometry(data)?),
+        Geometry::Imported { data, .. } => ExactGeometry::Triangles(imported_geometry(data)?),
     };
     let maps = ObjectMaps::of(&part.material, part.normal_scale, textures);
     Some(PreparedObject {

@@ -1385,10 +1385,13 @@ async function setupLabTabs() {
     pause(on) {
       state.paused = on;
       state.pg.set_display_scale(on ? 1 : state.displayScale);
+      // Their frames are measured: without the view's lines (its terms are in the scene drawn).
+      applyView(state.pg, state.view, { overlay: !on });
     },
     /** Hands the page's own scene back to the renderer and draws it. */
     restore() {
       state.pg.set_display_scale(state.paused ? 1 : state.displayScale);
+      applyView(state.pg, state.view, { overlay: !state.paused });
       if (state.drawn) state.pg.set_scene(state.drawn);
       state.needsRender = true;
       drawNow();

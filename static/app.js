@@ -9,6 +9,7 @@ import { EXAMPLES, DEFAULT_EXAMPLE } from '/examples.js';
 import { fragmentLink, decodeScene, payloadOf, bytesToBase64 } from '/share.js';
 import { wasm, init, editorBundle, build } from '/renderer.js';
 import { setupExplain } from '/explain.js';
+import { fitFrame } from '/first-picture.js';
 
 const $ = (id) => document.getElementById(id);
 const params = new URLSearchParams(location.search);
@@ -306,12 +307,15 @@ function updateStats() {
   state.stats.since = now;
   const gpu = state.pg.gpu_ms();
   const done = state.pg.work_done_ms();
+  // Short words (the header is one row at 1280 px); the title says how each is measured.
   let frameTime;
-  if (Number.isFinite(gpu)) frameTime = `${gpu.toFixed(2)} ms GPU (timestamps)`;
-  else if (Number.isFinite(done)) frameTime = `${done.toFixed(1)} ms submit→done (CPU clock)`;
-  else if (Number.isFinite(state.stats.cpu)) frameTime = `${state.stats.cpu.toFixed(1)} ms encode+submit (CPU)`;
-  else frameTime = '—';
+  let source;
+  if (Number.isFinite(gpu)) [frameTime, source] = [`${gpu.toFixed(2)} ms GPU`, 'GPU timestamps'];
+  else if (Number.isFinite(done)) [frameTime, source] = [`${done.toFixed(1)} ms to done`, 'submit → work done, on the CPU clock'];
+  else if (Number.isFinite(state.stats.cpu)) [frameTime, source] = [`${state.stats.cpu.toFixed(1)} ms CPU`, 'encode + submit on the CPU (WebGL work is queued: a lower bound)'];
+  else [frameTime, source] = ['—', 'no frame timed yet'];
   $('stats').textContent = `${frameTime} · ${state.live ? `${fps.toFixed(0)} fps` : 'on change'} · ${plural(state.pg.pipelines(), 'pipeline')}`;
+  $('stats').title = `frame time: ${source}; frames per second in live mode; render pipelines of the scene`;
   $('stats').dataset.fps = fps.toFixed(1);
   $('stats').dataset.gpuMs = Number.isFinite(gpu) ? gpu : '';
 }
@@ -321,25 +325,17 @@ function updateStats() {
 // device pixel there: the renderer draws the scene's view at `displayScale` canvas pixels per
 // scene pixel (docs/playground.md#the-frame-on-screen). What is read from the frame — Validate,
 // Save PNG, the Lab — is drawn at the scene's own size (`atSceneSize`).
-const MAX_CANVAS_SIDE = 2048; // the wasm's MAX_CANVAS_SIDE
 function fitCanvas() {
   if (frameMode || !state.pg || !state.doc || state.paused) return;
-  const slot = $('canvas-slot');
   const { width, height } = state.doc.image;
-  const full = document.fullscreenElement === slot;
-  const top = full ? 0 : Math.max(0, slot.getBoundingClientRect().top + window.scrollY);
-  const availW = full ? window.innerWidth : slot.clientWidth;
-  // The whole frame stays in view below the header (never smaller than 160 px high).
-  const availH = full ? window.innerHeight : Math.max(160, window.innerHeight - Math.min(top, 120) - 40);
-  if (!(availW > 0)) return;
-  const dpr = window.devicePixelRatio || 1;
-  const css = Math.min(availW / width, availH / height);
-  const scale = Math.min(css * dpr, MAX_CANVAS_SIDE / Math.max(width, height));
-  const w = Math.max(1, Math.round(width * scale));
-  const h = Math.max(1, Math.round(height * scale));
+  // The geometry is first-picture.js's, so the server's picture shown before the live frame
+  // has the frame's place and size.
+  const fit = fitFrame(width, height);
+  if (!fit) return;
+  const { scale, dpr } = fit;
   const canvas = $('view');
-  canvas.style.width = `${w / dpr}px`;
-  canvas.style.height = `${h / dpr}px`;
+  canvas.style.width = `${fit.cssWidth}px`;
+  canvas.style.height = `${fit.cssHeight}px`;
   canvas.dataset.dpr = dpr;
   state.fittedFor = `${width}×${height}`;
   if (Math.abs(scale - state.displayScale) < 1e-9) return;
@@ -1219,7 +1215,9 @@ async function main() {
   wasm.set_event_handler(onWasmEvent);
   // WebGL reports a lost context on the canvas, not through wgpu's device-lost callback.
   canvas.addEventListener('webglcontextlost', (e) => { e.preventDefault(); crash('The WebGL context was lost (the GPU was reset or the tab used too much GPU memory).'); });
-  const allowWebGpu = params.get('backend') !== 'webgl';
+  // Only the build renderer.js chose may open WebGPU: where the browser offered no adapter, wgpu
+  // is not sent to ask again (each refused request is a console warning of the browser's).
+  const allowWebGpu = build === 'webgpu';
   try {
     state.pg = await wasm.Playground.create(canvas, allowWebGpu);
   } catch (e) {

@@ -166,7 +166,9 @@ export function buildPanels(root, ctx) {
     });
     bind(picker, path, () => hexToLinear(picker.value), (v) => { if (Array.isArray(v)) picker.value = linearToHex(v); });
     delete picker.dataset.path; // the number fields carry the path
-    return h('span', { class: 'rgb' }, picker, fields, opts.max === 1 ? strength(path) : null);
+    // The three numbers wrap as one (never 2 + 1 on a phone); the swatch and the strength
+    // slider may wrap around them.
+    return h('span', { class: 'rgb' }, picker, h('span', { class: 'triplet' }, fields), opts.max === 1 ? strength(path) : null);
   };
   const select = (path, options, opts = {}) => {
     const el = h('select', {}, options.map(([value, label]) => h('option', { value: JSON.stringify(value), text: label })));

@@ -2491,3 +2491,264 @@ fn a_clicked_pixel_is_explained_by_the_ground_truth_beside_what_the_gpu_drew() {
         assert_eq!(c["dragged"]["state"], "closed");
     }
 }
+
+/// `img` with the rectangle `[x, y, w, h]` (CSS pixels, rounded outwards) taken from `from`.
+fn patched(img: &RgbaImage, from: &RgbaImage, rect: &Value) -> RgbaImage {
+    let r: Vec<f64> = rect
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    let mut out = img.clone();
+    let (w, h) = img.dimensions();
+    let x0 = r[0].floor().max(0.0) as u32;
+    let y0 = r[1].floor().max(0.0) as u32;
+    let x1 = ((r[0] + r[2]).ceil() as u32).min(w);
+    let y1 = ((r[1] + r[3]).ceil() as u32).min(h);
+    for y in y0..y1 {
+        for x in x0..x1 {
+            out.put_pixel(x, y, *from.get_pixel(x, y));
+        }
+    }
+    out
+}
+
+/// When the page's log (the driver's init script) saw `what` first, in ms from navigation.
+fn logged(log: &Value, what: &str) -> Option<f64> {
+    log.as_array()?
+        .iter()
+        .find(|e| e["what"] == what)
+        .and_then(|e| e["t"].as_f64())
+}
+
+/// The first picture (issue 24, item 10): on `?frame=1` pages (a stored scene's `render.png`, a
+/// `#scene=` link's `POST /api/render`), with the renderer's download held back, the server's
+/// render is shown while `body[data-state]` is still `loading`, labelled as the server's (the
+/// label topmost at its centre), its bytes are the server's render of the scene, and the screen
+/// shows them; released, the live frame replaces it (`data-placeholder=replaced`, the picture
+/// gone) and matches it within the tolerance the suite judges every frame by. Control: the live
+/// frame with the lights 3 % brighter fails against the same picture. On the full page, with
+/// nothing held, the picture comes before the live frame, at the live frame's place and size;
+/// control: with `/api/render` refused no picture is shown and the live frame still comes.
+#[test]
+fn the_first_picture_is_the_servers_render_labelled_then_the_live_frame() {
+    let s = suite();
+    let mut failures = Vec::new();
+    for path in PATHS {
+        let c = s.check(path, "first-picture");
+        for (key, r) in c["held"].as_object().unwrap() {
+            if key.ends_with("/brighter") {
+                continue;
+            }
+            let name = r["scene"].as_str().unwrap();
+            let shown = &r["shown"];
+            let after = &r["after"];
+            let what = format!("{path} {key}");
+            assert_eq!(shown["state"], "loading", "{what}: {shown:#}");
+            assert_eq!(shown["placeholder"], "shown", "{what}: {shown:#}");
+            assert_eq!(shown["source"], "server", "{what}: {shown:#}");
+            assert!(
+                shown["label"]
+                    .as_str()
+                    .unwrap_or_default()
+                    .contains("the server's render"),
+                "{what}: the picture is not labelled as the server's: {shown:#}"
+            );
+            assert_eq!(shown["labelVisible"], true, "{what}: {shown:#}");
+            assert_eq!(after["state"], "ready", "{what}: {after:#}");
+            assert_eq!(after["placeholder"], "replaced", "{what}: {after:#}");
+            assert_eq!(after["picture"], false, "{what}: the picture stayed");
+            assert_eq!(after["label"], false, "{what}: the label stayed");
+            let (shown_at, ready_at) = (
+                logged(&after["log"], "picture"),
+                logged(&after["log"], "state ready"),
+            );
+            assert!(
+                matches!((shown_at, ready_at), (Some(a), Some(b)) if a < b),
+                "{what}: the picture at {shown_at:?} ms, the live frame at {ready_at:?}"
+            );
+            assert!(
+                r["errors"].as_array().unwrap().is_empty(),
+                "{what}: console errors {}",
+                r["errors"]
+            );
+            let server = load_png(&s.server[name]);
+            let fetched = load_png(Path::new(r["fetched"].as_str().unwrap()));
+            assert!(
+                fetched == server,
+                "{what}: the picture is not the server's render of the scene"
+            );
+            // What the screen showed is those pixels (outside the label).
+            let picture = load_png(Path::new(r["picture"].as_str().unwrap()));
+            let on_screen = patched(&picture, &server, &shown["labelRect"]);
+            let m = metrics::compare(&server, &on_screen).unwrap();
+            assert!(
+                m.max_abs <= 1,
+                "{what}: the screen did not show the server's render ({m})"
+            );
+            let live = load_png(Path::new(r["live"].as_str().unwrap()));
+            let scene = &s.scenes[name];
+            let (m, interior, verdict) = judge(scene, &on_screen, &live);
+            eprintln!(
+                "{what}: picture vs live frame: flip {:.4} mean_abs {:.4} pct_over_2 {:.3} interior max {}",
+                m.flip_mean, m.mean_abs, m.pct_over_2, interior.max_abs
+            );
+            if let Err(e) = verdict {
+                failures.push(format!(
+                    "{what}: the live frame jumps from the picture: {e}"
+                ));
+            }
+            let brighter = load_png(Path::new(
+                c["held"][format!("{name}/brighter")]["live"]
+                    .as_str()
+                    .unwrap(),
+            ));
+            let (m, _, verdict) = judge(scene, &on_screen, &brighter);
+            if verdict.is_ok() {
+                failures.push(format!(
+                    "{what}: the control, the live frame 3 % brighter, passed against the picture ({m})"
+                ));
+            }
+        }
+        let page = &c["page"];
+        assert_eq!(page["state"], "ready", "{path}: {page:#}");
+        assert_eq!(page["placeholder"], "replaced", "{path}: {page:#}");
+        let log = &page["log"];
+        let (shown_at, ready_at) = (logged(log, "picture"), logged(log, "state ready"));
+        eprintln!("{path} /: the picture at {shown_at:?} ms, the live frame at {ready_at:?} ms");
+        assert!(
+            matches!((shown_at, ready_at), (Some(a), Some(b)) if a < b),
+            "{path} /: the picture at {shown_at:?} ms, the live frame at {ready_at:?}: {log:#}"
+        );
+        let rect = |what: &str| -> Vec<f64> {
+            log.as_array()
+                .unwrap()
+                .iter()
+                .find(|e| e["what"] == what)
+                .and_then(|e| e["rect"].as_array())
+                .map(|r| r.iter().map(|v| v.as_f64().unwrap()).collect())
+                .unwrap_or_default()
+        };
+        let (picture, frame) = (rect("picture"), rect("state ready"));
+        assert!(
+            picture.len() == 4
+                && frame.len() == 4
+                && picture
+                    .iter()
+                    .zip(&frame)
+                    .all(|(a, b)| (a - b).abs() <= 1.0),
+            "{path} /: the picture at {picture:?}, the live frame at {frame:?}: it jumps"
+        );
+        let refused = &c["refused"];
+        assert_eq!(refused["state"], "ready", "{path}: {refused:#}");
+        assert!(
+            logged(&refused["log"], "picture").is_none() && refused["placeholder"].is_null(),
+            "{path}: with /api/render refused a picture was still shown: {refused:#}"
+        );
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+/// The layout of issue 24, item 11 (the page as a person sizes the window): at 1280 × 800 the
+/// header is one row (its children grouped by their vertical extent); at 1920 × 1080 the panel
+/// starts where the frame ends; at 420 px the header is at most two rows and every colour's (and
+/// vector's) three numbers share one row. Controls: the same measures on a header narrowed to
+/// 700 px (more than one row), on the old columns at 1920 px (the gap back), on a triplet let
+/// wrap in 120 px (split).
+#[test]
+fn the_header_is_one_row_the_panel_meets_the_frame_and_triplets_stay_whole() {
+    let s = suite();
+    for path in PATHS {
+        let c = s.check(path, "layout-fit");
+        let rows = |w: &str| c[w]["headerRows"].as_u64().unwrap();
+        assert_eq!(rows("1280"), 1, "{path} 1280: {:#}", c["1280"]);
+        assert!(rows("420") <= 2, "{path} 420: {:#}", c["420"]);
+        let gap = c["1920"]["gap"].as_f64().unwrap();
+        // The grid's own gap is 12 px (measured 12 on both paths).
+        assert!(
+            (0.0..=13.0).contains(&gap),
+            "{path} 1920: {gap} px between the frame and the panel: {:#}",
+            c["1920"]
+        );
+        for w in ["1280", "1920", "420"] {
+            assert!(
+                c[w]["scrollWidth"].as_u64().unwrap() <= w.parse::<u64>().unwrap(),
+                "{path} {w}: the page scrolls sideways: {:#}",
+                c[w]
+            );
+        }
+        let triplets = c["420"]["triplets"].as_array().unwrap();
+        assert!(
+            triplets.len() >= 10,
+            "{path} 420: only {} triplets measured",
+            triplets.len()
+        );
+        assert_eq!(
+            c["420"]["split"],
+            Value::Array(vec![]),
+            "{path} 420: triplets split over rows"
+        );
+        let controls = &c["controls"];
+        assert!(
+            controls["narrowHeader"].as_u64().unwrap() > 1,
+            "{path}: a 700 px header measured one row: {controls:#}"
+        );
+        assert!(
+            controls["oldColumns"].as_f64().unwrap() > 100.0,
+            "{path}: the old columns measured no gap: {controls:#}"
+        );
+        assert!(
+            controls["squeezed"].as_u64().unwrap() >= 1,
+            "{path}: a squeezed triplet measured whole: {controls:#}"
+        );
+        assert!(
+            c["errors"].as_array().unwrap().is_empty(),
+            "{path}: {}",
+            c["errors"]
+        );
+    }
+}
+
+/// The console (issue 24, item 11), every message of a load with both editors shown, and of a
+/// reload in the same tab: CodeMirror never warns "Modifier function used at start of tag" (a
+/// stream token naming a modifier as its tag); on WebGPU nothing says "No available adapters.";
+/// on WebGL2 the browser's own warning comes once, on the tab's first load (the page asks for an
+/// adapter once; wgpu used to ask again: two), and not on the reload; each load says once, as
+/// information, that it draws with WebGL2 and why. Control: the collector does see that
+/// warning of the browser's on the first WebGL2 load.
+#[test]
+fn the_console_says_once_that_there_is_no_webgpu_adapter_and_the_editor_does_not_warn() {
+    let s = suite();
+    for path in PATHS {
+        let c = s.check(path, "console");
+        for load in c["loads"].as_array().unwrap() {
+            let which = load["load"].as_str().unwrap();
+            assert_eq!(load["state"], "ready", "{path} {which}: {load:#}");
+            let messages = load["messages"].as_array().unwrap();
+            let count = |text: &str, kind: Option<&str>| {
+                messages
+                    .iter()
+                    .filter(|m| m["text"].as_str().unwrap_or_default().contains(text))
+                    .filter(|m| kind.is_none_or(|k| m["type"] == k))
+                    .count()
+            };
+            assert_eq!(
+                count("Modifier function used at start of tag", None),
+                0,
+                "{path} {which}: {messages:#?}"
+            );
+            let errors = count("", Some("error"));
+            assert_eq!(errors, 0, "{path} {which}: {messages:#?}");
+            let refused = count("No available adapters.", None);
+            let told = count("drawing with WebGL2", Some("info"));
+            if path == "webgpu" {
+                assert_eq!((refused, told), (0, 0), "{path} {which}: {messages:#?}");
+            } else {
+                let expected = if which == "first" { 1 } else { 0 };
+                assert_eq!(refused, expected, "{path} {which}: {messages:#?}");
+                assert_eq!(told, 1, "{path} {which}: {messages:#?}");
+            }
+        }
+    }
+}

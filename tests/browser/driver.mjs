@@ -48,7 +48,7 @@ const context = await chromium.launchPersistentContext(userDataDir, {
 /** A page that records its console errors and uncaught exceptions. The playground autosaves
  * to localStorage, which this persistent context keeps: every page starts with it cleared
  * (so `/` shows the default scene) unless `keepStorage`. */
-async function open(url, { waitReady = true, keepStorage = false } = {}) {
+async function open(url, { waitReady = true, keepStorage = false, before = null } = {}) {
   if (!keepStorage) {
     // On a page of its own: its navigation (and Chromium's favicon request for a JSON
     // document) is not the checked page's.
@@ -60,17 +60,21 @@ async function open(url, { waitReady = true, keepStorage = false } = {}) {
   const page = await context.newPage();
   const errors = [];
   const warnings = [];
+  // Every console message, of every type (the console check reads the information too).
+  const messages = [];
   page.on('console', (m) => {
+    messages.push({ type: m.type(), text: m.text() });
     if (m.type() === 'error') errors.push(m.text());
     if (m.type() === 'warning') warnings.push(m.text());
   });
   page.on('pageerror', (e) => errors.push(`uncaught: ${e.message}`));
+  if (before) await before(page);
   await page.goto(url);
   if (waitReady) {
     await page.waitForFunction(() => document.body.dataset.state !== 'loading', null, { timeout: 60_000 });
   }
   const state = await page.evaluate(() => document.body.dataset.state);
-  return { page, errors, warnings, state };
+  return { page, errors, warnings, messages, state };
 }
 
 const afterFrames = (page, n) => page.waitForFunction((k) => Number(document.body.dataset.frames || 0) >= k, n, { timeout: 30_000 });
@@ -1163,6 +1167,196 @@ await check('explain', async () => {
   result.serverPng = path.join(out, `explain-server-${which}.png`);
   fs.writeFileSync(result.serverPng, Buffer.from(await r.arrayBuffer()));
   return { ...result, errors };
+});
+
+// 24. The first picture (issue 24, item 10): the server's render of the opening scene is shown
+// at once, labelled as the server's, and replaced by the live frame. On `?frame=1` pages, for
+// a stored scene (`render.png`) and a `#scene=` link (`POST /api/render`), with the renderer's
+// download held back (a slow network, as a person on one has it) until the picture has been
+// captured; then released, and the live frame captured where the picture was. Control: the
+// live frame of the same scene with its lights 3 % brighter (judged on the Rust side). On the
+// full page, nothing held: the order the page showed them in, their places and sizes; control:
+// with the server's render refused, no picture appears and the live frame still comes.
+const FIRST_PICTURE_SCENES = ['point-phong', 'diffuse-map'];
+/** Records, from the page's first moment, when the picture appears and when the live frame is
+ * ready (milliseconds from navigation start), with their places. */
+const firstPictureWatch = () => {
+  window.__firstPicture = [];
+  const note = (what, el) => {
+    const r = el?.getBoundingClientRect();
+    window.__firstPicture.push({ what, t: performance.now(), rect: r ? [r.left, r.top, r.width, r.height] : null, placeholder: document.body?.dataset.placeholder ?? null, state: document.body?.dataset.state ?? null });
+  };
+  new MutationObserver((records) => {
+    for (const rec of records) {
+      for (const n of rec.addedNodes) if (n.id === 'first-picture') note('picture', n);
+      for (const n of rec.removedNodes) if (n.id === 'first-picture') note('picture gone', null);
+      if (rec.type === 'attributes' && rec.target === document.body && rec.attributeName === 'data-state') note(`state ${document.body.dataset.state}`, document.getElementById('view'));
+    }
+  }).observe(document, { subtree: true, childList: true, attributes: true, attributeFilter: ['data-state'] });
+};
+await check('first-picture', async () => {
+  const result = { held: {}, page: {}, refused: {} };
+  for (const name of FIRST_PICTURE_SCENES) {
+    const json = sceneText(name);
+    const stored = await post('/api/scenes', json);
+    const brighter = JSON.parse(json);
+    for (const l of brighter.lights) {
+      for (const term of ['diffuse', 'specular']) l[term] = (l[term] ?? l.color ?? [1, 1, 1]).map((c) => c * 1.03);
+      delete l.color;
+    }
+    const links = { stored: `${base}/s/${stored.id}?frame=1`, fragment: `${base}/?frame=1#scene=${fragment(json)}` };
+    for (const [link, url] of Object.entries(links)) {
+      let release;
+      const released = new Promise((r) => { release = r; });
+      const { page, errors } = await open(url, {
+        waitReady: false,
+        before: async (p) => {
+          await p.addInitScript(firstPictureWatch);
+          await p.route(/\.wasm$/, async (route) => { await released; await route.continue(); });
+        },
+      });
+      await page.waitForFunction(() => { const i = document.getElementById('first-picture'); return i && i.complete && i.naturalWidth > 0; }, null, { timeout: 30_000 });
+      await settle(page);
+      const shown = await page.evaluate(async () => {
+        const img = document.getElementById('first-picture');
+        const label = document.getElementById('first-picture-label');
+        const r = img.getBoundingClientRect();
+        const l = label.getBoundingClientRect();
+        const bytes = new Uint8Array(await (await fetch(img.src)).arrayBuffer());
+        let bin = '';
+        for (let i = 0; i < bytes.length; i += 0x8000) bin += String.fromCharCode(...bytes.subarray(i, i + 0x8000));
+        return {
+          state: document.body.dataset.state, placeholder: document.body.dataset.placeholder ?? null, source: img.dataset.source, alt: img.alt,
+          label: label.textContent, labelVisible: l.width > 0 && l.height > 0 && document.elementFromPoint(l.left + l.width / 2, l.top + l.height / 2) === label,
+          rect: [r.left, r.top, r.width, r.height], labelRect: [l.left - r.left, l.top - r.top, l.width, l.height], natural: [img.naturalWidth, img.naturalHeight],
+          png: btoa(bin),
+        };
+      });
+      const picture = path.join(out, `first-picture-${name}-${link}-${which}.png`);
+      await page.screenshot({ path: picture, clip: { x: 0, y: 0, width: shown.natural[0], height: shown.natural[1] } });
+      const fetched = path.join(out, `first-picture-${name}-${link}-${which}-fetched.png`);
+      fs.writeFileSync(fetched, Buffer.from(shown.png, 'base64'));
+      delete shown.png;
+      release();
+      await page.waitForFunction(() => document.body.dataset.state !== 'loading', null, { timeout: 60_000 });
+      await settle(page);
+      const after = await page.evaluate(() => ({
+        state: document.body.dataset.state, placeholder: document.body.dataset.placeholder ?? null,
+        picture: !!document.getElementById('first-picture'), label: !!document.getElementById('first-picture-label'),
+        log: window.__firstPicture,
+      }));
+      const liveFile = path.join(out, `first-picture-${name}-${link}-${which}-live.png`);
+      await page.screenshot({ path: liveFile, clip: { x: 0, y: 0, width: shown.natural[0], height: shown.natural[1] } });
+      await page.close();
+      result.held[`${name}/${link}`] = { scene: name, shown, after, picture, fetched, live: liveFile, errors };
+    }
+    // The control: the live frame of the scene with its lights 3 % brighter.
+    const { page } = await open(`${base}/?frame=1#scene=${fragment(JSON.stringify(brighter))}`);
+    await settle(page);
+    const size = await page.evaluate(() => [document.getElementById('view').width, document.getElementById('view').height]);
+    const file = path.join(out, `first-picture-${name}-brighter-${which}.png`);
+    await page.screenshot({ path: file, clip: { x: 0, y: 0, width: size[0], height: size[1] } });
+    await page.close();
+    result.held[`${name}/brighter`] = { scene: name, live: file };
+  }
+  // The full page at 1280 × 900, nothing held; and the control, the server's render refused.
+  for (const [key, refuse] of [['page', false], ['refused', true]]) {
+    const { page, errors, state } = await open(`${base}/?live=0`, {
+      before: async (p) => {
+        await p.addInitScript(firstPictureWatch);
+        if (refuse) await p.route('**/api/render', (route) => route.fulfill({ status: 503, body: 'refused by the test' }));
+      },
+    });
+    await settle(page);
+    result[key] = { state, errors, ...(await page.evaluate(() => ({ log: window.__firstPicture, placeholder: document.body.dataset.placeholder ?? null, picture: !!document.getElementById('first-picture') }))) };
+    await page.close();
+  }
+  return result;
+});
+
+// 25. Layout at the sizes of issue 24, item 11: the header's rows (children grouped by their
+// vertical extent) at 1280 and 420 px, the gap between the frame and the panel at 1920 px,
+// each colour triplet's (and vector's) number fields on one row at 420 px; each measure also
+// taken on a deliberately broken page (a header narrowed to 700 px, the old two columns, a
+// triplet let wrap in 120 px) as its control.
+const layoutMeasures = () => {
+  const rows = (el) => {
+    const kids = [...el.children].filter((e) => { const r = e.getBoundingClientRect(); return r.width > 0 && r.height > 0; }).map((e) => e.getBoundingClientRect()).sort((a, b) => a.top - b.top);
+    let count = 0;
+    let bottom = -Infinity;
+    for (const r of kids) {
+      if (r.top >= bottom - 0.5) { count++; bottom = r.bottom; } else bottom = Math.max(bottom, r.bottom);
+    }
+    return count;
+  };
+  const header = document.querySelector('header');
+  const canvas = document.getElementById('view').getBoundingClientRect();
+  const side = document.getElementById('side').getBoundingClientRect();
+  const triplets = [...document.querySelectorAll('#panels .rgb, #panels .vec')].filter((e) => e.offsetParent !== null).map((e) => ({
+    path: e.querySelector('input.num')?.dataset.path ?? '',
+    tops: [...new Set([...e.querySelectorAll('input.num')].map((i) => i.offsetTop))],
+  }));
+  return {
+    headerRows: rows(header), headerHeight: header.getBoundingClientRect().height,
+    gap: side.left - canvas.right, canvas: [canvas.left, canvas.width], side: [side.left, side.width],
+    triplets, split: triplets.filter((t) => t.tops.length !== 1).map((t) => t.path),
+    scrollWidth: document.documentElement.scrollWidth,
+  };
+};
+await check('layout-fit', async () => {
+  const { page, errors } = await open(`${base}/?live=0`);
+  // Every section of the Scene tab open, as a person opens them (a click on each closed one).
+  for (const summary of await page.$$('#panels details.panel:not([open]) > summary')) await summary.click();
+  const result = {};
+  for (const [width, height] of [[1280, 800], [1920, 1080], [420, 900]]) {
+    await page.setViewportSize({ width, height });
+    await settle(page);
+    await settle(page);
+    result[width] = await page.evaluate(layoutMeasures);
+    await page.screenshot({ path: path.join(out, `layout-fit-${width}-${which}.png`) });
+  }
+  // The controls, each on a page broken on purpose (and put back).
+  await page.setViewportSize({ width: 1280, height: 800 });
+  await settle(page);
+  result.controls = {};
+  await page.evaluate(() => { document.querySelector('header').style.width = '700px'; });
+  result.controls.narrowHeader = (await page.evaluate(layoutMeasures)).headerRows;
+  await page.evaluate(() => { document.querySelector('header').style.width = ''; });
+  await page.setViewportSize({ width: 1920, height: 1080 });
+  await settle(page);
+  const columns = await page.evaluate(() => { const m = document.querySelector('main'); const was = m.style.gridTemplateColumns; m.style.gridTemplateColumns = 'minmax(0, 1fr) minmax(380px, 620px)'; return was; });
+  result.controls.oldColumns = (await page.evaluate(layoutMeasures)).gap;
+  await page.evaluate((was) => { document.querySelector('main').style.gridTemplateColumns = was; }, columns);
+  await page.setViewportSize({ width: 420, height: 900 });
+  await settle(page);
+  // A triplet allowed to wrap again, as before the fix, in 120 px.
+  await page.evaluate(() => { const t = document.querySelector('#panels .rgb .triplet'); t.style.flexWrap = 'wrap'; t.style.width = '120px'; });
+  result.controls.squeezed = (await page.evaluate(layoutMeasures)).split.length;
+  await page.evaluate(() => { const t = document.querySelector('#panels .rgb .triplet'); t.style.flexWrap = ''; t.style.width = ''; });
+  await page.close();
+  return { ...result, errors };
+});
+
+// 26. The console (issue 24, item 11): what a load says, every message of every type, with the
+// editors shown (the Shader and JSON tabs clicked); then the same tab reloaded.
+await check('console', async () => {
+  const { page, messages, state } = await open(`${base}/?live=0`);
+  const loads = [];
+  for (const load of ['first', 'reload']) {
+    if (load === 'reload') {
+      messages.length = 0;
+      await page.reload();
+      await page.waitForFunction(() => document.body.dataset.state !== 'loading', null, { timeout: 60_000 });
+    }
+    await page.click('#tabs [data-tab="shader"]');
+    await page.waitForFunction(() => window.shadelab.shaderText()?.length > 0, null, { timeout: 10_000 });
+    await page.click('#tabs [data-tab="json"]');
+    await settle(page);
+    await page.waitForTimeout(300);
+    loads.push({ load, state: await page.evaluate(() => document.body.dataset.state), messages: [...messages] });
+  }
+  await page.close();
+  return { state, loads };
 });
 
 report.ms = Date.now() - started;

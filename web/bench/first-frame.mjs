@@ -10,12 +10,29 @@
 // `--trace`, every shadelab page is traced (Chrome's `v8.wasm` category) for the time the main
 // thread spent compiling wasm functions on their first call (`wasm.CompileLazy`); the tracing
 // itself slows those pages, so their other columns are not to be compared with an untraced run.
+//
+// `--first-picture` measures the playground's first picture instead (docs/performance.md#the-first-picture):
+//   scripts/build-web --bench && node web/bench/first-frame.mjs --first-picture [--loads 10]
+//       [--backend webgl|webgpu] [--write-docs]
+// It starts `shadelab serve` (the release build in $CARGO_TARGET_DIR, else the debug one) on the
+// checkout's static/, stores the bench scene (1 light), and loads, interleaved, in a fresh
+// browser each, twice in each: the playground at `/s/{id}` (the server's `render.png`) and at
+// `/#scene=` (`POST /api/render`), and three.js's bench page. The server's renders are cached
+// from the first load on, as they are for every visitor after the first. The first picture is
+// when the server's render is on the page and its centre pixel has been read back to script
+// (drawImage into a 2D canvas, then getImageData: the bench's rule for a first frame); the
+// live frame is when the page says `data-state=ready` (presented). Each is a median of the
+// loads with its 95 % interval, and the ratio to three.js's first frame is the median of the
+// per-load ratios (a load is every variant once), with its interval. `--write-docs` puts the
+// table into docs/performance.md and README.md between <!-- first-picture:begin --> and
+// <!-- first-picture:end -->.
 import { fileURLToPath } from 'node:url';
+import { spawn } from 'node:child_process';
 import fs from 'node:fs';
 import os from 'node:os';
 import path from 'node:path';
 import { arg, browserVersion, chromium, common, executablePath, flags } from '../chromium.mjs';
-import { median, utcMinute } from './report.mjs';
+import { median, medianInterval, utcMinute } from './report.mjs';
 import { serveStatic } from './serve.mjs';
 
 const root = path.resolve(path.dirname(fileURLToPath(import.meta.url)), '../..');
@@ -31,6 +48,11 @@ const pkgPrefix = backend === 'webgl' ? 'shadelab_web' : 'shadelab_webgpu';
 if (old && !fs.existsSync(path.join(old, `${pkgPrefix}_bg.wasm`))) {
   console.error(`first-frame.mjs: ${old} has no ${pkgPrefix}_bg.wasm`);
   process.exit(2);
+}
+
+if (process.argv.includes('--first-picture')) {
+  await firstPicture();
+  process.exit(0);
 }
 
 const current = await serveStatic(statics);
@@ -109,5 +131,136 @@ for (const page of ['first', 'second']) {
     const phase = (a, b) => (mark(a) == null || mark(b) == null ? null : stat(key, (s) => s.result.marks[b] - s.result.marks[a]));
     const lazy = !trace ? '' : samples[key][0].lazy ? ` ${stat(key, (s) => s.lazy.count)} (${ms(stat(key, (s) => s.lazy.wallMs))} ms) |` : ' — |';
     console.log(`| ${v.name} | ${page} in its browser | ${ms(first)} | ${(first / three).toFixed(2)}× | ${ms(mark('script'))} | ${ms(phase('script', 'wasm'))} | ${ms(phase(v.engine === 'three' ? 'script' : 'wasm', 'device'))} | ${ms(phase('device', 'scene'))} | ${ms(phase(mark('scene') == null ? 'device' : 'scene', 'drawn'))} | ${ms(stat(key, (s) => s.result.firstFrameMs - s.result.marks.drawn))} |${lazy}`);
+  }
+}
+
+/** `shadelab serve` on the checkout's static/ with a fresh store: its base URL and a stop. */
+async function shadelabServe() {
+  const target = process.env.CARGO_TARGET_DIR || path.join(root, 'target');
+  const exe = ['release', 'debug'].map((p) => path.join(target, p, 'shadelab')).find((f) => fs.existsSync(f));
+  if (!exe) throw new Error(`no shadelab binary in ${target}/{release,debug}: cargo build --release`);
+  const data = fs.mkdtempSync(path.join(os.tmpdir(), 'shadelab-first-picture-'));
+  const child = spawn(exe, ['serve', '--addr', '127.0.0.1:0', '--data', data, '--static', statics, '--no-lab'], { stdio: ['ignore', 'pipe', 'inherit'] });
+  const url = await new Promise((resolve) => {
+    let text = '';
+    child.stdout.on('data', (chunk) => {
+      text += chunk;
+      const m = /shadelab: listening on (\S+)/.exec(text);
+      if (m) resolve(m[1]);
+    });
+    child.on('exit', () => resolve(null));
+    setTimeout(() => resolve(null), 60_000);
+  });
+  if (!url) { child.kill(); throw new Error(`${exe} serve did not start`); }
+  return { url, build: path.basename(path.dirname(exe)), stop: () => { child.kill(); fs.rmSync(data, { recursive: true, force: true }); } };
+}
+
+/** In the playground page, from its first moment: when the server's picture is on the page and
+ * its centre pixel read back, and when the live frame is ready (ms from navigation start). */
+function watchFirstPicture() {
+  window.__bench = {};
+  new MutationObserver((records) => {
+    for (const rec of records) {
+      for (const n of rec.addedNodes) {
+        if (n.id !== 'first-picture' || window.__bench.picture) continue;
+        const c = document.createElement('canvas');
+        c.width = c.height = 1;
+        const g = c.getContext('2d', { willReadFrequently: true });
+        g.drawImage(n, n.naturalWidth / 2, n.naturalHeight / 2, 1, 1, 0, 0, 1, 1);
+        g.getImageData(0, 0, 1, 1);
+        window.__bench.picture = performance.now();
+      }
+      if (rec.type === 'attributes' && document.body.dataset.state === 'ready' && !window.__bench.live) window.__bench.live = performance.now();
+    }
+  }).observe(document, { subtree: true, childList: true, attributes: true, attributeFilter: ['data-state'] });
+}
+
+async function firstPicture() {
+  const n = Number(arg('loads', 10));
+  const server = await shadelabServe();
+  const { shadelabScene } = await import(new URL('../../static/bench/scene.js', import.meta.url));
+  const sceneText = JSON.stringify(shadelabScene(lights));
+  const post = async (route, body) => {
+    const r = await fetch(new URL(route, server.url), { method: 'POST', headers: { 'content-type': 'application/json' }, body });
+    if (!r.ok) throw new Error(`POST ${route}: HTTP ${r.status}`);
+    return r;
+  };
+  const { id } = await (await post('/api/scenes', sceneText)).json();
+  const { deflateRawSync } = await import('node:zlib');
+  const hash = deflateRawSync(Buffer.from(sceneText)).toString('base64url');
+  const webgl = backend === 'webgl' ? '?backend=webgl' : '';
+  const pages = [
+    { name: 'playground, /s/{id} (render.png)', engine: 'shadelab', url: `${server.url}/s/${id}${webgl}` },
+    { name: 'playground, #scene= (POST /api/render)', engine: 'shadelab', url: `${server.url}/${webgl}#scene=${hash}` },
+    { name: 'three.js', engine: 'three', url: `${server.url}/bench/?engine=three&lights=${lights}&frames=1` },
+  ];
+  const got = {}; // `${variant}/${page}` → [{ picture, live }]
+  for (let i = 0; i < n; i++) {
+    for (const v of pages) {
+      const userDataDir = fs.mkdtempSync(path.join(os.tmpdir(), 'shadelab-first-'));
+      const context = await chromium.launchPersistentContext(userDataDir, { executablePath, args: browserFlags, viewport: { width: 1280, height: 800 } });
+      for (const which of ['first', 'second']) {
+        const page = await context.newPage();
+        let s;
+        if (v.engine === 'three') {
+          await page.goto(v.url);
+          await page.waitForFunction(() => window.benchResult, null, { timeout: 120_000 });
+          const r = await page.evaluate(() => window.benchResult);
+          if (r.error) throw new Error(`three.js: ${r.error}`);
+          s = { picture: r.firstFrameMs, live: r.firstFrameMs };
+        } else {
+          await page.addInitScript(watchFirstPicture);
+          await page.goto(v.url);
+          await page.waitForFunction(() => window.__bench?.live, null, { timeout: 120_000 });
+          s = await page.evaluate(() => window.__bench);
+          if (!s.picture) s.picture = s.live; // no picture came before the live frame
+        }
+        await page.close();
+        (got[`${v.name}/${which}`] ||= []).push(s);
+        console.error(`load ${i + 1}/${n} ${v.name}, ${which} page: first picture ${s.picture.toFixed(0)} ms, live ${s.live.toFixed(0)} ms`);
+      }
+      await context.close();
+      fs.rmSync(userDataDir, { recursive: true, force: true });
+    }
+  }
+  server.stop();
+  const chromiumVersion = await browserVersion();
+  const fmt = (x) => `${Math.round(x.median)} [${Math.round(x.lo)}, ${Math.round(x.hi)}]`;
+  const ratio = (x) => `${x.median.toFixed(2)}× [${x.lo.toFixed(2)}, ${x.hi.toFixed(2)}]`;
+  const coverage = medianInterval(Array.from({ length: n }, (_, i) => i)).coverage;
+  const lines = [];
+  lines.push(`\`node web/bench/first-frame.mjs --first-picture --loads ${n} --backend ${backend} --lights ${lights}\`, ${utcMinute()} UTC, ${os.cpus().length} cores, headless Chromium ${chromiumVersion}, the ${backend === 'webgl' ? 'WebGL2' : 'WebGPU'} path, the bench scene (${lights} light, 512²), \`shadelab serve\` (${server.build} build), its renders cached after the first load. ms from navigation start: median [95 % interval] of ${n} fresh browsers (the interval covers ${(coverage * 100).toFixed(1)} %), each variant once per load, interleaved; the ratio is the median of the per-load ratios to three.js's first frame on the same page of its browser.`);
+  lines.push('');
+  lines.push('| page | variant | first picture | × three.js\'s first frame | live frame ready | × three.js\'s first frame |');
+  lines.push('|---|---|---:|---:|---:|---:|');
+  for (const which of ['first', 'second']) {
+    const three = got[`three.js/${which}`].map((s) => s.picture);
+    for (const v of pages) {
+      const xs = got[`${v.name}/${which}`];
+      const pic = medianInterval(xs.map((s) => s.picture));
+      const live = medianInterval(xs.map((s) => s.live));
+      if (v.engine === 'three') {
+        lines.push(`| ${which} in its browser | three.js (its first frame, read back) | ${fmt(pic)} | 1.00× | — | — |`);
+        continue;
+      }
+      const r1 = medianInterval(xs.map((s, i) => s.picture / three[i]));
+      const r2 = medianInterval(xs.map((s, i) => s.live / three[i]));
+      lines.push(`| ${which} in its browser | ${v.name} | ${fmt(pic)} | ${ratio(r1)} | ${fmt(live)} | ${ratio(r2)} |`);
+    }
+  }
+  const text = lines.join('\n');
+  console.log(text);
+  if (process.argv.includes('--write-docs')) {
+    for (const rel of ['docs/performance.md', 'README.md']) {
+      const file = path.join(root, rel);
+      const doc = fs.readFileSync(file, 'utf8');
+      const begin = '<!-- first-picture:begin -->';
+      const end = '<!-- first-picture:end -->';
+      const a = doc.indexOf(begin);
+      const b = doc.indexOf(end);
+      if (a < 0 || b < a) { console.error(`${rel} has no ${begin} … ${end} section`); process.exit(1); }
+      fs.writeFileSync(file, `${doc.slice(0, a + begin.length)}\n${text}\n${doc.slice(b)}`);
+      console.error(`wrote ${rel}`);
+    }
   }
 }

@@ -34,8 +34,10 @@ const wgsl = StreamLanguage.define({
       const w = stream.current();
       if (keywords.has(w)) return 'keyword';
       if (types.has(w)) return 'typeName';
-      if (/^[A-Z][A-Z0-9_]+$/.test(w)) return 'atom';
-      return stream.peek() === '(' ? 'function' : 'variableName';
+      // A stream token names a tag, then its modifiers (`name.modifier`): a modifier alone
+      // ("function") is no tag (Lezer warns "Modifier function used at start of tag").
+      if (/^[A-Z][A-Z0-9_]+$/.test(w)) return 'name.constant';
+      return stream.peek() === '(' ? 'variableName.function' : 'variableName';
     }
     stream.next();
     return 'operator';

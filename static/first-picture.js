@@ -1,0 +1,136 @@
+// The first picture (docs/playground.md#the-first-picture): the live frame waits for the wasm
+// renderer to download and compile, and the server already has the picture. This module — the
+// page's first script, importing nothing of the renderer — asks the server for its render of
+// the opening scene at once (`GET /api/scenes/{id}/render.png` for `/s/{id}`, else `POST
+// /api/render` with the scene the page will open: a `#scene=` link's, `?example=`'s, the
+// autosaved one or the default example), shows it where the frame will be, labelled as the
+// server's render, and removes it when the live frame has been presented (`body[data-state]`
+// leaves `loading`). `body[data-placeholder]` says where it is: `shown`, then `replaced` (or
+// `withdrawn` when the renderer failed); absent when none was shown (no answer, or the live frame came first). `body[data-state]` is the live
+// frame's alone, as before: `ready` still means the renderer's frame is on screen.
+//
+// It also holds the frame's geometry (`fitFrame`), which app.js uses for the live canvas, so
+// that the picture and the frame that replaces it have the same place and size.
+import { EXAMPLES, DEFAULT_EXAMPLE } from '/examples.js';
+import { payloadOf, decodeScene } from '/share.js';
+
+const params = new URLSearchParams(location.search);
+const frameMode = params.get('frame') === '1';
+const storedId = (/^\/s\/([^/]+)\/?$/.exec(location.pathname) || [])[1] || null;
+
+/** The largest canvas side the renderer draws (the wasm's MAX_CANVAS_SIDE: WebGL2's
+ * guaranteed texture size). */
+export const MAX_CANVAS_SIDE = 2048;
+
+/**
+ * Where the frame of a `width` × `height` scene goes on the full page: it fits its column and
+ * the window's height (whichever is smaller, the aspect kept), with a canvas pixel per device
+ * pixel (`scale` canvas pixels per scene pixel, at most MAX_CANVAS_SIDE a side). Where the
+ * window's height is what limits it, the frame's column is narrowed to the frame, so that the
+ * panel beside it starts where the frame ends (no gap between them: the panel takes the
+ * width). Sets the column; returns the CSS size and the scale, or null when the slot has no
+ * width yet.
+ */
+export function fitFrame(width, height) {
+  const slot = document.getElementById('canvas-slot');
+  const main = slot.closest('main');
+  const full = document.fullscreenElement === slot;
+  // Measured with the column as the style sheet has it.
+  if (main) main.style.gridTemplateColumns = '';
+  const top = full ? 0 : Math.max(0, slot.getBoundingClientRect().top + window.scrollY);
+  const availW = full ? window.innerWidth : slot.clientWidth;
+  // The whole frame stays in view below the header (never smaller than 160 px high).
+  const availH = full ? window.innerHeight : Math.max(160, window.innerHeight - Math.min(top, 120) - 40);
+  if (!(availW > 0)) return null;
+  const dpr = window.devicePixelRatio || 1;
+  const css = Math.min(availW / width, availH / height);
+  const scale = Math.min(css * dpr, MAX_CANVAS_SIDE / Math.max(width, height));
+  const w = Math.max(1, Math.round(width * scale));
+  const h = Math.max(1, Math.round(height * scale));
+  // Two columns (a wide window) and the frame narrower than its column: the column shrinks.
+  const twoColumns = main && getComputedStyle(main).gridTemplateColumns.split(' ').length > 1;
+  if (!full && twoColumns && w / dpr < availW - 1) main.style.gridTemplateColumns = `${w / dpr}px minmax(380px, 1fr)`;
+  return { cssWidth: w / dpr, cssHeight: h / dpr, scale, dpr };
+}
+
+/** The opening scene's server render: a URL to fetch, or the scene text to post; null when
+ * the page will open something else (an unknown example, a damaged link: the page says why). */
+async function openingScene() {
+  if (storedId) return { url: `/api/scenes/${encodeURIComponent(storedId)}/render.png` };
+  const payload = payloadOf(location.hash);
+  if (payload) return { text: await decodeScene(payload) };
+  const asked = params.get('example');
+  if (asked) {
+    const ex = EXAMPLES.find((e) => e.id === asked);
+    return ex ? { text: JSON.stringify(ex.scene) } : null;
+  }
+  let saved = null;
+  try {
+    saved = frameMode ? null : localStorage.getItem('shadelab.autosave');
+  } catch {
+    saved = null;
+  }
+  return { text: saved ?? JSON.stringify(EXAMPLES.find((e) => e.id === DEFAULT_EXAMPLE).scene) };
+}
+
+const live = () => document.body.dataset.state !== 'loading';
+
+async function showFirstPicture() {
+  const canvas = document.getElementById('view');
+  const slot = document.getElementById('canvas-slot');
+  if (frameMode) document.body.classList.add('frame');
+  else slot.append(canvas);
+  const opening = await openingScene().catch(() => null);
+  if (!opening || live()) return;
+  const controller = new AbortController();
+  const watch = new MutationObserver(() => { if (live()) controller.abort(); });
+  watch.observe(document.body, { attributes: true, attributeFilter: ['data-state'] });
+  let blob;
+  try {
+    const r = opening.url
+      ? await fetch(opening.url, { signal: controller.signal })
+      : await fetch('/api/render', { method: 'POST', headers: { 'content-type': 'application/json' }, body: opening.text, signal: controller.signal });
+    if (!r.ok || r.headers.get('content-type') !== 'image/png') return;
+    blob = await r.blob();
+  } catch {
+    return;
+  } finally {
+    watch.disconnect();
+  }
+  const img = new Image();
+  img.id = 'first-picture';
+  img.alt = "the server's render of this scene, shown until the live frame is ready";
+  img.dataset.source = 'server';
+  img.src = URL.createObjectURL(blob);
+  try {
+    await img.decode();
+  } catch {
+    return;
+  }
+  if (live()) return;
+  const label = document.createElement('span');
+  label.id = 'first-picture-label';
+  label.textContent = "the server's render · starting the live frame…";
+  label.title = 'Drawn by the server (the same WGSL on its software adapter); the live frame, drawn by this browser, replaces it when it is ready.';
+  const { naturalWidth: width, naturalHeight: height } = img;
+  if (!frameMode) {
+    const fit = fitFrame(width, height);
+    if (!fit) return;
+    img.style.width = canvas.style.width = `${fit.cssWidth}px`;
+    img.style.height = canvas.style.height = `${fit.cssHeight}px`;
+  }
+  (frameMode ? document.body : slot).append(img, label);
+  document.body.dataset.placeholder = 'shown';
+  const done = new MutationObserver(() => {
+    if (!live()) return;
+    done.disconnect();
+    img.remove();
+    label.remove();
+    URL.revokeObjectURL(img.src);
+    // `withdrawn`: the renderer failed (`data-state=error`): no picture stands in for it.
+    document.body.dataset.placeholder = document.body.dataset.state === 'ready' ? 'replaced' : 'withdrawn';
+  });
+  done.observe(document.body, { attributes: true, attributeFilter: ['data-state'] });
+}
+
+showFirstPicture();

@@ -1222,7 +1222,10 @@ await check('first-picture', async () => {
         const label = document.getElementById('first-picture-label');
         const r = img.getBoundingClientRect();
         const l = label.getBoundingClientRect();
-        const bytes = new Uint8Array(await (await fetch(img.src)).arrayBuffer());
+        // The picture's pixels as decoded (the page's CSP lets no script fetch a blob: URL).
+        const c = Object.assign(document.createElement('canvas'), { width: img.naturalWidth, height: img.naturalHeight });
+        c.getContext('2d').drawImage(img, 0, 0);
+        const bytes = new Uint8Array(await (await new Promise((r) => c.toBlob(r, 'image/png'))).arrayBuffer());
         let bin = '';
         for (let i = 0; i < bytes.length; i += 0x8000) bin += String.fromCharCode(...bytes.subarray(i, i + 0x8000));
         return {

@@ -1467,8 +1467,14 @@ fn broken_links_open_the_default_scene_with_a_warning() {
             );
             for e in r["errors"].as_array().unwrap() {
                 let e = e.as_str().unwrap();
-                // The browser logs the 404s themselves; nothing else may reach the console.
-                assert!(e.contains("404"), "{path} {name}: console error {e}");
+                // The browser logs the 404s themselves, and for a link whose scene does not
+                // parse the first picture's `POST /api/render`, refused (422: the page has no
+                // parser before the wasm); nothing else may reach the console.
+                let refused_picture = name == "invalid-scene" && e.contains("422");
+                assert!(
+                    e.contains("404") || refused_picture,
+                    "{path} {name}: console error {e}"
+                );
             }
         }
         assert_eq!(c["unknown-id"]["status"], 404);
@@ -2740,7 +2746,8 @@ fn the_console_says_once_that_there_is_no_webgpu_adapter_and_the_editor_does_not
             );
             let errors = count("", Some("error"));
             assert_eq!(errors, 0, "{path} {which}: {messages:#?}");
-            let refused = count("No available adapters.", None);
+            // The browser's own warning (the page's information line quotes it).
+            let refused = count("No available adapters.", Some("warning"));
             let told = count("drawing with WebGL2", Some("info"));
             if path == "webgpu" {
                 assert_eq!((refused, told), (0, 0), "{path} {which}: {messages:#?}");

@@ -140,7 +140,7 @@ async function shadelabServe() {
   const exe = ['release', 'debug'].map((p) => path.join(target, p, 'shadelab')).find((f) => fs.existsSync(f));
   if (!exe) throw new Error(`no shadelab binary in ${target}/{release,debug}: cargo build --release`);
   const data = fs.mkdtempSync(path.join(os.tmpdir(), 'shadelab-first-picture-'));
-  const child = spawn(exe, ['serve', '--addr', '127.0.0.1:0', '--data', data, '--static', statics, '--no-lab'], { stdio: ['ignore', 'pipe', 'inherit'] });
+  const child = spawn(exe, ['serve', '--addr', '127.0.0.1:0', '--data', data, '--static', statics, '--no-lab'], { stdio: ['ignore', 'pipe', 'ignore'] });
   const url = await new Promise((resolve) => {
     let text = '';
     child.stdout.on('data', (chunk) => {
@@ -192,7 +192,7 @@ async function firstPicture() {
   const pages = [
     { name: 'playground, /s/{id} (render.png)', engine: 'shadelab', url: `${server.url}/s/${id}${webgl}` },
     { name: 'playground, #scene= (POST /api/render)', engine: 'shadelab', url: `${server.url}/${webgl}#scene=${hash}` },
-    { name: 'three.js', engine: 'three', url: `${server.url}/bench/?engine=three&lights=${lights}&frames=1` },
+    { name: 'three.js', engine: 'three', url: `${server.url}/bench/index.html?engine=three&lights=${lights}&frames=1` },
   ];
   const got = {}; // `${variant}/${page}` → [{ picture, live }]
   for (let i = 0; i < n; i++) {

@@ -2589,12 +2589,18 @@ fn the_first_picture_is_the_servers_render_labelled_then_the_live_frame() {
             let picture = load_png(Path::new(r["picture"].as_str().unwrap()));
             let on_screen = patched(&picture, &server, &shown["labelRect"]);
             let m = metrics::compare(&server, &on_screen).unwrap();
+            // A PNG shown at one CSS pixel a pixel, untagged sRGB: shown as it is (measured 0
+            // on both paths); 1 for a rounding in the compositor.
             assert!(
                 m.max_abs <= 1,
                 "{what}: the screen did not show the server's render ({m})"
             );
             let live = load_png(Path::new(r["live"].as_str().unwrap()));
             let scene = &s.scenes[name];
+            // Measured 2026-12-22, both paths: point-phong FLIP 0.0008, mean_abs 0.009, 0.006 %
+            // over 2; diffuse-map FLIP 0.0075, mean_abs 0.11, 0.38 % over 2 (the bounds are the
+            // suite's: static/tolerance.json). The control, 3 % brighter: FLIP 0.025 / 0.030,
+            // 1.7 % / 5.5 % over 2.
             let (m, interior, verdict) = judge(scene, &on_screen, &live);
             eprintln!(
                 "{what}: picture vs live frame: flip {:.4} mean_abs {:.4} pct_over_2 {:.3} interior max {}",
@@ -2695,6 +2701,9 @@ fn the_header_is_one_row_the_panel_meets_the_frame_and_triplets_stay_whole() {
             Value::Array(vec![]),
             "{path} 420: triplets split over rows"
         );
+        // Measured 2026-12-22 on WebGL2 (the longer badge): 1 row at 1280 px, 2 at 420 px, a
+        // 12 px gap at 1920 px, no triplet split (issue 24 found 2 rows, 4 rows, about 290 px,
+        // 2 + 1); the controls measured 2 rows, a 289 px gap and 1 split.
         let controls = &c["controls"];
         assert!(
             controls["narrowHeader"].as_u64().unwrap() > 1,

@@ -108,7 +108,7 @@ fn ignored_extensions_and_skipped_primitives_are_warned_about() {
     let scenes = assets_support::conformance_scenes(32);
     for (name, value) in &scenes {
         let resolved =
-            shadelab::mesh::parts::Resolved::new(&scene(value), &NoAssets, &Default::default())
+            shadelab::mesh::parts::Loaded::new(&scene(value), &NoAssets, &Default::default())
                 .unwrap();
         let text: Vec<String> = resolved.warnings.iter().map(|w| w.to_string()).collect();
         if name == "gltf-ignored-extension" {

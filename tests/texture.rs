@@ -493,7 +493,7 @@ fn scene_textures_resolve_once_and_errors_name_their_paths() {
         intensity: 1.0,
         background: false,
     });
-    let set = resolve_scene(&scene, &NoAssets, &TextureLimits::default()).expect("resolves");
+    let set = load_textures(&scene, &NoAssets, &TextureLimits::default()).expect("resolves");
     assert_eq!(set.len(), 4, "bricks is shared by two materials");
     let bricks = set
         .get(&Texture::new("builtin:bricks"), ColorSpace::Srgb)
@@ -524,7 +524,7 @@ fn scene_textures_resolve_once_and_errors_name_their_paths() {
         m.normal_map = Some(Texture::new("builtin:nope"));
     }
     scene.environment.as_mut().unwrap().map = Texture::new("asset:missing02");
-    let errors = resolve_scene(&scene, &NoAssets, &TextureLimits::default()).expect_err("fails");
+    let errors = load_textures(&scene, &NoAssets, &TextureLimits::default()).expect_err("fails");
     let paths: Vec<&str> = errors.iter().map(|e| e.path.as_str()).collect();
     assert_eq!(
         paths,

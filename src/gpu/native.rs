@@ -4,7 +4,7 @@
 
 use super::renderer::{GpuError, Prepared, RenderOptions, SceneRenderer};
 use super::timer::GpuTimer;
-use crate::mesh::parts::Resolved;
+use crate::mesh::parts::Loaded;
 use crate::scene::Scene;
 use crate::texture::{AssetLookup, NoAssets, TextureLimits};
 use image::RgbaImage;
@@ -258,7 +258,7 @@ impl NativeRenderer {
         // `"auto"` becomes explicit methods and tessellations before anything is built.
         let scene = &*crate::auto::resolved(scene);
         let resolved =
-            Resolved::new(scene, assets, &TextureLimits::default()).map_err(GpuError::Texture)?;
+            Loaded::new(scene, assets, &TextureLimits::default()).map_err(GpuError::Texture)?;
         let renderer = if format == COLOR_FORMAT {
             &mut self.scene_renderer
         } else {

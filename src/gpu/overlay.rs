@@ -82,7 +82,7 @@ fn mesh_data(geometry: &Geometry) -> Result<Cow<'_, MeshData>, MeshError> {
 }
 
 /// The lines `overlay` asks for in `scene`, whose objects' parts are `parts` (one list per
-/// object, as [`crate::mesh::parts::resolve`] gives them).
+/// object, as [`crate::mesh::parts::load_parts`] gives them).
 pub fn lines(scene: &Scene, parts: &[Vec<Part>], overlay: Overlay) -> Result<Lines, MeshError> {
     let mut out = Lines::default();
     let eye = DVec3::from(scene.camera.eye);
@@ -242,12 +242,12 @@ fn light_marker(kind: &LightKind, center: DVec3, diagonal: f64, size: f64) -> Ve
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::mesh::parts::Resolved;
+    use crate::mesh::parts::Loaded;
     use crate::texture::{NoAssets, TextureLimits};
 
     fn scene(json: &str) -> (Scene, Vec<Vec<Part>>) {
         let scene = crate::scene::parse_scene(json).expect("scene");
-        let parts = Resolved::new(&scene, &NoAssets, &TextureLimits::default())
+        let parts = Loaded::new(&scene, &NoAssets, &TextureLimits::default())
             .expect("resolved")
             .parts;
         (scene, parts)

@@ -6,7 +6,7 @@
 use super::overlay::{self, LineVertex, Overlay};
 use super::shader::{LightSet, Output, ShaderKey, SurfaceMap};
 use super::uniforms::{self, ObjectUniform, FRAME_BUFFER_SIZE};
-use crate::mesh::parts::{Geometry, Resolved};
+use crate::mesh::parts::{Geometry, Loaded};
 use crate::mesh::{self, MeshData, MeshError};
 use crate::scene::model::MAX_TRIANGLES;
 use crate::scene::{Filter, Material, Projection, Scene, SceneError, Texture};
@@ -631,7 +631,7 @@ impl SceneRenderer {
         &mut self,
         device: &wgpu::Device,
         scene: &Scene,
-        resolved: &Resolved,
+        resolved: &Loaded,
         overlay: Overlay,
         samples: u32,
     ) -> Result<Option<OverlayDraw>, GpuError> {
@@ -991,7 +991,7 @@ impl SceneRenderer {
 
     /// Makes `scene` ready to draw: compiles (or finds) its pipelines, uploads its meshes and
     /// textures, makes its bind groups and writes its uniforms into buffers of its own.
-    /// `resolved` holds the scene's textures and parts ([`Resolved::new`]). Drawing the result
+    /// `resolved` holds the scene's textures and parts ([`Loaded::new`]). Drawing the result
     /// ([`Prepared::record`]) needs no device, so a frame of an unchanged scene creates,
     /// uploads and allocates nothing.
     pub fn prepare(
@@ -999,7 +999,7 @@ impl SceneRenderer {
         device: &wgpu::Device,
         queue: &wgpu::Queue,
         scene: &Scene,
-        resolved: &Resolved,
+        resolved: &Loaded,
         options: RenderOptions,
     ) -> Result<Prepared, GpuError> {
         let textures = &resolved.textures;
@@ -1267,7 +1267,7 @@ pub struct Prepared {
     msaa: Option<Msaa>,
     /// Samples per pixel of the scene pass (1, or `render.msaa`).
     samples: u32,
-    /// What importing the scene's glTF assets skipped or ignored ([`Resolved::warnings`]).
+    /// What importing the scene's glTF assets skipped or ignored ([`Loaded::warnings`]).
     warnings: Vec<SceneError>,
     /// The view overlay's lines, drawn after the objects in the scene pass.
     overlay: Option<OverlayDraw>,

@@ -223,7 +223,7 @@ fn imported_triangles(scene: &Scene) -> anyhow::Result<Vec<u64>> {
     {
         return Ok(vec![0; scene.objects.len()]);
     }
-    let resolved = crate::mesh::parts::Resolved::new(
+    let resolved = crate::mesh::parts::Loaded::new(
         scene,
         &crate::texture::NoAssets,
         &crate::texture::TextureLimits::default(),

@@ -29,7 +29,7 @@ pub struct MeshData {
 
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum MeshError {
-    /// `build` tessellates primitives only: a glTF mesh is imported ([`parts::resolve`]), never
+    /// `build` tessellates primitives only: a glTF mesh is imported ([`parts::load_parts`]), never
     /// built here.
     #[error("a glTF mesh is imported, not tessellated: {0}")]
     GltfUnsupported(String),

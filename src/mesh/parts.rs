@@ -88,7 +88,7 @@ fn embedded_texture(
 
 /// Every object's parts, in scene order. glTF assets are imported (their images added to
 /// `textures`) under the scene's triangle budget; failures name the object's path.
-pub fn resolve(
+pub fn load_parts(
     scene: &Scene,
     assets: &dyn AssetLookup,
     textures: &mut TextureSet,
@@ -214,7 +214,7 @@ pub fn resolve(
 
 /// Everything a renderer needs beyond the scene itself: its textures and its objects' parts.
 #[derive(Clone, Debug, Default)]
-pub struct Resolved {
+pub struct Loaded {
     pub textures: TextureSet,
     pub parts: Vec<Vec<Part>>,
     /// What the glTF importer skipped or ignored (points and lines, skins, morph targets,
@@ -223,7 +223,7 @@ pub struct Resolved {
     pub warnings: Vec<SceneError>,
 }
 
-impl Resolved {
+impl Loaded {
     /// Loads the scene's textures and imports its glTF assets; all failures together, each
     /// with its JSON path.
     pub fn new(
@@ -231,9 +231,9 @@ impl Resolved {
         assets: &dyn AssetLookup,
         limits: &TextureLimits,
     ) -> Result<Self, Vec<SceneError>> {
-        let mut textures = crate::texture::resolve_scene(scene, assets, limits)?;
+        let mut textures = crate::texture::load_textures(scene, assets, limits)?;
         let mut warnings = Vec::new();
-        let parts = resolve(scene, assets, &mut textures, limits, &mut warnings)?;
+        let parts = load_parts(scene, assets, &mut textures, limits, &mut warnings)?;
         Ok(Self {
             textures,
             parts,
@@ -331,7 +331,7 @@ mod tests {
         }))
         .unwrap();
         let resolved =
-            Resolved::new(&scene, &crate::texture::NoAssets, &TextureLimits::default()).unwrap();
+            Loaded::new(&scene, &crate::texture::NoAssets, &TextureLimits::default()).unwrap();
         let world = world_bounds(&scene, &resolved.parts);
         for (i, (object, parts)) in scene.objects.iter().zip(&resolved.parts).enumerate() {
             let data = crate::mesh::build(&object.mesh).unwrap();

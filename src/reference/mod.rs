@@ -20,7 +20,7 @@ mod roots;
 mod shapes;
 
 use crate::color::{srgb_encode, to_unorm8};
-use crate::mesh::parts::{Geometry, Part, Resolved};
+use crate::mesh::parts::{Geometry, Loaded, Part};
 use crate::mesh::MeshData;
 use crate::scene::{
     Encoding, Filter, Material, Mesh, Object, Projection, Scene, SceneError, Shading, TriangleMesh,
@@ -570,9 +570,9 @@ impl<'a> Tracer<'a> {
         limits: &TextureLimits,
         methods: Methods,
     ) -> Result<Self, ReferenceError> {
-        let Resolved {
+        let Loaded {
             textures, parts, ..
-        } = Resolved::new(scene, assets, limits).map_err(ReferenceError::Assets)?;
+        } = Loaded::new(scene, assets, limits).map_err(ReferenceError::Assets)?;
         let camera = PinholeCamera::new(&scene.camera, scene.image.width, scene.image.height);
         let mut objects = Vec::with_capacity(scene.objects.len());
         for (i, (object, parts)) in scene.objects.iter().zip(parts).enumerate() {

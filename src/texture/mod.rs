@@ -17,7 +17,7 @@ pub use builtin::{builtin, builtin_ref, normal_map_from_height, sky_radiance, SU
 pub use decode::{decode_as, decode_image, decode_jpeg, decode_png, image_size, load, ImageFormat};
 pub use mip::mip_chain;
 pub use sample::{env_direction_to_uv, lod, sample, sample_level, texel_linear};
-pub use set::{material_maps, resolve_scene, TextureSet};
+pub use set::{load_textures, material_maps, TextureSet};
 
 use std::sync::Arc;
 

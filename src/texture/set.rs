@@ -17,7 +17,7 @@ pub struct TextureSet {
 }
 
 impl TextureSet {
-    /// The chain for `tex` read in `space`, if the scene uses it so ([`resolve_scene`] loads
+    /// The chain for `tex` read in `space`, if the scene uses it so ([`load_textures`] loads
     /// diffuse maps and environments as sRGB, bump and normal maps as linear). Allocation-free.
     pub fn get(&self, tex: &Texture, space: ColorSpace) -> Option<&Arc<MipChain>> {
         self.chains
@@ -81,7 +81,7 @@ pub fn material_maps(material: &Material) -> [(&'static str, Option<&Texture>, C
 /// one, and the environment — under `limits`. All failures are reported together, each at the
 /// JSON path of the texture (`materials.brick.diffuse_map`, `objects[2].material.normal_map`,
 /// `environment.map`).
-pub fn resolve_scene(
+pub fn load_textures(
     scene: &Scene,
     assets: &dyn AssetLookup,
     limits: &TextureLimits,

@@ -8,7 +8,7 @@ use crate::document;
 use shadelab::gpu::shader::PHONG_WGSL;
 use shadelab::gpu::timer::GpuTimer;
 use shadelab::gpu::{GpuError, Overlay, Prepared, RenderOptions, SceneRenderer};
-use shadelab::mesh::parts::{self, Resolved};
+use shadelab::mesh::parts::{self, Loaded};
 use shadelab::scene::{CustomShader, Mesh, Scene, Terms};
 use shadelab::texture::{self as textures, AssetLookup, TextureLimits, TextureSet};
 use std::cell::{Cell, RefCell};
@@ -705,10 +705,10 @@ impl Playground {
         &mut self,
         scene: &mut Scene,
         overlay: Overlay,
-    ) -> Result<(Prepared, Resolved), String> {
+    ) -> Result<(Prepared, Loaded), String> {
         // Textures and glTF assets: decoded (or generated, for `builtin:`) here, once per
         // change of the scene's maps, never per frame.
-        let resolved = self.resolve(scene).map_err(|e| document::errors_json(&e))?;
+        let resolved = self.load(scene).map_err(|e| document::errors_json(&e))?;
         // The canvas may have more (or fewer) pixels than the scene's image: the same view,
         // the same aspect, drawn at the display's resolution. `auto` was resolved before, on
         // the scene as asked, so the methods drawn do not depend on the display.
@@ -734,20 +734,20 @@ impl Playground {
         }
     }
 
-    fn resolve(&mut self, scene: &Scene) -> Result<Resolved, Vec<shadelab::scene::SceneError>> {
+    fn load(&mut self, scene: &Scene) -> Result<Loaded, Vec<shadelab::scene::SceneError>> {
         let limits = TextureLimits::default();
         let Some(key) = texture_key(scene) else {
             self.texture_cache = None;
-            return Resolved::new(scene, &self.assets, &limits);
+            return Loaded::new(scene, &self.assets, &limits);
         };
         let mut set = match &self.texture_cache {
             Some((k, set)) if *k == key => set.clone(),
-            _ => textures::resolve_scene(scene, &self.assets, &limits)?,
+            _ => textures::load_textures(scene, &self.assets, &limits)?,
         };
         let mut warnings = Vec::new();
-        let parts = parts::resolve(scene, &self.assets, &mut set, &limits, &mut warnings)?;
+        let parts = parts::load_parts(scene, &self.assets, &mut set, &limits, &mut warnings)?;
         self.texture_cache = Some((key, set.clone()));
-        Ok(Resolved {
+        Ok(Loaded {
             textures: set,
             parts,
             warnings,

@@ -139,12 +139,9 @@ impl NativeRenderer {
         let timestamps = features.contains(wgpu::Features::TIMESTAMP_QUERY);
         let statistics = features.contains(wgpu::Features::PIPELINE_STATISTICS_QUERY);
         let (device, queue) = adapter
-            .request_device(&wgpu::DeviceDescriptor {
-                label: Some("shadelab"),
-                required_features: features,
-                required_limits: crate::gpu::renderer::device_limits(&adapter.limits()),
-                ..Default::default()
-            })
+            .request_device(&crate::gpu::renderer::device_descriptor(
+                "shadelab", &adapter, features,
+            ))
             .await
             .map_err(|e| GpuError::Device(e.to_string()))?;
         let scene_renderer = SceneRenderer::new(&device, COLOR_FORMAT);

@@ -72,6 +72,22 @@ pub fn device_limits(adapter: &wgpu::Limits) -> wgpu::Limits {
     }
 }
 
+/// The device every renderer opens, the server's and the browser's alike: `features` (those the
+/// adapter has of them) and [`device_limits`], so that a scene that draws in one draws in the
+/// other.
+pub fn device_descriptor(
+    label: &'static str,
+    adapter: &wgpu::Adapter,
+    features: wgpu::Features,
+) -> wgpu::DeviceDescriptor<'static> {
+    wgpu::DeviceDescriptor {
+        label: Some(label),
+        required_features: adapter.features() & features,
+        required_limits: device_limits(&adapter.limits()),
+        ..Default::default()
+    }
+}
+
 /// `Ok` if a buffer of `bytes` fits under the device's `limit`; else an error that says what
 /// the mesh holds and what would fit.
 fn check_buffer(what: &str, count: usize, stride: usize, limit: u64) -> Result<(), GpuError> {

@@ -14,6 +14,7 @@ mod warnings;
 pub use canonical::{canonical_value, CONTENT_ID_BYTES};
 pub use model::*;
 pub use parse::{parse_scene, parse_value, SceneError, SceneErrors};
+pub use reader::truncate;
 pub use source::AssetSource;
 pub use terms::Terms;
 pub use warnings::warnings;

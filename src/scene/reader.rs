@@ -211,13 +211,12 @@ fn compact(v: &Value, depth: usize) -> String {
     }
 }
 
-pub(crate) fn truncate(s: &str, max_chars: usize) -> String {
-    if s.chars().count() <= max_chars {
-        s.to_owned()
-    } else {
-        let mut t: String = s.chars().take(max_chars).collect();
-        t.push('…');
-        t
+/// `s` cut to at most `max_chars` characters, with `…` where it was cut (error messages quote
+/// what they refuse, never all of a megabyte).
+pub fn truncate(s: &str, max_chars: usize) -> String {
+    match s.char_indices().nth(max_chars) {
+        Some((i, _)) => format!("{}…", &s[..i]),
+        None => s.to_string(),
     }
 }
 

@@ -9,6 +9,7 @@ use super::config::Limits;
 use super::error::ApiError;
 use super::protocol::Detail;
 use crate::gpu::custom::check_scene;
+use crate::scene::truncate;
 use crate::scene::{AssetSource, Material, MaterialRef, Mesh, Scene, SceneErrors};
 use axum::body::Bytes;
 use axum::extract::rejection::BytesRejection;
@@ -83,13 +84,6 @@ pub fn body(body: Result<Bytes, BytesRejection>, limit: u64) -> Result<Bytes, Ap
             ApiError::at(status, "unreadable body", "$", rejection.body_text())
         }
     })
-}
-
-fn truncate(s: &str, max_chars: usize) -> String {
-    match s.char_indices().nth(max_chars) {
-        Some((i, _)) => format!("{}…", &s[..i]),
-        None => s.to_string(),
-    }
 }
 
 /// The body as JSON text: UTF-8 and well-formed, else 400 with serde's line and column.

@@ -525,18 +525,12 @@ impl Playground {
         let info = adapter.get_info();
         let timestamps = adapter.features().contains(wgpu::Features::TIMESTAMP_QUERY);
         let (device, queue) = adapter
-            .request_device(&wgpu::DeviceDescriptor {
-                label: Some("shadelab playground"),
-                required_features: if timestamps {
-                    wgpu::Features::TIMESTAMP_QUERY
-                } else {
-                    wgpu::Features::empty()
-                },
-                // The limits the server's devices are opened with too, so a scene that draws
-                // here draws there.
-                required_limits: shadelab::gpu::renderer::device_limits(&adapter.limits()),
-                ..Default::default()
-            })
+            // The server's devices are opened alike, so a scene that draws here draws there.
+            .request_device(&shadelab::gpu::renderer::device_descriptor(
+                "shadelab playground",
+                &adapter,
+                wgpu::Features::TIMESTAMP_QUERY,
+            ))
             .await
             .map_err(|e| js_error(format!("could not open the GPU device: {e}")))?;
         device.set_device_lost_callback(|reason, message| {

@@ -6,6 +6,10 @@
 // setupOrbit) and explains nothing. The panel's state is on #explain's data attributes for the
 // tests: data-state (loading, done, error, closed), data-x, data-y, data-truth and data-gpu
 // ("r,g,b"), and every number shown has a data-term naming it (`s0.lights[0].l`).
+//
+// The lights are a table, a row a light, where it fits the panel; where it does not (a narrow
+// screen) each light is a block of label / value rows instead (data-layout "table" or
+// "blocks"), so that no word is broken and nothing scrolls sideways (issue 24, item 5).
 
 const CLICK_SLOP = 4;
 
@@ -50,6 +54,23 @@ export function setupExplain(ctx) {
   const probe = $el('canvas', { width: 1, height: 1 }).getContext('2d', { willReadFrequently: true });
   let down = null;
   let ticket = 0;
+  let shown = null; // { x, y, answer, gpu }: what the panel shows, to lay out again on a resize
+
+  /** Fills the panel with `answer`: the lights as a table if it fits, else as blocks. */
+  function lay({ x, y, answer, gpu }) {
+    panel.replaceChildren(header(x, y), ...render(answer, gpu, 'table'));
+    panel.dataset.layout = 'table';
+    const wide = [...panel.querySelectorAll('.explain-lights')].some((t) => t.offsetWidth > t.parentElement.clientWidth + 0.5);
+    if (wide) {
+      panel.replaceChildren(header(x, y), ...render(answer, gpu, 'blocks'));
+      panel.dataset.layout = 'blocks';
+    }
+  }
+  let resizeTimer = 0;
+  window.addEventListener('resize', () => {
+    clearTimeout(resizeTimer);
+    resizeTimer = setTimeout(() => { if (shown && panel.dataset.state === 'done') lay(shown); }, 100);
+  });
 
   canvas.addEventListener('pointerdown', (e) => {
     down = e.button === 0 && !e.shiftKey ? { x: e.clientX, y: e.clientY, id: e.pointerId } : null;
@@ -77,6 +98,7 @@ export function setupExplain(ctx) {
 
   function close() {
     ticket++;
+    shown = null;
     panel.hidden = true;
     panel.dataset.state = 'closed';
   }
@@ -112,7 +134,8 @@ export function setupExplain(ctx) {
     }
     if (mine !== ticket) return;
     panel.dataset.truth = answer.encoded.join(',');
-    panel.replaceChildren(header(x, y), ...render(answer, gpu));
+    shown = { x, y, answer, gpu };
+    lay(shown);
     panel.dataset.state = 'done';
   }
 
@@ -134,7 +157,7 @@ function pair(label, text, term) {
   return $el('tr', {}, $el('th', { textContent: label }), cell(text, term));
 }
 
-function render(a, gpu) {
+function render(a, gpu, layout) {
   const out = [];
   const truth = a.encoded;
   const diff = Math.max(...truth.map((c, i) => Math.abs(c - gpu[i])));
@@ -148,11 +171,11 @@ function render(a, gpu) {
   out.push($el('p', { className: 'hint', textContent: several
     ? `4× MSAA: the reference traces the pixel's four sample positions and averages their clamped linear colours, then encodes (${a.encoding}). Each sample below.`
     : `One ray through the pixel's centre; the colour is clamped, then encoded (${a.encoding}). Specular: ${a.specular} (${a.specular_vector}).` }));
-  a.samples.forEach((s, k) => out.push(...sample(s, `s${k}`, a, several ? `Sample ${k + 1} at (${f3(s.at[0])}, ${f3(s.at[1])})` : null)));
+  a.samples.forEach((s, k) => out.push(...sample(s, `s${k}`, a, several ? `Sample ${k + 1} at (${f3(s.at[0])}, ${f3(s.at[1])})` : null, layout)));
   return out;
 }
 
-function sample(s, id, a, title) {
+function sample(s, id, a, title, layout) {
   const out = [];
   if (title) out.push($el('h3', { textContent: title }));
   if (s.seen !== 'object') {
@@ -178,17 +201,28 @@ function sample(s, id, a, title) {
   ]));
   if (!terms) return out;
   const v = a.specular_vector;
-  const head = $el('tr', {}, ...['light', 'type', 'l', 'distance', 'f_att', 'f_spot', 'n·l', v, 'max(0, n·l)', 'specular factor', 'diffuse k_d⊙L_d·…', 'specular k_s⊙L_s·…']
-    .map((t) => $el('th', { textContent: t })));
-  const rows = s.lights.map((l, j) => {
+  // Each light's quantities: [heading, text, term].
+  const columns = (l, j) => {
     const t = `${id}.lights[${j}]`;
-    return $el('tr', {},
-      cell(l.path, `${t}.path`), cell(l.type), cell(vec(l.l), `${t}.l`), cell(l.distance == null ? '∞' : f3(l.distance), `${t}.distance`),
-      cell(f3(l.attenuation), `${t}.attenuation`), cell(f3(l.spot), `${t}.spot`), cell(f3(l.n_dot_l), `${t}.n_dot_l`),
-      cell(vec(l[v]), `${t}.${v}`), cell(f3(l.diffuse_factor), `${t}.diffuse_factor`), cell(f3(l.specular_factor), `${t}.specular_factor`),
-      cell(vec(l.diffuse), `${t}.diffuse`), cell(vec(l.specular), `${t}.specular`));
-  });
-  out.push($el('div', { className: 'explain-scroll' }, table([head, ...rows], 'explain-table explain-lights')));
+    return [
+      ['light', l.path, `${t}.path`], ['type', l.type, null], ['l', vec(l.l), `${t}.l`], ['distance', l.distance == null ? '∞' : f3(l.distance), `${t}.distance`],
+      ['f_att', f3(l.attenuation), `${t}.attenuation`], ['f_spot', f3(l.spot), `${t}.spot`], ['n·l', f3(l.n_dot_l), `${t}.n_dot_l`],
+      [v, vec(l[v]), `${t}.${v}`], ['max(0, n·l)', f3(l.diffuse_factor), `${t}.diffuse_factor`], ['specular factor', f3(l.specular_factor), `${t}.specular_factor`],
+      ['diffuse k_d⊙L_d·…', vec(l.diffuse), `${t}.diffuse`], ['specular k_s⊙L_s·…', vec(l.specular), `${t}.specular`],
+    ];
+  };
+  if (layout === 'blocks') {
+    // One block a light: its quantities as label / value rows, headed by the light's path.
+    s.lights.forEach((l, j) => {
+      const [[, path, pathTerm], [, type], ...rest] = columns(l, j);
+      out.push($el('h3', { className: 'explain-light' }, $el('span', { textContent: path, dataset: { term: pathTerm } }), ` · ${type}`));
+      out.push(table(rest.map(([name, text, term]) => pair(name, text, term)), 'explain-table explain-light-block'));
+    });
+  } else {
+    const head = $el('tr', {}, ...columns(s.lights[0] ?? {}, 0).map(([name]) => $el('th', { textContent: name })));
+    const rows = s.lights.map((l, j) => $el('tr', {}, ...columns(l, j).map(([, text, term]) => cell(text, term))));
+    out.push($el('div', { className: 'explain-scroll' }, table([head, ...rows], 'explain-table explain-lights')));
+  }
   const sum = [
     pair('ambient k_a⊙L_a', vec(s.ambient), `${id}.ambient`),
     pair('diffuse k_d⊙Σ', vec(s.diffuse), `${id}.diffuse`),

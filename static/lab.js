@@ -297,7 +297,7 @@ export async function compareWithReference(scene, blob, signal) {
  * without them. Answers the chart with `intervals`: whether the server took them; `request`: what
  * it took; `asked`: the first request (with the intervals).
  */
-export async function serverChart(title, rows, { budget, signal } = {}) {
+export async function serverChart(title, rows, { budget, width, scale, signal } = {}) {
   const row = (r, withIntervals) => ({
     method: r.method,
     frame_ms: r.frame_ms,
@@ -307,7 +307,13 @@ export async function serverChart(title, rows, { budget, signal } = {}) {
   });
   let asked = null;
   const ask = (withIntervals) => {
-    const request = { title, rows: rows.map((r) => row(r, withIntervals)), ...(Number.isFinite(budget) && budget > 0 ? { budget } : {}) };
+    const request = {
+      title,
+      rows: rows.map((r) => row(r, withIntervals)),
+      ...(Number.isFinite(budget) && budget > 0 ? { budget } : {}),
+      ...(Number.isFinite(width) ? { width: Math.round(width) } : {}),
+      ...(Number.isFinite(scale) && scale > 0 ? { scale } : {}),
+    };
     asked ??= request;
     return fetchJson('/api/lab/chart', { method: 'POST', headers: { 'content-type': 'application/json' }, body: JSON.stringify(request) }, signal)
       .then((chart) => ({ ...chart, request, asked, intervals: withIntervals }));
@@ -322,7 +328,9 @@ export async function serverChart(title, rows, { budget, signal } = {}) {
 
 /** The marker of `sidecar` nearest the pointer on `img` (in the PNG's pixels), within 14 px. */
 function markerAt(img, sidecar, event) {
-  const r = img.getBoundingClientRect();
+  // The image's content box (inside its border), where its pixels are shown.
+  const b = img.getBoundingClientRect();
+  const r = { left: b.left + img.clientLeft, top: b.top + img.clientTop, width: img.clientWidth, height: img.clientHeight };
   if (!r.width || !sidecar?.markers?.length) return null;
   const sx = (sidecar.width || img.naturalWidth) / r.width;
   const sy = (sidecar.height || img.naturalHeight) / r.height;
@@ -340,19 +348,105 @@ function markerAt(img, sidecar, event) {
   return best;
 }
 
-/** Hover or tap on a chart picks a marker; `show(marker)` displays its row. */
-function hitTest(img, sidecar, show) {
+/** The chart's tooltip (one for the page): the row under the pointer, shown beside the
+ * pointer, in the window (issue 24, item 7: the detail under the chart was below the fold). */
+function chartTip() {
+  let tip = $('chart-tip');
+  if (!tip) {
+    tip = document.createElement('div');
+    tip.id = 'chart-tip';
+    tip.setAttribute('role', 'tooltip');
+    tip.hidden = true;
+    document.body.append(tip);
+  }
+  return tip;
+}
+
+/** Puts `tip` 14 px right of and below the pointer, or left of / above it where the window
+ * ends there, and always inside the window. */
+function placeTip(tip, e) {
+  const gap = 14;
+  const w = tip.offsetWidth;
+  const h = tip.offsetHeight;
+  const vw = document.documentElement.clientWidth;
+  const vh = document.documentElement.clientHeight;
+  let x = e.clientX + gap;
+  let y = e.clientY + gap;
+  if (x + w > vw - 4) x = e.clientX - gap - w;
+  if (y + h > vh - 4) y = e.clientY - gap - h;
+  tip.style.left = `${Math.max(4, Math.min(x, vw - w - 4))}px`;
+  tip.style.top = `${Math.max(4, Math.min(y, vh - h - 4))}px`;
+}
+
+/**
+ * Hover or tap on a chart picks a marker: `show(marker)` displays its row in the detail box,
+ * and `tip(marker)` gives the tooltip's content ({ title, numbers: [[name, value]], image?,
+ * diff? }), shown at the pointer. Off every marker (more than 14 px from any) the tooltip
+ * hides; leaving the chart with a mouse hides it too.
+ */
+function hitTest(img, sidecar, show, tip) {
   let current = null;
+  const box = chartTip();
   const pick = (e) => {
     const m = markerAt(img, sidecar, e);
-    if (m && m !== current) {
+    if (!m) {
+      if (box.dataset.chart === img.id || box.dataset.chart === img.alt) box.hidden = true;
+      return;
+    }
+    if (m !== current) {
       current = m;
       show(m);
+    }
+    const content = tip?.(m);
+    if (content) {
+      fillTip(box, content);
+      box.dataset.row = m.row;
+      box.dataset.label = m.label ?? '';
+      box.dataset.chart = img.id || img.alt;
+      box.hidden = false;
+      placeTip(box, e);
     }
   };
   img.addEventListener('pointermove', pick);
   img.addEventListener('pointerdown', pick);
+  img.addEventListener('pointerleave', (e) => {
+    if (e.pointerType === 'mouse') box.hidden = true;
+    current = null;
+  });
 }
+
+function fillTip(box, { title, numbers, image, diff }) {
+  const head = Object.assign(document.createElement('div'), { className: 'tip-title', textContent: title });
+  const pics = document.createElement('div');
+  pics.className = 'tip-images';
+  for (const [src, alt] of [[image, 'frame'], [diff, 'diff heatmap']]) {
+    if (!src) continue;
+    const i = document.createElement('img');
+    i.src = src;
+    i.alt = alt;
+    pics.append(i);
+  }
+  const table = document.createElement('table');
+  table.className = 'numbers';
+  table.replaceChildren(...numbers.map(([k, v]) => {
+    const tr = document.createElement('tr');
+    tr.append(Object.assign(document.createElement('td'), { textContent: k }), Object.assign(document.createElement('td'), { textContent: v }));
+    return tr;
+  }));
+  box.replaceChildren(head, ...(pics.childElementCount ? [pics] : []), table);
+}
+
+/** The tooltip of a sweep or lab row: its name, frame and heatmap, and the numbers that rank it. */
+const rowTip = (row, title, images = {}) => (row ? {
+  title,
+  ...images,
+  numbers: [
+    ['frame time', interval(row)],
+    ['FLIP mean', fmt(row.flip_mean)],
+    ['PSNR', `${fmt(row.psnr_db)} dB`],
+    ['tessellation', row.tessellation ?? tessellationOf(row)],
+  ],
+} : null);
 
 const ROW_NUMBERS = [
   ['method', 'method'],
@@ -439,7 +533,12 @@ async function showReport() {
         fig.dataset.markers = sidecar.markers?.length ?? 0;
         // A configuration's marker (a shading method) indexes results.rows; the feature-cost
         // chart's markers (specialised / general) index results.features.
-        hitTest(img, sidecar, (m) => (METHODS.includes(m.method) ? showLabRow(rows[m.row], m, c.name) : showFeature(results?.features?.[m.row], m, c.name)));
+        const isRow = (m) => METHODS.includes(m.method);
+        hitTest(img, sidecar, (m) => (isRow(m) ? showLabRow(rows[m.row], m, c.name) : showFeature(results?.features?.[m.row], m, c.name)), (m) => {
+          if (!isRow(m)) return { title: m.label, numbers: [] };
+          const row = rows[m.row];
+          return rowTip(row, `${row?.scene} · ${m.label || row?.method}`, row ? { image: `/lab/${row.image}`, diff: `/lab/${row.diff}` } : {});
+        });
       }).catch((e) => { cap.textContent = `${c.name} (no markers: ${e.message})`; });
     }
   }
@@ -486,6 +585,7 @@ function showLabRow(row, marker, chart) {
 let sweep = null; // { ctl: AbortController }
 let chartRoute = false; // whether the server draws charts (POST /api/lab/chart), from /api/lab
 let lastChart = null; // the last sweep chart's request and whether the server took the intervals
+let lastSweep = null; // { rows, budget }: the last finished sweep, to draw its chart again on a resize
 
 /** The sweep's configurations of `base`: every method × tessellation (the methods alone for a
  * scene with no sphere or torus), each applied to every object. `planes`: planes follow the
@@ -524,6 +624,8 @@ async function runSweep(ctx) {
   cancel.disabled = false;
   $('sweep-chart-box').hidden = true;
   $('sweep-point').hidden = true;
+  chartTip().hidden = true;
+  lastSweep = null;
   aaBox.textContent = '';
   delete aaBox.dataset.agree;
   document.body.dataset.sweep = 'running';
@@ -634,6 +736,17 @@ function showSweepRow(row, i) {
   numbersTable($('sweep-point-numbers'), row);
 }
 
+/** The CSS width the sweep chart has to be shown at: its box's (the Lab column's) content width,
+ * less the image's border. */
+function chartWidth(box) {
+  const hidden = box.hidden;
+  box.hidden = false;
+  const w = box.clientWidth - 2;
+  box.hidden = hidden;
+  return w;
+}
+
+let chartTicket = 0;
 async function sweepChart(rows, budget) {
   const box = $('sweep-chart-box');
   const note = $('sweep-chart-note');
@@ -641,24 +754,62 @@ async function sweepChart(rows, budget) {
     note.textContent = 'This server draws no charts (no /api/lab/chart); the table has every number.';
     return;
   }
+  lastSweep = { rows, budget };
+  const mine = ++chartTicket;
   try {
-    const chart = await serverChart('this scene on this browser: error against time', rows, { budget });
-    lastChart = { request: chart.request, asked: chart.asked, intervals: chart.intervals };
-    const img = $('sweep-chart');
-    img.src = asImageSrc(chart.png);
+    // Drawn at the width it is shown and at the screen's pixels (issue 24, item 7: an 860 px
+    // chart shrunk to 594 px had tiny text).
+    const width = chartWidth(box);
+    const scale = window.devicePixelRatio || 1;
+    const chart = await serverChart('this scene on this browser: error against time', rows, { budget, width, scale });
+    if (mine !== chartTicket) return;
+    lastChart = { request: chart.request, asked: chart.asked, intervals: chart.intervals, width: chart.width, height: chart.height, scale: chart.scale, markers: chart.markers, labels: chart.labels };
+    // A new image each time, so that the previous chart's hit test goes with it.
+    const old = $('sweep-chart');
+    const img = old.cloneNode(false);
+    await new Promise((resolve) => {
+      img.onload = resolve;
+      img.onerror = resolve;
+      img.src = asImageSrc(chart.png);
+    });
+    if (mine !== chartTicket) return;
+    // Shown at its own pixels: its PNG's width over the pixels a CSS pixel has.
+    img.style.width = `${chart.width / (chart.scale || 1)}px`;
+    old.replaceWith(img);
     box.hidden = false;
     box.dataset.markers = chart.markers.length;
     box.dataset.intervals = chart.intervals;
+    box.dataset.width = chart.width;
+    box.dataset.scale = chart.scale;
     note.textContent = chart.intervals ? '' : 'This server draws no error bars yet (it does not take frame_ms_lo / frame_ms_hi); the table has every interval.';
-    hitTest(img, chart, (m) => showSweepRow(rows[m.row], m.row));
+    hitTest(img, chart, (m) => showSweepRow(rows[m.row], m.row), (m) => rowTip(rows[m.row], m.label || rows[m.row]?.label, { image: rows[m.row]?.image, diff: rows[m.row]?.diff }));
   } catch (e) {
     // A server without the chart route still gives the table.
     note.textContent = `No chart (${e.message}); the table has every number.`;
   }
 }
 
+/** Draws the last sweep's chart again when its box changes width (a resize, a zoom, another
+ * screen), 250 ms after the last change. */
+function redrawOnResize() {
+  let timer = 0;
+  const again = () => {
+    const box = $('sweep-chart-box');
+    if (!lastSweep || box.hidden || sweep) return;
+    const want = chartWidth(box);
+    const scale = window.devicePixelRatio || 1;
+    if (Math.abs(want - Number(lastChart?.width) / (lastChart?.scale || 1)) < 1 && scale === lastChart?.scale) return;
+    sweepChart(lastSweep.rows, lastSweep.budget);
+  };
+  window.addEventListener('resize', () => {
+    clearTimeout(timer);
+    timer = setTimeout(again, 250);
+  });
+}
+
 export function setupLab(ctx) {
   showReport();
+  redrawOnResize();
   $('sweep-run').addEventListener('click', () => runSweep(ctx));
   $('sweep-cancel').addEventListener('click', () => sweep?.ctl.abort());
   return {

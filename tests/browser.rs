@@ -217,6 +217,13 @@ fn build_suite() -> Result<Suite, String> {
                 .arg(&out)
                 .arg("--scenes")
                 .arg(&scenes_dir)
+                // SHADELAB_BROWSER_ONLY=sweep,explain runs only those checks of the driver
+                // (while working on them; the other tests then fail for want of theirs).
+                .args(
+                    std::env::var("SHADELAB_BROWSER_ONLY")
+                        .map(|only| vec!["--only".to_string(), only])
+                        .unwrap_or_default(),
+                )
                 .current_dir(root()),
             &format!("the browser driver ({path})"),
         )?;
@@ -1196,6 +1203,7 @@ fn the_sweep_times_every_method_and_tessellation_and_measures_it_against_the_gro
             "{path} sweep chart: the server took the intervals: {}",
             c["sent"]["intervals"]
         );
+        assert_sweep_chart_fits_and_hovers(path, c, rows);
 
         let flat = sweep_flip(rows, "flat");
         let phong = sweep_flip(rows, "phong");
@@ -1271,6 +1279,113 @@ fn the_sweep_times_every_method_and_tessellation_and_measures_it_against_the_gro
             .collect();
         assert!(errors.is_empty(), "{path}: console errors: {errors:?}");
     }
+}
+
+/// Issue 24, item 7 at 1280 × 800: the sweep chart is drawn at the width it is shown (its
+/// natural width over devicePixelRatio equals its shown width within a pixel; control: the
+/// served report's charts, the lab's 860 px files, are shrunk); its labels do not overlap;
+/// and a real mouse move onto a marker shows that marker's row beside the pointer, in the
+/// window, leaving it shows nothing (the control for "names the row under the pointer").
+fn assert_sweep_chart_fits_and_hovers(path: &str, c: &Value, rows: &[Value]) {
+    let sized = &c["sized"];
+    let (shown, natural, dpr) = (
+        sized["shown"].as_f64().unwrap(),
+        sized["natural"].as_f64().unwrap(),
+        sized["dpr"].as_f64().unwrap(),
+    );
+    eprintln!("{path} sweep chart at 1280 × 800: shown {shown} CSS px, natural {natural} px at {dpr}×; report chart {}", sized["report"]);
+    assert!(
+        (shown - natural / dpr).abs() <= 1.0,
+        "{path}: the chart is shown at {shown} px, drawn for {} ({sized:#})",
+        natural / dpr
+    );
+    // Shown as wide as its column (less its border), not the lab's 860.
+    assert!(
+        (shown - (sized["box"].as_f64().unwrap() - 2.0)).abs() <= 1.0,
+        "{path}: {sized:#}"
+    );
+    let report = &sized["report"];
+    let (rs, rn) = (
+        report["shown"].as_f64().unwrap(),
+        report["natural"].as_f64().unwrap(),
+    );
+    assert!(
+        (rs - rn / dpr).abs() > 1.0,
+        "{path}: the control (a fixed-size report chart) is not shrunk here, so the check proves nothing: {report}"
+    );
+    let labels: Vec<[f64; 4]> = c["drawn"]["labels"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|l| {
+            let r: Vec<f64> = l["rect"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|v| v.as_f64().unwrap())
+                .collect();
+            [r[0], r[1], r[2], r[3]]
+        })
+        .collect();
+    for (i, a) in labels.iter().enumerate() {
+        for b in &labels[i + 1..] {
+            assert!(
+                a[0] >= b[2] || b[0] >= a[2] || a[1] >= b[3] || b[1] >= a[3],
+                "{path}: two labels overlap: {a:?} {b:?}"
+            );
+        }
+    }
+    let hover = &c["hover"];
+    let targets = hover["targets"].as_array().unwrap();
+    assert_eq!(targets.len(), 2, "{path}: {hover:#}");
+    for t in targets {
+        let m = &t["marker"];
+        let label = m["label"].as_str().unwrap();
+        assert_eq!(t["shown"], true, "{path}: no tooltip on {label}: {t:#}");
+        assert_eq!(
+            t["inView"], true,
+            "{path}: the tooltip of {label} is out of the window: {t:#}"
+        );
+        assert_eq!(
+            t["row"].as_str(),
+            Some(m["row"].to_string().as_str()),
+            "{path}: {t:#}"
+        );
+        let row = &rows[m["row"].as_u64().unwrap() as usize];
+        assert_eq!(
+            row["label"].as_str(),
+            Some(label),
+            "{path}: the marker's row"
+        );
+        assert!(
+            t["text"].as_str().unwrap().contains(label),
+            "{path}: the tooltip does not name {label}: {t:#}"
+        );
+        // Beside the pointer: its nearest corner within 40 CSS px of it.
+        let (px, py) = (
+            t["pointer"]["x"].as_f64().unwrap(),
+            t["pointer"]["y"].as_f64().unwrap(),
+        );
+        let r = &t["rect"];
+        let dx = (r["left"].as_f64().unwrap() - px)
+            .abs()
+            .min((r["right"].as_f64().unwrap() - px).abs());
+        let dy = (r["top"].as_f64().unwrap() - py)
+            .abs()
+            .min((r["bottom"].as_f64().unwrap() - py).abs());
+        assert!(
+            dx <= 40.0 && dy <= 40.0,
+            "{path}: the tooltip is {dx} × {dy} px from the pointer: {t:#}"
+        );
+    }
+    assert_ne!(
+        targets[0]["row"], targets[1]["row"],
+        "{path}: two markers, two rows"
+    );
+    assert_eq!(
+        hover["blank"]["shown"], false,
+        "{path}: a tooltip off every marker"
+    );
 }
 
 fn mean_brightness(img: &RgbaImage) -> f64 {
@@ -2318,6 +2433,13 @@ fn shown_terms_match(
     Ok(compared)
 }
 
+/// Whether an explanation shown has a light's terms.
+fn terms_have_lights(r: &Value) -> bool {
+    r["terms"]
+        .as_object()
+        .is_some_and(|t| t.keys().any(|k| k.contains("lights[")))
+}
+
 /// Explain a pixel (issue 13, item 10): a click on the default sphere and one on the background
 /// open the equation at that pixel. Every number shown is the f64 explanation's (computed here
 /// by the library for the page's scene and pixel, to the 3 decimals shown); its encoded value is
@@ -2358,6 +2480,33 @@ fn a_clicked_pixel_is_explained_by_the_ground_truth_beside_what_the_gpu_drew() {
                 r["sideways"], false,
                 "{path} {name}: the terms scroll sideways"
             );
+            // Issue 24, item 5: no word broken across lines, no cell overflowing, no rule that
+            // breaks words anywhere; at 420 px the lights are blocks of label / value rows.
+            assert!(r["words"].as_u64().unwrap() > 20, "{path} {name}: {r:#}");
+            assert_eq!(
+                r["broken"],
+                serde_json::json!([]),
+                "{path} {name}: words broken across lines"
+            );
+            assert_eq!(
+                r["overflowing"],
+                serde_json::json!([]),
+                "{path} {name}: cells whose text overflows"
+            );
+            assert_eq!(
+                r["anywhere"], 0,
+                "{path} {name}: cells that may break words anywhere"
+            );
+            eprintln!(
+                "{path} {name}: {} px wide, the lights as {}, {} words in {} cells, none broken",
+                r["width"], r["layout"], r["words"], r["cells"]
+            );
+            if name == "scaled" && terms_have_lights(r) {
+                assert_eq!(
+                    r["layout"], "blocks",
+                    "{path}: at 420 px the lights are blocks"
+                );
+            }
             assert!(
                 r["canvasTitle"].as_str().unwrap().contains("click a pixel"),
                 "{path} {name}"
@@ -2477,6 +2626,18 @@ fn a_clicked_pixel_is_explained_by_the_ground_truth_beside_what_the_gpu_drew() {
         assert_eq!(
             c["scaled"]["terms"], c["sphere"]["terms"],
             "{path}: the same pixel, explained alike"
+        );
+        // Control of the broken-word check: the old rule (overflow-wrap: anywhere) in a panel
+        // held at 150 px breaks words, and the check finds them.
+        let control = &c["control"];
+        assert!(
+            !control["broken"].as_array().unwrap().is_empty()
+                && control["anywhere"].as_u64() > Some(0),
+            "{path}: the control breaks no word: {control:#}"
+        );
+        eprintln!(
+            "{path} explain control: {} broken words at 150 px with overflow-wrap: anywhere",
+            control["broken"].as_array().unwrap().len()
         );
         assert_eq!(c["closed"]["hidden"], true, "{path}: {:#}", c["closed"]);
         assert_eq!(c["closed"]["state"], "closed");

@@ -260,8 +260,52 @@ fn the_chart_route_draws_a_png_with_a_marker_per_row() {
             "{m}"
         );
     }
-    // Negative controls: no rows, a bad method, a negative time are refused at their paths.
+    // Drawn at the size it is shown: 594 CSS pixels (the Lab column at 1280 px) at 2 device
+    // pixels a CSS pixel is a PNG 1188 wide, its markers in the PNG's pixels; the default is
+    // the lab's 860 at 1.
+    assert_eq!(chart["width"], 860, "{}", chart["scale"]);
+    assert_eq!(chart["scale"], 1.0);
+    let sized: Value = post_json(
+        &server,
+        "/api/lab/chart",
+        &json!({"title": "test", "rows": rows, "budget": 0.01, "width": 594, "scale": 2.0})
+            .to_string(),
+    )
+    .json()
+    .unwrap();
+    let png = decode_png(&unb64(&sized["png"]));
+    assert_eq!((png.width(), sized["width"].as_u64()), (1188, Some(1188)));
+    assert_eq!(sized["scale"], 2.0);
+    assert_eq!(sized["height"].as_u64(), Some(png.height() as u64));
+    for m in sized["markers"].as_array().unwrap() {
+        let (x, y) = (m["x"].as_f64().unwrap(), m["y"].as_f64().unwrap());
+        assert!(x < 1188.0 && y < png.height() as f64, "{m}");
+    }
+    // Every marker labelled, in PNG pixels, no two labels overlapping.
+    let labels = sized["labels"].as_array().unwrap();
+    assert_eq!(labels.len(), rows.len(), "{labels:#?}");
+    let rect = |l: &Value| -> Vec<f64> {
+        l["rect"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect()
+    };
+    for (i, a) in labels.iter().enumerate() {
+        for b in &labels[i + 1..] {
+            let (a, b) = (rect(a), rect(b));
+            assert!(
+                a[0] >= b[2] || b[0] >= a[2] || a[1] >= b[3] || b[1] >= a[3],
+                "{a:?} {b:?}"
+            );
+        }
+    }
+    // Negative controls: no rows, a bad method, a negative time, a width or a scale out of
+    // range are refused at their paths.
     for (body, path) in [
+        (json!({"rows": rows, "width": 100}), "width"),
+        (json!({"rows": rows, "width": 594, "scale": 0}), "scale"),
         (json!({"rows": []}), "rows"),
         (
             json!({"rows": [rows[0].clone(), {"method": "toon", "frame_ms": 1, "flip_mean": 0.1}]}),

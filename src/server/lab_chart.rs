@@ -46,6 +46,12 @@ struct ChartRequest {
     rows: Vec<ChartRow>,
     #[serde(default)]
     budget: Option<f64>,
+    /// The width to draw at, in CSS pixels: the width the chart is shown at.
+    #[serde(default)]
+    width: Option<u32>,
+    /// PNG pixels per CSS pixel: the page's `devicePixelRatio`.
+    #[serde(default)]
+    scale: Option<f32>,
 }
 
 /// Most points one chart request may carry.
@@ -60,7 +66,7 @@ fn chart_request(bytes: &[u8]) -> Result<ChartRequest, ApiError> {
             "$".into(),
             format!(
                 "{e}; expected {{\"title\", \"rows\": [{{\"method\", \"frame_ms\", \"flip_mean\", \
-                 \"label\", \"frame_ms_lo\"?, \"frame_ms_hi\"?}}], \"budget\"?}}"
+                 \"label\", \"frame_ms_lo\"?, \"frame_ms_hi\"?}}], \"budget\"?, \"width\"?, \"scale\"?}}"
             ),
         )
     })?;
@@ -102,6 +108,26 @@ fn chart_request(bytes: &[u8]) -> Result<ChartRequest, ApiError> {
             ));
         }
     }
+    use crate::lab::chart::{MAX_SCALE, MAX_WIDTH, MIN_WIDTH};
+    if let Some(w) = request.width {
+        if !(MIN_WIDTH..=MAX_WIDTH).contains(&w) {
+            return Err(invalid(
+                "width".into(),
+                format!("expected {MIN_WIDTH} to {MAX_WIDTH} (CSS pixels), got {w}"),
+            ));
+        }
+    }
+    if let Some(s) = request.scale {
+        if !(s.is_finite() && s > 0.0 && s <= 2.0 * MAX_SCALE) {
+            return Err(invalid(
+                "scale".into(),
+                format!(
+                    "expected a device pixel ratio above 0 and at most {}, got {s}",
+                    2.0 * MAX_SCALE
+                ),
+            ));
+        }
+    }
     Ok(request)
 }
 
@@ -115,7 +141,7 @@ pub async fn lab_chart(
     input::require_json(&headers)?;
     let bytes = input::body(body, state.limits.max_body_bytes)?;
     let answer = api::blocking(move || {
-        use crate::lab::chart::{error_time_chart, ChartSpec, Marker};
+        use crate::lab::chart::{error_time_chart, ChartSpec, Marker, WIDTH};
         let request = chart_request(&bytes)?;
         let rows = &request.rows;
         // The lab's Pareto rule (`lab::results::pareto_front`), with the rows' intervals
@@ -158,6 +184,9 @@ pub async fn lab_chart(
             budget: request.budget,
             floor_ms: None,
             note: None,
+            width: request.width.unwrap_or(WIDTH),
+            // Drawn at 1 to 4 PNG pixels a CSS pixel; the answer says which.
+            scale: request.scale.unwrap_or(1.0),
         })
         .map_err(|e| {
             ApiError::invalid(
@@ -184,6 +213,12 @@ pub async fn lab_chart(
             "png": base64::engine::general_purpose::STANDARD.encode(&chart.png),
             "width": chart.width,
             "height": chart.height,
+            "scale": chart.scale,
+            "labels": chart.labels.iter().map(|l| json!({
+                "marker": l.marker,
+                "text": l.text,
+                "rect": [l.rect.left, l.rect.top, l.rect.right, l.rect.bottom],
+            })).collect::<Vec<_>>(),
             "markers": sidecar,
         }))
     })

@@ -496,6 +496,58 @@ await check('sweep', async () => {
   await settle(page);
   await page.locator('#view').screenshot({ path: frameAfter });
   await page.screenshot({ path: path.join(out, `sweep-${which}.png`), fullPage: true });
+  // Issue 24, item 7, at the issue's 1280 × 800: the chart is drawn at the width it is shown
+  // (its natural width over devicePixelRatio is its shown width), and a real mouse over a
+  // marker shows that row beside the pointer, in the window.
+  await page.setViewportSize({ width: 1280, height: 800 });
+  await page.waitForTimeout(600); // a resize redraws the chart 250 ms after it, if its width changed
+  await page.waitForFunction(() => { const i = document.getElementById('sweep-chart'); return i.complete && i.naturalWidth > 0; }, null, { timeout: 30_000 });
+  const sized = await page.evaluate(() => {
+    const img = document.getElementById('sweep-chart');
+    const report = document.querySelector('.lab-chart img');
+    return {
+      shown: img.getBoundingClientRect().width - 2 * img.clientLeft, natural: img.naturalWidth, dpr: devicePixelRatio, box: document.getElementById('sweep-chart-box').clientWidth,
+      // The control: the served report's charts are the lab's 860 px files, shrunk to fit.
+      report: report && { shown: report.getBoundingClientRect().width - 2 * report.clientLeft, natural: report.naturalWidth },
+    };
+  });
+  await page.locator('#sweep-chart').scrollIntoViewIfNeeded();
+  const drawn = await page.evaluate(() => window.shadelab.sweepChart());
+  const hover = { targets: [], blank: null, detailBelow: null };
+  {
+    const geo = () => page.evaluate(() => { const i = document.getElementById('sweep-chart'); const r = i.getBoundingClientRect(); return { left: r.left + i.clientLeft, top: r.top + i.clientTop, k: i.clientWidth / i.naturalWidth }; });
+    const g = await geo();
+    const at = (m) => ({ x: g.left + m.x * g.k, y: g.top + m.y * g.k });
+    // Markers at least 4 CSS px from every other (so the one under the pointer is that one):
+    // gouraud 32 (the issue's label) when it is, and the most isolated other.
+    const isolation = (m) => Math.min(...drawn.markers.filter((o) => o !== m).map((o) => Math.hypot(o.x - m.x, o.y - m.y) * g.k));
+    const byIsolation = [...drawn.markers].sort((a, b) => isolation(b) - isolation(a));
+    const g32 = drawn.markers.find((m) => m.label === 'gouraud 32');
+    const picks = [...(g32 && isolation(g32) >= 4 ? [g32] : []), ...byIsolation.filter((m) => m !== g32)].slice(0, 2);
+    for (const m of picks) {
+      const p = at(m);
+      await page.mouse.move(p.x, p.y, { steps: 5 });
+      await page.waitForFunction((label) => { const t = document.getElementById('chart-tip'); return t && !t.hidden && t.dataset.label === label; }, m.label, { timeout: 5_000 }).catch(() => {});
+      hover.targets.push({
+        marker: m, pointer: p, isolation: isolation(m),
+        ...(await page.evaluate(() => {
+          const t = document.getElementById('chart-tip');
+          if (!t) return { shown: false };
+          const r = t.getBoundingClientRect();
+          return { shown: !t.hidden, row: t.dataset.row, label: t.dataset.label, text: t.textContent, rect: { left: r.left, top: r.top, right: r.right, bottom: r.bottom }, inView: !t.hidden && r.top >= 0 && r.left >= 0 && r.bottom <= innerHeight && r.right <= innerWidth };
+        })),
+      });
+    }
+    // The old place of the detail, under the chart: out of the window here (the control of
+    // the in-view check).
+    hover.detailBelow = await page.evaluate(() => { const r = document.getElementById('sweep-point').getBoundingClientRect(); return { hidden: document.getElementById('sweep-point').hidden, top: r.top, bottom: r.bottom, innerHeight, inView: r.top >= 0 && r.bottom <= innerHeight }; });
+    await page.screenshot({ path: path.join(out, `sweep-hover-${which}.png`) });
+    // Off every marker (the chart's title, top left): the tooltip goes.
+    await page.mouse.move(g.left + 8, g.top + 8, { steps: 3 });
+    hover.blank = await page.evaluate(() => ({ shown: !document.getElementById('chart-tip').hidden }));
+    await page.mouse.move(2, 2);
+  }
+  await page.setViewportSize({ width: 1280, height: 900 });
   // The negative control: the floor held at its own subdivision (one), by unticking the box.
   await page.click('#sweep-planes');
   const heldProgress = await sweepToEnd(page);
@@ -514,7 +566,7 @@ await check('sweep', async () => {
   const cancelled = await page.evaluate(() => ({ state: document.body.dataset.sweep, text: document.getElementById('sweep-status').textContent, rows: document.querySelectorAll('#sweep-table tr[data-row]').length, runEnabled: !document.getElementById('sweep-run').disabled }));
   const banner = await page.evaluate(() => (document.getElementById('banner').hidden ? '' : document.getElementById('banner').textContent));
   await page.close();
-  return { state, ms, progress, rows, timing, sent, aa, table, chart, held, sceneRestored: after === scene, frameBefore, frameAfter, cancelled, banner, errors };
+  return { state, ms, progress, rows, timing, sent, aa, table, chart, sized, drawn: { width: drawn.width, height: drawn.height, scale: drawn.scale, labels: drawn.labels, markers: drawn.markers }, hover, held, sceneRestored: after === scene, frameBefore, frameAfter, cancelled, banner, errors };
 });
 
 // 12. The compare-methods view and the per-term views.
@@ -1118,7 +1170,32 @@ await check('explain', async () => {
       inView: (() => { const r = p.getBoundingClientRect(); return !p.hidden && r.top >= 0 && r.left >= 0 && r.bottom <= window.innerHeight && r.right <= window.innerWidth; })(),
       sideways: [p, ...p.querySelectorAll('.explain-scroll')].some((e) => e.scrollWidth > e.clientWidth + 1),
       canvasTitle: document.getElementById('view').title,
+      layout: p.dataset.layout || '',
+      width: p.getBoundingClientRect().width,
+      ...wordsIn(p),
     };
+    // Issue 24, item 5 (the rest): no word of the panel is broken across lines, and no cell's
+    // text overflows it. A word is each run of non-space characters of a text node; it is
+    // broken when its range's boxes sit on more than one line (distinct tops).
+    function wordsIn(root) {
+      const broken = [];
+      let words = 0;
+      const walker = document.createTreeWalker(root, NodeFilter.SHOW_TEXT);
+      for (let node = walker.nextNode(); node; node = walker.nextNode()) {
+        for (const m of node.data.matchAll(/\S+/g)) {
+          const range = document.createRange();
+          range.setStart(node, m.index);
+          range.setEnd(node, m.index + m[0].length);
+          const tops = new Set([...range.getClientRects()].filter((r) => r.width > 0).map((r) => Math.round(r.top)));
+          words++;
+          if (tops.size > 1) broken.push(m[0]);
+        }
+      }
+      const cells = [...root.querySelectorAll('td, th')];
+      const overflowing = cells.filter((c) => c.scrollWidth > c.clientWidth + 1).map((c) => c.textContent);
+      const anywhere = cells.filter((c) => ['anywhere', 'break-word'].includes(getComputedStyle(c).overflowWrap) || getComputedStyle(c).wordBreak === 'break-all').length;
+      return { words, broken, overflowing, cells: cells.length, anywhere };
+    }
   });
   const box = await geometry();
   // Image pixels to click: near the default sphere's highlight, near a corner, and the first
@@ -1143,6 +1220,13 @@ await check('explain', async () => {
     result[name] = { target: [x, y], box: b, ...(await panel()), scrollWidth: await page.evaluate(() => document.documentElement.scrollWidth), viewport: width ?? 1280 };
   }
   await page.screenshot({ path: path.join(out, `explain-${which}.png`), fullPage: true });
+  // For a person to look at: the panel alone at 420 px.
+  await page.locator('#explain').screenshot({ path: path.join(out, `explain-420-${which}.png`) });
+  // Negative control of the broken-word check: the old rule (overflow-wrap: anywhere) on a
+  // panel held narrower than its words breaks them, and the check says so.
+  const control = await page.addStyleTag({ content: '#explain { width: 150px !important; } #explain td, #explain th { overflow-wrap: anywhere !important; }' });
+  result.control = await panel();
+  await control.evaluate((e) => e.remove());
   await page.click('#explain .explain-close');
   result.closed = await panel();
   await page.setViewportSize({ width: 1280, height: 900 });

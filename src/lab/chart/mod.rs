@@ -4,7 +4,10 @@
 //! and in the general shader. Beside each PNG a JSON sidecar lists its markers in PNG pixels
 //! so the playground can make it interactive. See `docs/lab.md`, "Charts and report".
 
+mod labels;
 mod text;
+
+pub use labels::{first_overlap, LabelBox};
 
 use crate::lab::results::{method_name, specular_name, FeatureCost, LabResults, Row, XAxis};
 use crate::scene::Shading;
@@ -60,6 +63,23 @@ pub struct ChartSpec<'a> {
     pub floor_ms: Option<f64>,
     /// A warning written across the top of the plot (`too noisy to rank: …`).
     pub note: Option<&'a str>,
+    /// The chart's width in chart units, the CSS pixels it is shown at ([`WIDTH`] for the
+    /// lab's files; [`MIN_WIDTH`] to [`MAX_WIDTH`]). Below [`NARROW`] the legend goes under
+    /// the plot instead of beside it.
+    pub width: u32,
+    /// PNG pixels per chart unit: the device pixel ratio of the screen it is shown on (1 for
+    /// the lab's files), so that it is shown at its own pixels.
+    pub scale: f32,
+}
+
+/// One marker's label as drawn.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DrawnLabel {
+    /// Index into `spec.markers`.
+    pub marker: usize,
+    pub text: String,
+    /// The box its text fills, in PNG pixels.
+    pub rect: LabelBox,
 }
 
 /// A drawn chart.
@@ -75,6 +95,14 @@ pub struct Chart {
     pub plot: Plot,
     /// The floor line's x in PNG pixels, when there is one.
     pub floor_x: Option<f32>,
+    /// PNG pixels per chart unit (`spec.scale`).
+    pub scale: f32,
+    /// The markers' labels as laid out (none overlapping another or a marker), PNG pixels.
+    pub labels: Vec<DrawnLabel>,
+    /// How many markers that would be labelled had no clear place for it (left off).
+    pub labels_left_off: usize,
+    /// The budget line's own label, PNG pixels.
+    pub budget_label: Option<LabelBox>,
 }
 
 /// The plot area in PNG pixels and its two axes.
@@ -107,6 +135,17 @@ impl Axis {
 }
 
 impl Plot {
+    /// The plot with every pixel coordinate times `s` (the axes' mapping follows).
+    pub fn scaled(&self, s: f32) -> Self {
+        Plot {
+            left: self.left * s,
+            top: self.top * s,
+            right: self.right * s,
+            bottom: self.bottom * s,
+            pad: self.pad * s,
+            ..*self
+        }
+    }
     pub fn x_px(&self, v: f64) -> f32 {
         self.left
             + self.pad
@@ -149,8 +188,21 @@ pub enum ChartError {
 /// FLIP below this is drawn at it: a log axis has no zero, and an exact match must still show.
 pub const FLIP_FLOOR: f64 = 1e-5;
 
-const WIDTH: u32 = 860;
+/// The lab's charts' width (chart units).
+pub const WIDTH: u32 = 860;
+/// Narrowest and widest an error/time chart is drawn (chart units).
+pub const MIN_WIDTH: u32 = 320;
+pub const MAX_WIDTH: u32 = 2400;
+/// The largest `scale` asked for (device pixel ratios beyond are drawn at 4).
+pub const MAX_SCALE: f32 = 4.0;
+/// Below this width the legend goes under the plot.
+pub const NARROW: u32 = 640;
+/// The legend's column beside the plot.
+const LEGEND_WIDTH: f32 = 230.0;
 const HEIGHT: u32 = 520;
+/// The size of a marker's label and of the budget's.
+const LABEL_SIZE: f32 = 10.0;
+const BUDGET_LABEL_SIZE: f32 = 11.0;
 const MARKER_RADIUS: f32 = 5.0;
 /// Above this many markers only the Pareto rows are labelled (the rest would be a smudge).
 const LABEL_ALL_UP_TO: usize = 30;
@@ -210,12 +262,12 @@ fn stroke(width: f32) -> Stroke {
 }
 
 /// A straight segment (snapped to pixel centres when `crisp`, so that a 1 px line is one row).
-fn line(pixmap: &mut Pixmap, (x0, y0): (f32, f32), (x1, y1): (f32, f32), rgb: [u8; 3], s: &Stroke) {
+fn line(canvas: &mut Canvas, (x0, y0): (f32, f32), (x1, y1): (f32, f32), rgb: [u8; 3], s: &Stroke) {
     let mut pb = PathBuilder::new();
     pb.move_to(x0, y0);
     pb.line_to(x1, y1);
     if let Some(path) = pb.finish() {
-        pixmap.stroke_path(&path, &paint(rgb), s, Transform::identity(), None);
+        canvas.stroke(&path, &paint(rgb), s);
     }
 }
 
@@ -237,17 +289,11 @@ fn marker_path(method: Shading, x: f32, y: f32, r: f32) -> Option<tiny_skia::Pat
     }
 }
 
-fn draw_marker(pixmap: &mut Pixmap, method: Shading, (x, y): (f32, f32), r: f32) {
+fn draw_marker(canvas: &mut Canvas, method: Shading, (x, y): (f32, f32), r: f32) {
     if let Some(path) = marker_path(method, x, y, r) {
         let p = paint(method_colour(method));
-        pixmap.fill_path(&path, &p, FillRule::Winding, Transform::identity(), None);
-        pixmap.stroke_path(
-            &path,
-            &paint(BACKGROUND),
-            &stroke(1.0),
-            Transform::identity(),
-            None,
-        );
+        canvas.fill(&path, &p);
+        canvas.stroke(&path, &paint(BACKGROUND), &stroke(1.0));
     }
 }
 
@@ -312,17 +358,56 @@ fn check_positive(
     }
 }
 
-fn new_pixmap(width: u32, height: u32) -> Result<Pixmap, ChartError> {
-    let mut pixmap = Pixmap::new(width, height).ok_or(ChartError::Size(width, height))?;
-    let [r, g, b] = BACKGROUND;
-    pixmap.fill(Color::from_rgba8(r, g, b, 255));
-    Ok(pixmap)
+/// A pixmap and the transform from chart units (the layout's CSS pixels) to its pixels.
+pub(crate) struct Canvas {
+    pixmap: Pixmap,
+    /// Chart units to PNG pixels: a scale of the device pixel ratio.
+    pub(crate) t: Transform,
 }
 
-fn encode(pixmap: &Pixmap) -> Result<Vec<u8>, ChartError> {
-    pixmap
-        .encode_png()
-        .map_err(|e| ChartError::Png(e.to_string()))
+impl Canvas {
+    /// A `width` × `height` chart (in chart units) drawn at `scale` PNG pixels a unit.
+    fn new(width: u32, height: u32, scale: f32) -> Result<Self, ChartError> {
+        let (w, h) = (
+            (width as f32 * scale).round() as u32,
+            (height as f32 * scale).round() as u32,
+        );
+        let mut pixmap = Pixmap::new(w, h).ok_or(ChartError::Size(w, h))?;
+        let [r, g, b] = BACKGROUND;
+        pixmap.fill(Color::from_rgba8(r, g, b, 255));
+        Ok(Canvas {
+            pixmap,
+            t: Transform::from_scale(scale, scale),
+        })
+    }
+
+    fn stroke(&mut self, path: &tiny_skia::Path, paint: &Paint, stroke: &Stroke) {
+        self.pixmap.stroke_path(path, paint, stroke, self.t, None);
+    }
+
+    pub(crate) fn fill(&mut self, path: &tiny_skia::Path, paint: &Paint) {
+        self.fill_with(path, paint, self.t);
+    }
+
+    /// Fills `path` under `t` (already including the canvas's own transform).
+    pub(crate) fn fill_with(&mut self, path: &tiny_skia::Path, paint: &Paint, t: Transform) {
+        self.pixmap
+            .fill_path(path, paint, FillRule::Winding, t, None);
+    }
+
+    fn fill_rect(&mut self, rect: Rect, paint: &Paint) {
+        self.pixmap.fill_rect(rect, paint, self.t, None);
+    }
+
+    fn size(&self) -> (u32, u32) {
+        (self.pixmap.width(), self.pixmap.height())
+    }
+
+    fn encode(&self) -> Result<Vec<u8>, ChartError> {
+        self.pixmap
+            .encode_png()
+            .map_err(|e| ChartError::Png(e.to_string()))
+    }
 }
 
 /// Error against time on log axes (1-2-5 ticks): a marker per configuration (its method's shape
@@ -368,11 +453,45 @@ pub fn error_time_chart(spec: &ChartSpec) -> Result<Chart, ChartError> {
             .map(flip)
             .chain(spec.budget.map(|b| b.max(FLIP_FLOOR))),
     );
+    let width = spec.width.clamp(MIN_WIDTH, MAX_WIDTH);
+    let scale = if spec.scale.is_finite() {
+        spec.scale.clamp(1.0, MAX_SCALE)
+    } else {
+        1.0
+    };
+    let narrow = width < NARROW;
+    let label_all = spec.markers.len() <= LABEL_ALL_UP_TO;
+    let has_front = spec.markers.iter().any(|m| m.pareto && !m.tie);
+    // Beside the plot, or under it (below the x axis's name) on a narrow chart.
+    // A narrow chart's plot is less tall too (at most 0.6 of its width), so that the whole
+    // chart fits a laptop's window.
+    let plot_bottom = if narrow {
+        44.0 + (0.6 * width as f32)
+            .min(HEIGHT as f32 - 62.0 - 44.0)
+            .round()
+    } else {
+        HEIGHT as f32 - 62.0
+    };
+    let (entries, notes) =
+        legend_heights(has_front, spec.budget.is_some(), spec.floor_ms.is_some());
+    // (where the legend starts, where its notes start, the chart's height)
+    let (legend_at, notes_at, height) = if narrow {
+        let top = plot_bottom + 62.0 + 6.0;
+        let notes_x = (width as f32 / 2.0 + 10.0).max(230.0);
+        (
+            (20.0, top),
+            (notes_x, top - 6.0),
+            (top + entries.max(notes)) as u32,
+        )
+    } else {
+        let (x, top) = (width as f32 - LEGEND_WIDTH + 18.0, 54.0);
+        ((x, top), (x, top + entries), HEIGHT)
+    };
     let plot = Plot {
         left: 84.0,
         top: 44.0,
-        right: WIDTH as f32 - 230.0,
-        bottom: HEIGHT as f32 - 62.0,
+        right: width as f32 - if narrow { 16.0 } else { LEGEND_WIDTH },
+        bottom: plot_bottom,
         pad: 12.0,
         x: Axis {
             lo: x0,
@@ -385,7 +504,7 @@ pub fn error_time_chart(spec: &ChartSpec) -> Result<Chart, ChartError> {
             log: true,
         },
     };
-    let mut pixmap = new_pixmap(WIDTH, HEIGHT)?;
+    let mut canvas = Canvas::new(width, height, scale)?;
 
     // Grid and ticks at 1, 2 and 5 × each power of ten, snapped to pixel centres.
     let crisp = |v: f32| v.floor() + 0.5;
@@ -394,14 +513,14 @@ pub fn error_time_chart(spec: &ChartSpec) -> Result<Chart, ChartError> {
         let px = crisp(plot.x_px(v));
         let colour = if m == 1 { GRID_MAJOR } else { GRID_MINOR };
         line(
-            &mut pixmap,
+            &mut canvas,
             (px, plot.top),
             (px, plot.bottom),
             colour,
             &stroke(1.0),
         );
         fonts.draw(
-            &mut pixmap,
+            &mut canvas,
             &tick_label(m, e),
             px,
             plot.bottom + 17.0,
@@ -416,14 +535,14 @@ pub fn error_time_chart(spec: &ChartSpec) -> Result<Chart, ChartError> {
         let py = crisp(plot.y_px(v));
         let colour = if m == 1 { GRID_MAJOR } else { GRID_MINOR };
         line(
-            &mut pixmap,
+            &mut canvas,
             (plot.left, py),
             (plot.right, py),
             colour,
             &stroke(1.0),
         );
         fonts.draw(
-            &mut pixmap,
+            &mut canvas,
             &tick_label(m, e),
             plot.left - 6.0,
             py + 4.0,
@@ -434,16 +553,10 @@ pub fn error_time_chart(spec: &ChartSpec) -> Result<Chart, ChartError> {
         );
     }
     if let Some(frame) = Rect::from_ltrb(plot.left, plot.top, plot.right, plot.bottom) {
-        pixmap.stroke_path(
-            &PathBuilder::from_rect(frame),
-            &paint(MUTED),
-            &stroke(1.0),
-            Transform::identity(),
-            None,
-        );
+        canvas.stroke(&PathBuilder::from_rect(frame), &paint(MUTED), &stroke(1.0));
     }
     fonts.draw(
-        &mut pixmap,
+        &mut canvas,
         spec.title,
         plot.left,
         26.0,
@@ -453,17 +566,17 @@ pub fn error_time_chart(spec: &ChartSpec) -> Result<Chart, ChartError> {
         &paint(INK),
     );
     fonts.draw(
-        &mut pixmap,
+        &mut canvas,
         spec.x_label,
         (plot.left + plot.right) / 2.0,
-        HEIGHT as f32 - 22.0,
+        plot.bottom + 40.0,
         13.0,
         Align::Centre,
         0.0,
         &paint(INK),
     );
     fonts.draw(
-        &mut pixmap,
+        &mut canvas,
         spec.y_label,
         24.0,
         (plot.top + plot.bottom) / 2.0,
@@ -474,11 +587,13 @@ pub fn error_time_chart(spec: &ChartSpec) -> Result<Chart, ChartError> {
     );
 
     // The budget: a dashed line across the plot on one pixel row (2 px wide, centred on it).
-    if let Some(b) = spec.budget {
-        let py = plot.y_px(b.max(FLIP_FLOOR)).floor() + 0.5;
+    let budget_y = spec
+        .budget
+        .map(|b| plot.y_px(b.max(FLIP_FLOOR)).floor() + 0.5);
+    if let Some(py) = budget_y {
         let dashed = dashed(9.0, 4.0);
         line(
-            &mut pixmap,
+            &mut canvas,
             (plot.left, py),
             (plot.right, py),
             BUDGET_COLOUR,
@@ -491,7 +606,7 @@ pub fn error_time_chart(spec: &ChartSpec) -> Result<Chart, ChartError> {
     if let Some(px) = floor_x {
         let dashed = dashed(9.0, 4.0);
         line(
-            &mut pixmap,
+            &mut canvas,
             (px, plot.top),
             (px, plot.bottom),
             FLOOR_COLOUR,
@@ -535,7 +650,7 @@ pub fn error_time_chart(spec: &ChartSpec) -> Result<Chart, ChartError> {
                 line_cap: LineCap::Butt,
                 ..Stroke::default()
             };
-            pixmap.stroke_path(&path, &paint(FRONT_COLOUR), &s, Transform::identity(), None);
+            canvas.stroke(&path, &paint(FRONT_COLOUR), &s);
         }
     }
 
@@ -548,12 +663,12 @@ pub fn error_time_chart(spec: &ChartSpec) -> Result<Chart, ChartError> {
             continue;
         }
         let span = (plot.x_px(lo), plot.x_px(hi));
-        whisker(&mut pixmap, span, y, 3.5, method_colour(m.method), 1.2);
+        whisker(&mut canvas, span, y, 3.5, method_colour(m.method), 1.2);
     }
 
     if let Some(note) = spec.note {
         fonts.draw(
-            &mut pixmap,
+            &mut canvas,
             note,
             plot.left + 8.0,
             plot.top + 18.0,
@@ -564,22 +679,90 @@ pub fn error_time_chart(spec: &ChartSpec) -> Result<Chart, ChartError> {
         );
     }
 
-    // Labels first, markers last: no text covers a marker's centre.
-    let label_all = spec.markers.len() <= LABEL_ALL_UP_TO;
-    for (m, &(x, y)) in spec.markers.iter().zip(&centres) {
-        if label_all || m.pareto {
-            fonts.draw(
-                &mut pixmap,
-                &m.label,
-                x + 7.0,
-                y - 6.0,
-                10.0,
-                Align::Left,
-                0.0,
-                &paint(MUTED),
-            );
-        }
+    // Labels first, markers last. The budget's label at the line's right end (above it, or
+    // under it where the plot's top is too close), clear of every marker; then each marker's
+    // (the Pareto rows first), clear of the markers, the budget's label and each other.
+    let footprint = |m: &Marker, &c: &(f32, f32)| {
+        LabelBox::around(c, MARKER_RADIUS * 1.35 + if m.pareto { 4.5 } else { 1.0 })
+    };
+    let markers_clear: Vec<LabelBox> = spec
+        .markers
+        .iter()
+        .zip(&centres)
+        .map(|(m, c)| footprint(m, c))
+        .collect();
+    let inner = LabelBox {
+        left: plot.left + 2.0,
+        top: plot.top + 2.0,
+        right: plot.right - 2.0,
+        bottom: plot.bottom - 2.0,
+    };
+    let mut keep_clear = markers_clear.clone();
+    if let Some(note) = spec.note {
+        let e = fonts.extent(note, 13.0);
+        keep_clear.push(labels::text_box((plot.left + 8.0, plot.top + 18.0), e));
     }
+    let budget_label = match (spec.budget, budget_y) {
+        (Some(b), Some(py)) => {
+            let text = format!("budget {b}");
+            let (w, a, d) = fonts.extent(&text, BUDGET_LABEL_SIZE);
+            let x = plot.right - 6.0 - w;
+            [py - 4.0 - d, py + 4.0 + a]
+                .into_iter()
+                .chain([1.0, 2.0, 3.0].map(|k| py - 4.0 - d - k * (a + d + 2.0)))
+                .map(|y| (y, labels::text_box((x, y), (w, a, d))))
+                .find(|(_, r)| r.inside(&inner) && !markers_clear.iter().any(|m| m.intersects(r)))
+                .map(|(y, r)| {
+                    fonts.draw(
+                        &mut canvas,
+                        &text,
+                        x,
+                        y,
+                        BUDGET_LABEL_SIZE,
+                        Align::Left,
+                        0.0,
+                        &paint(BUDGET_COLOUR),
+                    );
+                    r
+                })
+        }
+        _ => None,
+    };
+    keep_clear.extend(budget_label);
+    let mut wanted: Vec<usize> = (0..spec.markers.len())
+        .filter(|&i| label_all || spec.markers[i].pareto)
+        .collect();
+    wanted.sort_by_key(|&i| !spec.markers[i].pareto);
+    let placed = labels::place(
+        &wanted
+            .iter()
+            .map(|&i| (centres[i], fonts.extent(&spec.markers[i].label, LABEL_SIZE)))
+            .collect::<Vec<_>>(),
+        MARKER_RADIUS * 1.35,
+        &keep_clear,
+        inner,
+    );
+    let mut drawn_labels = Vec::new();
+    for (&i, p) in wanted.iter().zip(&placed) {
+        let Some(p) = p else { continue };
+        let text = &spec.markers[i].label;
+        fonts.draw(
+            &mut canvas,
+            text,
+            p.x,
+            p.y,
+            LABEL_SIZE,
+            Align::Left,
+            0.0,
+            &paint(MUTED),
+        );
+        drawn_labels.push(DrawnLabel {
+            marker: i,
+            text: text.clone(),
+            rect: p.rect.scaled(scale),
+        });
+    }
+    let labels_left_off = wanted.len() - drawn_labels.len();
     for (m, &c) in spec.markers.iter().zip(&centres) {
         if m.pareto {
             if let Some(ring) = PathBuilder::from_circle(c.0, c.1, MARKER_RADIUS + 3.5) {
@@ -592,19 +775,19 @@ pub fn error_time_chart(spec: &ChartSpec) -> Result<Chart, ChartError> {
                 } else {
                     stroke(1.2)
                 };
-                pixmap.stroke_path(&ring, &paint(FRONT_COLOUR), &s, Transform::identity(), None);
+                canvas.stroke(&ring, &paint(FRONT_COLOUR), &s);
             }
         }
-        draw_marker(&mut pixmap, m.method, c, MARKER_RADIUS);
+        draw_marker(&mut canvas, m.method, c, MARKER_RADIUS);
     }
 
     // The legend.
-    let lx = plot.right + 18.0;
-    let mut ly = plot.top + 10.0;
+    let (lx, legend_top) = legend_at;
+    let mut ly = legend_top;
     for method in Shading::ALL {
-        draw_marker(&mut pixmap, method, (lx + 6.0, ly), MARKER_RADIUS);
+        draw_marker(&mut canvas, method, (lx + 6.0, ly), MARKER_RADIUS);
         fonts.draw(
-            &mut pixmap,
+            &mut canvas,
             legend_name(method),
             lx + 18.0,
             ly + 4.0,
@@ -615,16 +798,16 @@ pub fn error_time_chart(spec: &ChartSpec) -> Result<Chart, ChartError> {
         );
         ly += 22.0;
     }
-    if !front.is_empty() {
+    if has_front {
         line(
-            &mut pixmap,
+            &mut canvas,
             (lx, ly),
             (lx + 12.0, ly),
             FRONT_COLOUR,
             &stroke(1.5),
         );
         fonts.draw(
-            &mut pixmap,
+            &mut canvas,
             "Pareto front (ringed:",
             lx + 18.0,
             ly + 4.0,
@@ -634,7 +817,7 @@ pub fn error_time_chart(spec: &ChartSpec) -> Result<Chart, ChartError> {
             &paint(INK),
         );
         legend_lines(
-            &mut pixmap,
+            &mut canvas,
             &fonts,
             &[
                 "nothing faster beyond",
@@ -648,14 +831,14 @@ pub fn error_time_chart(spec: &ChartSpec) -> Result<Chart, ChartError> {
     if let Some(b) = spec.budget {
         let dashed = dashed(5.0, 3.0);
         line(
-            &mut pixmap,
+            &mut canvas,
             (lx, ly),
             (lx + 12.0, ly),
             BUDGET_COLOUR,
             &dashed,
         );
         fonts.draw(
-            &mut pixmap,
+            &mut canvas,
             &format!("budget: FLIP {b}"),
             lx + 18.0,
             ly + 4.0,
@@ -669,14 +852,14 @@ pub fn error_time_chart(spec: &ChartSpec) -> Result<Chart, ChartError> {
     if let Some(f) = spec.floor_ms {
         let dashed = dashed(5.0, 3.0);
         line(
-            &mut pixmap,
+            &mut canvas,
             (lx + 6.0, ly - 6.0),
             (lx + 6.0, ly + 6.0),
             FLOOR_COLOUR,
             &dashed,
         );
         legend_lines(
-            &mut pixmap,
+            &mut canvas,
             &fonts,
             &[
                 &format!("floor: {f:.1} ms"),
@@ -687,20 +870,26 @@ pub fn error_time_chart(spec: &ChartSpec) -> Result<Chart, ChartError> {
         );
         ly += 52.0;
     }
+    debug_assert!(
+        (ly - legend_top - entries).abs() < 0.5,
+        "legend_heights is the legend drawn"
+    );
+    let (lx, mut ly) = notes_at;
     ly += 8.0;
     for note in [
         "bars: 95 % interval of",
         "the median time",
         "FLIP below 0.00001 is",
         "drawn at 0.00001",
-        match (label_all, front.is_empty()) {
-            (true, _) => "labels: segments×rings",
-            (false, false) => "labels: Pareto rows only",
-            (false, true) => "too many markers to label",
+        match (label_all, has_front, labels_left_off) {
+            (true, _, 0) => "labels: segments×rings",
+            (true, _, _) => "crowded labels left off",
+            (false, true, _) => "labels: Pareto rows only",
+            (false, false, _) => "too many markers to label",
         },
     ] {
         fonts.draw(
-            &mut pixmap,
+            &mut canvas,
             note,
             lx,
             ly,
@@ -712,30 +901,48 @@ pub fn error_time_chart(spec: &ChartSpec) -> Result<Chart, ChartError> {
         ly += 15.0;
     }
 
+    let (png_width, png_height) = canvas.size();
     Ok(Chart {
-        png: encode(&pixmap)?,
-        width: WIDTH,
-        height: HEIGHT,
-        marker_centres: centres,
-        plot,
-        floor_x,
+        png: canvas.encode()?,
+        width: png_width,
+        height: png_height,
+        marker_centres: centres
+            .iter()
+            .map(|&(x, y)| (x * scale, y * scale))
+            .collect(),
+        plot: plot.scaled(scale),
+        floor_x: floor_x.map(|x| x * scale),
+        scale,
+        labels: drawn_labels,
+        labels_left_off,
+        budget_label: budget_label.map(|r| r.scaled(scale)),
     })
+}
+
+/// The heights of the error/time chart's legend (what `error_time_chart` draws): its entries
+/// from the first line's centre, and its notes under them (beside them on a narrow chart).
+fn legend_heights(front: bool, budget: bool, floor: bool) -> (f32, f32) {
+    let entries = 3.0 * 22.0
+        + if front { 70.0 } else { 0.0 }
+        + if budget { 22.0 } else { 0.0 }
+        + if floor { 52.0 } else { 0.0 };
+    (entries, 8.0 + 5.0 * 15.0)
 }
 
 /// An interval from `a` to `b` at height `y`: a horizontal line with end ticks `half` px up
 /// and down.
-fn whisker(pixmap: &mut Pixmap, (a, b): (f32, f32), y: f32, half: f32, rgb: [u8; 3], width: f32) {
-    line(pixmap, (a, y), (b, y), rgb, &stroke(width));
+fn whisker(canvas: &mut Canvas, (a, b): (f32, f32), y: f32, half: f32, rgb: [u8; 3], width: f32) {
+    line(canvas, (a, y), (b, y), rgb, &stroke(width));
     for x in [a, b] {
-        line(pixmap, (x, y - half), (x, y + half), rgb, &stroke(width));
+        line(canvas, (x, y - half), (x, y + half), rgb, &stroke(width));
     }
 }
 
 /// Legend text, one line every 15 px from `(x, y)`.
-fn legend_lines(pixmap: &mut Pixmap, fonts: &Fonts, lines: &[&str], (x, y): (f32, f32)) {
+fn legend_lines(canvas: &mut Canvas, fonts: &Fonts, lines: &[&str], (x, y): (f32, f32)) {
     for (i, text) in lines.iter().enumerate() {
         fonts.draw(
-            pixmap,
+            canvas,
             text,
             x,
             y + 15.0 * i as f32,
@@ -873,20 +1080,20 @@ pub fn feature_cost_chart(features: &[FeatureCost]) -> Result<Chart, ChartError>
             log: false,
         },
     };
-    let mut pixmap = new_pixmap(WIDTH, height)?;
+    let mut canvas = Canvas::new(WIDTH, height, 1.0)?;
     let crisp = |v: f32| v.floor() + 0.5;
     let mut v = 0.0;
     while v <= hi + step * 1e-6 {
         let px = crisp(plot.x_px(v));
         line(
-            &mut pixmap,
+            &mut canvas,
             (px, plot.top),
             (px, plot.bottom),
             GRID_MAJOR,
             &stroke(1.0),
         );
         fonts.draw(
-            &mut pixmap,
+            &mut canvas,
             &format!("{}", (v * 1e6).round() / 1e6),
             px,
             plot.bottom + 17.0,
@@ -898,7 +1105,7 @@ pub fn feature_cost_chart(features: &[FeatureCost]) -> Result<Chart, ChartError>
         v += step;
     }
     fonts.draw(
-        &mut pixmap,
+        &mut canvas,
         "What each feature costs: the specialised pipeline against the general shader",
         20.0,
         26.0,
@@ -908,7 +1115,7 @@ pub fn feature_cost_chart(features: &[FeatureCost]) -> Result<Chart, ChartError>
         &paint(INK),
     );
     fonts.draw(
-        &mut pixmap,
+        &mut canvas,
         "frame time, ms (median; whiskers: its 95 % interval; every bar timed interleaved)",
         (plot.left + plot.right) / 2.0,
         height as f32 - 22.0,
@@ -922,7 +1129,7 @@ pub fn feature_cost_chart(features: &[FeatureCost]) -> Result<Chart, ChartError>
         let top = plot.top + ROW * i as f32 + (ROW - 2.0 * BAR) / 2.0;
         let name = feature_name(f);
         fonts.draw(
-            &mut pixmap,
+            &mut canvas,
             &name,
             plot.left - 8.0,
             top + BAR + 4.0,
@@ -942,18 +1149,18 @@ pub fn feature_cost_chart(features: &[FeatureCost]) -> Result<Chart, ChartError>
             // At least 3 px, so that a tiny cost still shows as a bar.
             let right = plot.x_px(ms).max(plot.left + 3.0);
             if let Some(rect) = Rect::from_ltrb(plot.left, y, right, y + BAR - 1.0) {
-                pixmap.fill_rect(rect, &paint(colour), Transform::identity(), None);
+                canvas.fill_rect(rect, &paint(colour));
             }
             // The 95 % interval: a whisker across the bar's end, in ink.
             let mut text_x = right + 4.0;
             if interval.lo.is_finite() && interval.hi > interval.lo {
                 let (a, b) = (plot.x_px(interval.lo), plot.x_px(interval.hi));
                 let mid = y + (BAR - 1.0) / 2.0;
-                whisker(&mut pixmap, (a, b), mid, 3.0, INK, 1.0);
+                whisker(&mut canvas, (a, b), mid, 3.0, INK, 1.0);
                 text_x = text_x.max(b + 4.0);
             }
             fonts.draw(
-                &mut pixmap,
+                &mut canvas,
                 &format!("{ms:.2}"),
                 text_x,
                 y + BAR - 2.0,
@@ -975,10 +1182,10 @@ pub fn feature_cost_chart(features: &[FeatureCost]) -> Result<Chart, ChartError>
     {
         let ly = plot.top + 10.0 + 22.0 * k as f32;
         if let Some(rect) = Rect::from_xywh(lx, ly - 6.0, 12.0, 12.0) {
-            pixmap.fill_rect(rect, &paint(colour), Transform::identity(), None);
+            canvas.fill_rect(rect, &paint(colour));
         }
         fonts.draw(
-            &mut pixmap,
+            &mut canvas,
             name,
             lx + 18.0,
             ly + 4.0,
@@ -989,12 +1196,16 @@ pub fn feature_cost_chart(features: &[FeatureCost]) -> Result<Chart, ChartError>
         );
     }
     Ok(Chart {
-        png: encode(&pixmap)?,
+        png: canvas.encode()?,
         width: WIDTH,
         height,
         marker_centres: centres,
         plot,
         floor_x: None,
+        scale: 1.0,
+        labels: Vec::new(),
+        labels_left_off: 0,
+        budget_label: None,
     })
 }
 
@@ -1143,6 +1354,8 @@ pub fn write_charts(out_dir: &Path, results: &LabResults) -> Result<Vec<PathBuf>
             budget: Some(results.budget),
             floor_ms,
             note,
+            width: WIDTH,
+            scale: 1.0,
         })?;
         write_chart(
             &dir,

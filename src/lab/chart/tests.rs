@@ -54,6 +54,8 @@ fn spec<'a>(markers: &'a [Marker], budget: Option<f64>) -> ChartSpec<'a> {
         budget,
         floor_ms: None,
         note: None,
+        width: WIDTH,
+        scale: 1.0,
     }
 }
 
@@ -500,4 +502,196 @@ fn labels_name_the_configuration() {
     assert_eq!(row_label(&r), "mesh blinn msaa4 bump");
     assert_eq!(scene_chart_name("overall"), "scene-overall");
     assert_eq!(scene_chart_name("a b/c"), "a_b_c");
+}
+
+/// The sweep of the playground's default scene as the browser measured it (FLIP from the
+/// browser suite's runs, docs/playground.md; frame times all within 2.0–2.9 ms, as SwiftShader
+/// gives them): twelve markers crowded into a corner, gouraud 16 beside gouraud 32.
+fn sweep_markers() -> Vec<Marker> {
+    let flips = [
+        (Shading::Flat, [0.0300, 0.0166, 0.0084, 0.0037]),
+        (Shading::Gouraud, [0.0283, 0.0262, 0.0051, 0.00185]),
+        (Shading::Phong, [0.0041, 0.0019, 0.0012, 0.00099]),
+    ];
+    let mut markers = Vec::new();
+    for (k, (method, flip)) in flips.into_iter().enumerate() {
+        for (j, (segments, f)) in [16, 32, 64, 128].into_iter().zip(flip).enumerate() {
+            let ms = 2.0 + 0.05 * j as f64 + 0.3 * k as f64;
+            let mut m = Marker::new(
+                method,
+                ms,
+                f,
+                format!("{} {segments}", method_name(method)),
+                markers.len(),
+            );
+            m.interval = Some((ms * 0.97, ms * 1.03));
+            markers.push(m);
+        }
+    }
+    markers
+}
+
+/// Issue 24, item 7: the labels of close markers overlapped ("gouraud 16" over "gouraud 32").
+/// Laid out, no two drawn labels share a pixel, none covers a marker or the budget's label,
+/// all are inside the plot — at the lab's size and at the playground's (594 CSS px at 2×, and
+/// 420 px). Control: the old places (right of each marker, 6 px up) for the same markers and
+/// texts do overlap, gouraud 16 and 32 among them.
+#[test]
+fn labels_are_laid_out_so_that_none_overlaps() {
+    let markers = sweep_markers();
+    let fonts = text::Fonts::load().unwrap();
+    for (width, scale) in [(WIDTH, 1.0), (594, 2.0), (420, 1.0)] {
+        let chart = error_time_chart(&ChartSpec {
+            width,
+            scale,
+            ..spec(&markers, Some(0.005))
+        })
+        .unwrap();
+        let at = format!("{width} px at {scale}×");
+        let boxes: Vec<LabelBox> = chart.labels.iter().map(|l| l.rect).collect();
+        assert_eq!(first_overlap(&boxes), None, "{at}: {:#?}", chart.labels);
+        let budget = chart.budget_label.expect("the budget is labelled");
+        let plot = chart.plot;
+        for l in &chart.labels {
+            assert!(!l.rect.intersects(&budget), "{at}: {l:?}");
+            assert!(
+                l.rect.left >= plot.left
+                    && l.rect.right <= plot.right
+                    && l.rect.top >= plot.top
+                    && l.rect.bottom <= plot.bottom,
+                "{at}: {l:?}"
+            );
+            for &c in &chart.marker_centres {
+                let footprint = LabelBox::around(c, MARKER_RADIUS * 1.35 * scale);
+                assert!(
+                    !l.rect.intersects(&footprint),
+                    "{at}: {l:?} covers the marker at {c:?}"
+                );
+            }
+        }
+        // Measured: every one of the 12 placed at every size.
+        assert!(
+            chart.labels.len() >= 11,
+            "{at}: {} labelled, {} left off",
+            chart.labels.len(),
+            chart.labels_left_off
+        );
+        assert_eq!(
+            chart.labels.len() + chart.labels_left_off,
+            markers.len(),
+            "{at}"
+        );
+        check_markers(&chart, &markers).unwrap();
+
+        // Control: the old layout of the same markers and texts overlaps.
+        let naive: Vec<LabelBox> = markers
+            .iter()
+            .zip(&chart.marker_centres)
+            .map(|(m, &(x, y))| {
+                labels::text_box(
+                    labels::naive((x / scale, y / scale)),
+                    fonts.extent(&m.label, LABEL_SIZE),
+                )
+                .scaled(scale)
+            })
+            .collect();
+        let (a, b) = first_overlap(&naive).expect("the old layout overlaps");
+        eprintln!(
+            "{at}: {} labels placed, {} left off; the old layout overlapped {} / {}",
+            chart.labels.len(),
+            chart.labels_left_off,
+            markers[a].label,
+            markers[b].label
+        );
+        let g16 = markers
+            .iter()
+            .position(|m| m.label == "gouraud 16")
+            .unwrap();
+        let g32 = markers
+            .iter()
+            .position(|m| m.label == "gouraud 32")
+            .unwrap();
+        assert!(naive[g16].intersects(&naive[g32]), "{at}: the issue's pair");
+    }
+}
+
+/// The chart drawn at the size it is shown: `width` chart units at `scale` PNG pixels each,
+/// its sidecar's centres in PNG pixels (each marker's pixel its colour); a narrow one has its
+/// legend under the plot, so the plot keeps its width. Control: the lab's default size.
+#[test]
+fn the_chart_is_drawn_at_the_width_and_scale_asked() {
+    let markers = sweep_markers();
+    let at = |width, scale| {
+        error_time_chart(&ChartSpec {
+            width,
+            scale,
+            ..spec(&markers, Some(0.005))
+        })
+        .unwrap()
+    };
+    let lab = at(WIDTH, 1.0);
+    assert_eq!((lab.width, lab.height), (WIDTH, HEIGHT));
+    let wide = at(594, 2.0);
+    let image = decode(&wide);
+    assert_eq!((image.width(), image.height()), (1188, wide.height));
+    assert_eq!((wide.width, wide.scale), (1188, 2.0));
+    check_markers(&wide, &markers).unwrap();
+    // Narrow (below 640): the legend under the plot, the plot nearly the chart's width.
+    assert!(wide.height > 2 * HEIGHT, "{}", wide.height);
+    assert!(
+        wide.plot.right - wide.plot.left > 2.0 * 450.0,
+        "{:?}",
+        wide.plot
+    );
+    let narrow = at(420, 1.0);
+    assert_eq!(narrow.width, 420);
+    check_markers(&narrow, &markers).unwrap();
+    // The same chart at 2× has its centres where 1× has them, twice as far.
+    let one = at(594, 1.0);
+    for (a, b) in one.marker_centres.iter().zip(&wide.marker_centres) {
+        assert!(
+            (a.0 * 2.0 - b.0).abs() < 0.01 && (a.1 * 2.0 - b.1).abs() < 0.01,
+            "{a:?} {b:?}"
+        );
+    }
+    // Out of range asks are held to the range.
+    assert_eq!(at(10, 1.0).width, MIN_WIDTH);
+    assert_eq!(at(WIDTH, 9.0).scale, MAX_SCALE);
+}
+
+/// The budget line has its own label, in the budget's colour, by the line; none without one.
+#[test]
+fn the_budget_line_is_labelled() {
+    let markers = sweep_markers();
+    let with = error_time_chart(&spec(&markers, Some(0.005))).unwrap();
+    let without = error_time_chart(&spec(&markers, None)).unwrap();
+    let label = with.budget_label.expect("a label");
+    assert!(without.budget_label.is_none());
+    let line = with.plot.y_px(0.005);
+    assert!(
+        (label.bottom - line).abs() < 8.0 || (label.top - line).abs() < 8.0,
+        "{label:?} far from the line at {line}"
+    );
+    // Purple ink (the budget's colour, antialiased: blue well above green) inside the box.
+    let purple = |chart: &Chart| {
+        let image = decode(chart);
+        let (x0, x1, y0, y1) = (
+            label.left as u32,
+            label.right as u32,
+            label.top as u32,
+            label.bottom as u32,
+        );
+        (y0..y1)
+            .flat_map(|y| (x0..x1).map(move |x| (x, y)))
+            .filter(|&(x, y)| {
+                let [_, g, b] = image.get_pixel(x, y).0;
+                b as i32 - g as i32 > 40
+            })
+            .count()
+    };
+    let (on, off) = (purple(&with), purple(&without));
+    eprintln!("budget label {label:?}: {on} purple pixels, {off} without a budget");
+    // Measured: see the line above.
+    assert!(on > 20, "{on}");
+    assert_eq!(off, 0, "control");
 }

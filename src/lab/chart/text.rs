@@ -1,9 +1,9 @@
 //! Text for the charts: tiny-skia draws no text, so each glyph's outline (ab_glyph, from egui's
 //! bundled Ubuntu Light, Hack where Ubuntu has no glyph) becomes a tiny-skia path.
 
-use super::ChartError;
+use super::{Canvas, ChartError};
 use ab_glyph::{Font, FontRef, GlyphId, OutlineCurve};
-use tiny_skia::{FillRule, Paint, Path, PathBuilder, Pixmap, Transform};
+use tiny_skia::{Paint, Path, PathBuilder};
 
 /// Where a line of text sits relative to its anchor point (always on the baseline).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -101,12 +101,26 @@ impl Fonts {
         (pb.finish(), pen)
     }
 
+    /// The box of `text` at `size` drawn with its baseline's left end at (0, 0): its advance
+    /// width, and how far the first face's ascent and descent reach above and below the
+    /// baseline (both positive). What a chart's label layout keeps apart.
+    pub fn extent(&self, text: &str, size: f32) -> (f32, f32, f32) {
+        let face = &self.faces[0];
+        let scale = size / face.height_unscaled();
+        let width = self.path(text, size).1;
+        (
+            width,
+            face.ascent_unscaled() * scale,
+            -face.descent_unscaled() * scale,
+        )
+    }
+
     /// Fills `text` with its baseline at (`x`, `y`), aligned as asked, turned `degrees`
     /// clockwise about the anchor.
     #[allow(clippy::too_many_arguments)]
     pub fn draw(
         &self,
-        pixmap: &mut Pixmap,
+        canvas: &mut Canvas,
         text: &str,
         x: f32,
         y: f32,
@@ -123,10 +137,12 @@ impl Fonts {
             Align::Centre => -width / 2.0,
             Align::Right => -width,
         };
-        let transform = Transform::from_translate(x, y)
+        let transform = canvas
+            .t
+            .pre_translate(x, y)
             .pre_rotate(degrees)
             .pre_translate(dx, 0.0);
-        pixmap.fill_path(&path, paint, FillRule::Winding, transform, None);
+        canvas.fill_with(&path, paint, transform);
     }
 }
 
@@ -139,11 +155,11 @@ mod tests {
     fn text_is_drawn_where_asked() {
         let fonts = Fonts::load().unwrap();
         let ink = |text: &str| {
-            let mut pixmap = Pixmap::new(200, 40).unwrap();
+            let mut canvas = Canvas::new(200, 40, 1.0).unwrap();
             let mut paint = Paint::default();
             paint.set_color_rgba8(0, 0, 0, 255);
             fonts.draw(
-                &mut pixmap,
+                &mut canvas,
                 text,
                 100.0,
                 30.0,
@@ -154,7 +170,7 @@ mod tests {
             );
             let inked: Vec<(u32, u32)> = (0..40)
                 .flat_map(|y| (0..200).map(move |x| (x, y)))
-                .filter(|&(x, y)| pixmap.pixel(x, y).unwrap().alpha() > 128)
+                .filter(|&(x, y)| canvas.pixmap.pixel(x, y).unwrap().red() < 128)
                 .collect();
             inked
         };

@@ -1224,9 +1224,15 @@ await check('explain', async () => {
   await page.locator('#explain').screenshot({ path: path.join(out, `explain-420-${which}.png`) });
   // Negative control of the broken-word check: the old rule (overflow-wrap: anywhere) on a
   // panel held narrower than its words breaks them, and the check says so.
-  const control = await page.addStyleTag({ content: '#explain { width: 150px !important; } #explain td, #explain th { overflow-wrap: anywhere !important; }' });
+  // (Set through the CSSOM: the page's CSP refuses a style element.)
+  const restyle = (on) => page.evaluate((on) => {
+    const p = document.getElementById('explain');
+    p.style.width = on ? '150px' : '';
+    for (const c of p.querySelectorAll('td, th')) c.style.overflowWrap = on ? 'anywhere' : '';
+  }, on);
+  await restyle(true);
   result.control = await panel();
-  await control.evaluate((e) => e.remove());
+  await restyle(false);
   await page.click('#explain .explain-close');
   result.closed = await panel();
   await page.setViewportSize({ width: 1280, height: 900 });

@@ -569,7 +569,11 @@ fn labels_are_laid_out_so_that_none_overlaps() {
                 );
             }
         }
-        // Measured: every one of the 12 placed at every size.
+        // For a person to look at.
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/output/charts");
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::write(dir.join(format!("sweep-{width}-{scale}x.png")), &chart.png).unwrap();
+        // Measured: all 12 placed at 860 px and at 594 px 2×, 11 (one left off) at 420 px.
         assert!(
             chart.labels.len() >= 11,
             "{at}: {} labelled, {} left off",
@@ -691,7 +695,7 @@ fn the_budget_line_is_labelled() {
     };
     let (on, off) = (purple(&with), purple(&without));
     eprintln!("budget label {label:?}: {on} purple pixels, {off} without a budget");
-    // Measured: see the line above.
-    assert!(on > 20, "{on}");
+    // Measured: 114 purple pixels in the label's box, none there without a budget.
+    assert!(on > 60, "{on}");
     assert_eq!(off, 0, "control");
 }

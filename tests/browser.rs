@@ -1382,6 +1382,10 @@ fn assert_sweep_chart_fits_and_hovers(path: &str, c: &Value, rows: &[Value]) {
         targets[0]["row"], targets[1]["row"],
         "{path}: two markers, two rows"
     );
+    // Control of the in-window check: the detail box under the chart, where the row used to
+    // show, is out of the window here (measured: its top at 771 of 800 px).
+    assert_eq!(hover["detailBelow"]["hidden"], false, "{path}: {hover:#}");
+    assert_eq!(hover["detailBelow"]["inView"], false, "{path}: {hover:#}");
     assert_eq!(
         hover["blank"]["shown"], false,
         "{path}: a tooltip off every marker"

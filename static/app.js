@@ -11,6 +11,7 @@ import { wasm, init, editorBundle, build } from '/renderer.js';
 import { setupExplain } from '/explain.js';
 import { parseView, viewText, withView, hasOverlay, applyView, OVERLAYS, TERMS } from '/view.js';
 import { fitFrame } from '/first-picture.js';
+import { fmt } from '/format.js';
 
 const $ = (id) => document.getElementById(id);
 const params = new URLSearchParams(location.search);
@@ -1155,7 +1156,6 @@ async function validate() {
     verdict.textContent = `Could not validate: ${e.message}`;
   }
 }
-const fmt = (v) => (typeof v === 'number' ? (Number.isInteger(v) ? String(v) : v === Infinity ? '∞' : v.toPrecision(4)) : v == null ? '—' : String(v));
 
 // ---------------------------------------------------------------- tabs
 function selectTab(name) {

@@ -10,6 +10,7 @@
 
 import { bytesToBase64 } from '/share.js';
 import { wasm } from '/renderer.js';
+import { fmt } from '/format.js';
 
 const $ = (id) => document.getElementById(id);
 
@@ -22,7 +23,8 @@ export const FRAMES = 5;
 /** Longest wait for one server answer before the step fails (never hang). */
 export const TIMEOUT_MS = 60_000;
 
-export const fmt = (v, digits = 4) => (typeof v === 'number' ? (Number.isInteger(v) ? String(v) : v === Infinity ? '∞' : Number.isFinite(v) ? v.toPrecision(digits) : '—') : v == null ? '—' : String(v));
+export { fmt };
+
 const median = (xs) => {
   const s = xs.filter(Number.isFinite).sort((a, b) => a - b);
   if (!s.length) return NaN;

@@ -322,7 +322,7 @@ const VIEW_SCENE = {
   image: { width: 160, height: 120, background: [0.55, 0.6, 0.65] },
   camera: { eye: [1.3, 0.9, 3.1], target: [0, 0, 0] },
   ambient: [0.2, 0.2, 0.2],
-  lights: [{ type: 'point', position: [1.5, 0.6, 1.6], diffuse: [1, 1, 1], specular: [1, 1, 1] }],
+  lights: [{ type: 'point', position: [1.05, 0.75, 1.55], diffuse: [1, 1, 1], specular: [1, 1, 1] }],
   objects: [{ mesh: { sphere: { segments: 12, rings: 6 } }, shading: 'phong', material: { kd: [0.8, 0.5, 0.3], ks: [0.8, 0.8, 0.8], shininess: 40 } }],
 };
 await check('view', async () => {

@@ -323,7 +323,7 @@ const VIEW_SCENE = {
   camera: { eye: [1.3, 0.9, 3.1], target: [0, 0, 0] },
   ambient: [0.2, 0.2, 0.2],
   lights: [{ type: 'point', position: [1.05, 0.75, 1.55], diffuse: [1, 1, 1], specular: [1, 1, 1] }],
-  objects: [{ mesh: { sphere: { segments: 12, rings: 6 } }, shading: 'phong', material: { kd: [0.8, 0.5, 0.3], ks: [0.8, 0.8, 0.8], shininess: 40 } }],
+  objects: [{ mesh: { sphere: { segments: 24, rings: 12 } }, shading: 'phong', material: { kd: [0.8, 0.5, 0.3], ks: [0.8, 0.8, 0.8], shininess: 40 } }],
 };
 await check('view', async () => {
   const json = JSON.stringify(VIEW_SCENE);

@@ -7,9 +7,10 @@ use naga::valid::{Capabilities, ValidationFlags, Validator};
 use shadelab::gpu::shader::ShaderKey;
 use shadelab::gpu::uniforms::{FrameHeader, LightUniform, ObjectUniform};
 
-/// The shader files the specialiser knows how to instantiate. A file in `shaders/` that is not
-/// here has no variants and so is not validated: that fails below.
-const KNOWN_SHADERS: &[&str] = &["phong.wgsl"];
+/// The shader files validated here: the specialiser's (every variant) and the view overlay's
+/// (one module, no variants). A file in `shaders/` that is not here is not validated: that
+/// fails below.
+const KNOWN_SHADERS: &[&str] = &["overlay.wgsl", "phong.wgsl"];
 
 fn validate(source: &str, what: &str) -> (naga::Module, naga::valid::ModuleInfo) {
     let module = naga::front::wgsl::parse_str(source)
@@ -67,6 +68,29 @@ fn to_gles300_entries(
             &out[..40.min(out.len())]
         );
     }
+}
+
+/// The overlay's lines (`shadelab::gpu::overlay`): its one module validates and both entry
+/// points translate to GLSL ES 300 (the WebGL2 path draws them too); its vertex input is the
+/// renderer's `LineVertex`.
+#[test]
+fn the_overlay_shader_validates_and_translates_to_gles300() {
+    let source = shadelab::gpu::renderer::OVERLAY_WGSL;
+    let (module, info) = validate(source, "overlay.wgsl");
+    to_gles300_entries(
+        &module,
+        &info,
+        "overlay.wgsl",
+        &[
+            (naga::ShaderStage::Vertex, "vs_line"),
+            (naga::ShaderStage::Fragment, "fs_line"),
+        ],
+    );
+    assert_eq!(
+        std::mem::size_of::<shadelab::gpu::overlay::LineVertex>(),
+        24,
+        "LineIn: two vec3<f32> at locations 0 and 1"
+    );
 }
 
 #[test]

@@ -319,7 +319,9 @@ await check('typing', async () => {
 // in the address and the share link, which reopens the same view.
 const VIEW_SCENE = {
   name: 'view check',
-  image: { width: 160, height: 120, background: [0.55, 0.6, 0.65] },
+  // Large enough that the two rasterisers' silhouette pixels weigh in the mean as they do in
+  // the other test scenes (at 160 × 120 they alone took the mean to 0.040).
+  image: { width: 320, height: 240, background: [0.55, 0.6, 0.65] },
   camera: { eye: [1.3, 0.9, 3.1], target: [0, 0, 0] },
   ambient: [0.2, 0.2, 0.2],
   lights: [{ type: 'point', position: [1.05, 0.75, 1.55], diffuse: [1, 1, 1], specular: [1, 1, 1] }],

@@ -2725,14 +2725,16 @@ fn what_the_frame_shows_is_toggled_by_clicks_and_kept_in_the_link() {
         let black = rgb8(WIREFRAME_COLOR);
         let edges = count_color(&img("canvas-lights-wireframe"), black);
         let none = count_color(&img("canvas-lights"), black);
+        // Measured: 9717 (WebGPU), 8780 (WebGL2) with it; 0 without.
         assert!(
-            edges > none + 2000,
+            edges > none + 8500,
             "{path}: {edges} black pixels with the wireframe, {none} without"
         );
         let cyan = rgb8(NORMAL_COLOR);
         let normals = count_color(&img("canvas-normals"), cyan);
+        // Measured: 5348 (WebGPU), 4923 (WebGL2).
         assert!(
-            normals > 300,
+            normals > 4800,
             "{path}: {normals} cyan pixels with the normals"
         );
         assert_eq!(
@@ -2751,14 +2753,14 @@ fn what_the_frame_shows_is_toggled_by_clicks_and_kept_in_the_link() {
             "{path}: the overlay is in the captured frame"
         );
         // Specular off: the frame is the server's render with every L_s at 0 (measured mean_abs
-        // 0.027 on both paths) …
+        // 0.0073 on both paths) …
         let server = img("server-no-specular");
         let (whole, interior, verdict) = judge(&c["scene"], &server, &img("captured-no-specular"));
         assert!(
             verdict.is_ok(),
             "{path}: specular off: {verdict:?}\n{whole:?}\n{interior:?}"
         );
-        // … and the frame with it on is not (the control; measured mean_abs 0.189).
+        // … and the frame with it on is not (the control; measured mean_abs 0.161).
         let (_, _, control) = judge(&c["scene"], &server, &img("captured-plain"));
         assert!(
             control.is_err(),

@@ -504,9 +504,12 @@ await check('lab', async () => {
     const sidecar = await (await fetch(`${base}/lab/charts/${withMarkers.name}.json`)).json();
     const img = page.locator(`.lab-chart[data-chart="${withMarkers.name}"] img`);
     await img.scrollIntoViewIfNeeded();
-    const step = Math.max(1, Math.floor(sidecar.markers.length / 6));
-    for (let i = 0; i < sidecar.markers.length; i += step) {
-      const m = sidecar.markers[i];
+    // A marker another lies on (two configurations with the same time and error: seen 0.3 px
+    // apart) is ambiguous under the pointer: only markers with none within 3 px are hovered.
+    const alone = sidecar.markers.filter((m) => !sidecar.markers.some((o) => o !== m && Math.hypot(o.x - m.x, o.y - m.y) < 3));
+    const step = Math.max(1, Math.floor(alone.length / 6));
+    for (let i = 0; i < alone.length; i += step) {
+      const m = alone[i];
       const box = await img.boundingBox();
       await page.mouse.move(box.x + (m.x * box.width) / sidecar.width, box.y + (m.y * box.height) / sidecar.height);
       await page.waitForFunction((row) => document.getElementById('lab-point').dataset.row === String(row), m.row, { timeout: 5_000 }).catch(() => {});

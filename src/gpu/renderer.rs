@@ -1159,10 +1159,6 @@ impl SceneRenderer {
             }
             (None, _) => None,
         };
-        let Some(attachments) = self.attachments.as_ref() else {
-            return Err(GpuError::Wgpu("no depth attachment".into()));
-        };
-        let depth = attachments.depth.clone();
         let overlay = if options.unclamped {
             None
         } else {
@@ -1171,6 +1167,7 @@ impl SceneRenderer {
         let Some(attachments) = self.attachments.as_ref() else {
             return Err(GpuError::Wgpu("no depth attachment".into()));
         };
+        let depth = attachments.depth.clone();
         let msaa = attachments
             .msaa
             .clone()

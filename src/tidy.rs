@@ -107,15 +107,10 @@ fn rust_files(dir: &Path, out: &mut Vec<std::path::PathBuf>) {
 }
 
 /// Sibling cycles not yet cut, each sorted. The test fails on any other, and on one of these
-/// once it is gone (so that the list only shrinks). The server's router file holds the state
-/// and helpers its route files use (issue 25, item 3).
-const KNOWN_CYCLES: &[&[&str]] = &[&[
-    "server::api",
-    "server::config",
-    "server::input",
-    "server::lab",
-    "server::site",
-]];
+/// once it is gone (so that the list only shrinks). None is left: the last, the server's router
+/// file holding the state and helpers its route files used, was cut by resource (issue 25,
+/// item 3).
+const KNOWN_CYCLES: &[&[&str]] = &[];
 
 /// A file's module path: `scene/parse.rs` → `scene::parse`, `mesh/gltf/mod.rs` → `mesh::gltf`.
 fn module_of(rel: &str) -> String {

@@ -11,8 +11,9 @@
 //
 // It also holds the frame's geometry (`fitFrame`), which app.js uses for the live canvas, so
 // that the picture and the frame that replaces it have the same place and size.
-import { EXAMPLES, DEFAULT_EXAMPLE } from '/examples.js';
-import { payloadOf, decodeScene } from '/share.js';
+// On `/s/{id}` the server's page preloads that render (`<link rel="preload" as="image">`), and
+// the picture is an `Image` of the same URL, so it is taken from the preload; the modules that
+// read a `#scene=` link and the examples are imported only when the scene must be posted.
 
 const params = new URLSearchParams(location.search);
 const frameMode = params.get('frame') === '1';
@@ -57,6 +58,7 @@ export function fitFrame(width, height) {
  * the page will open something else (an unknown example, a damaged link: the page says why). */
 async function openingScene() {
   if (storedId) return { url: `/api/scenes/${encodeURIComponent(storedId)}/render.png` };
+  const [{ EXAMPLES, DEFAULT_EXAMPLE }, { payloadOf, decodeScene }] = await Promise.all([import('/examples.js'), import('/share.js')]);
   const payload = payloadOf(location.hash);
   if (payload) return { text: await decodeScene(payload) };
   const asked = params.get('example');
@@ -82,26 +84,27 @@ async function showFirstPicture() {
   else slot.append(canvas);
   const opening = await openingScene().catch(() => null);
   if (!opening || live()) return;
-  const controller = new AbortController();
-  const watch = new MutationObserver(() => { if (live()) controller.abort(); });
-  watch.observe(document.body, { attributes: true, attributeFilter: ['data-state'] });
-  let blob;
-  try {
-    const r = opening.url
-      ? await fetch(opening.url, { signal: controller.signal })
-      : await fetch('/api/render', { method: 'POST', headers: { 'content-type': 'application/json' }, body: opening.text, signal: controller.signal });
-    if (!r.ok || r.headers.get('content-type') !== 'image/png') return;
-    blob = await r.blob();
-  } catch {
-    return;
-  } finally {
-    watch.disconnect();
-  }
   const img = new Image();
   img.id = 'first-picture';
   img.alt = "the server's render of this scene, shown until the live frame is ready";
   img.dataset.source = 'server';
-  img.src = URL.createObjectURL(blob);
+  if (opening.url) {
+    // The preloaded render (an error answer does not decode: no picture).
+    img.src = opening.url;
+  } else {
+    const controller = new AbortController();
+    const watch = new MutationObserver(() => { if (live()) controller.abort(); });
+    watch.observe(document.body, { attributes: true, attributeFilter: ['data-state'] });
+    try {
+      const r = await fetch('/api/render', { method: 'POST', headers: { 'content-type': 'application/json' }, body: opening.text, signal: controller.signal });
+      if (!r.ok || r.headers.get('content-type') !== 'image/png') return;
+      img.src = URL.createObjectURL(await r.blob());
+    } catch {
+      return;
+    } finally {
+      watch.disconnect();
+    }
+  }
   try {
     await img.decode();
   } catch {
@@ -126,7 +129,7 @@ async function showFirstPicture() {
     done.disconnect();
     img.remove();
     label.remove();
-    URL.revokeObjectURL(img.src);
+    if (img.src.startsWith('blob:')) URL.revokeObjectURL(img.src);
     // `withdrawn`: the renderer failed (`data-state=error`): no picture stands in for it.
     document.body.dataset.placeholder = document.body.dataset.state === 'ready' ? 'replaced' : 'withdrawn';
   });

@@ -170,10 +170,22 @@ fn every_route_answers_its_happy_path() {
         .send()
         .unwrap();
     assert_eq!(r.status(), 200);
-    // The playground opened on it.
+    // The playground opened on it, its render preloaded for the first picture; the page of
+    // `/` preloads nothing (the control: the tag is the stored scene's alone).
     let r = http.get(server.url(&format!("/s/{id}"))).send().unwrap();
     assert_eq!(r.status(), 200);
-    assert!(r.text().unwrap().contains("<html"));
+    let page = r.text().unwrap();
+    assert!(page.contains("<html"));
+    let preload = format!(
+        "<link rel=\"preload\" as=\"image\" fetchpriority=\"high\" href=\"/api/scenes/{id}/render.png\">"
+    );
+    assert!(page.contains(&preload), "{page}");
+    assert!(
+        page.find(&preload) < page.find("<script"),
+        "before the scripts"
+    );
+    let home = http.get(server.url("/")).send().unwrap().text().unwrap();
+    assert!(!home.contains("rel=\"preload\" as=\"image\""), "{home}");
 
     // Assets: a PNG stored by the hash of its bytes, usable from a scene.
     let texture = png_of(&image::RgbaImage::from_fn(8, 8, |x, y| {
@@ -627,6 +639,7 @@ fn responses_carry_the_security_headers_and_refuse_other_origins() {
     );
     let text = r.text().unwrap();
     assert!(text.contains("id=\"view\""), "not the page: {text}");
+    assert!(!text.contains("rel=\"preload\" as=\"image\""), "{text}");
     assert!(
         !text.contains("<script>") && !text.contains("alert(1)"),
         "{text}"

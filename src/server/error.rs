@@ -138,3 +138,18 @@ impl From<JobError> for ApiError {
         }
     }
 }
+
+/// The fallback of unknown routes and files.
+pub async fn not_found() -> ApiError {
+    ApiError::not_found("no such route or file")
+}
+
+/// The answer to a known route asked with a method it does not take.
+pub async fn method_not_allowed() -> ApiError {
+    ApiError::at(
+        StatusCode::METHOD_NOT_ALLOWED,
+        "method not allowed",
+        "$",
+        "this route does not take that method; see docs/server.md",
+    )
+}

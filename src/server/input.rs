@@ -26,6 +26,72 @@ pub struct Validated {
     pub assets: Vec<(String, String)>,
 }
 
+/// A JSON request body a route takes, parsed off the async threads by the
+/// [`super::extract::Posted`] extractor once the `Content-Type` and the body limit are checked.
+pub trait ParseBody: Sized + Send + 'static {
+    fn parse(bytes: Bytes, limits: &Limits) -> Result<Self, ApiError>;
+}
+
+/// `POST /api/render`'s and `/api/reference`'s body: a scene within the render limits.
+pub struct ToRender(pub Validated);
+
+impl ParseBody for ToRender {
+    fn parse(bytes: Bytes, limits: &Limits) -> Result<Self, ApiError> {
+        scene_request(&bytes, Some(limits)).map(ToRender)
+    }
+}
+
+/// `POST /api/scenes`'s body: a scene (the render limits are not a stored scene's), and the
+/// bytes as posted, which are what is stored.
+pub struct ToStore {
+    pub bytes: Bytes,
+    pub v: Validated,
+}
+
+impl ParseBody for ToStore {
+    fn parse(bytes: Bytes, _: &Limits) -> Result<Self, ApiError> {
+        let v = scene_request(&bytes, None)?;
+        Ok(ToStore { bytes, v })
+    }
+}
+
+/// What a compare request measures the posted frame against.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Against {
+    /// The server's render on its GPU adapter (the default; the Validate button).
+    Server,
+    /// The f64 ground truth (`/api/reference`).
+    Reference,
+}
+
+/// `POST /api/compare`'s body, parsed once ([`compare_request`]).
+pub struct CompareRequest {
+    pub v: Validated,
+    /// The posted frame's PNG.
+    pub png: Vec<u8>,
+    /// With `"against": "reference"`, the scene whose ground truth the frame is compared with.
+    pub reference: Option<Validated>,
+}
+
+impl ParseBody for CompareRequest {
+    fn parse(bytes: Bytes, limits: &Limits) -> Result<Self, ApiError> {
+        compare_request(&bytes, limits)
+    }
+}
+
+/// `POST /api/explain`'s body ([`explain_request`]).
+pub struct ExplainRequest {
+    pub v: Validated,
+    pub x: u32,
+    pub y: u32,
+}
+
+impl ParseBody for ExplainRequest {
+    fn parse(bytes: Bytes, limits: &Limits) -> Result<Self, ApiError> {
+        explain_request(&bytes, limits)
+    }
+}
+
 /// `path` under `prefix` (`scene` for the compare route's embedded scene).
 pub fn prefixed(prefix: &str, path: &str) -> String {
     match (prefix, path) {
@@ -278,7 +344,7 @@ pub fn validate(
 /// `POST /api/compare`'s body, `{"scene": {...}, "png": "<base64 PNG>"}` (the PNG may also be
 /// a whole `data:image/png;base64,` URL): the validated scene and the PNG's bytes, which must
 /// have the scene's image size. Every problem is listed at once, the scene's under `scene.`.
-pub fn compare_request(bytes: &[u8], limits: &Limits) -> Result<(Validated, Vec<u8>), ApiError> {
+pub fn compare_request(bytes: &[u8], limits: &Limits) -> Result<CompareRequest, ApiError> {
     use base64::Engine as _;
     const PNG_BASE64: base64::engine::GeneralPurpose = base64::engine::GeneralPurpose::new(
         &base64::alphabet::STANDARD,
@@ -293,9 +359,23 @@ pub fn compare_request(bytes: &[u8], limits: &Limits) -> Result<(Validated, Vec<
             "expected an object {\"scene\": {...}, \"png\": \"<base64 PNG>\"}",
         )]));
     };
+    let against = match object.get("against") {
+        None => Against::Server,
+        Some(serde_json::Value::String(s)) if s == "server" => Against::Server,
+        Some(serde_json::Value::String(s)) if s == "reference" => Against::Reference,
+        Some(other) => {
+            return Err(invalid(vec![Detail::new(
+                "against",
+                format!(
+                    "expected \"server\" (the server's GPU render, the default) or \
+                     \"reference\" (the f64 ground truth), got {other}"
+                ),
+            )]))
+        }
+    };
     let mut details: Vec<Detail> = object
         .keys()
-        .filter(|k| !matches!(k.as_str(), "scene" | "png"))
+        .filter(|k| !matches!(k.as_str(), "scene" | "png" | "against"))
         .map(|k| Detail::new(prefixed("", k), "unknown field; expected `scene` and `png`"))
         .collect();
     let png = match object.get("png") {
@@ -337,15 +417,38 @@ pub fn compare_request(bytes: &[u8], limits: &Limits) -> Result<(Validated, Vec<
             "png",
             format!("the PNG is {pw}×{ph}; the scene renders at {w}×{h}"),
         )])),
-        Some(_) => Ok((validate(scene, Some(limits), "scene")?, png)),
+        Some(_) => {
+            let v = validate(scene, Some(limits), "scene")?;
+            let reference = match against {
+                Against::Server => None,
+                Against::Reference => {
+                    Some(validate(reference_scene(&v.scene), Some(limits), "scene")?)
+                }
+            };
+            Ok(CompareRequest { v, png, reference })
+        }
     }
+}
+
+/// The scene whose ground truth is the same as `scene`'s: the reference shades every object
+/// exactly (whatever its method) and intersects spheres, tori and planes analytically (whatever
+/// their tessellation), so every method and tessellation of a sweep shares one cached reference.
+fn reference_scene(scene: &Scene) -> Scene {
+    use crate::scene::Shading;
+    let mut s = scene.clone();
+    s.render.shading = Shading::Phong.into();
+    for object in &mut s.objects {
+        object.shading = None;
+        object.mesh.set_tessellation(64, 32);
+    }
+    s
 }
 
 /// `POST /api/explain`'s body, `{"scene": {...}, "x": column, "y": row}` (row 0 the top): the
 /// validated scene and the pixel. A field missing or not an integer is 422 (with the scene's
 /// errors under `scene.`, all listed at once); a pixel the image does not have is 400 at `x`
 /// and/or `y`.
-pub fn explain_request(bytes: &[u8], limits: &Limits) -> Result<(Validated, u32, u32), ApiError> {
+pub fn explain_request(bytes: &[u8], limits: &Limits) -> Result<ExplainRequest, ApiError> {
     let invalid = |details| ApiError::invalid("invalid explain request", details);
     let value = json_value(bytes)?;
     let Some(object) = value.as_object() else {
@@ -422,7 +525,11 @@ pub fn explain_request(bytes: &[u8], limits: &Limits) -> Result<(Validated, u32,
             outside,
         ));
     };
-    Ok((validate(scene, Some(limits), "scene")?, px, py))
+    Ok(ExplainRequest {
+        v: validate(scene, Some(limits), "scene")?,
+        x: px,
+        y: py,
+    })
 }
 
 /// A 16-character base64url content id.

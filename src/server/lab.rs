@@ -1,22 +1,16 @@
 //! The playground's Lab routes (`docs/playground.md`, "Lab tab"):
 //!
 //! - `GET /lab/{path}`: a `shadelab lab` output directory, served read-only (`--lab DIR`);
-//! - `POST /api/compare` with `"against": "reference"`: the posted frame against the f64 ground
-//!   truth (`/api/reference`'s image) instead of the server's GPU render;
+//! - `GET /api/lab`: what the lab directory holds (its charts' sidecars);
 //! - `POST /api/lab/chart`: rows of a sweep in, the lab's tiny-skia chart and its marker
 //!   centres out.
 
-use super::api::{self, AppRef, ImageKind};
 use super::error::ApiError;
-use super::input;
-use super::protocol::Detail;
-use axum::body::Bytes;
-use axum::extract::rejection::BytesRejection;
+use super::state::{blocking, AppRef, AppState};
 use axum::extract::{Path, State};
-use axum::http::{header, HeaderMap, HeaderValue, StatusCode};
+use axum::http::{header, HeaderValue, StatusCode};
 use axum::response::{IntoResponse, Response};
 use axum::Json;
-use base64::Engine as _;
 use serde_json::{json, Value};
 use std::path::{Component, PathBuf};
 
@@ -120,7 +114,7 @@ pub async fn lab_index(State(state): AppRef) -> Result<Response, ApiError> {
         }))
         .into_response());
     };
-    let charts = api::blocking(move || {
+    let charts = blocking(move || {
         let mut charts = Vec::new();
         if let Ok(entries) = std::fs::read_dir(root.join("charts")) {
             for entry in entries.flatten() {
@@ -162,146 +156,9 @@ pub async fn lab_index(State(state): AppRef) -> Result<Response, ApiError> {
 }
 
 /// What `/api/info` says about the lab directory.
-pub fn info(state: &api::AppState) -> Value {
+pub fn info(state: &AppState) -> Value {
     match &state.lab_dir {
         Some(_) => json!({ "served": true, "results": "/lab/results.json" }),
         None => json!({ "served": false }),
     }
-}
-
-/// What a compare request measures against.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Against {
-    /// The server's render on its GPU adapter (the default; the Validate button).
-    Server,
-    /// The f64 ground truth (`/api/reference`).
-    Reference,
-}
-
-/// Takes `against` out of a compare request, leaving the body the compare parser knows.
-fn split_against(bytes: &[u8]) -> Result<(Against, Vec<u8>), ApiError> {
-    let Ok(Value::Object(mut object)) = serde_json::from_slice::<Value>(bytes) else {
-        // Not an object: the compare parser gives the precise error.
-        return Ok((Against::Server, bytes.to_vec()));
-    };
-    let against = match object.remove("against") {
-        None => Against::Server,
-        Some(Value::String(s)) if s == "server" => Against::Server,
-        Some(Value::String(s)) if s == "reference" => Against::Reference,
-        Some(other) => {
-            return Err(ApiError::invalid(
-                "invalid compare request",
-                vec![Detail::new(
-                    "against",
-                    format!(
-                        "expected \"server\" (the server's GPU render, the default) or \
-                         \"reference\" (the f64 ground truth), got {other}"
-                    ),
-                )],
-            ))
-        }
-    };
-    let body = serde_json::to_vec(&Value::Object(object))
-        .map_err(|e| ApiError::internal(format!("re-encoding the request: {e}")))?;
-    Ok((against, body))
-}
-
-/// `POST /api/compare`: `{"scene", "png", "against"?}`. Without `against` (or with
-/// `"server"`) this is [`api::compare`], unchanged; with `"reference"` the frame is compared
-/// with the f64 ground truth.
-pub async fn compare(
-    state: AppRef,
-    headers: HeaderMap,
-    body: Result<Bytes, BytesRejection>,
-) -> Result<Response, ApiError> {
-    let (against, body) = match body {
-        Ok(bytes) => {
-            let (against, rest) = split_against(&bytes)?;
-            (against, Ok(Bytes::from(rest)))
-        }
-        Err(e) => (Against::Server, Err(e)),
-    };
-    match against {
-        Against::Server => api::compare(state, headers, body).await,
-        Against::Reference => compare_with_reference(state, headers, body).await,
-    }
-}
-
-/// The scene whose ground truth is the same as `scene`'s: the reference shades every object
-/// exactly (whatever its method) and intersects spheres, tori and planes analytically (whatever
-/// their tessellation), so every method and tessellation of a sweep shares one cached reference.
-fn reference_scene(scene: &crate::scene::Scene) -> crate::scene::Scene {
-    use crate::scene::Shading;
-    let mut s = scene.clone();
-    s.render.shading = Shading::Phong.into();
-    for object in &mut s.objects {
-        object.shading = None;
-        object.mesh.set_tessellation(64, 32);
-    }
-    s
-}
-
-async fn compare_with_reference(
-    State(state): AppRef,
-    headers: HeaderMap,
-    body: Result<Bytes, BytesRejection>,
-) -> Result<Response, ApiError> {
-    input::require_json(&headers)?;
-    let bytes = input::body(body, state.limits.max_body_bytes)?;
-    let limits = state.limits.clone();
-    let (v, reference_v, png) = api::blocking(move || {
-        let (v, png) = input::compare_request(&bytes, &limits)?;
-        let reference_v = input::validate(reference_scene(&v.scene), Some(&limits), "scene")?;
-        Ok::<_, ApiError>((v, reference_v, png))
-    })
-    .await??;
-    let reference = state
-        .image(ImageKind::Reference, &reference_v, true)
-        .await?;
-    let reference_png = reference.image.png;
-    let compared = reference_png.clone();
-    let (metrics, diff_png) = api::blocking(move || {
-        let decode = |bytes: &[u8], what: &str| {
-            image::load_from_memory_with_format(bytes, image::ImageFormat::Png)
-                .map(|i| i.to_rgba8())
-                .map_err(|e| {
-                    ApiError::invalid(
-                        "invalid compare request",
-                        vec![Detail::new(what, format!("the PNG does not decode: {e}"))],
-                    )
-                })
-        };
-        let truth = decode(&compared, "$")?;
-        let frame = decode(&png, "png")?;
-        let metrics = crate::metrics::compare(&truth, &frame).map_err(|e| {
-            ApiError::invalid(
-                "invalid compare request",
-                vec![Detail::new("png", e.to_string())],
-            )
-        })?;
-        let heatmap = crate::metrics::diff_heatmap(&truth, &frame)
-            .map_err(|e| ApiError::internal(format!("diff heatmap: {e}")))?;
-        let mut diff = Vec::new();
-        heatmap
-            .write_to(
-                &mut std::io::Cursor::new(&mut diff),
-                image::ImageFormat::Png,
-            )
-            .map_err(|e| ApiError::internal(format!("encoding the heatmap: {e}")))?;
-        Ok::<_, ApiError>((metrics, diff))
-    })
-    .await??;
-    tracing::info!(id = %v.id, reference = %reference_v.id, flip_mean = metrics.flip_mean, "compared with the reference");
-    let b64 = base64::engine::general_purpose::STANDARD;
-    Ok(Json(json!({
-        "id": v.id,
-        "against": "reference",
-        "reference_id": reference_v.id,
-        "metrics": metrics,
-        "diff_png": b64.encode(diff_png),
-        "reference_png": b64.encode(reference_png),
-        "render_ms": reference.image.render_ms,
-        "renderer_version": state.renderer_version,
-    }))
-    .into_response())
 }

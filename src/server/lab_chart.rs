@@ -3,14 +3,13 @@
 //! lab's chart sidecars (`{"png", "width", "height", "markers": [{"row", "x", "y", "method",
 //! "label"}]}`).
 
-use super::api::{self, AppRef};
+use super::config::Limits;
 use super::error::ApiError;
-use super::input;
+use super::extract::Posted;
+use super::input::ParseBody;
 use super::protocol::Detail;
+use super::state::blocking;
 use axum::body::Bytes;
-use axum::extract::rejection::BytesRejection;
-use axum::extract::State;
-use axum::http::HeaderMap;
 use axum::response::{IntoResponse, Response};
 use axum::Json;
 use base64::Engine as _;
@@ -19,7 +18,7 @@ use serde_json::{json, Value};
 /// One point of `POST /api/lab/chart`.
 #[derive(serde::Deserialize)]
 #[serde(deny_unknown_fields)]
-struct ChartRow {
+pub struct ChartRow {
     method: crate::scene::Shading,
     frame_ms: f64,
     flip_mean: f64,
@@ -40,7 +39,7 @@ impl ChartRow {
 
 #[derive(serde::Deserialize)]
 #[serde(deny_unknown_fields)]
-struct ChartRequest {
+pub struct ChartRequest {
     #[serde(default)]
     title: String,
     rows: Vec<ChartRow>,
@@ -52,6 +51,12 @@ struct ChartRequest {
     /// PNG pixels per CSS pixel: the page's `devicePixelRatio`.
     #[serde(default)]
     scale: Option<f32>,
+}
+
+impl ParseBody for ChartRequest {
+    fn parse(bytes: Bytes, _: &Limits) -> Result<Self, ApiError> {
+        chart_request(&bytes)
+    }
 }
 
 /// Most points one chart request may carry.
@@ -133,16 +138,9 @@ fn chart_request(bytes: &[u8]) -> Result<ChartRequest, ApiError> {
 
 /// `POST /api/lab/chart`: the lab's error-against-time chart (tiny-skia, the code that draws
 /// `shadelab lab`'s charts) of the posted rows, as a PNG and its marker sidecar.
-pub async fn lab_chart(
-    State(state): AppRef,
-    headers: HeaderMap,
-    body: Result<Bytes, BytesRejection>,
-) -> Result<Response, ApiError> {
-    input::require_json(&headers)?;
-    let bytes = input::body(body, state.limits.max_body_bytes)?;
-    let answer = api::blocking(move || {
+pub async fn lab_chart(Posted(request): Posted<ChartRequest>) -> Result<Response, ApiError> {
+    let answer = blocking(move || {
         use crate::lab::chart::{error_time_chart, ChartSpec, Marker, WIDTH};
-        let request = chart_request(&bytes)?;
         let rows = &request.rows;
         // The lab's Pareto rule (`lab::results::pareto_front`), with the rows' intervals
         // where the browser timed them.

@@ -1,30 +1,42 @@
 //! `shadelab serve`: the playground's home, the reference renderer for anyone who POSTs a
 //! scene, and the store behind shareable URLs (see `docs/server.md`).
 //!
-//! - [`api`]: the routes, a thin layer over the scene parser, the store and the pool;
+//! - the routes, each a thin layer over the scene parser, the store and the pool, cut by
+//!   resource: [`render`] (`/api/render`, `/api/reference`, `/api/explain`, and the cache-or-worker
+//!   path every image takes), [`compare`], [`scenes`], [`assets`], [`status`] (health, info,
+//!   metrics), [`page`] (`/` and `/s/{id}`), [`lab`] and [`lab_chart`] (the Lab tab's);
+//! - [`state`]: what every route shares; [`extract`]: `Posted<T>`, the one way a route takes a
+//!   JSON body (the `Content-Type`, the body limit, the parse off the async threads);
+//!   [`respond`]: the headers routes share (ETags, immutable caching);
 //! - [`input`]: request bodies to validated scenes, one status per kind of fault;
 //! - [`pool`] and [`worker`]: renders in separate `shadelab worker` processes over pipes
 //!   ([`protocol`]), each with a deadline, so a hung or crashing render costs one worker;
 //! - [`store`]: SQLite in the data directory (scenes, assets, the render cache);
 //! - [`rate`], [`telemetry`]: per-client token buckets; Prometheus metrics;
 //! - [`config`]: the command line and the limits; [`error`]: the JSON error body every route
-//!   answers with;
+//!   answers with, and the answers to unknown routes and methods;
 //! - [`site`]: the embedded page, wasm and bundles (precompressed copies served as asked);
-//! - [`lab`], [`lab_chart`]: the Lab tab's routes (the report a `shadelab lab` run wrote, the
-//!   comparison against the ground truth, the sweep's chart);
 //! - this module: start-up, the router, and the middleware every request passes (request id,
 //!   tracing span, metrics, security headers, same-origin and rate checks).
 
-pub mod api;
+pub mod assets;
+pub mod compare;
 pub mod config;
 pub mod error;
+pub mod extract;
 pub mod input;
 pub mod lab;
 pub mod lab_chart;
+pub mod page;
 pub mod pool;
 pub mod protocol;
 pub mod rate;
+pub mod render;
+pub mod respond;
+pub mod scenes;
 pub mod site;
+pub mod state;
+pub mod status;
 pub mod store;
 pub mod telemetry;
 pub mod worker;
@@ -33,7 +45,6 @@ pub use config::{Limits, ServeArgs};
 pub use worker::WorkerArgs;
 
 use anyhow::Context as _;
-use api::AppState;
 use axum::extract::{ConnectInfo, DefaultBodyLimit, MatchedPath, Request, State};
 use axum::http::{header, HeaderValue, Method, StatusCode};
 use axum::middleware::{self, Next};
@@ -43,6 +54,7 @@ use axum::Router;
 use base64::Engine as _;
 use error::ApiError;
 use sha2::Digest as _;
+use state::AppState;
 use std::net::SocketAddr;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
@@ -227,29 +239,32 @@ pub fn router(state: Arc<AppState>) -> Router {
     // The page itself (and a shared scene's page) is compressed as it is sent, like the files.
     let page = || tower_http::compression::CompressionLayer::new();
     let router = Router::new()
-        .route("/", get(api::index).layer(page()))
-        .route("/s/{id}", get(api::shared_scene).layer(page()))
-        .route("/api/health", get(api::health))
-        .route("/api/info", get(api::info))
-        .route("/api/metrics", get(api::metrics))
-        .route("/api/render", post(api::render).layer(body_limit))
-        .route("/api/reference", post(api::reference).layer(body_limit))
-        .route("/api/explain", post(api::explain).layer(body_limit))
-        .route("/api/compare", post(lab::compare).layer(body_limit))
-        .route("/api/scenes", post(api::post_scene).layer(body_limit))
-        .route("/api/scenes/{id}", get(api::get_scene))
-        .route("/api/scenes/{id}/render.png", get(api::scene_render))
-        .route("/api/scenes/{id}/reference.png", get(api::scene_reference))
-        .route("/api/assets", post(api::post_asset).layer(asset_limit))
-        .route("/api/assets/{id}", get(api::get_asset))
+        .route("/", get(page::index).layer(page()))
+        .route("/s/{id}", get(page::shared_scene).layer(page()))
+        .route("/api/health", get(status::health))
+        .route("/api/info", get(status::info))
+        .route("/api/metrics", get(status::metrics))
+        .route("/api/render", post(render::render).layer(body_limit))
+        .route("/api/reference", post(render::reference).layer(body_limit))
+        .route("/api/explain", post(render::explain).layer(body_limit))
+        .route("/api/compare", post(compare::compare).layer(body_limit))
+        .route("/api/scenes", post(scenes::post_scene).layer(body_limit))
+        .route("/api/scenes/{id}", get(scenes::get_scene))
+        .route("/api/scenes/{id}/render.png", get(scenes::scene_render))
+        .route(
+            "/api/scenes/{id}/reference.png",
+            get(scenes::scene_reference),
+        )
+        .route("/api/assets", post(assets::post_asset).layer(asset_limit))
+        .route("/api/assets/{id}", get(assets::get_asset))
         .route("/api/lab", get(lab::lab_index))
         .route(
             "/api/lab/chart",
             post(lab_chart::lab_chart).layer(body_limit),
         )
         .route("/lab/{*path}", get(lab::lab_file))
-        .route("/api/{*rest}", axum::routing::any(api::not_found))
-        .method_not_allowed_fallback(api::method_not_allowed);
+        .route("/api/{*rest}", axum::routing::any(error::not_found))
+        .method_not_allowed_fallback(error::method_not_allowed);
     let router = match &state.site {
         site::Site::Dir(dir) => router.fallback_service(
             cache().service(vary(
@@ -257,7 +272,7 @@ pub fn router(state: Arc<AppState>) -> Router {
                     .append_index_html_on_directories(false)
                     .precompressed_br()
                     .precompressed_gzip()
-                    .not_found_service(get(api::not_found).post(api::not_found)),
+                    .not_found_service(get(error::not_found).post(error::not_found)),
             )),
         ),
         site::Site::Embedded => router.fallback_service(cache().service(vary(tower::service_fn(

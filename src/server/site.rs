@@ -79,12 +79,12 @@ fn accepted(headers: &HeaderMap, encoding: &str) -> bool {
 /// without the body; anything else is the API's JSON 404.
 pub async fn serve_embedded(request: Request) -> Response {
     if !matches!(*request.method(), Method::GET | Method::HEAD) {
-        return super::api::method_not_allowed().await.into_response();
+        return super::error::method_not_allowed().await.into_response();
     }
     let path = request.uri().path().trim_start_matches('/');
     let Some(file) = Embedded::get(path).filter(|_| !path.is_empty() && !path.ends_with('/'))
     else {
-        return super::api::not_found().await.into_response();
+        return super::error::not_found().await.into_response();
     };
     let etag = format!(
         "\"{}\"",

@@ -32,7 +32,7 @@ import fs from 'node:fs';
 import os from 'node:os';
 import path from 'node:path';
 import { arg, browserVersion, chromium, common, executablePath, flags } from '../chromium.mjs';
-import { median, medianInterval, utcMinute } from './report.mjs';
+import { median, medianInterval, utcMinute, writeSection } from './report.mjs';
 import { serveStatic } from './serve.mjs';
 
 const root = path.resolve(path.dirname(fileURLToPath(import.meta.url)), '../..');
@@ -251,16 +251,6 @@ async function firstPicture() {
   const text = lines.join('\n');
   console.log(text);
   if (process.argv.includes('--write-docs')) {
-    for (const rel of ['docs/performance.md', 'README.md']) {
-      const file = path.join(root, rel);
-      const doc = fs.readFileSync(file, 'utf8');
-      const begin = '<!-- first-picture:begin -->';
-      const end = '<!-- first-picture:end -->';
-      const a = doc.indexOf(begin);
-      const b = doc.indexOf(end);
-      if (a < 0 || b < a) { console.error(`${rel} has no ${begin} … ${end} section`); process.exit(1); }
-      fs.writeFileSync(file, `${doc.slice(0, a + begin.length)}\n${text}\n${doc.slice(b)}`);
-      console.error(`wrote ${rel}`);
-    }
+    writeSection(root, ['docs/performance.md', 'README.md'], 'first-picture', text);
   }
 }

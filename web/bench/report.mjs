@@ -1,4 +1,6 @@
 // What every bench script prints its numbers with (node side; the pages keep their own).
+import fs from 'node:fs';
+import path from 'node:path';
 
 /** The median of `xs`: the upper middle value when their count is even. */
 export const median = (xs) => [...xs].sort((a, b) => a - b)[Math.floor(xs.length / 2)];
@@ -20,4 +22,20 @@ export function medianInterval(xs) {
   let k = 1;
   while (k + 1 <= n / 2 && below(k + 1) <= 0.025) k++;
   return { median: median(s), lo: s[k - 1], hi: s[n - k], coverage: 1 - 2 * below(k), n };
+}
+
+/** Writes `text` between `<!-- NAME:begin -->` and `<!-- NAME:end -->` in each of `files`
+ * (paths below `root`); exits 1, naming the file, where a section is missing. */
+export function writeSection(root, files, name, text) {
+  for (const rel of files) {
+    const file = path.join(root, rel);
+    const doc = fs.readFileSync(file, 'utf8');
+    const begin = `<!-- ${name}:begin -->`;
+    const end = `<!-- ${name}:end -->`;
+    const a = doc.indexOf(begin);
+    const b = doc.indexOf(end);
+    if (a < 0 || b < a) { console.error(`${rel} has no ${begin} … ${end} section`); process.exit(1); }
+    fs.writeFileSync(file, `${doc.slice(0, a + begin.length)}\n${text}\n${doc.slice(b)}`);
+    console.error(`wrote ${rel}`);
+  }
 }

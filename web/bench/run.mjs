@@ -15,7 +15,7 @@ import fs from 'node:fs';
 import os from 'node:os';
 import path from 'node:path';
 import { arg, browserVersion, chromium, common, executablePath, flags } from '../chromium.mjs';
-import { median } from './report.mjs';
+import { median, writeSection } from './report.mjs';
 import { serveStatic } from './serve.mjs';
 
 const here = path.dirname(fileURLToPath(import.meta.url));
@@ -186,15 +186,5 @@ out(`For scale: three.js as the bench page uses it (esbuild, tree-shaken, minifi
 const text = lines.join('\n');
 console.log(text);
 if (writeDocs) {
-  for (const rel of ['README.md', 'docs/performance.md']) {
-    const file = path.join(root, rel);
-    const doc = fs.readFileSync(file, 'utf8');
-    const begin = '<!-- browser-bench:begin -->';
-    const end = '<!-- browser-bench:end -->';
-    const a = doc.indexOf(begin);
-    const b = doc.indexOf(end);
-    if (a < 0 || b < a) { console.error(`${rel} has no ${begin} … ${end} section`); process.exit(1); }
-    fs.writeFileSync(file, `${doc.slice(0, a + begin.length)}\n${text}\n${doc.slice(b)}`);
-    console.error(`wrote ${rel}`);
-  }
+  writeSection(root, ['README.md', 'docs/performance.md'], 'browser-bench', text);
 }

@@ -4,62 +4,24 @@
 //
 // State flows one way: an edit changes `state.doc` → the wasm module parses it (errors come back
 // with JSON paths) → on success the canonical form replaces the document and the frame is drawn.
+//
+// This file is the store and the loop (load, draw, the frame on screen), the panels and editors,
+// the gallery, sharing and start-up. Beside it: state.js (the state, declared in one place),
+// history.js (autosave, undo), orbit.js (the camera by pointer), assets.js (drop, pick, upload),
+// validate.js (the comparison with the server), vec.js (the camera's vectors).
 
 import { EXAMPLES, DEFAULT_EXAMPLE } from '/examples.js';
 import { fragmentLink, decodeScene, payloadOf, bytesToBase64 } from '/share.js';
 import { wasm, init, editorBundle, build } from '/renderer.js';
 import { setupExplain } from '/explain.js';
-import { parseView, viewText, withView, hasOverlay, applyView, OVERLAYS, TERMS } from '/view.js';
+import { viewText, withView, hasOverlay, applyView, OVERLAYS, TERMS } from '/view.js';
 import { fitFrame } from '/first-picture.js';
-import { fmt } from '/format.js';
-
-const $ = (id) => document.getElementById(id);
-const params = new URLSearchParams(location.search);
-const frameMode = params.get('frame') === '1';
-const storedId = (/^\/s\/([^/]+)\/?$/.exec(location.pathname) || [])[1] || null;
-// What the frame shows besides the scene (view.js): from `?view=`, kept there as it changes.
-const askedView = parseView(params.get('view'));
-
-const state = {
-  pg: null,
-  view: askedView.view,
-  doc: null, // the scene being edited (canonical form after every successful load)
-  canonical: '', // canonical JSON text of the scene drawn
-  sent: null, // the JSON text last handed to the renderer
-  needsLoad: false,
-  needsRender: false,
-  live: !frameMode && params.get('live') !== '0',
-  crashed: false,
-  frames: 0,
-  stats: { count: 0, since: performance.now(), cpu: NaN },
-  example: null,
-  panels: null,
-  json: null,
-  wgsl: null,
-  shaderText: null,
-  tolerance: null,
-  paused: false, // the Lab tab or the compare view is drawing its own variants of the scene
-  lab: null,
-  compare: null,
-  // Work is never lost (docs/playground.md#work-is-never-lost): every scene drawn is autosaved;
-  // `history` holds the canonical scenes for undo / redo; `pristine` is the canonical text of the
-  // last example or link opened (an edit makes the scene differ from it: `dirty()`).
-  history: [],
-  historyAt: -1,
-  historyStamp: 0,
-  historyBurst: false,
-  pristine: null,
-  initialCamera: null,
-  // The canvas fits its column at the device pixel ratio (docs/playground.md#the-frame-on-screen):
-  // `displayScale` canvas pixels per scene pixel; `loaded` is the text of the last scene that
-  // loaded, handed to the renderer again when the scale changes.
-  displayScale: 1,
-  loaded: null,
-  labels: null,
-};
-
-const AUTOSAVE_KEY = 'shadelab.autosave';
-const dirty = () => state.canonical !== '' && state.pristine !== null && state.canonical !== state.pristine;
+import { $, params, frameMode, storedId, askedView, state, dirty } from '/state.js';
+import { sub, dot } from '/vec.js';
+import { setupOrbit } from '/orbit.js';
+import { remember, historyStep, autosaved } from '/history.js';
+import { fetchAssets, uploadAsset, view, setupDrop } from '/assets.js';
+import { buildLegend, validate } from '/validate.js';
 
 // ---------------------------------------------------------------- failure is visible
 function showBanner(text, kind = 'error') {
@@ -195,79 +157,9 @@ function load(doc, { from = 'code' } = {}) {
   return true;
 }
 
-/**
- * After a successful load: autosave the scene, and record it for undo (a burst of edits, such
- * as an orbit drag, within 500 ms is one step); undo and redo themselves move in the history.
- */
-function remember(from) {
-  try {
-    localStorage.setItem(AUTOSAVE_KEY, state.canonical);
-  } catch { /* storage full or refused: the history still holds the scene */ }
-  if (from === 'example' || from === 'link' || from === 'restore') {
-    // A restored scene is the person's own work: an example replacing it asks first.
-    state.pristine = from === 'restore' ? '' : state.canonical;
-    state.initialCamera = JSON.stringify(state.doc.camera);
-  }
-  markValidation();
-  if (from === 'history') return updateHeader();
-  // Framing a dropped model is part of the drop: one undo step.
-  if (from === 'drop-frame') {
-    state.history[state.historyAt] = state.canonical;
-    return updateHeader();
-  }
-  const now = performance.now();
-  if (state.history[state.historyAt] === state.canonical) return updateHeader();
-  state.history.length = state.historyAt + 1;
-  const burst = from === 'panel' || from === 'orbit' || from === 'json' || from === 'shader';
-  // Only a burst continues a burst: an example or a link stays its own step.
-  if (burst && state.historyBurst && state.historyAt > 0 && now - state.historyStamp < 500) state.history[state.historyAt] = state.canonical;
-  else state.history.push(state.canonical);
-  state.historyBurst = burst;
-  state.history.splice(0, Math.max(0, state.history.length - 200));
-  state.historyAt = state.history.length - 1;
-  state.historyStamp = now;
-  updateHeader();
-}
-
-function updateHeader() {
-  if (frameMode) return;
-  $('undo').disabled = state.historyAt <= 0;
-  $('redo').disabled = state.historyAt >= state.history.length - 1;
-  // visibility, not display: the header keeps its layout (the frame must not move when a
-  // shader is edited).
-  $('custom-mark').classList.toggle('on', !!state.doc?.shader);
-}
-
 function undo(step) {
-  const at = state.historyAt + step;
-  if (at < 0 || at >= state.history.length) return false;
-  state.historyAt = at;
-  return load(state.history[at], { from: 'history' });
-}
-
-// Uploaded assets (`asset:ID`) are fetched from the server before the scene is handed over.
-const assetsFetching = new Set();
-const assetsMissing = new Set();
-function fetchAssets(text, then) {
-  if (!state.pg) return false;
-  const ids = [...new Set([...text.matchAll(/"asset:([A-Za-z0-9_-]{8,64})"/g)].map((m) => m[1]))];
-  const missing = ids.filter((id) => !state.pg.has_asset(id) && !assetsMissing.has(id));
-  if (!missing.length) return false;
-  const fresh = missing.filter((id) => !assetsFetching.has(id));
-  fresh.forEach((id) => assetsFetching.add(id));
-  Promise.all(fresh.map(async (id) => {
-    try {
-      const r = await fetch(`/api/assets/${id}`);
-      if (r.ok) state.pg.add_asset(id, new Uint8Array(await r.arrayBuffer()));
-    } finally {
-      assetsFetching.delete(id);
-    }
-  })).then(() => {
-    // An asset the server does not have is reported by the parser's path on the next load.
-    for (const id of missing) if (!state.pg.has_asset(id)) assetsMissing.add(id);
-    then();
-  });
-  return true;
+  const text = historyStep(step);
+  return text != null && load(text, { from: 'history' });
 }
 
 function scheduleLoad() {
@@ -395,67 +287,6 @@ const pngOf = (canvas) => new Promise((resolve, reject) => canvas.toBlob((b) => 
 const canvasPng = () => pngOf(upright());
 
 // ---------------------------------------------------------------- orbit, pan, zoom
-const sub = (a, b) => a.map((v, i) => v - b[i]);
-const add = (a, b) => a.map((v, i) => v + b[i]);
-const scale = (a, s) => a.map((v) => v * s);
-const dot = (a, b) => a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
-const cross = (a, b) => [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]];
-const len = (a) => Math.hypot(...a);
-const norm = (a) => { const l = len(a); return l > 0 ? scale(a, 1 / l) : a; };
-const tidy = (a) => a.map((v) => Math.round(v * 1e4) / 1e4);
-// Rodrigues' rotation of v about unit axis k by angle t.
-const rotate = (v, k, t) => add(add(scale(v, Math.cos(t)), scale(cross(k, v), Math.sin(t))), scale(k, dot(k, v) * (1 - Math.cos(t))));
-
-function setupOrbit(canvas) {
-  let drag = null;
-  canvas.addEventListener('contextmenu', (e) => e.preventDefault());
-  canvas.addEventListener('pointerdown', (e) => {
-    if (!state.doc) return;
-    canvas.setPointerCapture(e.pointerId);
-    drag = { x: e.clientX, y: e.clientY, pan: e.button === 2 || e.button === 1 || e.shiftKey };
-  });
-  canvas.addEventListener('pointerup', () => { drag = null; });
-  canvas.addEventListener('pointercancel', () => { drag = null; });
-  canvas.addEventListener('pointermove', (e) => {
-    if (!drag || !state.doc) return;
-    const dx = e.clientX - drag.x;
-    const dy = e.clientY - drag.y;
-    drag.x = e.clientX;
-    drag.y = e.clientY;
-    const cam = state.doc.camera;
-    const up = norm(cam.up);
-    let offset = sub(cam.eye, cam.target);
-    const r = len(offset);
-    if (drag.pan) {
-      const forward = norm(scale(offset, -1));
-      const right = norm(cross(forward, up));
-      const camUp = cross(right, forward);
-      const perPixel = (2 * r * Math.tan((cam.fov_y_deg * Math.PI) / 360)) / canvas.clientHeight;
-      const move = add(scale(right, -dx * perPixel), scale(camUp, dy * perPixel));
-      cam.eye = tidy(add(cam.eye, move));
-      cam.target = tidy(add(cam.target, move));
-    } else {
-      offset = rotate(offset, up, -dx * 0.01);
-      const right = norm(cross(up, offset));
-      const turned = rotate(offset, right, -dy * 0.01);
-      // Stop short of the poles: looking straight along `up` has no defined orientation.
-      const angle = Math.acos(Math.max(-1, Math.min(1, dot(norm(turned), up))));
-      if (angle > 0.02 && angle < Math.PI - 0.02) offset = turned;
-      cam.eye = tidy(add(cam.target, offset));
-    }
-    scheduleLoad();
-  });
-  canvas.addEventListener('wheel', (e) => {
-    if (!state.doc) return;
-    e.preventDefault();
-    const cam = state.doc.camera;
-    const offset = sub(cam.eye, cam.target);
-    const r = len(offset);
-    const next = Math.min(cam.far * 0.9, Math.max(cam.near * 2, r * Math.exp(e.deltaY * 0.001)));
-    cam.eye = tidy(add(cam.target, scale(offset, next / r)));
-    scheduleLoad();
-  }, { passive: false });
-}
 
 // ---------------------------------------------------------------- panels and editors
 async function rebuildPanels() {
@@ -559,173 +390,6 @@ async function setupEditors() {
 }
 
 // ---------------------------------------------------------------- models and textures in
-/** What a file is, by its first bytes (as the decoders tell them apart), not its name. */
-function sniff(bytes) {
-  const at = (i, ...b) => b.every((v, k) => bytes[i + k] === v);
-  if (at(0, 0x89, 0x50, 0x4e, 0x47)) return { mime: 'image/png', model: false };
-  if (at(0, 0xff, 0xd8, 0xff)) return { mime: 'image/jpeg', model: false };
-  if (at(0, 0x67, 0x6c, 0x54, 0x46)) return { mime: 'model/gltf-binary', model: true };
-  let i = 0;
-  while (i < bytes.length && [0x20, 0x09, 0x0a, 0x0d, 0xef, 0xbb, 0xbf].includes(bytes[i])) i++;
-  if (bytes[i] === 0x7b) return { mime: 'model/gltf+json', model: true };
-  return null;
-}
-
-/** Stores a PNG, JPEG, .glb or .gltf on the server (`asset:ID`), or, when the server refuses a
- * small one, inlines it as a data URI. Resolves to the source to put in the scene. */
-async function uploadAsset(file) {
-  const bytes = new Uint8Array(await file.arrayBuffer());
-  const kind = sniff(bytes);
-  if (!kind) throw new Error(`${file.name || 'the file'} is not a PNG, a JPEG, a .glb or a .gltf`);
-  try {
-    const r = await fetch('/api/assets', { method: 'POST', headers: { 'content-type': kind.mime }, body: bytes });
-    const body = await r.json();
-    if (!r.ok) throw new Error(body.error ? `${body.error}${(body.details || []).map((d) => `; ${d.message}`).join('')}` : `HTTP ${r.status}`);
-    state.pg.add_asset(body.id.replace(/^asset:/, ''), bytes);
-    return body.id;
-  } catch (e) {
-    if (bytes.length > 1024 * 1024) throw e;
-    return `data:${kind.mime};base64,${bytesToBase64(bytes)}`;
-  }
-}
-
-
-/** The camera looking at `box` ([min, max]) from the current direction, the box's bounding
- * sphere filling the view. */
-function framed(camera, [lo, hi], aspect) {
-  const c = scale(add(lo, hi), 0.5);
-  const r = Math.max(1e-3, len(sub(hi, lo)) / 2);
-  const dir = norm(sub(camera.eye, camera.target));
-  const half = (camera.fov_y_deg * Math.PI) / 360;
-  const fit = Math.min(Math.tan(half), Math.tan(half) * aspect);
-  const dist = (r / Math.sin(Math.atan(fit))) * 1.1;
-  const eye = add(c, scale(dir, dist));
-  return { ...camera, eye: tidy(eye), target: tidy(c), near: Math.max(1e-3, Math.min(camera.near, (dist - r) / 2)), far: Math.max(camera.far, (dist + r) * 2) };
-}
-
-/** The scene camera's view on the canvas as shown: its forward, right and up vectors, the
- * tangent of half its vertical field of view, and the canvas's CSS size. */
-function view() {
-  const canvas = $('view');
-  const cam = state.doc.camera;
-  const f = norm(sub(cam.target, cam.eye));
-  const r = norm(cross(f, cam.up));
-  return { cam, f, r, u: cross(r, f), t: Math.tan((cam.fov_y_deg * Math.PI) / 360), w: canvas.clientWidth, h: canvas.clientHeight };
-}
-
-/** The object whose bounds a ray through the canvas point (CSS pixels) meets first. */
-function objectAt(x, y) {
-  const { cam, f, r, u, t, w, h } = view();
-  const nx = ((x / w) * 2 - 1) * t * (w / h);
-  const ny = (1 - (y / h) * 2) * t;
-  const d = norm(add(f, add(scale(r, nx), scale(u, ny))));
-  let best = null;
-  JSON.parse(state.pg.bounds()).forEach((b, i) => {
-    if (!b) return;
-    let near = 0;
-    let far = Infinity;
-    for (let k = 0; k < 3; k++) {
-      const lo = (b[0][k] - cam.eye[k]) / d[k];
-      const hi = (b[1][k] - cam.eye[k]) / d[k];
-      near = Math.max(near, Math.min(lo, hi));
-      far = Math.min(far, Math.max(lo, hi));
-    }
-    if (near <= far && (!best || near < best.t)) best = { i, t: near };
-  });
-  return best?.i ?? null;
-}
-
-/**
- * A file dropped on the frame (or chosen with "add a model…"): a model becomes a new object,
- * the camera framing it; an image becomes the diffuse map of the object under the pointer (the
- * first object when none is). One undo step either way.
- */
-async function dropFile(file, at = null) {
-  const note = $('drop-note');
-  note.hidden = false;
-  note.className = 'drop-note';
-  note.textContent = `uploading ${file.name}…`;
-  delete note.dataset.path;
-  document.body.dataset.drop = 'uploading';
-  try {
-    const bytes = new Uint8Array(await file.slice(0, 16).arrayBuffer());
-    const kind = sniff(bytes);
-    if (!kind) throw new Error(`${file.name} is not a PNG, a JPEG, a .glb or a .gltf`);
-    const src = await uploadAsset(file);
-    const doc = structuredClone(state.doc);
-    let what;
-    if (kind.model) {
-      const { newObject } = await import('/panels.js');
-      doc.objects.push(newObject({ gltf: src }));
-      what = `objects[${doc.objects.length - 1}]`;
-      if (!load(doc, { from: 'drop' })) throw new Error((state.errors || []).map((e) => `${e.path}: ${e.message}`).join('; ') || 'the model did not load');
-      const all = JSON.parse(state.pg.bounds());
-      let box = all[all.length - 1];
-      if (box) {
-        // Beside what is there, not inside it: right of every object that is not flat (a
-        // floor), with a gap of a tenth of the model's size.
-        const solid = all.slice(0, -1).filter((b) => b && b[1][1] - b[0][1] > 1e-6);
-        if (solid.length) {
-          const right = Math.max(...solid.map((b) => b[1][0]));
-          const dx = right - box[0][0] + 0.1 * len(sub(box[1], box[0]));
-          const o = state.doc.objects[state.doc.objects.length - 1];
-          o.transform.translate = tidy([dx, 0, 0]);
-          box = [add(box[0], [dx, 0, 0]), add(box[1], [dx, 0, 0])];
-        }
-        const { width, height } = state.doc.image;
-        state.doc.camera = framed(state.doc.camera, box, width / height);
-        load(state.doc, { from: 'drop-frame' });
-      }
-      note.textContent = `${file.name} added as ${what} (${src.startsWith('data:') ? 'inline' : src}); the camera frames it.`;
-    } else {
-      const i = (at && objectAt(at.x, at.y)) ?? 0;
-      const o = doc.objects[i];
-      if (!o) throw new Error('the scene has no object to put the texture on');
-      const tex = { src, filter: 'linear', mipmaps: true };
-      if (typeof o.material === 'string') {
-        doc.materials[o.material].diffuse_map = tex;
-        what = `materials["${o.material}"].diffuse_map (objects[${i}])`;
-      } else {
-        o.material.diffuse_map = tex;
-        what = `objects[${i}].material.diffuse_map`;
-      }
-      if (!load(doc, { from: 'drop' })) throw new Error((state.errors || []).map((e) => `${e.path}: ${e.message}`).join('; ') || 'the texture did not load');
-      note.textContent = `${file.name} is now ${what}.`;
-    }
-    note.dataset.path = what;
-    document.body.dataset.drop = 'done';
-  } catch (e) {
-    note.className = 'drop-note bad';
-    note.textContent = `Could not use ${file.name}: ${e.message ?? e}`;
-    document.body.dataset.drop = 'error';
-  }
-}
-
-function setupDrop() {
-  const slot = $('canvas-slot');
-  const hasFiles = (e) => [...(e.dataTransfer?.types || [])].includes('Files');
-  slot.addEventListener('dragover', (e) => {
-    if (!hasFiles(e)) return;
-    e.preventDefault();
-    e.dataTransfer.dropEffect = 'copy';
-    slot.classList.add('dropping');
-  });
-  slot.addEventListener('dragleave', () => slot.classList.remove('dropping'));
-  slot.addEventListener('drop', (e) => {
-    if (!hasFiles(e)) return;
-    e.preventDefault();
-    slot.classList.remove('dropping');
-    const file = e.dataTransfer.files[0];
-    const r = $('view').getBoundingClientRect();
-    if (file) dropFile(file, { x: e.clientX - r.left, y: e.clientY - r.top });
-  });
-  const pick = $('add-model');
-  pick.addEventListener('change', () => {
-    const file = pick.files?.[0];
-    if (file) dropFile(file);
-    pick.value = '';
-  });
-}
 
 // ---------------------------------------------------------------- labels and variants
 /** Forgets the example's labels and variants (another scene was opened). */
@@ -1050,113 +714,6 @@ function captureFrame() {
   });
 }
 
-const METRICS = [
-  ['max_abs', 'largest channel difference (8-bit units)'],
-  ['mean_abs', 'mean absolute difference'],
-  ['rmse', 'RMSE'],
-  ['psnr_db', 'PSNR (dB)'],
-  ['pct_over_1', 'pixels off by more than 1 (%)'],
-  ['pct_over_2', 'pixels off by more than 2 (%)'],
-  ['flip_mean', 'FLIP mean (how different the two pictures look to a person: 0 the same, 1 wholly different; docs/metrics.md)'],
-];
-
-const asImageSrc = (v) => (v == null ? null : v.startsWith('data:') ? v : `data:image/png;base64,${v}`);
-
-/** The heatmaps' legends (Validate's and the Methods tab's), from the renderer's colours. */
-function buildLegend() {
-  const stops = JSON.parse(wasm.heatmap_legend());
-  for (const root of document.querySelectorAll('.heatmap-legend')) root.replaceChildren(...stops.map(([d, r, g, b], i) => {
-    const item = document.createElement('span');
-    item.className = 'swatch';
-    item.dataset.d = d;
-    item.dataset.rgb = `${r},${g},${b}`;
-    const chip = document.createElement('i');
-    chip.style.background = `rgb(${r}, ${g}, ${b})`;
-    item.append(chip, i === stops.length - 1 ? `≥ ${d}` : `${d}`);
-    return item;
-  }), ' difference (8-bit units)');
-}
-
-/** A validation describes the scene it checked: any change after it marks it out of date. */
-function markValidation() {
-  const verdict = $('verdict');
-  if (!state.validated || !verdict.dataset.verdict) return;
-  const stale = state.canonical !== state.validated;
-  verdict.dataset.stale = stale ? '1' : '';
-  verdict.classList.toggle('stale', stale);
-  $('verdict-stale').hidden = !stale;
-}
-
-async function validate() {
-  selectTab('validate');
-  const verdict = $('verdict');
-  const against = $('validate-against').value;
-  verdict.className = '';
-  verdict.dataset.stale = '';
-  verdict.dataset.against = against;
-  verdict.textContent = 'rendering and comparing…';
-  state.validated = state.canonical;
-  try {
-    for (const id of ['img-browser', 'img-server', 'img-diff']) $(id).removeAttribute('src');
-    $('metrics').replaceChildren();
-    const blob = await captureFrame();
-    const bytes = new Uint8Array(await blob.arrayBuffer());
-    $('img-browser').src = URL.createObjectURL(blob);
-    // The scene as drawn (a custom shader that did not validate is not what is on screen).
-    const scene = JSON.parse(state.drawn);
-    const r = await fetch('/api/compare', { method: 'POST', headers: { 'content-type': 'application/json' }, body: JSON.stringify({ scene, png: bytesToBase64(bytes), against }) });
-    const body = await r.json().catch(() => ({}));
-    if (!r.ok) throw new Error(body.error ? `${body.error}${(body.details || []).map((d) => `; ${d.path}: ${d.message}`).join('')}` : `HTTP ${r.status}`);
-    const m = body.metrics || body;
-    const diff = asImageSrc(body.diff_png ?? body.diff ?? body.heatmap_png ?? body.heatmap);
-    const reference = asImageSrc(body.reference_png ?? body.server_png ?? body.render_png ?? body.reference);
-    if (diff) $('img-diff').src = diff;
-    $('img-server').closest('figure').querySelector('figcaption').textContent = against === 'reference' ? 'exact ground truth' : 'server reference';
-    if (reference) $('img-server').src = reference;
-    else {
-      const ref = await fetch('/api/render', { method: 'POST', headers: { 'content-type': 'application/json' }, body: state.drawn });
-      if (ref.ok) $('img-server').src = URL.createObjectURL(await ref.blob());
-    }
-    const textured = scene.environment != null || scene.objects.some((o) => {
-      const mat = typeof o.material === 'string' ? scene.materials[o.material] : o.material;
-      return mat && (mat.diffuse_map || mat.bump_map || mat.normal_map || mat.emission_map);
-    });
-    const tol = (textured ? state.tolerance?.textured : state.tolerance?.tolerance) || {};
-    const failures = [];
-    const rows = METRICS.map(([k, label]) => {
-      const v = m[k];
-      const bound = tol[k];
-      const bad = bound != null && !(v <= bound);
-      if (bad) failures.push(`${k} ${fmt(v)} > ${bound}`);
-      return `<tr><td>${label}</td><td class="${bad ? 'bad' : ''}" data-metric="${k}">${fmt(v)}</td><td>${bound != null ? `≤ ${bound}` : ''}</td></tr>`;
-    });
-    $('metrics').innerHTML = rows.join('');
-    if (against === 'reference') {
-      // Against the truth there is no pass or fail: flat and Gouraud shading and a coarse
-      // tessellation differ from it by design. The numbers say by how much.
-      $('metrics').innerHTML = METRICS.map(([k, label]) => `<tr><td>${label}</td><td data-metric="${k}">${fmt(m[k])}</td><td></td></tr>`).join('');
-      verdict.className = 'measured';
-      verdict.dataset.verdict = 'measured';
-      verdict.textContent = `Against the exact ground truth (the f64 reference: exact geometry, the equation per pixel): largest difference ${fmt(m.max_abs)}, mean ${fmt(m.mean_abs)}, FLIP mean ${fmt(m.flip_mean)}. How close a method should be is what the Lab measures; flat and Gouraud shading and coarse meshes differ by design.`;
-    } else {
-      verdict.className = failures.length ? 'fail' : 'pass';
-      verdict.dataset.verdict = failures.length ? 'fail' : 'pass';
-      verdict.textContent = failures.length
-        ? `FAIL: ${failures.join('; ')} — the browser's frame differs from the server's beyond the tolerance.`
-        : `PASS: within the ${textured ? 'textured-scene ' : ''}tolerance (FLIP mean ≤ ${tol.flip_mean}, mean difference ≤ ${tol.mean_abs}, ≤ ${tol.pct_over_2}% of pixels off by more than 2/255).`;
-    }
-    const stale = document.createElement('strong');
-    stale.id = 'verdict-stale';
-    stale.hidden = true;
-    stale.textContent = ' Out of date: the scene has changed since this check; validate again.';
-    verdict.append(stale);
-  } catch (e) {
-    verdict.className = 'fail';
-    verdict.dataset.verdict = 'error';
-    verdict.textContent = `Could not validate: ${e.message}`;
-  }
-}
-
 // ---------------------------------------------------------------- tabs
 function selectTab(name) {
   for (const b of document.querySelectorAll('#tabs button')) b.setAttribute('aria-selected', String(b.dataset.tab === name));
@@ -1209,13 +766,6 @@ async function initialScene() {
 
 /** The autosaved scene, if any: when a link or an example opens instead of it, it is put one
  * undo behind the scene opened, so that following a link never loses the work. */
-function autosaved() {
-  try {
-    return frameMode ? null : localStorage.getItem(AUTOSAVE_KEY);
-  } catch {
-    return null;
-  }
-}
 
 // ---------------------------------------------------------------- what the frame shows
 /** The frame's toggles (view.js): each draws the scene again with the view changed; the
@@ -1283,7 +833,7 @@ async function main() {
     for (const b of document.querySelectorAll('#tabs button')) b.addEventListener('click', () => selectTab(b.dataset.tab));
     $('share-button').addEventListener('click', share);
     $('share-store').addEventListener('click', share);
-    $('validate-button').addEventListener('click', validate);
+    $('validate-button').addEventListener('click', () => validate({ capture: captureFrame, selectTab }));
     setupFirstHint();
     setupViewToggles();
     $('undo').addEventListener('click', () => undo(-1));
@@ -1292,9 +842,9 @@ async function main() {
     $('fullscreen').addEventListener('click', toggleFullscreen);
     for (const b of document.querySelectorAll('button.copy')) b.addEventListener('click', () => copyLink(b));
     document.addEventListener('keydown', shortcut);
-    $('validate-run').addEventListener('click', validate);
-    setupOrbit(canvas);
-    setupDrop();
+    $('validate-run').addEventListener('click', () => validate({ capture: captureFrame, selectTab }));
+    setupOrbit(canvas, scheduleLoad);
+    setupDrop(load);
     // The canvas has the display's pixels, not the scene's (fitCanvas): the explanation maps a
     // click to the scene's pixel and reads the GPU's value from a frame at the scene's size.
     setupExplain({ canvas, scene: () => state.drawn || state.canonical, size: () => state.doc.image, atSceneSize: (fn) => atSceneSize(fn), draw: drawNow, flipped: () => state.pg.flipped() });

@@ -2,6 +2,9 @@
 //!
 //! Nothing here knows about JSON paths or wgpu. [`super::parse`] builds these from JSON and is
 //! the only way in from the outside; renderers take a `&Scene` and trust it.
+//!
+//! Long for one concern: every type of the format with its defaults and limits, and the tests
+//! that hold the types' key lists to the format document.
 
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, BTreeSet};

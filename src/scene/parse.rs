@@ -4,6 +4,9 @@
 //! Each `read_*` function reads one kind of object: it reports unknown keys, reads each field
 //! with a default standing in for a wrong value (so parsing goes on), then checks the rules that
 //! relate fields (near < far, minor < major) only when those fields read cleanly.
+//!
+//! Long for one concern: the format's rules, one `read_*` per kind of object, in the order of
+//! `docs/scene-format.md`; cutting it by object kind would scatter one statement of the format.
 
 pub use super::error::{SceneError, SceneErrors};
 use super::model::*;

@@ -1,6 +1,9 @@
 //! The reading helpers behind the parser: JSON paths built lazily (nothing is formatted unless
 //! there is an error), error collection with a cap, and typed readers that say what they
 //! expected and return `None` on a mistake so that parsing goes on and finds the next one.
+//!
+//! Long for one concern: the typed readers and their messages (with their tests), the
+//! vocabulary every error of the parser is written in.
 
 use super::error::SceneError;
 use super::model::{MAX_COORDINATE, MAX_RADIANCE, MIN_DIRECTION_LENGTH};

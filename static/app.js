@@ -15,7 +15,7 @@ import { fragmentLink, decodeScene, payloadOf, bytesToBase64 } from '/share.js';
 import { wasm, init, editorBundle, build } from '/renderer.js';
 import { setupExplain } from '/explain.js';
 import { viewText, withView, hasOverlay, applyView, OVERLAYS, TERMS } from '/view.js';
-import { fitFrame } from '/first-picture.js';
+import { fitFrame, firstPicture } from '/first-picture.js';
 import { $, params, frameMode, storedId, askedView, state, dirty } from '/state.js';
 import { sub, dot } from '/vec.js';
 import { setupOrbit } from '/orbit.js';
@@ -800,6 +800,8 @@ async function main() {
   // Only the build renderer.js chose may open WebGPU: where the browser offered no adapter, wgpu
   // is not sent to ask again (each refused request is a console warning of the browser's).
   const allowWebGpu = build === 'webgpu';
+  // The server's picture first (static/first-picture.js): the device's set-up blocks the page.
+  await Promise.race([firstPicture, new Promise((resolve) => setTimeout(resolve, 1000))]);
   try {
     state.pg = await wasm.Playground.create(canvas, allowWebGpu);
   } catch (e) {

@@ -136,4 +136,7 @@ async function showFirstPicture() {
   done.observe(document.body, { attributes: true, attributeFilter: ['data-state'] });
 }
 
-showFirstPicture();
+/** Settles when the first picture is on the page, or when none will be: app.js waits for it
+ * (at most a second) before it opens the GPU device, whose set-up holds the main thread for
+ * hundreds of milliseconds and would hold the picture's answer with it. */
+export const firstPicture = showFirstPicture().catch(() => {});

@@ -61,6 +61,9 @@ enum Command {
         /// server-path markers).
         #[arg(long, requires = "path")]
         write_docs: bool,
+        /// The shadelab checkout whose docs/performance.md --write-docs writes.
+        #[arg(long, default_value = ".")]
+        checkout: PathBuf,
     },
     /// The speed-versus-accuracy study: every configuration of a suite's scenes timed on the
     /// adapter and measured against the f64 ground truth; rows, charts, report (docs/lab.md).
@@ -100,6 +103,11 @@ enum Command {
         /// deterministic work of a frame: invocations × naga stage sizes).
         #[arg(long, value_enum, default_value = "time")]
         x: shadelab::lab::results::XAxis,
+        /// The shadelab checkout whose lab/ (suites, scenes, auto-model.json) this reads and
+        /// --refit writes, and whose README.md, docs/ and tests/stability.rs --write-docs
+        /// reads and writes: nothing is looked for anywhere else.
+        #[arg(long, default_value = ".")]
+        checkout: PathBuf,
     },
     /// The accuracy suite of the source tree: every scene in tests/scenes/ against its golden,
     /// the f64 reference (exact, and as drawn for flat and Gouraud), and the general shader,
@@ -108,6 +116,10 @@ enum Command {
         /// Write the measured values into tests/accuracy.json and the README's table.
         #[arg(long)]
         write_docs: bool,
+        /// The shadelab checkout whose tests/ (scenes, goldens, accuracy.json) this reads, and
+        /// whose tests/accuracy.json and README.md --write-docs writes.
+        #[arg(long, default_value = ".")]
+        checkout: PathBuf,
     },
     /// Compare two same-size PNGs: max/mean abs, RMSE, PSNR, share over 1 and 2, FLIP.
     Compare {
@@ -290,13 +302,14 @@ fn run(command: Command) -> Result<(), Failure> {
             adapter,
             path,
             write_docs,
+            checkout,
         } => {
             let report = if path {
                 let mut gpu = shadelab::gpu::native::NativeRenderer::new(adapter.as_deref())?;
                 let table = shadelab::bench::server_path(&mut gpu, runs.max(1))?;
                 if write_docs {
                     shadelab::bench::write_server_path_docs(
-                        &shadelab::lab::suite::checkout_root(),
+                        &checkout,
                         &table,
                         runs.max(1),
                         &shadelab::gpu::native::describe(gpu.adapter_info()),
@@ -322,13 +335,19 @@ fn run(command: Command) -> Result<(), Failure> {
             refit_from,
             model,
             x,
+            checkout,
         } => match refit_from {
-            Some(results) => refit_from_file(&results),
-            None => lab(suite, out, runs, adapter, only, write_docs, refit, model, x),
+            Some(results) => refit_from_file(&results, &checkout),
+            None => lab(
+                suite, out, runs, adapter, only, write_docs, refit, model, x, checkout,
+            ),
         },
-        Command::Accuracy { write_docs } => {
+        Command::Accuracy {
+            write_docs,
+            checkout,
+        } => {
             let progress = |name: &str| eprintln!("accuracy: {name}");
-            match shadelab::accuracy::run(write_docs, &progress) {
+            match shadelab::accuracy::run(&checkout, write_docs, &progress) {
                 Ok(table) => {
                     println!("{table}");
                     Ok(())
@@ -365,14 +384,14 @@ fn run(command: Command) -> Result<(), Failure> {
 }
 
 /// `shadelab lab --refit-from results.json`: auto's model fitted on a run's rows.
-fn refit_from_file(path: &Path) -> Result<(), Failure> {
+fn refit_from_file(path: &Path, checkout: &Path) -> Result<(), Failure> {
     let text = std::fs::read_to_string(path)
         .with_context(|| format!("reading {}", path.display()))
         .map_err(Failure::bad_input)?;
     let results: shadelab::lab::results::LabResults = serde_json::from_str(&text)
         .with_context(|| format!("{}: not a lab run's results.json", path.display()))
         .map_err(Failure::bad_input)?;
-    let written = shadelab::lab::write_refit(&results)?;
+    let written = shadelab::lab::write_refit(&results, checkout)?;
     eprintln!(
         "lab: refitted auto's model on the {} rows of {}: {}",
         results.rows.len(),
@@ -395,6 +414,7 @@ fn lab(
     refit: bool,
     model: Option<PathBuf>,
     x_axis: shadelab::lab::results::XAxis,
+    checkout: PathBuf,
 ) -> Result<(), Failure> {
     use shadelab::lab;
     let model = model
@@ -444,6 +464,7 @@ fn lab(
             .chain(std::env::args().skip(1))
             .collect::<Vec<_>>()
             .join(" "),
+        checkout: checkout.clone(),
     };
     let results = lab::run::run(&options, &stop).map_err(|e| {
         if e.downcast_ref::<lab::suite::SuiteError>().is_some() {
@@ -464,11 +485,11 @@ fn lab(
         lab::results::MethodSeparation::of(&results.rows)
     );
     if refit && results.complete {
-        let path = lab::write_refit(&results)?;
+        let path = lab::write_refit(&results, &checkout)?;
         eprintln!("lab: refitted auto's model: {}", path.display());
     }
     if write_docs && results.complete {
-        for path in lab::write_docs(&out, &results)? {
+        for path in lab::write_docs(&out, &results, &checkout)? {
             eprintln!("lab: regenerated {}", path.display());
         }
     }

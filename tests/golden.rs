@@ -13,7 +13,7 @@ use std::path::PathBuf;
 use std::sync::{Mutex, OnceLock};
 
 fn root() -> PathBuf {
-    accuracy::tests_dir()
+    accuracy::tests_dir(std::path::Path::new(env!("CARGO_MANIFEST_DIR")))
 }
 
 /// One device for the whole test binary, as the server keeps one: this also tests reuse.
@@ -25,7 +25,7 @@ fn gpu() -> std::sync::MutexGuard<'static, NativeRenderer> {
 }
 
 pub fn load(name: &str) -> Scene {
-    accuracy::load_scene(name).unwrap_or_else(|e| panic!("{e}"))
+    accuracy::load_scene(&root(), name).unwrap_or_else(|e| panic!("{e}"))
 }
 
 fn output_dir() -> PathBuf {
@@ -54,7 +54,7 @@ fn save_failure(
 /// reports the same measurements and regenerates the README's table from them).
 fn bounds() -> &'static accuracy::BoundsFile {
     static FILE: OnceLock<accuracy::BoundsFile> = OnceLock::new();
-    FILE.get_or_init(|| accuracy::read_bounds(&accuracy::bounds_path()).unwrap())
+    FILE.get_or_init(|| accuracy::read_bounds(&accuracy::bounds_path(&root())).unwrap())
 }
 
 fn golden_image(name: &str) -> Option<image::RgbaImage> {

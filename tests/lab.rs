@@ -5,7 +5,12 @@
 //! cannot hold exits 1 naming it, bad arguments and bad suites exit 2 naming what is wrong, and
 //! Ctrl-C keeps a consistent partial result.
 
-use shadelab::lab::results::{LabResults, CSV_COLUMNS};
+#[path = "lab_support/chart_pixels.rs"]
+mod chart_pixels;
+
+use shadelab::lab::chart::{method_colour, Chart, Marker, BACKGROUND, MARKER_RADIUS};
+use shadelab::lab::results::{method_name, LabResults, CSV_COLUMNS};
+use shadelab::scene::Shading;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -96,7 +101,8 @@ fn check_outputs(out: &Path) -> LabResults {
 /// scene's chart: that scene's), each naming its row's method, and the PNG shows a marker of
 /// that method's colour at each listed centre (or, where markers overlap, not the background).
 fn check_charts(out: &Path, results: &LabResults) {
-    use shadelab::lab::chart::{close, method_colour, scene_chart_name};
+    use chart_pixels::close;
+    use shadelab::lab::chart::scene_chart_name;
     let mut charts = vec![("overall".to_string(), results.rows.len())];
     let mut scenes: Vec<&str> = results.rows.iter().map(|r| r.scene.as_str()).collect();
     scenes.dedup();

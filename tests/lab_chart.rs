@@ -4,9 +4,16 @@
 //! the report's every link a file in the output folder. Negative controls: a sidecar with one
 //! marker dropped no longer covers the rows, and a deleted frame breaks the report's links.
 
-use shadelab::lab::chart::{check_chart_file, scene_chart_name, scenes_of};
+#[path = "lab_support/chart_pixels.rs"]
+mod chart_pixels;
+
+use chart_pixels::check_chart_file;
+use shadelab::lab::chart::{
+    method_colour, scene_chart_name, scenes_of, Chart, Marker, BACKGROUND, MARKER_RADIUS,
+};
 use shadelab::lab::report::check_links;
-use shadelab::lab::results::LabResults;
+use shadelab::lab::results::{method_name, LabResults};
+use shadelab::scene::Shading;
 use std::path::PathBuf;
 
 #[test]

@@ -42,9 +42,9 @@ mod native {
         Ok(written)
     }
 
-    /// Fits auto's model on the run's rows and writes `lab/auto-model.json` (the binary embeds
-    /// the model it was built with: rebuild to use the new one).
-    pub fn write_refit(results: &LabResults) -> anyhow::Result<PathBuf> {
+    /// Fits auto's model on the run's rows and writes `lab/auto-model.json` in `checkout` (the
+    /// binary embeds the model it was built with: rebuild to use the new one).
+    pub fn write_refit(results: &LabResults, checkout: &Path) -> anyhow::Result<PathBuf> {
         let mut model = super::auto_fit::fit(&results.rows);
         model.description = format!(
             "fitted by `{}` (suite {}, {} rows, adapter {})",
@@ -53,26 +53,34 @@ mod native {
             results.rows.len(),
             results.adapter
         );
-        let path = super::suite::lab_dir().join("auto-model.json");
+        let path = super::suite::lab_dir(checkout).join("auto-model.json");
         super::auto_fit::write_model(&model, &path)?;
         Ok(path)
     }
 
-    /// Regenerates the documents made from this run: the README's lab section, or for the
-    /// stability suite `docs/stability.md` and its pictures.
-    pub fn write_docs(out: &Path, results: &LabResults) -> anyhow::Result<Vec<PathBuf>> {
-        let root = super::suite::lab_dir()
-            .parent()
-            .map(Path::to_path_buf)
-            .unwrap_or_default();
+    /// Regenerates, in the checkout `checkout` (the paths the command line gives; nothing is
+    /// looked for elsewhere), the documents made from this run: the README's lab section, or
+    /// for the stability suite `docs/stability.md` and its pictures (quoting the bounds of the
+    /// checkout's `tests/stability.rs`).
+    pub fn write_docs(
+        out: &Path,
+        results: &LabResults,
+        checkout: &Path,
+    ) -> anyhow::Result<Vec<PathBuf>> {
         if results.suite == "stability" {
             let (doc, images) = (
-                root.join("docs/stability.md"),
-                root.join("docs/images/stability"),
+                checkout.join("docs/stability.md"),
+                checkout.join("docs/images/stability"),
             );
-            super::stability::write_doc(results, out, &doc, &images)?;
+            super::stability::write_doc(
+                results,
+                out,
+                &super::stability::Sources::in_checkout(checkout)?,
+                &doc,
+                &images,
+            )?;
             return Ok(vec![doc, images]);
         }
-        super::docs::write_readme(&root, out, results)
+        super::docs::write_readme(checkout, out, results)
     }
 }

@@ -481,12 +481,7 @@ mod tests {
                 searched: 20,
                 checked: 9,
             }],
-            floors: Vec::new(),
-            aa_control: None,
-            timings: Vec::new(),
-            plan: crate::timing::Plan::LAB,
-            load: Default::default(),
-            x_axis: Default::default(),
+            ..crate::lab::results::sample_results(Vec::new())
         }
     }
 

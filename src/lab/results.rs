@@ -286,6 +286,33 @@ impl Row {
     }
 }
 
+/// A complete run of suite `quick` on "test" with `rows` and nothing else (budget 0.005, three
+/// rounds, one second): the base the unit tests override with what each is about.
+#[cfg(test)]
+pub(crate) fn sample_results(rows: Vec<Row>) -> LabResults {
+    LabResults {
+        command: "shadelab lab".into(),
+        suite: "quick".into(),
+        complete: true,
+        machine: "test".into(),
+        adapter: "test".into(),
+        versions: Default::default(),
+        runs: 3,
+        budget: 0.005,
+        seconds: 1.0,
+        rows,
+        features: Vec::new(),
+        bounds: Vec::new(),
+        auto: Vec::new(),
+        floors: Vec::new(),
+        aa_control: None,
+        timings: Vec::new(),
+        plan: Plan::LAB,
+        load: Default::default(),
+        x_axis: Default::default(),
+    }
+}
+
 /// A row of `scene`'s `objects[0]` drawn with `method` on `segments` × `segments / 2`, every
 /// error zero (PSNR 40), coverage 0.3, 200 px, α 32, one point light, no images: the base the
 /// unit tests override with what each is about.

@@ -219,17 +219,10 @@ fn default_budget() -> f64 {
     0.005
 }
 
-/// The checkout the lab's inputs (`lab/`), the accuracy suite (`tests/`) and the generated
-/// documents live in: the current directory. A binary reads no path it was built at, so a
-/// copied `shadelab` behaves as the one in its checkout: run the lab, the accuracy suite and
-/// `--write-docs` from a checkout of shadelab.
-pub fn checkout_root() -> PathBuf {
-    PathBuf::from(".")
-}
-
-/// The `lab/` folder of the checkout ([`checkout_root`]).
-pub fn lab_dir() -> PathBuf {
-    checkout_root().join("lab")
+/// The `lab/` folder of the checkout `checkout` (the one the command line names, `--checkout`,
+/// by default the current directory): the lab reads its inputs only from the paths it is given.
+pub fn lab_dir(checkout: &Path) -> PathBuf {
+    checkout.join("lab")
 }
 
 /// The suite file `name` names: a known suite's name (`quick`) or a path to a `.json` file.
@@ -241,14 +234,19 @@ pub fn suite_path(lab: &Path, name: &str) -> PathBuf {
     }
 }
 
-fn read(path: &Path) -> Result<String, SuiteError> {
-    if path.starts_with(lab_dir()) && !lab_dir().join("suites").is_dir() {
+/// Reads `path`; one under `lab` when `lab` has no `suites/` folder is refused first, naming
+/// what is missing (the lab runs from a checkout of shadelab).
+fn read(lab: &Path, path: &Path) -> Result<String, SuiteError> {
+    if path.starts_with(lab) && !lab.join("suites").is_dir() {
         return Err(SuiteError::Read {
             path: path.to_path_buf(),
             source: std::io::Error::new(
                 std::io::ErrorKind::NotFound,
-                "there is no lab/suites/ folder in the current directory: the lab runs from a \
-                 checkout of shadelab (or give a suite file's path)",
+                format!(
+                    "there is no {}/suites/ folder: the lab runs from a checkout of shadelab \
+                     (the current directory, or `--checkout DIR`; or give a suite file's path)",
+                    lab.display()
+                ),
             ),
         });
     }
@@ -259,11 +257,13 @@ fn read(path: &Path) -> Result<String, SuiteError> {
 }
 
 impl Suite {
-    pub fn load(path: &Path) -> Result<Suite, SuiteError> {
-        let suite: Suite = serde_json::from_str(&read(path)?).map_err(|e| SuiteError::Invalid {
-            path: path.to_path_buf(),
-            message: e.to_string(),
-        })?;
+    /// Reads and validates the suite file at `path` (of the checkout whose `lab/` is `lab`).
+    pub fn load(lab: &Path, path: &Path) -> Result<Suite, SuiteError> {
+        let suite: Suite =
+            serde_json::from_str(&read(lab, path)?).map_err(|e| SuiteError::Invalid {
+                path: path.to_path_buf(),
+                message: e.to_string(),
+            })?;
         let invalid = |message: String| SuiteError::Invalid {
             path: path.to_path_buf(),
             message,
@@ -297,7 +297,7 @@ impl Suite {
 /// Reads and validates the scene at `lab/NAME.json`.
 pub fn load_scene(lab: &Path, name: &str) -> Result<Scene, SuiteError> {
     let path = lab.join(format!("{name}.json"));
-    scene::parse_scene(&read(&path)?).map_err(|e| SuiteError::Scene {
+    scene::parse_scene(&read(lab, &path)?).map_err(|e| SuiteError::Scene {
         path,
         errors: e
             .0

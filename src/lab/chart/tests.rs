@@ -1,5 +1,15 @@
+//! The charts' unit tests: markers, fronts, budget and floor lines, labels and legends drawn
+//! where the specs say, checked from the pixels (`tests/lab_support/chart_pixels.rs`), with
+//! negative controls; sidecars and file names.
+
 use super::*;
+use crate::lab::results::{method_name, FeatureCost, LabResults, Row};
 use crate::scene::SpecularModel;
+
+#[path = "../../../tests/lab_support/chart_pixels.rs"]
+mod chart_pixels;
+use super::draw::{tick_label, tick_range, ticks};
+use chart_pixels::{check_markers, close};
 
 /// A row of `scene` drawn with `method` on a `segments` × `segments / 2` sphere.
 pub(crate) fn row(
@@ -414,16 +424,7 @@ fn write_charts_writes_every_chart_and_its_sidecar() {
     rows.append(&mut second);
     crate::lab::results::mark_pareto(&mut rows);
     let results = LabResults {
-        command: "shadelab lab".into(),
-        suite: "quick".into(),
-        complete: true,
-        machine: "test".into(),
         adapter: "lavapipe".into(),
-        versions: Default::default(),
-        runs: 3,
-        budget: 0.005,
-        seconds: 1.0,
-        rows: rows.clone(),
         features: [
             ("point lights", 1, 2.0, 3.0),
             ("point lights", 16, 6.5, 7.0),
@@ -441,14 +442,7 @@ fn write_charts_writes_every_chart_and_its_sidecar() {
             general_work: None,
         })
         .collect(),
-        bounds: vec![],
-        auto: vec![],
-        floors: Vec::new(),
-        aa_control: None,
-        timings: Vec::new(),
-        plan: crate::timing::Plan::LAB,
-        load: Default::default(),
-        x_axis: Default::default(),
+        ..crate::lab::results::sample_results(rows.clone())
     };
     let written = write_charts(&dir, &results).unwrap();
     let names: Vec<String> = written

@@ -1,7 +1,10 @@
 //! Text for the charts: tiny-skia draws no text, so each glyph's outline (ab_glyph, from egui's
 //! bundled Ubuntu Light, Hack where Ubuntu has no glyph) becomes a tiny-skia path.
+//! Also the two ways the charts write text on their parts: a legend entry's lines and an x
+//! tick's grid line with its label.
 
-use super::{Canvas, ChartError};
+use super::draw::{line, paint, stroke, Canvas};
+use super::{ChartError, Plot, INK};
 use ab_glyph::{Font, FontRef, GlyphId, OutlineCurve};
 use tiny_skia::{Paint, Path, PathBuilder};
 
@@ -144,6 +147,60 @@ impl Fonts {
             .pre_translate(dx, 0.0);
         canvas.fill_with(&path, paint, transform);
     }
+}
+
+/// A legend entry's text (12 px, ink), one line every 15 px from `(x, y)`.
+pub(super) fn legend_text(canvas: &mut Canvas, fonts: &Fonts, lines: &[&str], (x, y): (f32, f32)) {
+    for (i, text) in lines.iter().enumerate() {
+        fonts.draw(
+            canvas,
+            text,
+            x,
+            y + 15.0 * i as f32,
+            12.0,
+            Align::Left,
+            0.0,
+            &paint(INK),
+        );
+    }
+}
+
+/// A grid line down the plot at `px` in `colour`, with its tick's `label` under the plot.
+pub(super) fn x_tick(
+    canvas: &mut Canvas,
+    fonts: &Fonts,
+    plot: &Plot,
+    px: f32,
+    label: &str,
+    colour: [u8; 3],
+) {
+    line(
+        canvas,
+        (px, plot.top),
+        (px, plot.bottom),
+        colour,
+        &stroke(1.0),
+    );
+    fonts.draw(
+        canvas,
+        label,
+        px,
+        plot.bottom + 17.0,
+        12.0,
+        Align::Centre,
+        0.0,
+        &paint(INK),
+    );
+}
+
+/// A chart's title: 17 px, ink, from `x` on the chart's first line.
+pub(super) fn title(canvas: &mut Canvas, fonts: &Fonts, text: &str, x: f32) {
+    fonts.draw(canvas, text, x, 26.0, 17.0, Align::Left, 0.0, &paint(INK));
+}
+
+/// An axis's name under the plot: 13 px, ink, centred at `(x, y)`.
+pub(super) fn axis_name(canvas: &mut Canvas, fonts: &Fonts, text: &str, (x, y): (f32, f32)) {
+    fonts.draw(canvas, text, x, y, 13.0, Align::Centre, 0.0, &paint(INK));
 }
 
 #[cfg(test)]

@@ -353,6 +353,39 @@ fn bad_arguments_and_bad_suites_exit_2_naming_the_problem() {
     assert!(stderr(&o).contains("4096"), "{}", stderr(&o));
 }
 
+/// The lab reads only the checkout it is given (`--checkout`, default the current directory):
+/// run from elsewhere without one it refuses naming the missing folder and the flag; given
+/// the checkout, it reads that checkout's suites (the suite path in the error is under it).
+#[test]
+fn the_lab_reads_the_checkout_it_is_given_and_no_other() {
+    let out = out_dir("checkout");
+    let elsewhere = out.join("elsewhere");
+    std::fs::create_dir_all(&elsewhere).unwrap();
+    let run = |args: &[&str]| {
+        bin()
+            .arg("lab")
+            .args(args)
+            .arg("--out")
+            .arg(&out)
+            .current_dir(&elsewhere)
+            .output()
+            .expect("spawn shadelab lab")
+    };
+    let o = run(&["--suite", "quick"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(
+        e.contains("lab/suites/ folder") && e.contains("--checkout"),
+        "{e}"
+    );
+    let checkout = env!("CARGO_MANIFEST_DIR");
+    let o = run(&["--checkout", checkout, "--suite", "no-such-suite"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let e = stderr(&o);
+    let wanted = Path::new(checkout).join("lab/suites/no-such-suite.json");
+    assert!(e.contains(&wanted.display().to_string()), "{e}");
+}
+
 #[test]
 fn ctrl_c_keeps_whole_rows() {
     let out = out_dir("interrupted");

@@ -5,7 +5,12 @@
 //! cannot hold exits 1 naming it, bad arguments and bad suites exit 2 naming what is wrong, and
 //! Ctrl-C keeps a consistent partial result.
 
-use shadelab::lab::results::{LabResults, CSV_COLUMNS};
+#[path = "lab_support/chart_pixels.rs"]
+mod chart_pixels;
+
+use shadelab::lab::chart::{method_colour, Chart, Marker, BACKGROUND, MARKER_RADIUS};
+use shadelab::lab::results::{method_name, LabResults, CSV_COLUMNS};
+use shadelab::scene::Shading;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -96,7 +101,8 @@ fn check_outputs(out: &Path) -> LabResults {
 /// scene's chart: that scene's), each naming its row's method, and the PNG shows a marker of
 /// that method's colour at each listed centre (or, where markers overlap, not the background).
 fn check_charts(out: &Path, results: &LabResults) {
-    use shadelab::lab::chart::{close, method_colour, scene_chart_name};
+    use chart_pixels::close;
+    use shadelab::lab::chart::scene_chart_name;
     let mut charts = vec![("overall".to_string(), results.rows.len())];
     let mut scenes: Vec<&str> = results.rows.iter().map(|r| r.scene.as_str()).collect();
     scenes.dedup();
@@ -345,6 +351,39 @@ fn bad_arguments_and_bad_suites_exit_2_naming_the_problem() {
     let o = lab(&["--suite", big.to_str().unwrap()], &out);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("4096"), "{}", stderr(&o));
+}
+
+/// The lab reads only the checkout it is given (`--checkout`, default the current directory):
+/// run from elsewhere without one it refuses naming the missing folder and the flag; given
+/// the checkout, it reads that checkout's suites (the suite path in the error is under it).
+#[test]
+fn the_lab_reads_the_checkout_it_is_given_and_no_other() {
+    let out = out_dir("checkout");
+    let elsewhere = out.join("elsewhere");
+    std::fs::create_dir_all(&elsewhere).unwrap();
+    let run = |args: &[&str]| {
+        bin()
+            .arg("lab")
+            .args(args)
+            .arg("--out")
+            .arg(&out)
+            .current_dir(&elsewhere)
+            .output()
+            .expect("spawn shadelab lab")
+    };
+    let o = run(&["--suite", "quick"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(
+        e.contains("lab/suites/ folder") && e.contains("--checkout"),
+        "{e}"
+    );
+    let checkout = env!("CARGO_MANIFEST_DIR");
+    let o = run(&["--checkout", checkout, "--suite", "no-such-suite"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let e = stderr(&o);
+    let wanted = Path::new(checkout).join("lab/suites/no-such-suite.json");
+    assert!(e.contains(&wanted.display().to_string()), "{e}");
 }
 
 #[test]

@@ -1,5 +1,5 @@
 //! What each fuzz target checks, one function per target. The targets in `fuzz_targets/` and
-//! the regression test `tests/server_fuzz_regressions.rs` (which replays `fuzz/regressions/`)
+//! the regression test `tests/it/server_fuzz_regressions.rs` (which replays `fuzz/regressions/`)
 //! both include this file, so a crash found by fuzzing stays a test with the same assertions.
 //!
 //! Every input that reaches the server untrusted is here: scene JSON, PNG bytes (uploads and the

@@ -129,7 +129,7 @@ pub fn pairing_errors(scenes: &[String], goldens: &[String], bounds: &BoundsFile
         if !goldens.contains(s) {
             errors.push(format!(
                 "tests/scenes/{s}.json has no golden (tests/golden/{s}.png); render it with \
-                 SHADELAB_UPDATE_GOLDEN=1 cargo test --test golden"
+                 SHADELAB_UPDATE_GOLDEN=1 cargo test --test it golden::"
             ));
         }
         if !bounds.scenes.contains_key(s) {

@@ -104,7 +104,7 @@ enum Command {
         #[arg(long, value_enum, default_value = "time")]
         x: shadelab::lab::results::XAxis,
         /// The shadelab checkout whose lab/ (suites, scenes, auto-model.json) this reads and
-        /// --refit writes, and whose README.md, docs/ and tests/stability.rs --write-docs
+        /// --refit writes, and whose README.md, docs/ and tests/it/stability.rs --write-docs
         /// reads and writes: nothing is looked for anywhere else.
         #[arg(long, default_value = ".")]
         checkout: PathBuf,

@@ -121,7 +121,7 @@ fn build_suite() -> Result<Suite, String> {
     let lab = lab_support::lab_output("browser")?.to_path_buf();
     let lab_arg = lab.to_str().ok_or("the lab directory is not UTF-8")?;
     // The site as `scripts/build-web` just wrote it (the binary's embedded copy is as it was
-    // when the binary was compiled; tests/server_api.rs tests that one).
+    // when the binary was compiled; tests/it/server_api.rs tests that one).
     let statics = root().join("static");
     let statics = statics.to_str().ok_or("the checkout's path is not UTF-8")?;
     let server = match std::env::var("SHADELAB_BROWSER_BASE") {
@@ -171,7 +171,7 @@ fn build_suite() -> Result<Suite, String> {
         custom_shader_scene(&texts["point-phong"])?,
     );
     // The glTF conformance assets (JPEG, texture transforms, emission, unlit, an ignored
-    // extension), generated as tests/gltf_conformance.rs draws them on the server.
+    // extension), generated as tests/it/gltf_conformance.rs draws them on the server.
     for (name, scene) in assets_support::conformance_scenes(96) {
         texts.insert(name, scene.to_string());
     }

@@ -245,7 +245,7 @@ pub struct CostModel {
 /// pixel centre (`m = n · disc_px / (n + disc_px)`), add `4 √(disc_px · m) + 12 m` to the
 /// pixels covered. Fitted on the shape of `16 n (√a / 4 + 1)²` (blocks under a triangle of
 /// area `a`); against the device's counts over the fit suite's 624 rows it is within 0.69–1.63×
-/// (rms 12 % in log), `tests/work.rs` holds it to them.
+/// (rms 12 % in log), `tests/it/work.rs` holds it to them.
 pub fn fragments(disc_px: f64, triangles: u64) -> f64 {
     let disc = disc_px.max(0.0);
     let n = (triangles as f64 / 2.0).max(1.0);

@@ -61,7 +61,7 @@ mod native {
     /// Regenerates, in the checkout `checkout` (the paths the command line gives; nothing is
     /// looked for elsewhere), the documents made from this run: the README's lab section, or
     /// for the stability suite `docs/stability.md` and its pictures (quoting the bounds of the
-    /// checkout's `tests/stability.rs`).
+    /// checkout's `tests/it/stability.rs`).
     pub fn write_docs(
         out: &Path,
         results: &LabResults,

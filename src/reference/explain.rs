@@ -5,7 +5,7 @@
 //! terms are the ones [`super::lighting::local_terms`] sums into the colour, handed out as it
 //! computes them; the samples are resolved and encoded by the same [`super::resolve`] and
 //! [`super::encode_pixel`] as [`super::render`]. So [`PixelExplanation::encoded`] *is* the
-//! reference image's pixel (tests/explain.rs checks it against whole renders).
+//! reference image's pixel (tests/it/explain.rs checks it against whole renders).
 
 use super::lighting::{Coefficients, LightTerm};
 use super::{

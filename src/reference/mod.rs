@@ -142,7 +142,7 @@ pub fn render_linear_with(
 
 /// How a ray finds the objects it may hit. Both give the same pixels bit for bit (see
 /// `Tracer::intersect`); the brute-force loop is kept as the definition the BVH is tested
-/// against (`tests/reference_objects.rs`).
+/// against (`tests/it/reference_objects.rs`).
 #[doc(hidden)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum Traversal {

@@ -2,7 +2,7 @@
 //! markers it was drawn from (`check_markers`), a written chart against its sidecar
 //! (`check_chart_file`), and `close` colours. Compiled into the library's unit tests
 //! (`src/lab/chart/tests.rs` names this file by `#[path]`) and into the integration tests that
-//! check charts (`tests/lab.rs`, `tests/lab_chart.rs`); the module that includes it imports
+//! check charts (`tests/it/lab.rs`, `tests/it/lab_chart.rs`); the module that includes it imports
 //! `Chart`, `Marker`, `Shading`, `method_colour`, `method_name`, `BACKGROUND` and
 //! `MARKER_RADIUS` for it (from `crate::` in the library, from `shadelab::` in a test crate).
 #![allow(dead_code)]

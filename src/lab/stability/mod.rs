@@ -3,9 +3,9 @@
 //!
 //! The case table ([`cases`], `lab/stability-cases.json`) holds what no measurement can say:
 //! each case's title, what it tests, why a method fails there and what to pick instead, and which tests in
-//! `tests/stability.rs` hold it. Everything else in the document comes from the run: the
+//! `tests/it/stability.rs` hold it. Everything else in the document comes from the run: the
 //! numbers (each row's), the verdicts (computed by [`breaks`]), the pictures (composed from
-//! the run's images), the quoted bounds (read from `tests/stability.rs` itself) and the
+//! the run's images), the quoted bounds (read from `tests/it/stability.rs` itself) and the
 //! refusals (parsed now), all read from the paths the caller gives ([`Sources`]).
 //!
 //! The files: this one (the case table, the verdicts, the table rows, what is quoted),
@@ -23,7 +23,7 @@ use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-/// A test in `tests/stability.rs` that holds part of a case, and the constants it bounds by.
+/// A test in `tests/it/stability.rs` that holds part of a case, and the constants it bounds by.
 #[derive(Debug, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Assertion {
@@ -31,7 +31,7 @@ pub struct Assertion {
     pub test: String,
     /// What it asserts, in words.
     pub asserts: String,
-    /// The `const` items of `tests/stability.rs` it compares against; the document quotes
+    /// The `const` items of `tests/it/stability.rs` it compares against; the document quotes
     /// each one's value and the measurement written beside it.
     pub bounds: Vec<String>,
 }
@@ -195,16 +195,16 @@ pub fn quote_const(source: &str, name: &str) -> Option<(String, String)> {
 }
 
 /// What the document quotes besides the run, read from the paths it is given: the text of
-/// `tests/stability.rs` (its tests and bounds) and the `lab/` folder (the refused scenes).
+/// `tests/it/stability.rs` (its tests and bounds) and the `lab/` folder (the refused scenes).
 pub struct Sources {
     pub tests: String,
     pub lab: PathBuf,
 }
 
 impl Sources {
-    /// The sources in the checkout `checkout`: `tests/stability.rs` and `lab/`.
+    /// The sources in the checkout `checkout`: `tests/it/stability.rs` and `lab/`.
     pub fn in_checkout(checkout: &Path) -> anyhow::Result<Self> {
-        let path = checkout.join("tests/stability.rs");
+        let path = checkout.join("tests/it/stability.rs");
         let tests = std::fs::read_to_string(&path)
             .with_context(|| format!("reading {}", path.display()))?;
         Ok(Sources {

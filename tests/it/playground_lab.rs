@@ -2,8 +2,8 @@
 //! `shadelab lab` output directory read-only, `/api/compare` against the f64 ground truth, and
 //! `/api/lab/chart`. No browser: tests/browser.rs drives the tab itself.
 
-mod lab_support;
-mod server_support;
+use crate::lab_support;
+use crate::server_support;
 
 use base64::Engine as _;
 use serde_json::{json, Value};

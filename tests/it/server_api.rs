@@ -2,7 +2,7 @@
 //! each kind of bad input with its status and JSON body, the security headers, same-origin
 //! policy and rate limit.
 
-mod server_support;
+use crate::server_support;
 
 use base64::Engine as _;
 use serde_json::{json, Value};
@@ -978,8 +978,7 @@ fn serve_from_an_empty_directory_answers_the_page_and_the_wasm() {
     assert!(kind.unwrap().contains("json"));
 }
 
-#[path = "assets_support/mod.rs"]
-mod assets_support;
+use crate::assets_support;
 
 /// A render's warnings (what the glTF importer skipped or ignored) come back in `x-warnings`,
 /// from the worker and from the render cache alike; a JPEG uploads as a texture; a glTF upload's

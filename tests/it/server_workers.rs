@@ -2,7 +2,7 @@
 //! deadline, a crashed worker is replaced, a full queue answers 503 with Retry-After, and 32
 //! concurrent clients get every render — all without disturbing anyone else.
 
-mod server_support;
+use crate::server_support;
 
 use serde_json::Value;
 use server_support::*;

@@ -5,7 +5,7 @@
 //! cannot hold exits 1 naming it, bad arguments and bad suites exit 2 naming what is wrong, and
 //! Ctrl-C keeps a consistent partial result.
 
-#[path = "lab_support/chart_pixels.rs"]
+#[path = "../lab_support/chart_pixels.rs"]
 mod chart_pixels;
 
 use shadelab::lab::chart::{method_colour, Chart, Marker, BACKGROUND, MARKER_RADIUS};

@@ -218,8 +218,7 @@ fn an_unknown_adapter_is_a_clear_failure() {
     );
 }
 
-#[path = "assets_support/mod.rs"]
-mod assets_support;
+use crate::assets_support;
 
 /// What the glTF importer skipped or ignored is printed as a warning at its JSON path, and the
 /// graphics stack's chatter never reaches stderr as `error:` (libwayland's XDG_RUNTIME_DIR line,

@@ -8,7 +8,7 @@
 //! factor from the explanation's own p, n and v, and the colour as their sum. Controls: a
 //! neighbouring pixel's explanation and a scene with a changed light do not match.
 
-mod server_support;
+use crate::server_support;
 
 use glam::DVec3;
 use serde_json::{json, Value};

@@ -5,8 +5,7 @@
 //! reference and compared as the other maps are (`tests/browser.rs` draws them in Chromium too);
 //! facts the extensions imply are checked on the reference alone, each with a control.
 
-#[path = "assets_support/mod.rs"]
-mod assets_support;
+use crate::assets_support;
 
 use shadelab::gpu::native::NativeRenderer;
 use shadelab::metrics;

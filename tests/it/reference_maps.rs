@@ -675,8 +675,7 @@ fn base64(bytes: &[u8]) -> String {
     base64::engine::general_purpose::STANDARD.encode(bytes)
 }
 
-#[path = "assets_support/mod.rs"]
-mod assets_support;
+use crate::assets_support;
 use assets_support::{QUAD_INDICES, QUAD_POSITIONS, QUAD_UVS};
 
 /// A `.gltf` (JSON, everything in data URIs) of the 2×2 quad at y = 0 facing +Y, with a base
@@ -772,7 +771,7 @@ fn a_gltf_quad_renders_like_the_same_inline_triangles() {
     assert!(max_difference(&imported, &none) > 0.05);
 }
 
-/// Timing, not a check: `cargo test --test reference_maps -- --ignored --nocapture timing`.
+/// Timing, not a check: `cargo test --test it reference_maps::timing -- --ignored --nocapture`.
 #[test]
 #[ignore]
 fn timing_512_maps() {

@@ -2,7 +2,7 @@
 //! killed with SIGKILL mid-stream, restarted on the same data — every id answered with 201
 //! is there, byte for byte, and the database passes SQLite's integrity check.
 
-mod server_support;
+use crate::server_support;
 
 use serde_json::{json, Value};
 use server_support::*;

@@ -2,7 +2,7 @@
 //! checks the fuzz targets run (`fuzz/harness.rs`), so a fixed crash stays fixed without
 //! nightly or cargo-fuzz. Fuzzing itself is `scripts/fuzz`, not part of the test run.
 
-#[path = "../fuzz/harness.rs"]
+#[path = "../../fuzz/harness.rs"]
 mod harness;
 
 use std::path::{Path, PathBuf};

@@ -849,7 +849,7 @@ fn unsupported_features_are_named() {
         reference::render(&s).is_ok(),
         "an environment nothing reflects is fine"
     );
-    // Reflections and maps are rendered (tests/reference_maps.rs checks how).
+    // Reflections and maps are rendered (tests/it/reference_maps.rs checks how).
     s.objects[0].material = MaterialRef::Inline(Material {
         reflectivity: [0.5; 3],
         bump_map: Some(tex.clone()),
@@ -873,7 +873,7 @@ fn unsupported_features_are_named() {
     assert_eq!(errors[0].path, "objects[0].mesh.gltf");
 }
 
-/// Timing, not a check: `cargo test --release --test reference -- --ignored --nocapture timing`.
+/// Timing, not a check: `cargo test --release --test it reference::timing -- --ignored --nocapture`.
 #[test]
 #[ignore]
 fn timing_512_sphere_plane_four_lights() {

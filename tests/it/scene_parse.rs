@@ -1012,7 +1012,7 @@ fn error_count_is_capped_for_huge_broken_meshes() {
 /// block that is already canonical is exactly the canonical text of the block before it.
 #[test]
 fn every_example_in_the_docs_is_a_valid_scene() {
-    let doc = include_str!("../docs/scene-format.md");
+    let doc = include_str!("../../docs/scene-format.md");
     let mut blocks = Vec::new();
     let mut lines = doc.lines();
     while let Some(line) = lines.next() {

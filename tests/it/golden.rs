@@ -80,7 +80,7 @@ fn check_golden(name: &str, actual: &image::RgbaImage) {
     }
     let golden = golden_image(name).unwrap_or_else(|| {
         panic!(
-            "{name}: no golden; render it with SHADELAB_UPDATE_GOLDEN=1 cargo test --test golden"
+            "{name}: no golden; render it with SHADELAB_UPDATE_GOLDEN=1 cargo test --test it golden::"
         )
     });
     let m = metrics::compare(&golden, actual).unwrap_or_else(|e| panic!("{name}: {e}"));

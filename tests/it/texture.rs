@@ -909,8 +909,7 @@ fn sphere_map_on_the_six_axes() {
 // ---------------------------------------------------------------------------------------------
 // JPEG
 
-#[path = "assets_support/mod.rs"]
-mod assets_support;
+use crate::assets_support;
 use assets_support::{jpeg_baseline, jpeg_frame_markers, jpeg_progressive, picture};
 
 /// Mean and worst absolute difference per channel between decoded RGBA texels and RGB source.

@@ -3,7 +3,7 @@
 //! software adapter achieves against the f64 ground truth, within each scene's budget. Then
 //! the places a user meets it: `shadelab render`'s stderr and the API's `x-auto` header.
 
-mod server_support;
+use crate::server_support;
 
 use serde_json::Value;
 use shadelab::auto::{self, AutoModel};

@@ -4,7 +4,7 @@
 //! the report's every link a file in the output folder. Negative controls: a sidecar with one
 //! marker dropped no longer covers the rows, and a deleted frame breaks the report's links.
 
-#[path = "lab_support/chart_pixels.rs"]
+#[path = "../lab_support/chart_pixels.rs"]
 mod chart_pixels;
 
 use chart_pixels::check_chart_file;

@@ -186,7 +186,7 @@ fn the_normal_guard_is_left_out_only_where_no_normal_can_vanish() {
         assert_eq!(guards(&mut gpu, s), [true], "{what}");
     }
     // Whether a frame drawn without the guard is right is what every golden and reference
-    // comparison of a smooth one-sample scene checks (tests/golden.rs, tests/reference.rs).
+    // comparison of a smooth one-sample scene checks (tests/it/golden.rs, tests/it/reference.rs).
 }
 
 /// The attenuation factor is left out exactly where every point and spot light's

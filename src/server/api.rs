@@ -653,11 +653,34 @@ pub async fn health(State(state): AppRef) -> Response {
         .telemetry
         .workers_alive
         .load(std::sync::atomic::Ordering::SeqCst);
-    Json(json!({
-        "status": if alive > 0 { "ok" } else { "degraded" },
-        "workers_alive": alive,
-    }))
-    .into_response()
+    // The store answers, or 503 with the reason: a proxy or an orchestrator takes this
+    // instance out while its database is away.
+    let store = state.store.clone();
+    let store_error = match blocking(move || store.ping()).await {
+        Ok(Ok(())) => None,
+        Ok(Err(e)) => Some(e.to_string()),
+        Err(e) => Some(e.error),
+    };
+    let status = match (&store_error, alive) {
+        (Some(_), _) => "unavailable",
+        (None, 0) => "degraded",
+        (None, _) => "ok",
+    };
+    let code = if store_error.is_some() {
+        StatusCode::SERVICE_UNAVAILABLE
+    } else {
+        StatusCode::OK
+    };
+    let records = state.store.records();
+    (
+        code,
+        Json(json!({
+            "status": status,
+            "workers_alive": alive,
+            "store": { "kind": records.kind(), "ok": store_error.is_none(), "error": store_error },
+        })),
+    )
+        .into_response()
 }
 
 async fn snapshot(state: &AppState) -> Snapshot {
@@ -694,7 +717,13 @@ pub async fn info(State(state): AppRef) -> Response {
             "busy": t.workers_busy.load(SeqCst),
         },
         "queue": { "depth": s.queue_depth, "capacity": s.queue_capacity },
-        "store": { "scenes": s.scenes, "assets": s.assets, "render_cache_bytes": s.cache_bytes },
+        "store": {
+            "kind": state.store.records().kind(),
+            "render_cache": "local",
+            "scenes": s.scenes,
+            "assets": s.assets,
+            "render_cache_bytes": s.cache_bytes,
+        },
         "lab": super::lab::info(&state),
     }))
     .into_response()

@@ -14,6 +14,16 @@ pub struct ServeArgs {
     /// Directory of the embedded database (created if missing).
     #[arg(long, default_value = "shadelab-data")]
     pub data: PathBuf,
+    /// Where scenes and assets are kept: a `postgres://user@host:port/db` URL (several servers
+    /// share one database; docs/deploy.md), or unset for SQLite in `--data`. The render cache
+    /// stays in `--data` either way.
+    #[arg(long, env = "SHADELAB_STORE")]
+    pub store: Option<String>,
+    /// Proxies whose `X-Forwarded-For` is believed, e.g. `127.0.0.1/32,10.0.0.0/8`: a request
+    /// from a peer in these ranges is rate limited under the header's right-most address not
+    /// in them. Unset: every request is limited under its peer address.
+    #[arg(long, value_delimiter = ',', value_parser = parse_cidr)]
+    pub trust_proxy: Vec<ipnet::IpNet>,
     /// Directory of the static site (index.html, the web build in pkg/), read as it is on
     /// every request (development). Default: the site embedded in this binary when it was built.
     #[arg(long = "static")]
@@ -82,6 +92,8 @@ pub struct Limits {
     pub rate_per_second: f64,
     pub rate_burst: u32,
     pub cache_bytes: u64,
+    /// `--trust-proxy`'s ranges (empty: none trusted).
+    pub trusted_proxies: Vec<String>,
 }
 
 impl ServeArgs {
@@ -109,6 +121,7 @@ impl ServeArgs {
             rate_per_second: self.rate,
             rate_burst: self.burst,
             cache_bytes: self.cache_bytes,
+            trusted_proxies: self.trust_proxy.iter().map(ToString::to_string).collect(),
         }
     }
 
@@ -138,6 +151,16 @@ impl ServeArgs {
             }
         }
     }
+}
+
+/// `10.0.0.0/8`, `::1/128`, or a bare address (one host: `/32` or `/128`).
+pub fn parse_cidr(text: &str) -> Result<ipnet::IpNet, String> {
+    let text = text.trim();
+    text.parse::<ipnet::IpNet>()
+        .or_else(|_| text.parse::<std::net::IpAddr>().map(ipnet::IpNet::from))
+        .map_err(|_| {
+            format!("expected an address range such as `10.0.0.0/8` or `127.0.0.1`, got `{text}`")
+        })
 }
 
 /// `10s`, `2500ms`, `1.5s`, `2m`, or a bare number of seconds.
@@ -201,5 +224,9 @@ mod tests {
         assert_eq!(parse_bytes("100"), Ok(100));
         assert!(parse_bytes("0").is_err());
         assert!(parse_bytes("12 parsecs").is_err());
+        assert_eq!(parse_cidr("10.0.0.0/8").unwrap().to_string(), "10.0.0.0/8");
+        assert_eq!(parse_cidr("127.0.0.1").unwrap().to_string(), "127.0.0.1/32");
+        assert!(parse_cidr("10.0.0.0/33").is_err());
+        assert!(parse_cidr("proxy").is_err());
     }
 }

@@ -89,6 +89,18 @@ impl IntoResponse for ApiError {
 
 impl From<StoreError> for ApiError {
     fn from(e: StoreError) -> Self {
+        if let StoreError::Unavailable(why) = &e {
+            // The database is down or unreachable: retrying helps, and a proxy or an
+            // orchestrator takes this instance out meanwhile (`/api/health` says the same).
+            tracing::warn!("store: {e}");
+            return ApiError::at(
+                StatusCode::SERVICE_UNAVAILABLE,
+                "store unavailable",
+                "$",
+                format!("the database did not answer ({why}); nothing was changed"),
+            )
+            .retry_after(5);
+        }
         tracing::error!("store: {e}");
         ApiError::internal("the store failed; nothing was changed")
     }

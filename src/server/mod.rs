@@ -5,7 +5,8 @@
 //! - [`input`]: request bodies to validated scenes, one status per kind of fault;
 //! - [`pool`] and [`worker`]: renders in separate `shadelab worker` processes over pipes
 //!   ([`protocol`]), each with a deadline, so a hung or crashing render costs one worker;
-//! - [`store`]: SQLite in the data directory (scenes, assets, the render cache);
+//! - [`store`]: scenes and assets in SQLite (the data directory) or PostgreSQL, the render
+//!   cache in the data directory;
 //! - [`rate`], [`telemetry`]: per-client token buckets; Prometheus metrics;
 //! - [`config`]: the command line and the limits; [`error`]: the JSON error body every route
 //!   answers with;
@@ -108,9 +109,16 @@ fn init_tracing() {
 }
 
 async fn run(args: ServeArgs) -> anyhow::Result<()> {
+    let spec = store::StoreSpec::parse(args.store.as_deref())?;
+    // Blocking: the PostgreSQL driver runs its own runtime, which may not start inside this one.
+    let (data, cache_bytes) = (args.data.clone(), args.cache_bytes);
     let store = Arc::new(
-        store::Store::open(&args.data, args.cache_bytes)
-            .with_context(|| format!("opening the store in {}", args.data.display()))?,
+        tokio::task::spawn_blocking(move || store::Store::open_spec(&spec, &data, cache_bytes))
+            .await
+            .context("opening the store")?
+            .with_context(|| {
+                format!("opening the store (data directory {})", args.data.display())
+            })?,
     );
     let listener = tokio::net::TcpListener::bind(args.addr)
         .await
@@ -134,7 +142,7 @@ async fn run(args: ServeArgs) -> anyhow::Result<()> {
         store,
         renderer_version: renderer_version(pool.adapter()),
         pool,
-        rate: rate::RateLimiter::new(args.rate, args.burst),
+        rate: rate::RateLimiter::new(args.rate, args.burst).trusting(args.trust_proxy.clone()),
         limits,
         telemetry,
         site: args.site(),
@@ -151,6 +159,7 @@ async fn run(args: ServeArgs) -> anyhow::Result<()> {
         adapter = state.pool.adapter(),
         workers = state.limits.workers,
         data = %args.data.display(),
+        store = %format!("{} {}", state.store.records().kind(), state.store.records().location()),
         site = %state.site.describe(),
         lab = %state.lab_dir.as_ref().map_or("none".into(), |d| d.display().to_string()),
         "shadelab serving"
@@ -505,7 +514,7 @@ async fn guard(State(state): State<Arc<AppState>>, request: Request, next: Next)
         let client = request
             .extensions()
             .get::<ConnectInfo<SocketAddr>>()
-            .map(|c| c.0.ip());
+            .map(|c| state.rate.client(c.0.ip(), request.headers()));
         if let Some(client) = client {
             if let Err(retry) = state.rate.check(client, Instant::now()) {
                 state.telemetry.rate_limited.fetch_add(1, Ordering::Relaxed);

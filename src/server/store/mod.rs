@@ -1,0 +1,191 @@
+//! The store: what users gave us (scenes, assets) in one of two databases, and the render
+//! cache beside it.
+//!
+//! - [`Records`] is the one interface to scenes and assets; [`sqlite`] (embedded, the default:
+//!   `shadelab.sqlite3` in the data directory) and [`postgres`] (`--store postgres://…`, shared
+//!   by several servers) implement it with the same guarantees: a row is durable before the call
+//!   returns, content ids make writes idempotent (the first write wins, a second reports
+//!   `false`), rows are never changed, and a schema newer than this build knows is refused.
+//!   One test suite (`tests/store_suite.rs`) runs against both.
+//! - [`cache`]: rendered PNGs in a local SQLite file, bounded in bytes (losing it costs only
+//!   re-renders).
+//!
+//! [`Store`] puts the two together under the method names the routes call.
+
+pub mod cache;
+pub mod postgres;
+pub mod sqlite;
+
+pub use cache::{CachedRender, RenderCache};
+use std::path::Path;
+
+#[derive(Debug, thiserror::Error)]
+pub enum StoreError {
+    #[error("database: {0}")]
+    Sqlite(#[from] rusqlite::Error),
+    /// The database did not answer (down, unreachable, or past the statement timeout): the
+    /// routes answer 503 and the next call tries again.
+    #[error("the database is unavailable: {0}")]
+    Unavailable(String),
+    /// The database answered with an error that retrying will not fix.
+    #[error("database: {0}")]
+    Database(String),
+    /// The database's schema is newer than this build knows.
+    #[error(
+        "the database's schema is at version {found}; this shadelab knows versions up to \
+         {known}: run a newer shadelab (or point this one at another database)"
+    )]
+    NewerSchema { found: i64, known: i64 },
+    #[error("creating the data directory {0}: {1}")]
+    Dir(String, std::io::Error),
+    #[error("--store {0}: expected a postgres://… or postgresql://… URL (or no --store: SQLite in the data directory)")]
+    BadSpec(String),
+    #[error("a database lock was poisoned by a panic")]
+    Poisoned,
+}
+
+/// Scenes and assets: the interface both databases implement (see the module comment for the
+/// guarantees). Every method blocks; the routes call them in blocking tasks.
+pub trait Records: Send + Sync {
+    /// Stores a scene body under its id unless one is there; `true` if this call stored it.
+    /// Returns only once the row is durable.
+    fn put_scene(&self, id: &str, body: &[u8]) -> Result<bool, StoreError>;
+    fn get_scene(&self, id: &str) -> Result<Option<Vec<u8>>, StoreError>;
+    /// Stores an asset unless one is there under `id`; `true` if this call stored it.
+    fn put_asset(&self, id: &str, mime: &str, bytes: &[u8]) -> Result<bool, StoreError>;
+    /// The asset's MIME type and bytes.
+    fn get_asset(&self, id: &str) -> Result<Option<(String, Vec<u8>)>, StoreError>;
+    fn has_asset(&self, id: &str) -> Result<bool, StoreError>;
+    /// Scenes and assets stored, for `/api/info` and the metrics.
+    fn counts(&self) -> Result<(u64, u64), StoreError>;
+    /// Whether the database answers now (`/api/health`).
+    fn ping(&self) -> Result<(), StoreError>;
+    /// `sqlite` or `postgres`.
+    fn kind(&self) -> &'static str;
+    /// Where the rows are, without credentials (a path, or `host:port/db`).
+    fn location(&self) -> String;
+}
+
+/// Which database holds the records: `--store` (or `SHADELAB_STORE`) as given.
+#[derive(Clone, Debug, PartialEq)]
+pub enum StoreSpec {
+    /// SQLite in the data directory (no `--store`).
+    Sqlite,
+    /// A PostgreSQL connection URL.
+    Postgres(String),
+}
+
+impl StoreSpec {
+    /// `None` or empty: SQLite; `postgres://…`/`postgresql://…`: PostgreSQL; else an error.
+    pub fn parse(text: Option<&str>) -> Result<Self, StoreError> {
+        match text.map(str::trim) {
+            None | Some("") | Some("sqlite") => Ok(Self::Sqlite),
+            Some(url) if url.starts_with("postgres://") || url.starts_with("postgresql://") => {
+                Ok(Self::Postgres(url.to_string()))
+            }
+            Some(other) => Err(StoreError::BadSpec(other.to_string())),
+        }
+    }
+}
+
+/// The records (SQLite or PostgreSQL) and the local render cache.
+pub struct Store {
+    records: Box<dyn Records>,
+    cache: RenderCache,
+}
+
+impl Store {
+    /// SQLite records and the render cache, both in `dir`: the embedded default.
+    pub fn open(dir: &Path, cache_budget: u64) -> Result<Self, StoreError> {
+        Self::open_spec(&StoreSpec::Sqlite, dir, cache_budget)
+    }
+
+    /// The records `spec` names; the render cache in `dir` whichever they are. Blocks (the
+    /// PostgreSQL driver runs its own runtime): call it outside async code.
+    pub fn open_spec(spec: &StoreSpec, dir: &Path, cache_budget: u64) -> Result<Self, StoreError> {
+        std::fs::create_dir_all(dir).map_err(|e| StoreError::Dir(dir.display().to_string(), e))?;
+        let records: Box<dyn Records> = match spec {
+            StoreSpec::Sqlite => {
+                Box::new(sqlite::SqliteRecords::open(&dir.join("shadelab.sqlite3"))?)
+            }
+            StoreSpec::Postgres(url) => Box::new(postgres::PostgresRecords::open(url)?),
+        };
+        Ok(Self {
+            records,
+            cache: RenderCache::open(&dir.join("render-cache.sqlite3"), cache_budget)?,
+        })
+    }
+
+    pub fn records(&self) -> &dyn Records {
+        self.records.as_ref()
+    }
+
+    pub fn put_scene(&self, id: &str, body: &[u8]) -> Result<bool, StoreError> {
+        self.records.put_scene(id, body)
+    }
+
+    pub fn get_scene(&self, id: &str) -> Result<Option<Vec<u8>>, StoreError> {
+        self.records.get_scene(id)
+    }
+
+    pub fn put_asset(&self, id: &str, mime: &str, bytes: &[u8]) -> Result<bool, StoreError> {
+        self.records.put_asset(id, mime, bytes)
+    }
+
+    pub fn get_asset(&self, id: &str) -> Result<Option<(String, Vec<u8>)>, StoreError> {
+        self.records.get_asset(id)
+    }
+
+    pub fn has_asset(&self, id: &str) -> Result<bool, StoreError> {
+        self.records.has_asset(id)
+    }
+
+    pub fn counts(&self) -> Result<(u64, u64), StoreError> {
+        self.records.counts()
+    }
+
+    /// Whether the records' database answers now.
+    pub fn ping(&self) -> Result<(), StoreError> {
+        self.records.ping()
+    }
+
+    pub fn cached_render(&self, key: &str) -> Result<Option<CachedRender>, StoreError> {
+        self.cache.get(key)
+    }
+
+    pub fn put_render(&self, key: &str, render: &CachedRender) -> Result<(), StoreError> {
+        self.cache.put(key, render)
+    }
+
+    pub fn cache_bytes(&self) -> u64 {
+        self.cache.bytes()
+    }
+}
+
+pub(crate) fn now() -> i64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs() as i64)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn store_specs_parse_and_others_are_refused() {
+        assert_eq!(StoreSpec::parse(None).unwrap(), StoreSpec::Sqlite);
+        assert_eq!(StoreSpec::parse(Some("")).unwrap(), StoreSpec::Sqlite);
+        assert_eq!(
+            StoreSpec::parse(Some("postgres://u@h/db")).unwrap(),
+            StoreSpec::Postgres("postgres://u@h/db".into())
+        );
+        let err = StoreSpec::parse(Some("mysql://h/db"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("mysql://h/db") && err.contains("postgres://"),
+            "{err}"
+        );
+    }
+}

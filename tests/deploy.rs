@@ -83,11 +83,12 @@ fn a_database_outage_is_503_then_recovers_without_a_restart() {
         .send()
         .unwrap();
     assert_eq!(error_body(r).0, 503);
-    // Three answers in well under the pool's bounds (3 s each at most; measured ≈ 6 s for the three).
+    let outage_answers = started.elapsed();
+    eprintln!("three answers while the database is down: {outage_answers:?}");
+    // The pool's waits: 2 s for health, 3 s for each route; measured 8.01 s, twice.
     assert!(
-        started.elapsed() < Duration::from_secs(15),
-        "{:?}",
-        started.elapsed()
+        outage_answers < Duration::from_secs(9),
+        "{outage_answers:?}"
     );
     // A posted scene needs no store: it still renders.
     let r = client()
@@ -386,23 +387,37 @@ fn a_cluster_behind_nginx_shares_one_store_and_loses_nothing_acknowledged() {
         .get(0);
     assert_eq!(rows, 1);
 
-    // A write burst through nginx; instance 1 is killed -9 partway. Every 201 must be readable
-    // through instance 2 afterwards, byte for byte; clients see only documented statuses.
-    let stop_at = Instant::now() + Duration::from_secs(20);
+    // A write burst through nginx; instance 1 is killed -9 once 80 writes are acknowledged, and
+    // the burst goes on to 400 (or 30 s). Every 201 (and 200) must be readable through instance 2
+    // afterwards, byte for byte; clients see only documented statuses.
+    use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+    let done = std::sync::Arc::new(AtomicUsize::new(0));
+    let killed = std::sync::Arc::new(AtomicBool::new(false));
+    let after_kill = std::sync::Arc::new(AtomicUsize::new(0));
+    let stop_at = Instant::now() + Duration::from_secs(30);
     let writers: Vec<_> = (0..4)
         .map(|w| {
-            let front = front.clone();
+            let (front, done, killed, after_kill) = (
+                front.clone(),
+                done.clone(),
+                killed.clone(),
+                after_kill.clone(),
+            );
             std::thread::spawn(move || {
                 let mut acked = Vec::new();
                 let mut statuses = Vec::new();
-                for n in 0..60 {
-                    if Instant::now() > stop_at {
+                for n in 0.. {
+                    if Instant::now() > stop_at || done.fetch_add(1, Ordering::SeqCst) >= 400 {
                         break;
                     }
+                    let sent_after_kill = killed.load(Ordering::SeqCst);
                     let body = scene(8, 8, (w * 1000 + n) as f64 / 10_000.0).to_string();
                     let (status, answer) = post_scene(&front, &body);
                     statuses.push(status);
-                    if status == 201 {
+                    if status == 201 || status == 200 {
+                        if sent_after_kill {
+                            after_kill.fetch_add(1, Ordering::SeqCst);
+                        }
                         acked.push((answer["id"].as_str().unwrap().to_string(), body));
                     }
                 }
@@ -411,11 +426,14 @@ fn a_cluster_behind_nginx_shares_one_store_and_loses_nothing_acknowledged() {
         })
         .collect();
     let victim: u32 = cluster.get("CLUSTER_INSTANCE_1_PID").parse().unwrap();
-    std::thread::sleep(Duration::from_millis(700));
+    wait_until("80 writes", Duration::from_secs(30), || {
+        done.load(Ordering::SeqCst) >= 80
+    });
     Command::new("kill")
         .args(["-KILL", &victim.to_string()])
         .status()
         .unwrap();
+    killed.store(true, Ordering::SeqCst);
     let mut acked = Vec::new();
     let mut seen: HashMap<u16, usize> = HashMap::new();
     for w in writers {
@@ -425,15 +443,24 @@ fn a_cluster_behind_nginx_shares_one_store_and_loses_nothing_acknowledged() {
             *seen.entry(status).or_default() += 1;
         }
     }
-    eprintln!("write burst: {seen:?}, {} acknowledged", acked.len());
+    let after_kill = after_kill.load(Ordering::SeqCst);
+    eprintln!(
+        "write burst: {seen:?}, {} acknowledged, {after_kill} of them sent after the kill",
+        acked.len()
+    );
+    assert!(
+        after_kill > 50,
+        "the burst went on after the kill: {after_kill}"
+    );
     for status in seen.keys() {
-        // 502/504: nginx found no instance for a request (documented in docs/deploy.md).
+        // 502/504: nginx found no instance for a request (documented in docs/deploy.md); 200:
+        // nginx resent a write whose first instance had committed it, then died, unanswered.
         assert!(
-            [201, 502, 504].contains(status),
+            [200, 201, 502, 504].contains(status),
             "undocumented status {status}: {seen:?}"
         );
     }
-    assert!(acked.len() > 100, "a burst: {seen:?}");
+    assert!(acked.len() > 300, "a burst: {seen:?}");
     for (id, body) in &acked {
         let r = http.get(format!("{two}/api/scenes/{id}")).send().unwrap();
         assert_eq!(r.status(), 200, "acknowledged {id} lost");

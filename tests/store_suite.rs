@@ -8,7 +8,7 @@
 mod pg_support;
 
 use pg_support::PgCluster;
-use shadelab::server::store::{Store, StoreError, StoreSpec};
+use shadelab::server::store::{self, Records, Store, StoreError, StoreSpec};
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Arc;
@@ -20,11 +20,20 @@ static FRESH: AtomicUsize = AtomicUsize::new(0);
 struct Fresh {
     spec: StoreSpec,
     dir: PathBuf,
+    /// The negative control's fault, wrapped around the real records.
+    fault: Option<Fault>,
 }
+
+type Fault = fn(Box<dyn Records>) -> Box<dyn Records>;
 
 impl Fresh {
     fn open(&self) -> Result<Store, StoreError> {
-        Store::open_spec(&self.spec, &self.dir, 1 << 20)
+        let records = store::open_records(&self.spec, &self.dir)?;
+        let records = match self.fault {
+            Some(fault) => fault(records),
+            None => records,
+        };
+        Store::with_records(records, &self.dir, 1 << 20)
     }
 
     fn store(&self) -> Store {
@@ -58,6 +67,7 @@ impl Backend for Sqlite {
         Fresh {
             spec: StoreSpec::Sqlite,
             dir: temp_dir("sqlite"),
+            fault: None,
         }
     }
 
@@ -81,6 +91,7 @@ impl Backend for Postgres {
         Fresh {
             spec: StoreSpec::Postgres(self.cluster.create_db(&format!("suite_{n}"))),
             dir: temp_dir("postgres"),
+            fault: None,
         }
     }
 
@@ -261,6 +272,76 @@ fn postgres_passes_the_store_suite() {
     );
 }
 
+/// The negative control: records that report every scene write as new (a store that cannot
+/// tell a first write from a repeat, as `INSERT` without `ON CONFLICT DO NOTHING` semantics
+/// would) fail the suite's write checks.
+struct ClaimsEveryWrite(Box<dyn Records>);
+
+impl Records for ClaimsEveryWrite {
+    fn put_scene(&self, id: &str, body: &[u8]) -> Result<bool, StoreError> {
+        self.0.put_scene(id, body).map(|_| true)
+    }
+    fn get_scene(&self, id: &str) -> Result<Option<Vec<u8>>, StoreError> {
+        self.0.get_scene(id)
+    }
+    fn put_asset(&self, id: &str, mime: &str, bytes: &[u8]) -> Result<bool, StoreError> {
+        self.0.put_asset(id, mime, bytes)
+    }
+    fn get_asset(&self, id: &str) -> Result<Option<(String, Vec<u8>)>, StoreError> {
+        self.0.get_asset(id)
+    }
+    fn has_asset(&self, id: &str) -> Result<bool, StoreError> {
+        self.0.has_asset(id)
+    }
+    fn counts(&self) -> Result<(u64, u64), StoreError> {
+        self.0.counts()
+    }
+    fn ping(&self) -> Result<(), StoreError> {
+        self.0.ping()
+    }
+    fn kind(&self) -> &'static str {
+        "faulty"
+    }
+    fn location(&self) -> String {
+        self.0.location()
+    }
+}
+
+struct Faulty;
+
+impl Backend for Faulty {
+    fn fresh(&self) -> Fresh {
+        Fresh {
+            fault: Some(|records| Box::new(ClaimsEveryWrite(records))),
+            ..Sqlite.fresh()
+        }
+    }
+
+    fn set_schema_version(&self, fresh: &Fresh, version: i64) {
+        Sqlite.set_schema_version(fresh, version)
+    }
+
+    fn known_version(&self) -> i64 {
+        Sqlite.known_version()
+    }
+}
+
+#[test]
+fn the_suite_fails_records_that_claim_every_write() {
+    for (name, check) in [
+        SUITE[0],
+        (
+            "concurrent_writes_of_one_scene_store_one_row",
+            concurrent_writes_of_one_scene_store_one_row as Check,
+        ),
+    ] {
+        let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| check(&Faulty)));
+        assert!(outcome.is_err(), "{name} passed faulty records");
+    }
+    // The checks that do not look at what a write reports still pass: the fault is that one.
+    counts_count_rows(&Faulty);
+}
+
 /// The database stopped under an open store: calls fail as `Unavailable` (the routes' 503)
 /// within a bounded time, not an error that looks like data loss and not a hang; started again,
 /// the same store works without being reopened.
@@ -270,6 +351,7 @@ fn postgres_going_away_is_unavailable_then_the_store_recovers() {
     let fresh = Fresh {
         spec: StoreSpec::Postgres(cluster.create_db("outage")),
         dir: temp_dir("outage"),
+        fault: None,
     };
     let store = fresh.store();
     assert!(store.put_scene("before", b"{}").unwrap());
@@ -278,9 +360,10 @@ fn postgres_going_away_is_unavailable_then_the_store_recovers() {
         let started = Instant::now();
         let put = store.put_scene(&format!("during{attempt}"), b"{}");
         let elapsed = started.elapsed();
+        eprintln!("put_scene while down, attempt {attempt}: {elapsed:?}");
         assert!(matches!(put, Err(StoreError::Unavailable(_))), "{put:?}");
-        // The pool's 3 s connection timeout plus slack; measured 0.0–3.0 s.
-        assert!(elapsed < Duration::from_secs(5), "took {elapsed:?}");
+        // The pool's 3 s connection wait; measured 3.000–3.003 s.
+        assert!(elapsed < Duration::from_millis(3500), "took {elapsed:?}");
         assert!(matches!(store.ping(), Err(StoreError::Unavailable(_))));
         assert!(matches!(
             store.get_scene("before"),

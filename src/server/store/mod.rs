@@ -88,6 +88,18 @@ impl StoreSpec {
     }
 }
 
+/// The records `spec` names (SQLite: `shadelab.sqlite3` in `dir`). Blocks.
+pub fn open_records(spec: &StoreSpec, dir: &Path) -> Result<Box<dyn Records>, StoreError> {
+    Ok(match spec {
+        StoreSpec::Sqlite => {
+            std::fs::create_dir_all(dir)
+                .map_err(|e| StoreError::Dir(dir.display().to_string(), e))?;
+            Box::new(sqlite::SqliteRecords::open(&dir.join("shadelab.sqlite3"))?)
+        }
+        StoreSpec::Postgres(url) => Box::new(postgres::PostgresRecords::open(url)?),
+    })
+}
+
 /// The records (SQLite or PostgreSQL) and the local render cache.
 pub struct Store {
     records: Box<dyn Records>,
@@ -103,13 +115,16 @@ impl Store {
     /// The records `spec` names; the render cache in `dir` whichever they are. Blocks (the
     /// PostgreSQL driver runs its own runtime): call it outside async code.
     pub fn open_spec(spec: &StoreSpec, dir: &Path, cache_budget: u64) -> Result<Self, StoreError> {
+        Self::with_records(open_records(spec, dir)?, dir, cache_budget)
+    }
+
+    /// `records` with the render cache in `dir` (the store suite's controls wrap real records).
+    pub fn with_records(
+        records: Box<dyn Records>,
+        dir: &Path,
+        cache_budget: u64,
+    ) -> Result<Self, StoreError> {
         std::fs::create_dir_all(dir).map_err(|e| StoreError::Dir(dir.display().to_string(), e))?;
-        let records: Box<dyn Records> = match spec {
-            StoreSpec::Sqlite => {
-                Box::new(sqlite::SqliteRecords::open(&dir.join("shadelab.sqlite3"))?)
-            }
-            StoreSpec::Postgres(url) => Box::new(postgres::PostgresRecords::open(url)?),
-        };
         Ok(Self {
             records,
             cache: RenderCache::open(&dir.join("render-cache.sqlite3"), cache_budget)?,

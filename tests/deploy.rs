@@ -155,6 +155,63 @@ fn a_server_refuses_a_newer_schema_and_says_which() {
     );
 }
 
+/// `--render-cache shared`: a render one server made is a cache hit on another; `/api/info`
+/// says which cache; asking for it without PostgreSQL is refused at start.
+#[test]
+fn a_shared_render_cache_serves_one_servers_render_from_another() {
+    let pg = PgCluster::start();
+    let url = pg.create_db("shared");
+    let args = [
+        "--workers",
+        "1",
+        "--store",
+        &url,
+        "--render-cache",
+        "shared",
+    ];
+    let a = Server::start("shared-a", &args);
+    let b = Server::start("shared-b", &args);
+    let info = |s: &Server| -> Value {
+        client()
+            .get(s.url("/api/info"))
+            .send()
+            .unwrap()
+            .json()
+            .unwrap()
+    };
+    assert_eq!(info(&a)["store"]["render_cache"], "shared");
+    let (status, stored) = post_scene(&a.base, &scene(16, 16, 0.4).to_string());
+    assert_eq!(status, 201);
+    let png = format!("/api/scenes/{}/render.png", stored["id"].as_str().unwrap());
+    let r = client().get(a.url(&png)).send().unwrap();
+    assert_eq!(r.headers()["x-cache"], "miss");
+    let made = r.bytes().unwrap();
+    // A writes its cache entry after answering: wait for it.
+    wait_until("A's cache write", Duration::from_secs(10), || {
+        info(&a)["store"]["render_cache_bytes"]
+            .as_u64()
+            .unwrap_or(0)
+            > 0
+    });
+    let r = client().get(b.url(&png)).send().unwrap();
+    assert_eq!(r.headers()["x-cache"], "hit", "B served A's render");
+    assert_eq!(r.bytes().unwrap(), made);
+    // Control: a local cache on a third server misses.
+    let c = Server::start("shared-c", &["--workers", "1", "--store", &url]);
+    assert_eq!(info(&c)["store"]["render_cache"], "local");
+    let r = client().get(c.url(&png)).send().unwrap();
+    assert_eq!(r.headers()["x-cache"], "miss");
+    // Shared without PostgreSQL: refused, saying why.
+    let err = Server::try_start_in(
+        &temp_dir("shared-sqlite"),
+        &["--render-cache", "shared"],
+        "warn",
+    )
+    .err()
+    .expect("started a shared cache on SQLite");
+    assert!(err.contains("needs --store postgres://"), "{err}");
+}
+
 fn post_with_xff(server: &Server, xff: Option<&str>) -> u16 {
     let mut r = client()
         .post(server.url("/api/scenes"))

@@ -8,7 +8,9 @@
 mod pg_support;
 
 use pg_support::PgCluster;
-use shadelab::server::store::{self, Records, Store, StoreError, StoreSpec};
+use shadelab::server::store::{
+    self, CacheChoice, CachedRender, Records, Store, StoreError, StoreSpec,
+};
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Arc;
@@ -22,18 +24,25 @@ struct Fresh {
     dir: PathBuf,
     /// The negative control's fault, wrapped around the real records.
     fault: Option<Fault>,
+    /// The render cache with these records: local beside SQLite, shared in PostgreSQL.
+    cache: CacheChoice,
 }
 
 type Fault = fn(Box<dyn Records>) -> Box<dyn Records>;
 
 impl Fresh {
     fn open(&self) -> Result<Store, StoreError> {
-        let records = store::open_records(&self.spec, &self.dir)?;
-        let records = match self.fault {
-            Some(fault) => fault(records),
-            None => records,
-        };
-        Store::with_records(records, &self.dir, 1 << 20)
+        self.open_budget(1 << 20)
+    }
+
+    fn open_budget(&self, cache_budget: u64) -> Result<Store, StoreError> {
+        match self.fault {
+            Some(fault) => {
+                let records = fault(store::open_records(&self.spec, &self.dir)?);
+                Store::with_records(records, &self.dir, cache_budget)
+            }
+            None => Store::open_with(&self.spec, self.cache, &self.dir, cache_budget),
+        }
     }
 
     fn store(&self) -> Store {
@@ -68,6 +77,7 @@ impl Backend for Sqlite {
             spec: StoreSpec::Sqlite,
             dir: temp_dir("sqlite"),
             fault: None,
+            cache: CacheChoice::Local,
         }
     }
 
@@ -92,6 +102,7 @@ impl Backend for Postgres {
             spec: StoreSpec::Postgres(self.cluster.create_db(&format!("suite_{n}"))),
             dir: temp_dir("postgres"),
             fault: None,
+            cache: CacheChoice::Shared,
         }
     }
 
@@ -228,6 +239,44 @@ fn a_newer_schema_is_refused_with_both_versions(b: &dyn Backend) {
     );
 }
 
+/// The render cache (local with SQLite, shared with PostgreSQL): bounded by its budget, the
+/// oldest evicted first, what it holds read back whole; its size survives reopening.
+fn the_render_cache_stays_within_its_budget(b: &dyn Backend) {
+    let fresh = b.fresh();
+    let store = fresh.open_budget(250).unwrap();
+    let render = |n: u8| CachedRender {
+        png: vec![n; 100],
+        render_ms: 1.5,
+        adapter: "test".into(),
+        warnings: "[]".into(),
+        auto: String::new(),
+    };
+    assert_eq!(store.cached_render("k0").unwrap(), None);
+    for n in 0..5 {
+        store.put_render(&format!("k{n}"), &render(n)).unwrap();
+        assert!(store.cache_bytes() <= 250, "{} bytes", store.cache_bytes());
+    }
+    assert_eq!(store.cache_bytes(), 200);
+    assert_eq!(store.cached_render("k0").unwrap(), None, "oldest evicted");
+    assert_eq!(store.cached_render("k2").unwrap(), None, "oldest evicted");
+    assert_eq!(store.cached_render("k4").unwrap(), Some(render(4)));
+    assert_eq!(store.cached_render("k3").unwrap(), Some(render(3)));
+    // Larger than the whole budget: not cached, nothing evicted.
+    let huge = CachedRender {
+        png: vec![9; 300],
+        ..render(9)
+    };
+    store.put_render("huge", &huge).unwrap();
+    assert_eq!(store.cached_render("huge").unwrap(), None);
+    assert_eq!(store.cached_render("k4").unwrap(), Some(render(4)));
+    drop(store);
+    assert_eq!(
+        fresh.open_budget(250).unwrap().cache_bytes(),
+        200,
+        "after reopening"
+    );
+}
+
 type Check = fn(&dyn Backend);
 
 const SUITE: &[(&str, Check)] = &[
@@ -243,6 +292,10 @@ const SUITE: &[(&str, Check)] = &[
     (
         "concurrent_writes_of_one_scene_store_one_row",
         concurrent_writes_of_one_scene_store_one_row,
+    ),
+    (
+        "the_render_cache_stays_within_its_budget",
+        the_render_cache_stays_within_its_budget,
     ),
     (
         "a_newer_schema_is_refused_with_both_versions",
@@ -352,6 +405,7 @@ fn postgres_going_away_is_unavailable_then_the_store_recovers() {
         spec: StoreSpec::Postgres(cluster.create_db("outage")),
         dir: temp_dir("outage"),
         fault: None,
+        cache: CacheChoice::Local,
     };
     let store = fresh.store();
     assert!(store.put_scene("before", b"{}").unwrap());

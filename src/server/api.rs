@@ -719,7 +719,7 @@ pub async fn info(State(state): AppRef) -> Response {
         "queue": { "depth": s.queue_depth, "capacity": s.queue_capacity },
         "store": {
             "kind": state.store.records().kind(),
-            "render_cache": "local",
+            "render_cache": state.store.cache().kind(),
             "scenes": s.scenes,
             "assets": s.assets,
             "render_cache_bytes": s.cache_bytes,

@@ -19,6 +19,10 @@ pub struct ServeArgs {
     /// stays in `--data` either way.
     #[arg(long, env = "SHADELAB_STORE")]
     pub store: Option<String>,
+    /// Where rendered PNGs are cached: `local` (a SQLite file in `--data`, per server) or
+    /// `shared` (the `--store` PostgreSQL database, one cache for every server on it).
+    #[arg(long, value_enum, default_value_t)]
+    pub render_cache: super::store::CacheChoice,
     /// Proxies whose `X-Forwarded-For` is believed, e.g. `127.0.0.1/32,10.0.0.0/8`: a request
     /// from a peer in these ranges is rate limited under the header's right-most address not
     /// in them. Unset: every request is limited under its peer address.

@@ -111,14 +111,14 @@ fn init_tracing() {
 async fn run(args: ServeArgs) -> anyhow::Result<()> {
     let spec = store::StoreSpec::parse(args.store.as_deref())?;
     // Blocking: the PostgreSQL driver runs its own runtime, which may not start inside this one.
-    let (data, cache_bytes) = (args.data.clone(), args.cache_bytes);
+    let (data, cache_bytes, cache) = (args.data.clone(), args.cache_bytes, args.render_cache);
     let store = Arc::new(
-        tokio::task::spawn_blocking(move || store::Store::open_spec(&spec, &data, cache_bytes))
-            .await
-            .context("opening the store")?
-            .with_context(|| {
-                format!("opening the store (data directory {})", args.data.display())
-            })?,
+        tokio::task::spawn_blocking(move || {
+            store::Store::open_with(&spec, cache, &data, cache_bytes)
+        })
+        .await
+        .context("opening the store")?
+        .with_context(|| format!("opening the store (data directory {})", args.data.display()))?,
     );
     let listener = tokio::net::TcpListener::bind(args.addr)
         .await

@@ -4,7 +4,7 @@
 //! and losing it costs only re-renders.
 
 use super::sqlite::open_wal;
-use super::{now, StoreError};
+use super::{now, Cache, StoreError};
 use rusqlite::{params, Connection, OptionalExtension};
 use std::path::Path;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -66,7 +66,7 @@ impl RenderCache {
         self.cache.lock().map_err(|_| StoreError::Poisoned)
     }
 
-    pub fn get(&self, key: &str) -> Result<Option<CachedRender>, StoreError> {
+    fn get_local(&self, key: &str) -> Result<Option<CachedRender>, StoreError> {
         Ok(self
             .cache()?
             .query_row(
@@ -86,7 +86,7 @@ impl RenderCache {
     }
 
     /// Caches a render, then evicts the oldest entries while the cache is over its budget.
-    pub fn put(&self, key: &str, render: &CachedRender) -> Result<(), StoreError> {
+    fn put_local(&self, key: &str, render: &CachedRender) -> Result<(), StoreError> {
         let size = render.png.len() as u64;
         if size > self.cache_budget {
             return Ok(());
@@ -128,9 +128,23 @@ impl RenderCache {
         }
         Ok(())
     }
+}
 
-    pub fn bytes(&self) -> u64 {
+impl Cache for RenderCache {
+    fn get(&self, key: &str) -> Result<Option<CachedRender>, StoreError> {
+        self.get_local(key)
+    }
+
+    fn put(&self, key: &str, render: &CachedRender) -> Result<(), StoreError> {
+        self.put_local(key, render)
+    }
+
+    fn bytes(&self) -> u64 {
         self.cache_used.load(Ordering::SeqCst)
+    }
+
+    fn kind(&self) -> &'static str {
+        "local"
     }
 }
 

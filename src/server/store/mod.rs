@@ -7,13 +7,16 @@
 //!   returns, content ids make writes idempotent (the first write wins, a second reports
 //!   `false`), rows are never changed, and a schema newer than this build knows is refused.
 //!   One test suite (`tests/store_suite.rs`) runs against both.
-//! - [`cache`]: rendered PNGs in a local SQLite file, bounded in bytes (losing it costs only
-//!   re-renders).
+//! - [`Cache`], the render cache: rendered PNGs bounded in bytes, oldest evicted (losing it
+//!   costs only re-renders): [`cache`], a local SQLite file per server (the default), or
+//!   [`shared_cache`], one PostgreSQL table for every server on the store
+//!   (`--render-cache shared`).
 //!
 //! [`Store`] puts the two together under the method names the routes call.
 
 pub mod cache;
 pub mod postgres;
+pub mod shared_cache;
 pub mod sqlite;
 
 pub use cache::{CachedRender, RenderCache};
@@ -40,6 +43,8 @@ pub enum StoreError {
     Dir(String, std::io::Error),
     #[error("--store {0}: expected a postgres://… or postgresql://… URL (or no --store: SQLite in the data directory)")]
     BadSpec(String),
+    #[error("--render-cache shared keeps the cache in PostgreSQL: it needs --store postgres://…")]
+    SharedCacheNeedsPostgres,
     #[error("a database lock was poisoned by a panic")]
     Poisoned,
 }
@@ -64,6 +69,28 @@ pub trait Records: Send + Sync {
     fn kind(&self) -> &'static str;
     /// Where the rows are, without credentials (a path, or `host:port/db`).
     fn location(&self) -> String;
+}
+
+/// Rendered PNGs under keys (`render|reference / scene id / renderer version`): a key always
+/// names the same PNG, so a write is best effort and never replaces.
+pub trait Cache: Send + Sync {
+    fn get(&self, key: &str) -> Result<Option<CachedRender>, StoreError>;
+    /// Caches a render, then evicts the oldest entries while over the budget.
+    fn put(&self, key: &str, render: &CachedRender) -> Result<(), StoreError>;
+    /// Bytes of PNGs held (as last seen: never blocks).
+    fn bytes(&self) -> u64;
+    /// `local` or `shared`.
+    fn kind(&self) -> &'static str;
+}
+
+/// Where the render cache lives: `--render-cache`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
+pub enum CacheChoice {
+    /// A SQLite file in each server's data directory.
+    #[default]
+    Local,
+    /// The store's PostgreSQL database, shared by every server on it.
+    Shared,
 }
 
 /// Which database holds the records: `--store` (or `SHADELAB_STORE`) as given.
@@ -103,7 +130,7 @@ pub fn open_records(spec: &StoreSpec, dir: &Path) -> Result<Box<dyn Records>, St
 /// The records (SQLite or PostgreSQL) and the local render cache.
 pub struct Store {
     records: Box<dyn Records>,
-    cache: RenderCache,
+    cache: Box<dyn Cache>,
 }
 
 impl Store {
@@ -115,7 +142,30 @@ impl Store {
     /// The records `spec` names; the render cache in `dir` whichever they are. Blocks (the
     /// PostgreSQL driver runs its own runtime): call it outside async code.
     pub fn open_spec(spec: &StoreSpec, dir: &Path, cache_budget: u64) -> Result<Self, StoreError> {
-        Self::with_records(open_records(spec, dir)?, dir, cache_budget)
+        Self::open_with(spec, CacheChoice::Local, dir, cache_budget)
+    }
+
+    /// The records `spec` names and the render cache `cache` names (local: in `dir`).
+    pub fn open_with(
+        spec: &StoreSpec,
+        cache: CacheChoice,
+        dir: &Path,
+        cache_budget: u64,
+    ) -> Result<Self, StoreError> {
+        match (spec, cache) {
+            (_, CacheChoice::Local) => {
+                Self::with_records(open_records(spec, dir)?, dir, cache_budget)
+            }
+            (StoreSpec::Sqlite, CacheChoice::Shared) => Err(StoreError::SharedCacheNeedsPostgres),
+            (StoreSpec::Postgres(url), CacheChoice::Shared) => {
+                let records = postgres::PostgresRecords::open(url)?;
+                let cache = shared_cache::SharedCache::new(records.pool(), cache_budget)?;
+                Ok(Self {
+                    records: Box::new(records),
+                    cache: Box::new(cache),
+                })
+            }
+        }
     }
 
     /// `records` with the render cache in `dir` (the store suite's controls wrap real records).
@@ -127,12 +177,19 @@ impl Store {
         std::fs::create_dir_all(dir).map_err(|e| StoreError::Dir(dir.display().to_string(), e))?;
         Ok(Self {
             records,
-            cache: RenderCache::open(&dir.join("render-cache.sqlite3"), cache_budget)?,
+            cache: Box::new(RenderCache::open(
+                &dir.join("render-cache.sqlite3"),
+                cache_budget,
+            )?),
         })
     }
 
     pub fn records(&self) -> &dyn Records {
         self.records.as_ref()
+    }
+
+    pub fn cache(&self) -> &dyn Cache {
+        self.cache.as_ref()
     }
 
     pub fn put_scene(&self, id: &str, body: &[u8]) -> Result<bool, StoreError> {

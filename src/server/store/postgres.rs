@@ -32,9 +32,10 @@ const POOL_SIZE: u32 = 8;
 const MIGRATION_LOCK: i64 = 0x7368_6164_656c_6162;
 
 /// Each migration once, in order; the version is recorded in `shadelab_schema`. Append only.
-const MIGRATIONS: &[(i64, &str)] = &[(
-    1,
-    "CREATE TABLE scenes (
+const MIGRATIONS: &[(i64, &str)] = &[
+    (
+        1,
+        "CREATE TABLE scenes (
          id TEXT PRIMARY KEY,
          body BYTEA NOT NULL,
          created_at BIGINT NOT NULL
@@ -45,14 +46,31 @@ const MIGRATIONS: &[(i64, &str)] = &[(
          bytes BYTEA NOT NULL,
          created_at BIGINT NOT NULL
      );",
-)];
+    ),
+    // The shared render cache (`--render-cache shared`); `seq` orders eviction.
+    (
+        2,
+        "CREATE TABLE renders (
+         key TEXT PRIMARY KEY,
+         png BYTEA NOT NULL,
+         render_ms DOUBLE PRECISION NOT NULL,
+         adapter TEXT NOT NULL,
+         warnings TEXT NOT NULL,
+         auto TEXT NOT NULL,
+         bytes BIGINT NOT NULL,
+         created_at BIGINT NOT NULL,
+         seq BIGSERIAL NOT NULL
+     );
+     CREATE INDEX renders_seq ON renders (seq);",
+    ),
+];
 
 /// The newest schema version this build knows.
 pub fn schema_version() -> i64 {
     MIGRATIONS.last().map_or(0, |m| m.0)
 }
 
-type Pool = r2d2::Pool<PostgresConnectionManager<NoTls>>;
+pub(super) type Pool = r2d2::Pool<PostgresConnectionManager<NoTls>>;
 
 pub struct PostgresRecords {
     pool: Pool,
@@ -61,9 +79,18 @@ pub struct PostgresRecords {
 
 /// A driver error as the routes see it: no answer (or a server going away, or a timeout) is
 /// `Unavailable`; an answer with another SQL state is `Database`.
-fn classify(e: postgres::Error) -> StoreError {
+pub(super) fn classify(e: postgres::Error) -> StoreError {
     let unavailable = match e.code() {
-        None => true,
+        // No SQL state: the connection failed, closed or timed out, unless the driver itself
+        // refused a value (a conversion: a bug here, not an outage).
+        None => {
+            let text = e.to_string();
+            e.is_closed()
+                || has_io_source(&e)
+                || text.contains("connect")
+                || text.contains("timed out")
+                || text.contains("timeout")
+        }
         Some(code) => [
             SqlState::QUERY_CANCELED,
             SqlState::ADMIN_SHUTDOWN,
@@ -93,7 +120,18 @@ fn classify(e: postgres::Error) -> StoreError {
     }
 }
 
-fn pool_error(e: r2d2::Error) -> StoreError {
+fn has_io_source(e: &postgres::Error) -> bool {
+    let mut source = std::error::Error::source(e);
+    while let Some(s) = source {
+        if s.is::<std::io::Error>() {
+            return true;
+        }
+        source = s.source();
+    }
+    false
+}
+
+pub(super) fn pool_error(e: r2d2::Error) -> StoreError {
     StoreError::Unavailable(e.to_string())
 }
 
@@ -140,6 +178,11 @@ impl PostgresRecords {
         let records = Self { pool, location };
         records.migrate()?;
         Ok(records)
+    }
+
+    /// The pool, for the shared render cache.
+    pub(super) fn pool(&self) -> Pool {
+        self.pool.clone()
     }
 
     fn conn(&self) -> Result<r2d2::PooledConnection<PostgresConnectionManager<NoTls>>, StoreError> {

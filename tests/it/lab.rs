@@ -5,12 +5,10 @@
 //! cannot hold exits 1 naming it, bad arguments and bad suites exit 2 naming what is wrong, and
 //! Ctrl-C keeps a consistent partial result.
 
-#[path = "../lab_support/chart_pixels.rs"]
-mod chart_pixels;
+use crate::lab_support::chart_pixels;
 
-use shadelab::lab::chart::{method_colour, Chart, Marker, BACKGROUND, MARKER_RADIUS};
-use shadelab::lab::results::{method_name, LabResults, CSV_COLUMNS};
-use shadelab::scene::Shading;
+use shadelab::lab::chart::method_colour;
+use shadelab::lab::results::{LabResults, CSV_COLUMNS};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 

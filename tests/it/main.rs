@@ -8,6 +8,8 @@
 mod assets_support;
 #[path = "../lab_support/mod.rs"]
 mod lab_support;
+#[path = "../pg_support/mod.rs"]
+mod pg_support;
 #[path = "../server_support/mod.rs"]
 mod server_support;
 
@@ -15,6 +17,7 @@ mod adapters;
 mod auto;
 mod cli;
 mod closed_form;
+mod deploy;
 mod explain;
 mod gltf;
 mod gltf_conformance;
@@ -38,5 +41,6 @@ mod server_fuzz_regressions;
 mod server_workers;
 mod shaders;
 mod stability;
+mod store_suite;
 mod texture;
 mod work;

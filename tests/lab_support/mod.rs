@@ -5,6 +5,12 @@
 
 use shadelab::lab::results::LabResults;
 use std::path::{Path, PathBuf};
+
+// The chart pixel checks, and the names they take from the module that holds them.
+pub mod chart_pixels;
+use shadelab::lab::chart::{method_colour, Chart, Marker, BACKGROUND, MARKER_RADIUS};
+use shadelab::lab::results::method_name;
+use shadelab::scene::Shading;
 use std::process::Command;
 use std::sync::OnceLock;
 

@@ -542,19 +542,32 @@ if (bare) {
   });
 }
 
+/** Records every text the element `id` shows from now on (a MutationObserver in the page: a
+ * step shorter than any polling interval is still seen); `take()` returns them. */
+async function recordTexts(page, id) {
+  await page.evaluate((id) => {
+    const el = document.getElementById(id);
+    window.__texts?.observer.disconnect();
+    const texts = [];
+    const observer = new MutationObserver(() => { if (texts[texts.length - 1] !== el.textContent) texts.push(el.textContent); });
+    observer.observe(el, { childList: true, characterData: true, subtree: true });
+    window.__texts = { observer, texts };
+  }, id);
+  return { take: () => page.evaluate(() => { window.__texts.observer.disconnect(); return window.__texts.texts; }) };
+}
+
 /** Clicks `#sweep-run` and records the status until the sweep stops: its progress texts. */
 async function sweepToEnd(page, t0 = Date.now()) {
+  const recorder = await recordTexts(page, 'sweep-status');
   await page.click('#sweep-run');
-  const progress = [];
   await page.waitForFunction(() => document.body.dataset.sweep === 'running', null, { timeout: 10_000 });
   while (true) {
-    const s = await page.evaluate(() => ({ state: document.body.dataset.sweep, text: document.getElementById('sweep-status').textContent }));
-    if (progress[progress.length - 1] !== s.text) progress.push(s.text);
-    if (s.state !== 'running') break;
+    const state = await page.evaluate(() => document.body.dataset.sweep);
+    if (state !== 'running') break;
     if (Date.now() - t0 > 240_000) throw new Error('the sweep did not finish in 240 s');
     await new Promise((r) => setTimeout(r, 100));
   }
-  return progress;
+  return recorder.take();
 }
 
 // 11. The sweep of the default scene (a sphere over a floor) in this browser; the same sweep with
@@ -662,16 +675,16 @@ await check('compare', async () => {
   await page.click('#tabs [data-tab="methods"]');
   // By the keyboard, as a person who tabs to the button does.
   await page.focus('#methods-run');
+  const recorder = await recordTexts(page, 'methods-status');
   await page.keyboard.press('Enter');
-  const progress = [];
   const t0 = Date.now();
   while (true) {
-    const s = await page.evaluate(() => ({ state: document.body.dataset.compare, text: document.getElementById('methods-status').textContent }));
-    if (progress[progress.length - 1] !== s.text) progress.push(s.text);
-    if (s.state && s.state !== 'running') break;
+    const state = await page.evaluate(() => document.body.dataset.compare);
+    if (state && state !== 'running') break;
     if (Date.now() - t0 > 240_000) throw new Error('the comparison did not finish in 240 s');
     await new Promise((r) => setTimeout(r, 100));
   }
+  const progress = await recorder.take();
   const state = await page.evaluate(() => document.body.dataset.compare);
   const status = await page.textContent('#methods-status');
   const aa = await page.evaluate(() => { const b = document.getElementById('methods-aa'); return { text: b.textContent, agree: b.dataset.agree }; });

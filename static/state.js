@@ -52,9 +52,9 @@ export const state = {
   shaderErrors: null, // the custom shader's diagnostics, with their editor offsets
   drawn: null, // the canonical text of the scene on screen (what Validate sends)
   validated: null, // the canonical text the last validation checked
-  variants: null, // the example's variants shown below the frame, and their PNGs
-  variantBlobs: null,
-  fittedFor: null, // the window and scene size the canvas was last fitted to
+  variants: null, // the open example's variants, drawn below the frame
+  variantBlobs: null, // their frames as drawn there, PNG blobs
+  fittedFor: null, // the scene size (`W×H`) the canvas was last fitted for
 };
 
 export const AUTOSAVE_KEY = 'shadelab.autosave';

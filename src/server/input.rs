@@ -57,7 +57,7 @@ impl ParseBody for ToStore {
 
 /// What a compare request measures the posted frame against.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Against {
+enum Against {
     /// The server's render on its GPU adapter (the default; the Validate button).
     Server,
     /// The f64 ground truth (`/api/reference`).
@@ -341,9 +341,11 @@ pub fn validate(
     })
 }
 
-/// `POST /api/compare`'s body, `{"scene": {...}, "png": "<base64 PNG>"}` (the PNG may also be
-/// a whole `data:image/png;base64,` URL): the validated scene and the PNG's bytes, which must
-/// have the scene's image size. Every problem is listed at once, the scene's under `scene.`.
+/// `POST /api/compare`'s body, `{"scene": {...}, "png": "<base64 PNG>", "against"?}` (the PNG
+/// may also be a whole `data:image/png;base64,` URL; `against` is `"server"`, the default, or
+/// `"reference"`): the validated scene and the PNG's bytes, which must have the scene's image
+/// size, and for `"reference"` the scene whose ground truth it is compared with. Every problem
+/// is listed at once, the scene's under `scene.`; a bad `against` alone, before the rest.
 pub fn compare_request(bytes: &[u8], limits: &Limits) -> Result<CompareRequest, ApiError> {
     use base64::Engine as _;
     const PNG_BASE64: base64::engine::GeneralPurpose = base64::engine::GeneralPurpose::new(

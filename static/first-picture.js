@@ -11,9 +11,14 @@
 //
 // It also holds the frame's geometry (`fitFrame`), which app.js uses for the live canvas, so
 // that the picture and the frame that replaces it have the same place and size.
-// On `/s/{id}` the server's page preloads that render (`<link rel="preload" as="image">`), and
-// the picture is an `Image` of the same URL, so it is taken from the preload; the modules that
-// read a `#scene=` link and the examples are imported only when the scene must be posted.
+// On `/s/{id}` the server writes the picture into the page (`img#first-picture`, at the scene's
+// size, in the frame's place: src/server/page.rs), so it is painted as soon as it has arrived,
+// and this module only sizes it. It imports the link codec and the gallery (14 KB, so that a
+// `#scene=` link's scene is posted without waiting for another module) and nothing of the
+// renderer, and starts the rest of the page (app.js) once the picture is painted.
+
+import { EXAMPLES, DEFAULT_EXAMPLE } from '/examples.js';
+import { payloadOf, decodeScene } from '/share.js';
 
 const params = new URLSearchParams(location.search);
 const frameMode = params.get('frame') === '1';
@@ -58,7 +63,6 @@ export function fitFrame(width, height) {
  * the page will open something else (an unknown example, a damaged link: the page says why). */
 async function openingScene() {
   if (storedId) return { url: `/api/scenes/${encodeURIComponent(storedId)}/render.png` };
-  const [{ EXAMPLES, DEFAULT_EXAMPLE }, { payloadOf, decodeScene }] = await Promise.all([import('/examples.js'), import('/share.js')]);
   const payload = payloadOf(location.hash);
   if (payload) return { text: await decodeScene(payload) };
   const asked = params.get('example');
@@ -77,19 +81,22 @@ async function openingScene() {
 
 const live = () => document.body.dataset.state !== 'loading';
 
-async function showFirstPicture() {
-  const canvas = document.getElementById('view');
-  const slot = document.getElementById('canvas-slot');
-  if (frameMode) document.body.classList.add('frame');
-  else slot.append(canvas);
+const LABEL = "the server's render · starting the live frame…";
+const LABEL_TITLE = 'Drawn by the server (the same WGSL on its software adapter); the live frame, drawn by this browser, replaces it when it is ready.';
+
+/** The picture the server wrote into the page (`/s/{id}`: src/server/page.rs), else a new one
+ * of the opening scene's render, and its label; null when there is none. */
+async function pictureOf() {
+  const written = document.getElementById('first-picture');
+  if (written) return { img: written, label: document.getElementById('first-picture-label'), written: true };
   const opening = await openingScene().catch(() => null);
-  if (!opening || live()) return;
+  if (!opening || live()) return null;
   const img = new Image();
   img.id = 'first-picture';
   img.alt = "the server's render of this scene, shown until the live frame is ready";
   img.dataset.source = 'server';
+  img.setAttribute('elementtiming', 'first-picture');
   if (opening.url) {
-    // The preloaded render (an error answer does not decode: no picture).
     img.src = opening.url;
   } else {
     const controller = new AbortController();
@@ -97,39 +104,64 @@ async function showFirstPicture() {
     watch.observe(document.body, { attributes: true, attributeFilter: ['data-state'] });
     try {
       const r = await fetch('/api/render', { method: 'POST', headers: { 'content-type': 'application/json' }, body: opening.text, signal: controller.signal });
-      if (!r.ok || r.headers.get('content-type') !== 'image/png') return;
+      if (!r.ok || r.headers.get('content-type') !== 'image/png') return null;
       img.src = URL.createObjectURL(await r.blob());
     } catch {
-      return;
+      return null;
     } finally {
       watch.disconnect();
     }
   }
+  const label = document.createElement('span');
+  label.id = 'first-picture-label';
+  label.textContent = LABEL;
+  label.title = LABEL_TITLE;
+  return { img, label, written: false };
+}
+
+/** Sizes the picture and the canvas as the live frame will be (fitFrame), on the full page. */
+function place(img, width, height) {
+  if (frameMode) return true;
+  const canvas = document.getElementById('view');
+  const fit = fitFrame(width, height);
+  if (!fit) return false;
+  img.style.width = canvas.style.width = `${fit.cssWidth}px`;
+  img.style.height = canvas.style.height = `${fit.cssHeight}px`;
+  return true;
+}
+
+async function showFirstPicture() {
+  const canvas = document.getElementById('view');
+  const slot = document.getElementById('canvas-slot');
+  if (frameMode) document.body.classList.add('frame');
+  else slot.append(canvas);
+  const picture = await pictureOf();
+  if (!picture) return;
+  const { img, label, written } = picture;
+  const drop = () => {
+    img.remove();
+    label?.remove();
+    if (img.src.startsWith('blob:')) URL.revokeObjectURL(img.src);
+  };
+  // The server's picture is sized at once from the scene's size it carries (no jump when it
+  // has loaded); a posted scene's once it has decoded.
+  if (written && !place(img, Number(img.getAttribute('width')), Number(img.getAttribute('height')))) return drop();
   try {
     await img.decode();
   } catch {
-    return;
+    // An error answer does not decode: no picture.
+    return drop();
   }
-  if (live()) return;
-  const label = document.createElement('span');
-  label.id = 'first-picture-label';
-  label.textContent = "the server's render · starting the live frame…";
-  label.title = 'Drawn by the server (the same WGSL on its software adapter); the live frame, drawn by this browser, replaces it when it is ready.';
-  const { naturalWidth: width, naturalHeight: height } = img;
-  if (!frameMode) {
-    const fit = fitFrame(width, height);
-    if (!fit) return;
-    img.style.width = canvas.style.width = `${fit.cssWidth}px`;
-    img.style.height = canvas.style.height = `${fit.cssHeight}px`;
+  if (live()) return drop();
+  if (!written) {
+    if (!place(img, img.naturalWidth, img.naturalHeight)) return;
+    (frameMode ? document.body : slot).append(img, label);
   }
-  (frameMode ? document.body : slot).append(img, label);
   document.body.dataset.placeholder = 'shown';
   const done = new MutationObserver(() => {
     if (!live()) return;
     done.disconnect();
-    img.remove();
-    label.remove();
-    if (img.src.startsWith('blob:')) URL.revokeObjectURL(img.src);
+    drop();
     // `withdrawn`: the renderer failed (`data-state=error`): no picture stands in for it.
     document.body.dataset.placeholder = document.body.dataset.state === 'ready' ? 'replaced' : 'withdrawn';
   });
@@ -140,3 +172,16 @@ async function showFirstPicture() {
  * (at most a second) before it opens the GPU device, whose set-up holds the main thread for
  * hundreds of milliseconds and would hold the picture's answer with it. */
 export const firstPicture = showFirstPicture().catch(() => {});
+
+/** The latest app.js starts, in ms from navigation start, when the picture is slower (a
+ * scene the server must render first): the live frame is not held longer than that. */
+const START_BY_MS = 400;
+
+// The rest of the page (app.js: its modules, the renderer's download and compile, which take
+// both cores of a small machine) starts once the picture has been painted — a frame after it
+// is on the page — or at once when there is none, and never after START_BY_MS.
+const painted = () => new Promise((resolve) => requestAnimationFrame(() => setTimeout(resolve, 0)));
+const latest = new Promise((resolve) => setTimeout(resolve, Math.max(0, START_BY_MS - performance.now())));
+Promise.race([firstPicture.then(painted), latest])
+  .then(() => import('/app.js'))
+  .catch((e) => console.error('shadelab: the page could not start:', e));

@@ -41,6 +41,11 @@ pub struct ServeArgs {
     /// Deadline of one render, e.g. `10s`, `2500ms`; the worker is killed and replaced past it.
     #[arg(long, value_parser = parse_duration, default_value = "10s")]
     pub render_timeout: Duration,
+    /// The longest a render of a scene with `"auto"` spends checking the model's choice
+    /// against the ground truth before it draws the model's choice unchecked (such a render
+    /// is not cached, so a later request checks again). Keep it below `--render-timeout`.
+    #[arg(long, value_parser = parse_duration, default_value = "4s")]
+    pub auto_check: Duration,
     /// Renders waiting for a worker; beyond this, 503 with Retry-After.
     #[arg(long, default_value_t = 32)]
     pub queue: usize,

@@ -145,6 +145,7 @@ async fn run(args: ServeArgs) -> anyhow::Result<()> {
             workers: limits.workers,
             queue: limits.queue_length,
             deadline: args.render_timeout,
+            auto_check: args.auto_check,
             max_jobs_per_worker: args.worker_max_jobs.max(1),
         },
         telemetry.clone(),

@@ -1,12 +1,14 @@
 //! The playground's page: `GET /` and `GET /s/{id}` (a stored scene opened in it), the static
 //! `index.html` with the tags that point it at the content-hashed builds `pkg/manifest.json`
-//! names. Nothing from the request is written into the page.
+//! names, and on `/s/{id}` the stored scene's picture (static/first-picture.js). Nothing from
+//! the request is written into the page but the id of a scene this server stored (checked)
+//! and whether it asked for the frame alone (`?frame=1`: the body's class).
 
 use super::error::ApiError;
 use super::input;
 use super::scenes::stored_scene;
-use super::state::{AppRef, AppState};
-use axum::extract::{Path, State};
+use super::state::{blocking, AppRef, AppState};
+use axum::extract::{Path, Query, State};
 use axum::http::{header, HeaderValue, StatusCode};
 use axum::response::{IntoResponse, Response};
 
@@ -68,10 +70,34 @@ fn build_tags(manifest: &[u8]) -> String {
     tags
 }
 
-/// The page; `preload`, a stored scene's id (checked: 16 base64url characters), adds a
-/// `<link rel="preload">` of its render so that the first picture (static/first-picture.js)
-/// is on its way while the page's scripts load.
-async fn index_html(state: &AppState, preload: Option<&str>) -> Response {
+/// What the page opens with, where the server knows it: a stored scene's picture (`/s/{id}`)
+/// and the frame-only layout (`?frame=1`).
+#[derive(Default)]
+struct Opening {
+    /// A stored scene's id (checked: 16 base64url characters) and its image size.
+    picture: Option<(String, u32, u32)>,
+    frame: bool,
+}
+
+/// `?frame=1`: the frame-only page (docs/playground.md#embedding).
+#[derive(serde::Deserialize, Default)]
+pub struct PageQuery {
+    frame: Option<String>,
+}
+
+impl PageQuery {
+    fn frame(&self) -> bool {
+        self.frame.as_deref() == Some("1")
+    }
+}
+
+/// The page. With a stored scene's picture it carries, before the first script, a
+/// `<link rel="preload">` of its render, and where the frame will be, the `img#first-picture`
+/// of it with its label (static/first-picture.js sizes it and takes it away when the live
+/// frame is ready): the picture is painted as soon as it and the style sheet have arrived,
+/// whatever the scripts are doing. `?frame=1` gives the body its `frame` class here, so that
+/// the frame-only layout is the first one painted.
+async fn index_html(state: &AppState, opening: &Opening) -> Response {
     let mut page = match state.site.read("index.html").await {
         Some(bytes) => String::from_utf8_lossy(&bytes).into_owned(),
         None => super::FALLBACK_INDEX.to_string(),
@@ -81,10 +107,26 @@ async fn index_html(state: &AppState, preload: Option<&str>) -> Response {
             page.insert_str(at, &build_tags(&manifest));
         }
     }
-    if let Some(id) = preload.filter(|id| input::is_scene_id(id)) {
-        // Before the first script, so the fetch starts before the modules are asked for.
-        if let Some(at) = page.find("<script").or_else(|| page.find("</head>")) {
-            page.insert_str(at, &preload_tag(id));
+    if opening.frame {
+        page = page.replacen("<body ", "<body class=\"frame\" ", 1);
+    }
+    if let Some((id, width, height)) = &opening.picture {
+        if input::is_scene_id(id) {
+            // Before the first script, so the fetch starts before the modules are asked for.
+            if let Some(at) = page.find("<script").or_else(|| page.find("</head>")) {
+                page.insert_str(at, &preload_tag(id));
+            }
+            // The frame-only page: beside the canvas, at the top left; else in the frame's slot.
+            let (anchor, after) = if opening.frame {
+                ("<canvas id=\"view\"", "</canvas>")
+            } else {
+                ("<div id=\"canvas-slot\"", ">")
+            };
+            if let Some(at) = page.find(anchor) {
+                if let Some(end) = page[at..].find(after) {
+                    page.insert_str(at + end + after.len(), &picture_tags(id, *width, *height));
+                }
+            }
         }
     }
     let mut response = (StatusCode::OK, page).into_response();
@@ -97,16 +139,35 @@ async fn index_html(state: &AppState, preload: Option<&str>) -> Response {
     response
 }
 
-/// The first picture's preload on `/s/{id}`, before the scripts: the PNG the page's first
-/// script shows as an `Image` of the same URL.
+/// The first picture's preload on `/s/{id}`, before the scripts.
 fn preload_tag(id: &str) -> String {
     format!(
         "<link rel=\"preload\" as=\"image\" fetchpriority=\"high\" href=\"/api/scenes/{id}/render.png\">\n"
     )
 }
 
-pub async fn index(State(state): AppRef) -> Response {
-    index_html(&state, None).await
+/// The first picture on `/s/{id}`: the stored scene's render at the scene's size, labelled as
+/// the server's (the same words static/first-picture.js writes for a posted scene's).
+fn picture_tags(id: &str, width: u32, height: u32) -> String {
+    format!(
+        "<img id=\"first-picture\" src=\"/api/scenes/{id}/render.png\" width=\"{width}\" height=\"{height}\" \
+         alt=\"the server's render of this scene, shown until the live frame is ready\" data-source=\"server\" \
+         elementtiming=\"first-picture\" fetchpriority=\"high\">\
+         <span id=\"first-picture-label\" title=\"{LABEL_TITLE}\">{LABEL}</span>"
+    )
+}
+
+/// The first picture's label and its title: static/first-picture.js writes the same two for a
+/// posted scene's picture (the browser suite's first-picture check reads both pages' labels).
+const LABEL: &str = "the server's render · starting the live frame…";
+const LABEL_TITLE: &str = "Drawn by the server (the same WGSL on its software adapter); the live frame, drawn by this browser, replaces it when it is ready.";
+
+pub async fn index(State(state): AppRef, Query(query): Query<PageQuery>) -> Response {
+    let opening = Opening {
+        picture: None,
+        frame: query.frame(),
+    };
+    index_html(&state, &opening).await
 }
 
 /// The playground opened on a stored scene: the same static page (it reads the id from its
@@ -115,14 +176,34 @@ pub async fn index(State(state): AppRef) -> Response {
 pub async fn shared_scene(
     State(state): AppRef,
     Path(id): Path<String>,
+    Query(query): Query<PageQuery>,
 ) -> Result<Response, ApiError> {
     // An unknown id still gets the page (with a 404 status): the page says in one line that
     // no such scene is stored and opens the default scene (`?frame=1`: the line alone), rather
     // than a person meeting raw JSON (docs/playground.md).
+    let frame = query.frame();
     match stored_scene(&state, &id).await {
-        Ok(_) => Ok(index_html(&state, Some(&id)).await),
+        Ok(body) => {
+            // The picture's size is the scene's (a stored scene parses; one that does not under
+            // this server's limits gets no picture, and its render says why).
+            let limits = state.limits.clone();
+            let size = blocking(move || input::scene_request(&body, Some(&limits)))
+                .await
+                .ok()
+                .and_then(Result::ok)
+                .map(|v| (v.scene.image.width, v.scene.image.height));
+            let opening = Opening {
+                picture: size.map(|(w, h)| (id, w, h)),
+                frame,
+            };
+            Ok(index_html(&state, &opening).await)
+        }
         Err(e) if e.status == StatusCode::NOT_FOUND => {
-            let mut page = index_html(&state, None).await;
+            let opening = Opening {
+                picture: None,
+                frame,
+            };
+            let mut page = index_html(&state, &opening).await;
             *page.status_mut() = StatusCode::NOT_FOUND;
             Ok(page)
         }

@@ -33,6 +33,8 @@ pub struct PoolConfig {
     pub workers: usize,
     pub queue: usize,
     pub deadline: Duration,
+    /// `--auto-check`: what a worker spends checking auto's choice.
+    pub auto_check: Duration,
     pub max_jobs_per_worker: u64,
 }
 
@@ -90,7 +92,9 @@ async fn spawn_worker(config: &PoolConfig) -> Result<(Worker, String), String> {
     let mut cmd = tokio::process::Command::new(&config.exe);
     cmd.arg("worker")
         .arg("--hard-deadline-ms")
-        .arg((config.deadline + WATCHDOG_GRACE).as_millis().to_string());
+        .arg((config.deadline + WATCHDOG_GRACE).as_millis().to_string())
+        .arg("--auto-check-ms")
+        .arg(config.auto_check.as_millis().max(1).to_string());
     if let Some(adapter) = &config.adapter {
         cmd.arg("--adapter").arg(adapter);
     }

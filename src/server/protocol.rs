@@ -177,6 +177,10 @@ pub enum Reply {
         /// What `"auto"` drew, as the `x-auto` header's JSON; empty without auto.
         #[serde(default)]
         auto: String,
+        /// Auto's choice was drawn without its check (it ran out of time or could not run):
+        /// the server does not cache this render, so a later request checks again.
+        #[serde(default)]
+        unchecked: bool,
     },
     /// Blob 0: the server's render (PNG); blob 1: the diff heatmap (PNG).
     Compared { render_ms: f64, metrics: Metrics },
@@ -344,6 +348,7 @@ mod tests {
                 render_ms: 1.0,
                 warnings: vec![],
                 auto: String::new(),
+                unchecked: false,
             },
             vec![vec![7; 100]],
         );
@@ -359,6 +364,7 @@ mod tests {
                 render_ms: 2.5,
                 warnings: vec![],
                 auto: String::new(),
+                unchecked: false,
             },
             vec![vec![9; 5000]],
         );

@@ -124,16 +124,17 @@ impl AppState {
             },
         };
         let outcome = self.pool.submit(&request, blobs).await?;
-        let (render_ms, warnings, auto, png) =
+        let (render_ms, warnings, auto, unchecked, png) =
             match (outcome.reply, outcome.blobs.into_iter().next()) {
                 (
                     Reply::Image {
                         render_ms,
                         warnings,
                         auto,
+                        unchecked,
                     },
                     Some(png),
-                ) => (render_ms, warnings, auto, png),
+                ) => (render_ms, warnings, auto, unchecked, png),
                 (reply, _) => return Err(failure(reply)),
             };
         tracing::info!(
@@ -151,6 +152,15 @@ impl AppState {
             warnings: ascii_json(&serde_json::to_value(&warnings).unwrap_or_default()),
             auto,
         };
+        if unchecked {
+            // Auto's choice drawn without its check (`--auto-check` ran out): not kept, so
+            // the next request for this scene checks it again.
+            tracing::warn!(id = %v.id, "auto's choice drawn unchecked: not cached");
+            return Ok(Rendered {
+                image,
+                cache_hit: false,
+            });
+        }
         let store = self.store.clone();
         let cached = image.clone();
         // Caching is best effort and off the response's path.

@@ -33,11 +33,15 @@ pub struct WorkerArgs {
     /// a grace period; the server normally kills the worker first).
     #[arg(long, default_value_t = 60_000)]
     pub hard_deadline_ms: u64,
+    /// The longest auto's check of the model's choice runs (`shadelab serve --auto-check`).
+    #[arg(long, default_value_t = 4_000)]
+    pub auto_check_ms: u64,
 }
 
 /// The worker's main loop. Returns when stdin closes (the server is done with it).
 pub fn run(args: WorkerArgs) -> anyhow::Result<()> {
     let started_job = Arc::new(AtomicU64::new(0));
+    let auto_check = Duration::from_millis(args.auto_check_ms.max(1));
     spawn_watchdog(started_job.clone(), args.hard_deadline_ms);
     let stdin = std::io::stdin();
     let stdout = std::io::stdout();
@@ -63,7 +67,7 @@ pub fn run(args: WorkerArgs) -> anyhow::Result<()> {
         let request: Request = message.header()?;
         started_job.store(epoch.elapsed().as_millis() as u64 + 1, Ordering::SeqCst);
         let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-            handle(&mut renderer, request, message.blobs)
+            handle(&mut renderer, request, message.blobs, auto_check)
         }));
         started_job.store(0, Ordering::SeqCst);
         let (reply, fatal) = match outcome {
@@ -147,17 +151,22 @@ impl AssetLookup for RequestAssets {
     }
 }
 
-fn handle(renderer: &mut NativeRenderer, request: Request, mut blobs: Vec<Vec<u8>>) -> Message {
+fn handle(
+    renderer: &mut NativeRenderer,
+    request: Request,
+    mut blobs: Vec<Vec<u8>>,
+    auto_check: Duration,
+) -> Message {
     match request {
         Request::Render { scene, assets } => {
             let assets = RequestAssets::new(assets, blobs);
             match parse(&scene) {
                 Ok(scene) => {
                     let start = Instant::now();
-                    let (scene, auto) = auto_checked(renderer, scene, &assets);
+                    let (scene, auto, checked) = auto_checked(renderer, scene, &assets, auto_check);
                     match render(renderer, &scene, &assets) {
                         Ok((image, _, warnings)) => {
-                            image_reply(&image, ms_since(start), warnings, auto)
+                            image_reply(&image, ms_since(start), warnings, auto, !checked)
                         }
                         Err(e) => e,
                     }
@@ -175,7 +184,7 @@ fn handle(renderer: &mut NativeRenderer, request: Request, mut blobs: Vec<Vec<u8
                     match crate::reference::render_with(&scene, &assets, &TextureLimits::default())
                     {
                         Ok(image) => {
-                            image_reply(&image, ms_since(start), Vec::new(), String::new())
+                            image_reply(&image, ms_since(start), Vec::new(), String::new(), false)
                         }
                         Err(e) => {
                             bad_input("the reference cannot render this scene", "$", e.to_string())
@@ -260,36 +269,36 @@ fn scene_errors(error: &str, errors: Vec<crate::scene::SceneError>) -> Message {
     Message::new(&reply, vec![])
 }
 
-/// The longest [`auto_checked`] measures before it gives up and draws the model's choice.
-const AUTO_CHECK_BUDGET: std::time::Duration = std::time::Duration::from_secs(4);
-
 /// `"auto"` resolved as `shadelab render` resolves it: the model's proposal checked against the
-/// f64 ground truth on this worker's adapter (`lab::auto_fit::checked`); the scene to draw and the
-/// `x-auto` JSON of what it chose. A scene without auto comes back as it is. Where the check
-/// cannot run (the truth or the GPU cannot draw the scene, or it takes longer than
-/// [`AUTO_CHECK_BUDGET`]), the model's choice goes on to the render, which names what is wrong.
+/// f64 ground truth on this worker's adapter (`lab::auto_fit::checked`); the scene to draw, the
+/// `x-auto` JSON of what it chose, and whether that was checked. A scene without auto comes back
+/// as it is (checked: nothing to check). Where the check cannot run (the truth or the GPU cannot
+/// draw the scene, or it takes longer than `budget`, `--auto-check`), the model's choice goes on
+/// to the render, which names what is wrong, unchecked: the server does not cache it.
 fn auto_checked(
     renderer: &mut NativeRenderer,
     scene: Scene,
     assets: &RequestAssets,
-) -> (Scene, String) {
+    budget: Duration,
+) -> (Scene, String, bool) {
     use crate::auto;
     use crate::lab::auto_fit;
     if !scene.uses_auto() {
-        return (scene, String::new());
+        return (scene, String::new(), true);
     }
     let model = auto::AutoModel::builtin();
     // Within the render's deadline (10 s by default) whatever the scene.
-    let checked = auto_fit::checked_on(renderer, &scene, model, assets, Some(AUTO_CHECK_BUDGET));
-    let (resolved, choices) = match checked {
-        Ok(c) => (c.scene, c.choices),
+    let checked = auto_fit::checked_on(renderer, &scene, model, assets, Some(budget));
+    let (resolved, choices, checked) = match checked {
+        Ok(c) => (c.scene, c.choices, true),
         Err(e) => {
             log::warn!("auto: the model's choice could not be checked ({e:#}); drawn unchecked");
-            auto::resolve(&scene, model)
+            let (scene, choices) = auto::resolve(&scene, model);
+            (scene, choices, false)
         }
     };
     let json = serde_json::to_string(&choices).unwrap_or_default();
-    (resolved, json)
+    (resolved, json, checked)
 }
 
 fn render(
@@ -353,12 +362,14 @@ fn image_reply(
     render_ms: f64,
     warnings: Vec<crate::scene::SceneError>,
     auto: String,
+    unchecked: bool,
 ) -> Message {
     Message::new(
         &Reply::Image {
             render_ms,
             warnings,
             auto,
+            unchecked,
         },
         vec![encode_png(image)],
     )

@@ -438,7 +438,19 @@ fn the_cli_prints_one_auto_line_per_auto_object() {
 
 #[test]
 fn the_api_says_what_auto_chose_in_x_auto() {
-    let server = server_support::Server::start("auto-api", &["--workers", "1"]);
+    // A check that always has time to finish, however loaded the machine (the default 4 s ran
+    // out under the whole suite's load once, and the model's choice was drawn).
+    let server = server_support::Server::start(
+        "auto-api",
+        &[
+            "--workers",
+            "1",
+            "--auto-check",
+            "60s",
+            "--render-timeout",
+            "90s",
+        ],
+    );
     let http = server_support::client();
     let text = std::fs::read_to_string(lab_dir().join("heldout").join("two-spheres.json")).unwrap();
     let scene = parse_scene(&text).unwrap();
@@ -501,6 +513,8 @@ fn the_api_says_what_auto_chose_in_x_auto() {
     assert_eq!(r.status(), 200);
     let header: Value = serde_json::from_str(r.headers()["x-auto"].to_str().unwrap()).unwrap();
     assert_eq!(header, expected);
+    // A checked render is cached (the control of the next test's uncached unchecked one).
+    assert_eq!(r.headers()["x-cache"], "hit");
 
     // Without auto there is no header.
     let r = http
@@ -511,4 +525,37 @@ fn the_api_says_what_auto_chose_in_x_auto() {
         .unwrap();
     assert_eq!(r.status(), 200);
     assert!(r.headers().get("x-auto").is_none());
+}
+
+/// A check that runs out of time draws the model's choice and says so in `x-auto`, and that
+/// render is not cached: the next request checks again rather than serving it for good.
+#[test]
+fn an_unchecked_auto_render_is_not_cached() {
+    let server =
+        server_support::Server::start("auto-unchecked", &["--workers", "1", "--auto-check", "1ms"]);
+    let http = server_support::client();
+    let text = std::fs::read_to_string(lab_dir().join("heldout").join("two-spheres.json")).unwrap();
+    let scene = parse_scene(&text).unwrap();
+    let (model_scene, model_choices) = auto::resolve(&scene, AutoModel::builtin());
+    let mut gpu = shadelab::gpu::native::NativeRenderer::new(None).expect("an adapter");
+    let model_png = gpu.render(&model_scene).unwrap();
+    for attempt in 0..2 {
+        let r = http
+            .post(server.url("/api/render"))
+            .header("content-type", "application/json")
+            .body(text.clone())
+            .send()
+            .unwrap();
+        assert_eq!(r.status(), 200);
+        assert_eq!(r.headers()["x-cache"], "miss", "request {attempt}: cached");
+        let header: Value = serde_json::from_str(r.headers()["x-auto"].to_str().unwrap()).unwrap();
+        assert_eq!(header, serde_json::to_value(&model_choices).unwrap());
+        let png = image::load_from_memory(&r.bytes().unwrap())
+            .unwrap()
+            .to_rgba8();
+        assert!(
+            png == model_png,
+            "request {attempt}: not the model's choice drawn"
+        );
+    }
 }

@@ -15,6 +15,7 @@ mod server_support;
 
 mod adapters;
 mod auto;
+mod build_profile;
 mod cli;
 mod closed_form;
 mod deploy;

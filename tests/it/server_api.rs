@@ -184,8 +184,40 @@ fn every_route_answers_its_happy_path() {
         page.find(&preload) < page.find("<script"),
         "before the scripts"
     );
+    // And the picture itself where the frame will be, at the scene's size, labelled; on the
+    // frame-only page (`?frame=1`) beside the canvas, the body already in its frame layout.
+    let size = shadelab::scene::parse_scene(&scene).unwrap().image;
+    let picture = format!(
+        "<img id=\"first-picture\" src=\"/api/scenes/{id}/render.png\" width=\"{}\" height=\"{}\"",
+        size.width, size.height
+    );
+    let slot = "<div id=\"canvas-slot\">";
+    assert!(page.contains(&format!("{slot}{picture}")), "{page}");
+    assert!(page.contains("<span id=\"first-picture-label\""), "{page}");
+    assert!(!page.contains("<body class=\"frame\""), "{page}");
+    let framed = http
+        .get(server.url(&format!("/s/{id}?backend=webgl&frame=1")))
+        .send()
+        .unwrap();
+    assert_eq!(framed.status(), 200);
+    let framed = framed.text().unwrap();
+    assert!(framed.contains("<body class=\"frame\""), "{framed}");
+    let canvas_end = framed.find("</canvas>").unwrap() + "</canvas>".len();
+    assert!(framed[canvas_end..].starts_with(&picture), "{framed}");
+    assert!(!framed.contains(&format!("{slot}<img")), "{framed}");
+    // The controls: `/` has no picture and no preload, and `?frame=1` is its frame layout only.
     let home = http.get(server.url("/")).send().unwrap().text().unwrap();
     assert!(!home.contains("rel=\"preload\" as=\"image\""), "{home}");
+    assert!(!home.contains("id=\"first-picture\""), "{home}");
+    assert!(!home.contains("<body class=\"frame\""), "{home}");
+    let home_frame = http
+        .get(server.url("/?frame=1"))
+        .send()
+        .unwrap()
+        .text()
+        .unwrap();
+    assert!(home_frame.contains("<body class=\"frame\""), "{home_frame}");
+    assert!(!home_frame.contains("id=\"first-picture\""), "{home_frame}");
 
     // Assets: a PNG stored by the hash of its bytes, usable from a scene.
     let texture = png_of(&image::RgbaImage::from_fn(8, 8, |x, y| {
@@ -640,6 +672,7 @@ fn responses_carry_the_security_headers_and_refuse_other_origins() {
     let text = r.text().unwrap();
     assert!(text.contains("id=\"view\""), "not the page: {text}");
     assert!(!text.contains("rel=\"preload\" as=\"image\""), "{text}");
+    assert!(!text.contains("id=\"first-picture\""), "{text}");
     assert!(
         !text.contains("<script>") && !text.contains("alert(1)"),
         "{text}"

@@ -17,11 +17,14 @@
 // It starts `shadelab serve` (the release build in $CARGO_TARGET_DIR, else the debug one) on the
 // checkout's static/, stores the bench scene (1 light), and loads, interleaved, in a fresh
 // browser each, twice in each: the playground at `/s/{id}` (the server's `render.png`) and at
-// `/#scene=` (`POST /api/render`), and three.js's bench page. The server's renders are cached
-// from the first load on, as they are for every visitor after the first. The first picture is
-// when the server's render is on the page and its centre pixel has been read back to script
-// (drawImage into a 2D canvas, then getImageData: the bench's rule for a first frame); the
-// live frame is when the page says `data-state=ready` (presented). Each is a median of the
+// `/#scene=` (`POST /api/render`), three.js's bench page, and that page again as the A/A
+// control. The server's renders are cached from the first load on, as they are for every
+// visitor after the first. The first picture is timed two ways: read back — the server's
+// render decoded and its centre pixel read back to script (drawImage into a 2D canvas, then
+// getImageData), three.js's rule for its first frame (drawn and read back), so the two compare
+// alike — and painted: the Element Timing entry of `img#first-picture` (`elementtiming`), its
+// `renderTime`, when a frame holding it was presented (a frame or so later). The live frame is
+// when the page says `data-state=ready` (presented). Each is a median of the
 // loads with its 95 % interval, and the ratio to three.js's first frame is the median of the
 // per-load ratios (a load is every variant once), with its interval. `--write-docs` puts the
 // table into docs/performance.md and README.md between <!-- first-picture:begin --> and
@@ -155,23 +158,34 @@ async function shadelabServe() {
   return { url, build: path.basename(path.dirname(exe)), stop: () => { child.kill(); fs.rmSync(data, { recursive: true, force: true }); } };
 }
 
-/** In the playground page, from its first moment: when the server's picture is on the page and
- * its centre pixel read back, and when the live frame is ready (ms from navigation start). */
+/** In the playground page, from its first moment, when the server's picture was (1) decoded
+ * and its centre pixel read back to script — three.js's rule for its first frame (drawn and
+ * read back), so the two compare alike — and (2) painted: its Element Timing entry's
+ * `renderTime` (`img#first-picture` carries `elementtiming`), a frame or so later; and when
+ * the live frame is ready (ms from navigation start). */
 function watchFirstPicture() {
   window.__bench = {};
+  new PerformanceObserver((list) => {
+    for (const e of list.getEntries()) {
+      if (e.identifier === 'first-picture' && !window.__bench.painted) window.__bench.painted = e.renderTime || e.loadTime;
+    }
+  }).observe({ type: 'element', buffered: true });
   new MutationObserver((records) => {
     for (const rec of records) {
       for (const n of rec.addedNodes) {
-        if (n.id !== 'first-picture' || window.__bench.picture) continue;
-        const c = document.createElement('canvas');
-        c.width = c.height = 1;
-        const g = c.getContext('2d', { willReadFrequently: true });
-        g.drawImage(n, n.naturalWidth / 2, n.naturalHeight / 2, 1, 1, 0, 0, 1, 1);
-        g.getImageData(0, 0, 1, 1);
-        window.__bench.picture = performance.now();
+        if (n.id !== 'first-picture' || window.__bench.seen) continue;
+        window.__bench.seen = true;
+        n.decode().then(() => {
+          const c = document.createElement('canvas');
+          c.width = c.height = 1;
+          const g = c.getContext('2d', { willReadFrequently: true });
+          g.drawImage(n, n.naturalWidth / 2, n.naturalHeight / 2, 1, 1, 0, 0, 1, 1);
+          g.getImageData(0, 0, 1, 1);
+          window.__bench.picture = performance.now();
+        }, () => {});
       }
-      if (rec.type === 'attributes' && document.body.dataset.state === 'ready' && !window.__bench.live) window.__bench.live = performance.now();
     }
+    if (document.body?.dataset.state === 'ready' && !window.__bench.live) window.__bench.live = performance.now();
   }).observe(document, { subtree: true, childList: true, attributes: true, attributeFilter: ['data-state'] });
 }
 
@@ -193,6 +207,9 @@ async function firstPicture() {
     { name: 'playground, /s/{id} (render.png)', engine: 'shadelab', url: `${server.url}/s/${id}${webgl}` },
     { name: 'playground, #scene= (POST /api/render)', engine: 'shadelab', url: `${server.url}/${webgl}#scene=${hash}` },
     { name: 'three.js', engine: 'three', url: `${server.url}/bench/index.html?engine=three&lights=${lights}&frames=1` },
+    // The A/A control: the same page again, as a variant of its own: its ratio says how far the
+    // method's noise alone moves a ratio from 1.
+    { name: 'three.js again (A/A control)', engine: 'three', control: true, url: `${server.url}/bench/index.html?engine=three&lights=${lights}&frames=1` },
   ];
   const got = {}; // `${variant}/${page}` → [{ picture, live }]
   for (let i = 0; i < n; i++) {
@@ -207,17 +224,19 @@ async function firstPicture() {
           await page.waitForFunction(() => window.benchResult, null, { timeout: 120_000 });
           const r = await page.evaluate(() => window.benchResult);
           if (r.error) throw new Error(`three.js: ${r.error}`);
-          s = { picture: r.firstFrameMs, live: r.firstFrameMs };
+          s = { picture: r.firstFrameMs, painted: null, live: r.firstFrameMs };
         } else {
           await page.addInitScript(watchFirstPicture);
           await page.goto(v.url);
           await page.waitForFunction(() => window.__bench?.live, null, { timeout: 120_000 });
           s = await page.evaluate(() => window.__bench);
-          if (!s.picture) s.picture = s.live; // no picture came before the live frame
+          // No picture came before the live frame: the live frame is the first picture.
+          if (!s.picture) s.picture = s.live;
+          if (!s.painted) s.painted = s.live;
         }
         await page.close();
         (got[`${v.name}/${which}`] ||= []).push(s);
-        console.error(`load ${i + 1}/${n} ${v.name}, ${which} page: first picture ${s.picture.toFixed(0)} ms, live ${s.live.toFixed(0)} ms`);
+        console.error(`load ${i + 1}/${n} ${v.name}, ${which} page: first picture ${s.picture.toFixed(0)} ms${s.painted ? ` (painted ${s.painted.toFixed(0)})` : ''}, live ${s.live.toFixed(0)} ms`);
       }
       await context.close();
       fs.rmSync(userDataDir, { recursive: true, force: true });
@@ -229,23 +248,27 @@ async function firstPicture() {
   const ratio = (x) => `${x.median.toFixed(2)}× [${x.lo.toFixed(2)}, ${x.hi.toFixed(2)}]`;
   const coverage = medianInterval(Array.from({ length: n }, (_, i) => i)).coverage;
   const lines = [];
-  lines.push(`\`node web/bench/first-frame.mjs --first-picture --loads ${n} --backend ${backend} --lights ${lights}\`, ${utcMinute()} UTC, ${os.cpus().length} cores, headless Chromium ${chromiumVersion}, the ${backend === 'webgl' ? 'WebGL2' : 'WebGPU'} path, the bench scene (${lights} light, 512²), \`shadelab serve\` (${server.build} build), its renders cached after the first load. ms from navigation start: median [95 % interval] of ${n} fresh browsers (the interval covers ${(coverage * 100).toFixed(1)} %), each variant once per load, interleaved; the ratio is the median of the per-load ratios to three.js's first frame on the same page of its browser.`);
+  lines.push(`\`node web/bench/first-frame.mjs --first-picture --loads ${n} --backend ${backend} --lights ${lights}\`, ${utcMinute()} UTC, ${os.cpus().length} cores, headless Chromium ${chromiumVersion}, the ${backend === 'webgl' ? 'WebGL2' : 'WebGPU'} path, the bench scene (${lights} light, 512²), \`shadelab serve\` (${server.build} build), its renders cached after the first load. The first picture read back: the server's render decoded and its centre pixel read back to script (three.js's rule for its first frame); painted: its Element Timing \`renderTime\`; the live frame: \`data-state=ready\`. ms from navigation start: median [95 % interval] of ${n} fresh browsers (the interval covers ${(coverage * 100).toFixed(1)} %), each variant once per load, interleaved; the ratio is the median of the per-load ratios to three.js's first frame on the same page of its browser.`);
   lines.push('');
-  lines.push('| page | variant | first picture | × three.js\'s first frame | live frame ready | × three.js\'s first frame |');
-  lines.push('|---|---|---:|---:|---:|---:|');
+  lines.push('| page | variant | first picture: read back | × three.js\'s first frame | painted | × three.js\'s first frame | live frame ready | × three.js\'s first frame |');
+  lines.push('|---|---|---:|---:|---:|---:|---:|---:|');
   for (const which of ['first', 'second']) {
     const three = got[`three.js/${which}`].map((s) => s.picture);
     for (const v of pages) {
       const xs = got[`${v.name}/${which}`];
       const pic = medianInterval(xs.map((s) => s.picture));
-      const live = medianInterval(xs.map((s) => s.live));
-      if (v.engine === 'three') {
-        lines.push(`| ${which} in its browser | three.js (its first frame, read back) | ${fmt(pic)} | 1.00× | — | — |`);
+      const of = (f) => ratio(medianInterval(xs.map((s, i) => f(s) / three[i])));
+      if (v.engine === 'three' && !v.control) {
+        lines.push(`| ${which} in its browser | three.js (its first frame, drawn and read back) | ${fmt(pic)} | 1.00× | — | — | — | — |`);
         continue;
       }
-      const r1 = medianInterval(xs.map((s, i) => s.picture / three[i]));
-      const r2 = medianInterval(xs.map((s, i) => s.live / three[i]));
-      lines.push(`| ${which} in its browser | ${v.name} | ${fmt(pic)} | ${ratio(r1)} | ${fmt(live)} | ${ratio(r2)} |`);
+      if (v.control) {
+        lines.push(`| ${which} in its browser | ${v.name} | ${fmt(pic)} | ${of((s) => s.picture)} | — | — | — | — |`);
+        continue;
+      }
+      const painted = medianInterval(xs.map((s) => s.painted));
+      const live = medianInterval(xs.map((s) => s.live));
+      lines.push(`| ${which} in its browser | ${v.name} | ${fmt(pic)} | ${of((s) => s.picture)} | ${fmt(painted)} | ${of((s) => s.painted)} | ${fmt(live)} | ${of((s) => s.live)} |`);
     }
   }
   const text = lines.join('\n');

@@ -533,26 +533,18 @@ fn the_api_says_what_auto_chose_in_x_auto() {
 fn an_unchecked_auto_render_is_not_cached() {
     let server =
         server_support::Server::start("auto-unchecked", &["--workers", "1", "--auto-check", "1ms"]);
-    let http = server_support::client();
     let text = std::fs::read_to_string(lab_dir().join("heldout").join("two-spheres.json")).unwrap();
     let scene = parse_scene(&text).unwrap();
     let (model_scene, model_choices) = auto::resolve(&scene, AutoModel::builtin());
     let mut gpu = shadelab::gpu::native::NativeRenderer::new(None).expect("an adapter");
     let model_png = gpu.render(&model_scene).unwrap();
     for attempt in 0..2 {
-        let r = http
-            .post(server.url("/api/render"))
-            .header("content-type", "application/json")
-            .body(text.clone())
-            .send()
-            .unwrap();
+        let r = server_support::post_json(&server, "/api/render", &text);
         assert_eq!(r.status(), 200);
         assert_eq!(r.headers()["x-cache"], "miss", "request {attempt}: cached");
         let header: Value = serde_json::from_str(r.headers()["x-auto"].to_str().unwrap()).unwrap();
         assert_eq!(header, serde_json::to_value(&model_choices).unwrap());
-        let png = image::load_from_memory(&r.bytes().unwrap())
-            .unwrap()
-            .to_rgba8();
+        let png = server_support::decode_png(&r.bytes().unwrap());
         assert!(
             png == model_png,
             "request {attempt}: not the model's choice drawn"

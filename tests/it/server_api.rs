@@ -206,16 +206,12 @@ fn every_route_answers_its_happy_path() {
     assert!(framed[canvas_end..].starts_with(&picture), "{framed}");
     assert!(!framed.contains(&format!("{slot}<img")), "{framed}");
     // The controls: `/` has no picture and no preload, and `?frame=1` is its frame layout only.
-    let home = http.get(server.url("/")).send().unwrap().text().unwrap();
+    let page_of = |path: &str| http.get(server.url(path)).send().unwrap().text().unwrap();
+    let home = page_of("/");
     assert!(!home.contains("rel=\"preload\" as=\"image\""), "{home}");
     assert!(!home.contains("id=\"first-picture\""), "{home}");
     assert!(!home.contains("<body class=\"frame\""), "{home}");
-    let home_frame = http
-        .get(server.url("/?frame=1"))
-        .send()
-        .unwrap()
-        .text()
-        .unwrap();
+    let home_frame = page_of("/?frame=1");
     assert!(home_frame.contains("<body class=\"frame\""), "{home_frame}");
     assert!(!home_frame.contains("id=\"first-picture\""), "{home_frame}");
 

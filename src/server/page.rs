@@ -79,16 +79,16 @@ struct Opening {
     frame: bool,
 }
 
-/// `?frame=1`: the frame-only page (docs/playground.md#embedding).
-#[derive(serde::Deserialize, Default)]
-pub struct PageQuery {
-    frame: Option<String>,
-}
+/// The page's query, as pairs: any query is accepted (a repeated or unknown parameter is not an
+/// error for a page), and `?frame=1` asks for the frame-only page (docs/playground.md), read as
+/// the page's script reads it (`URLSearchParams.get`: the first `frame`).
+pub type PageQuery = Vec<(String, String)>;
 
-impl PageQuery {
-    fn frame(&self) -> bool {
-        self.frame.as_deref() == Some("1")
-    }
+fn frame_only(query: &PageQuery) -> bool {
+    query
+        .iter()
+        .find(|(k, _)| k == "frame")
+        .is_some_and(|(_, v)| v == "1")
 }
 
 /// The page. With a stored scene's picture it carries, before the first script, a
@@ -165,7 +165,7 @@ const LABEL_TITLE: &str = "Drawn by the server (the same WGSL on its software ad
 pub async fn index(State(state): AppRef, Query(query): Query<PageQuery>) -> Response {
     let opening = Opening {
         picture: None,
-        frame: query.frame(),
+        frame: frame_only(&query),
     };
     index_html(&state, &opening).await
 }
@@ -181,7 +181,7 @@ pub async fn shared_scene(
     // An unknown id still gets the page (with a 404 status): the page says in one line that
     // no such scene is stored and opens the default scene (`?frame=1`: the line alone), rather
     // than a person meeting raw JSON (docs/playground.md).
-    let frame = query.frame();
+    let frame = frame_only(&query);
     match stored_scene(&state, &id).await {
         Ok(body) => {
             // The picture's size is the scene's (a stored scene parses; one that does not under

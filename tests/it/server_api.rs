@@ -214,6 +214,21 @@ fn every_route_answers_its_happy_path() {
     let home_frame = page_of("/?frame=1");
     assert!(home_frame.contains("<body class=\"frame\""), "{home_frame}");
     assert!(!home_frame.contains("id=\"first-picture\""), "{home_frame}");
+    // Any query is a page (a repeated parameter too), and the first `frame` is the one read,
+    // as the page's script reads it.
+    for (path, frame) in [
+        ("/?frame=1&frame=2", true),
+        ("/?frame=2&frame=1&x=%ff", false),
+    ] {
+        let r = http.get(server.url(path)).send().unwrap();
+        assert_eq!(r.status(), 200, "{path}");
+        let text = r.text().unwrap();
+        assert_eq!(
+            text.contains("<body class=\"frame\""),
+            frame,
+            "{path}: {text}"
+        );
+    }
 
     // Assets: a PNG stored by the hash of its bytes, usable from a scene.
     let texture = png_of(&image::RgbaImage::from_fn(8, 8, |x, y| {

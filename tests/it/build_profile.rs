@@ -6,16 +6,26 @@ use serde_json::Value;
 use std::collections::BTreeSet;
 use std::process::Command;
 
-/// The proc-macro crates in the workspace's dependency graph (every platform's, every feature's).
+/// The host's target triple, as rustc names it.
+fn host() -> String {
+    let out = Command::new("rustc")
+        .arg("-vV")
+        .output()
+        .expect("rustc -vV runs");
+    String::from_utf8_lossy(&out.stdout)
+        .lines()
+        .find_map(|l| l.strip_prefix("host: ").map(str::to_string))
+        .expect("rustc -vV names its host")
+}
+
+/// The proc-macro crates in the workspace's dependency graph for what is built here (the host
+/// and wasm32, every feature): the packages of other platforms are never downloaded by a
+/// build on this one, and `cargo metadata` would have to fetch them to list their targets.
 fn proc_macro_crates() -> BTreeSet<String> {
     let out = Command::new(env!("CARGO"))
-        .args([
-            "metadata",
-            "--format-version",
-            "1",
-            "--offline",
-            "--all-features",
-        ])
+        .args(["metadata", "--format-version", "1", "--all-features"])
+        .args(["--filter-platform", &host()])
+        .args(["--filter-platform", "wasm32-unknown-unknown"])
         .current_dir(env!("CARGO_MANIFEST_DIR"))
         .output()
         .expect("cargo metadata runs");

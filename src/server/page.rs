@@ -72,7 +72,6 @@ fn build_tags(manifest: &[u8]) -> String {
 
 /// What the page opens with, where the server knows it: a stored scene's picture (`/s/{id}`)
 /// and the frame-only layout (`?frame=1`).
-#[derive(Default)]
 struct Opening {
     /// A stored scene's id (checked: 16 base64url characters) and its image size.
     picture: Option<(String, u32, u32)>,

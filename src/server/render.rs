@@ -156,19 +156,16 @@ impl AppState {
             // Auto's choice drawn without its check (`--auto-check` ran out): not kept, so
             // the next request for this scene checks it again.
             tracing::warn!(id = %v.id, "auto's choice drawn unchecked: not cached");
-            return Ok(Rendered {
-                image,
-                cache_hit: false,
+        } else {
+            let store = self.store.clone();
+            let cached = image.clone();
+            // Caching is best effort and off the response's path.
+            tokio::task::spawn_blocking(move || {
+                if let Err(e) = store.put_render(&key, &cached) {
+                    tracing::warn!("render cache write failed: {e}");
+                }
             });
         }
-        let store = self.store.clone();
-        let cached = image.clone();
-        // Caching is best effort and off the response's path.
-        tokio::task::spawn_blocking(move || {
-            if let Err(e) = store.put_render(&key, &cached) {
-                tracing::warn!("render cache write failed: {e}");
-            }
-        });
         Ok(Rendered {
             image,
             cache_hit: false,

@@ -1,13 +1,15 @@
-//! Every WGSL file in `shaders/` parses and validates with naga, for every variant the
-//! specialiser can produce, and translates to GLSL ES 300 (the WebGL2 path) for both entry
-//! points. The uniform structs' naga layouts match the Rust structs the renderer uploads.
+//! Every WGSL file in `shaders/` parses and validates with naga, for every flag combination
+//! the specialiser can produce at the light counts where the source changes kind (and each once
+//! at a count between: [`validated_keys`]), and translates to GLSL ES 300 (the WebGL2 path) for
+//! both entry points. The uniform structs' naga layouts match the Rust structs the renderer uploads.
 
 use naga::back::glsl;
 use naga::valid::{Capabilities, ValidationFlags, Validator};
 use shadelab::gpu::shader::ShaderKey;
 use shadelab::gpu::uniforms::{FrameHeader, LightUniform, ObjectUniform};
+use shadelab::scene::MAX_LIGHTS;
 
-/// The shader files validated here: the specialiser's (every variant) and the view overlay's
+/// The shader files validated here: the specialiser's ([`validated_keys`]) and the view overlay's
 /// (one module, no variants). A file in `shaders/` that is not here is not validated: that
 /// fails below.
 const KNOWN_SHADERS: &[&str] = &["overlay.wgsl", "phong.wgsl"];
@@ -110,13 +112,118 @@ fn shaders_folder_holds_exactly_the_known_shaders() {
     );
 }
 
+/// The light counts at which every variant is validated: none, one and two (where
+/// `LIGHT_SLOTS - 1` and the first `if LIGHT_COUNT > k` guards change), and the most a scene may
+/// hold (every guard true, the longest `lights` array). The count reaches the source only
+/// through those sixteen guards, their indices `min(k, LIGHT_SLOTS - 1)` and the array's length.
+const EVERY_VARIANT_AT: [u8; 4] = [0, 1, 2, MAX_LIGHTS as u8];
+
+/// The variants validated: every one at the counts above; each flag combination once more at
+/// one count between (3 to 15 in turn, by its position among its count's variants). All
+/// 191,040 took 455 s of CPU (235 s on two cores, 2.4 ms each, three quarters of it the WGSL
+/// parse): the largest single cost of the test suite, spent mostly on counts whose variants
+/// differ from their neighbours' only in the two constants' values.
+fn validated_keys() -> Vec<ShaderKey> {
+    let all = ShaderKey::all();
+    let between = (3..MAX_LIGHTS as u8).count();
+    let mut position = std::collections::BTreeMap::<u8, usize>::new();
+    all.into_iter()
+        .filter(|key| {
+            let n = position.entry(key.light_count).or_default();
+            let i = *n;
+            *n += 1;
+            EVERY_VARIANT_AT.contains(&key.light_count)
+                || i % between == usize::from(key.light_count - 3)
+        })
+        .collect()
+}
+
+/// What `keys` leaves out of [`validated_keys`]'s promise: a flag combination validated at no
+/// count between, or a count between that never meets some value of some flag.
+fn coverage_gaps(keys: &[ShaderKey]) -> Vec<String> {
+    use std::collections::BTreeSet;
+    let flags = |k: &ShaderKey| ShaderKey {
+        light_count: 0,
+        ..*k
+    };
+    // Every flag combination exists at the most lights.
+    let combinations: BTreeSet<ShaderKey> = ShaderKey::all()
+        .iter()
+        .filter(|k| k.light_count == MAX_LIGHTS as u8)
+        .map(flags)
+        .collect();
+    let mut gaps = Vec::new();
+    let between: BTreeSet<ShaderKey> = keys
+        .iter()
+        .filter(|k| !EVERY_VARIANT_AT.contains(&k.light_count))
+        .map(flags)
+        .collect();
+    let missed = combinations.difference(&between).count();
+    if missed > 0 {
+        gaps.push(format!("{missed} flag combinations at no count between"));
+    }
+    let dimensions: [(&str, fn(&ShaderKey) -> String); 9] = [
+        ("light types", |k| {
+            format!("{} {} {}", k.has_directional, k.has_point, k.has_spot)
+        }),
+        ("specular", |k| format!("{:?}", k.specular)),
+        ("shading, surface map, reflection", |k| {
+            format!("{:?} {:?} {:?}", k.shading, k.surface, k.reflection)
+        }),
+        ("sides", |k| k.double_sided.to_string()),
+        ("output", |k| format!("{:?}", k.output)),
+        ("diffuse map", |k| k.diffuse_map.to_string()),
+        ("emission map", |k| k.emission_map.to_string()),
+        ("normal guard", |k| k.normal_guard.to_string()),
+        ("attenuation", |k| k.attenuated.to_string()),
+    ];
+    for count in 3..MAX_LIGHTS as u8 {
+        for (name, value) in dimensions {
+            let wanted: BTreeSet<String> = combinations.iter().map(value).collect();
+            let met: BTreeSet<String> = keys
+                .iter()
+                .filter(|k| k.light_count == count)
+                .map(value)
+                .collect();
+            for v in wanted.difference(&met) {
+                gaps.push(format!("{count} lights: {name} {v}"));
+            }
+        }
+    }
+    gaps
+}
+
 #[test]
-fn every_variant_validates_and_translates_to_gles300() {
-    let keys = ShaderKey::all();
+fn every_flag_combination_validates_and_translates_to_gles300() {
+    let keys = validated_keys();
+    let all = ShaderKey::all();
     assert!(
-        keys.len() > 2000,
-        "the specialiser's variants: {}",
-        keys.len()
+        all.len() > 2000 && keys.len() > 40_000,
+        "the specialiser's variants: {} of {} validated",
+        keys.len(),
+        all.len()
+    );
+    assert_eq!(coverage_gaps(&keys), Vec::<String>::new());
+    // Negative controls: a count between without Blinn, and the interior counts dropped.
+    let thinned: Vec<ShaderKey> = keys
+        .iter()
+        .filter(|k| !(k.light_count == 7 && k.specular == shadelab::scene::SpecularModel::Blinn))
+        .copied()
+        .collect();
+    let gaps = coverage_gaps(&thinned);
+    assert!(
+        gaps.iter().any(|g| g == "7 lights: specular Blinn"),
+        "{gaps:?}"
+    );
+    let boundaries_only: Vec<ShaderKey> = keys
+        .iter()
+        .filter(|k| EVERY_VARIANT_AT.contains(&k.light_count))
+        .copied()
+        .collect();
+    assert!(
+        coverage_gaps(&boundaries_only)[0].ends_with("flag combinations at no count between"),
+        "{:?}",
+        coverage_gaps(&boundaries_only)
     );
     // Every variant is independent: on every core (the emission map doubled their number).
     use rayon::prelude::*;

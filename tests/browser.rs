@@ -117,8 +117,11 @@ fn build_suite() -> Result<Suite, String> {
     std::fs::create_dir_all(&out).map_err(|e| e.to_string())?;
     // SHADELAB_BROWSER_BASE points the suite at a server that is already running; else one
     // of its own on `out/data`, logging to `out/server-N.log`.
-    // The Lab tab's report: a real `shadelab lab` run, served with --lab.
-    let lab = lab_support::lab_output("browser")?.to_path_buf();
+    // The Lab tab's report: a real `shadelab lab` run, served with --lab. The run goes on
+    // beside the server's renders below (each leaves a core idle part of the time); the
+    // server reads the directory per request, so it starts on the directory the run fills.
+    let lab = lab_support::lab_dir("browser");
+    std::fs::create_dir_all(&lab).map_err(|e| format!("{}: {e}", lab.display()))?;
     let lab_arg = lab.to_str().ok_or("the lab directory is not UTF-8")?;
     // The site as `scripts/build-web` just wrote it (the binary's embedded copy is as it was
     // when the binary was compiled; tests/it/server_api.rs tests that one).
@@ -140,6 +143,9 @@ fn build_suite() -> Result<Suite, String> {
         "shadelab=info,tower_http=warn",
     )?;
 
+    // Started once both servers are up: they check at start that the directory exists, and
+    // the run empties it first.
+    let lab_run = std::thread::spawn(|| lab_support::lab_output("browser").map(Path::to_path_buf));
     let http = reqwest::blocking::Client::builder()
         .timeout(Duration::from_secs(120))
         .build()
@@ -205,6 +211,13 @@ fn build_suite() -> Result<Suite, String> {
         server_frames.insert(name.clone(), file);
         scenes.insert(name.clone(), serde_json::from_str(&text).unwrap());
     }
+    let lab_ran = lab_run
+        .join()
+        .map_err(|_| "the lab run's thread panicked".to_string())??;
+    assert_eq!(
+        lab_ran, lab,
+        "the lab run filled the directory the server was started on"
+    );
     let rendered = t0.elapsed();
 
     let mut reports = BTreeMap::new();
@@ -237,7 +250,7 @@ fn build_suite() -> Result<Suite, String> {
     drop(server);
     drop(bare);
     eprintln!(
-        "browser suite: wasm build {:.1} s, server renders {:.1} s, browsers {:.1} s",
+        "browser suite: wasm build {:.1} s, server renders and the lab run beside them {:.1} s, browsers {:.1} s",
         built.as_secs_f64(),
         (rendered - built).as_secs_f64(),
         (t0.elapsed() - rendered).as_secs_f64()

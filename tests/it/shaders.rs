@@ -162,7 +162,8 @@ fn coverage_gaps(keys: &[ShaderKey]) -> Vec<String> {
     if missed > 0 {
         gaps.push(format!("{missed} flag combinations at no count between"));
     }
-    let dimensions: [(&str, fn(&ShaderKey) -> String); 9] = [
+    type Dimension = (&'static str, fn(&ShaderKey) -> String);
+    let dimensions: [Dimension; 9] = [
         ("light types", |k| {
             format!("{} {} {}", k.has_directional, k.has_point, k.has_spot)
         }),

@@ -1,9 +1,10 @@
 // The first picture (docs/playground.md#the-first-picture): the live frame waits for the wasm
 // renderer to download and compile, and the server already has the picture. This module — the
-// page's first script, importing nothing of the renderer — asks the server for its render of
-// the opening scene at once (`GET /api/scenes/{id}/render.png` for `/s/{id}`, else `POST
-// /api/render` with the scene the page will open: a `#scene=` link's, `?example=`'s, the
-// autosaved one or the default example), shows it where the frame will be, labelled as the
+// page's first module, importing nothing of the renderer — asks the server for its render of
+// the opening scene at once (`GET /api/scenes/{id}/render.png` for `/s/{id}`; for a `#scene=`
+// link, `GET /api/render.png?scene=…`, which the page's inline script, static/early-picture.js,
+// has already started; else `POST /api/render` with the scene the page will open: a long
+// link's, `?example=`'s, the autosaved one or the default example), shows it where the frame will be, labelled as the
 // server's render, and removes it when the live frame has been presented (`body[data-state]`
 // leaves `loading`). `body[data-placeholder]` says where it is: `shown`, then `replaced` (or
 // `withdrawn` when the renderer failed); absent when none was shown (no answer, or the live frame came first). `body[data-state]` is the live
@@ -89,14 +90,19 @@ const LABEL_TITLE = 'Drawn by the server (the same WGSL on its software adapter)
 async function pictureOf() {
   const written = document.getElementById('first-picture');
   if (written) return { img: written, label: document.getElementById('first-picture-label'), written: true };
-  const opening = await openingScene().catch(() => null);
+  // A `#scene=` link's render, asked for by the page's inline script (static/early-picture.js)
+  // before this module was fetched.
+  const early = window.shadelabEarlyPicture;
+  const opening = early?.payload === payloadOf(location.hash) ? { early: early.img } : await openingScene().catch(() => null);
   if (!opening || live()) return null;
-  const img = new Image();
+  const img = opening.early ?? new Image();
   img.id = 'first-picture';
   img.alt = "the server's render of this scene, shown until the live frame is ready";
   img.dataset.source = 'server';
   img.setAttribute('elementtiming', 'first-picture');
-  if (opening.url) {
+  if (opening.early) {
+    // Already on its way.
+  } else if (opening.url) {
     img.src = opening.url;
   } else {
     const controller = new AbortController();

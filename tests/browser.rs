@@ -117,11 +117,10 @@ fn build_suite() -> Result<Suite, String> {
     std::fs::create_dir_all(&out).map_err(|e| e.to_string())?;
     // SHADELAB_BROWSER_BASE points the suite at a server that is already running; else one
     // of its own on `out/data`, logging to `out/server-N.log`.
-    // The Lab tab's report: a real `shadelab lab` run, served with --lab. The run goes on
-    // beside the server's renders below (each leaves a core idle part of the time); the
-    // server reads the directory per request, so it starts on the directory the run fills.
-    let lab = lab_support::lab_dir("browser");
-    std::fs::create_dir_all(&lab).map_err(|e| format!("{}: {e}", lab.display()))?;
+    // The Lab tab's report: a real `shadelab lab` run, served with --lab. Alone, not beside
+    // the renders below: its timing bounds (each scene's A/A control agrees) fail on a machine
+    // busy with other work.
+    let lab = lab_support::lab_output("browser")?.to_path_buf();
     let lab_arg = lab.to_str().ok_or("the lab directory is not UTF-8")?;
     // The site as `scripts/build-web` just wrote it (the binary's embedded copy is as it was
     // when the binary was compiled; tests/it/server_api.rs tests that one).
@@ -143,9 +142,6 @@ fn build_suite() -> Result<Suite, String> {
         "shadelab=info,tower_http=warn",
     )?;
 
-    // Started once both servers are up: they check at start that the directory exists, and
-    // the run empties it first.
-    let lab_run = std::thread::spawn(|| lab_support::lab_output("browser").map(Path::to_path_buf));
     let http = reqwest::blocking::Client::builder()
         .timeout(Duration::from_secs(120))
         .build()
@@ -211,13 +207,6 @@ fn build_suite() -> Result<Suite, String> {
         server_frames.insert(name.clone(), file);
         scenes.insert(name.clone(), serde_json::from_str(&text).unwrap());
     }
-    let lab_ran = lab_run
-        .join()
-        .map_err(|_| "the lab run's thread panicked".to_string())??;
-    assert_eq!(
-        lab_ran, lab,
-        "the lab run filled the directory the server was started on"
-    );
     let rendered = t0.elapsed();
 
     let mut reports = BTreeMap::new();
@@ -250,7 +239,7 @@ fn build_suite() -> Result<Suite, String> {
     drop(server);
     drop(bare);
     eprintln!(
-        "browser suite: wasm build {:.1} s, server renders and the lab run beside them {:.1} s, browsers {:.1} s",
+        "browser suite: wasm build {:.1} s, server renders {:.1} s, browsers {:.1} s",
         built.as_secs_f64(),
         (rendered - built).as_secs_f64(),
         (t0.elapsed() - rendered).as_secs_f64()
@@ -2833,7 +2822,8 @@ fn logged(log: &Value, what: &str) -> Option<f64> {
 }
 
 /// The first picture (issue 24, item 10): on `?frame=1` pages (a stored scene's `render.png`, a
-/// `#scene=` link's `POST /api/render`), with the renderer's download held back, the server's
+/// `#scene=` link's `GET /api/render.png?scene=`, a link too long for that's `POST
+/// /api/render`), with the renderer's download held back, the server's
 /// render is shown while `body[data-state]` is still `loading`, labelled as the server's (the
 /// label topmost at its centre), its bytes are the server's render of the scene, and the screen
 /// shows them; released, the live frame replaces it (`data-placeholder=replaced`, the picture
@@ -2866,6 +2856,15 @@ fn the_first_picture_is_the_servers_render_labelled_then_the_live_frame() {
                 "{what}: the picture is not labelled as the server's: {shown:#}"
             );
             assert_eq!(shown["labelVisible"], true, "{what}: {shown:#}");
+            // Where it came from: a stored scene's render.png; a link's GET, asked for by the
+            // page's inline script (static/early-picture.js) before the modules.
+            let src = shown["src"].as_str().unwrap_or_default();
+            let from = if key.ends_with("/stored") {
+                "/api/scenes/"
+            } else {
+                "/api/render.png?scene="
+            };
+            assert!(src.contains(from), "{what}: the picture came from {src}");
             assert_eq!(after["state"], "ready", "{what}: {after:#}");
             assert_eq!(after["placeholder"], "replaced", "{what}: {after:#}");
             assert_eq!(after["picture"], false, "{what}: the picture stayed");
@@ -2927,6 +2926,21 @@ fn the_first_picture_is_the_servers_render_labelled_then_the_live_frame() {
                 ));
             }
         }
+        // A link too long for a request line: posted instead (a blob: URL).
+        let long = &c["long"];
+        assert!(
+            long["length"].as_u64().is_some_and(|n| n > 6000),
+            "{path}: {long:#}"
+        );
+        assert_eq!(long["placeholder"], "shown", "{path}: {long:#}");
+        assert!(
+            long["src"].as_str().is_some_and(|s| s.starts_with("blob:")),
+            "{path}: the long link's picture: {long:#}"
+        );
+        assert!(
+            long["errors"].as_array().unwrap().is_empty(),
+            "{path}: {long:#}"
+        );
         let page = &c["page"];
         assert_eq!(page["state"], "ready", "{path}: {page:#}");
         assert_eq!(page["placeholder"], "replaced", "{path}: {page:#}");

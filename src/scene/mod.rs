@@ -4,6 +4,7 @@
 
 mod canonical;
 mod error;
+pub mod link;
 pub mod model;
 mod parse;
 mod reader;

@@ -255,6 +255,7 @@ pub fn router(state: Arc<AppState>) -> Router {
         .route("/api/info", get(status::info))
         .route("/api/metrics", get(status::metrics))
         .route("/api/render", post(render::render).layer(body_limit))
+        .route("/api/render.png", get(render::linked))
         .route("/api/reference", post(render::reference).layer(body_limit))
         .route("/api/explain", post(render::explain).layer(body_limit))
         .route("/api/compare", post(compare::compare).layer(body_limit))
@@ -522,10 +523,12 @@ async fn guard(State(state): State<Arc<AppState>>, request: Request, next: Next)
             .into_response();
         }
     }
+    // Writes and renders: every method but the reads, and a link's render (a GET that renders
+    // whatever scene its URL carries).
     let limited = !matches!(
         *request.method(),
         Method::GET | Method::HEAD | Method::OPTIONS
-    );
+    ) || request.uri().path() == "/api/render.png";
     if limited {
         let client = request
             .extensions()

@@ -1,8 +1,9 @@
 //! The playground's page: `GET /` and `GET /s/{id}` (a stored scene opened in it), the static
 //! `index.html` with the tags that point it at the content-hashed builds `pkg/manifest.json`
-//! names, and on `/s/{id}` the stored scene's picture (static/first-picture.js). Nothing from
-//! the request is written into the page but the id of a scene this server stored (checked)
-//! and whether it asked for the frame alone (`?frame=1`: the body's class).
+//! names, on `/s/{id}` the stored scene's picture (static/first-picture.js), and on `/` the
+//! inline script that asks for a `#scene=` link's picture (static/early-picture.js). Nothing
+//! from the request is written into the page but the id of a scene this server stored
+//! (checked) and whether it asked for the frame alone (`?frame=1`: the body's class).
 
 use super::error::ApiError;
 use super::input;
@@ -76,6 +77,29 @@ struct Opening {
     /// A stored scene's id (checked: 16 base64url characters) and its image size.
     picture: Option<(String, u32, u32)>,
     frame: bool,
+    /// Whether the page carries static/early-picture.js (`/`, where a `#scene=` link opens).
+    early: bool,
+}
+
+/// The page's one inline script: a `#scene=` link's picture asked for before the style sheet
+/// (the file's header says why). Allowed by its hash in the page's Content-Security-Policy.
+const EARLY_PICTURE_JS: &str = include_str!("../../static/early-picture.js");
+
+/// The Content-Security-Policy of a page that carries [`EARLY_PICTURE_JS`]: the server's own,
+/// with that script's SHA-256 among the allowed scripts (and no other inline script).
+fn early_picture_policy() -> &'static str {
+    static POLICY: std::sync::OnceLock<String> = std::sync::OnceLock::new();
+    POLICY.get_or_init(|| {
+        use base64::Engine as _;
+        use sha2::Digest as _;
+        let hash = base64::engine::general_purpose::STANDARD
+            .encode(sha2::Sha256::digest(EARLY_PICTURE_JS.as_bytes()));
+        super::CONTENT_SECURITY_POLICY.replacen(
+            "script-src 'self' 'wasm-unsafe-eval'",
+            &format!("script-src 'self' 'wasm-unsafe-eval' 'sha256-{hash}'"),
+            1,
+        )
+    })
 }
 
 /// The page's query, as pairs: any query is accepted (a repeated or unknown parameter is not an
@@ -109,6 +133,15 @@ async fn index_html(state: &AppState, opening: &Opening) -> Response {
     if opening.frame {
         page = page.replacen("<body ", "<body class=\"frame\" ", 1);
     }
+    if opening.early {
+        // Before the style sheet: a script after it would wait for it.
+        let at = ["<link rel=\"stylesheet\"", "<script", "</head>"]
+            .iter()
+            .find_map(|tag| page.find(tag));
+        if let Some(at) = at {
+            page.insert_str(at, &format!("<script>{EARLY_PICTURE_JS}</script>\n"));
+        }
+    }
     if let Some((id, width, height)) = &opening.picture {
         if input::is_scene_id(id) {
             // Before the first script, so the fetch starts before the modules are asked for.
@@ -135,6 +168,12 @@ async fn index_html(state: &AppState, opening: &Opening) -> Response {
         HeaderValue::from_static("text/html; charset=utf-8"),
     );
     h.insert(header::CACHE_CONTROL, HeaderValue::from_static("no-cache"));
+    if opening.early {
+        h.insert(
+            header::CONTENT_SECURITY_POLICY,
+            HeaderValue::from_static(early_picture_policy()),
+        );
+    }
     response
 }
 
@@ -165,6 +204,7 @@ pub async fn index(State(state): AppRef, Query(query): Query<PageQuery>) -> Resp
     let opening = Opening {
         picture: None,
         frame: frame_only(&query),
+        early: true,
     };
     index_html(&state, &opening).await
 }
@@ -194,6 +234,7 @@ pub async fn shared_scene(
             let opening = Opening {
                 picture: size.map(|(w, h)| (id, w, h)),
                 frame,
+                early: false,
             };
             Ok(index_html(&state, &opening).await)
         }
@@ -201,6 +242,7 @@ pub async fn shared_scene(
             let opening = Opening {
                 picture: None,
                 frame,
+                early: false,
             };
             let mut page = index_html(&state, &opening).await;
             *page.status_mut() = StatusCode::NOT_FOUND;

@@ -1,15 +1,17 @@
-//! The image routes — `POST /api/render`, `/api/reference`, `/api/explain` — and the path every
-//! image takes, posted or stored: the render cache, else a worker (and then the cache), with the
+//! The image routes — `POST /api/render`, `/api/reference`, `/api/explain`, and `GET
+//! /api/render.png?scene=…` for a `#scene=` link's scene — and the path every image takes, posted or stored: the render cache, else a worker (and then the cache), with the
 //! headers that say how it was made.
 
 use super::error::ApiError;
 use super::extract::Posted;
 use super::input::{ExplainRequest, ToRender, Validated};
 use super::protocol::{Detail, Reply, Request};
-use super::respond::{ascii_json, bypass_cache, header_value, IMMUTABLE};
+use super::respond::{
+    ascii_json, bypass_cache, header_value, not_modified, not_modified_response, IMMUTABLE,
+};
 use super::state::{blocking, AppRef, AppState};
 use super::store::CachedRender;
-use axum::extract::State;
+use axum::extract::{Query, State};
 use axum::http::{header, HeaderMap, HeaderValue, StatusCode};
 use axum::response::{IntoResponse, Response};
 use axum::Json;
@@ -271,6 +273,48 @@ async fn posted_image(
     let auto = rendered.image.auto.clone();
     let mut response = png_response(rendered, &v.id, &state.etag(kind, &v.id), false);
     auto_header(&mut response, kind, &v.scene, &auto);
+    Ok(response)
+}
+
+/// `GET /api/render.png?scene=<payload>`: the render of the scene a `#scene=` link carries, the
+/// payload as the link has it (`crate::scene::link`). The page asks for it before its scripts
+/// run (static/early-picture.js: a fragment never reaches the server, so the page's first
+/// picture of a link cannot be written into the page as a stored scene's is). The URL names the
+/// scene, so the answer is cached like a stored scene's render (`ETag`, immutable). Rate
+/// limited like a posted render (`guard` in mod.rs).
+pub async fn linked(
+    State(state): AppRef,
+    headers: HeaderMap,
+    Query(query): Query<Vec<(String, String)>>,
+) -> Result<Response, ApiError> {
+    let Some((_, payload)) = query.into_iter().find(|(k, _)| k == "scene") else {
+        return Err(ApiError::at(
+            StatusCode::BAD_REQUEST,
+            "no scene",
+            "$",
+            "GET /api/render.png needs ?scene= and a #scene= link's payload",
+        ));
+    };
+    let limits = state.limits.clone();
+    let v = blocking(move || {
+        let text = crate::scene::link::decode_payload(&payload, limits.max_body_bytes as usize)
+            .map_err(|e| match e {
+                crate::scene::link::LinkError::TooLarge(n) => super::input::too_large(n as u64),
+                e => ApiError::at(StatusCode::BAD_REQUEST, "bad link", "$", e.to_string()),
+            })?;
+        super::input::scene_request(text.as_bytes(), Some(&limits))
+    })
+    .await??;
+    let etag = state.etag(ImageKind::Render, &v.id);
+    if not_modified(&headers, &etag) {
+        return Ok(not_modified_response(&etag));
+    }
+    let rendered = state
+        .image(ImageKind::Render, &v, !bypass_cache(&headers))
+        .await?;
+    let auto = rendered.image.auto.clone();
+    let mut response = png_response(rendered, &v.id, &etag, true);
+    auto_header(&mut response, ImageKind::Render, &v.scene, &auto);
     Ok(response)
 }
 

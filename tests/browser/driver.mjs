@@ -1415,7 +1415,7 @@ await check('first-picture', async () => {
         let bin = '';
         for (let i = 0; i < bytes.length; i += 0x8000) bin += String.fromCharCode(...bytes.subarray(i, i + 0x8000));
         return {
-          state: document.body.dataset.state, placeholder: document.body.dataset.placeholder ?? null, source: img.dataset.source, alt: img.alt,
+          state: document.body.dataset.state, placeholder: document.body.dataset.placeholder ?? null, source: img.dataset.source, alt: img.alt, src: img.src,
           label: label.textContent, labelVisible: l.width > 0 && l.height > 0 && document.elementFromPoint(l.left + l.width / 2, l.top + l.height / 2) === label,
           rect: [r.left, r.top, r.width, r.height], labelRect: [l.left - r.left, l.top - r.top, l.width, l.height], natural: [img.naturalWidth, img.naturalHeight],
           png: btoa(bin),
@@ -1447,6 +1447,22 @@ await check('first-picture', async () => {
     await page.screenshot({ path: file, clip: { x: 0, y: 0, width: size[0], height: size[1] } });
     await page.close();
     result.held[`${name}/brighter`] = { scene: name, live: file };
+  }
+  // A link too long for a request line (over the page's 6000 characters: the custom shader's
+  // scene, its WGSL with a comment of random digits) has its picture posted (a blob: URL).
+  {
+    const scene = JSON.parse(sceneText('custom-wgsl'));
+    let digits = '';
+    while (digits.length < 4000) digits += Math.random().toString(16).slice(2);
+    scene.shader.wgsl += `\n// ${digits}\n`;
+    const payload = fragment(JSON.stringify(scene));
+    const { page, errors } = await open(`${base}/?frame=1#scene=${payload}`, {
+      waitReady: false,
+      before: async (p) => { await p.route(/\.wasm$/, () => {}); },
+    });
+    await page.waitForFunction(() => { const i = document.getElementById('first-picture'); return i && i.complete && i.naturalWidth > 0; }, null, { timeout: 30_000 });
+    result.long = { length: payload.length, errors, ...(await page.evaluate(() => ({ src: document.getElementById('first-picture').src, placeholder: document.body.dataset.placeholder ?? null }))) };
+    await page.close();
   }
   // The full page at 1280 × 900, nothing held; and the control, the server's render refused.
   for (const [key, refuse] of [['page', false], ['refused', true]]) {

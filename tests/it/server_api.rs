@@ -628,11 +628,48 @@ fn responses_carry_the_security_headers_and_refuse_other_origins() {
             "{path}: no CORS grants"
         );
     }
-    // No inline script in the page, so the CSP holds without exceptions.
-    let page = http.get(server.url("/")).send().unwrap().text().unwrap();
+    // One inline script in the page, static/early-picture.js, and the page's CSP allows it by
+    // its hash alone (every other response's CSP allows none).
+    let r = http.get(server.url("/")).send().unwrap();
+    let csp = r.headers()["content-security-policy"]
+        .to_str()
+        .unwrap()
+        .to_string();
+    let page = r.text().unwrap();
+    assert_eq!(page.matches("<script>").count(), 1, "{page}");
+    assert!(!page.contains("onload="), "{page}");
+    let inline = page
+        .split("<script>")
+        .nth(1)
+        .and_then(|rest| rest.split("</script>").next())
+        .unwrap();
+    let file = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/static/early-picture.js"
+    ))
+    .unwrap();
+    assert_eq!(inline, file, "the inline script is static/early-picture.js");
+    let allowed = |script: &str| {
+        use sha2::Digest as _;
+        csp.contains(&format!(
+            "'sha256-{}'",
+            B64.encode(sha2::Sha256::digest(script.as_bytes()))
+        ))
+    };
+    assert!(allowed(inline), "{csp}");
+    // Control: the same script changed by a character is not allowed.
+    assert!(!allowed(&inline.replacen("6000", "6001", 1)), "{csp}");
     assert!(
-        !page.contains("<script>") && !page.contains("onload="),
-        "{page}"
+        page.find("<script>") < page.find("rel=\"stylesheet\""),
+        "before the style sheet"
+    );
+    let other = http.get(server.url("/api/info")).send().unwrap();
+    assert!(
+        !other.headers()["content-security-policy"]
+            .to_str()
+            .unwrap()
+            .contains("sha256"),
+        "only the page allows the script"
     );
 
     // Another origin's page can neither read nor drive the API; a preflight gets no grant.
@@ -724,9 +761,14 @@ fn the_rate_limit_answers_429_with_retry_after() {
     assert!(retry >= 1);
     let (status, body) = error_body(r);
     assert_eq!(status, 429, "{body}");
-    // Reads are not limited.
+    // Reads are not limited; a link's render is, though it is a GET.
     server.assert_healthy();
-    assert_eq!(server.metric("shadelab_rate_limited_total"), 1.0);
+    let r = client()
+        .get(server.url("/api/render.png?scene=____"))
+        .send()
+        .unwrap();
+    assert_eq!(r.status(), 429);
+    assert_eq!(server.metric("shadelab_rate_limited_total"), 2.0);
 }
 
 /// The playground's files go out compressed when the client accepts it: the built ones as the
@@ -1163,4 +1205,73 @@ fn the_reference_reads_uploaded_textures() {
     assert_eq!(status, 200, "{}", String::from_utf8_lossy(&answer));
     let answer: Value = serde_json::from_slice(&answer).unwrap();
     assert!(answer["metrics"]["mean_abs"].as_f64().is_some(), "{answer}");
+}
+
+/// `GET /api/render.png?scene=…` (a `#scene=` link's payload, deflated JSON in base64url): the
+/// posted scene's render, byte for byte, cached like a stored scene's; each way a payload can
+/// be wrong is its own error (the rate limit: the_rate_limit_answers_429_with_retry_after).
+#[test]
+fn a_links_render_is_the_posted_scenes_render() {
+    use std::io::Write as _;
+    // A body limit of 1 MiB, for the link that inflates past it.
+    let server = Server::start("linked", &["--workers", "1", "--max-body", "1MiB"]);
+    let http = client();
+    let payload = |text: &[u8]| {
+        let mut deflate =
+            flate2::write::DeflateEncoder::new(Vec::new(), flate2::Compression::default());
+        deflate.write_all(text).unwrap();
+        base64::engine::general_purpose::URL_SAFE_NO_PAD.encode(deflate.finish().unwrap())
+    };
+    let text = scene(24, 16, 0.5).to_string();
+    let posted = post_json(&server, "/api/render", &text);
+    assert_eq!(posted.status(), 200);
+    let id = posted.headers()["x-scene-id"].to_str().unwrap().to_string();
+    let posted = posted.bytes().unwrap().to_vec();
+    let path = format!("/api/render.png?scene={}", payload(text.as_bytes()));
+    // 200 with the immutable caching, then 304 to its ETag.
+    let linked = get_immutable(&http, &server, &path);
+    assert_eq!(linked, posted, "the link's render is the posted scene's");
+    let r = http.get(server.url(&path)).send().unwrap();
+    assert_eq!(r.headers()["x-scene-id"].to_str().unwrap(), id);
+    assert_eq!(r.headers()["x-cache"], "hit");
+    let etag = r.headers()["etag"].to_str().unwrap();
+    assert!(etag.contains(&id), "the scene's id in its ETag: {etag}");
+    // Control: another scene's link is another picture.
+    let other = get_immutable(
+        &http,
+        &server,
+        &format!(
+            "/api/render.png?scene={}",
+            payload(scene(24, 16, 0.9).to_string().as_bytes())
+        ),
+    );
+    assert_ne!(other, posted);
+    // Errors, each with its status and JSON body.
+    let get = |path: &str| error_body(http.get(server.url(path)).send().unwrap());
+    let (status, body) = get("/api/render.png");
+    assert_eq!(status, 400, "{body}");
+    assert!(
+        body["details"][0]["message"]
+            .as_str()
+            .unwrap()
+            .contains("?scene="),
+        "{body}"
+    );
+    let (status, body) = get("/api/render.png?scene=a%2Bb%2F");
+    assert_eq!(status, 400, "{body}");
+    assert!(body.to_string().contains("not valid base64url"), "{body}");
+    let (status, body) = get("/api/render.png?scene=____");
+    assert_eq!(status, 400, "{body}");
+    assert!(body.to_string().contains("does not inflate"), "{body}");
+    let bomb = payload(&vec![b' '; 2 << 20]);
+    let (status, body) = get(&format!("/api/render.png?scene={bomb}"));
+    assert_eq!(status, 413, "{body}");
+    let mut bad = scene_json_value(&text);
+    bad["image"]["width"] = json!(-3);
+    let (status, body) = get(&format!(
+        "/api/render.png?scene={}",
+        payload(bad.to_string().as_bytes())
+    ));
+    assert_eq!(status, 422, "{body}");
+    assert!(body.to_string().contains("image.width"), "{body}");
 }

@@ -17,20 +17,11 @@ use std::sync::OnceLock;
 /// The scenes of the quick suite the tests run (`--only`).
 pub const ONLY: &str = "sphere";
 
-/// The directory [`lab_output`] fills (or, with `SHADELAB_LAB_OUT`, reads), known before the
-/// run: a server can be started on it while the run is under way.
-pub fn lab_dir(name: &str) -> PathBuf {
-    match std::env::var_os("SHADELAB_LAB_OUT") {
-        Some(dir) => PathBuf::from(dir),
-        None => PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("lab-{name}")),
-    }
-}
-
 fn run(name: &str) -> Result<PathBuf, String> {
-    let dir = lab_dir(name);
-    if std::env::var_os("SHADELAB_LAB_OUT").is_some() {
-        return Ok(dir);
+    if let Some(dir) = std::env::var_os("SHADELAB_LAB_OUT") {
+        return Ok(PathBuf::from(dir));
     }
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("lab-{name}"));
     let _ = std::fs::remove_dir_all(&dir);
     let out = Command::new(env!("CARGO_BIN_EXE_shadelab"))
         .args(["lab", "--suite", "quick", "--only", ONLY, "--out"])

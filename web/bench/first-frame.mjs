@@ -17,7 +17,7 @@
 // It starts `shadelab serve` (the release build in $CARGO_TARGET_DIR, else the debug one) on the
 // checkout's static/, stores the bench scene (1 light), and loads, interleaved, in a fresh
 // browser each, twice in each: the playground at `/s/{id}` (the server's `render.png`) and at
-// `/#scene=` (`POST /api/render`), three.js's bench page, and that page again as the A/A
+// `/#scene=` (`GET /api/render.png?scene=`, asked for by the page's inline script), three.js's bench page, and that page again as the A/A
 // control. The server's renders are cached from the first load on, as they are for every
 // visitor after the first. The first picture is timed two ways: read back — the server's
 // render decoded and its centre pixel read back to script (drawImage into a 2D canvas, then
@@ -205,7 +205,7 @@ async function firstPicture() {
   const webgl = backend === 'webgl' ? '?backend=webgl' : '';
   const pages = [
     { name: 'playground, /s/{id} (render.png)', engine: 'shadelab', url: `${server.url}/s/${id}${webgl}` },
-    { name: 'playground, #scene= (POST /api/render)', engine: 'shadelab', url: `${server.url}/${webgl}#scene=${hash}` },
+    { name: 'playground, #scene= (GET /api/render.png?scene=)', engine: 'shadelab', url: `${server.url}/${webgl}#scene=${hash}` },
     { name: 'three.js', engine: 'three', url: `${server.url}/bench/index.html?engine=three&lights=${lights}&frames=1` },
     // The A/A control: the same page again, as a variant of its own: its ratio says how far the
     // method's noise alone moves a ratio from 1.

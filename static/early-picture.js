@@ -4,8 +4,11 @@
 // Content-Security-Policy (src/server/page.rs): a module runs only once the page is parsed and
 // its style sheet has arrived, and a fragment never reaches the server, so nothing sooner can
 // ask for the link's render. It starts `GET /api/render.png?scene=…` (the server inflates the
-// payload) and leaves the image for first-picture.js, which places, labels and removes it. A
-// link too long for a request line (nginx's is 8 KB) is posted by first-picture.js instead.
+// payload) and puts the image where the frame will be as soon as the parser has made that
+// place, as the server writes a stored scene's picture into its page (src/server/page.rs), so
+// that it is painted once it has arrived, whatever the scripts are doing; first-picture.js
+// sizes, labels and removes it. A link too long for a request line (nginx's is 8 KB) is
+// posted by first-picture.js instead.
 (() => {
   const m = /^#scene=(.+)$/.exec(location.hash);
   if (!m || m[1].length > 6000) return;
@@ -23,4 +26,16 @@
   img.fetchPriority = 'high';
   img.src = `/api/render.png?scene=${encodeURIComponent(payload)}`;
   window.shadelabEarlyPicture = { img, payload: m[1] };
+  // The frame-only page (`?frame=1`): beside the canvas; else the first thing in its slot.
+  const frame = new URLSearchParams(location.search).get('frame') === '1';
+  const put = () => {
+    const at = document.getElementById(frame ? 'view' : 'canvas-slot');
+    if (!at) return false;
+    if (frame) at.after(img);
+    else at.prepend(img);
+    return true;
+  };
+  const watch = new MutationObserver(() => { if (put()) watch.disconnect(); });
+  watch.observe(document, { childList: true, subtree: true });
+  document.addEventListener('DOMContentLoaded', () => watch.disconnect());
 })();

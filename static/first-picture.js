@@ -88,8 +88,17 @@ const LABEL_TITLE = 'Drawn by the server (the same WGSL on its software adapter)
 /** The picture the server wrote into the page (`/s/{id}`: src/server/page.rs), else a new one
  * of the opening scene's render, and its label; null when there is none. */
 async function pictureOf() {
+  // The server's (`/s/{id}`, with the scene's size) or the inline script's (a `#scene=` link's,
+  // its size known once it has decoded), already in the frame's place.
   const written = document.getElementById('first-picture');
-  if (written) return { img: written, label: document.getElementById('first-picture-label'), written: true };
+  if (written) {
+    let label = document.getElementById('first-picture-label');
+    if (!label) {
+      label = newLabel();
+      written.after(label);
+    }
+    return { img: written, label, written: true };
+  }
   // A `#scene=` link's render, asked for by the page's inline script (static/early-picture.js)
   // before this module was fetched.
   const early = window.shadelabEarlyPicture;
@@ -118,11 +127,15 @@ async function pictureOf() {
       watch.disconnect();
     }
   }
+  return { img, label: newLabel(), written: false };
+}
+
+function newLabel() {
   const label = document.createElement('span');
   label.id = 'first-picture-label';
   label.textContent = LABEL;
   label.title = LABEL_TITLE;
-  return { img, label, written: false };
+  return label;
 }
 
 /** Sizes the picture and the canvas as the live frame will be (fitFrame), on the full page. */
@@ -150,8 +163,9 @@ async function showFirstPicture() {
     if (img.src.startsWith('blob:')) URL.revokeObjectURL(img.src);
   };
   // The server's picture is sized at once from the scene's size it carries (no jump when it
-  // has loaded); a posted scene's once it has decoded.
-  if (written && !place(img, Number(img.getAttribute('width')), Number(img.getAttribute('height')))) return drop();
+  // has loaded); a link's or a posted scene's once it has decoded.
+  const sized = img.hasAttribute('width');
+  if (sized && !place(img, Number(img.getAttribute('width')), Number(img.getAttribute('height')))) return drop();
   try {
     await img.decode();
   } catch {
@@ -159,10 +173,8 @@ async function showFirstPicture() {
     return drop();
   }
   if (live()) return drop();
-  if (!written) {
-    if (!place(img, img.naturalWidth, img.naturalHeight)) return;
-    (frameMode ? document.body : slot).append(img, label);
-  }
+  if (!sized && !place(img, img.naturalWidth, img.naturalHeight)) return drop();
+  if (!written) (frameMode ? document.body : slot).append(img, label);
   document.body.dataset.placeholder = 'shown';
   const done = new MutationObserver(() => {
     if (!live()) return;

@@ -508,12 +508,7 @@ fn lab(
             out.display()
         )));
     }
-    let failed: Vec<&str> = results
-        .bounds
-        .iter()
-        .filter(|b| !b.holds)
-        .map(|b| b.name.as_str())
-        .collect();
+    let failed = results.failed_bounds();
     if !failed.is_empty() {
         return Err(Failure::from(anyhow::anyhow!(
             "{} of {} bounds fail: {}",

@@ -115,6 +115,10 @@ pub struct BoundResult {
     pub measured: String,
 }
 
+/// How the names of the bounds every run keeps whatever its suite says begin
+/// (`run::bounds::timing_bounds`: each scene's A/A control agrees; nothing beats its floor).
+pub const TIMING_BOUND: &str = "timing: ";
+
 /// Everything a lab run produced; written as `results.json`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct LabResults {
@@ -156,6 +160,17 @@ pub struct LabResults {
     /// The charts' x axis (`--x`): the frame time, or the deterministic work.
     #[serde(default)]
     pub x_axis: XAxis,
+}
+
+impl LabResults {
+    /// The names of the bounds the run did not keep.
+    pub fn failed_bounds(&self) -> Vec<&str> {
+        self.bounds
+            .iter()
+            .filter(|b| !b.holds)
+            .map(|b| b.name.as_str())
+            .collect()
+    }
 }
 
 /// What the error charts put on x.

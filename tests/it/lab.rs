@@ -187,7 +187,7 @@ fn the_quick_suite_keeps_its_bounds_and_writes_every_output() {
     let o = lab(&["--suite", "quick"], &out);
     let err = stderr(&o);
     // Every bound holds but, on a machine too noisy for them, the timing ones
-    // (lab_support::TIMING_BOUNDS says why).
+    // (tests/lab_support/mod.rs says why).
     assert!(
         o.status.success() || crate::lab_support::only_timing_failed(&o, &out),
         "the quick suite's bounds: {err}"
@@ -214,15 +214,16 @@ fn the_quick_suite_keeps_its_bounds_and_writes_every_output() {
     assert!(!results.bounds.is_empty());
     for b in &results.bounds {
         assert!(
-            b.holds || b.name.starts_with(crate::lab_support::TIMING_BOUNDS),
+            b.holds || b.name.starts_with(shadelab::lab::results::TIMING_BOUND),
             "{b:?}"
         );
     }
     // The timing bounds were judged.
     assert!(
-        results.bounds.iter().any(|b| b
-            .name
-            .starts_with("timing: every scene's A/A control agrees")),
+        results.bounds.iter().any(|b| b.name.starts_with(&format!(
+            "{}every scene's A/A control agrees",
+            shadelab::lab::results::TIMING_BOUND
+        ))),
         "{:?}",
         results.bounds
     );

@@ -3,7 +3,7 @@
 //! earlier `shadelab lab` run wrote — the tests check that it parses as one).
 #![allow(dead_code)]
 
-use shadelab::lab::results::LabResults;
+use shadelab::lab::results::{LabResults, TIMING_BOUND};
 use std::path::{Path, PathBuf};
 
 // The chart pixel checks, and the names they take from the module that holds them.
@@ -40,32 +40,26 @@ fn run(name: &str) -> Result<PathBuf, String> {
     Ok(dir)
 }
 
-/// The bounds every lab run keeps whatever its suite says (`timing_bounds` in
-/// src/lab/run/bounds.rs: each scene's A/A control agrees; nothing is faster than its floor)
-/// judge the machine's quiet as much as the code. On this shared 2-core virtual machine an A/A
-/// control disagreed in two clean runs of 2026-12-24: one beside the other tests' load
-/// (3.73 ms [3.65, 3.87] against 3.64 [3.56, 3.65]), one with the run alone (2.71 [2.59, 3.02]
-/// against 2.36 [2.13, 2.56], 13 % apart). The lab says so and exits 1, as it should for a
-/// person; a test accepts such a run when it is complete and every other bound holds (the
-/// verdicts themselves are checked against the data: tests/it/lab.rs `check_timing`).
-pub const TIMING_BOUNDS: &str = "timing: ";
+// The bounds every lab run keeps whatever its suite says (`lab::results::TIMING_BOUND`: each
+// scene's A/A control agrees; nothing is faster than its floor) judge the machine's quiet as
+// much as the code. On this shared 2-core virtual machine an A/A control disagreed in two clean
+// runs of 2026-12-24: one beside the other tests' load (3.73 ms [3.65, 3.87] against 3.64
+// [3.56, 3.65]), one with the run alone (2.71 [2.59, 3.02] against 2.36 [2.13, 2.56], 13 %
+// apart). The lab says so and exits 1, as it should for a person; a test accepts such a run
+// when it is complete and every other bound holds (the verdicts themselves are checked against
+// the data: tests/it/lab.rs `check_timing`).
 
-/// Whether a `shadelab lab` run that exited 1 failed only its timing bounds ([`TIMING_BOUNDS`]):
+/// Whether a `shadelab lab` run that exited 1 failed only its timing bounds ([`TIMING_BOUND`]):
 /// its results complete, and it says which.
 pub fn only_timing_failed(out: &std::process::Output, dir: &Path) -> bool {
     if out.status.code() != Some(1) || !dir.join("results.json").is_file() {
         return false;
     }
     let results = results(dir);
-    let failed: Vec<&str> = results
-        .bounds
-        .iter()
-        .filter(|b| !b.holds)
-        .map(|b| b.name.as_str())
-        .collect();
+    let failed = results.failed_bounds();
     let only_timing = results.complete
         && !failed.is_empty()
-        && failed.iter().all(|name| name.starts_with(TIMING_BOUNDS));
+        && failed.iter().all(|name| name.starts_with(TIMING_BOUND));
     if only_timing {
         eprintln!("lab: the machine was too noisy for these timing bounds (accepted): {failed:?}");
     }

@@ -356,7 +356,7 @@ pub fn timing_bounds(results: &LabResults) -> Vec<BoundResult> {
             .map(|t| aa_words(&t.aa))
             .collect();
         out.push(BoundResult {
-            name: "timing: every scene's A/A control agrees (one configuration timed twice under two names, interleaved)".into(),
+            name: format!("{TIMING_BOUND}every scene's A/A control agrees (one configuration timed twice under two names, interleaved)"),
             holds: failed.is_empty(),
             measured: if failed.is_empty() {
                 results
@@ -401,7 +401,9 @@ pub fn timing_bounds(results: &LabResults) -> Vec<BoundResult> {
             })
             .min_by(|a, b| a.0.total_cmp(&b.0));
         out.push(BoundResult {
-            name: "timing: no configuration's interval lies wholly below its scene's floor".into(),
+            name: format!(
+                "{TIMING_BOUND}no configuration's interval lies wholly below its scene's floor"
+            ),
             holds: below.is_empty(),
             measured: if below.is_empty() {
                 closest.map_or(String::new(), |(ratio, r)| {

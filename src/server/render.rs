@@ -16,7 +16,6 @@ use axum::http::{header, HeaderMap, HeaderValue, StatusCode};
 use axum::response::{IntoResponse, Response};
 use axum::Json;
 use serde_json::json;
-use std::sync::Arc;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ImageKind {
@@ -250,7 +249,7 @@ pub async fn render(
     headers: HeaderMap,
     Posted(ToRender(v)): Posted<ToRender>,
 ) -> Result<Response, ApiError> {
-    posted_image(state, ImageKind::Render, headers, v).await
+    image_response(&state, ImageKind::Render, &headers, &v.id, &v, false).await
 }
 
 pub async fn reference(
@@ -258,20 +257,24 @@ pub async fn reference(
     headers: HeaderMap,
     Posted(ToRender(v)): Posted<ToRender>,
 ) -> Result<Response, ApiError> {
-    posted_image(state, ImageKind::Reference, headers, v).await
+    image_response(&state, ImageKind::Reference, &headers, &v.id, &v, false).await
 }
 
-/// `POST /api/render` and `/api/reference`: the posted scene's image of `kind`, from the cache
-/// unless the request says `Cache-Control: no-cache`.
-async fn posted_image(
-    state: Arc<AppState>,
+/// The image of `kind` of a validated scene (from the cache unless the request says
+/// `Cache-Control: no-cache`) with its headers, under the id the request named it by: what a
+/// posted scene (`POST /api/render`, `/api/reference`), a stored one and a link get
+/// (`immutable`: the last two, whose URL names the scene).
+pub(super) async fn image_response(
+    state: &AppState,
     kind: ImageKind,
-    headers: HeaderMap,
-    v: Validated,
+    headers: &HeaderMap,
+    id: &str,
+    v: &Validated,
+    immutable: bool,
 ) -> Result<Response, ApiError> {
-    let rendered = state.image(kind, &v, !bypass_cache(&headers)).await?;
+    let rendered = state.image(kind, v, !bypass_cache(headers)).await?;
     let auto = rendered.image.auto.clone();
-    let mut response = png_response(rendered, &v.id, &state.etag(kind, &v.id), false);
+    let mut response = png_response(rendered, id, &state.etag(kind, id), immutable);
     auto_header(&mut response, kind, &v.scene, &auto);
     Ok(response)
 }
@@ -309,13 +312,7 @@ pub async fn linked(
     if not_modified(&headers, &etag) {
         return Ok(not_modified_response(&etag));
     }
-    let rendered = state
-        .image(ImageKind::Render, &v, !bypass_cache(&headers))
-        .await?;
-    let auto = rendered.image.auto.clone();
-    let mut response = png_response(rendered, &v.id, &etag, true);
-    auto_header(&mut response, ImageKind::Render, &v.scene, &auto);
-    Ok(response)
+    image_response(&state, ImageKind::Render, &headers, &v.id, &v, true).await
 }
 
 /// `POST /api/explain`, `{"scene": {...}, "x": column, "y": row}`: the f64 ground truth at that

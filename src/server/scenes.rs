@@ -5,8 +5,8 @@
 use super::error::ApiError;
 use super::extract::Posted;
 use super::input::{self, ToStore};
-use super::render::{auto_header, png_response, ImageKind};
-use super::respond::{bypass_cache, header_value, not_modified, not_modified_response, IMMUTABLE};
+use super::render::{image_response, ImageKind};
+use super::respond::{header_value, not_modified, not_modified_response, IMMUTABLE};
 use super::state::{blocking, AppRef, AppState};
 use axum::extract::{Path, State};
 use axum::http::{header, HeaderMap, HeaderValue, StatusCode};
@@ -92,11 +92,7 @@ async fn stored_image(
     }
     let limits = state.limits.clone();
     let v = blocking(move || input::scene_request(&body, Some(&limits))).await??;
-    let rendered = state.image(kind, &v, !bypass_cache(&headers)).await?;
-    let auto = rendered.image.auto.clone();
-    let mut response = png_response(rendered, &id, &etag, true);
-    auto_header(&mut response, kind, &v.scene, &auto);
-    Ok(response)
+    image_response(&state, kind, &headers, &id, &v, true).await
 }
 
 pub async fn scene_render(

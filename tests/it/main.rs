@@ -16,7 +16,6 @@ mod server_support;
 mod adapters;
 mod auto;
 mod build_profile;
-mod check_script;
 mod cli;
 mod closed_form;
 mod deploy;

@@ -120,7 +120,7 @@ fn build_suite() -> Result<Suite, String> {
     // The Lab tab's report: a real `shadelab lab` run, served with --lab. Alone, not beside
     // the renders below: its timing bounds (each scene's A/A control agrees) fail on a machine
     // busy with other work.
-    let lab = lab_support::lab_output("browser")?.to_path_buf();
+    let lab = lab_support::lab_output()?.to_path_buf();
     let lab_arg = lab.to_str().ok_or("the lab directory is not UTF-8")?;
     // The site as `scripts/build-web` just wrote it (the binary's embedded copy is as it was
     // when the binary was compiled; tests/it/server_api.rs tests that one).

@@ -1103,6 +1103,17 @@ await check('screens', async () => {
   for (const [name, width, height, dpr] of [['narrow', 420, 860, 1], ['wide', 1920, 1080, 1], ['retina', 1280, 900, 2]]) {
     await page.setViewportSize({ width, height });
     await cdp.send('Emulation.setDeviceMetricsOverride', { width, height, deviceScaleFactor: dpr, mobile: false });
+    if (dpr !== 1) {
+      // An emulated pixel ratio change fires nothing in the page here (no resize, no
+      // matchMedia change, no device-pixel ResizeObserver entry: tried), so when the page's
+      // refit for the viewport's change ran before the ratio's, the 2× display kept 1× pixels
+      // (a clean run of 2026-12-24). A resize at the new ratio, as a window moved to another
+      // display gets, refits it whatever the order.
+      await page.waitForFunction((d) => window.devicePixelRatio === d, dpr, { timeout: 10_000 });
+      await cdp.send('Emulation.setDeviceMetricsOverride', { width: width - 1, height, deviceScaleFactor: dpr, mobile: false });
+      await settle(page);
+      await cdp.send('Emulation.setDeviceMetricsOverride', { width, height, deviceScaleFactor: dpr, mobile: false });
+    }
     await page.waitForFunction((d) => window.devicePixelRatio === d, dpr, { timeout: 10_000 });
     // The refit runs on a resize (a ResizeObserver, then a frame): wait until the canvas has
     // the window's size and the display's pixels (a timeout leaves it, and the test says

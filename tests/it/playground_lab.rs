@@ -20,7 +20,7 @@ fn unb64(v: &Value) -> Vec<u8> {
 }
 
 fn lab_server(name: &str) -> (Server, &'static std::path::Path) {
-    let dir = lab_support::lab_output("playground_lab").unwrap_or_else(|e| panic!("{e}"));
+    let dir = lab_support::lab_output().unwrap_or_else(|e| panic!("{e}"));
     let arg = dir.to_str().expect("a UTF-8 path").to_string();
     (Server::start(name, &["--lab", &arg, "--workers", "1"]), dir)
 }

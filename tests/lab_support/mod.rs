@@ -1,6 +1,7 @@
 //! A real lab output directory for the playground's tests: `shadelab lab --suite quick --only
-//! sphere --out DIR`, run once per test binary (or, with `SHADELAB_LAB_OUT=DIR`, a directory an
-//! earlier `shadelab lab` run wrote — the tests check that it parses as one).
+//! sphere --out DIR`, run once for both test binaries while it is current (or, with
+//! `SHADELAB_LAB_OUT=DIR`, a directory an earlier `shadelab lab` run wrote — the tests check
+//! that it parses as one).
 #![allow(dead_code)]
 
 use shadelab::lab::results::{LabResults, TIMING_BOUND};
@@ -17,11 +18,55 @@ use std::sync::OnceLock;
 /// The scenes of the quick suite the tests run (`--only`).
 pub const ONLY: &str = "sphere";
 
-fn run(name: &str) -> Result<PathBuf, String> {
+/// The newest modification time of `path` and, for a folder, of everything below it.
+fn newest(path: &Path) -> std::time::SystemTime {
+    let own = std::fs::metadata(path)
+        .and_then(|m| m.modified())
+        .unwrap_or(std::time::SystemTime::UNIX_EPOCH);
+    std::fs::read_dir(path)
+        .into_iter()
+        .flatten()
+        .flatten()
+        .map(|e| newest(&e.path()))
+        .fold(own, std::cmp::max)
+}
+
+/// Whether `stamp` is newer than the binary and everything `shadelab lab --suite quick` reads at
+/// run time (the suite files and the scenes they name, under `lab/`).
+fn current(stamp: &Path) -> bool {
+    let Ok(made) = std::fs::metadata(stamp).and_then(|m| m.modified()) else {
+        return false;
+    };
+    let checkout = Path::new(env!("CARGO_MANIFEST_DIR"));
+    [
+        Path::new(env!("CARGO_BIN_EXE_shadelab")).to_path_buf(),
+        checkout.join("lab/suites"),
+        checkout.join("lab/scenes"),
+    ]
+    .iter()
+    .all(|input| newest(input) < made)
+}
+
+/// `shadelab lab --suite quick --only sphere`, run once for both test crates (the browser suite
+/// runs first, tests/it after it: ~35-50 s a run on two cores): a later test binary serves the
+/// output an earlier one made, when it was accepted and is newer than the binary and the lab's
+/// inputs. A run writes a folder of its own and then takes the shared name, so two test
+/// binaries at once never read a half-written one.
+fn run() -> Result<PathBuf, String> {
     if let Some(dir) = std::env::var_os("SHADELAB_LAB_OUT") {
         return Ok(PathBuf::from(dir));
     }
-    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("lab-{name}"));
+    let tmp = PathBuf::from(env!("CARGO_TARGET_TMPDIR"));
+    let shared = tmp.join(format!("lab-quick-{ONLY}"));
+    const ACCEPTED: &str = ".accepted";
+    if current(&shared.join(ACCEPTED)) {
+        eprintln!(
+            "lab: {} is newer than the binary and lab/'s inputs: served again",
+            shared.display()
+        );
+        return Ok(shared);
+    }
+    let dir = tmp.join(format!("lab-quick-{ONLY}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     let out = Command::new(env!("CARGO_BIN_EXE_shadelab"))
         .args(["lab", "--suite", "quick", "--only", ONLY, "--out"])
@@ -37,7 +82,13 @@ fn run(name: &str) -> Result<PathBuf, String> {
             String::from_utf8_lossy(&out.stderr)
         ));
     }
-    Ok(dir)
+    std::fs::write(dir.join(ACCEPTED), b"").map_err(|e| e.to_string())?;
+    let _ = std::fs::remove_dir_all(&shared);
+    // Another binary may have taken the name meanwhile: then this one serves its own.
+    Ok(match std::fs::rename(&dir, &shared) {
+        Ok(()) => shared,
+        Err(_) => dir,
+    })
 }
 
 // The bounds every lab run keeps whatever its suite says (`lab::results::TIMING_BOUND`: each
@@ -66,10 +117,10 @@ pub fn only_timing_failed(out: &std::process::Output, dir: &Path) -> bool {
     only_timing
 }
 
-/// The lab output directory (made once; `name` keeps test binaries apart).
-pub fn lab_output(name: &str) -> Result<&'static Path, String> {
+/// The lab output directory (made once, and shared by the test binaries: [`run`]).
+pub fn lab_output() -> Result<&'static Path, String> {
     static DIR: OnceLock<Result<PathBuf, String>> = OnceLock::new();
-    DIR.get_or_init(|| run(name))
+    DIR.get_or_init(run)
         .as_ref()
         .map(PathBuf::as_path)
         .map_err(Clone::clone)

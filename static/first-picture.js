@@ -4,11 +4,12 @@
 // the opening scene at once (`GET /api/scenes/{id}/render.png` for `/s/{id}`; for a `#scene=`
 // link, `GET /api/render.png?scene=…`, which the page's inline script, static/early-picture.js,
 // has already started; else `POST /api/render` with the scene the page will open: a long
-// link's, `?example=`'s, the autosaved one or the default example), shows it where the frame will be, labelled as the
-// server's render, and removes it when the live frame has been presented (`body[data-state]`
-// leaves `loading`). `body[data-placeholder]` says where it is: `shown`, then `replaced` (or
-// `withdrawn` when the renderer failed); absent when none was shown (no answer, or the live frame came first). `body[data-state]` is the live
-// frame's alone, as before: `ready` still means the renderer's frame is on screen.
+// link's, `?example=`'s, the autosaved one or the default example), shows it where the frame
+// will be, labelled as the server's render, and removes it when the live frame has been
+// presented (`body[data-state]` leaves `loading`). `body[data-placeholder]` says where it is:
+// `shown`, then `replaced` (or `withdrawn` when the renderer failed); absent when none was
+// shown (no answer, or the live frame came first). `body[data-state]` is the live frame's
+// alone, as before: `ready` still means the renderer's frame is on screen.
 //
 // It also holds the frame's geometry (`fitFrame`), which app.js uses for the live canvas, so
 // that the picture and the frame that replaces it have the same place and size.

@@ -37,20 +37,24 @@ pub fn decode_payload(payload: &str, max_bytes: usize) -> Result<String, LinkErr
     String::from_utf8(text).map_err(|_| LinkError::Damaged)
 }
 
+/// A link's payload for `text`: what the page writes after `#scene=` (`static/share.js` does it
+/// with the browser's compression streams; this is the same format, for Rust callers).
+pub fn encode_payload(text: &[u8]) -> String {
+    use std::io::Write as _;
+    let mut deflate =
+        flate2::write::DeflateEncoder::new(Vec::new(), flate2::Compression::default());
+    // Writing to a Vec cannot fail.
+    deflate.write_all(text).expect("deflating into memory");
+    base64::Engine::encode(
+        &base64::engine::general_purpose::URL_SAFE_NO_PAD,
+        deflate.finish().expect("deflating into memory"),
+    )
+}
+
 #[cfg(test)]
 mod tests {
+    use super::encode_payload as payload;
     use super::*;
-    use std::io::Write as _;
-
-    fn payload(text: &[u8]) -> String {
-        let mut deflate =
-            flate2::write::DeflateEncoder::new(Vec::new(), flate2::Compression::default());
-        deflate.write_all(text).unwrap();
-        base64::Engine::encode(
-            &base64::engine::general_purpose::URL_SAFE_NO_PAD,
-            deflate.finish().unwrap(),
-        )
-    }
 
     #[test]
     fn a_payload_gives_back_its_text_and_damage_is_named() {

@@ -255,7 +255,7 @@ pub fn router(state: Arc<AppState>) -> Router {
         .route("/api/info", get(status::info))
         .route("/api/metrics", get(status::metrics))
         .route("/api/render", post(render::render).layer(body_limit))
-        .route("/api/render.png", get(render::linked))
+        .route(render::LINKED_PATH, get(render::linked))
         .route("/api/reference", post(render::reference).layer(body_limit))
         .route("/api/explain", post(render::explain).layer(body_limit))
         .route("/api/compare", post(compare::compare).layer(body_limit))
@@ -528,7 +528,7 @@ async fn guard(State(state): State<Arc<AppState>>, request: Request, next: Next)
     let limited = !matches!(
         *request.method(),
         Method::GET | Method::HEAD | Method::OPTIONS
-    ) || request.uri().path() == "/api/render.png";
+    ) || request.uri().path() == render::LINKED_PATH;
     if limited {
         let client = request
             .extensions()

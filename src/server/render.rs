@@ -1,5 +1,6 @@
 //! The image routes — `POST /api/render`, `/api/reference`, `/api/explain`, and `GET
-//! /api/render.png?scene=…` for a `#scene=` link's scene — and the path every image takes, posted or stored: the render cache, else a worker (and then the cache), with the
+//! /api/render.png?scene=…` for a `#scene=` link's scene — and the path every image takes,
+//! posted, stored or linked: the render cache, else a worker (and then the cache), with the
 //! headers that say how it was made.
 
 use super::error::ApiError;
@@ -278,6 +279,9 @@ pub(super) async fn image_response(
     auto_header(&mut response, kind, &v.scene, &auto);
     Ok(response)
 }
+
+/// The route of [`linked`] (the rate limit, `guard` in mod.rs, names it too).
+pub const LINKED_PATH: &str = "/api/render.png";
 
 /// `GET /api/render.png?scene=<payload>`: the render of the scene a `#scene=` link carries, the
 /// payload as the link has it (`crate::scene::link`). The page asks for it before its scripts

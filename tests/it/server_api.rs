@@ -1212,16 +1212,10 @@ fn the_reference_reads_uploaded_textures() {
 /// be wrong is its own error (the rate limit: the_rate_limit_answers_429_with_retry_after).
 #[test]
 fn a_links_render_is_the_posted_scenes_render() {
-    use std::io::Write as _;
+    use shadelab::scene::link::encode_payload as payload;
     // A body limit of 1 MiB, for the link that inflates past it.
     let server = Server::start("linked", &["--workers", "1", "--max-body", "1MiB"]);
     let http = client();
-    let payload = |text: &[u8]| {
-        let mut deflate =
-            flate2::write::DeflateEncoder::new(Vec::new(), flate2::Compression::default());
-        deflate.write_all(text).unwrap();
-        base64::engine::general_purpose::URL_SAFE_NO_PAD.encode(deflate.finish().unwrap())
-    };
     let text = scene(24, 16, 0.5).to_string();
     let posted = post_json(&server, "/api/render", &text);
     assert_eq!(posted.status(), 200);
